@@ -1,0 +1,8 @@
+# Benchmarks: programs that print tables (and write CSV and plots), not tests.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
+  target_link_libraries(${name} PRIVATE farm volfarm_worker CLI11::CLI11)
+endforeach()

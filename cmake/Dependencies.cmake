@@ -1,0 +1,24 @@
+# Every dependency comes from a Debian 12 package (deploy/install-deps.sh).
+# Names and pitfalls: shared/STACK.md.
+
+find_package(TBB CONFIG REQUIRED)
+find_package(spdlog CONFIG REQUIRED)
+find_package(pugixml CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(libjpeg-turbo CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)  # gzip-encoded NRRD and .nii.gz (farm_io)
+find_package(embree 3 CONFIG REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)
+
+# OpenVDB ships only a Find module, and its Boost lookup needs iostreams.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+
+if(VOLFARM_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  include(GoogleTest)
+endif()

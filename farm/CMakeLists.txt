@@ -1,0 +1,42 @@
+# farm/: the core library. No MPI, no ZeroMQ (docs/design.md).
+# One static library per concept folder, so the heavy headers (OpenVDB in io/,
+# FFmpeg in video/, Embree in render/embree_*) stay in few translation units.
+
+function(volfarm_library name)
+  cmake_parse_arguments(ARG "" "" "DIRS;DEPS" ${ARGN})
+  set(srcs)
+  foreach(d ${ARG_DIRS})
+    file(GLOB dsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/*.cpp)
+    list(APPEND srcs ${dsrcs})
+  endforeach()
+  if(NOT srcs)  # a concept folder not written yet
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${name} INTERFACE ${ARG_DEPS})
+    return()
+  endif()
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+endfunction()
+
+# Value types, images and their files, volumes, transfer functions, the ray caster, job XML.
+volfarm_library(farm_core
+  DIRS core image volume transfer render job
+  DEPS TBB::tbb spdlog::spdlog pugixml::pugixml libjpeg-turbo::turbojpeg PNG::PNG embree)
+
+# OpenVDB files and the importers of raw, NRRD and NIfTI scans.
+volfarm_library(farm_io DIRS io DEPS farm_core OpenVDB::openvdb ZLIB::ZLIB)
+
+# Keyframe interpolation: a keyframe list becomes one set of parameters per frame.
+volfarm_library(farm_animation DIRS animation DEPS farm_core)
+
+# H.264 / Matroska encoding with subtitle tracks (FFmpeg libraries).
+volfarm_library(farm_video DIRS video DEPS farm_core PkgConfig::FFMPEG)
+
+# Sample-image (object movie) layout, packing, manifest and recolouring.
+volfarm_library(farm_samples DIRS samples DEPS farm_core)
+
+add_library(farm INTERFACE)
+target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples)

@@ -1,0 +1,85 @@
+#include "farm/image/image.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace farm {
+
+PartialImage::PartialImage(int width, int height, Rect2i rect)
+    : width_(width), height_(height), rect_(rect.intersect({0, 0, width, height})) {
+  pixels_.assign(size_t(rect_.area()), RGBA{});
+}
+
+RGBA PartialImage::get(int x, int y) const {
+  if (x < rect_.x0 || y < rect_.y0 || x >= rect_.x1 || y >= rect_.y1) return {};
+  return at(x, y);
+}
+
+PartialImage PartialImage::cropped(Rect2i r) const {
+  PartialImage out(width_, height_, r);
+  const Rect2i common = out.rect().intersect(rect_);
+  for (int y = common.y0; y < common.y1; ++y)
+    for (int x = common.x0; x < common.x1; ++x) out.at(x, y) = at(x, y);
+  return out;
+}
+
+void PartialImage::compositeOver(const PartialImage& back) {
+  const Rect2i u = rect_.unite(back.rect());
+  if (!(u == rect_)) *this = cropped(u);
+  const Rect2i common = rect_.intersect(back.rect());
+  for (int y = common.y0; y < common.y1; ++y)
+    for (int x = common.x0; x < common.x1; ++x) at(x, y) = over(at(x, y), back.at(x, y));
+}
+
+void PartialImage::compositeUnder(const PartialImage& front) {
+  const Rect2i u = rect_.unite(front.rect());
+  if (!(u == rect_)) *this = cropped(u);
+  const Rect2i common = rect_.intersect(front.rect());
+  for (int y = common.y0; y < common.y1; ++y)
+    for (int x = common.x0; x < common.x1; ++x) at(x, y) = over(front.at(x, y), at(x, y));
+}
+
+Rect2i PartialImage::occupiedRect() const {
+  Rect2i r{rect_.x1, rect_.y1, rect_.x0, rect_.y0};
+  bool any = false;
+  for (int y = rect_.y0; y < rect_.y1; ++y)
+    for (int x = rect_.x0; x < rect_.x1; ++x)
+      if (at(x, y).a > 0) {
+        any = true;
+        r.x0 = std::min(r.x0, x);
+        r.y0 = std::min(r.y0, y);
+        r.x1 = std::max(r.x1, x + 1);
+        r.y1 = std::max(r.y1, y + 1);
+      }
+  return any ? r : Rect2i{};
+}
+
+ImageRGB8 toRGB8(const PartialImage& img, Color bg) {
+  ImageRGB8 out;
+  out.width = img.width();
+  out.height = img.height();
+  out.rgb.resize(size_t(out.width) * out.height * 3);
+  auto q = [](float v) { return uint8_t(std::lround(clamp01(v) * 255.0f)); };
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      const RGBA p = img.get(x, y);
+      const float t = 1.0f - p.a;
+      uint8_t* o = &out.rgb[(size_t(y) * out.width + x) * 3];
+      o[0] = q(p.r + t * bg.r);
+      o[1] = q(p.g + t * bg.g);
+      o[2] = q(p.b + t * bg.b);
+    }
+  return out;
+}
+
+float maxAbsDifference(const PartialImage& a, const PartialImage& b) {
+  float m = 0;
+  for (int y = 0; y < std::max(a.height(), b.height()); ++y)
+    for (int x = 0; x < std::max(a.width(), b.width()); ++x) {
+      const RGBA p = a.get(x, y), q = b.get(x, y);
+      m = std::max({m, std::fabs(p.r - q.r), std::fabs(p.g - q.g), std::fabs(p.b - q.b), std::fabs(p.a - q.a)});
+    }
+  return m;
+}
+
+}  // namespace farm

@@ -1,0 +1,393 @@
+#include "farm/job/job_parser.h"
+
+#include <pugixml.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "farm/core/file_list.h"
+#include "farm/transfer/transfer_function.h"
+
+namespace farm {
+
+JobError::JobError(std::string file, int line, const std::string& message)
+    : std::runtime_error(file + ":" + std::to_string(line) + ": " + message),
+      file_(std::move(file)),
+      line_(line),
+      message_(message) {}
+
+namespace {
+
+// Reads one element strictly: every attribute must be known and well formed.
+class Reader {
+ public:
+  Reader(const std::string& file, const std::string& text) : file_(file) {
+    lineStarts_.push_back(0);
+    for (size_t i = 0; i < text.size(); ++i)
+      if (text[i] == '\n') lineStarts_.push_back(i + 1);
+  }
+  int lineOf(ptrdiff_t offset) const {
+    if (offset < 0) return 0;
+    return int(std::upper_bound(lineStarts_.begin(), lineStarts_.end(), size_t(offset)) - lineStarts_.begin());
+  }
+  int line(const pugi::xml_node& n) const { return lineOf(n.offset_debug()); }
+  [[noreturn]] void fail(const pugi::xml_node& n, const std::string& msg) const { throw JobError(file_, line(n), msg); }
+  [[noreturn]] void failAt(int line, const std::string& msg) const { throw JobError(file_, line, msg); }
+
+  void allowOnly(const pugi::xml_node& n, std::initializer_list<const char*> names) const {
+    for (const pugi::xml_attribute& a : n.attributes()) {
+      bool ok = false;
+      for (const char* k : names) ok = ok || std::string(a.name()) == k;
+      if (!ok) {
+        std::string list;
+        for (const char* k : names) list += std::string(list.empty() ? "" : ", ") + k;
+        fail(n, "unknown attribute '" + std::string(a.name()) + "' on <" + n.name() + "> (allowed: " + list + ")");
+      }
+    }
+  }
+
+  double number(const pugi::xml_node& n, const char* attr, double def, double lo, double hi, bool loOpen = false) const {
+    const pugi::xml_attribute a = n.attribute(attr);
+    if (!a) return def;
+    const std::string s = a.value();
+    char* end = nullptr;
+    errno = 0;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || !std::isfinite(v))
+      fail(n, std::string(n.name()) + " " + attr + "=\"" + s + "\" is not a number");
+    if (v < lo || v > hi || (loOpen && v == lo)) {
+      std::ostringstream os;
+      os << n.name() << " " << attr << "=\"" << s << "\" is out of range " << (loOpen ? "(" : "[") << lo << ", "
+         << hi << "]";
+      fail(n, os.str());
+    }
+    return v;
+  }
+  int integer(const pugi::xml_node& n, const char* attr, int def, int lo, int hi) const {
+    const double v = number(n, attr, def, lo, hi);
+    if (v != std::floor(v)) fail(n, std::string(n.name()) + " " + attr + " must be a whole number");
+    return int(v);
+  }
+  bool boolean(const pugi::xml_node& n, const char* attr, bool def) const {
+    const pugi::xml_attribute a = n.attribute(attr);
+    if (!a) return def;
+    const std::string s = a.value();
+    if (s == "true" || s == "1") return true;
+    if (s == "false" || s == "0") return false;
+    fail(n, std::string(n.name()) + " " + attr + "=\"" + s + "\" must be true or false");
+  }
+  template <class E>
+  E choice(const pugi::xml_node& n, const char* attr, E def, const std::map<std::string, E>& options) const {
+    const pugi::xml_attribute a = n.attribute(attr);
+    if (!a) return def;
+    auto it = options.find(a.value());
+    if (it != options.end()) return it->second;
+    std::string list;
+    for (const auto& [k, v] : options) list += std::string(list.empty() ? "" : "|") + k;
+    fail(n, std::string(n.name()) + " " + attr + "=\"" + a.value() + "\" must be one of " + list);
+  }
+  Color color(const pugi::xml_node& n, const char* attr, Color def) const {
+    const pugi::xml_attribute a = n.attribute(attr);
+    if (!a) return def;
+    Color c;
+    if (!Color::fromHex(a.value(), c))
+      fail(n, std::string(n.name()) + " " + attr + "=\"" + a.value() + "\" must be a colour #rrggbb");
+    return c;
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+  std::vector<size_t> lineStarts_;
+};
+
+int64_t parseBitrate(const Reader& r, const pugi::xml_node& n) {
+  const pugi::xml_attribute a = n.attribute("bitrate");
+  if (!a) return 4000000;
+  std::string s = a.value();
+  double scale = 1;
+  if (!s.empty() && (s.back() == 'k' || s.back() == 'K')) scale = 1e3, s.pop_back();
+  else if (!s.empty() && (s.back() == 'M' || s.back() == 'm')) scale = 1e6, s.pop_back();
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v) || v * scale < 10e3 || v * scale > 1e9)
+    r.fail(n, "video bitrate=\"" + std::string(a.value()) + "\" must be bits per second like 4M or 800k, from 10k to 1000M");
+  return int64_t(v * scale);
+}
+
+void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& baseDir, const ParseOptions& opt,
+                  DatasetSpec& d) {
+  r.allowOnly(n, {"source", "path", "grid", "resolution", "timesteps"});
+  const std::string source = n.attribute("source").value();
+  static const std::map<std::string, DatasetSource> sources = {{"gen:marschner-lobb", DatasetSource::MarschnerLobb},
+                                                                {"gen:taylor-green", DatasetSource::TaylorGreen},
+                                                                {"gen:sphere-shells", DatasetSource::SphereShells},
+                                                                {"vdb", DatasetSource::Vdb}};
+  if (source.empty()) r.fail(n, "dataset needs source=\"gen:marschner-lobb|gen:taylor-green|gen:sphere-shells|vdb\"");
+  d.source = r.choice(n, "source", DatasetSource::MarschnerLobb, sources);
+  d.resolution = r.integer(n, "resolution", 64, 2, 4096);
+  d.timesteps = r.integer(n, "timesteps", d.source == DatasetSource::TaylorGreen ? 4 : 1, 1, 100000);
+  d.grid = n.attribute("grid").value();
+  d.path = n.attribute("path").value();
+  if (d.source == DatasetSource::Vdb) {
+    if (d.path.empty()) r.fail(n, "dataset source=\"vdb\" needs path=\"file.vdb\" (a file, a glob, or a ';' list)");
+    if (n.attribute("resolution")) r.fail(n, "dataset resolution applies to generators only");
+    if (opt.checkFiles) {
+      try {
+        d.files = expandFileList(d.path, baseDir);
+      } catch (const std::exception& e) {
+        r.fail(n, std::string("dataset path: ") + e.what());
+      }
+      if (n.attribute("timesteps") && int(d.files.size()) != d.timesteps)
+        r.fail(n, "dataset timesteps=\"" + std::to_string(d.timesteps) + "\" but path names " +
+                      std::to_string(d.files.size()) + " files");
+      d.timesteps = int(d.files.size());
+    }
+  } else if (!d.path.empty() || !d.grid.empty()) {
+    r.fail(n, "dataset path and grid apply to source=\"vdb\" only");
+  }
+}
+
+void parseRange(const Reader& r, const pugi::xml_node& n, int curves, RangeSpec& out) {
+  r.allowOnly(n, {"index", "color", "alpha"});
+  if (!n.attribute("index")) r.fail(n, "range needs index=\"0..curves-1\"");
+  out.index = r.integer(n, "index", 0, 0, curves - 1);
+  out.color = r.color(n, "color", defaultCurveColor(out.index, curves));
+  out.alpha = float(r.number(n, "alpha", 1, 0, 1));
+}
+
+void parseKeyframe(const Reader& r, const pugi::xml_node& n, const JobSpec& job, Keyframe& k) {
+  r.allowOnly(n, {"azimuth", "zenith", "zoom", "time", "hold", "transition", "interpolation"});
+  k.line = r.line(n);
+  k.azimuth = float(r.number(n, "azimuth", 0, 0, 360));
+  k.zenith = float(r.number(n, "zenith", 90, 0, 180));
+  k.zoom = float(r.number(n, "zoom", 1, 0.01, 100, true));
+  k.time = float(r.number(n, "time", 0, 0, std::max(0, job.dataset.timesteps - 1)));
+  k.hold = r.number(n, "hold", 0, 0, 36000);
+  if (n.attribute("transition")) k.transition = r.number(n, "transition", 0, 0, 36000);
+  k.easing = r.choice(n, "interpolation", KeyframeEasing::Linear,
+                      {{"linear", KeyframeEasing::Linear}, {"smooth", KeyframeEasing::Smooth}, {"spline", KeyframeEasing::Spline}});
+  const int curves = job.transfer.curves;
+  std::vector<bool> given(size_t(curves), false);
+  std::vector<RangeSpec> ranges;
+  bool annotated = false;
+  for (const pugi::xml_node& c : n.children()) {
+    if (c.type() == pugi::node_pcdata) {
+      const std::string t = c.value();
+      if (t.find_first_not_of(" \t\r\n") != std::string::npos) r.fail(n, "text inside <keyframe> belongs in <annotation>");
+      continue;
+    }
+    if (c.type() != pugi::node_element) continue;
+    const std::string name = c.name();
+    if (name == "range") {
+      RangeSpec rs;
+      parseRange(r, c, curves, rs);
+      if (given[size_t(rs.index)]) r.fail(c, "range index=\"" + std::to_string(rs.index) + "\" given twice");
+      given[size_t(rs.index)] = true;
+      ranges.push_back(rs);
+    } else if (name == "annotation") {
+      r.allowOnly(c, {});
+      if (annotated) r.fail(c, "keyframe has more than one <annotation>");
+      annotated = true;
+      k.annotation = c.text().get();
+      const size_t a = k.annotation.find_first_not_of(" \t\r\n"), b = k.annotation.find_last_not_of(" \t\r\n");
+      k.annotation = a == std::string::npos ? "" : k.annotation.substr(a, b - a + 1);
+    } else {
+      r.fail(c, "unknown element <" + name + "> in <keyframe> (allowed: range, annotation)");
+    }
+  }
+  // No ranges at all: every curve visible in the default palette. Some ranges:
+  // exactly those are visible, the others have opacity 0.
+  k.ranges.clear();
+  for (int i = 0; i < curves; ++i) k.ranges.push_back({i, defaultCurveColor(i, curves), ranges.empty() ? 0.5f : 0.0f});
+  for (const RangeSpec& rs : ranges) k.ranges[size_t(rs.index)] = rs;
+}
+
+void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job, int depth) {
+  for (const pugi::xml_node& c : parent.children()) {
+    if (c.type() != pugi::node_element) continue;
+    const std::string name = c.name();
+    if (name == "keyframe") {
+      Keyframe k;
+      parseKeyframe(r, c, job, k);
+      job.keyframes.push_back(k);
+    } else if (name == "repeat") {
+      r.allowOnly(c, {"count"});
+      if (!c.attribute("count")) r.fail(c, "repeat needs count=\"n\"");
+      const int count = r.integer(c, "count", 1, 1, 1000);
+      const size_t first = job.keyframes.size();
+      parseKeyframes(r, c, job, depth + 1);
+      const size_t last = job.keyframes.size();
+      if (last == first) r.fail(c, "repeat holds no keyframe");
+      for (int i = 1; i < count; ++i)
+        for (size_t j = first; j < last; ++j) job.keyframes.push_back(job.keyframes[j]);
+    } else if (depth > 0) {
+      r.fail(c, "unknown element <" + name + "> in <repeat> (allowed: keyframe, repeat)");
+    }
+  }
+}
+
+JobSpec parse(const std::string& text, const std::string& file, const std::string& baseDir, const ParseOptions& opt) {
+  Reader r(file, text);
+  pugi::xml_document doc;
+  const pugi::xml_parse_result res = doc.load_buffer(text.data(), text.size(), pugi::parse_default, pugi::encoding_utf8);
+  if (!res) r.failAt(r.lineOf(res.offset), std::string("XML is not well formed: ") + res.description());
+  const pugi::xml_node root = doc.document_element();
+  if (std::string(root.name()) != "job") r.fail(root, "the root element must be <job>, not <" + std::string(root.name()) + ">");
+  r.allowOnly(root, {"kind", "name"});
+  JobSpec job;
+  job.sourceFile = file;
+  if (!root.attribute("kind")) r.fail(root, "job needs kind=\"image|video|samples\"");
+  job.kind = r.choice(root, "kind", JobKind::Image, {{"image", JobKind::Image}, {"video", JobKind::Video}, {"samples", JobKind::Samples}});
+  job.name = root.attribute("name").value();
+  if (job.name.empty()) job.name = std::filesystem::path(file).stem().string();
+
+  // Elements that may appear once, in any order; keyframes come last so that
+  // their ranges can be checked against the transfer function.
+  static const std::set<std::string> known = {"dataset", "quality", "effects", "transfer", "image",
+                                              "video", "samples", "keyframe", "repeat", "compositing"};
+  std::map<std::string, pugi::xml_node> once;
+  for (const pugi::xml_node& c : root.children()) {
+    if (c.type() == pugi::node_pcdata) r.fail(root, "unexpected text inside <job>");
+    if (c.type() != pugi::node_element) continue;
+    const std::string name = c.name();
+    if (!known.count(name))
+      r.fail(c, "unknown element <" + name + "> (allowed: dataset, quality, effects, transfer, image, video, samples, keyframe, repeat, compositing)");
+    if (name == "keyframe" || name == "repeat") continue;
+    if (once.count(name)) r.fail(c, "<" + name + "> given twice (first at line " + std::to_string(r.line(once[name])) + ")");
+    once[name] = c;
+  }
+  if (!once.count("dataset")) r.fail(root, "job needs a <dataset>");
+  parseDataset(r, once["dataset"], baseDir, opt, job.dataset);
+
+  if (auto n = once["quality"]) {
+    r.allowOnly(n, {"step", "early-termination", "interpolation"});
+    job.quality.step = float(r.number(n, "step", 0.5, 0, 16, true));
+    job.quality.earlyTermination = float(r.number(n, "early-termination", 0.99, 0, 1, true));
+    job.quality.interpolation = r.choice(n, "interpolation", Interpolation::Trilinear,
+                                         {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
+  }
+  if (auto n = once["effects"]) {
+    r.allowOnly(n, {"shading", "time-blend"});
+    job.effects.shading = r.choice(n, "shading", Shading::None, {{"none", Shading::None}, {"phong", Shading::Phong}});
+    job.effects.timeBlend = r.boolean(n, "time-blend", false);
+  }
+  if (auto n = once["transfer"]) {
+    r.allowOnly(n, {"type", "curves", "sigma"});
+    job.transfer.kind = r.choice(n, "type", TransferKind::Gaussian, {{"gaussian", TransferKind::Gaussian}, {"piecewise", TransferKind::Piecewise}});
+    job.transfer.curves = r.integer(n, "curves", 6, 1, 64);
+    job.transfer.sigma = float(r.number(n, "sigma", 0.04, 0, 1, true));
+    for (const pugi::xml_node& p : n.children()) {
+      if (p.type() != pugi::node_element) continue;
+      if (std::string(p.name()) != "point") r.fail(p, "unknown element <" + std::string(p.name()) + "> in <transfer> (allowed: point)");
+      if (job.transfer.kind != TransferKind::Piecewise) r.fail(p, "<point> needs <transfer type=\"piecewise\">");
+      r.allowOnly(p, {"value", "color", "alpha"});
+      if (!p.attribute("value")) r.fail(p, "point needs value=\"0..1\"");
+      job.transfer.points.push_back({float(r.number(p, "value", 0, 0, 1)), r.color(p, "color", {1, 1, 1}),
+                                     float(r.number(p, "alpha", 1, 0, 1))});
+    }
+    if (job.transfer.kind == TransferKind::Piecewise && job.transfer.points.empty())
+      r.fail(n, "transfer type=\"piecewise\" needs at least one <point>");
+  }
+  if (auto n = once["image"]) {
+    if (job.kind != JobKind::Image) r.fail(n, "<image> belongs to kind=\"image\" jobs");
+    r.allowOnly(n, {"width", "height", "format", "jpeg-quality", "background"});
+    job.image.width = r.integer(n, "width", 512, 1, 16384);
+    job.image.height = r.integer(n, "height", 512, 1, 16384);
+    job.image.format = r.choice(n, "format", ImageFormat::Png, {{"png", ImageFormat::Png}, {"jpeg", ImageFormat::Jpeg}, {"raw", ImageFormat::Raw}});
+    job.image.jpegQuality = r.integer(n, "jpeg-quality", 90, 1, 100);
+    job.image.background = r.color(n, "background", {0, 0, 0});
+  }
+  if (auto n = once["video"]) {
+    if (job.kind != JobKind::Video) r.fail(n, "<video> belongs to kind=\"video\" jobs");
+    r.allowOnly(n, {"width", "height", "fps", "duration", "bitrate", "codec", "container", "background"});
+    job.video.width = r.integer(n, "width", 640, 16, 7680);
+    job.video.height = r.integer(n, "height", 360, 16, 4320);
+    if (job.video.width % 2 || job.video.height % 2)
+      r.fail(n, "video width and height must be even for H.264 yuv420p, got " + std::to_string(job.video.width) + "x" +
+                    std::to_string(job.video.height));
+    job.video.fps = r.number(n, "fps", 25, 0, 240, true);
+    job.video.duration = r.number(n, "duration", 4, 0, 36000, true);
+    job.video.bitrate = parseBitrate(r, n);
+    job.video.codec = r.choice<std::string>(n, "codec", "h264", {{"h264", "h264"}});
+    job.video.container = r.choice<std::string>(n, "container", "mkv", {{"mkv", "mkv"}});
+    job.video.background = r.color(n, "background", {0, 0, 0});
+  }
+  if (auto n = once["samples"]) {
+    if (job.kind != JobKind::Samples) r.fail(n, "<samples> belongs to kind=\"samples\" jobs");
+    r.allowOnly(n, {"zenith-steps", "azimuth-steps", "width", "height", "jpeg-quality", "timesteps", "pole-aware", "depth"});
+    SamplesSpec& s = job.samples;
+    s.zenithSteps = r.integer(n, "zenith-steps", 5, 1, 90);
+    s.azimuthSteps = r.integer(n, "azimuth-steps", 18, 1, 360);
+    s.width = r.integer(n, "width", 256, 8, 4096);
+    s.height = r.integer(n, "height", 256, 8, 4096);
+    s.jpegQuality = r.integer(n, "jpeg-quality", 60, 1, 100);
+    s.poleAware = r.boolean(n, "pole-aware", false);
+    s.depth = r.boolean(n, "depth", false);
+    const std::string ts = n.attribute("timesteps") ? n.attribute("timesteps").value() : "all";
+    const int last = job.dataset.timesteps - 1;
+    if (ts == "all") {
+      s.firstTimestep = 0;
+      s.lastTimestep = last;
+    } else {
+      int a = -1, b = -1;
+      char tail = 0;
+      const int got = std::sscanf(ts.c_str(), "%d-%d%c", &a, &b, &tail);
+      if (got == 1) b = a;
+      if ((got != 1 && got != 2) || a < 0 || b < a || b > last)
+        r.fail(n, "samples timesteps=\"" + ts + "\" must be all, A or A-B within 0-" + std::to_string(last));
+      s.firstTimestep = a;
+      s.lastTimestep = b;
+    }
+  }
+  if (auto n = once["compositing"]) {
+    r.allowOnly(n, {"strategy", "radix-k", "group-size", "float16"});
+    job.compositing = r.choice<std::string>(n, "strategy", "auto",
+        {{"auto", "auto"}, {"binary-swap", "binary-swap"}, {"radix-k", "radix-k"}, {"direct-send", "direct-send"}});
+    job.radixK = r.integer(n, "radix-k", 4, 2, 64);
+    job.groupSize = r.integer(n, "group-size", 0, 0, 1 << 20);
+    job.float16Wire = r.boolean(n, "float16", false);
+  }
+
+  parseKeyframes(r, root, job, 0);
+  switch (job.kind) {
+    case JobKind::Image:
+      if (!once.count("image")) r.fail(root, "kind=\"image\" needs an <image>");
+      if (job.keyframes.size() != 1)
+        r.fail(root, "kind=\"image\" renders one <keyframe>; this job has " + std::to_string(job.keyframes.size()));
+      break;
+    case JobKind::Video:
+      if (!once.count("video")) r.fail(root, "kind=\"video\" needs a <video>");
+      if (job.keyframes.empty()) r.fail(root, "kind=\"video\" needs at least one <keyframe>");
+      break;
+    case JobKind::Samples:
+      if (!once.count("samples")) r.fail(root, "kind=\"samples\" needs a <samples>");
+      break;
+  }
+  return job;
+}
+
+}  // namespace
+
+JobSpec parseJobString(const std::string& xml, const std::string& name, const std::string& baseDir,
+                       const ParseOptions& options) {
+  return parse(xml, name, baseDir, options);
+}
+
+JobSpec parseJobFile(const std::string& path, const ParseOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw JobError(path, 0, "cannot open the job file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string dir = std::filesystem::absolute(path).parent_path().string();
+  return parse(ss.str(), path, dir, options);
+}
+
+}  // namespace farm

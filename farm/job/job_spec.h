@@ -1,0 +1,126 @@
+// The job model: what a job XML says, as plain values. The thin client, the
+// scheduler and farm-render all parse the same XML into this (job_parser.h);
+// docs/job-format.md is its user-facing description.
+//
+// Effects are opt-in: every field of EffectsSpec defaults to "off", and the
+// render pipeline of a frame is built only from what is switched on here.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "farm/core/vec.h"
+
+namespace farm {
+
+enum class JobKind { Image, Video, Samples };
+enum class DatasetSource { MarschnerLobb, TaylorGreen, SphereShells, Vdb };
+enum class Interpolation { Trilinear, Nearest };
+enum class Shading { None, Phong };
+enum class ImageFormat { Png, Jpeg, Raw };
+enum class KeyframeEasing { Linear, Smooth, Spline };
+enum class TransferKind { Gaussian, Piecewise };
+
+struct DatasetSpec {
+  DatasetSource source = DatasetSource::MarschnerLobb;
+  std::string path;                // vdb: a file, a glob, or a ';'-separated list
+  std::vector<std::string> files;  // vdb: the time steps, resolved and sorted
+  std::string grid;                // vdb: grid name ("" = the first float grid)
+  int resolution = 64;             // generators: voxels per axis
+  int timesteps = 1;               // generators: number of time steps
+};
+
+struct QualitySpec {
+  float step = 0.5f;               // in voxels (of the smallest spacing)
+  float earlyTermination = 0.99f;  // accumulated opacity that ends a ray
+  Interpolation interpolation = Interpolation::Trilinear;
+};
+
+struct EffectsSpec {
+  Shading shading = Shading::None;
+  bool timeBlend = false;
+};
+
+struct TransferPoint {
+  float value = 0;  // normalised, [0, 1]
+  Color color;
+  float alpha = 0;
+};
+
+struct TransferSpec {
+  TransferKind kind = TransferKind::Gaussian;
+  int curves = 6;
+  float sigma = 0.04f;
+  std::vector<TransferPoint> points;  // piecewise only
+};
+
+struct ImageSpec {
+  int width = 512, height = 512;
+  ImageFormat format = ImageFormat::Png;
+  int jpegQuality = 90;
+  Color background{0, 0, 0};
+};
+
+struct VideoSpec {
+  int width = 640, height = 360;
+  double fps = 25;
+  double duration = 4;       // seconds
+  int64_t bitrate = 4000000;  // bits per second
+  std::string codec = "h264";
+  std::string container = "mkv";
+  Color background{0, 0, 0};
+};
+
+struct SamplesSpec {
+  int zenithSteps = 5, azimuthSteps = 18;
+  int width = 256, height = 256;
+  int jpegQuality = 60;
+  int firstTimestep = 0, lastTimestep = -1;  // -1: the last one ("all")
+  bool poleAware = false;
+  bool depth = false;
+};
+
+// One subrange of the Gaussian transfer function, per keyframe.
+struct RangeSpec {
+  int index = 0;
+  Color color{1, 1, 1};
+  float alpha = 1;
+};
+
+struct Keyframe {
+  float azimuth = 0, zenith = 90, zoom = 1;  // degrees, degrees, 1 = volume fits
+  float time = 0;                            // fractional time step
+  std::vector<RangeSpec> ranges;             // one per curve after parsing (defaults filled)
+  std::string annotation;                    // UTF-8, may be empty
+  double hold = 0;                           // seconds to pause on this keyframe
+  std::optional<double> transition;          // seconds of the segment that leaves it
+  KeyframeEasing easing = KeyframeEasing::Linear;
+  int line = 0;                              // where it stood in the job file
+};
+
+struct JobSpec {
+  JobKind kind = JobKind::Image;
+  std::string name;
+  std::string sourceFile;  // the job XML ("" when parsed from a string)
+  DatasetSpec dataset;
+  QualitySpec quality;
+  EffectsSpec effects;
+  TransferSpec transfer;
+  ImageSpec image;
+  VideoSpec video;
+  SamplesSpec samples;
+  std::vector<Keyframe> keyframes;  // after <repeat> expansion
+  std::string compositing = "auto";  // worker: auto|binary-swap|radix-k|direct-send
+  int radixK = 4;
+  int groupSize = 0;                 // 0: chosen from data size and memory
+  bool float16Wire = false;
+};
+
+const char* toString(JobKind k);
+const char* toString(DatasetSource s);
+const char* toString(Interpolation i);
+const char* toString(Shading s);
+const char* toString(ImageFormat f);
+
+}  // namespace farm

@@ -1,0 +1,24 @@
+// From a job's values to what the ray caster takes for one frame: the baked
+// transfer function, the camera. Shared by the image, video and sample jobs.
+#pragma once
+
+#include <vector>
+
+#include "farm/job/job_spec.h"
+#include "farm/render/camera.h"
+#include "farm/render/raycaster.h"
+#include "farm/transfer/transfer_table.h"
+#include "farm/volume/brick_volume.h"
+
+namespace farm {
+
+// The job's transfer function with a keyframe's (or an interpolated frame's)
+// subrange colours and opacities, baked for the job's step.
+TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges);
+// The opacity map of one Gaussian curve alone (sample images).
+TransferTable makeCurveTable(const JobSpec& job, int curve);
+
+Camera makeCamera(const OrbitView& view, const VolumeInfo& info, int width, int height);
+OrbitView viewOf(const Keyframe& k);
+
+}  // namespace farm

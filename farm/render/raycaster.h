@@ -1,0 +1,57 @@
+// The ray caster: front-to-back emission-absorption over a brick volume.
+//
+// Samples lie on the global ray grid t = t0 + k*dt, where t0 is the ray's entry
+// into the whole volume's box, never restarted per brick or per rank's box. A
+// sample is taken by the renderer that owns the brick holding floor(p), so the
+// ranks of a render group take disjoint sample sets whose union is the 1-rank
+// set: their partial images composite to the 1-rank image within rounding.
+//
+// The pipeline is specialised at compile time for what the job declares
+// (interpolation, shading, time blending): an effect that is off has no code
+// in the inner loop.
+#pragma once
+
+#include "farm/core/bounds.h"
+#include "farm/image/image.h"
+#include "farm/job/job_spec.h"
+#include "farm/render/camera.h"
+#include "farm/render/render_stats.h"
+#include "farm/transfer/transfer_table.h"
+#include "farm/volume/brick_volume.h"
+
+namespace farm {
+
+enum class SpaceSkipping { BrickDda, EmbreeBvh, None };
+
+struct RenderSettings {
+  float step = 0.5f;               // voxels
+  float earlyTermination = 0.99f;  // accumulated opacity
+  Interpolation interpolation = Interpolation::Trilinear;
+  Shading shading = Shading::None;
+  SpaceSkipping skipping = SpaceSkipping::BrickDda;
+  int tileSize = 16;
+
+  static RenderSettings fromJob(const JobSpec& job);
+};
+
+// The volume of one frame: one time step, or two blended (time-blend effect).
+struct FrameVolume {
+  const BrickVolume* a = nullptr;
+  const BrickVolume* b = nullptr;  // only with time blending
+  float blend = 0;                 // weight of b
+};
+
+// Voxels a renderer needs beyond the bricks it owns (its ghost layer): one for
+// trilinear cells, two when gradients are taken by central differences.
+int ghostVoxels(const RenderSettings& s);
+
+// Renders the bricks in `owned` (brick coordinates; default: all) into a
+// partial image covering their screen rectangle. Adds to `stats`.
+PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
+                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats);
+
+// The whole volume: renderPartial over all bricks.
+PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
+                    const RenderSettings& settings, RenderStats& stats);
+
+}  // namespace farm

@@ -1,0 +1,24 @@
+// What a render did, counted: the proof that a job computes only the effects it
+// asks for (zero gradients without shading) and the numbers of the benchmarks.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace farm {
+
+struct RenderStats {
+  uint64_t rays = 0;                 // rays that entered the volume
+  uint64_t samples = 0;              // samples taken (transfer function looked up)
+  uint64_t bricksVisited = 0;        // brick spans marched
+  uint64_t bricksSkipped = 0;        // brick spans skipped as transparent
+  uint64_t gradients = 0;            // gradients evaluated (shading only)
+  uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity
+  uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
+  double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
+
+  RenderStats& operator+=(const RenderStats& o);
+  std::string table() const;  // human-readable, one line per counter
+};
+
+}  // namespace farm

@@ -1,0 +1,116 @@
+// Volume sampling, apart from the renderer (after Open VKL): the ray caster
+// asks a sampler for values and never reads voxels itself.
+//
+// Samplers are small value types dispatched statically: the ray caster is a
+// template over them, so the inner loop has no virtual call and no branch for
+// effects that are off.
+#pragma once
+
+#include <cmath>
+
+#include "farm/volume/brick_volume.h"
+
+namespace farm {
+
+// Trilinear interpolation in one padded brick; (fx, fy, fz) in [0, 1] within cell (cx, cy, cz).
+inline float trilinearInBrick(const float* d, int cx, int cy, int cz, float fx, float fy, float fz) {
+  constexpr int sy = kPaddedSize, sz = kPaddedSize * kPaddedSize;
+  const float* c = d + (cz * sz + cy * sy + cx);
+  const float c00 = c[0] + (c[1] - c[0]) * fx;
+  const float c10 = c[sy] + (c[sy + 1] - c[sy]) * fx;
+  const float c01 = c[sz] + (c[sz + 1] - c[sz]) * fx;
+  const float c11 = c[sz + sy] + (c[sz + sy + 1] - c[sz + sy]) * fx;
+  const float c0 = c00 + (c10 - c00) * fy;
+  const float c1 = c01 + (c11 - c01) * fy;
+  return c0 + (c1 - c0) * fz;
+}
+
+// A point in index space, split into its cell (floor) and the fraction in it.
+struct CellPoint {
+  int cx, cy, cz;    // floor of the position
+  float fx, fy, fz;  // position - floor, in [0, 1)
+  static CellPoint of(Vec3f p) {
+    const float x = std::floor(p.x), y = std::floor(p.y), z = std::floor(p.z);
+    return {int(x), int(y), int(z), p.x - x, p.y - y, p.z - z};
+  }
+  Vec3i brick() const { return {cx >> 3, cy >> 3, cz >> 3}; }
+};
+
+struct TrilinearSampler {
+  const BrickVolume* v;
+  // Value at p whose cell lies in brick `id` (-1: background).
+  float inBrick(int32_t id, const CellPoint& c) const {
+    if (id < 0) return v->info().background;
+    return trilinearInBrick(v->brickData(id), c.cx & 7, c.cy & 7, c.cz & 7, c.fx, c.fy, c.fz);
+  }
+  // Value at any point of the loaded region (used for gradients).
+  float anywhere(Vec3f p) const {
+    const CellPoint c = CellPoint::of(p);
+    const Vec3i g = v->brickGrid();
+    const Vec3i b = c.brick();
+    if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return v->info().background;
+    return inBrick(v->brickId(b), c);
+  }
+};
+
+struct NearestSampler {
+  const BrickVolume* v;
+  float inBrick(int32_t id, const CellPoint& c) const {
+    if (id < 0) return v->info().background;
+    // The nearest voxel of the cell's 8 corners; the padding holds the + side.
+    const int x = (c.cx & 7) + (c.fx >= 0.5f), y = (c.cy & 7) + (c.fy >= 0.5f), z = (c.cz & 7) + (c.fz >= 0.5f);
+    return v->brickData(id)[(z * kPaddedSize + y) * kPaddedSize + x];
+  }
+  float anywhere(Vec3f p) const {
+    const CellPoint c = CellPoint::of(p);
+    const Vec3i g = v->brickGrid();
+    const Vec3i b = c.brick();
+    if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return v->info().background;
+    return inBrick(v->brickId(b), c);
+  }
+};
+
+// What the ray caster sees of a frame's volume, per brick: a handle to the
+// brick, the value range it can produce, and samples in it.
+template <class S>
+struct OneStep {
+  S s;
+  static constexpr bool kBlend = false;
+  struct Brick {
+    int32_t id;
+  };
+  Brick brick(Vec3i b) const { return {s.v->brickId(b)}; }
+  void range(Brick r, float& lo, float& hi) const {
+    if (r.id < 0) lo = hi = s.v->info().background;
+    else lo = s.v->brickMin(r.id), hi = s.v->brickMax(r.id);
+  }
+  float sample(Brick r, const CellPoint& c) const { return s.inBrick(r.id, c); }
+  float anywhere(Vec3f p) const { return s.anywhere(p); }
+  const VolumeInfo& info() const { return s.v->info(); }
+};
+
+// Two time steps blended linearly, (1 - w) a + w b (the time-blend effect).
+template <class S>
+struct TwoSteps {
+  S a, b;
+  float w;
+  static constexpr bool kBlend = true;
+  struct Brick {
+    int32_t ia, ib;
+  };
+  Brick brick(Vec3i q) const { return {a.v->brickId(q), b.v->brickId(q)}; }
+  void range(Brick r, float& lo, float& hi) const {
+    const float la = r.ia < 0 ? a.v->info().background : a.v->brickMin(r.ia);
+    const float ha = r.ia < 0 ? a.v->info().background : a.v->brickMax(r.ia);
+    const float lb = r.ib < 0 ? b.v->info().background : b.v->brickMin(r.ib);
+    const float hb = r.ib < 0 ? b.v->info().background : b.v->brickMax(r.ib);
+    lo = std::fmin(la, lb);  // a blend stays within the hull of both ranges
+    hi = std::fmax(ha, hb);
+  }
+  float sample(Brick r, const CellPoint& c) const { return a.inBrick(r.ia, c) * (1 - w) + b.inBrick(r.ib, c) * w; }
+  float anywhere(Vec3f p) const { return a.anywhere(p) * (1 - w) + b.anywhere(p) * w; }
+  // Both steps share dims, spacing and the normalisation range (the series' range).
+  const VolumeInfo& info() const { return a.v->info(); }
+};
+
+}  // namespace farm

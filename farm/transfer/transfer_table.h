@@ -1,0 +1,66 @@
+// A transfer function baked for one step size: the ray caster's only view of it.
+//
+// Opacity correction for a step of dt voxels: alpha_dt = 1 - (1 - alpha)^dt,
+// evaluated as -expm1(dt * log1p(-alpha)) in double, which stays exact for
+// tiny steps (no 1 - (1 - tiny) cancellation) and gives 1 for alpha = 1.
+// Entries are premultiplied (colour * alpha_dt) and interpolated linearly.
+// Opacities below kOpacityFloor count as zero, in the table and in the
+// empty-space test alike, so skipping a span never changes the image.
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "farm/transfer/transfer_function.h"
+
+namespace farm {
+
+struct StepSample {
+  float r, g, b;   // premultiplied colour of one step
+  double alpha;    // opacity of one step
+};
+
+class TransferTable {
+ public:
+  static constexpr int kEntries = 4096;
+  static constexpr float kOpacityFloor = 1e-6f;  // per voxel
+
+  TransferTable() = default;
+  // `tf` maps normalised value to colour and opacity per voxel; dt is the step in voxels.
+  TransferTable(const std::function<ColorAlpha(float)>& tf, double dt);
+
+  double step() const { return dt_; }
+
+  // Step colour and opacity at normalised value x (clamped to [0, 1]).
+  StepSample lookup(float x) const {
+    x = x > 0 ? (x < 1 ? x : 1) : 0;  // also maps NaN to 0
+    const float f = x * float(kEntries - 1);
+    int i = int(f);
+    if (i >= kEntries - 1) i = kEntries - 2;
+    const float t = f - float(i);
+    const StepSample& a = table_[size_t(i)];
+    const StepSample& b = table_[size_t(i) + 1];
+    return {a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t, a.alpha + (b.alpha - a.alpha) * t};
+  }
+  // Straight (not premultiplied) colour at x, for shading.
+  Color color(float x) const;
+
+  // True when every value in [x0, x1] maps to zero opacity: spans of it can be skipped.
+  bool transparentOver(float x0, float x1) const;
+
+  // The per-step opacity for a per-voxel opacity: the formula above.
+  static double correctOpacity(double alpha, double dt) {
+    if (alpha <= 0) return 0;
+    if (alpha >= 1) return 1;
+    return -std::expm1(dt * std::log1p(-alpha));
+  }
+
+ private:
+  double dt_ = 1;
+  std::vector<StepSample> table_;
+  std::vector<Color> straight_;
+  std::vector<int> opaquePrefix_;  // number of non-zero entries in [0, i]
+};
+
+}  // namespace farm

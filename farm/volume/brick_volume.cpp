@@ -1,0 +1,101 @@
+#include "farm/volume/brick_volume.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+namespace farm {
+
+Bounds3f VolumeInfo::worldBounds() const {
+  const Vec3f ext = toFloat(dims - Vec3i{1, 1, 1}) * spacing;
+  return {ext * -0.5f, ext * 0.5f};
+}
+
+BrickVolume::BrickVolume(VolumeInfo info, Bounds3i loaded)
+    : info_(std::move(info)), loaded_(loaded.intersect(info_.voxelBounds())), grid_(info_.brickGrid()) {
+  index_.assign(size_t(grid_.volume()), -1);
+}
+
+size_t BrickVolume::memoryBytes() const {
+  return index_.size() * sizeof(int32_t) + pool_.size() * sizeof(float) + range_.size() * sizeof(float);
+}
+
+float* BrickVolume::writableBrick(Vec3i b) {
+  int32_t& id = index_[(size_t(b.z) * grid_.y + b.y) * grid_.x + b.x];
+  if (id < 0) {
+    id = int32_t(pool_.size() / kPaddedVoxels);
+    pool_.resize(pool_.size() + kPaddedVoxels, info_.background);
+  }
+  return &pool_[size_t(id) * kPaddedVoxels];
+}
+
+void BrickVolume::setVoxel(Vec3i p, float v) {
+  if (!std::isfinite(v)) {
+    ++nonFinite_;
+    return;
+  }
+  if (v == info_.background) return;  // pools start filled with background
+  // A voxel is the brick's own (local 0..7) and, where local == 0, the padding
+  // (local 8) of the neighbour brick on the - side of that axis.
+  const Vec3i b{p.x / kBrickSize, p.y / kBrickSize, p.z / kBrickSize};
+  const Vec3i l{p.x % kBrickSize, p.y % kBrickSize, p.z % kBrickSize};
+  for (int dz = 0; dz <= (l.z == 0 && b.z > 0 ? 1 : 0); ++dz)
+    for (int dy = 0; dy <= (l.y == 0 && b.y > 0 ? 1 : 0); ++dy)
+      for (int dx = 0; dx <= (l.x == 0 && b.x > 0 ? 1 : 0); ++dx) {
+        float* brick = writableBrick({b.x - dx, b.y - dy, b.z - dz});
+        const int lx = l.x + dx * kBrickSize, ly = l.y + dy * kBrickSize, lz = l.z + dz * kBrickSize;
+        brick[(lz * kPaddedSize + ly) * kPaddedSize + lx] = v;
+      }
+}
+
+void BrickVolume::finalize() {
+  const size_t n = storedBricks();
+  range_.resize(2 * n);
+  tbb::parallel_for(size_t(0), n, [&](size_t id) {
+    const float* d = &pool_[id * kPaddedVoxels];
+    const auto [lo, hi] = std::minmax_element(d, d + kPaddedVoxels);
+    range_[2 * id] = *lo;
+    range_[2 * id + 1] = *hi;
+  });
+}
+
+float BrickVolume::voxel(Vec3i p) const {
+  if (!info_.voxelBounds().contains(p)) return info_.background;
+  const int32_t id = brickId({p.x / kBrickSize, p.y / kBrickSize, p.z / kBrickSize});
+  if (id < 0) return info_.background;
+  const int lx = p.x % kBrickSize, ly = p.y % kBrickSize, lz = p.z % kBrickSize;
+  return brickData(id)[(lz * kPaddedSize + ly) * kPaddedSize + lx];
+}
+
+std::vector<Vec3i> BrickVolume::occupiedBricks() const {
+  std::vector<Vec3i> out;
+  for (int z = 0; z < grid_.z; ++z)
+    for (int y = 0; y < grid_.y; ++y)
+      for (int x = 0; x < grid_.x; ++x) {
+        const int32_t id = brickId({x, y, z});
+        if (id >= 0 && (brickMin(id) != info_.background || brickMax(id) != info_.background))
+          out.push_back({x, y, z});
+      }
+  return out;
+}
+
+void BrickVolume::fill(const std::function<float(int, int, int)>& value, Bounds3i region) {
+  const Bounds3i r = region.intersect(loaded_);
+  if (r.empty()) return;
+  // Evaluate in parallel into slabs, then write serially (setVoxel allocates).
+  const Vec3i e = r.extent();
+  std::vector<float> slab(size_t(e.x) * e.y * e.z);
+  tbb::parallel_for(r.lo.z, r.hi.z, [&](int z) {
+    float* row = &slab[size_t(z - r.lo.z) * e.x * e.y];
+    for (int y = r.lo.y; y < r.hi.y; ++y)
+      for (int x = r.lo.x; x < r.hi.x; ++x) row[size_t(y - r.lo.y) * e.x + (x - r.lo.x)] = value(x, y, z);
+  });
+  size_t i = 0;
+  for (int z = r.lo.z; z < r.hi.z; ++z)
+    for (int y = r.lo.y; y < r.hi.y; ++y)
+      for (int x = r.lo.x; x < r.hi.x; ++x) setVoxel({x, y, z}, slab[i++]);
+}
+
+}  // namespace farm

@@ -1,0 +1,111 @@
+// The sampler's storage: a scalar volume as a pool of padded bricks.
+//
+// Voxels live at integer index coordinates 0..dims-1; the volume is the
+// vertex-centred box [0, dims-1] in index space, dims * spacing in world units.
+// The index space is cut into bricks of kBrickSize^3 voxels (the size of an
+// OpenVDB leaf node). A stored brick holds kPaddedSize^3 values: its own voxels
+// plus one more on each + side, so that the trilinear cell at any point whose
+// floor lies in the brick is read from that brick alone. Bricks whose padded
+// region is all background are not stored: they read as the background value.
+// Measured (STACK.md): a padded brick pool samples ~3x faster than VDB accessors,
+// so VDB is the file format and the brick finder, this is the sampler.
+//
+// A BrickVolume may hold only part of the volume (a rank's box plus a ghost
+// layer): `loaded()` says which voxels are present. Outside it values read as
+// background, so callers only sample where their ghost layer covers.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "farm/core/bounds.h"
+#include "farm/core/vec.h"
+
+namespace farm {
+
+constexpr int kBrickSize = 8;
+constexpr int kPaddedSize = kBrickSize + 1;
+constexpr int kPaddedVoxels = kPaddedSize * kPaddedSize * kPaddedSize;
+
+// What is known of a volume without its voxels: enough to build cameras, the
+// transfer-function normalisation and the decomposition on every rank alike.
+struct VolumeInfo {
+  std::string name;
+  Vec3i dims{1, 1, 1};           // voxels per axis of the whole volume
+  Vec3f spacing{1, 1, 1};        // world size of one voxel per axis
+  float valueMin = 0, valueMax = 1;  // value range of the whole volume (normalisation)
+  float background = 0;          // value of voxels that are not stored
+
+  Vec3i brickGrid() const {
+    return {(dims.x + kBrickSize - 1) / kBrickSize, (dims.y + kBrickSize - 1) / kBrickSize,
+            (dims.z + kBrickSize - 1) / kBrickSize};
+  }
+  Bounds3i voxelBounds() const { return {{0, 0, 0}, dims}; }
+  // World-space box, centred at the origin.
+  Bounds3f worldBounds() const;
+  // The smallest voxel edge: "one voxel" for step sizes and opacity correction.
+  float unitLength() const { return minComponent(spacing); }
+  // Value mapped to [0, 1] by the value range (a flat range maps to 0).
+  float normalise(float v) const {
+    const float span = valueMax - valueMin;
+    return span > 0 ? (v - valueMin) / span : 0.0f;
+  }
+};
+
+class BrickVolume {
+ public:
+  BrickVolume(VolumeInfo info, Bounds3i loaded);
+
+  const VolumeInfo& info() const { return info_; }
+  const Bounds3i& loaded() const { return loaded_; }
+  Vec3i brickGrid() const { return grid_; }
+
+  // -1 when the brick is not stored (reads as background).
+  int32_t brickId(Vec3i b) const {
+    return index_[(size_t(b.z) * grid_.y + b.y) * grid_.x + b.x];
+  }
+  int32_t brickId(int bx, int by, int bz) const { return brickId({bx, by, bz}); }
+  const float* brickData(int32_t id) const { return &pool_[size_t(id) * kPaddedVoxels]; }
+  // Value range over the brick's padded region (what trilinear can produce in it).
+  float brickMin(int32_t id) const { return range_[2 * size_t(id)]; }
+  float brickMax(int32_t id) const { return range_[2 * size_t(id) + 1]; }
+  size_t storedBricks() const { return pool_.size() / kPaddedVoxels; }
+  size_t memoryBytes() const;
+
+  // Voxel value at an integer index (background where not stored).
+  float voxel(Vec3i p) const;
+
+  // Occupied bricks: stored and with a voxel that differs from background.
+  std::vector<Vec3i> occupiedBricks() const;
+
+  // --- building ---------------------------------------------------------
+  // Writes voxel p (must lie in loaded()). Non-finite values are replaced by
+  // the background and counted, so no NaN or Inf ever reaches a ray.
+  void setVoxel(Vec3i p, float v);
+  // Computes brick ranges; call once after the last setVoxel.
+  void finalize();
+  uint64_t nonFiniteVoxels() const { return nonFinite_; }
+
+  // Fills the loaded region (intersected with `region`) from a function of the
+  // voxel index, in parallel over z slabs. Values equal to the background stay
+  // unstored, so empty space stays sparse.
+  void fill(const std::function<float(int, int, int)>& value, Bounds3i region);
+  void fill(const std::function<float(int, int, int)>& value) { fill(value, loaded_); }
+
+ private:
+  float* writableBrick(Vec3i b);
+  VolumeInfo info_;
+  Bounds3i loaded_;
+  Vec3i grid_;
+  std::vector<int32_t> index_;
+  std::vector<float> pool_;
+  std::vector<float> range_;
+  uint64_t nonFinite_ = 0;
+};
+
+using BrickVolumePtr = std::shared_ptr<const BrickVolume>;
+
+}  // namespace farm

@@ -1,0 +1,60 @@
+// farm-render JOB.xml -o OUT: the batch entry point of the farm. The same
+// program runs alone (one rank), under mpirun, or under srun/sbatch.
+#include <mpi.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <tbb/global_control.h>
+
+#include "farm/job/job_parser.h"
+#include "worker/job_runner.h"
+
+int main(int argc, char** argv) {
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+
+  CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
+  std::string jobPath, output, logLevel = "info", compositing;
+  int threads = 0, groupSize = -1, radixK = 0;
+  bool float16 = false;
+  app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
+  app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
+  app.add_option("--threads", threads, "render threads per rank (default: all cores)");
+  app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
+  app.add_option("--compositing", compositing, "auto|binary-swap|radix-k|direct-send (overrides the job)");
+  app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
+  app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
+  app.add_flag("--float16", float16, "send partial images as float16");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = rank == 0 ? app.exit(e) : (e.get_exit_code() ? 2 : 0);
+    MPI_Finalize();
+    return code;
+  }
+  spdlog::set_level(spdlog::level::from_str(logLevel));
+  spdlog::set_pattern(rank == 0 ? "[%H:%M:%S.%e] [%^%l%$] %v" : "[%H:%M:%S.%e] [%^%l%$] [rank " + std::to_string(rank) + "] %v");
+  std::unique_ptr<tbb::global_control> threadLimit;
+  if (threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+
+  farm::JobSpec job;
+  try {
+    job = farm::parseJobFile(jobPath);
+  } catch (const std::exception& e) {
+    // Every rank parses the same file, so every rank refuses it alike: no abort needed.
+    if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
+    MPI_Finalize();
+    return 2;
+  }
+  if (!compositing.empty()) job.compositing = compositing;
+  if (radixK > 0) job.radixK = radixK;
+  if (groupSize >= 0) job.groupSize = groupSize;
+  if (float16) job.float16Wire = true;
+
+  const int rc = worker::runJobOrAbort(job, output);
+  MPI_Finalize();
+  return rc;
+}

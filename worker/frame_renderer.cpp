@@ -1,0 +1,66 @@
+#include "worker/frame_renderer.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "farm/render/frame_setup.h"
+
+namespace worker {
+
+TimeSteps timeStepsFor(float time, int timesteps, bool blend) {
+  const float t = std::clamp(time, 0.0f, float(timesteps - 1));
+  if (!blend) return {std::min(int(std::floor(t + 0.5f)), timesteps - 1), -1, 0};
+  const int a = int(std::floor(t));
+  const float w = t - float(a);
+  if (w <= 0 || a + 1 >= timesteps) return {a, -1, 0};
+  return {a, a + 1, w};
+}
+
+FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source)
+    : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
+  MPI_Comm_rank(group_, &rank_);
+  MPI_Comm_size(group_, &size_);
+  const farm::VolumeInfo& info = source_->info();
+  ownedBricks_ = {{0, 0, 0}, info.brickGrid()};
+  loadRegion_ = info.voxelBounds();
+}
+
+std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
+  for (auto it = cache_.begin(); it != cache_.end(); ++it)
+    if (it->first == index) {
+      cache_.splice(cache_.begin(), cache_, it);
+      return cache_.front().second;
+    }
+  const auto start = std::chrono::steady_clock::now();
+  auto v = source_->load(index, loadRegion_);
+  stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
+  cache_.emplace_front(index, v);
+  // Two steps cover a blend; frames move forward in time, so older steps go.
+  while (cache_.size() > 2) cache_.pop_back();
+  return v;
+}
+
+farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
+  const farm::VolumeInfo& info = source_->info();
+  const TimeSteps ts = timeStepsFor(req.time, source_->timesteps(), job_.effects.timeBlend);
+  farm::FrameVolume fv;
+  auto a = step(ts.a);
+  std::shared_ptr<const farm::BrickVolume> b;
+  fv.a = a.get();
+  if (ts.b >= 0) {
+    b = step(ts.b);
+    fv.b = b.get();
+    fv.blend = ts.weight;
+  }
+  const farm::TransferTable tf =
+      req.curve >= 0 ? farm::makeCurveTable(job_, req.curve) : farm::makeTransferTable(job_, req.ranges);
+  const farm::Camera cam = farm::makeCamera(req.view, info, req.width, req.height);
+  farm::PartialImage local = farm::renderPartial(fv, cam, tf, settings_, ownedBricks_, stats_);
+  if (size_ == 1) return local.cropped({0, 0, req.width, req.height});
+  throw std::logic_error("multi-rank render groups: not wired yet");
+}
+
+}  // namespace worker

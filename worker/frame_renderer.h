@@ -1,0 +1,60 @@
+// One render group's renderer: the ranks of `group` each hold their box of the
+// volume (plus ghost layer) and render one frame together; the composited
+// image arrives on the group's rank 0. Time steps are loaded once while they
+// are needed (a small cache), never once per frame.
+#pragma once
+
+#include <mpi.h>
+
+#include <list>
+#include <memory>
+
+#include "farm/image/image.h"
+#include "farm/job/job_spec.h"
+#include "farm/render/camera.h"
+#include "farm/render/raycaster.h"
+#include "farm/volume/volume_source.h"
+
+namespace worker {
+
+struct FrameRequest {
+  farm::OrbitView view;
+  float time = 0;                          // fractional time step
+  std::vector<farm::RangeSpec> ranges;     // Gaussian subranges (ignored by piecewise)
+  int curve = -1;                          // >= 0: the opacity map of this curve alone
+  int width = 0, height = 0;
+};
+
+class FrameRenderer {
+ public:
+  FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source);
+
+  // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
+  farm::PartialImage render(const FrameRequest& request);
+
+  const farm::RenderStats& stats() const { return stats_; }
+  int groupRank() const { return rank_; }
+  int groupSize() const { return size_; }
+
+ private:
+  std::shared_ptr<const farm::BrickVolume> step(int index);
+
+  MPI_Comm group_;
+  int rank_ = 0, size_ = 1;
+  const farm::JobSpec& job_;
+  std::shared_ptr<const farm::VolumeSource> source_;
+  farm::RenderSettings settings_;
+  farm::Bounds3i ownedBricks_;   // this rank's box
+  farm::Bounds3i loadRegion_;    // its voxels plus the ghost layer
+  std::list<std::pair<int, std::shared_ptr<const farm::BrickVolume>>> cache_;  // most recent first
+  farm::RenderStats stats_;
+};
+
+// The time steps a fractional time needs: the nearest, or the two around it when blending.
+struct TimeSteps {
+  int a = 0, b = -1;
+  float weight = 0;  // of b
+};
+TimeSteps timeStepsFor(float time, int timesteps, bool blend);
+
+}  // namespace worker

@@ -1,0 +1,87 @@
+#include "worker/job_runner.h"
+
+#include <mpi.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "farm/image/image_io.h"
+#include "farm/render/frame_setup.h"
+#include "farm/volume/generators.h"
+#include "worker/frame_renderer.h"
+
+namespace worker {
+
+namespace {
+
+std::shared_ptr<const farm::VolumeSource> makeSource(const farm::DatasetSpec& d) {
+  return farm::makeGenerator(d);
+}
+
+// The -o extension wins when it names a known format; else the job's format.
+farm::ImageFormat outputFormat(const std::string& path, farm::ImageFormat jobFormat) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower((unsigned char)c));
+  if (ext == ".png") return farm::ImageFormat::Png;
+  if (ext == ".jpg" || ext == ".jpeg") return farm::ImageFormat::Jpeg;
+  if (ext == ".raw" || ext == ".rgba") return farm::ImageFormat::Raw;
+  return jobFormat;
+}
+
+void writeImage(const farm::JobSpec& job, const farm::PartialImage& img, const std::string& output) {
+  switch (outputFormat(output, job.image.format)) {
+    case farm::ImageFormat::Png: farm::writePng(output, farm::toRGB8(img, job.image.background)); break;
+    case farm::ImageFormat::Jpeg:
+      farm::writeJpeg(output, farm::toRGB8(img, job.image.background), job.image.jpegQuality);
+      break;
+    case farm::ImageFormat::Raw: farm::writeRawRGBA(output, img); break;
+  }
+}
+
+void printStats(const char* what, const farm::RenderStats& s) {
+  std::printf("render statistics (%s):\n%s\n", what, s.table().c_str());
+  std::fflush(stdout);
+}
+
+int runImage(const farm::JobSpec& job, const std::string& output) {
+  auto source = makeSource(job.dataset);
+  FrameRenderer renderer(MPI_COMM_WORLD, job, source);
+  const farm::Keyframe& k = job.keyframes.front();
+  FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
+  const farm::PartialImage img = renderer.render(req);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank == 0) {
+    const auto start = std::chrono::steady_clock::now();
+    writeImage(job, img, output);
+    farm::RenderStats s = renderer.stats();
+    s.encodeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    spdlog::info("wrote {} ({}x{})", output, job.image.width, job.image.height);
+    printStats("this rank", s);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  try {
+    switch (job.kind) {
+      case farm::JobKind::Image: return runImage(job, output);
+      case farm::JobKind::Video:
+      case farm::JobKind::Samples:
+        throw std::runtime_error(std::string("kind=\"") + farm::toString(job.kind) + "\" jobs are not wired yet");
+    }
+  } catch (const std::exception& e) {
+    spdlog::critical("rank {} failed: {}", rank, e.what());
+    std::fflush(nullptr);
+    MPI_Abort(MPI_COMM_WORLD, 3);
+  }
+  return 3;
+}
+
+}  // namespace worker
