@@ -270,7 +270,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   if (auto n = once["quality"]) {
     r.allowOnly(n, {"step", "early-termination", "interpolation"});
     job.quality.step = float(r.number(n, "step", 0.5, 0, 16, true));
-    job.quality.earlyTermination = float(r.number(n, "early-termination", 0.99, 0, 1, true));
+    job.quality.earlyTermination = float(r.number(n, "early-termination", 0.998, 0, 1, true));
     job.quality.interpolation = r.choice(n, "interpolation", Interpolation::Trilinear,
                                          {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
   }

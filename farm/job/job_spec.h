@@ -33,7 +33,10 @@ struct DatasetSpec {
 
 struct QualitySpec {
   float step = 0.5f;               // in voxels (of the smallest spacing)
-  float earlyTermination = 0.99f;  // accumulated opacity that ends a ray
+  // Accumulated opacity that ends a ray. It changes a pixel by at most 1 - value,
+  // and so does sort-last compositing against one rank: the default keeps that
+  // below 1/255.
+  float earlyTermination = 0.998f;
   Interpolation interpolation = Interpolation::Trilinear;
 };
 

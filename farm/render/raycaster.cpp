@@ -8,7 +8,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <vector>
 
+#include "farm/render/brick_intervals.h"
 #include "farm/render/volume_sampler.h"
 
 namespace farm {
@@ -72,6 +75,8 @@ struct Marcher {
   Vec3f ownedLo, ownedHi;  // owned bricks in index space, clipped to the domain
   float dt;              // world step
   float termination;     // accumulated opacity that ends the ray
+  const BrickIntervals* intervals;  // null: skip transparent bricks by jumping over them
+  bool skipTransparent;             // false: SpaceSkipping::None, every brick is sampled
 
   // March one ray given in index space: p(t) = o + t d, t in world units.
   // Sample-driven: each sample k of the global grid is classified by the brick
@@ -86,8 +91,27 @@ struct Marcher {
     const int64_t kLast = int64_t(std::floor((tg1 - tg0) / dt));
     int64_t k = std::max<int64_t>(0, int64_t(std::ceil((std::max(tb0, tg0) - tg0) / dt)) - 1);
     const int64_t kEnd = std::min<int64_t>(kLast, int64_t(std::floor((std::min(tb1, tg1) - tg0) / dt)) + 1);
-    const double stopT = 1.0 - double(termination);
+    if (intervals == nullptr) {
+      marchRange(o, d, dirWorld, tg0, k, kEnd, out, st);
+      return;
+    }
+    // Only the spans where the BVH of non-transparent bricks says there is something.
+    thread_local std::vector<std::pair<float, float>> spans;
+    intervals->intersect(o, d, std::max(tb0, tg0), std::min(tb1, tg1), spans);
+    int64_t kNext = k;
+    for (const auto& [s0, s1] : spans) {
+      const int64_t a = std::max(kNext, int64_t(std::ceil((s0 - tg0) / dt)) - 1);
+      const int64_t b = std::min(kEnd, int64_t(std::floor((s1 - tg0) / dt)) + 1);
+      if (a > b) continue;
+      if (marchRange(o, d, dirWorld, tg0, a, b, out, st)) return;
+      kNext = b + 1;
+    }
+  }
 
+  // Samples k..kEnd of the global grid; true when the ray terminated early.
+  bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, float tg0, int64_t k, int64_t kEnd, RayResult& out,
+                  RenderStats& st) const {
+    const double stopT = 1.0 - double(termination);
     Vec3i current{-1, -1, -1};
     typename Access::Brick ref{};
     bool transparent = true;
@@ -104,7 +128,7 @@ struct Marcher {
         ref = vol.brick(bc);
         float lo, hi;
         vol.range(ref, lo, hi);
-        transparent = tf.transparentOver(vol.info().normalise(lo), vol.info().normalise(hi));
+        transparent = skipTransparent && tf.transparentOver(vol.info().normalise(lo), vol.info().normalise(hi));
         if (transparent) {
           ++st.bricksSkipped;  // exact: every sample in it adds zero opacity
           // Jump to the last sample before the brick's exit; it is re-examined.
@@ -138,9 +162,10 @@ struct Marcher {
       out.T -= out.T * s.alpha;
       if (out.T <= stopT) {
         ++st.raysTerminatedEarly;
-        return;
+        return true;
       }
     }
+    return false;
   }
 };
 
@@ -152,12 +177,27 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   const Vec3f domainHi = toFloat(info.dims - Vec3i{1, 1, 1});
   if (owned.empty()) return PartialImage(cam.width(), cam.height(), {});
 
-  Marcher<Access, kShade> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination};
+  Marcher<Access, kShade> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination, nullptr,
+                             s.skipping != SpaceSkipping::None};
   for (int a = 0; a < 3; ++a) {
     m.ownedLo[a] = std::min(float(owned.lo[a] * kBrickSize), domainHi[a]);
     m.ownedHi[a] = std::min(float(owned.hi[a] * kBrickSize), domainHi[a]);
   }
   m.dt = s.step * info.unitLength();
+  std::unique_ptr<BrickIntervals> bvh;
+  if (s.skipping == SpaceSkipping::EmbreeBvh) {
+    // Boxes of the owned bricks that are not transparent under this frame's transfer function.
+    std::vector<Bounds3i> boxes;
+    for (int z = owned.lo.z; z < owned.hi.z; ++z)
+      for (int y = owned.lo.y; y < owned.hi.y; ++y)
+        for (int x = owned.lo.x; x < owned.hi.x; ++x) {
+          float lo, hi;
+          access.range(access.brick({x, y, z}), lo, hi);
+          if (!tf.transparentOver(info.normalise(lo), info.normalise(hi))) boxes.push_back({{x, y, z}, {x + 1, y + 1, z + 1}});
+        }
+    bvh = std::make_unique<BrickIntervals>(boxes);
+    m.intervals = bvh.get();
+  }
 
   // Screen footprint of the owned box.
   const Bounds3f world = info.worldBounds();

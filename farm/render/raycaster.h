@@ -25,7 +25,7 @@ enum class SpaceSkipping { BrickDda, EmbreeBvh, None };
 
 struct RenderSettings {
   float step = 0.5f;               // voxels
-  float earlyTermination = 0.99f;  // accumulated opacity
+  float earlyTermination = 0.998f;  // accumulated opacity
   Interpolation interpolation = Interpolation::Trilinear;
   Shading shading = Shading::None;
   SpaceSkipping skipping = SpaceSkipping::BrickDda;

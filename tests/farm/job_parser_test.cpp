@@ -1,0 +1,109 @@
+// Job XML: every example parses; every malformed job under tests/data/bad/ is
+// refused with an error naming its file and the line the file expects.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "farm/job/job_parser.h"
+
+using namespace farm;
+namespace fs = std::filesystem;
+
+TEST(JobParser, EveryBadJobIsRefusedWithItsLine) {
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(VOLFARM_TEST_DATA) + "/bad")) {
+    if (entry.path().extension() != ".xml") continue;
+    std::ifstream in(entry.path());
+    std::string first;
+    std::getline(in, first);
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(first, m, std::regex(R"(<!-- expect (\d+): (.*) -->)")))
+        << entry.path() << " must start with <!-- expect LINE: TEXT -->";
+    const int line = std::stoi(m[1]);
+    const std::string text = m[2];
+    SCOPED_TRACE(entry.path().string());
+    try {
+      parseJobFile(entry.path().string());
+      ADD_FAILURE() << "accepted a bad job";
+    } catch (const JobError& e) {
+      EXPECT_EQ(e.line(), line) << e.what();
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).rfind(entry.path().string() + ":" + std::to_string(line) + ": ", 0), 0u)
+          << "the message starts with file:line: " << e.what();
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 15);
+}
+
+TEST(JobParser, EveryExampleParses) {
+  int parsed = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(VOLFARM_SOURCE_DIR) + "/examples")) {
+    if (entry.path().extension() != ".xml") continue;
+    SCOPED_TRACE(entry.path().string());
+    EXPECT_NO_THROW(parseJobFile(entry.path().string()));
+    ++parsed;
+  }
+  EXPECT_GE(parsed, 1);
+}
+
+TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
+  const std::string xml = R"(<job kind="video" name="tour">
+  <dataset source="gen:taylor-green" resolution="32" timesteps="3"/>
+  <quality step="0.25" early-termination="0.95" interpolation="nearest"/>
+  <effects shading="phong" time-blend="true"/>
+  <transfer curves="4" sigma="0.05"/>
+  <video width="320" height="180" fps="30" duration="2.5" bitrate="800k"/>
+  <keyframe azimuth="350" zenith="10" zoom="1.5" time="0" hold="0.5" interpolation="spline">
+    <range index="2" color="#ff8000" alpha="0.25"/>
+    <annotation>  Vortex sheets  </annotation>
+  </keyframe>
+  <repeat count="2">
+    <keyframe azimuth="10" time="2" transition="1"/>
+  </repeat>
+</job>)";
+  const JobSpec j = parseJobString(xml, "tour.xml", "/tmp");
+  EXPECT_EQ(j.kind, JobKind::Video);
+  EXPECT_EQ(j.name, "tour");
+  EXPECT_EQ(j.dataset.source, DatasetSource::TaylorGreen);
+  EXPECT_EQ(j.dataset.resolution, 32);
+  EXPECT_EQ(j.dataset.timesteps, 3);
+  EXPECT_FLOAT_EQ(j.quality.step, 0.25f);
+  EXPECT_EQ(j.quality.interpolation, Interpolation::Nearest);
+  EXPECT_EQ(j.effects.shading, Shading::Phong);
+  EXPECT_TRUE(j.effects.timeBlend);
+  EXPECT_EQ(j.transfer.curves, 4);
+  EXPECT_EQ(j.video.bitrate, 800000);
+  EXPECT_DOUBLE_EQ(j.video.duration, 2.5);
+  ASSERT_EQ(j.keyframes.size(), 3u);  // one + the repeated one twice
+  const Keyframe& k = j.keyframes[0];
+  EXPECT_FLOAT_EQ(k.azimuth, 350);
+  EXPECT_EQ(k.easing, KeyframeEasing::Spline);
+  EXPECT_DOUBLE_EQ(k.hold, 0.5);
+  EXPECT_FALSE(k.transition.has_value());
+  EXPECT_EQ(k.annotation, "Vortex sheets");
+  ASSERT_EQ(k.ranges.size(), 4u);
+  EXPECT_FLOAT_EQ(k.ranges[2].alpha, 0.25f);
+  EXPECT_FLOAT_EQ(k.ranges[0].alpha, 0.0f) << "ranges not listed are hidden once any is listed";
+  EXPECT_NEAR(k.ranges[2].color.g, 128 / 255.0f, 1e-6);
+  EXPECT_DOUBLE_EQ(*j.keyframes[1].transition, 1.0);
+  EXPECT_EQ(j.keyframes[1].line, j.keyframes[2].line);
+  EXPECT_FLOAT_EQ(j.keyframes[2].ranges[1].alpha, 0.5f) << "no ranges: every curve visible";
+}
+
+TEST(JobParser, RelativeDatasetPathsResolveAgainstTheJobFolder) {
+  const fs::path dir = fs::temp_directory_path() / "volfarm_parser_test";
+  fs::create_directories(dir / "data");
+  for (const char* f : {"step10.vdb", "step2.vdb", "step1.vdb"}) std::ofstream(dir / "data" / f) << "x";
+  std::ofstream(dir / "job.xml") << R"(<job kind="samples"><dataset source="vdb" path="data/step*.vdb"/><samples/></job>)";
+  const JobSpec j = parseJobFile((dir / "job.xml").string());
+  ASSERT_EQ(j.dataset.files.size(), 3u);
+  EXPECT_EQ(fs::path(j.dataset.files[0]).filename(), "step1.vdb");
+  EXPECT_EQ(fs::path(j.dataset.files[2]).filename(), "step10.vdb") << "natural order";
+  EXPECT_EQ(j.dataset.timesteps, 3);
+  EXPECT_EQ(j.samples.lastTimestep, 2);
+  fs::remove_all(dir);
+}

@@ -1,0 +1,65 @@
+// Opacity correction: converges as the step halves; tiny steps stay exact.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "farm/render/frame_setup.h"
+#include "farm/volume/generators.h"
+#include "test_scenes.h"
+
+using namespace farm;
+
+TEST(OpacityCorrection, FormulaIsExactForTinyStepsAndOpaqueVoxels) {
+  EXPECT_EQ(TransferTable::correctOpacity(1.0, 1e-3), 1.0);
+  EXPECT_EQ(TransferTable::correctOpacity(0.0, 0.5), 0.0);
+  EXPECT_NEAR(TransferTable::correctOpacity(0.5, 1.0), 0.5, 1e-15);
+  // 1 - (1 - a)^dt ~ -dt ln(1 - a) for small dt, with full relative precision.
+  const double a = 0.3, dt = 1e-6;
+  EXPECT_NEAR(TransferTable::correctOpacity(a, dt) / (-dt * std::log1p(-a)), 1.0, 1e-6);
+  const double nearlyOpaque = 1.0 - 1e-12;
+  const double c = TransferTable::correctOpacity(nearlyOpaque, 0.001);
+  EXPECT_TRUE(std::isfinite(c));
+  EXPECT_LE(c, 1.0);
+  EXPECT_GT(c, 0.0);
+}
+
+TEST(OpacityCorrection, HalvingTheStepConvergesMonotonically) {
+  auto src = makeMarschnerLobb(40);
+  auto vol = src->loadAll(0);
+  RenderSettings s;
+  s.earlyTermination = 1.0f;
+  const auto tableFor = [](double step) { return farmtest::gaussianTable(6, 0.04f, 0.5f, step); };
+  const PartialImage reference = farmtest::renderView(*vol, tableFor(1.0 / 64), 30, 60, 48, s);
+  double previous = 1e9;
+  for (double step : {2.0, 1.0, 0.5, 0.25, 0.125}) {
+    const PartialImage img = farmtest::renderView(*vol, tableFor(step), 30, 60, 48, s);
+    const double e = farmtest::rmse(img, reference);
+    SCOPED_TRACE(testing::Message() << "step " << step << " rmse " << e);
+    EXPECT_TRUE(farmtest::premultipliedValid(img));
+    EXPECT_LT(e, previous);
+    previous = e;
+  }
+  EXPECT_LT(previous, 5e-3);
+}
+
+// A homogeneous slab: transmittance exp(L ln(1 - a)) for a path of L voxels.
+TEST(OpacityCorrection, TinyStepMatchesTheAnalyticSlabTransmittance) {
+  const int n = 17;  // path through the centre from the north pole: 16 voxels
+  auto vol = farmtest::volumeOf(n, [](int, int, int) { return 0.5f; });
+  for (float alpha : {0.05f, 0.3f, 0.9f, 0.999f}) {
+    const double step = 1e-3;
+    const TransferTable tf = farmtest::constantTable({1, 1, 1}, alpha, step);
+    RenderSettings s;
+    s.earlyTermination = 1.0f;
+    const PartialImage img = farmtest::renderView(*vol, tf, 0, 0, 9, s);
+    ASSERT_TRUE(farmtest::premultipliedValid(img));
+    const RGBA c = img.get(4, 4);  // the centre ray runs along -z through the whole volume
+    const double L = n - 1;
+    // Samples at k dt for k = 0 .. L/dt: a Riemann sum of L + dt voxels.
+    const double expected = 1.0 - std::pow(1.0 - alpha, L + step);
+    SCOPED_TRACE(testing::Message() << "alpha " << alpha);
+    EXPECT_NEAR(c.a, expected, 2e-4);
+    EXPECT_LE(c.a, 1.0f);
+    EXPECT_NEAR(c.r, c.a, 1e-5);  // white: colour equals alpha
+  }
+}
