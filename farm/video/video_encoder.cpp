@@ -1,0 +1,298 @@
+#include "farm/video/video_encoder.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "farm/image/image.h"
+#include "farm/video/ffmpeg_handles.h"
+
+extern "C" {
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+}
+
+namespace farm {
+
+namespace {
+
+constexpr AVRational kMilliseconds{1, 1000};
+
+struct SubtitleCueToWrite {
+  double start, end;
+  std::string text;
+};
+
+// The subrip encoder takes an ASS dialogue event:
+// "ReadOrder,Layer,Style,Name,MarginL,MarginR,MarginV,Effect,Text", with "\N"
+// for a new line.
+std::string assDialogue(const std::string& utf8, int readOrder) {
+  std::string text;
+  for (char c : utf8) {
+    if (c == '\r') continue;
+    if (c == '\n')
+      text += "\\N";
+    else
+      text += c;
+  }
+  return std::to_string(readOrder) + ",0,Default,,0,0,0,," + text;
+}
+
+// The subrip encoder parses its input as ASS and needs a script header; this
+// one's Default style is FFmpeg's defaults, so the SubRip text gets no tags.
+constexpr char kAssHeader[] =
+    "[Script Info]\n"
+    "ScriptType: v4.00+\n"
+    "PlayResX: 384\n"
+    "PlayResY: 288\n"
+    "\n"
+    "[V4+ Styles]\n"
+    "Format: Name, Fontname, Fontsize, PrimaryColour, SecondaryColour, OutlineColour, BackColour, Bold, Italic, "
+    "Underline, StrikeOut, ScaleX, ScaleY, Spacing, Angle, BorderStyle, Outline, Shadow, Alignment, MarginL, "
+    "MarginR, MarginV, Encoding\n"
+    "Style: Default,Arial,16,&Hffffff,&Hffffff,&H0,&H0,0,0,0,0,100,100,0,0,1,1,0,2,10,10,10,1\n"
+    "\n"
+    "[Events]\n"
+    "Format: Layer, Start, End, Style, Name, MarginL, MarginR, MarginV, Effect, Text\n";
+
+}  // namespace
+
+std::string partialVideoPath(const std::string& outputPath) {
+  const std::filesystem::path out(outputPath);
+  const std::string ext = out.has_extension() ? out.extension().string() : std::string(".mkv");
+  return (out.parent_path() / ("." + out.stem().string() + ".partial-" + std::to_string(::getpid()) + ext)).string();
+}
+
+struct VideoEncoder::State {
+  std::string path, temporaryPath;
+  int width = 0, height = 0;
+  int64_t frames = 0;
+  bool finished = false;
+
+  AVFormatContext* output = nullptr;  // freed in the destructor (with its AVIO)
+  ffmpeg::CodecContext video, subtitle;
+  AVStream* videoStream = nullptr;
+  AVStream* subtitleStream = nullptr;
+  ffmpeg::Frame yuv = ffmpeg::Frame(av_frame_alloc());
+  ffmpeg::Packet packet = ffmpeg::Packet(av_packet_alloc());
+  ffmpeg::Scale toYuv;
+
+  std::vector<SubtitleCueToWrite> pendingCues;  // sorted by start
+  int cuesWritten = 0;
+  double videoWrittenUpTo = -1e300;  // seconds, dts of the last video packet written
+
+  ~State() {
+    if (output) {
+      if (output->pb) avio_closep(&output->pb);
+      avformat_free_context(output);
+    }
+    if (!finished && !temporaryPath.empty()) {
+      std::error_code ignored;
+      if (std::filesystem::remove(temporaryPath, ignored))
+        spdlog::info("video: discarded unfinished {} ({} frames)", path, frames);
+    }
+  }
+
+  void writeCue(const SubtitleCueToWrite& cue) {
+    const std::string line = assDialogue(cue.text, cuesWritten);
+    AVSubtitleRect rect{};
+    rect.type = SUBTITLE_ASS;
+    rect.ass = const_cast<char*>(line.c_str());
+    AVSubtitleRect* rects[] = {&rect};
+    const int64_t startMs = std::llround(cue.start * 1000), endMs = std::llround(cue.end * 1000);
+    AVSubtitle sub{};
+    sub.num_rects = 1;
+    sub.rects = rects;
+    sub.start_display_time = 0;  // relative to pts; the encoder insists on 0
+    sub.end_display_time = uint32_t(std::max<int64_t>(0, endMs - startMs));
+    sub.pts = av_rescale_q(startMs, kMilliseconds, AV_TIME_BASE_Q);
+
+    std::vector<uint8_t> buffer(line.size() * 4 + 1024);
+    const int size = ffmpeg::check(avcodec_encode_subtitle(subtitle.get(), buffer.data(), int(buffer.size()), &sub),
+                                   "cannot encode subtitle \"" + cue.text + "\"");
+    // Its own packet: cues go out while a video packet waits in `packet`.
+    ffmpeg::Packet cuePacket(av_packet_alloc());
+    ffmpeg::check(cuePacket ? av_new_packet(cuePacket.get(), size) : AVERROR(ENOMEM), "out of memory for a subtitle packet");
+    std::copy(buffer.begin(), buffer.begin() + size, cuePacket->data);
+    cuePacket->pts = cuePacket->dts = startMs;
+    cuePacket->duration = endMs - startMs;
+    cuePacket->stream_index = subtitleStream->index;
+    av_packet_rescale_ts(cuePacket.get(), kMilliseconds, subtitleStream->time_base);
+    ffmpeg::check(av_interleaved_write_frame(output, cuePacket.get()),
+                  "cannot write a subtitle packet to " + temporaryPath);
+    ++cuesWritten;
+    spdlog::debug("video: subtitle {:.3f}-{:.3f} s \"{}\"", cue.start, cue.end, cue.text);
+  }
+
+  // Cues due by `seconds` go out before the video packet at that time, so the
+  // muxer's interleaving queue stays short.
+  void writeCuesUpTo(double seconds) {
+    auto due = pendingCues.begin();
+    while (due != pendingCues.end() && due->start <= seconds) writeCue(*due++);
+    pendingCues.erase(pendingCues.begin(), due);
+  }
+
+  // Sends a frame (nullptr: end of stream) and writes every packet it yields.
+  void encode(const AVFrame* frame) {
+    ffmpeg::check(avcodec_send_frame(video.get(), frame), "cannot encode a video frame");
+    for (;;) {
+      const int r = avcodec_receive_packet(video.get(), packet.get());
+      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return;
+      ffmpeg::check(r, "cannot encode a video frame");
+      av_packet_rescale_ts(packet.get(), video->time_base, videoStream->time_base);
+      packet->stream_index = videoStream->index;
+      videoWrittenUpTo = packet->dts * av_q2d(videoStream->time_base);
+      if (subtitleStream) writeCuesUpTo(videoWrittenUpTo);
+      ffmpeg::check(av_interleaved_write_frame(output, packet.get()), "cannot write a video packet to " + temporaryPath);
+    }
+  }
+};
+
+VideoEncoder::VideoEncoder() = default;
+VideoEncoder::~VideoEncoder() = default;
+
+bool VideoEncoder::isOpen() const { return state_ && !state_->finished; }
+int64_t VideoEncoder::framesAdded() const { return state_ ? state_->frames : 0; }
+const std::string& VideoEncoder::temporaryPath() const {
+  static const std::string none;
+  return isOpen() ? state_->temporaryPath : none;
+}
+
+void VideoEncoder::open(const std::string& path, int width, int height, double fps, int64_t bitrate,
+                        const VideoEncoderOptions& options) {
+  if (isOpen()) throw std::logic_error("VideoEncoder::open: already open on " + state_->path);
+  if (width <= 0 || height <= 0 || width % 2 || height % 2)
+    throw std::invalid_argument("H.264 yuv420p needs even width and height, got " + std::to_string(width) + "x" +
+                                std::to_string(height));
+  if (!(fps > 0) || !std::isfinite(fps)) throw std::invalid_argument("video fps must be positive, got " + std::to_string(fps));
+  if (bitrate <= 0) throw std::invalid_argument("video bit rate must be positive, got " + std::to_string(bitrate));
+
+  ffmpeg::routeLogsToSpdlog();
+  auto s = std::make_unique<State>();
+  s->path = path;
+  s->width = width;
+  s->height = height;
+
+  ffmpeg::check(avformat_alloc_output_context2(&s->output, nullptr, "matroska", nullptr),
+                "cannot create a Matroska container");
+
+  const AVCodec* h264 = avcodec_find_encoder(AV_CODEC_ID_H264);
+  if (!h264) throw std::runtime_error("no H.264 encoder in this FFmpeg (libx264 expected)");
+  s->video.reset(avcodec_alloc_context3(h264));
+  AVCodecContext& v = *s->video;
+  const AVRational frameRate = av_d2q(fps, 1000000);
+  v.width = width;
+  v.height = height;
+  v.pix_fmt = AV_PIX_FMT_YUV420P;
+  v.framerate = frameRate;
+  v.time_base = av_inv_q(frameRate);  // pts = frame index
+  v.bit_rate = bitrate;
+  v.thread_count = options.threads;
+  // What swscale produces by default: BT.601, limited range; say so to players.
+  v.colorspace = AVCOL_SPC_SMPTE170M;
+  v.color_range = AVCOL_RANGE_MPEG;
+  if (s->output->oformat->flags & AVFMT_GLOBALHEADER) v.flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  ffmpeg::check(av_opt_set(v.priv_data, "preset", options.preset.c_str(), 0),
+                "libx264 does not know the preset \"" + options.preset + "\"");
+  ffmpeg::check(avcodec_open2(&v, h264, nullptr), "cannot open the H.264 encoder");
+
+  s->videoStream = avformat_new_stream(s->output, nullptr);
+  if (!s->videoStream) throw std::runtime_error("cannot add a video stream");
+  s->videoStream->time_base = v.time_base;
+  s->videoStream->avg_frame_rate = frameRate;
+  ffmpeg::check(avcodec_parameters_from_context(s->videoStream->codecpar, &v), "cannot describe the video stream");
+
+  if (options.subtitles) {
+    const AVCodec* subrip = avcodec_find_encoder(AV_CODEC_ID_SUBRIP);
+    if (!subrip) throw std::runtime_error("no SubRip subtitle encoder in this FFmpeg");
+    s->subtitle.reset(avcodec_alloc_context3(subrip));
+    s->subtitle->time_base = kMilliseconds;
+    // Owned (and freed) by the codec context, so it must come from av_malloc.
+    s->subtitle->subtitle_header = static_cast<uint8_t*>(av_mallocz(sizeof kAssHeader));
+    if (!s->subtitle->subtitle_header) throw std::runtime_error("out of memory for the subtitle header");
+    std::copy(kAssHeader, kAssHeader + sizeof kAssHeader, s->subtitle->subtitle_header);
+    s->subtitle->subtitle_header_size = int(sizeof kAssHeader - 1);
+    ffmpeg::check(avcodec_open2(s->subtitle.get(), subrip, nullptr), "cannot open the SubRip encoder");
+    s->subtitleStream = avformat_new_stream(s->output, nullptr);
+    if (!s->subtitleStream) throw std::runtime_error("cannot add a subtitle stream");
+    s->subtitleStream->time_base = kMilliseconds;
+    ffmpeg::check(avcodec_parameters_from_context(s->subtitleStream->codecpar, s->subtitle.get()),
+                  "cannot describe the subtitle stream");
+  }
+
+  s->yuv->format = AV_PIX_FMT_YUV420P;
+  s->yuv->width = width;
+  s->yuv->height = height;
+  ffmpeg::check(av_frame_get_buffer(s->yuv.get(), 0), "out of memory for a video frame");
+  s->toYuv.reset(sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, AV_PIX_FMT_YUV420P, SWS_BICUBIC,
+                                nullptr, nullptr, nullptr));
+  if (!s->toYuv) throw std::runtime_error("cannot set up the RGB to YUV conversion");
+
+  s->temporaryPath = partialVideoPath(path);
+  ffmpeg::check(avio_open(&s->output->pb, s->temporaryPath.c_str(), AVIO_FLAG_WRITE),
+                "cannot create " + s->temporaryPath);
+  ffmpeg::check(avformat_write_header(s->output, nullptr), "cannot write the Matroska header of " + path);
+
+  spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,
+               frameRate.num, frameRate.den, bitrate, options.preset, options.subtitles ? ", subtitles" : "");
+  state_ = std::move(s);
+}
+
+void VideoEncoder::addFrame(const uint8_t* rgb24, int strideBytes) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::addFrame: not open");
+  State& s = *state_;
+  if (!rgb24) throw std::invalid_argument("VideoEncoder::addFrame: no pixels");
+  const int stride = strideBytes > 0 ? strideBytes : 3 * s.width;
+  ffmpeg::check(av_frame_make_writable(s.yuv.get()), "cannot reuse the video frame");
+  const uint8_t* planes[] = {rgb24};
+  const int strides[] = {stride};
+  sws_scale(s.toYuv.get(), planes, strides, 0, s.height, s.yuv->data, s.yuv->linesize);
+  s.yuv->pts = s.frames;
+  s.encode(s.yuv.get());
+  ++s.frames;
+  spdlog::debug("video: frame {} of {}", s.frames, s.path);
+}
+
+void VideoEncoder::addFrame(const ImageRGB8& frame) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::addFrame: not open");
+  if (frame.width != state_->width || frame.height != state_->height ||
+      frame.rgb.size() != size_t(frame.width) * frame.height * 3)
+    throw std::invalid_argument("VideoEncoder::addFrame: frame is " + std::to_string(frame.width) + "x" +
+                                std::to_string(frame.height) + ", the video " + std::to_string(state_->width) +
+                                "x" + std::to_string(state_->height));
+  addFrame(frame.rgb.data(), 3 * frame.width);
+}
+
+void VideoEncoder::addSubtitle(double startSeconds, double endSeconds, const std::string& utf8Text) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::addSubtitle: not open");
+  State& s = *state_;
+  if (!s.subtitleStream) throw std::logic_error("VideoEncoder::addSubtitle: opened without a subtitle stream");
+  if (!(startSeconds >= 0) || !(endSeconds > startSeconds))
+    throw std::invalid_argument("subtitle needs 0 <= start < end, got " + std::to_string(startSeconds) + " to " +
+                                std::to_string(endSeconds));
+  SubtitleCueToWrite cue{startSeconds, endSeconds, utf8Text};
+  const auto at = std::upper_bound(s.pendingCues.begin(), s.pendingCues.end(), startSeconds,
+                                   [](double t, const SubtitleCueToWrite& c) { return t < c.start; });
+  s.pendingCues.insert(at, std::move(cue));
+  s.writeCuesUpTo(s.videoWrittenUpTo);  // a late cue goes out now; the muxer reorders within its window
+}
+
+void VideoEncoder::finish() {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::finish: not open");
+  State& s = *state_;
+  s.encode(nullptr);
+  if (s.subtitleStream) s.writeCuesUpTo(1e300);
+  ffmpeg::check(av_write_trailer(s.output), "cannot finish " + s.temporaryPath);
+  ffmpeg::check(avio_closep(&s.output->pb), "cannot close " + s.temporaryPath);
+  std::filesystem::rename(s.temporaryPath, s.path);
+  s.finished = true;
+  spdlog::info("video: wrote {} ({} frames, {} subtitles)", s.path, s.frames, s.cuesWritten);
+}
+
+}  // namespace farm

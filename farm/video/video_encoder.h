@@ -1,0 +1,66 @@
+// H.264 (libx264, yuv420p) in Matroska with an optional SubRip subtitle
+// track, through the FFmpeg C API.
+//
+// Atomic output: everything is written to a hidden temporary file next to the
+// output (".NAME.partial-PID.mkv" in the same folder, so the rename stays on
+// one file system) and renamed onto the output name by finish(). An encoder
+// destroyed without finish() (an exception midway) deletes the temporary file:
+// no half-written video ever stands under the output name.
+//
+// Odd sizes are refused (yuv420p halves both axes); the job parser refuses
+// them too, so a job never gets this far with one.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace farm {
+
+struct ImageRGB8;
+
+struct VideoEncoderOptions {
+  std::string preset = "veryfast";  // libx264 preset: speed against size at the same quality
+  bool subtitles = true;            // add a subtitle stream (false: addSubtitle() throws)
+  int threads = 0;                  // libx264 threads, 0 = its own choice
+};
+
+class VideoEncoder {
+ public:
+  VideoEncoder();
+  ~VideoEncoder();  // without finish(): discards the temporary file
+  VideoEncoder(const VideoEncoder&) = delete;
+  VideoEncoder& operator=(const VideoEncoder&) = delete;
+
+  // fps may be fractional (29.97 is stored as the rational 2997/100).
+  // Throws std::invalid_argument for odd or non-positive sizes, fps <= 0 or
+  // bitrate <= 0, std::runtime_error when FFmpeg fails (message included).
+  void open(const std::string& path, int width, int height, double fps, int64_t bitrateBitsPerSecond,
+            const VideoEncoderOptions& options = {});
+
+  // The next frame in presentation order: width x height RGB24 pixels, top row
+  // first, `strideBytes` apart (0: tightly packed, 3 * width).
+  void addFrame(const uint8_t* rgb24, int strideBytes = 0);
+  void addFrame(const ImageRGB8& frame);  // must be width x height
+
+  // A cue shown from startSeconds to endSeconds (UTF-8, '\n' for new lines).
+  // Any time before finish(); cues given before the frames they cover
+  // interleave best (e.g. all of them right after open()).
+  void addSubtitle(double startSeconds, double endSeconds, const std::string& utf8Text);
+
+  // Flushes the encoder, writes the trailer and renames the file into place.
+  void finish();
+
+  bool isOpen() const;
+  int64_t framesAdded() const;
+  const std::string& temporaryPath() const;  // "" when not open
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// The hidden temporary name used for `outputPath` by this process.
+std::string partialVideoPath(const std::string& outputPath);
+
+}  // namespace farm

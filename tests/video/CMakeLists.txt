@@ -1,0 +1,4 @@
+volfarm_test(video_tests
+  SOURCES video_encoder_test.cpp
+  LIBS farm_video
+  TIMEOUT 120)
