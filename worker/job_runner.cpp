@@ -9,16 +9,12 @@
 
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
-#include "farm/volume/generators.h"
+#include "farm/io/dataset_source.h"
 #include "worker/frame_renderer.h"
 
 namespace worker {
 
 namespace {
-
-std::shared_ptr<const farm::VolumeSource> makeSource(const farm::DatasetSpec& d) {
-  return farm::makeGenerator(d);
-}
 
 // The -o extension wins when it names a known format; else the job's format.
 farm::ImageFormat outputFormat(const std::string& path, farm::ImageFormat jobFormat) {
@@ -46,7 +42,7 @@ void printStats(const char* what, const farm::RenderStats& s) {
 }
 
 int runImage(const farm::JobSpec& job, const std::string& output) {
-  auto source = makeSource(job.dataset);
+  auto source = farm::makeVolumeSource(job.dataset);
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};

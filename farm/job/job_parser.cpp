@@ -12,7 +12,7 @@
 #include <set>
 #include <sstream>
 
-#include "farm/core/file_list.h"
+#include "farm/core/time_series.h"
 #include "farm/transfer/transfer_function.h"
 
 namespace farm {
@@ -141,7 +141,7 @@ void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& b
     if (n.attribute("resolution")) r.fail(n, "dataset resolution applies to generators only");
     if (opt.checkFiles) {
       try {
-        d.files = expandFileList(d.path, baseDir);
+        d.files = expandTimeSeries(d.path, baseDir);
       } catch (const std::exception& e) {
         r.fail(n, std::string("dataset path: ") + e.what());
       }

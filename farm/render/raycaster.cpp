@@ -77,6 +77,7 @@ struct Marcher {
   float termination;     // accumulated opacity that ends the ray
   const BrickIntervals* intervals;  // null: skip transparent bricks by jumping over them
   bool skipTransparent;             // false: SpaceSkipping::None, every brick is sampled
+  float xScale, xOffset;            // value -> normalised value, without a division per sample
 
   // March one ray given in index space: p(t) = o + t d, t in world units.
   // Sample-driven: each sample k of the global grid is classified by the brick
@@ -120,7 +121,7 @@ struct Marcher {
       const Vec3f p = o + d * t;
       if (!(p.x >= 0 && p.y >= 0 && p.z >= 0 && p.x <= domainHi.x && p.y <= domainHi.y && p.z <= domainHi.z))
         continue;
-      const CellPoint c = CellPoint::of(p);
+      const CellPoint c = CellPoint::ofNonNegative(p);  // p >= 0 was just checked
       const Vec3i bc = c.brick();
       if (bc != current) {
         if (!owned.contains(bc)) continue;  // another renderer's sample
@@ -140,7 +141,7 @@ struct Marcher {
         ++st.bricksVisited;
       }
       if (transparent) continue;
-      const float x = vol.info().normalise(vol.sample(ref, c));
+      const float x = vol.sample(ref, c) * xScale + xOffset;  // normalised value
       ++st.samples;
       if constexpr (Access::kBlend) ++st.blendedSamples;
       const StepSample s = tf.lookup(x);
@@ -178,7 +179,7 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   if (owned.empty()) return PartialImage(cam.width(), cam.height(), {});
 
   Marcher<Access, kShade> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination, nullptr,
-                             s.skipping != SpaceSkipping::None};
+                             s.skipping != SpaceSkipping::None, info.normalise(1) - info.normalise(0), info.normalise(0)};
   for (int a = 0; a < 3; ++a) {
     m.ownedLo[a] = std::min(float(owned.lo[a] * kBrickSize), domainHi[a]);
     m.ownedHi[a] = std::min(float(owned.hi[a] * kBrickSize), domainHi[a]);

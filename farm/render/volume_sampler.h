@@ -33,6 +33,12 @@ struct CellPoint {
     const float x = std::floor(p.x), y = std::floor(p.y), z = std::floor(p.z);
     return {int(x), int(y), int(z), p.x - x, p.y - y, p.z - z};
   }
+  // For p >= 0 (inside the volume) truncation is the floor, and much cheaper
+  // than floorf without SSE4.1.
+  static CellPoint ofNonNegative(Vec3f p) {
+    const int x = int(p.x), y = int(p.y), z = int(p.z);
+    return {x, y, z, p.x - float(x), p.y - float(y), p.z - float(z)};
+  }
   Vec3i brick() const { return {cx >> 3, cy >> 3, cz >> 3}; }
 };
 

@@ -1,6 +1,7 @@
 #include "farm/volume/generators.h"
 
 #include <cmath>
+#include <algorithm>
 #include <functional>
 #include <stdexcept>
 
@@ -22,6 +23,24 @@ class FieldSource final : public VolumeSource {
     v->fill([&](int i, int j, int k) { return field_(step, i, j, k); });
     v->finalize();
     return v;
+  }
+  // Non-background share of 4^3 points per brick of step 0, plus a floor for crossing it.
+  std::vector<float> brickWeights() const override {
+    const Vec3i g = info_.brickGrid();
+    std::vector<float> w(size_t(g.volume()), 1.0f);
+    for (int bz = 0; bz < g.z; ++bz)
+      for (int by = 0; by < g.y; ++by)
+        for (int bx = 0; bx < g.x; ++bx) {
+          int hits = 0;
+          for (int s = 0; s < 64; ++s) {
+            const int i = std::min(bx * kBrickSize + 1 + 2 * (s & 3), info_.dims.x - 1);
+            const int j = std::min(by * kBrickSize + 1 + 2 * ((s >> 2) & 3), info_.dims.y - 1);
+            const int k = std::min(bz * kBrickSize + 1 + 2 * (s >> 4), info_.dims.z - 1);
+            hits += field_(0, i, j, k) != info_.background;
+          }
+          w[(size_t(bz) * g.y + by) * g.x + bx] += float(hits) * float(kBrickSize * kBrickSize * kBrickSize) / 64.0f;
+        }
+    return w;
   }
 
  private:

@@ -1,0 +1,90 @@
+// The manifest of a sample-image set: everything a viewer needs to find and
+// recolour any view of any time step, and nothing it must guess.
+//
+// Two files with the same content: manifest.json, the documented viewer
+// format (hand-written JSON: the stack has no JSON library), and its
+// mandatory twin manifest.xml, which farm-recolor and the tests read back
+// with pugixml (readManifestXml).
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "farm/core/bounds.h"
+#include "farm/job/job_spec.h"
+#include "farm/samples/sample_layout.h"
+#include "farm/volume/brick_volume.h"
+
+namespace farm {
+
+struct ManifestFiles {     // the files of one ring at one time step
+  int timestep = 0;
+  std::vector<std::string> curveGroups;  // one per channel group
+  std::string color;                     // "" without colour strips
+  std::vector<std::string> depth;        // one per curve, empty without depth layers
+};
+
+struct ManifestRing {
+  int index = 0;
+  float zenith = 0;
+  std::vector<float> azimuths;
+  std::vector<Rect2i> views;  // pixel rectangle of each view in the ring's strips
+  int stripWidth = 0, stripHeight = 0;
+  std::vector<ManifestFiles> files;  // in the order of SampleManifest::timesteps
+};
+
+struct SampleManifest {
+  static constexpr int kVersion = 1;
+  std::string job;
+  // dataset
+  std::string datasetName, datasetSource, datasetPath;
+  Vec3i dims;
+  Vec3f spacing;
+  float valueMin = 0, valueMax = 1;
+  int datasetTimesteps = 1;
+  // camera (farm/render/camera.h): orbit around the volume's centre
+  float fovDegrees = 30, zoom = 1;
+  // images
+  int width = 0, height = 0, jpegQuality = 0;
+  std::string chromaSubsampling = "4:4:4";
+  // layout
+  int zenithSteps = 0, azimuthSteps = 0;
+  bool poleAware = false;
+  int views = 0;
+  int64_t pixelsPerTimestep = 0, fullLayoutPixels = 0;
+  // curves
+  int curves = 0;
+  float sigma = 0;
+  std::vector<float> centres;
+  std::vector<int> timesteps;
+  std::vector<ManifestRing> rings;
+  bool colorStrips = false;
+  std::vector<RangeSpec> colorRanges;  // one per curve when colorStrips
+  bool depthLayers = false;
+
+  const ManifestRing& ring(int index) const;
+  // Position of a dataset time step in `timesteps` (throws when absent).
+  int timestepSlot(int timestep) const;
+};
+
+SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, const SampleLayout& layout);
+
+std::string manifestJson(const SampleManifest& m);
+std::string manifestXml(const SampleManifest& m);
+// Writes manifest.json and manifest.xml into `dir` atomically; returns their bytes.
+uint64_t writeManifests(const std::string& dir, const SampleManifest& m);
+
+// "What is wrong, in which file" for a manifest that cannot be read.
+class ManifestError : public std::runtime_error {
+ public:
+  ManifestError(const std::string& file, const std::string& what) : std::runtime_error(file + ": " + what) {}
+};
+// Reads manifest.xml (given it, or manifest.json beside it, or their folder).
+SampleManifest readManifestXml(const std::string& path);
+
+// JSON string literal with quotes and escapes (", \, control characters).
+std::string jsonString(const std::string& s);
+
+}  // namespace farm

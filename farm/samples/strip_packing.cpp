@@ -1,0 +1,65 @@
+#include "farm/samples/strip_packing.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "farm/samples/sample_layout.h"
+
+namespace farm {
+
+ImageRGB8 makeStrip(int views, int viewWidth, int viewHeight) {
+  ImageRGB8 s;
+  s.width = views * viewWidth;
+  s.height = viewHeight;
+  s.rgb.assign(size_t(s.width) * size_t(s.height) * 3, 0);
+  return s;
+}
+
+PackedStrips::PackedStrips(int curves, int views, int viewWidth, int viewHeight)
+    : curves_(curves), views_(views), w_(viewWidth), h_(viewHeight) {
+  if (curves < 1 || views < 1 || viewWidth < 1 || viewHeight < 1)
+    throw std::invalid_argument("PackedStrips: curves, views and view size must be positive");
+  strips_.assign(size_t(channelGroups(curves)), makeStrip(views, viewWidth, viewHeight));
+}
+
+uint8_t& PackedStrips::at(int view, int curve, int x, int y) {
+  const CurveChannel c = channelOfCurve(curve);
+  ImageRGB8& s = strips_[size_t(c.group)];
+  return s.rgb[(size_t(y) * size_t(s.width) + size_t(view * w_ + x)) * 3 + size_t(c.channel)];
+}
+
+void PackedStrips::put(int view, int curve, const PartialImage& map) {
+  if (view < 0 || view >= views_ || curve < 0 || curve >= curves_)
+    throw std::out_of_range("PackedStrips::put: view " + std::to_string(view) + " curve " + std::to_string(curve));
+  if (map.width() != w_ || map.height() != h_)
+    throw std::invalid_argument("PackedStrips::put: opacity map is " + std::to_string(map.width()) + "x" +
+                                std::to_string(map.height()) + ", views are " + std::to_string(w_) + "x" +
+                                std::to_string(h_));
+  for (int y = 0; y < h_; ++y)
+    for (int x = 0; x < w_; ++x) at(view, curve, x, y) = quantiseOpacity(map.get(x, y).a);
+}
+
+void PackedStrips::put(int view, int curve, const std::vector<float>& opacity) {
+  if (view < 0 || view >= views_ || curve < 0 || curve >= curves_)
+    throw std::out_of_range("PackedStrips::put: view " + std::to_string(view) + " curve " + std::to_string(curve));
+  if (opacity.size() != size_t(w_) * size_t(h_)) throw std::invalid_argument("PackedStrips::put: wrong map size");
+  for (int y = 0; y < h_; ++y)
+    for (int x = 0; x < w_; ++x) at(view, curve, x, y) = quantiseOpacity(opacity[size_t(y) * w_ + x]);
+}
+
+float packedOpacity(const std::vector<ImageRGB8>& strips, int curve, int x, int y) {
+  const CurveChannel c = channelOfCurve(curve);
+  const ImageRGB8& s = strips.at(size_t(c.group));
+  return float(s.rgb[(size_t(y) * size_t(s.width) + size_t(x)) * 3 + size_t(c.channel)]) / 255.0f;
+}
+
+void blitView(ImageRGB8& strip, const Rect2i& rect, const ImageRGB8& view) {
+  if (view.width != rect.width() || view.height != rect.height() || rect.x1 > strip.width || rect.y1 > strip.height ||
+      rect.x0 < 0 || rect.y0 < 0)
+    throw std::invalid_argument("blitView: view does not fit its rectangle " + rect.toString());
+  for (int y = 0; y < view.height; ++y)
+    std::copy_n(&view.rgb[size_t(y) * view.width * 3], size_t(view.width) * 3,
+                &strip.rgb[(size_t(rect.y0 + y) * strip.width + size_t(rect.x0)) * 3]);
+}
+
+}  // namespace farm

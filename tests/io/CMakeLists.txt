@@ -1,0 +1,7 @@
+volfarm_test(io_importers_test SOURCES importers_test.cpp LIBS farm_io)
+volfarm_test(io_vdb_file_test SOURCES vdb_file_test.cpp LIBS farm_io)
+# The one test TU with OpenVDB: it makes VDB files farm-convert would not write.
+volfarm_test(io_vdb_foreign_test SOURCES vdb_foreign_test.cpp LIBS farm_io)
+volfarm_test(io_time_series_test SOURCES time_series_test.cpp LIBS farm_io)
+volfarm_test(io_farm_convert_test SOURCES farm_convert_test.cpp LIBS farm_io TIMEOUT 120)
+add_dependencies(io_farm_convert_test farm-convert)

@@ -1,0 +1,108 @@
+// farm-recolor: recolours one view of a sample-image set offline, as a viewer
+// does, with the recolour formula (farm/samples/recolor.h):
+//   farm-recolor OUT/manifest.json --time 0 --ring 2 --view 5 \
+//       --color 1=#3060c0 --alpha 1=0.5 --color 4=#f0a030 --alpha 4=1 -o view.png
+// It reads the manifest's XML twin (manifest.xml beside manifest.json).
+// A curve without --color takes the default palette colour; a curve without
+// --alpha has opacity 0 once any --alpha is given, else 1 (all curves on).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "farm/image/image_io.h"
+#include "farm/samples/manifest.h"
+#include "farm/samples/recolor_view.h"
+#include "farm/transfer/transfer_function.h"
+
+namespace {
+
+// "i=value" -> (i, value); throws with the option's name on a bad form.
+std::pair<int, std::string> indexed(const std::string& arg, const char* option, int curves) {
+  const size_t eq = arg.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::runtime_error(std::string(option) + " " + arg + ": expected CURVE=VALUE");
+  size_t used = 0;
+  int i = -1;
+  try {
+    i = std::stoi(arg.substr(0, eq), &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != eq || i < 0 || i >= curves)
+    throw std::runtime_error(std::string(option) + " " + arg + ": curve must be 0.." + std::to_string(curves - 1));
+  return {i, arg.substr(eq + 1)};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Recolour one view of a sample-image set (volfarm samples job output)"};
+  std::string manifestPath, output;
+  int time = -1, ringIndex = 0, viewIndex = 0, quality = 90;
+  std::vector<std::string> colorArgs, alphaArgs;
+  app.add_option("manifest", manifestPath, "manifest.json (its manifest.xml twin is read) or the output folder")
+      ->required();
+  app.add_option("--time,-t", time, "dataset time step (default: the first in the manifest)");
+  app.add_option("--ring,-r", ringIndex, "ring index (0 = nearest the +z pole)");
+  app.add_option("--view,-v", viewIndex, "view index in the ring (azimuth order)");
+  app.add_option("--color,-c", colorArgs, "CURVE=#rrggbb, repeatable");
+  app.add_option("--alpha,-a", alphaArgs, "CURVE=opacity (>= 0), repeatable");
+  app.add_option("--quality", quality, "JPEG quality when -o ends in .jpg")->check(CLI::Range(1, 100));
+  app.add_option("-o,--output", output, "output image (.png or .jpg)")->required();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const farm::SampleManifest m = farm::readManifestXml(manifestPath);
+    const std::filesystem::path folder = std::filesystem::path(
+        std::filesystem::is_directory(manifestPath) ? manifestPath + "/x" : manifestPath).parent_path();
+    if (time < 0) time = m.timesteps.front();
+    const int slot = m.timestepSlot(time);
+    const farm::ManifestRing& ring = m.ring(ringIndex);
+    if (viewIndex < 0 || viewIndex >= int(ring.views.size()))
+      throw std::runtime_error("ring " + std::to_string(ringIndex) + " has views 0.." +
+                               std::to_string(ring.views.size() - 1) + ", not " + std::to_string(viewIndex));
+
+    std::vector<farm::Color> colors;
+    for (int i = 0; i < m.curves; ++i) colors.push_back(farm::defaultCurveColor(i, m.curves));
+    std::vector<float> alphas(size_t(m.curves), alphaArgs.empty() ? 1.0f : 0.0f);
+    for (const std::string& a : colorArgs) {
+      const auto [i, hex] = indexed(a, "--color", m.curves);
+      if (!farm::Color::fromHex(hex, colors[size_t(i)]))
+        throw std::runtime_error("--color " + a + ": colour must be #rrggbb");
+    }
+    for (const std::string& a : alphaArgs) {
+      const auto [i, value] = indexed(a, "--alpha", m.curves);
+      char* end = nullptr;
+      const float v = std::strtof(value.c_str(), &end);
+      if (value.empty() || *end != 0 || !(v >= 0)) throw std::runtime_error("--alpha " + a + ": opacity must be a number >= 0");
+      alphas[size_t(i)] = v;
+    }
+
+    std::vector<farm::ImageRGB8> strips;
+    for (const std::string& name : ring.files[size_t(slot)].curveGroups) {
+      const std::string path = (folder / name).string();
+      farm::ImageRGB8 s = farm::decodeJpeg(path);
+      if (s.width != ring.stripWidth || s.height != ring.stripHeight)
+        throw std::runtime_error(path + ": strip is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                                 ", the manifest says " + std::to_string(ring.stripWidth) + "x" +
+                                 std::to_string(ring.stripHeight));
+      strips.push_back(std::move(s));
+    }
+    const farm::ImageRGB8 img = farm::recolorView(strips, ring.views[size_t(viewIndex)], colors, alphas);
+    std::string ext = std::filesystem::path(output).extension().string();
+    for (char& ch : ext) ch = char(std::tolower((unsigned char)ch));
+    if (ext == ".jpg" || ext == ".jpeg") farm::writeJpeg(output, img, quality);
+    else if (ext == ".png") farm::writePng(output, img);
+    else throw std::runtime_error("-o " + output + ": the output must end in .png or .jpg");
+    std::printf("wrote %s (%dx%d): time step %d, ring %d (zenith %g), view %d (azimuth %g)\n", output.c_str(),
+                img.width, img.height, time, ringIndex, double(ring.zenith), viewIndex,
+                double(ring.azimuths[size_t(viewIndex)]));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "farm-recolor: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
