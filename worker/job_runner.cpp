@@ -11,6 +11,7 @@
 #include "farm/render/frame_setup.h"
 #include "farm/io/dataset_source.h"
 #include "worker/frame_renderer.h"
+#include "worker/video_job.h"
 
 namespace worker {
 
@@ -68,7 +69,12 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
   try {
     switch (job.kind) {
       case farm::JobKind::Image: return runImage(job, output);
-      case farm::JobKind::Video:
+      case farm::JobKind::Video: {
+        const VideoJobResult r = runVideoJob(job, output, farm::makeVolumeSource(job.dataset), job.groupSize,
+                                             farm::logProgress());
+        if (rank == 0) printStats("this rank", r.stats);
+        return 0;
+      }
       case farm::JobKind::Samples:
         throw std::runtime_error(std::string("kind=\"") + farm::toString(job.kind) + "\" jobs are not wired yet");
     }

@@ -1,0 +1,133 @@
+#include "worker/video_job.h"
+
+#include <mpi.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstring>
+#include <deque>
+
+#include "farm/animation/keyframe_path.h"
+#include "farm/animation/subtitle_cues.h"
+#include "farm/video/video_encoder.h"
+#include "worker/frame_renderer.h"
+#include "worker/ordered_frames.h"
+#include "worker/render_groups.h"
+
+namespace worker {
+
+namespace {
+
+constexpr int kFrameTag = 0x7710;  // a finished RGB frame, group root -> world rank 0
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Frames in flight from a group root to world rank 0.
+struct PendingSend {
+  std::vector<uint8_t> bytes;
+  MPI_Request request;
+};
+
+}  // namespace
+
+VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
+                           std::shared_ptr<const farm::VolumeSource> source, int groupSize,
+                           const farm::ProgressCallback& progress) {
+  const std::vector<farm::FrameParams> frames = farm::interpolateFrames(job);
+  const int total = int(frames.size());
+  const int w = job.video.width, h = job.video.height;
+  RenderGroups groups(MPI_COMM_WORLD, groupSize);
+  FrameRenderer renderer(groups.group(), job, source);
+  const bool root = groups.worldRank() == 0;
+
+  // World rank 0 encodes; it opens the file before the first frame.
+  std::unique_ptr<farm::VideoEncoder> encoder;
+  std::unique_ptr<OrderedFrames> ordered;
+  std::unique_ptr<farm::ProgressMeter> meter;
+  double encodeSeconds = 0;
+  if (root) {
+    const std::vector<farm::SubtitleCue> cues = farm::subtitleCues(job);
+    farm::VideoEncoderOptions opt;
+    opt.subtitles = !cues.empty();  // no annotations: no subtitle stream at all
+    encoder = std::make_unique<farm::VideoEncoder>();
+    encoder->open(output, w, h, job.video.fps, job.video.bitrate, opt);
+    for (const farm::SubtitleCue& c : cues) encoder->addSubtitle(c.start, c.end, c.text);
+    meter = std::make_unique<farm::ProgressMeter>("video frames", total, progress);
+    ordered = std::make_unique<OrderedFrames>([&](int, const farm::ImageRGB8& f) {
+      const auto start = std::chrono::steady_clock::now();
+      encoder->addFrame(f);
+      encodeSeconds += seconds(start);
+      meter->advance();
+    });
+  }
+  const size_t frameBytes = size_t(w) * h * 3;
+  // Rank 0 takes every frame that has arrived from other groups.
+  auto drain = [&](bool block, int& received) {
+    while (true) {
+      int flag = 0;
+      MPI_Status st;
+      if (block) MPI_Probe(MPI_ANY_SOURCE, kFrameTag, MPI_COMM_WORLD, &st), flag = 1;
+      else MPI_Iprobe(MPI_ANY_SOURCE, kFrameTag, MPI_COMM_WORLD, &flag, &st);
+      if (!flag) return;
+      farm::ImageRGB8 f{w, h, std::vector<uint8_t>(frameBytes + sizeof(int))};
+      MPI_Recv(f.rgb.data(), int(f.rgb.size()), MPI_BYTE, st.MPI_SOURCE, kFrameTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      int index = 0;
+      std::memcpy(&index, f.rgb.data() + frameBytes, sizeof(int));
+      f.rgb.resize(frameBytes);
+      ordered->add(index, std::move(f));
+      ++received;
+      if (block) return;
+    }
+  };
+
+  int receivedFromOthers = 0;
+  std::deque<PendingSend> sends;
+  const FrameQueueResult done = runFrameQueue(groups, total, [&](const FrameContext& ctx) {
+    const farm::FrameParams& fp = frames[size_t(ctx.frame)];
+    if (root) drain(false, receivedFromOthers);
+    FrameRequest req{fp.view, fp.time, fp.ranges, -1, w, h};
+    const farm::PartialImage img = renderer.render(req);
+    if (ctx.poll) ctx.poll();
+    if (!groups.isGroupRoot()) return;
+    farm::ImageRGB8 rgb = farm::toRGB8(img, job.video.background);
+    if (root) {
+      ordered->add(ctx.frame, std::move(rgb));
+      drain(false, receivedFromOthers);
+      return;
+    }
+    PendingSend& s = sends.emplace_back();
+    s.bytes = std::move(rgb.rgb);
+    s.bytes.resize(frameBytes + sizeof(int));
+    std::memcpy(s.bytes.data() + frameBytes, &ctx.frame, sizeof(int));
+    MPI_Isend(s.bytes.data(), int(s.bytes.size()), MPI_BYTE, 0, kFrameTag, MPI_COMM_WORLD, &s.request);
+    // Free the buffers of frames rank 0 has taken.
+    while (!sends.empty()) {
+      int flag = 0;
+      MPI_Test(&sends.front().request, &flag, MPI_STATUS_IGNORE);
+      if (!flag) break;
+      sends.pop_front();
+    }
+  });
+  for (PendingSend& s : sends) MPI_Wait(&s.request, MPI_STATUS_IGNORE);
+
+  VideoJobResult result;
+  if (root) {
+    const int fromOthers = total - int(done.myFrames.size());
+    while (receivedFromOthers < fromOthers) drain(true, receivedFromOthers);
+    const auto start = std::chrono::steady_clock::now();
+    encoder->finish();
+    encodeSeconds += seconds(start);
+    spdlog::info("wrote {}: {} frames {}x{} at {} fps", output, ordered->written(), w, h, job.video.fps);
+    if (groups.groupCount() > 1)
+      for (int g = 0; g < groups.groupCount(); ++g)
+        spdlog::info("group {} rendered {} frames", g, done.framesByGroup[size_t(g)].size());
+  }
+  result.frames = total;
+  result.stats = renderer.stats();
+  result.stats.encodeSeconds += encodeSeconds;
+  return result;
+}
+
+}  // namespace worker

@@ -1,0 +1,26 @@
+// Video jobs on render groups: frames are interpolated from the keyframes,
+// handed out by the frame queue, rendered by groups, sent to world rank 0 and
+// encoded there in order (H.264 in Matroska, annotations as subtitles).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "farm/core/progress.h"
+#include "farm/job/job_spec.h"
+#include "farm/render/render_stats.h"
+#include "farm/volume/volume_source.h"
+
+namespace worker {
+
+struct VideoJobResult {
+  int frames = 0;
+  farm::RenderStats stats;  // this rank's
+};
+
+// Collective over MPI_COMM_WORLD; the file is written by world rank 0 only.
+VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
+                           std::shared_ptr<const farm::VolumeSource> source, int groupSize,
+                           const farm::ProgressCallback& progress);
+
+}  // namespace worker
