@@ -1,6 +1,6 @@
 // farm-recolor: recolours one view of a sample-image set offline, as a viewer
 // does, with the recolour formula (farm/samples/recolor.h):
-//   farm-recolor OUT/manifest.json --time 0 --ring 2 --view 5 \
+//   farm-recolor OUT/manifest.json --time 0 --ring 2 --view 5
 //       --color 1=#3060c0 --alpha 1=0.5 --color 4=#f0a030 --alpha 4=1 -o view.png
 // It reads the manifest's XML twin (manifest.xml beside manifest.json).
 // A curve without --color takes the default palette colour; a curve without

@@ -23,8 +23,18 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
   MPI_Comm_rank(group_, &rank_);
   MPI_Comm_size(group_, &size_);
   const farm::VolumeInfo& info = source_->info();
-  ownedBricks_ = {{0, 0, 0}, info.brickGrid()};
-  loadRegion_ = info.voxelBounds();
+  // Every rank computes the same split from the same weights: no communication.
+  decomposition_ = Decomposition::build(info.brickGrid(), source_->brickWeights(), size_);
+  ownedBricks_ = decomposition_.box(rank_);
+  loadRegion_ = size_ == 1 ? info.voxelBounds() : voxelRegion(ownedBricks_, info, farm::ghostVoxels(settings_));
+  composite_.strategy = job.compositing;
+  composite_.radixK = job.radixK;
+  composite_.float16 = job.float16Wire;
+  if (!findCompositeStrategy(composite_.strategy))
+    throw std::invalid_argument("unknown compositing strategy '" + composite_.strategy + "' (known: " +
+                                compositeStrategyNames() + ")");
+  if (size_ > 1)
+    spdlog::debug("group rank {}/{}: bricks {}, voxels {}", rank_, size_, ownedBricks_.toString(), loadRegion_.toString());
 }
 
 std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
@@ -60,7 +70,12 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   const farm::Camera cam = farm::makeCamera(req.view, info, req.width, req.height);
   farm::PartialImage local = farm::renderPartial(fv, cam, tf, settings_, ownedBricks_, stats_);
   if (size_ == 1) return local.cropped({0, 0, req.width, req.height});
-  throw std::logic_error("multi-rank render groups: not wired yet");
+  // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
+  const std::vector<int> order = decomposition_.visibilityOrder(worldToBrickCoords(cam.eye(), info));
+  CompositeStats cs;
+  farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
+  stats_.compositeSeconds += cs.seconds;
+  return frame;
 }
 
 }  // namespace worker

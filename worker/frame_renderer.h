@@ -14,6 +14,8 @@
 #include "farm/render/camera.h"
 #include "farm/render/raycaster.h"
 #include "farm/volume/volume_source.h"
+#include "worker/compositor.h"
+#include "worker/decomposition.h"
 
 namespace worker {
 
@@ -33,6 +35,8 @@ class FrameRenderer {
   farm::PartialImage render(const FrameRequest& request);
 
   const farm::RenderStats& stats() const { return stats_; }
+  const farm::Bounds3i& ownedBricks() const { return ownedBricks_; }
+  const farm::Bounds3i& loadRegion() const { return loadRegion_; }
   int groupRank() const { return rank_; }
   int groupSize() const { return size_; }
 
@@ -44,6 +48,8 @@ class FrameRenderer {
   const farm::JobSpec& job_;
   std::shared_ptr<const farm::VolumeSource> source_;
   farm::RenderSettings settings_;
+  Decomposition decomposition_;  // the group's k-d split: one box per rank
+  CompositeOptions composite_;
   farm::Bounds3i ownedBricks_;   // this rank's box
   farm::Bounds3i loadRegion_;    // its voxels plus the ghost layer
   std::list<std::pair<int, std::shared_ptr<const farm::BrickVolume>>> cache_;  // most recent first

@@ -10,6 +10,7 @@
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/io/dataset_source.h"
+#include "worker/failure.h"
 #include "worker/frame_renderer.h"
 #include "worker/video_job.h"
 
@@ -64,9 +65,10 @@ int runImage(const farm::JobSpec& job, const std::string& output) {
 }  // namespace
 
 int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  try {
+  installTerminateHandler();
+  return runRankGuarded([&]() -> int {
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     switch (job.kind) {
       case farm::JobKind::Image: return runImage(job, output);
       case farm::JobKind::Video: {
@@ -76,14 +78,10 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
         return 0;
       }
       case farm::JobKind::Samples:
-        throw std::runtime_error(std::string("kind=\"") + farm::toString(job.kind) + "\" jobs are not wired yet");
+        throw std::runtime_error("kind=\"samples\" jobs are not wired yet");
     }
-  } catch (const std::exception& e) {
-    spdlog::critical("rank {} failed: {}", rank, e.what());
-    std::fflush(nullptr);
-    MPI_Abort(MPI_COMM_WORLD, 3);
-  }
-  return 3;
+    return 3;
+  });
 }
 
 }  // namespace worker

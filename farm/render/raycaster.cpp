@@ -56,7 +56,10 @@ struct Phong {
     const float ndl = std::fabs(dot(gradWorld, rayDir)) / g;  // light = eye = -rayDir, half vector = light
     const float spec = ks * std::pow(ndl, shininess);
     const float diffuse = ka + kd * ndl;
-    return {c.r * diffuse + spec, c.g * diffuse + spec, c.b * diffuse + spec};
+    // Clamped to 1 so that every sample keeps colour <= alpha: otherwise a
+    // partial image would need clamping that the whole image does not, and
+    // P ranks would differ from one.
+    return {clamp01(c.r * diffuse + spec), clamp01(c.g * diffuse + spec), clamp01(c.b * diffuse + spec)};
   }
 };
 
@@ -110,12 +113,15 @@ struct Marcher {
   }
 
   // Samples k..kEnd of the global grid; true when the ray terminated early.
+  // The accumulators and counters are locals so that they stay in registers.
   bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, float tg0, int64_t k, int64_t kEnd, RayResult& out,
                   RenderStats& st) const {
     const double stopT = 1.0 - double(termination);
+    double cr = out.r, cg = out.g, cb = out.b, T = out.T;
+    uint64_t samples = 0, skipped = 0, visited = 0;
     Vec3i current{-1, -1, -1};
     typename Access::Brick ref{};
-    bool transparent = true;
+    bool transparent = true, terminated = false;
     for (; k <= kEnd; ++k) {
       const float t = tg0 + float(k) * dt;
       const Vec3f p = o + d * t;
@@ -129,21 +135,20 @@ struct Marcher {
         ref = vol.brick(bc);
         float lo, hi;
         vol.range(ref, lo, hi);
-        transparent = skipTransparent && tf.transparentOver(vol.info().normalise(lo), vol.info().normalise(hi));
+        transparent = skipTransparent && tf.transparentOver(lo * xScale + xOffset, hi * xScale + xOffset);
         if (transparent) {
-          ++st.bricksSkipped;  // exact: every sample in it adds zero opacity
+          ++skipped;  // exact: every sample in it adds zero opacity
           // Jump to the last sample before the brick's exit; it is re-examined.
           float e0, e1;
           const Vec3f blo = toFloat(bc) * float(kBrickSize), bhi = blo + Vec3f{8, 8, 8};
           if (clipRay(o, d, blo, bhi, e0, e1)) k = std::max(k, int64_t(std::floor((e1 - tg0) / dt)) - 1);
           continue;
         }
-        ++st.bricksVisited;
+        ++visited;
       }
       if (transparent) continue;
       const float x = vol.sample(ref, c) * xScale + xOffset;  // normalised value
-      ++st.samples;
-      if constexpr (Access::kBlend) ++st.blendedSamples;
+      ++samples;
       const StepSample s = tf.lookup(x);
       if (s.alpha <= 0) continue;
       double r = s.r, g = s.g, bl = s.b;
@@ -157,16 +162,22 @@ struct Marcher {
         g = sc.g * s.alpha;
         bl = sc.b * s.alpha;
       }
-      out.r += out.T * r;
-      out.g += out.T * g;
-      out.b += out.T * bl;
-      out.T -= out.T * s.alpha;
-      if (out.T <= stopT) {
-        ++st.raysTerminatedEarly;
-        return true;
+      cr += T * r;
+      cg += T * g;
+      cb += T * bl;
+      T -= T * s.alpha;
+      if (T <= stopT) {
+        terminated = true;
+        break;
       }
     }
-    return false;
+    out = {cr, cg, cb, T};
+    st.samples += samples;
+    st.bricksSkipped += skipped;
+    st.bricksVisited += visited;
+    if constexpr (Access::kBlend) st.blendedSamples += samples;
+    if (terminated) ++st.raysTerminatedEarly;
+    return terminated;
   }
 };
 

@@ -86,6 +86,8 @@ struct OneStep {
     int32_t id;
   };
   Brick brick(Vec3i b) const { return {s.v->brickId(b)}; }
+  // The brick's voxels, or null for a background brick: looked up once per brick, not per sample.
+  const float* data(Brick r) const { return r.id < 0 ? nullptr : s.v->brickData(r.id); }
   void range(Brick r, float& lo, float& hi) const {
     if (r.id < 0) lo = hi = s.v->info().background;
     else lo = s.v->brickMin(r.id), hi = s.v->brickMax(r.id);

@@ -7,6 +7,7 @@
 
 #include "farm/core/atomic_file.h"
 #include "farm/render/camera.h"
+#include "farm/samples/packed_jpeg.h"
 #include "farm/transfer/transfer_function.h"
 
 namespace farm {
@@ -63,6 +64,7 @@ SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, co
   m.width = l.width;
   m.height = l.height;
   m.jpegQuality = job.samples.jpegQuality;
+  m.colorTransform = stripJpegColorTransform();
   m.zenithSteps = l.zenithSteps;
   m.azimuthSteps = l.azimuthSteps;
   m.poleAware = l.poleAware;
@@ -144,7 +146,8 @@ std::string manifestJson(const SampleManifest& m) {
     << ", \"note\": \"eye on a sphere around the volume centre at the distance where the bounding sphere fills the "
        "field of view of the shorter image side; zenith = polar angle from +z, azimuth about +z from +x\"},\n";
   o << "  \"image\": {\"width\": " << m.width << ", \"height\": " << m.height << ", \"jpegQuality\": " << m.jpegQuality
-    << ", \"chromaSubsampling\": " << str(m.chromaSubsampling) << ", \"background\": \"#000000\"},\n";
+    << ", \"chromaSubsampling\": " << str(m.chromaSubsampling)
+    << ", \"colorTransform\": " << str(m.colorTransform) << ", \"background\": \"#000000\"},\n";
   o << "  \"layout\": {\"zenithSteps\": " << m.zenithSteps << ", \"azimuthSteps\": " << m.azimuthSteps
     << ", \"poleAware\": " << boolean(m.poleAware) << ", \"views\": " << m.views
     << ", \"pixelsPerTimestep\": " << m.pixelsPerTimestep << ", \"fullLayoutPixels\": " << m.fullLayoutPixels

@@ -49,6 +49,7 @@ struct SampleManifest {
   // images
   int width = 0, height = 0, jpegQuality = 0;
   std::string chromaSubsampling = "4:4:4";
+  std::string colorTransform;  // of the packed strips: "RGB" (none) or "YCbCr" (packed_jpeg.h)
   // layout
   int zenithSteps = 0, azimuthSteps = 0;
   bool poleAware = false;

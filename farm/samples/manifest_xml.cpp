@@ -107,6 +107,7 @@ std::string manifestXml(const SampleManifest& m) {
   set(im, "height", m.height);
   set(im, "jpeg-quality", m.jpegQuality);
   set(im, "chroma-subsampling", m.chromaSubsampling);
+  set(im, "color-transform", m.colorTransform);
   set(im, "background", std::string("#000000"));
   pugi::xml_node l = root.append_child("layout");
   set(l, "zenith-steps", m.zenithSteps);
@@ -213,6 +214,7 @@ SampleManifest readManifestXml(const std::string& given) {
   m.height = r.integer(im, "height");
   m.jpegQuality = r.integer(im, "jpeg-quality");
   m.chromaSubsampling = r.text(im, "chroma-subsampling");
+  m.colorTransform = r.text(im, "color-transform");
   pugi::xml_node l = r.child(root, "layout");
   m.zenithSteps = r.integer(l, "zenith-steps");
   m.azimuthSteps = r.integer(l, "azimuth-steps");

@@ -1,0 +1,211 @@
+// Compositing benchmark: time per frame of every strategy at 1024x1024 and
+// 1920x1080 on the ranks of this mpirun, next to the bandwidth bound of the
+// busiest rank's bytes (an MPI ping-pong of the same bytes between ranks 0 and
+// 1), and the cost-model table for P = 2..4096 from the same plans.
+//
+//   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
+//   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
+#include <CLI/CLI.hpp>
+#include <malloc.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "worker/composite_plan.h"
+#include "worker/compositor.h"
+#include "worker/cost_model.h"
+#include "worker/strategies.h"
+
+using namespace worker;
+using farm::PartialImage;
+
+namespace {
+
+struct Size {
+  int w, h;
+};
+
+std::vector<Size> parseSizes(const std::string& text) {
+  std::vector<Size> sizes;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    Size s{};
+    if (std::sscanf(item.c_str(), "%dx%d", &s.w, &s.h) == 2) sizes.push_back(s);
+  }
+  return sizes;
+}
+
+// What a slab decomposition seen from the front gives: P overlapping column
+// bands (each ~1/P of the width plus 20% overlap, 90% of the height), dense.
+PartialImage syntheticPartial(int w, int h, int rank, int ranks, bool fullFrame) {
+  const int x0 = fullFrame ? 0 : int(0.8 * w * rank / ranks), x1 = fullFrame ? w : int(0.8 * w * (rank + 1) / ranks + 0.2 * w);
+  const int y0 = fullFrame ? 0 : h / 20, y1 = fullFrame ? h : h - h / 20;
+  PartialImage img(w, h, {x0, y0, x1, y1});
+  std::mt19937 rng(unsigned(rank) + 1);
+  std::uniform_real_distribution<float> u(0.05f, 0.6f);
+  for (auto& p : img.pixels()) {
+    const float a = u(rng);
+    p = {a * 0.5f, a * 0.7f, a * 0.9f, a};
+  }
+  return img;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// One-way time of a `bytes` message between ranks 0 and 1 (median of round trips / 2).
+double pingPongSeconds(size_t bytes, int repeat) {
+  int me = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &me);
+  std::vector<char> buffer(std::max<size_t>(bytes, 1));
+  std::vector<double> times;
+  for (int i = 0; i < repeat + 1; ++i) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const double t0 = MPI_Wtime();
+    if (me == 0) {
+      MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
+      MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    } else if (me == 1) {
+      MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
+    }
+    if (i > 0) times.push_back((MPI_Wtime() - t0) / 2);
+  }
+  double t = median(times);
+  MPI_Bcast(&t, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  return t;
+}
+
+void printCostModel(const std::vector<Size>& sizes, bool allP) {
+  std::vector<int> ps;
+  if (allP) {
+    for (int p = 2; p <= 4096; ++p) ps.push_back(p);
+  } else {
+    ps = {2, 3, 4, 5, 6, 7, 8, 12, 16, 24, 31, 32, 64, 100, 128, 256, 500, 512, 1000, 1024, 2048, 3000, 4096};
+  }
+  struct Named {
+    std::string label;
+    std::string strategy;
+    int k;
+  };
+  const std::vector<Named> strategies = {{"binary-swap", "binary-swap", 2}, {"radix-k k=4", "radix-k", 4},
+                                         {"radix-k k=8", "radix-k", 8}, {"direct-send", "direct-send", 0}};
+  for (const Size& s : sizes) {
+    std::printf("\nCost model, %dx%d float32 (dense partials; per rank = busiest rank, gather included)\n", s.w, s.h);
+    std::printf("%6s  %-12s %6s %10s %12s %10s %10s %12s\n", "P", "strategy", "rounds", "msgs/rank", "MB/rank",
+                "MB mean", "root msgs", "model ms");
+    for (int p : ps) {
+      for (const Named& n : strategies) {
+        CompositeOptions o;
+        o.radixK = n.k;
+        const StrategyCost c = costOf(planFor(n.strategy, p, s.w, s.h, o), false);
+        std::printf("%6d  %-12s %6d %10llu %12.2f %10.2f %10llu %12.3f\n", p, n.label.c_str(), c.rounds,
+                    (unsigned long long)c.maxMessagesPerRank, c.maxBytesPerRank / 1e6, c.meanBytesPerRank / 1e6,
+                    (unsigned long long)c.rootMessagesReceived, c.estimatedSeconds * 1e3);
+      }
+      CompositeOptions o;
+      std::printf("%6d  auto -> %s\n", p, chooseCompositeStrategy(p, s.w, s.h, o).c_str());
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Frame-sized buffers from the heap, not fresh mmaps: first touch of new
+  // pages costs more than the compositing itself on this VM (docs/compositing.md).
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  MPI_Init(&argc, &argv);
+  int me = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &me);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+
+  CLI::App app{"sort-last compositing benchmark"};
+  std::string sizesText = "1024x1024,1920x1080";
+  int repeat = 10;
+  bool costOnly = false, noCost = false, allP = false, fullFrame = false;
+  app.add_option("--sizes", sizesText, "frame sizes, WxH[,WxH...]");
+  app.add_option("--repeat", repeat, "timed frames per case (median reported)");
+  app.add_flag("--cost-model-only", costOnly, "print the cost-model table only");
+  app.add_flag("--no-cost-model", noCost, "skip the cost-model table");
+  app.add_flag("--all-p", allP, "cost model for every P in 2..4096");
+  app.add_flag("--full-frame", fullFrame, "every partial covers the whole frame (worst case)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    MPI_Finalize();
+    return rc;
+  }
+  const std::vector<Size> sizes = parseSizes(sizesText);
+
+  if (!costOnly && ranks >= 2) {
+    if (me == 0) {
+      std::printf("Compositing time per frame, P = %d, %s partials, median of %d (max over ranks)\n", ranks,
+                  fullFrame ? "full-frame" : "overlapping column-band", repeat);
+      std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s\n", "size", "P", "strategy", "wire", "ms/frame",
+                  "MB max/rank", "msgs", "rounds", "ping-pong ms", "GB/s pp");
+      std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s   (rank 0: pack / wait / composite ms)\n", "", "", "", "", "", "", "", "", "", "");
+    }
+    struct Variant {
+      std::string label, strategy;
+      int k;
+      bool f16;
+    };
+    std::vector<Variant> variants;
+    for (bool f16 : {false, true}) {
+      variants.push_back({"binary-swap", "binary-swap", 2, f16});
+      variants.push_back({"radix-k k=2", "radix-k", 2, f16});
+      variants.push_back({"radix-k k=4", "radix-k", 4, f16});
+      variants.push_back({"direct-send", "direct-send", 0, f16});
+      variants.push_back({"auto", "auto", 4, f16});
+    }
+    for (const Size& s : sizes) {
+      const PartialImage local = syntheticPartial(s.w, s.h, me, ranks, fullFrame);
+      std::vector<int> order(static_cast<size_t>(ranks));
+      for (int i = 0; i < ranks; ++i) order[size_t(i)] = i;
+      std::mt19937 shuffle(5);  // a visibility order that is not rank order
+      std::shuffle(order.begin(), order.end(), shuffle);
+      for (const Variant& v : variants) {
+        CompositeOptions opt;
+        opt.strategy = v.strategy;
+        opt.radixK = v.k;
+        opt.float16 = v.f16;
+        CompositeStats stats;
+        std::vector<double> times;
+        for (int i = 0; i < repeat + 1; ++i) {
+          MPI_Barrier(MPI_COMM_WORLD);
+          const double t0 = MPI_Wtime();
+          composite(MPI_COMM_WORLD, local, order, opt, &stats);
+          double t = MPI_Wtime() - t0, tmax = 0;
+          MPI_Allreduce(&t, &tmax, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+          if (i > 0) times.push_back(tmax);  // the first frame warms up buffers
+        }
+        unsigned long long bytes = stats.bytesSent, maxBytes = 0, msgs = stats.messagesSent, maxMsgs = 0;
+        MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+        MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+        const double pp = pingPongSeconds(size_t(maxBytes), std::max(3, repeat / 2));
+        if (me == 0)
+          std::printf("%4dx%-5d %3d  %-12s %-7s %9.2f %11.2f %6llu %7d %13.2f %9.2f\n", s.w, s.h, ranks,
+                      (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(), v.f16 ? "float16" : "float32",
+                      median(times) * 1e3, maxBytes / 1e6, maxMsgs, stats.rounds, pp * 1e3,
+                      pp > 0 ? maxBytes / pp / 1e9 : 0.0);
+        if (me == 0)
+          std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s   %.1f / %.1f / %.1f\n", "", "", "", "", "", "", "", "", "", "",
+                      stats.packSeconds * 1e3, stats.waitSeconds * 1e3, stats.compositeSeconds * 1e3);
+      }
+    }
+  }
+  if (me == 0 && !noCost) printCostModel(sizes, allP);
+  MPI_Finalize();
+  return 0;
+}

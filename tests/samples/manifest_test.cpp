@@ -1,0 +1,174 @@
+// The manifest: the XML twin reads back what was written (farm-recolor's
+// reader), the JSON is valid and escaped, and a bad manifest gets a clear error.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "farm/samples/manifest.h"
+
+namespace farm {
+namespace {
+
+namespace fs = std::filesystem;
+
+JobSpec richJob() {
+  JobSpec job;
+  job.kind = JobKind::Samples;
+  job.name = "odd \"name\" <&> \\ tab\t nl\n ünï";
+  job.dataset.source = DatasetSource::TaylorGreen;
+  job.dataset.timesteps = 4;
+  job.samples.zenithSteps = 3;
+  job.samples.azimuthSteps = 7;
+  job.samples.width = 40;
+  job.samples.height = 30;
+  job.samples.jpegQuality = 77;
+  job.samples.firstTimestep = 1;
+  job.samples.lastTimestep = 3;
+  job.samples.poleAware = true;
+  job.samples.depth = true;
+  job.transfer.curves = 5;
+  job.transfer.sigma = 0.05f;
+  Keyframe k;
+  k.ranges = {{0, {1, 0, 0}, 0.25f}, {3, {0, 0.5f, 1}, 1}};
+  job.keyframes.push_back(k);
+  return job;
+}
+
+VolumeInfo someInfo() {
+  VolumeInfo info;
+  info.name = "taylor-green";
+  info.dims = {24, 25, 26};
+  info.spacing = {0.5f, 1, 2};
+  info.valueMin = -0.125f;
+  info.valueMax = 2;
+  return info;
+}
+
+SampleManifest richManifest() {
+  const JobSpec job = richJob();
+  return makeSampleManifest(job, someInfo(), makeSampleLayout(job, 4));
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path d = fs::path(testing::TempDir()) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(Manifest, XmlTwinRoundTrips) {
+  const SampleManifest m = richManifest();
+  const fs::path dir = freshDir("manifest_roundtrip");
+  writeManifests(dir.string(), m);
+  for (const std::string& given : {(dir / "manifest.xml").string(), (dir / "manifest.json").string(), dir.string()}) {
+    const SampleManifest r = readManifestXml(given);
+    EXPECT_EQ(r.job, m.job);
+    EXPECT_EQ(r.datasetName, m.datasetName);
+    EXPECT_EQ(r.datasetSource, "gen:taylor-green");
+    EXPECT_EQ(r.dims, m.dims);
+    EXPECT_EQ(r.spacing.x, m.spacing.x);
+    EXPECT_EQ(r.spacing.z, m.spacing.z);
+    EXPECT_EQ(r.valueMin, m.valueMin);
+    EXPECT_EQ(r.valueMax, m.valueMax);
+    EXPECT_EQ(r.datasetTimesteps, 4);
+    EXPECT_EQ(r.fovDegrees, m.fovDegrees);
+    EXPECT_EQ(r.width, 40);
+    EXPECT_EQ(r.height, 30);
+    EXPECT_EQ(r.jpegQuality, 77);
+    EXPECT_EQ(r.chromaSubsampling, "4:4:4");
+    EXPECT_EQ(r.colorTransform, m.colorTransform);
+    EXPECT_FALSE(r.colorTransform.empty());
+    EXPECT_EQ(r.zenithSteps, 3);
+    EXPECT_EQ(r.azimuthSteps, 7);
+    EXPECT_TRUE(r.poleAware);
+    EXPECT_EQ(r.views, m.views);
+    EXPECT_EQ(r.pixelsPerTimestep, m.pixelsPerTimestep);
+    EXPECT_EQ(r.fullLayoutPixels, m.fullLayoutPixels);
+    EXPECT_EQ(r.curves, 5);
+    EXPECT_EQ(r.sigma, 0.05f);
+    EXPECT_EQ(r.centres, m.centres);
+    EXPECT_EQ(r.timesteps, (std::vector<int>{1, 2, 3}));
+    EXPECT_TRUE(r.colorStrips);
+    ASSERT_EQ(r.colorRanges.size(), 5u);
+    EXPECT_EQ(r.colorRanges[3].color.toHex(), "#0080ff");
+    EXPECT_EQ(r.colorRanges[0].alpha, 0.25f);
+    EXPECT_EQ(r.colorRanges[1].alpha, 0.0f);  // not in the keyframe: hidden
+    EXPECT_TRUE(r.depthLayers);
+    ASSERT_EQ(r.rings.size(), m.rings.size());
+    for (size_t i = 0; i < m.rings.size(); ++i) {
+      const ManifestRing &a = m.rings[i], &b = r.rings[i];
+      EXPECT_EQ(b.index, a.index);
+      EXPECT_EQ(b.zenith, a.zenith);
+      EXPECT_EQ(b.azimuths, a.azimuths);
+      ASSERT_EQ(b.views.size(), a.views.size());
+      for (size_t v = 0; v < a.views.size(); ++v) EXPECT_EQ(b.views[v], a.views[v]);
+      EXPECT_EQ(b.stripWidth, a.stripWidth);
+      EXPECT_EQ(b.stripHeight, a.stripHeight);
+      ASSERT_EQ(b.files.size(), 3u);
+      for (size_t t = 0; t < a.files.size(); ++t) {
+        EXPECT_EQ(b.files[t].timestep, a.files[t].timestep);
+        EXPECT_EQ(b.files[t].curveGroups, a.files[t].curveGroups);
+        EXPECT_EQ(b.files[t].color, a.files[t].color);
+        EXPECT_EQ(b.files[t].depth, a.files[t].depth);
+      }
+    }
+    EXPECT_EQ(r.ring(2).files[1].curveGroups[1], "t0002_ring2_curves3-4.jpg");
+    EXPECT_EQ(r.timestepSlot(3), 2);
+    EXPECT_THROW(r.timestepSlot(0), std::out_of_range);
+  }
+}
+
+TEST(Manifest, JsonStringsAreEscaped) {
+  EXPECT_EQ(jsonString("a\"b\\c"), "\"a\\\"b\\\\c\"");
+  EXPECT_EQ(jsonString("\n\t\r\b\f"), "\"\\n\\t\\r\\b\\f\"");
+  EXPECT_EQ(jsonString(std::string("\x01", 1)), "\"\\u0001\"");
+  EXPECT_EQ(jsonString("ü/<>"), "\"ü/<>\"");
+}
+
+TEST(Manifest, JsonIsValidAndSaysWhatTheXmlSays) {
+  if (std::system("python3 -c 'import json' > /dev/null 2>&1") != 0) GTEST_SKIP() << "no python3 to validate JSON";
+  const SampleManifest m = richManifest();
+  const fs::path dir = freshDir("manifest_json");
+  writeManifests(dir.string(), m);
+  // Checks a few fields through an independent JSON parser.
+  const std::string check =
+      "python3 -c \"import json,sys; m=json.load(open(sys.argv[1], encoding='utf-8')); "
+      "assert m['job'] == 'odd \\\"name\\\" <&> \\\\\\\\ tab\\t nl\\n ünï', repr(m['job']); "
+      "assert m['curves']['list'][4]['group'] == 1 and m['curves']['list'][4]['channel'] == 'g'; "
+      "assert m['rings'][2]['files'][1]['curveGroups'][1] == 't0002_ring2_curves3-4.jpg'; "
+      "assert m['rings'][0]['views'][1]['x'] == 40; "
+      "assert m['layout']['poleAware'] is True and m['timesteps'] == [1,2,3]; "
+      "assert m['colorStrips']['ranges'][3]['color'] == '#0080ff'; "
+      "assert len(m['rings'][1]['files'][0]['depth']) == 5\" " +
+      (dir / "manifest.json").string();
+  EXPECT_EQ(std::system(check.c_str()), 0) << check;
+}
+
+TEST(Manifest, BadManifestsNameTheFileAndTheProblem) {
+  const fs::path dir = freshDir("manifest_bad");
+  try {
+    readManifestXml((dir / "manifest.json").string());
+    FAIL();
+  } catch (const ManifestError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "manifest.xml").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "manifest.xml") << "<samples-manifest format=\"volfarm-samples\" version=\"1\"><oops></samples-manifest>";
+  EXPECT_THROW(readManifestXml(dir.string()), ManifestError);
+  // A dropped view attribute.
+  std::string xml = manifestXml(richManifest());
+  const size_t at = xml.find(" azimuth=\"");
+  xml.erase(at, xml.find('"', at + 10) + 1 - at);
+  std::ofstream(dir / "manifest.xml", std::ios::trunc) << xml;
+  try {
+    readManifestXml(dir.string());
+    FAIL();
+  } catch (const ManifestError& e) {
+    EXPECT_NE(std::string(e.what()).find("<view> has no attribute azimuth"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace farm

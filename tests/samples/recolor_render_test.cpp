@@ -1,0 +1,164 @@
+// Recolouring JPEG opacity maps against a direct render.
+//
+// One curve on (alpha_k = 1, the others 0): the recolour of curve k's map with
+// colour C is C * opacity_k. A direct render with the colour transfer function
+// whose only visible range is k (alpha 1) and whose colour is C is the same
+// thing: its opacity is curve k's alone, and its colour is C wherever curve k
+// is visible, because every node carries C. (Colours are interpolated between
+// the nodes, so with the other, invisible ranges at other colours the direct
+// render would tint the flanks of curve k: the recolour formula, one colour per
+// map, cannot express that; the video's transfer function does.)
+// The difference is then only quantisation (8 bits) and JPEG. Measured on
+// these scenes (96x96, 6 curves, every curve alone; 8-bit steps):
+//   no JPEG:  mean <= 0.02, max 1 (the two roundings)
+//   JPEG q95, RGB strips (VOLFARM_RGB_JPEG): mean 0.18-0.29 (0.45-0.83 over
+//            lit pixels), max 8.  Tolerances: mean < 0.5/255, max <= 12/255.
+//   JPEG q95, YCbCr 4:4:4 fallback: mean 0.45-0.64 (1.3-2.2 over lit pixels),
+//            max 20-26, from chroma crosstalk (packed_jpeg.h).
+//            Tolerances: mean < 1/255, max <= 32/255.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "farm/image/image_io.h"
+#include "farm/render/frame_setup.h"
+#include "farm/samples/packed_jpeg.h"
+#include "farm/samples/recolor_view.h"
+#include "farm/samples/strip_packing.h"
+#include "farm/volume/generators.h"
+
+namespace farm {
+namespace {
+
+struct Scene {
+  JobSpec job;
+  std::shared_ptr<const VolumeSource> source;
+  std::shared_ptr<const BrickVolume> volume;
+};
+
+Scene makeScene(DatasetSource which, int resolution, int curves) {
+  Scene s;
+  s.job.kind = JobKind::Samples;
+  s.job.dataset.source = which;
+  s.job.dataset.resolution = resolution;
+  s.job.transfer.curves = curves;
+  s.job.transfer.sigma = 0.04f;
+  s.source = makeGenerator(s.job.dataset);
+  s.volume = s.source->loadAll(0);
+  return s;
+}
+
+PartialImage renderWith(const Scene& s, const TransferTable& tf, const OrbitView& view, int w, int h) {
+  RenderStats stats;
+  const FrameVolume fv{s.volume.get(), nullptr, 0};
+  return render(fv, makeCamera(view, s.source->info(), w, h), tf, RenderSettings::fromJob(s.job), stats);
+}
+
+struct Error {
+  double mean = 0;  // mean absolute error per channel, 8-bit steps
+  int max = 0;      // largest, 8-bit steps
+  double meanVisible = 0;  // over pixels where the direct render is not black
+};
+
+Error compare(const ImageRGB8& a, const ImageRGB8& b) {
+  Error e;
+  double sumVisible = 0;
+  size_t visible = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) {
+    const int d = std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+    e.mean += d;
+    e.max = std::max(e.max, d);
+    if (a.rgb[i] > 0) {
+      sumVisible += d;
+      ++visible;
+    }
+  }
+  e.mean /= double(a.rgb.size());
+  e.meanVisible = visible ? sumVisible / double(visible) : 0;
+  return e;
+}
+
+// For each curve in turn alone: direct render vs recolour of (JPEG-coded) packed maps.
+Error worstOverCurves(const Scene& s, const OrbitView& view, int w, int h, int quality, bool viaJpeg) {
+  const int n = s.job.transfer.curves;
+  PackedStrips packed(n, 1, w, h);
+  for (int c = 0; c < n; ++c) packed.put(0, c, renderWith(s, makeCurveTable(s.job, c), view, w, h));
+  std::vector<ImageRGB8> strips = packed.strips();
+  if (viaJpeg) {
+    for (size_t g = 0; g < strips.size(); ++g) {
+      const std::string path = testing::TempDir() + "/recolor_strip_" + std::to_string(g) + ".jpg";
+      writeStripJpeg(path, strips[g], quality);
+      strips[g] = decodeJpeg(path);
+    }
+  }
+  const Color c{1.0f, 0.55f, 0.2f};
+  Error worst;
+  for (int k = 0; k < n; ++k) {
+    std::vector<RangeSpec> ranges;
+    for (int i = 0; i < n; ++i) ranges.push_back({i, c, i == k ? 1.0f : 0.0f});
+    const ImageRGB8 direct = toRGB8(renderWith(s, makeTransferTable(s.job, ranges), view, w, h), {0, 0, 0});
+    // The other curves' colours must not matter when their opacity is 0.
+    std::vector<Color> colors;
+    for (int i = 0; i < n; ++i) colors.push_back(i == k ? c : Color{0.1f * float(i), 1, 0.5f});
+    std::vector<float> alphas(size_t(n), 0.0f);
+    alphas[size_t(k)] = 1;
+    const ImageRGB8 recolored = recolorView(strips, {0, 0, w, h}, colors, alphas);
+    const Error e = compare(direct, recolored);
+    worst.mean = std::max(worst.mean, e.mean);
+    worst.meanVisible = std::max(worst.meanVisible, e.meanVisible);
+    worst.max = std::max(worst.max, e.max);
+  }
+  return worst;
+}
+
+struct Case {
+  const char* name;
+  DatasetSource source;
+  OrbitView view;
+};
+const Case kCases[] = {{"marschner-lobb", DatasetSource::MarschnerLobb, {30, 60, 1}},
+                       {"taylor-green", DatasetSource::TaylorGreen, {200, 110, 1}},
+                       {"sphere-shells", DatasetSource::SphereShells, {75, 20, 1}}};
+
+TEST(RecolorVsDirectRender, WithoutJpegOnlyQuantisationDiffers) {
+  for (const Case& cs : kCases) {
+    const Scene s = makeScene(cs.source, 48, 6);
+    const Error e = worstOverCurves(s, cs.view, 96, 96, 0, false);
+    std::printf("%-15s no JPEG:  mean %.3f, mean over visible %.3f, max %d (8-bit steps)\n", cs.name, e.mean,
+                e.meanVisible, e.max);
+    EXPECT_LE(e.max, 1) << cs.name;  // two roundings of C * opacity
+  }
+}
+
+TEST(RecolorVsDirectRender, JpegQuality95StaysWithinTheStatedTolerance) {
+  for (const Case& cs : kCases) {
+    const Scene s = makeScene(cs.source, 48, 6);
+    const Error e = worstOverCurves(s, cs.view, 96, 96, 95, true);
+    std::printf("%-15s JPEG q95: mean %.3f, mean over visible %.3f, max %d (8-bit steps)\n", cs.name, e.mean,
+                e.meanVisible, e.max);
+    RecordProperty(std::string(cs.name) + "_mean", std::to_string(e.mean));
+    RecordProperty(std::string(cs.name) + "_max", std::to_string(e.max));
+    const bool rgb = std::string(stripJpegColorTransform()) == "RGB";
+    EXPECT_LT(e.mean, rgb ? 0.5 : 1.0) << cs.name;
+    EXPECT_LE(e.max, rgb ? 12 : 32) << cs.name;
+  }
+}
+
+TEST(RecolorVsDirectRender, LowerJpegQualityGivesSmallerFiles) {
+  const Scene s = makeScene(DatasetSource::MarschnerLobb, 48, 6);
+  PackedStrips packed(6, 2, 96, 96);
+  for (int v = 0; v < 2; ++v)
+    for (int c = 0; c < 6; ++c)
+      packed.put(v, c, renderWith(s, makeCurveTable(s.job, c), {float(90 * v), 60, 1}, 96, 96));
+  size_t previous = 0;
+  for (int q : {20, 40, 60, 80, 95}) {
+    size_t bytes = 0;
+    for (const ImageRGB8& strip : packed.strips()) bytes += encodeStripJpeg(strip, q).size();
+    std::printf("quality %3d: %zu bytes\n", q, bytes);
+    EXPECT_GT(bytes, previous) << "quality " << q;
+    previous = bytes;
+  }
+}
+
+}  // namespace
+}  // namespace farm

@@ -1,0 +1,97 @@
+// Opacity maps land in the channel and the pixels the manifest names.
+#include <gtest/gtest.h>
+
+#include "farm/image/image_io.h"
+#include "farm/samples/manifest.h"
+#include "farm/samples/packed_jpeg.h"
+#include "farm/samples/sample_layout.h"
+#include "farm/samples/strip_packing.h"
+
+namespace farm {
+namespace {
+
+// A distinct constant per (view, curve), so a misplaced map shows.
+float mark(int view, int curve) { return float(10 + 40 * curve + 7 * view) / 255.0f; }
+
+TEST(StripPacking, CurvesLandInTheirGroupAndChannelAndViewsInTheirRect) {
+  const int curves = 4, views = 3, w = 5, h = 4;
+  PackedStrips p(curves, views, w, h);
+  for (int v = 0; v < views; ++v)
+    for (int c = 0; c < curves; ++c) p.put(v, c, std::vector<float>(size_t(w * h), mark(v, c)));
+  ASSERT_EQ(p.strips().size(), 2u);
+  for (const ImageRGB8& s : p.strips()) {
+    EXPECT_EQ(s.width, views * w);
+    EXPECT_EQ(s.height, h);
+  }
+  SampleLayout l;
+  l.width = w;
+  l.height = h;
+  for (int v = 0; v < views; ++v) {
+    const Rect2i rect = l.viewRect(0, v);
+    for (int y = rect.y0; y < rect.y1; ++y)
+      for (int x = rect.x0; x < rect.x1; ++x) {
+        for (int c = 0; c < curves; ++c) {
+          const CurveChannel ch = channelOfCurve(c);
+          EXPECT_EQ(p.strips()[size_t(ch.group)].rgb[(size_t(y) * views * w + x) * 3 + size_t(ch.channel)],
+                    quantiseOpacity(mark(v, c)));
+          EXPECT_NEAR(packedOpacity(p.strips(), c, x, y), mark(v, c), 0.5f / 255);
+        }
+        // Curve 3 is R of group 1; G and B of that group are unused and stay 0.
+        EXPECT_EQ(p.strips()[1].rgb[(size_t(y) * views * w + x) * 3 + 1], 0);
+        EXPECT_EQ(p.strips()[1].rgb[(size_t(y) * views * w + x) * 3 + 2], 0);
+      }
+  }
+}
+
+TEST(StripPacking, ChannelMappingIsTheOneTheManifestWrites) {
+  EXPECT_EQ(channelOfCurve(0).group, 0);
+  EXPECT_EQ(channelOfCurve(2).channel, 2);
+  EXPECT_EQ(channelOfCurve(3).group, 1);
+  EXPECT_EQ(channelOfCurve(3).channel, 0);
+  EXPECT_EQ(channelOfCurve(5).channel, 2);
+  JobSpec job;
+  job.kind = JobKind::Samples;
+  job.transfer.curves = 5;
+  job.samples.zenithSteps = 1;
+  job.samples.azimuthSteps = 2;
+  const SampleLayout l = makeSampleLayout(job, 1);
+  const std::string xml = manifestXml(makeSampleManifest(job, VolumeInfo{}, l));
+  EXPECT_NE(xml.find("<curve index=\"4\" centre=\"0.833333313\" group=\"1\" channel=\"g\""), std::string::npos) << xml;
+  const std::string json = manifestJson(makeSampleManifest(job, VolumeInfo{}, l));
+  EXPECT_NE(json.find("{\"index\": 4, \"centre\": 0.833333313, \"group\": 1, \"channel\": \"g\"}"), std::string::npos);
+}
+
+TEST(StripPacking, RenderedMapsUseTheirAlphaAsGrey) {
+  PartialImage img(4, 2, {1, 0, 3, 2});  // covers only part of the frame: the rest reads transparent
+  img.at(1, 0) = {0.5f, 0.5f, 0.5f, 0.5f};
+  img.at(2, 1) = {1, 1, 1, 1};
+  PackedStrips p(1, 1, 4, 2);
+  p.put(0, 0, img);
+  EXPECT_EQ(p.strips()[0].rgb[(0 * 4 + 1) * 3], 128);
+  EXPECT_EQ(p.strips()[0].rgb[(1 * 4 + 2) * 3], 255);
+  EXPECT_EQ(p.strips()[0].rgb[(0 * 4 + 0) * 3], 0);
+  EXPECT_THROW(p.put(0, 0, PartialImage::full(3, 2)), std::invalid_argument);
+  EXPECT_THROW(p.put(1, 0, img), std::out_of_range);
+}
+
+TEST(StripPacking, StripJpegsKeepChannelsApartAt444) {
+  // Three different ramps in R, G, B: after JPEG each channel still holds its own.
+  const int w = 64, h = 32;
+  ImageRGB8 s = makeStrip(1, w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      uint8_t* p = &s.rgb[(size_t(y) * w + x) * 3];
+      p[0] = uint8_t(x * 4);
+      p[1] = uint8_t(y * 8);
+      p[2] = uint8_t((x / 8 + y / 8) % 2 ? 200 : 20);
+    }
+  const std::string path = testing::TempDir() + "/packed_444.jpg";
+  writeStripJpeg(path, s, 95);
+  const ImageRGB8 d = decodeJpeg(path);
+  double err = 0;
+  for (size_t i = 0; i < s.rgb.size(); ++i) err += std::abs(int(s.rgb[i]) - int(d.rgb[i]));
+  EXPECT_LT(err / double(s.rgb.size()), 2.0) << "mean abs error in 8-bit steps";
+}
+
+}  // namespace
+}  // namespace farm

@@ -1,0 +1,32 @@
+# worker/: decomposition, compositing schedules and wire format (plain tests),
+# compositing and render groups under mpirun, and rank-failure handling.
+volfarm_test(worker_decomposition_test SOURCES decomposition_test.cpp LIBS volfarm_worker)
+volfarm_test(worker_compositing_plan_test SOURCES half_float_test.cpp composite_plan_test.cpp LIBS volfarm_worker)
+
+volfarm_mpi_test(worker_compositing_mpi NP 1 SOURCES compositing_mpi_test.cpp mpi_test_main.cpp
+                 LIBS volfarm_worker TIMEOUT 120)
+foreach(np 2 3 4)
+  volfarm_mpi_test(worker_compositing_mpi NP ${np} TARGET worker_compositing_mpi TIMEOUT 120)
+endforeach()
+
+volfarm_mpi_test(worker_render_groups_mpi NP 1 SOURCES render_groups_mpi_test.cpp mpi_test_main.cpp
+                 LIBS volfarm_worker TIMEOUT 120)
+foreach(np 2 3 4)
+  volfarm_mpi_test(worker_render_groups_mpi NP ${np} TARGET worker_render_groups_mpi TIMEOUT 120)
+endforeach()
+
+# The failure test runs mpirun itself on a small job in which one rank fails.
+add_executable(worker_failing_rank failing_rank_main.cpp)
+target_compile_options(worker_failing_rank PRIVATE ${VOLFARM_WARNINGS})
+target_link_libraries(worker_failing_rank PRIVATE volfarm_worker)
+volfarm_test(worker_failure_test SOURCES failure_test.cpp TIMEOUT 120)
+add_dependencies(worker_failure_test worker_failing_rank)
+target_compile_definitions(worker_failure_test PRIVATE
+  FAILING_RANK_EXE="$<TARGET_FILE:worker_failing_rank>" MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# End to end: FrameRenderer on P ranks against the same renderer on one rank.
+volfarm_mpi_test(worker_distributed_render_mpi NP 1 SOURCES distributed_render_mpi_test.cpp mpi_test_main.cpp
+                 LIBS volfarm_worker TIMEOUT 300)
+foreach(np 2 3 4)
+  volfarm_mpi_test(worker_distributed_render_mpi NP ${np} TARGET worker_distributed_render_mpi TIMEOUT 300)
+endforeach()

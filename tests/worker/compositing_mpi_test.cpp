@@ -1,0 +1,197 @@
+// Every compositing strategy against the serial "over" of the gathered inputs:
+// random rects (some empty, some off screen), random content, random
+// visibility order; float32 within 1e-5, float16 within 1/255.
+// Only EXPECT (never ASSERT) before collectives, so no rank leaves early.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <random>
+
+#include "worker/composite_plan.h"
+#include "worker/compositor.h"
+#include "worker/cost_model.h"
+#include "worker/strategies.h"
+#include "worker/wire_format.h"
+
+using namespace worker;
+using farm::PartialImage;
+
+namespace {
+
+int rankOf(MPI_Comm c = MPI_COMM_WORLD) {
+  int r = 0;
+  MPI_Comm_rank(c, &r);
+  return r;
+}
+int sizeOf(MPI_Comm c = MPI_COMM_WORLD) {
+  int s = 1;
+  MPI_Comm_size(c, &s);
+  return s;
+}
+
+// kind: 0 random rect, 1 empty, 2 off screen, 3 whole frame
+PartialImage makePartial(int w, int h, int kind, std::mt19937& rng) {
+  std::uniform_int_distribution<int> cx(-w / 4, w + w / 4), cy(-h / 4, h + h / 4);
+  std::uniform_real_distribution<float> u(0, 1);
+  Rect2i r;
+  if (kind == 0) {
+    r = {cx(rng), cy(rng), cx(rng), cy(rng)};
+    if (r.x0 > r.x1) std::swap(r.x0, r.x1);
+    if (r.y0 > r.y1) std::swap(r.y0, r.y1);
+  } else if (kind == 2) {
+    r = {w + 5, -20, w + 40, h / 2};
+  } else if (kind == 3) {
+    r = {0, 0, w, h};
+  }
+  PartialImage img(w, h, r);
+  for (auto& px : img.pixels()) {
+    const float a = u(rng) < 0.25f ? 0.0f : u(rng);
+    px = {a * u(rng), a * u(rng), a * u(rng), a};
+  }
+  return img;
+}
+
+// All partials at rank 0 (rect and pixels), for the serial reference.
+std::vector<PartialImage> gatherPartials(const PartialImage& mine) {
+  const int P = sizeOf(), me = rankOf();
+  std::vector<PartialImage> all;
+  const Rect2i r = mine.rect();
+  const int header[4] = {r.x0, r.y0, r.x1, r.y1};
+  if (me != 0) {
+    MPI_Send(header, 4, MPI_INT, 0, 1, MPI_COMM_WORLD);
+    MPI_Send(mine.pixels().data(), int(mine.pixels().size() * 4), MPI_FLOAT, 0, 2, MPI_COMM_WORLD);
+    return all;
+  }
+  all.push_back(mine);
+  for (int src = 1; src < P; ++src) {
+    int h[4];
+    MPI_Recv(h, 4, MPI_INT, src, 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    PartialImage img(mine.width(), mine.height(), {h[0], h[1], h[2], h[3]});
+    MPI_Recv(img.pixels().data(), int(img.pixels().size() * 4), MPI_FLOAT, src, 2, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    all.push_back(std::move(img));
+  }
+  return all;
+}
+
+std::vector<int> randomOrder(int P, std::mt19937& rng) {
+  std::vector<int> order(static_cast<size_t>(P));
+  for (int i = 0; i < P; ++i) order[size_t(i)] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
+
+struct Variant {
+  std::string strategy;
+  int k;
+  bool float16;
+};
+
+std::vector<Variant> variants() {
+  std::vector<Variant> v;
+  for (bool f16 : {false, true}) {
+    v.push_back({"auto", 4, f16});
+    v.push_back({"binary-swap", 4, f16});
+    v.push_back({"direct-send", 4, f16});
+    for (int k : {2, 3, 4}) v.push_back({"radix-k", k, f16});
+  }
+  return v;
+}
+
+void checkAllStrategies(int w, int h, const std::vector<int>& kinds, unsigned seed) {
+  const int P = sizeOf(), me = rankOf();
+  std::mt19937 shared(seed);  // same on every rank: the order
+  std::mt19937 own(seed * 7919u + unsigned(me));
+  const PartialImage mine = makePartial(w, h, kinds[size_t(me) % kinds.size()], own);
+  const std::vector<int> order = randomOrder(P, shared);
+  const std::vector<PartialImage> all = gatherPartials(mine);
+  PartialImage reference;
+  if (me == 0) reference = compositeSerial(all, order, w, h);
+  for (const Variant& v : variants()) {
+    CompositeOptions opt;
+    opt.strategy = v.strategy;
+    opt.radixK = v.k;
+    opt.float16 = v.float16;
+    CompositeStats stats;
+    const PartialImage out = composite(MPI_COMM_WORLD, mine, order, opt, &stats);
+    const std::string what = v.strategy + " k=" + std::to_string(v.k) + (v.float16 ? " float16" : " float32") +
+                             " P=" + std::to_string(P) + " " + std::to_string(w) + "x" + std::to_string(h);
+    if (me == 0) {
+      EXPECT_EQ(out.width(), w);
+      EXPECT_EQ(out.rect(), (Rect2i{0, 0, w, h})) << what;
+      EXPECT_LE(farm::maxAbsDifference(out, reference), v.float16 ? 1.0f / 255 : 1e-5f) << what;
+    } else {
+      EXPECT_TRUE(out.pixels().empty()) << what;
+    }
+    // The execution sends exactly the messages of the plan the cost model counts.
+    const CompositePlan plan = planFor(v.strategy, P, w, h, opt);
+    EXPECT_EQ(stats.strategy, plan.name()) << what;
+    int pos = 0;
+    while (order[size_t(pos)] != me) ++pos;
+    uint64_t planned = 0, plannedMaxBytes = 0;
+    for (int r = 0; r < plan.rounds(); ++r)
+      for (const Transfer& t : plan.round(pos, r).sends) {
+        ++planned;
+        plannedMaxBytes += maxPieceBytes(t.region, opt.float16 ? PixelEncoding::Float16 : PixelEncoding::Float32);
+      }
+    if (me != 0 && !plan.finalRegion(pos).empty()) {
+      ++planned;
+      plannedMaxBytes += maxPieceBytes(plan.finalRegion(pos), opt.float16 ? PixelEncoding::Float16 : PixelEncoding::Float32);
+    }
+    EXPECT_EQ(stats.messagesSent, planned) << what;
+    EXPECT_LE(stats.bytesSent, plannedMaxBytes) << what;
+    EXPECT_EQ(stats.rounds, plan.rounds() + 1) << what;
+  }
+}
+
+}  // namespace
+
+TEST(Compositing, RandomRectsAllStrategies) {
+  for (unsigned seed = 1; seed <= 4; ++seed) checkAllStrategies(61, 37, {0, 0, 0}, seed);
+}
+
+TEST(Compositing, EmptyAndOffScreenRanks) {
+  checkAllStrategies(48, 48, {3, 1, 2, 0}, 21);
+  checkAllStrategies(33, 20, {1, 2, 1, 2}, 22);  // nothing on screen at all (rank 0 too)
+}
+
+TEST(Compositing, LargerFrame) { checkAllStrategies(320, 200, {3, 0}, 31); }
+
+TEST(Compositing, EmptyPartialsCostOnlyHeaders) {
+  const int w = 64, h = 64;
+  CompositeOptions opt;
+  opt.strategy = "direct-send";
+  CompositeStats stats;
+  std::vector<int> order(static_cast<size_t>(sizeOf()));
+  for (int i = 0; i < sizeOf(); ++i) order[size_t(i)] = sizeOf() - 1 - i;
+  composite(MPI_COMM_WORLD, PartialImage(w, h, {}), order, opt, &stats);
+  EXPECT_EQ(stats.bytesSent, stats.messagesSent * kPieceHeaderBytes);
+}
+
+TEST(Compositing, BadInputThrowsOnEveryRank) {
+  CompositeOptions opt;
+  opt.strategy = "no-such";
+  std::vector<int> order(static_cast<size_t>(sizeOf()));
+  for (int i = 0; i < sizeOf(); ++i) order[size_t(i)] = i;
+  EXPECT_THROW(composite(MPI_COMM_WORLD, PartialImage::full(4, 4), order, opt), std::invalid_argument);
+  opt.strategy = "radix-k";
+  std::vector<int> bad(size_t(sizeOf()), 0);
+  if (sizeOf() > 1) {
+    EXPECT_THROW(composite(MPI_COMM_WORLD, PartialImage::full(4, 4), bad, opt), std::invalid_argument);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+}
+
+TEST(Compositing, SubCommunicatorRootIsItsRankZero) {
+  // Split the world in two halves; each composites on its own communicator.
+  MPI_Comm half;
+  MPI_Comm_split(MPI_COMM_WORLD, rankOf() % 2, rankOf(), &half);
+  std::mt19937 own(99u + unsigned(rankOf()));
+  const PartialImage mine = makePartial(40, 30, 3, own);
+  std::vector<int> order(static_cast<size_t>(sizeOf(half)));
+  for (int i = 0; i < sizeOf(half); ++i) order[size_t(i)] = i;
+  CompositeOptions opt;
+  opt.strategy = "binary-swap";
+  const PartialImage out = composite(half, mine, order, opt);
+  EXPECT_EQ(out.pixels().empty(), rankOf(half) != 0);
+  MPI_Comm_free(&half);
+}

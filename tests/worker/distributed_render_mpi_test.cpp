@@ -1,0 +1,104 @@
+// The P-rank image equals the 1-rank image within 1/255, for every built-in
+// dataset, every compositing strategy, views along split planes and from the
+// poles, boxes that are empty or off screen, and more ranks than bricks.
+// Each rank holds only its own box: the 1-rank reference is rendered by world
+// rank 0 alone on MPI_COMM_SELF.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <string>
+
+#include "farm/image/image.h"
+#include "farm/io/dataset_source.h"
+#include "farm/job/job_parser.h"
+#include "worker/frame_renderer.h"
+
+using namespace farm;
+
+namespace {
+
+int worldRank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+int worldSize() {
+  int s = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
+JobSpec jobFor(const std::string& source, int resolution, const std::string& strategy, const std::string& effects) {
+  JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"" + source + "\" resolution=\"" +
+                                   std::to_string(resolution) + "\" timesteps=\"1\"/>" + effects +
+                                   "<compositing strategy=\"" + strategy +
+                                   "\" radix-k=\"3\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
+                               "test.xml", "/tmp");
+  return job;
+}
+
+// Max channel difference between the group's frame and rank 0's own render, on every rank.
+float compare(const JobSpec& job, const OrbitView& view, worker::FrameRenderer& group, worker::FrameRenderer* alone) {
+  worker::FrameRequest req{view, 0, job.keyframes.front().ranges, -1, job.image.width, job.image.height};
+  const PartialImage parallel = group.render(req);
+  float diff = 0;
+  if (worldRank() == 0) {
+    const PartialImage serial = alone->render(req);
+    diff = maxAbsDifference(parallel, serial);
+    EXPECT_GT(serial.occupiedRect().area(), 0) << "the view must show something";
+  }
+  MPI_Bcast(&diff, 1, MPI_FLOAT, 0, MPI_COMM_WORLD);
+  return diff;
+}
+
+const OrbitView kViews[] = {
+    {0, 90, 1},     // straight along x: looking along the split planes of y and z
+    {90, 90, 1},    // straight along y
+    {0, 0, 1},      // from the north pole, straight along z
+    {33, 180, 1},   // from the south pole
+    {45, 60, 1},    // oblique
+    {200, 120, 3},  // zoomed in: some boxes are off screen
+};
+
+}  // namespace
+
+class DistributedRender : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
+  for (const std::string source : {"gen:marschner-lobb", "gen:taylor-green", "gen:sphere-shells"})
+    for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
+      const JobSpec job = jobFor(source, 40, GetParam(), effects);
+      auto src = makeVolumeSource(job.dataset);
+      worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+      std::unique_ptr<worker::FrameRenderer> alone;
+      if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+      for (const OrbitView& v : kViews) {
+        SCOPED_TRACE(testing::Message() << source << " " << effects << " strategy " << GetParam() << " view az "
+                                        << v.azimuth << " zen " << v.zenith << " zoom " << v.zoom);
+        EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+      }
+      // Each rank loaded only its box (plus ghost layer), not the volume.
+      if (worldSize() > 1) {
+        EXPECT_LT(group.loadRegion().volume(), src->info().voxelBounds().volume());
+      }
+    }
+}
+
+// One brick (8^3 voxels): with 2-4 ranks every rank but one has an empty box.
+TEST_P(DistributedRender, MoreRanksThanBricks) {
+  const JobSpec job = jobFor("gen:sphere-shells", 8, GetParam(), "");
+  auto src = makeVolumeSource(job.dataset);
+  worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+  std::unique_ptr<worker::FrameRenderer> alone;
+  if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+  for (const OrbitView& v : kViews) EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, DistributedRender,
+                         ::testing::Values("auto", "binary-swap", "radix-k", "direct-send"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });

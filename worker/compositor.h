@@ -1,0 +1,77 @@
+// Sort-last compositing over MPI, IceT style: every strategy is one function
+// with one signature, chosen from a table by name; "auto" is one more entry
+// that picks by rank count and image size (docs/compositing.md).
+//
+// Input: each rank's premultiplied partial image (any rect of the frame, maybe
+// empty or off screen) and the visibility order of the ranks, front to back.
+// Output: the full premultiplied frame at rank 0 of `comm`, equal to the serial
+// "over" of the partials in `order` within float rounding (1e-5; 1/255 with
+// float16 on the wire); every other rank returns an empty PartialImage. The
+// background is not applied here. Collective over `comm`: call it from the one
+// thread of each rank that does MPI. Messages use tags [kCompositeTagBase,
+// kCompositeTagBase + 64) on `comm`.
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "farm/image/image.h"
+
+namespace worker {
+
+constexpr int kCompositeTagBase = 0x7600;
+
+struct CompositeOptions {
+  std::string strategy = "auto";  // a name from compositeStrategies()
+  int radixK = 4;                 // largest group size of radix-k
+  bool float16 = false;           // float16 pixels on the wire
+};
+
+struct CompositeStats {
+  std::string strategy;          // the strategy that ran ("auto" resolved)
+  uint64_t bytesSent = 0;        // by this rank, headers included, gather included
+  uint64_t messagesSent = 0;
+  uint64_t bytesReceived = 0;
+  int rounds = 0;                // exchange rounds + 1 for the gather
+  double seconds = 0;            // wall time of the call on this rank
+  double packSeconds = 0;        // of which: packing pieces (occupied rects, float16)
+  double waitSeconds = 0;        //           waiting for messages
+  double compositeSeconds = 0;   //           unpacking and "over"
+};
+
+using CompositeFunction = farm::PartialImage (*)(MPI_Comm comm, const farm::PartialImage& local,
+                                                 const std::vector<int>& order, const CompositeOptions& options,
+                                                 CompositeStats& stats);
+
+struct CompositeStrategy {
+  std::string_view name;
+  bool ordered;  // supports ordered (non-commutative "over") compositing
+  CompositeFunction function;
+  std::string_view summary;
+};
+
+const std::vector<CompositeStrategy>& compositeStrategies();
+// nullptr for an unknown name.
+const CompositeStrategy* findCompositeStrategy(std::string_view name);
+// Names for help texts and errors: "auto, binary-swap, ...".
+std::string compositeStrategyNames();
+
+// What "auto" runs for `ranks` ranks and a width x height frame: the strategy
+// with the least estimated time in the cost model (same on every rank).
+std::string chooseCompositeStrategy(int ranks, int width, int height, const CompositeOptions& options);
+
+// Runs options.strategy. Throws std::invalid_argument for an unknown strategy
+// or an order that is not a permutation of the ranks of `comm`.
+farm::PartialImage composite(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                             const CompositeOptions& options, CompositeStats* stats = nullptr);
+
+// The serial reference: front-to-back "over" of `partials` in `order` over a
+// full frame. No MPI; used by tests and benchmarks.
+farm::PartialImage compositeSerial(const std::vector<farm::PartialImage>& partials, const std::vector<int>& order,
+                                   int width, int height);
+
+}  // namespace worker

@@ -1,0 +1,213 @@
+#include "worker/render_groups.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace worker {
+
+namespace {
+constexpr int kRequestTag = 0x7700;
+constexpr int kGrantTag = 0x7701;
+constexpr int kNoMoreFrames = -1;
+}  // namespace
+
+GroupSizeChoice chooseGroupSize(int worldRanks, uint64_t volumeBytes, uint64_t budget, int forced, double overhead) {
+  if (worldRanks < 1) throw std::invalid_argument("chooseGroupSize: worldRanks must be >= 1");
+  GroupSizeChoice c;
+  const double need = double(volumeBytes) * overhead;
+  std::ostringstream why;
+  if (forced > 0) {
+    c.groupSize = std::min(forced, worldRanks);
+    why << "group size " << c.groupSize << " forced";
+  } else {
+    const double minimum = budget > 0 ? std::ceil(need / double(budget)) : double(worldRanks);
+    c.groupSize = int(std::clamp(minimum, 1.0, double(worldRanks)));
+    why << "group size " << c.groupSize << ": " << uint64_t(need / 1048576) << " MiB of volume, "
+        << budget / 1048576 << " MiB per rank";
+  }
+  c.groups = std::max(1, worldRanks / c.groupSize);
+  c.bytesPerRank = uint64_t(need / c.groupSize);
+  c.fits = budget == 0 || c.bytesPerRank <= budget;
+  if (!c.fits) why << " (does not fit: " << c.bytesPerRank / 1048576 << " MiB per rank)";
+  c.reason = why.str();
+  return c;
+}
+
+uint64_t memAvailableBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key, unit;
+  uint64_t value = 0;
+  while (in >> key >> value >> unit)
+    if (key == "MemAvailable:") return value * 1024;
+  return 0;
+}
+
+uint64_t defaultMemoryBudgetPerRank(MPI_Comm world) {
+  MPI_Comm node;
+  MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int ranksOnNode = 1;
+  MPI_Comm_size(node, &ranksOnNode);
+  MPI_Comm_free(&node);
+  return memAvailableBytes() / uint64_t(std::max(ranksOnNode, 1));
+}
+
+RenderGroups::RenderGroups(MPI_Comm world, int groupSize) : world_(world) {
+  int ranks = 1;
+  MPI_Comm_size(world, &ranks);
+  MPI_Comm_rank(world, &worldRank_);
+  groupSize = std::clamp(groupSize, 1, ranks);
+  groupCount_ = std::max(1, ranks / groupSize);
+  // Contiguous blocks whose sizes differ by at most one.
+  groupIndex_ = int(int64_t(worldRank_) * groupCount_ / ranks);
+  MPI_Comm_split(world, groupIndex_, worldRank_, &group_);
+  MPI_Comm_rank(group_, &rankInGroup_);
+  MPI_Comm_size(group_, &groupSize_);
+}
+
+RenderGroups::~RenderGroups() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized && group_ != MPI_COMM_NULL) MPI_Comm_free(&group_);
+}
+
+namespace {
+
+// The queue on world rank 0: hands out frame numbers, one -1 per remote root.
+class FrameServer {
+ public:
+  FrameServer(MPI_Comm world, int frameCount, int remoteRoots)
+      : world_(world), frameCount_(frameCount), remoteRoots_(remoteRoots), thread_(std::this_thread::get_id()) {}
+
+  int takeLocal() { return next_ < frameCount_ ? next_++ : kNoMoreFrames; }
+
+  // Answers pending requests; with `block`, waits until every remote root is done.
+  void serve(bool block) {
+    if (std::this_thread::get_id() != thread_) return;  // only the MPI thread talks MPI
+    while (remoteRoots_ > 0) {
+      int flag = 0;
+      MPI_Status status;
+      if (block)
+        MPI_Probe(MPI_ANY_SOURCE, kRequestTag, world_, &status), flag = 1;
+      else
+        MPI_Iprobe(MPI_ANY_SOURCE, kRequestTag, world_, &flag, &status);
+      if (!flag) return;
+      int group = 0;
+      MPI_Recv(&group, 1, MPI_INT, status.MPI_SOURCE, kRequestTag, world_, MPI_STATUS_IGNORE);
+      int grant = takeLocal();
+      if (grant == kNoMoreFrames) --remoteRoots_;
+      // The requester posted its receive before asking: this send cannot block.
+      MPI_Send(&grant, 1, MPI_INT, status.MPI_SOURCE, kGrantTag, world_);
+    }
+  }
+
+ private:
+  MPI_Comm world_;
+  int frameCount_, remoteRoots_, next_ = 0;
+  std::thread::id thread_;
+};
+
+// A remote group root's request for its next frame, in flight while it renders.
+class FrameRequest {
+ public:
+  FrameRequest(MPI_Comm world, int group) : world_(world), group_(group) {}
+  void post() {
+    MPI_Irecv(&grant_, 1, MPI_INT, 0, kGrantTag, world_, &request_);
+    MPI_Send(&group_, 1, MPI_INT, 0, kRequestTag, world_);
+  }
+  int wait() {
+    MPI_Wait(&request_, MPI_STATUS_IGNORE);
+    return grant_;
+  }
+
+ private:
+  MPI_Comm world_;
+  int group_, grant_ = kNoMoreFrames;
+  MPI_Request request_ = MPI_REQUEST_NULL;
+};
+
+}  // namespace
+
+FrameQueueResult runFrameQueue(const RenderGroups& groups, int frameCount,
+                               const std::function<void(const FrameContext&)>& renderFrame) {
+  if (groups.worldRank() == 0 && !groups.isGroupRoot())
+    throw std::logic_error("runFrameQueue: world rank 0 must be the root of its group");
+  // A communicator of its own per call: rank 0 probes for requests from any
+  // source, and a root that already left the previous call (its part of the
+  // final gather completes eagerly) may send its next request early.
+  MPI_Comm world;
+  MPI_Comm_dup(groups.world(), &world);
+  FrameQueueResult result;
+  FrameContext ctx;
+  ctx.group = groups.group();
+  ctx.poll = [] {};
+
+  if (groups.worldRank() == 0) {
+    FrameServer server(world, frameCount, groups.groupCount() - 1);
+    ctx.poll = [&server] { server.serve(false); };
+    for (;;) {
+      server.serve(false);
+      int frame = server.takeLocal();
+      MPI_Bcast(&frame, 1, MPI_INT, 0, groups.group());
+      if (frame == kNoMoreFrames) break;
+      ctx.frame = frame;
+      renderFrame(ctx);
+      result.myFrames.push_back(frame);
+    }
+    server.serve(true);
+  } else if (groups.isGroupRoot()) {
+    FrameRequest request(world, groups.groupIndex());
+    request.post();
+    for (;;) {
+      int frame = request.wait();
+      if (frame != kNoMoreFrames) request.post();  // ask for the next one now: it arrives while we render
+      MPI_Bcast(&frame, 1, MPI_INT, 0, groups.group());
+      if (frame == kNoMoreFrames) break;
+      ctx.frame = frame;
+      renderFrame(ctx);
+      result.myFrames.push_back(frame);
+    }
+  } else {
+    for (;;) {
+      int frame = kNoMoreFrames;
+      MPI_Bcast(&frame, 1, MPI_INT, 0, groups.group());
+      if (frame == kNoMoreFrames) break;
+      ctx.frame = frame;
+      renderFrame(ctx);
+      result.myFrames.push_back(frame);
+    }
+  }
+
+  // Collect each group's list at world rank 0 (group roots report, others send nothing).
+  int ranks = 1;
+  MPI_Comm_size(world, &ranks);
+  std::vector<int> report;
+  if (groups.isGroupRoot()) {
+    report.push_back(groups.groupIndex());
+    report.insert(report.end(), result.myFrames.begin(), result.myFrames.end());
+  }
+  int count = int(report.size());
+  std::vector<int> counts(size_t(ranks), 0), displs(size_t(ranks), 0);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  std::vector<int> all;
+  if (groups.worldRank() == 0) {
+    for (int r = 1; r < ranks; ++r) displs[size_t(r)] = displs[size_t(r - 1)] + counts[size_t(r - 1)];
+    all.resize(size_t(displs.back() + counts.back()));
+  }
+  MPI_Gatherv(report.data(), count, MPI_INT, all.data(), counts.data(), displs.data(), MPI_INT, 0, world);
+  if (groups.worldRank() == 0) {
+    result.framesByGroup.resize(size_t(groups.groupCount()));
+    for (int r = 0; r < ranks; ++r) {
+      if (counts[size_t(r)] == 0) continue;
+      const int* p = all.data() + displs[size_t(r)];
+      result.framesByGroup[size_t(p[0])].assign(p + 1, p + counts[size_t(r)]);
+    }
+  }
+  MPI_Comm_free(&world);
+  return result;
+}
+
+}  // namespace worker

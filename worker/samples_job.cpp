@@ -1,0 +1,222 @@
+#include "worker/samples_job.h"
+
+#include <mpi.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "farm/image/image_io.h"
+#include "farm/samples/manifest.h"
+#include "farm/samples/packed_jpeg.h"
+#include "farm/samples/strip_packing.h"
+
+namespace worker {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string inDir(const std::string& dir, const std::string& name) { return (fs::path(dir) / name).string(); }
+
+// World rank 0's string on every rank.
+std::string broadcastString(std::string s, MPI_Comm comm) {
+  int n = int(s.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, comm);
+  s.resize(size_t(n));
+  MPI_Bcast(s.data(), n, MPI_CHAR, 0, comm);
+  return s;
+}
+
+// The staging folder beside `out`, or "" with `error` set when `out` is refused.
+std::string prepareStaging(const fs::path& out, std::string& error) {
+  std::error_code ec;
+  if (fs::exists(out, ec)) {
+    if (!fs::is_directory(out, ec)) {
+      error = out.string() + " exists and is not a folder";
+      return "";
+    }
+    if (!fs::is_empty(out, ec)) {
+      error = out.string() + " is not empty: a samples job never overwrites or mixes with earlier output; "
+              "choose a new folder or empty this one";
+      return "";
+    }
+  }
+  const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  fs::create_directories(parent, ec);
+  if (ec) {
+    error = "cannot create " + parent.string() + ": " + ec.message();
+    return "";
+  }
+  const fs::path staging = parent / ("." + out.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(staging, ec);
+  if (!fs::create_directory(staging, ec) || ec) {
+    error = "cannot create the staging folder " + staging.string() + ": " + ec.message();
+    return "";
+  }
+  return staging.string();
+}
+
+// The staging folder becomes the output folder (an empty one is replaced).
+void publish(const fs::path& staging, const fs::path& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec)) fs::remove(out, ec);  // only ever an empty folder here
+  fs::rename(staging, out, ec);
+  if (ec) throw std::runtime_error("cannot rename " + staging.string() + " to " + out.string() + ": " + ec.message());
+}
+
+// Removes the staging folder unless the job published it (world rank 0 only).
+struct StagingGuard {
+  std::string path;
+  bool published = false;
+  ~StagingGuard() {
+    std::error_code ec;
+    if (!published && !path.empty()) fs::remove_all(path, ec);
+  }
+};
+
+farm::OrbitView viewOf(const farm::SampleRing& ring, int v) { return {ring.azimuths[size_t(v)], ring.zenith, 1.0f}; }
+
+}  // namespace
+
+std::vector<SampleTask> sampleTasks(const farm::SampleLayout& layout) {
+  std::vector<SampleTask> tasks;
+  for (int t : layout.timesteps)
+    for (int r = 0; r < int(layout.rings.size()); ++r) tasks.push_back({t, r});
+  return tasks;
+}
+
+std::vector<int> staticTaskShare(int taskCount, int rank, int ranks) {
+  const int begin = int(int64_t(taskCount) * rank / ranks), end = int(int64_t(taskCount) * (rank + 1) / ranks);
+  std::vector<int> share;
+  for (int i = begin; i < end; ++i) share.push_back(i);
+  return share;
+}
+
+SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
+                                  const SampleTask& task, const std::string& dir) {
+  const farm::SampleRing& ring = layout.rings.at(size_t(task.ring));
+  const bool writer = renderer.groupRank() == 0;
+  SampleTaskResult res;
+  res.views = ring.views();
+  farm::PackedStrips packed(layout.curves, ring.views(), layout.width, layout.height);
+  farm::ImageRGB8 colorStrip;
+  if (layout.colorStrips && writer) colorStrip = farm::makeStrip(ring.views(), layout.width, layout.height);
+  for (int v = 0; v < ring.views(); ++v) {
+    FrameRequest req{viewOf(ring, v), float(task.timestep), {}, -1, layout.width, layout.height};
+    const auto start = Clock::now();
+    for (int c = 0; c < layout.curves; ++c) {
+      req.curve = c;
+      const farm::PartialImage map = renderer.render(req);
+      if (writer) packed.put(v, c, map);
+    }
+    if (layout.colorStrips) {
+      req.curve = -1;
+      req.ranges = job.keyframes.front().ranges;
+      const farm::PartialImage img = renderer.render(req);
+      if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));
+    }
+    // Depth layers go here once the ray caster reports the half-opacity
+    // distance per pixel: farm::DepthStrips::put per curve, then writeDepthStrips.
+    res.renderSeconds += secondsSince(start);
+  }
+  if (!writer) return res;
+  const auto start = Clock::now();
+  const int quality = job.samples.jpegQuality;
+  for (int g = 0; g < int(packed.strips().size()); ++g) {
+    res.bytes += farm::writeStripJpeg(inDir(dir, farm::curveStripName(task.timestep, ring.index, g, layout.curves)),
+                                      packed.strips()[size_t(g)], quality);
+    ++res.files;
+  }
+  if (layout.colorStrips) {
+    // A colour image: the usual chroma choice is fine here, but one encoder keeps the strips alike.
+    res.bytes += farm::writeStripJpeg(inDir(dir, farm::colorStripName(task.timestep, ring.index)), colorStrip, quality);
+    ++res.files;
+  }
+  res.writeSeconds = secondsSince(start);
+  return res;
+}
+
+int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source) {
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  const auto wallStart = Clock::now();
+
+  // Refusals come before any rendering, decided by rank 0, the same on every rank.
+  std::string error;
+  farm::SampleLayout layout;
+  try {
+    layout = farm::makeSampleLayout(job, source->timesteps());
+  } catch (const std::invalid_argument& e) {
+    error = e.what();
+  }
+  if (error.empty() && job.samples.depth)
+    error = "depth=\"true\": the ray caster does not report the half-opacity depth per pixel yet (issue 5); "
+            "run without depth layers";
+  const fs::path out = fs::absolute(outDir);
+  StagingGuard staging;
+  if (rank == 0 && error.empty()) staging.path = prepareStaging(out, error);
+  error = broadcastString(error, MPI_COMM_WORLD);
+  if (!error.empty()) {
+    if (rank == 0) spdlog::error("samples job refused: {}", error);
+    return 2;
+  }
+  const std::string dir = broadcastString(staging.path, MPI_COMM_WORLD);
+  if (rank == 0) {
+    const int64_t full = layout.fullLayoutPixels(), used = layout.pixelsPerTimestep();
+    spdlog::info("samples: {} time steps x {} views ({} rings), {} curves in {} strip groups, {} files, into {}",
+                 layout.timesteps.size(), layout.views(), layout.rings.size(), layout.curves,
+                 farm::channelGroups(layout.curves), layout.fileCount(), out.string());
+    if (layout.poleAware)
+      spdlog::info("pole-aware: {} of {} views, {} of {} pixels per time step and image set ({:.1f}% saved)",
+                   layout.views(), layout.zenithSteps * layout.azimuthSteps, used, full,
+                   100.0 * double(full - used) / double(full));
+  }
+
+  // The static split; runFrameQueue over render groups replaces this block.
+  const std::vector<SampleTask> tasks = sampleTasks(layout);
+  FrameRenderer renderer(MPI_COMM_SELF, job, source);
+  SampleTaskResult mine;
+  for (int i : staticTaskShare(int(tasks.size()), rank, ranks)) {
+    const SampleTaskResult r = renderSampleTask(renderer, job, layout, tasks[size_t(i)], dir);
+    std::printf("[rank %d] t=%d ring %d: %d views, %.1f ms/view render, %.1f ms encode, %llu bytes\n", rank,
+                tasks[size_t(i)].timestep, tasks[size_t(i)].ring, r.views, 1e3 * r.renderSeconds / r.views,
+                1e3 * r.writeSeconds, (unsigned long long)r.bytes);
+    std::fflush(stdout);
+    mine.views += r.views;
+    mine.files += r.files;
+    mine.bytes += r.bytes;
+    mine.renderSeconds += r.renderSeconds;
+    mine.writeSeconds += r.writeSeconds;
+  }
+
+  unsigned long long bytes = mine.bytes, totalBytes = 0;
+  long long counts[2] = {mine.views, mine.files}, totalCounts[2] = {0, 0};
+  double seconds[2] = {mine.renderSeconds, mine.writeSeconds}, totalSeconds[2] = {0, 0};
+  MPI_Reduce(&bytes, &totalBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+  MPI_Reduce(counts, totalCounts, 2, MPI_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
+  MPI_Reduce(seconds, totalSeconds, 2, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);  // also the barrier before publishing
+  if (rank == 0) {
+    const farm::SampleManifest manifest = farm::makeSampleManifest(job, source->info(), layout);
+    const uint64_t manifestBytes = farm::writeManifests(dir, manifest);
+    publish(dir, out);
+    staging.published = true;
+    const double views = double(std::max(1LL, totalCounts[0]));
+    spdlog::info("samples: wrote {} strips, {} bytes ({:.1f} kB per time step) + {} bytes of manifests to {}",
+                 totalCounts[1], totalBytes, totalBytes / 1e3 / double(layout.timesteps.size()), manifestBytes,
+                 out.string());
+    spdlog::info("samples: {:.1f} ms per view rendering ({} curves{}), {:.1f} ms per view encoding, {:.2f} s wall on {} ranks",
+                 1e3 * totalSeconds[0] / views, layout.curves, layout.colorStrips ? " + colour" : "",
+                 1e3 * totalSeconds[1] / views, secondsSince(wallStart), ranks);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);  // the output exists on every rank's return
+  return 0;
+}
+
+}  // namespace worker

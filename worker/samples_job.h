@@ -1,0 +1,63 @@
+// The sample-image job (the "object movie", docs/design.md "The two jobs"):
+// for every time step and ring, the N opacity maps of each view packed three
+// per JPEG strip, optional colour strips, and the manifest (farm/samples/).
+//
+// Work: a task is one (time step, ring) strip set. For now the tasks are split
+// statically, a contiguous block per world rank, each rank a render group of
+// one (FrameRenderer over MPI_COMM_SELF); contiguous blocks keep a rank on few
+// time steps, so it loads each step once. The dynamic group work queue
+// (render_groups.h, runFrameQueue) replaces runStaticSplit only: sampleTasks()
+// and renderSampleTask() are what it needs (a task index is a "frame").
+//
+// Output folder: written into a hidden staging folder beside it
+// (".<name>.partial-<pid>"), renamed to its name when everything, manifests
+// included, is written. A failed job leaves no partial output under the name
+// (a killed one may leave the staging folder behind, never the name). An
+// existing non-empty output folder is refused before any rendering: sample
+// jobs never overwrite or mix with earlier results. Ranks must share the file
+// system of the output folder (as on a cluster's scratch).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "farm/job/job_spec.h"
+#include "farm/samples/sample_layout.h"
+#include "farm/volume/volume_source.h"
+#include "worker/frame_renderer.h"
+
+namespace worker {
+
+struct SampleTask {
+  int timestep = 0;  // dataset step number
+  int ring = 0;      // index into layout.rings
+};
+
+// All tasks, time-step major (so a group moving through the list moves forward in time).
+std::vector<SampleTask> sampleTasks(const farm::SampleLayout& layout);
+
+struct SampleTaskResult {
+  int views = 0;
+  int files = 0;
+  uint64_t bytes = 0;
+  double renderSeconds = 0;  // all renders of the task's views
+  double writeSeconds = 0;   // packing and encoding
+};
+
+// Renders one task: every curve's opacity map of every view of the ring (and
+// the colour view when the layout has colour strips), packs and writes the
+// strips into `dir`. Collective over the renderer's group; its rank 0 writes.
+SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
+                                  const SampleTask& task, const std::string& dir);
+
+// The contiguous block of [0, taskCount) that `rank` of `ranks` takes (sizes differ by at most one).
+std::vector<int> staticTaskShare(int taskCount, int rank, int ranks);
+
+// Collective over MPI_COMM_WORLD. Returns 0 on success, 2 when the job or the
+// output folder is refused (the same on every rank; the reason is logged by
+// world rank 0). Throws on a failure during rendering (runJobOrAbort aborts).
+int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source);
+
+}  // namespace worker

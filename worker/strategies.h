@@ -1,0 +1,30 @@
+// The compositing strategies behind the table in compositor.h. Each one is a
+// plan (its communication schedule, also used by the cost model) and a
+// function of the common signature that executes that plan.
+#pragma once
+
+#include "worker/composite_plan.h"
+#include "worker/compositor.h"
+
+namespace worker {
+
+// Binary swap; a non-power-of-two P first folds the back rank of each of the
+// first P - 2^m depth-adjacent pairs into its front neighbour.
+CompositePlan binarySwapPlan(int ranks, int width, int height);
+farm::PartialImage compositeBinarySwap(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
+                                       const CompositeOptions&, CompositeStats&);
+
+// Radix-k with P factored into group sizes <= k (radixFactors).
+CompositePlan radixKPlan(int ranks, int width, int height, int k);
+farm::PartialImage compositeRadixK(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
+                                   const CompositeOptions&, CompositeStats&);
+
+// Direct send: one round, every rank owns a tile and receives it from all.
+CompositePlan directSendPlan(int ranks, int width, int height);
+farm::PartialImage compositeDirectSend(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
+                                       const CompositeOptions&, CompositeStats&);
+
+// The plan a named strategy would run ("auto" resolved); throws for unknown names.
+CompositePlan planFor(const std::string& strategy, int ranks, int width, int height, const CompositeOptions& options);
+
+}  // namespace worker
