@@ -12,6 +12,8 @@
 #include "farm/io/dataset_source.h"
 #include "worker/failure.h"
 #include "worker/frame_renderer.h"
+#include "worker/job_groups.h"
+#include "worker/samples_job.h"
 #include "worker/video_job.h"
 
 namespace worker {
@@ -72,13 +74,13 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
     switch (job.kind) {
       case farm::JobKind::Image: return runImage(job, output);
       case farm::JobKind::Video: {
-        const VideoJobResult r = runVideoJob(job, output, farm::makeVolumeSource(job.dataset), job.groupSize,
-                                             farm::logProgress());
+        const auto source = farm::makeVolumeSource(job.dataset);
+        const VideoJobResult r =
+            runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples:
-        throw std::runtime_error("kind=\"samples\" jobs are not wired yet");
+      case farm::JobKind::Samples: return runSamplesJob(job, output, farm::makeVolumeSource(job.dataset));
     }
     return 3;
   });

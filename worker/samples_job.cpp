@@ -1,5 +1,8 @@
 #include "worker/samples_job.h"
 
+#include "worker/job_groups.h"
+#include "worker/render_groups.h"
+
 #include <mpi.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -91,13 +94,6 @@ std::vector<SampleTask> sampleTasks(const farm::SampleLayout& layout) {
   return tasks;
 }
 
-std::vector<int> staticTaskShare(int taskCount, int rank, int ranks) {
-  const int begin = int(int64_t(taskCount) * rank / ranks), end = int(int64_t(taskCount) * (rank + 1) / ranks);
-  std::vector<int> share;
-  for (int i = begin; i < end; ++i) share.push_back(i);
-  return share;
-}
-
 SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
                                   const SampleTask& task, const std::string& dir) {
   const farm::SampleRing& ring = layout.rings.at(size_t(task.ring));
@@ -179,22 +175,25 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
                    100.0 * double(full - used) / double(full));
   }
 
-  // The static split; runFrameQueue over render groups replaces this block.
+  // (time step, ring) tasks handed out by the frame queue to render groups.
   const std::vector<SampleTask> tasks = sampleTasks(layout);
-  FrameRenderer renderer(MPI_COMM_SELF, job, source);
+  RenderGroups groups(MPI_COMM_WORLD, resolveGroupSize(job, *source, MPI_COMM_WORLD));
+  FrameRenderer renderer(groups.group(), job, source);
   SampleTaskResult mine;
-  for (int i : staticTaskShare(int(tasks.size()), rank, ranks)) {
-    const SampleTaskResult r = renderSampleTask(renderer, job, layout, tasks[size_t(i)], dir);
-    std::printf("[rank %d] t=%d ring %d: %d views, %.1f ms/view render, %.1f ms encode, %llu bytes\n", rank,
-                tasks[size_t(i)].timestep, tasks[size_t(i)].ring, r.views, 1e3 * r.renderSeconds / r.views,
-                1e3 * r.writeSeconds, (unsigned long long)r.bytes);
-    std::fflush(stdout);
+  runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
+    const SampleTask& task = tasks[size_t(ctx.frame)];
+    const SampleTaskResult r = renderSampleTask(renderer, job, layout, task, dir);
+    if (ctx.poll) ctx.poll();
+    if (!groups.isGroupRoot()) return;  // the group root wrote the files and counts them once
+    spdlog::debug("group {}: t={} ring {}: {} views, {:.1f} ms/view render, {:.1f} ms encode, {} bytes",
+                  groups.groupIndex(), task.timestep, task.ring, r.views, 1e3 * r.renderSeconds / r.views,
+                  1e3 * r.writeSeconds, r.bytes);
     mine.views += r.views;
     mine.files += r.files;
     mine.bytes += r.bytes;
     mine.renderSeconds += r.renderSeconds;
     mine.writeSeconds += r.writeSeconds;
-  }
+  });
 
   unsigned long long bytes = mine.bytes, totalBytes = 0;
   long long counts[2] = {mine.views, mine.files}, totalCounts[2] = {0, 0};

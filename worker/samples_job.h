@@ -52,9 +52,6 @@ struct SampleTaskResult {
 SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
                                   const SampleTask& task, const std::string& dir);
 
-// The contiguous block of [0, taskCount) that `rank` of `ranks` takes (sizes differ by at most one).
-std::vector<int> staticTaskShare(int taskCount, int rank, int ranks);
-
 // Collective over MPI_COMM_WORLD. Returns 0 on success, 2 when the job or the
 // output folder is refused (the same on every rank; the reason is logged by
 // world rank 0). Throws on a failure during rendering (runJobOrAbort aborts).

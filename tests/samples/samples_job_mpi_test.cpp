@@ -139,13 +139,4 @@ TEST(SamplesJob, RefusesDepthLayersUntilTheRayCasterReportsDepth) {
   EXPECT_FALSE(fs::exists(r.out));
 }
 
-TEST(SamplesJob, StaticShareCoversEveryTaskOnce) {
-  for (int ranks = 1; ranks <= 5; ++ranks) {
-    std::vector<int> seen(17, 0);
-    for (int r = 0; r < ranks; ++r)
-      for (int i : worker::staticTaskShare(17, r, ranks)) ++seen[size_t(i)];
-    for (int s : seen) EXPECT_EQ(s, 1);
-  }
-}
-
 }  // namespace
