@@ -45,6 +45,7 @@ std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
     }
   const auto start = std::chrono::steady_clock::now();
   auto v = source_->load(index, loadRegion_);
+  ++loads_;
   stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
   cache_.emplace_front(index, v);
@@ -68,8 +69,22 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   const farm::TransferTable tf =
       req.curve >= 0 ? farm::makeCurveTable(job_, req.curve) : farm::makeTransferTable(job_, req.ranges);
   const farm::Camera cam = farm::makeCamera(req.view, info, req.width, req.height);
-  farm::PartialImage local = farm::renderPartial(fv, cam, tf, settings_, ownedBricks_, stats_);
-  if (size_ == 1) return local.cropped({0, 0, req.width, req.height});
+  if (req.halfOpacityDepth && size_ > 1)
+    throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
+  std::vector<float> rectDepth;
+  farm::PartialImage local =
+      farm::renderPartial(fv, cam, tf, settings_, ownedBricks_, stats_, req.halfOpacityDepth ? &rectDepth : nullptr);
+  if (size_ == 1) {
+    if (req.halfOpacityDepth) {
+      // From the image's rect to the whole frame.
+      depth_.assign(size_t(req.width) * req.height, -1.0f);
+      const farm::Rect2i r = local.rect();
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x)
+          depth_[size_t(y) * req.width + x] = rectDepth[size_t(y - r.y0) * r.width() + (x - r.x0)];
+    }
+    return local.cropped({0, 0, req.width, req.height});
+  }
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
   const std::vector<int> order = decomposition_.visibilityOrder(worldToBrickCoords(cam.eye(), info));
   CompositeStats cs;

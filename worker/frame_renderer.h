@@ -25,6 +25,7 @@ struct FrameRequest {
   std::vector<farm::RangeSpec> ranges;     // Gaussian subranges (ignored by piecewise)
   int curve = -1;                          // >= 0: the opacity map of this curve alone
   int width = 0, height = 0;
+  bool halfOpacityDepth = false;           // also the depth where opacity reaches 0.5 (groups of one rank)
 };
 
 class FrameRenderer {
@@ -35,9 +36,15 @@ class FrameRenderer {
   farm::PartialImage render(const FrameRequest& request);
 
   const farm::RenderStats& stats() const { return stats_; }
+  // After a request with halfOpacityDepth: per pixel of the frame (row-major),
+  // the ray distance from the eye where the opacity first reaches 0.5, or -1.
+  const std::vector<float>& halfOpacityDepth() const { return depth_; }
+  // Time steps loaded so far (cache misses): the proof that steps are not reloaded per frame.
+  int loads() const { return loads_; }
   const farm::Bounds3i& ownedBricks() const { return ownedBricks_; }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
   int groupRank() const { return rank_; }
+  const farm::VolumeInfo& info() const { return source_->info(); }
   int groupSize() const { return size_; }
 
  private:
@@ -54,6 +61,8 @@ class FrameRenderer {
   farm::Bounds3i loadRegion_;    // its voxels plus the ghost layer
   std::list<std::pair<int, std::shared_ptr<const farm::BrickVolume>>> cache_;  // most recent first
   farm::RenderStats stats_;
+  int loads_ = 0;
+  std::vector<float> depth_;
 };
 
 // The time steps a fractional time needs: the nearest, or the two around it when blending.

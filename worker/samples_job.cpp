@@ -10,8 +10,11 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "farm/image/image_io.h"
+#include "farm/render/frame_setup.h"
+#include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/strip_packing.h"
@@ -102,23 +105,29 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   res.views = ring.views();
   farm::PackedStrips packed(layout.curves, ring.views(), layout.width, layout.height);
   farm::ImageRGB8 colorStrip;
+  const farm::VolumeInfo& info = renderer.info();
+  std::unique_ptr<farm::DepthStrips> depth;
+  if (layout.depthLayers && writer)
+    depth = std::make_unique<farm::DepthStrips>(layout.curves, ring.views(), layout.width, layout.height);
   if (layout.colorStrips && writer) colorStrip = farm::makeStrip(ring.views(), layout.width, layout.height);
   for (int v = 0; v < ring.views(); ++v) {
-    FrameRequest req{viewOf(ring, v), float(task.timestep), {}, -1, layout.width, layout.height};
+    FrameRequest req{viewOf(ring, v), float(task.timestep), {}, -1, layout.width, layout.height, layout.depthLayers};
     const auto start = Clock::now();
+    const farm::DepthRange range =
+        farm::depthRangeOf(farm::makeCamera(req.view, info, layout.width, layout.height), info.worldBounds());
     for (int c = 0; c < layout.curves; ++c) {
       req.curve = c;
       const farm::PartialImage map = renderer.render(req);
       if (writer) packed.put(v, c, map);
+      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(), range);
     }
+    req.halfOpacityDepth = false;
     if (layout.colorStrips) {
       req.curve = -1;
       req.ranges = job.keyframes.front().ranges;
       const farm::PartialImage img = renderer.render(req);
       if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));
     }
-    // Depth layers go here once the ray caster reports the half-opacity
-    // distance per pixel: farm::DepthStrips::put per curve, then writeDepthStrips.
     res.renderSeconds += secondsSince(start);
   }
   if (!writer) return res;
@@ -133,6 +142,10 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     // A colour image: the usual chroma choice is fine here, but one encoder keeps the strips alike.
     res.bytes += farm::writeStripJpeg(inDir(dir, farm::colorStripName(task.timestep, ring.index)), colorStrip, quality);
     ++res.files;
+  }
+  if (depth) {
+    res.bytes += farm::writeDepthStrips(dir, task.timestep, ring.index, *depth);
+    res.files += layout.curves;
   }
   res.writeSeconds = secondsSince(start);
   return res;
@@ -152,9 +165,6 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   } catch (const std::invalid_argument& e) {
     error = e.what();
   }
-  if (error.empty() && job.samples.depth)
-    error = "depth=\"true\": the ray caster does not report the half-opacity depth per pixel yet (issue 5); "
-            "run without depth layers";
   const fs::path out = fs::absolute(outDir);
   StagingGuard staging;
   if (rank == 0 && error.empty()) staging.path = prepareStaging(out, error);
@@ -177,7 +187,8 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
 
   // (time step, ring) tasks handed out by the frame queue to render groups.
   const std::vector<SampleTask> tasks = sampleTasks(layout);
-  RenderGroups groups(MPI_COMM_WORLD, resolveGroupSize(job, *source, MPI_COMM_WORLD));
+  // Depth layers need the whole ray in one rank: groups of one then.
+  RenderGroups groups(MPI_COMM_WORLD, job.samples.depth ? 1 : resolveGroupSize(job, *source, MPI_COMM_WORLD));
   FrameRenderer renderer(groups.group(), job, source);
   SampleTaskResult mine;
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {

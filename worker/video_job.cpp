@@ -11,6 +11,7 @@
 #include "farm/animation/subtitle_cues.h"
 #include "farm/video/video_encoder.h"
 #include "worker/frame_renderer.h"
+#include "worker/job_groups.h"
 #include "worker/ordered_frames.h"
 #include "worker/render_groups.h"
 
@@ -38,6 +39,8 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   const std::vector<farm::FrameParams> frames = farm::interpolateFrames(job);
   const int total = int(frames.size());
   const int w = job.video.width, h = job.video.height;
+  // Callers other than farm-render may leave the choice to us (job_groups.h).
+  if (groupSize <= 0) groupSize = resolveGroupSize(job, *source, MPI_COMM_WORLD);
   RenderGroups groups(MPI_COMM_WORLD, groupSize);
   FrameRenderer renderer(groups.group(), job, source);
   const bool root = groups.worldRank() == 0;

@@ -53,6 +53,17 @@ class Reader {
     }
   }
 
+  // Elements that take attributes only: any child element or text is refused.
+  void noChildren(const pugi::xml_node& n) const {
+    for (const pugi::xml_node& c : n.children()) {
+      if (c.type() == pugi::node_element)
+        fail(c, "unexpected element <" + std::string(c.name()) + "> inside <" + n.name() + ">");
+      if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+          std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+        fail(n, "unexpected text inside <" + std::string(n.name()) + ">");
+    }
+  }
+
   double number(const pugi::xml_node& n, const char* attr, double def, double lo, double hi, bool loOpen = false) const {
     const pugi::xml_attribute a = n.attribute(attr);
     if (!a) return def;
@@ -125,6 +136,7 @@ int64_t parseBitrate(const Reader& r, const pugi::xml_node& n) {
 void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& baseDir, const ParseOptions& opt,
                   DatasetSpec& d) {
   r.allowOnly(n, {"source", "path", "grid", "resolution", "timesteps"});
+  r.noChildren(n);
   const std::string source = n.attribute("source").value();
   static const std::map<std::string, DatasetSource> sources = {{"gen:marschner-lobb", DatasetSource::MarschnerLobb},
                                                                 {"gen:taylor-green", DatasetSource::TaylorGreen},
@@ -157,6 +169,7 @@ void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& b
 
 void parseRange(const Reader& r, const pugi::xml_node& n, int curves, RangeSpec& out) {
   r.allowOnly(n, {"index", "color", "alpha"});
+  r.noChildren(n);
   if (!n.attribute("index")) r.fail(n, "range needs index=\"0..curves-1\"");
   out.index = r.integer(n, "index", 0, 0, curves - 1);
   out.color = r.color(n, "color", defaultCurveColor(out.index, curves));
@@ -232,6 +245,11 @@ void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job,
       r.fail(c, "unknown element <" + name + "> in <repeat> (allowed: keyframe, repeat)");
     }
   }
+  if (depth > 0)
+    for (const pugi::xml_node& c : parent.children())
+      if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+          std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+        r.fail(parent, "unexpected text inside <repeat>");
 }
 
 JobSpec parse(const std::string& text, const std::string& file, const std::string& baseDir, const ParseOptions& opt) {
@@ -255,7 +273,9 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
                                               "video", "samples", "keyframe", "repeat", "compositing"};
   std::map<std::string, pugi::xml_node> once;
   for (const pugi::xml_node& c : root.children()) {
-    if (c.type() == pugi::node_pcdata) r.fail(root, "unexpected text inside <job>");
+    if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+        std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+      r.fail(root, "unexpected text inside <job>");
     if (c.type() != pugi::node_element) continue;
     const std::string name = c.name();
     if (!known.count(name))
@@ -269,6 +289,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
 
   if (auto n = once["quality"]) {
     r.allowOnly(n, {"step", "early-termination", "interpolation"});
+    r.noChildren(n);
     job.quality.step = float(r.number(n, "step", 0.5, 0, 16, true));
     job.quality.earlyTermination = float(r.number(n, "early-termination", 0.998, 0, 1, true));
     job.quality.interpolation = r.choice(n, "interpolation", Interpolation::Trilinear,
@@ -276,6 +297,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   }
   if (auto n = once["effects"]) {
     r.allowOnly(n, {"shading", "time-blend"});
+    r.noChildren(n);
     job.effects.shading = r.choice(n, "shading", Shading::None, {{"none", Shading::None}, {"phong", Shading::Phong}});
     job.effects.timeBlend = r.boolean(n, "time-blend", false);
   }
@@ -289,6 +311,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
       if (std::string(p.name()) != "point") r.fail(p, "unknown element <" + std::string(p.name()) + "> in <transfer> (allowed: point)");
       if (job.transfer.kind != TransferKind::Piecewise) r.fail(p, "<point> needs <transfer type=\"piecewise\">");
       r.allowOnly(p, {"value", "color", "alpha"});
+      r.noChildren(p);
       if (!p.attribute("value")) r.fail(p, "point needs value=\"0..1\"");
       job.transfer.points.push_back({float(r.number(p, "value", 0, 0, 1)), r.color(p, "color", {1, 1, 1}),
                                      float(r.number(p, "alpha", 1, 0, 1))});
@@ -299,6 +322,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   if (auto n = once["image"]) {
     if (job.kind != JobKind::Image) r.fail(n, "<image> belongs to kind=\"image\" jobs");
     r.allowOnly(n, {"width", "height", "format", "jpeg-quality", "background"});
+    r.noChildren(n);
     job.image.width = r.integer(n, "width", 512, 1, 16384);
     job.image.height = r.integer(n, "height", 512, 1, 16384);
     job.image.format = r.choice(n, "format", ImageFormat::Png, {{"png", ImageFormat::Png}, {"jpeg", ImageFormat::Jpeg}, {"raw", ImageFormat::Raw}});
@@ -308,6 +332,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   if (auto n = once["video"]) {
     if (job.kind != JobKind::Video) r.fail(n, "<video> belongs to kind=\"video\" jobs");
     r.allowOnly(n, {"width", "height", "fps", "duration", "bitrate", "codec", "container", "background"});
+    r.noChildren(n);
     job.video.width = r.integer(n, "width", 640, 16, 7680);
     job.video.height = r.integer(n, "height", 360, 16, 4320);
     if (job.video.width % 2 || job.video.height % 2)
@@ -323,6 +348,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   if (auto n = once["samples"]) {
     if (job.kind != JobKind::Samples) r.fail(n, "<samples> belongs to kind=\"samples\" jobs");
     r.allowOnly(n, {"zenith-steps", "azimuth-steps", "width", "height", "jpeg-quality", "timesteps", "pole-aware", "depth"});
+    r.noChildren(n);
     SamplesSpec& s = job.samples;
     s.zenithSteps = r.integer(n, "zenith-steps", 5, 1, 90);
     s.azimuthSteps = r.integer(n, "azimuth-steps", 18, 1, 360);
@@ -337,11 +363,14 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
       s.firstTimestep = 0;
       s.lastTimestep = last;
     } else {
-      int a = -1, b = -1;
-      char tail = 0;
-      const int got = std::sscanf(ts.c_str(), "%d-%d%c", &a, &b, &tail);
-      if (got == 1) b = a;
-      if ((got != 1 && got != 2) || a < 0 || b < a || b > last)
+      int a = -1, b = -1, used = 0;
+      int got = std::sscanf(ts.c_str(), "%d-%d%n", &a, &b, &used);
+      if (got != 2) {
+        used = 0;
+        got = std::sscanf(ts.c_str(), "%d%n", &a, &used) == 1 ? 1 : 0;
+        b = a;
+      }
+      if (got == 0 || used != int(ts.size()) || a < 0 || b < a || b > last)
         r.fail(n, "samples timesteps=\"" + ts + "\" must be all, A or A-B within 0-" + std::to_string(last));
       s.firstTimestep = a;
       s.lastTimestep = b;
@@ -349,6 +378,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   }
   if (auto n = once["compositing"]) {
     r.allowOnly(n, {"strategy", "radix-k", "group-size", "float16"});
+    r.noChildren(n);
     job.compositing = r.choice<std::string>(n, "strategy", "auto",
         {{"auto", "auto"}, {"binary-swap", "binary-swap"}, {"radix-k", "radix-k"}, {"direct-send", "direct-send"}});
     job.radixK = r.integer(n, "radix-k", 4, 2, 64);

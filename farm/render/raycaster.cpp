@@ -29,6 +29,9 @@ int ghostVoxels(const RenderSettings& s) { return s.shading == Shading::Phong ? 
 
 namespace {
 
+// Auto skipping uses the BVH when fewer than this share of bricks is visible.
+constexpr double kBvhBelowVisibleFraction = 0.6;
+
 // Slab test of a ray against an index-space box; false when it misses.
 bool clipRay(Vec3f o, Vec3f d, Vec3f lo, Vec3f hi, float& t0, float& t1) {
   t0 = 0;
@@ -65,10 +68,11 @@ struct Phong {
 
 struct RayResult {
   double r = 0, g = 0, b = 0, T = 1;  // premultiplied colour and transmittance
+  float halfDepth = -1;               // ray distance where 1 - T first reaches 0.5 (depth effect)
 };
 
 // Everything fixed for one frame and one renderer.
-template <class Access, bool kShade>
+template <class Access, bool kShade, bool kDepth>
 struct Marcher {
   Access vol;
   const TransferTable& tf;
@@ -165,7 +169,12 @@ struct Marcher {
       cr += T * r;
       cg += T * g;
       cb += T * bl;
+      const double before = T;
       T -= T * s.alpha;
+      if constexpr (kDepth) {
+        // Linear in opacity within the step that crosses one half.
+        if (before > 0.5 && T <= 0.5) out.halfDepth = t - dt + dt * float((before - 0.5) / (before - T));
+      }
       if (T <= stopT) {
         terminated = true;
         break;
@@ -181,15 +190,15 @@ struct Marcher {
   }
 };
 
-template <class Access, bool kShade>
+template <class Access, bool kShade, bool kDepth>
 PartialImage renderWith(const Access& access, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                        const Bounds3i& ownedIn, RenderStats& stats) {
+                        const Bounds3i& ownedIn, RenderStats& stats, std::vector<float>* depth) {
   const VolumeInfo& info = access.info();
   const Bounds3i owned = ownedIn.intersect({{0, 0, 0}, info.brickGrid()});
   const Vec3f domainHi = toFloat(info.dims - Vec3i{1, 1, 1});
   if (owned.empty()) return PartialImage(cam.width(), cam.height(), {});
 
-  Marcher<Access, kShade> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination, nullptr,
+  Marcher<Access, kShade, kDepth> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination, nullptr,
                              s.skipping != SpaceSkipping::None, info.normalise(1) - info.normalise(0), info.normalise(0)};
   for (int a = 0; a < 3; ++a) {
     m.ownedLo[a] = std::min(float(owned.lo[a] * kBrickSize), domainHi[a]);
@@ -197,7 +206,7 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   }
   m.dt = s.step * info.unitLength();
   std::unique_ptr<BrickIntervals> bvh;
-  if (s.skipping == SpaceSkipping::EmbreeBvh) {
+  if (s.skipping == SpaceSkipping::EmbreeBvh || s.skipping == SpaceSkipping::Auto) {
     // Boxes of the owned bricks that are not transparent under this frame's transfer function.
     std::vector<Bounds3i> boxes;
     for (int z = owned.lo.z; z < owned.hi.z; ++z)
@@ -207,8 +216,14 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
           access.range(access.brick({x, y, z}), lo, hi);
           if (!tf.transparentOver(info.normalise(lo), info.normalise(hi))) boxes.push_back({{x, y, z}, {x + 1, y + 1, z + 1}});
         }
-    bvh = std::make_unique<BrickIntervals>(boxes);
-    m.intervals = bvh.get();
+    // Measured (bench_space_skipping): the BVH wins 1.3-1.8x where most bricks
+    // are transparent and loses 1.25x on dense data, where jumping brick by
+    // brick costs nothing extra.
+    const bool sparse = double(boxes.size()) < kBvhBelowVisibleFraction * double(owned.volume());
+    if (s.skipping == SpaceSkipping::EmbreeBvh || sparse) {
+      bvh = std::make_unique<BrickIntervals>(boxes);
+      m.intervals = bvh.get();
+    }
   }
 
   // Screen footprint of the owned box.
@@ -216,6 +231,7 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   const Bounds3f boxWorld{world.lo + m.ownedLo * info.spacing, world.lo + m.ownedHi * info.spacing};
   PartialImage img(cam.width(), cam.height(), cam.screenRect(boxWorld));
   const Rect2i r = img.rect();
+  if constexpr (kDepth) depth->assign(size_t(r.area()), -1.0f);
   if (r.empty()) return img;
 
   tbb::combinable<RenderStats> local;
@@ -232,6 +248,7 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
         m.march(o, d, ray.direction, res, st);
         const float a = float(1.0 - res.T);
         RGBA& px = img.at(x, y);
+        if constexpr (kDepth) (*depth)[size_t(y - r.y0) * r.width() + (x - r.x0)] = res.halfDepth;
         // Rounding may leave colour a hair above alpha: clamp to the premultiplied invariant.
         px.a = std::clamp(a, 0.0f, 1.0f);
         px.r = std::clamp(float(res.r), 0.0f, px.a);
@@ -243,27 +260,31 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   return img;
 }
 
+template <class Access>
+PartialImage dispatchEffects(const Access& acc, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
+                             const Bounds3i& owned, RenderStats& stats, std::vector<float>* depth) {
+  const bool shade = s.shading == Shading::Phong;
+  if (depth) return shade ? renderWith<Access, true, true>(acc, cam, tf, s, owned, stats, depth)
+                          : renderWith<Access, false, true>(acc, cam, tf, s, owned, stats, depth);
+  return shade ? renderWith<Access, true, false>(acc, cam, tf, s, owned, stats, nullptr)
+               : renderWith<Access, false, false>(acc, cam, tf, s, owned, stats, nullptr);
+}
+
 template <class S>
-PartialImage dispatchShading(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                             const Bounds3i& owned, RenderStats& stats) {
-  if (v.b) {
-    const TwoSteps<S> acc{S{v.a}, S{v.b}, v.blend};
-    return s.shading == Shading::Phong ? renderWith<TwoSteps<S>, true>(acc, cam, tf, s, owned, stats)
-                                       : renderWith<TwoSteps<S>, false>(acc, cam, tf, s, owned, stats);
-  }
-  const OneStep<S> acc{S{v.a}};
-  return s.shading == Shading::Phong ? renderWith<OneStep<S>, true>(acc, cam, tf, s, owned, stats)
-                                     : renderWith<OneStep<S>, false>(acc, cam, tf, s, owned, stats);
+PartialImage dispatchVolume(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
+                            const Bounds3i& owned, RenderStats& stats, std::vector<float>* depth) {
+  if (v.b) return dispatchEffects(TwoSteps<S>{S{v.a}, S{v.b}, v.blend}, cam, tf, s, owned, stats, depth);
+  return dispatchEffects(OneStep<S>{S{v.a}}, cam, tf, s, owned, stats, depth);
 }
 
 }  // namespace
 
 PartialImage renderPartial(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats) {
+                           const Bounds3i& owned, RenderStats& stats, std::vector<float>* halfOpacityDepth) {
   const auto start = std::chrono::steady_clock::now();
   PartialImage img = s.interpolation == Interpolation::Nearest
-                         ? dispatchShading<NearestSampler>(v, cam, tf, s, owned, stats)
-                         : dispatchShading<TrilinearSampler>(v, cam, tf, s, owned, stats);
+                         ? dispatchVolume<NearestSampler>(v, cam, tf, s, owned, stats, halfOpacityDepth)
+                         : dispatchVolume<TrilinearSampler>(v, cam, tf, s, owned, stats, halfOpacityDepth);
   stats.renderSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return img;
 }

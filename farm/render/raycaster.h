@@ -11,6 +11,8 @@
 // in the inner loop.
 #pragma once
 
+#include <vector>
+
 #include "farm/core/bounds.h"
 #include "farm/image/image.h"
 #include "farm/job/job_spec.h"
@@ -21,14 +23,17 @@
 
 namespace farm {
 
-enum class SpaceSkipping { BrickDda, EmbreeBvh, None };
+// How transparent bricks are skipped: jumping over them one by one (BrickDda),
+// through an Embree BVH of the visible ones (EmbreeBvh), per frame by the share
+// of visible bricks (Auto), or not at all (None, the reference).
+enum class SpaceSkipping { Auto, BrickDda, EmbreeBvh, None };
 
 struct RenderSettings {
   float step = 0.5f;               // voxels
   float earlyTermination = 0.998f;  // accumulated opacity
   Interpolation interpolation = Interpolation::Trilinear;
   Shading shading = Shading::None;
-  SpaceSkipping skipping = SpaceSkipping::BrickDda;
+  SpaceSkipping skipping = SpaceSkipping::Auto;
   int tileSize = 16;
 
   static RenderSettings fromJob(const JobSpec& job);
@@ -47,8 +52,13 @@ int ghostVoxels(const RenderSettings& s);
 
 // Renders the bricks in `owned` (brick coordinates; default: all) into a
 // partial image covering their screen rectangle. Adds to `stats`.
+// With `halfOpacityDepth` (the depth effect of sample images) it also gets, per
+// pixel of the image's rect (row-major), the ray distance from the eye at
+// which the accumulated opacity first reaches 0.5, or -1. Exact for a whole
+// volume only: a box behind others cannot know the opacity in front of it.
 PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
-                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats);
+                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats,
+                           std::vector<float>* halfOpacityDepth = nullptr);
 
 // The whole volume: renderPartial over all bricks.
 PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,

@@ -44,7 +44,10 @@ TEST(JobParser, EveryExampleParses) {
   for (const auto& entry : fs::directory_iterator(std::string(VOLFARM_SOURCE_DIR) + "/examples")) {
     if (entry.path().extension() != ".xml") continue;
     SCOPED_TRACE(entry.path().string());
-    EXPECT_NO_THROW(parseJobFile(entry.path().string()));
+    // Some examples name .vdb files that examples/convert-and-render.md makes first.
+    ParseOptions structureOnly;
+    structureOnly.checkFiles = false;
+    EXPECT_NO_THROW(parseJobFile(entry.path().string(), structureOnly));
     ++parsed;
   }
   EXPECT_GE(parsed, 1);
