@@ -14,7 +14,9 @@ int resolveGroupSize(const farm::JobSpec& job, const farm::VolumeSource& source,
   const uint64_t bytes = uint64_t(source.info().dims.volume()) * 4u * (job.effects.timeBlend ? 2u : 1u);
   const uint64_t budget = defaultMemoryBudgetPerRank(world);
   const GroupSizeChoice c = chooseGroupSize(ranks, bytes, budget, job.groupSize);
-  if (rank == 0) spdlog::info("render groups: {} of {} ranks ({})", c.groups, c.groupSize, c.reason);
+  if (rank == 0)
+    spdlog::info("render groups: {} group{} of {} rank{} ({})", c.groups, c.groups == 1 ? "" : "s", c.groupSize,
+                 c.groupSize == 1 ? "" : "s", c.reason);
   return c.groupSize;
 }
 

@@ -52,7 +52,11 @@ uint64_t defaultMemoryBudgetPerRank(MPI_Comm world) {
   int ranksOnNode = 1;
   MPI_Comm_size(node, &ranksOnNode);
   MPI_Comm_free(&node);
-  return memAvailableBytes() / uint64_t(std::max(ranksOnNode, 1));
+  // The smallest budget of all ranks, the same everywhere: ranks that chose
+  // different group sizes would split the world inconsistently and hang.
+  unsigned long long mine = memAvailableBytes() / uint64_t(std::max(ranksOnNode, 1)), all = 0;
+  MPI_Allreduce(&mine, &all, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, world);
+  return all;
 }
 
 RenderGroups::RenderGroups(MPI_Comm world, int groupSize) : world_(world) {

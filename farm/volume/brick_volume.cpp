@@ -16,6 +16,16 @@ Bounds3f VolumeInfo::worldBounds() const {
 BrickVolume::BrickVolume(VolumeInfo info, Bounds3i loaded)
     : info_(std::move(info)), loaded_(loaded.intersect(info_.voxelBounds())), grid_(info_.brickGrid()) {
   index_.assign(size_t(grid_.volume()), -1);
+  // Room for every brick the region can touch (one more on each - side for the
+  // padding): the pool never reallocates, so loading never holds two copies.
+  // Only the bricks written are touched, so a sparse volume stays small in RAM.
+  if (!loaded_.empty()) {
+    const Vec3i lo{std::max(loaded_.lo.x / kBrickSize - 1, 0), std::max(loaded_.lo.y / kBrickSize - 1, 0),
+                   std::max(loaded_.lo.z / kBrickSize - 1, 0)};
+    const Vec3i hi{(loaded_.hi.x - 1) / kBrickSize + 1, (loaded_.hi.y - 1) / kBrickSize + 1,
+                   (loaded_.hi.z - 1) / kBrickSize + 1};
+    pool_.reserve(size_t((hi - lo).volume()) * kPaddedVoxels);
+  }
 }
 
 size_t BrickVolume::memoryBytes() const {
@@ -84,18 +94,22 @@ std::vector<Vec3i> BrickVolume::occupiedBricks() const {
 void BrickVolume::fill(const std::function<float(int, int, int)>& value, Bounds3i region) {
   const Bounds3i r = region.intersect(loaded_);
   if (r.empty()) return;
-  // Evaluate in parallel into slabs, then write serially (setVoxel allocates).
+  // A slab of brick rows at a time: evaluated in parallel, then written
+  // serially (setVoxel allocates), so the dense copy is one slab, not the region.
   const Vec3i e = r.extent();
-  std::vector<float> slab(size_t(e.x) * e.y * e.z);
-  tbb::parallel_for(r.lo.z, r.hi.z, [&](int z) {
-    float* row = &slab[size_t(z - r.lo.z) * e.x * e.y];
-    for (int y = r.lo.y; y < r.hi.y; ++y)
-      for (int x = r.lo.x; x < r.hi.x; ++x) row[size_t(y - r.lo.y) * e.x + (x - r.lo.x)] = value(x, y, z);
-  });
-  size_t i = 0;
-  for (int z = r.lo.z; z < r.hi.z; ++z)
-    for (int y = r.lo.y; y < r.hi.y; ++y)
-      for (int x = r.lo.x; x < r.hi.x; ++x) setVoxel({x, y, z}, slab[i++]);
+  for (int z0 = r.lo.z; z0 < r.hi.z; z0 += kBrickSize) {
+    const int z1 = std::min(z0 + kBrickSize, r.hi.z);
+    std::vector<float> slab(size_t(e.x) * e.y * (z1 - z0));
+    tbb::parallel_for(z0, z1, [&](int z) {
+      float* plane = &slab[size_t(z - z0) * e.x * e.y];
+      for (int y = r.lo.y; y < r.hi.y; ++y)
+        for (int x = r.lo.x; x < r.hi.x; ++x) plane[size_t(y - r.lo.y) * e.x + (x - r.lo.x)] = value(x, y, z);
+    });
+    size_t i = 0;
+    for (int z = z0; z < z1; ++z)
+      for (int y = r.lo.y; y < r.hi.y; ++y)
+        for (int x = r.lo.x; x < r.hi.x; ++x) setVoxel({x, y, z}, slab[i++]);
+  }
 }
 
 }  // namespace farm

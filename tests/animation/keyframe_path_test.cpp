@@ -179,3 +179,16 @@ TEST(InterpolateFrames, SplinePassesThroughEveryKeyframeAtConstantSpeed) {
   }
   EXPECT_LT(hi / lo, 1.01f);  // constant speed within the segment
 }
+
+TEST(InterpolateFrames, LinearPathThroughAKeyframeOnThePoleIsFiniteAndReachesIt) {
+  // Zenith 0 exactly: azimuth means nothing there, yet every frame must be a valid view.
+  for (KeyframeEasing easing : {KeyframeEasing::Linear, KeyframeEasing::Smooth}) {
+    Keyframe a = key(0, 40), pole = key(200, 0), c = key(20, 40);
+    a.easing = pole.easing = easing;
+    const auto frames = interpolateFrames(videoJob({a, pole, c}, 2.1, 10));  // the pole at frame 10
+    ASSERT_EQ(frames.size(), 21u);
+    for (const FrameParams& f : frames) expectFinite(f);
+    EXPECT_NEAR(frames[10].view.zenith, 0, 1e-4);
+    EXPECT_NEAR(frames.back().view.zenith, 40, 1e-4);
+  }
+}

@@ -30,3 +30,9 @@ volfarm_mpi_test(worker_distributed_render_mpi NP 1 SOURCES distributed_render_m
 foreach(np 2 3 4)
   volfarm_mpi_test(worker_distributed_render_mpi NP ${np} TARGET worker_distributed_render_mpi TIMEOUT 300)
 endforeach()
+
+# End to end: mpirun -np 3 farm-render on a video job; one rank is SIGKILLed,
+# or fails by an exception (a time step's file deleted mid-job).
+volfarm_test(worker_farm_render_kill_test SOURCES farm_render_kill_test.cpp TIMEOUT 120)
+add_dependencies(worker_farm_render_kill_test farm-render farm-convert)
+target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
