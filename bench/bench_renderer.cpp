@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_scenes.h"
 #include "farm/core/atomic_file.h"
 #include "farm/image/image.h"
 #include "farm/image/image_io.h"
@@ -38,21 +39,6 @@ using namespace farm;
 
 namespace {
 
-// examples/marschner-lobb.xml: 6 curves, sigma 0.04, three subranges visible
-// (a faint blue, a translucent grey and a dense orange ring family).
-GaussianTransfer marschnerLobbTransfer() {
-  const int n = 6;
-  std::vector<Color> colors;
-  for (int i = 0; i < n; ++i) colors.push_back(defaultCurveColor(i, n));
-  std::vector<float> alphas(n, 0.0f);
-  const struct { int index; const char* hex; float alpha; } ranges[] = {
-      {1, "#3060c0", 0.05f}, {3, "#e0e0e0", 0.3f}, {5, "#f0a030", 0.8f}};
-  for (const auto& r : ranges) {
-    Color::fromHex(r.hex, colors[size_t(r.index)]);
-    alphas[size_t(r.index)] = r.alpha;
-  }
-  return GaussianTransfer(n, 0.04f, colors, alphas);
-}
 
 struct Scene {
   BrickVolumePtr volume;
@@ -226,12 +212,12 @@ int main(int argc, char** argv) {
 
   try {
     std::printf("volfarm bench_renderer: Marschner-Lobb %d^3 -> %dx%d, azimuth %g zenith %g zoom 1, "
-                "TF of examples/marschner-lobb.xml (6 curves, sigma 0.04), no shading, brick-DDA skipping\n",
+                "TF of examples/marschner-lobb.xml, no shading, automatic space skipping\n",
                 resolution, width, height, azimuth, zenith);
     const auto g0 = std::chrono::steady_clock::now();
     auto source = makeMarschnerLobb(resolution);
     Scene scene{source->loadAll(0), makeCamera({azimuth, zenith, 1}, source->info(), width, height),
-                marschnerLobbTransfer()};
+                bench::exampleTransfer("marschner-lobb")};
     std::printf("volume generated in %.2f s (%zu bricks stored, %.0f MB)\n\n",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count(),
                 scene.volume->storedBricks(), double(scene.volume->memoryBytes()) / 1e6);

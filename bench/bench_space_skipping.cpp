@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_scenes.h"
 #include "farm/image/image.h"
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
@@ -34,17 +35,7 @@ using TransferFn = std::function<ColorAlpha(float)>;
 
 // examples/marschner-lobb.xml (the same TF as bench_renderer).
 TransferFn marschnerLobbTransfer() {
-  const int n = 6;
-  std::vector<Color> colors;
-  for (int i = 0; i < n; ++i) colors.push_back(defaultCurveColor(i, n));
-  std::vector<float> alphas(n, 0.0f);
-  const struct { int index; const char* hex; float alpha; } ranges[] = {
-      {1, "#3060c0", 0.05f}, {3, "#e0e0e0", 0.3f}, {5, "#f0a030", 0.8f}};
-  for (const auto& r : ranges) {
-    Color::fromHex(r.hex, colors[size_t(r.index)]);
-    alphas[size_t(r.index)] = r.alpha;
-  }
-  const GaussianTransfer tf(n, 0.04f, colors, alphas);
+  const GaussianTransfer tf = bench::exampleTransfer("marschner-lobb");
   return [tf](float x) { return tf(x); };
 }
 

@@ -37,9 +37,8 @@ volfarm_library(farm_video DIRS video DEPS farm_core PkgConfig::FFMPEG)
 
 # Sample-image (object movie) layout, packing, manifest and recolouring.
 volfarm_library(farm_samples DIRS samples DEPS farm_core libjpeg-turbo::jpeg)
-# Strips are written without the RGB -> YCbCr transform, so that the three
-# opacity maps of a strip do not leak into each other (farm/samples/packed_jpeg.h).
-target_compile_definitions(farm_samples PRIVATE VOLFARM_RGB_JPEG=1)
+# Strips are written without the RGB -> YCbCr transform (libjpeg's full API),
+# so that the three opacity maps of a strip do not leak into each other.
 
 add_library(farm INTERFACE)
 target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples)

@@ -180,7 +180,10 @@ struct Marcher {
         break;
       }
     }
-    out = {cr, cg, cb, T};
+    out.r = cr;
+    out.g = cg;
+    out.b = cb;
+    out.T = T;
     st.samples += samples;
     st.bricksSkipped += skipped;
     st.bricksVisited += visited;

@@ -1,7 +1,5 @@
 #include "farm/samples/packed_jpeg.h"
 
-#include <turbojpeg.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -10,10 +8,8 @@
 
 #include "farm/core/atomic_file.h"
 
-#if VOLFARM_RGB_JPEG
 #include <csetjmp>
 #include <jpeglib.h>
-#endif
 
 namespace farm {
 
@@ -22,8 +18,6 @@ struct FileCloser {
   void operator()(FILE* f) const { std::fclose(f); }
 };
 }  // namespace
-
-#if VOLFARM_RGB_JPEG
 
 namespace {
 struct JpegFailure {
@@ -76,30 +70,6 @@ std::vector<unsigned char> encodeStripJpeg(const ImageRGB8& img, int quality) {
   return out;
 }
 
-#else
-
-const char* stripJpegColorTransform() { return "YCbCr"; }
-
-std::vector<unsigned char> encodeStripJpeg(const ImageRGB8& img, int quality) {
-  if (quality < 1 || quality > 100) throw std::invalid_argument("JPEG quality must be 1..100");
-  tjhandle tj = tjInitCompress();
-  if (!tj) throw std::runtime_error("TurboJPEG: cannot initialise the compressor");
-  unsigned char* buf = nullptr;
-  unsigned long size = 0;
-  const int rc = tjCompress2(tj, img.rgb.data(), img.width, 0, img.height, TJPF_RGB, &buf, &size, TJSAMP_444, quality,
-                             TJFLAG_ACCURATEDCT);
-  const std::string err = rc ? tjGetErrorStr2(tj) : "";
-  tjDestroy(tj);
-  if (rc) {
-    tjFree(buf);
-    throw std::runtime_error("TurboJPEG: " + err);
-  }
-  std::vector<unsigned char> out(buf, buf + size);
-  tjFree(buf);
-  return out;
-}
-
-#endif
 
 size_t writeStripJpeg(const std::string& path, const ImageRGB8& strip, int quality) {
   const std::vector<unsigned char> data = encodeStripJpeg(strip, quality);

@@ -6,11 +6,10 @@
 // - The usual RGB -> YCbCr transform quantises the chroma of three unrelated
 //   maps coarsely: measured at quality 80, a map alone in R leaks a mean of
 //   2.1-2.6 and up to 49 (8-bit steps) into the empty G and B channels. So
-//   when built with VOLFARM_RGB_JPEG (and linked to libjpeg, see the report of
-//   issue 5) strips are RGB JPEGs: no colour transform (Adobe marker), every
-//   channel on the luminance table, each map coded as if it were alone.
-//   Without it, the fallback is TurboJPEG YCbCr 4:4:4.
-// Both are baseline JPEG that libjpeg, TurboJPEG and browsers decode to RGB.
+//   strips are RGB JPEGs written with libjpeg(-turbo)'s full API: no colour
+//   transform (Adobe marker), every channel on the luminance table, each map
+//   coded as if it were alone. Measured leak: 0.
+// Baseline JPEG that libjpeg, TurboJPEG and browsers decode to RGB.
 #pragma once
 
 #include <string>

@@ -63,3 +63,28 @@ TEST(OpacityCorrection, TinyStepMatchesTheAnalyticSlabTransmittance) {
     EXPECT_NEAR(c.r, c.a, 1e-5);  // white: colour equals alpha
   }
 }
+
+// The depth effect: where the accumulated opacity of a homogeneous slab first
+// reaches one half, (1 - a)^L = 1/2, L = ln(1/2) / ln(1 - a) voxels past the entry.
+TEST(HalfOpacityDepth, MatchesTheAnalyticCrossingInAHomogeneousSlab) {
+  const int n = 33;
+  auto vol = farmtest::volumeOf(n, [](int, int, int) { return 0.5f; });
+  const double alpha = 0.1, step = 0.01;
+  const TransferTable tf = farmtest::constantTable({1, 1, 1}, float(alpha), step);
+  RenderSettings s;
+  s.step = float(step);
+  RenderStats st;
+  const Camera cam = makeCamera({0, 0, 1}, vol->info(), 9, 9);  // centre ray straight down -z
+  std::vector<float> depth;
+  const PartialImage img = renderPartial({vol.get()}, cam, tf, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
+  const Rect2i r = img.rect();
+  ASSERT_TRUE(r.x0 <= 4 && r.x1 > 4 && r.y0 <= 4 && r.y1 > 4);
+  const float d = depth[size_t(4 - r.y0) * r.width() + (4 - r.x0)];
+  const float entry = length(cam.eye()) - float(n - 1) / 2;  // the top face, unit spacing
+  const double expected = entry + std::log(0.5) / std::log(1.0 - alpha);
+  EXPECT_NEAR(d, expected, 0.02);
+  // A transparent volume never crosses one half.
+  const TransferTable clear = farmtest::constantTable({1, 1, 1}, 0.0f, step);
+  renderPartial({vol.get()}, cam, clear, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
+  for (float v : depth) EXPECT_EQ(v, -1.0f);
+}

@@ -11,5 +11,5 @@ volfarm_test(samples_recolor_tests SOURCES recolor_render_test.cpp LIBS farm_sam
 volfarm_test(samples_recolor_cli_tests SOURCES farm_recolor_cli_test.cpp LIBS farm_samples TIMEOUT 120)
 add_dependencies(samples_recolor_cli_tests farm-recolor)
 
-volfarm_mpi_test(samples_job_mpi NP 2 SOURCES samples_job_mpi_test.cpp samples_mpi_main.cpp
+volfarm_mpi_test(samples_job_mpi NP 2 SOURCES samples_job_mpi_test.cpp ../worker/mpi_test_main.cpp
                  LIBS volfarm_worker TIMEOUT 180)

@@ -11,11 +11,10 @@
 // The difference is then only quantisation (8 bits) and JPEG. Measured on
 // these scenes (96x96, 6 curves, every curve alone; 8-bit steps):
 //   no JPEG:  mean <= 0.02, max 1 (the two roundings)
-//   JPEG q95, RGB strips (VOLFARM_RGB_JPEG): mean 0.18-0.29 (0.45-0.83 over
-//            lit pixels), max 8.  Tolerances: mean < 0.5/255, max <= 12/255.
-//   JPEG q95, YCbCr 4:4:4 fallback: mean 0.45-0.64 (1.3-2.2 over lit pixels),
-//            max 20-26, from chroma crosstalk (packed_jpeg.h).
-//            Tolerances: mean < 1/255, max <= 32/255.
+//   JPEG q95, RGB strips: mean 0.18-0.29 (0.45-0.83 over lit pixels), max 8.
+//            Tolerances: mean < 0.5/255, max <= 12/255.
+//   (A YCbCr 4:4:4 JPEG measured mean 0.45-0.64, max 20-26, from chroma
+//   crosstalk: why strips are RGB JPEGs, packed_jpeg.h.)
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -138,9 +137,9 @@ TEST(RecolorVsDirectRender, JpegQuality95StaysWithinTheStatedTolerance) {
                 e.meanVisible, e.max);
     RecordProperty(std::string(cs.name) + "_mean", std::to_string(e.mean));
     RecordProperty(std::string(cs.name) + "_max", std::to_string(e.max));
-    const bool rgb = std::string(stripJpegColorTransform()) == "RGB";
-    EXPECT_LT(e.mean, rgb ? 0.5 : 1.0) << cs.name;
-    EXPECT_LE(e.max, rgb ? 12 : 32) << cs.name;
+    EXPECT_STREQ(stripJpegColorTransform(), "RGB");
+    EXPECT_LT(e.mean, 0.5) << cs.name;
+    EXPECT_LE(e.max, 12) << cs.name;
   }
 }
 

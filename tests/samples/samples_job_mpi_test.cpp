@@ -11,6 +11,7 @@
 #include "farm/image/image_io.h"
 #include "farm/job/job_parser.h"
 #include "farm/samples/manifest.h"
+#include "farm/samples/sample_layout.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/volume/generators.h"
 #include "worker/samples_job.h"
@@ -99,7 +100,7 @@ TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
       for (size_t i = 0; i < g1.rgb.size(); i += 3) sumGB += g1.rgb[i + 1] + g1.rgb[i + 2];
       const double meanGB = sumGB / double(2 * g1.rgb.size() / 3);
       std::printf("%s: mean leak into the empty G, B channels %.2f\n", f.curveGroups[1].c_str(), meanGB);
-      EXPECT_LT(meanGB, std::string(farm::stripJpegColorTransform()) == "RGB" ? 0.05 : 3.0) << f.curveGroups[1];
+      EXPECT_LT(meanGB, 0.05) << f.curveGroups[1];
     }
   // No staging folder is left beside the output.
   if (worldRank() == 0) {
@@ -133,10 +134,17 @@ TEST(SamplesJob, RefusesANonEmptyFolderAndLeavesItAlone) {
   EXPECT_EQ(filesIn(second.out), before);
 }
 
-TEST(SamplesJob, RefusesDepthLayersUntilTheRayCasterReportsDepth) {
+TEST(SamplesJob, WritesOneDepthLayerPerCurveAndRing) {
   const Ran r = runJob(jobXml(R"(depth="true")", false), "depth");
-  EXPECT_EQ(r.status, 2);
-  EXPECT_FALSE(fs::exists(r.out));
+  ASSERT_EQ(r.status, 0);
+  std::set<std::string> expected = {"manifest.json", "manifest.xml"};
+  for (int t = 0; t < 2; ++t)
+    for (int ring = 0; ring < 3; ++ring) {
+      expected.insert(farm::curveStripName(t, ring, 0, 4));
+      expected.insert(farm::curveStripName(t, ring, 1, 4));
+      for (int c = 0; c < 4; ++c) expected.insert(farm::depthStripName(t, ring, c));
+    }
+  EXPECT_EQ(filesIn(r.out), expected);
 }
 
 }  // namespace
