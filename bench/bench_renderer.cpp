@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
 
   try {
     std::printf("volfarm bench_renderer: Marschner-Lobb %d^3 -> %dx%d, azimuth %g zenith %g zoom 1, "
-                "TF of examples/marschner-lobb.xml, no shading, automatic space skipping\n",
+                "TF of examples/marschner-lobb.xml, no shading, brick-DDA space skipping\n",
                 resolution, width, height, azimuth, zenith);
     const auto g0 = std::chrono::steady_clock::now();
     auto source = makeMarschnerLobb(resolution);

@@ -65,7 +65,6 @@ struct Measured {
 
 const char* name(SpaceSkipping s) {
   switch (s) {
-    case SpaceSkipping::Auto: return "Auto";
     case SpaceSkipping::BrickDda: return "BrickDda";
     case SpaceSkipping::EmbreeBvh: return "EmbreeBvh";
     case SpaceSkipping::None: return "None";

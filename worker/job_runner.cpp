@@ -1,6 +1,8 @@
 #include "worker/job_runner.h"
 
 #include <mpi.h>
+#include <sched.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -64,10 +66,31 @@ int runImage(const farm::JobSpec& job, const std::string& output) {
   return 0;
 }
 
+
+// mpirun binds each rank to one core by default when there are few ranks:
+// the renderer's threads then share that core. Say so, with the way out.
+void warnIfBoundToFewCores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return;
+  const int mine = CPU_COUNT(&set);
+  const long online = sysconf(_SC_NPROCESSORS_ONLN);
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int ranksOnNode = 1, nodeRank = 0;
+  MPI_Comm_size(node, &ranksOnNode);
+  MPI_Comm_rank(node, &nodeRank);
+  MPI_Comm_free(&node);
+  if (nodeRank == 0 && long(mine) * ranksOnNode < online)
+    spdlog::warn("each rank may use {} of this node's {} cores ({} ranks here): run mpirun with --bind-to none, "
+                 "or --map-by slot:PE={} to give every rank its share of cores for render threads",
+                 mine, online, ranksOnNode, std::max<long>(1, online / ranksOnNode));
+}
+
 }  // namespace
 
 int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
   installTerminateHandler();
+  warnIfBoundToFewCores();
   return runRankGuarded([&]() -> int {
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);

@@ -29,9 +29,6 @@ int ghostVoxels(const RenderSettings& s) { return s.shading == Shading::Phong ? 
 
 namespace {
 
-// Auto skipping uses the BVH when fewer than this share of bricks is visible.
-constexpr double kBvhBelowVisibleFraction = 0.6;
-
 // Slab test of a ray against an index-space box; false when it misses.
 bool clipRay(Vec3f o, Vec3f d, Vec3f lo, Vec3f hi, float& t0, float& t1) {
   t0 = 0;
@@ -209,7 +206,7 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
   }
   m.dt = s.step * info.unitLength();
   std::unique_ptr<BrickIntervals> bvh;
-  if (s.skipping == SpaceSkipping::EmbreeBvh || s.skipping == SpaceSkipping::Auto) {
+  if (s.skipping == SpaceSkipping::EmbreeBvh) {
     // Boxes of the owned bricks that are not transparent under this frame's transfer function.
     std::vector<Bounds3i> boxes;
     for (int z = owned.lo.z; z < owned.hi.z; ++z)
@@ -219,14 +216,8 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
           access.range(access.brick({x, y, z}), lo, hi);
           if (!tf.transparentOver(info.normalise(lo), info.normalise(hi))) boxes.push_back({{x, y, z}, {x + 1, y + 1, z + 1}});
         }
-    // Measured (bench_space_skipping): the BVH wins 1.3-1.8x where most bricks
-    // are transparent and loses 1.25x on dense data, where jumping brick by
-    // brick costs nothing extra.
-    const bool sparse = double(boxes.size()) < kBvhBelowVisibleFraction * double(owned.volume());
-    if (s.skipping == SpaceSkipping::EmbreeBvh || sparse) {
-      bvh = std::make_unique<BrickIntervals>(boxes);
-      m.intervals = bvh.get();
-    }
+    bvh = std::make_unique<BrickIntervals>(boxes);
+    m.intervals = bvh.get();
   }
 
   // Screen footprint of the owned box.

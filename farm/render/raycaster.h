@@ -23,17 +23,19 @@
 
 namespace farm {
 
-// How transparent bricks are skipped: jumping over them one by one (BrickDda),
-// through an Embree BVH of the visible ones (EmbreeBvh), per frame by the share
-// of visible bricks (Auto), or not at all (None, the reference).
-enum class SpaceSkipping { Auto, BrickDda, EmbreeBvh, None };
+// How transparent bricks are skipped: jumping over them one by one (BrickDda,
+// the default), through an Embree BVH of the visible ones (EmbreeBvh), or not
+// at all (None, the reference). Measured on an idle machine
+// (bench_space_skipping, docs/benchmarks.md): BrickDda is the fastest on dense
+// and sparse data alike; the BVH costs 1.4-2x more.
+enum class SpaceSkipping { BrickDda, EmbreeBvh, None };
 
 struct RenderSettings {
   float step = 0.5f;               // voxels
   float earlyTermination = 0.998f;  // accumulated opacity
   Interpolation interpolation = Interpolation::Trilinear;
   Shading shading = Shading::None;
-  SpaceSkipping skipping = SpaceSkipping::Auto;
+  SpaceSkipping skipping = SpaceSkipping::BrickDda;
   int tileSize = 16;
 
   static RenderSettings fromJob(const JobSpec& job);
