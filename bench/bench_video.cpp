@@ -95,7 +95,8 @@ double statistic(const std::string& log, const std::string& name) {
 Result run(const std::string& mpirun, const std::string& farmRender, const fs::path& job, const fs::path& out,
            Config c) {
   const int threads = c.ranks == 1 ? 2 : 1;  // both cores either way
-  const std::string cmd = mpirun + " -np " + std::to_string(c.ranks) + " " + farmRender + " " + job.string() +
+  // --bind-to none: with few ranks mpirun binds each to one core, and 1 rank x 2 threads would get one.
+  const std::string cmd = mpirun + " --bind-to none -np " + std::to_string(c.ranks) + " " + farmRender + " " + job.string() +
                           " -o " + out.string() + " --log-level warn --threads " + std::to_string(threads) +
                           " --group-size " + std::to_string(c.groupSize) + " 2>&1";
   fs::remove(out);
