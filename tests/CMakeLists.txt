@@ -3,18 +3,24 @@
 
 set(VOLFARM_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# A test executable that knows where the sources, the test data and the built
+# programs are.
+function(volfarm_test_executable name)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    VOLFARM_TEST_DATA="${VOLFARM_TEST_DATA}"
+    VOLFARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    VOLFARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+endfunction()
+
 # volfarm_test(NAME SOURCES a.cpp ... LIBS lib ... [TIMEOUT s])
 function(volfarm_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  add_executable(${name} ${ARG_SOURCES})
-  target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
-    VOLFARM_TEST_DATA="${VOLFARM_TEST_DATA}"
-    VOLFARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    VOLFARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  volfarm_test_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
 endfunction()
@@ -29,12 +35,7 @@ function(volfarm_mpi_test name)
   endif()
   if(NOT ARG_TARGET)
     set(ARG_TARGET ${name})
-    add_executable(${name} ${ARG_SOURCES})
-    target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
-    target_compile_definitions(${name} PRIVATE
-      VOLFARM_TEST_DATA="${VOLFARM_TEST_DATA}"
-      VOLFARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      VOLFARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    volfarm_test_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest)
   endif()
   add_test(NAME ${name}_np${ARG_NP}

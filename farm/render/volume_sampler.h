@@ -42,6 +42,17 @@ struct CellPoint {
   Vec3i brick() const { return {cx >> 3, cy >> 3, cz >> 3}; }
 };
 
+// Any point of a sampler's volume: finds the brick of floor(p) (background
+// outside the volume) and samples in it.
+template <class S>
+float sampleAnywhere(const S& s, Vec3f p) {
+  const CellPoint c = CellPoint::of(p);
+  const Vec3i g = s.v->brickGrid();
+  const Vec3i b = c.brick();
+  if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return s.v->info().background;
+  return s.inBrick(s.v->brickId(b), c);
+}
+
 struct TrilinearSampler {
   const BrickVolume* v;
   // Value at p whose cell lies in brick `id` (-1: background).
@@ -50,13 +61,7 @@ struct TrilinearSampler {
     return trilinearInBrick(v->brickData(id), c.cx & 7, c.cy & 7, c.cz & 7, c.fx, c.fy, c.fz);
   }
   // Value at any point of the loaded region (used for gradients).
-  float anywhere(Vec3f p) const {
-    const CellPoint c = CellPoint::of(p);
-    const Vec3i g = v->brickGrid();
-    const Vec3i b = c.brick();
-    if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return v->info().background;
-    return inBrick(v->brickId(b), c);
-  }
+  float anywhere(Vec3f p) const { return sampleAnywhere(*this, p); }
 };
 
 struct NearestSampler {
@@ -67,13 +72,7 @@ struct NearestSampler {
     const int x = (c.cx & 7) + (c.fx >= 0.5f), y = (c.cy & 7) + (c.fy >= 0.5f), z = (c.cz & 7) + (c.fz >= 0.5f);
     return v->brickData(id)[(z * kPaddedSize + y) * kPaddedSize + x];
   }
-  float anywhere(Vec3f p) const {
-    const CellPoint c = CellPoint::of(p);
-    const Vec3i g = v->brickGrid();
-    const Vec3i b = c.brick();
-    if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return v->info().background;
-    return inBrick(v->brickId(b), c);
-  }
+  float anywhere(Vec3f p) const { return sampleAnywhere(*this, p); }
 };
 
 // What the ray caster sees of a frame's volume, per brick: a handle to the

@@ -15,6 +15,8 @@ using namespace farm;
 using iotest::Bytes;
 using iotest::put;
 
+using iotest::expectError;
+
 namespace {
 
 constexpr Vec3i kDims{5, 4, 3};
@@ -33,19 +35,6 @@ void expectValues(const DenseVolume& v, bool isSigned) {
   ASSERT_EQ(v.dims, kDims);
   ASSERT_EQ(v.values.size(), size_t(kDims.volume()));
   for (int i = 0; i < int(kDims.volume()); ++i) ASSERT_EQ(v.values[size_t(i)], float(sampleValue(i, isSigned))) << i;
-}
-
-// Expects a std::runtime_error whose message names `file` and contains `what`.
-template <typename F>
-void expectError(F&& f, const std::string& file, const std::string& what) {
-  try {
-    f();
-    FAIL() << "no error for " << file;
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(file), std::string::npos) << msg;
-    EXPECT_NE(msg.find(what), std::string::npos) << msg;
-  }
 }
 
 }  // namespace

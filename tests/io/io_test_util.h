@@ -2,6 +2,7 @@
 // synthetic raw / NRRD / NIfTI files, and gzip.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <stdlib.h>
 #include <zlib.h>
 
@@ -14,6 +15,20 @@
 #include <vector>
 
 namespace iotest {
+
+// Expects a std::runtime_error whose message names `file` and contains `what`.
+template <typename F>
+void expectError(F&& f, const std::string& file, const std::string& what) {
+  try {
+    f();
+    FAIL() << "no error for " << file;
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(file), std::string::npos) << msg;
+    EXPECT_NE(msg.find(what), std::string::npos) << msg;
+  }
+}
+
 
 using Bytes = std::vector<unsigned char>;
 

@@ -11,6 +11,8 @@
 
 using namespace farm;
 
+using iotest::expectError;
+
 namespace {
 
 constexpr float kNoThreshold = -std::numeric_limits<float>::infinity();
@@ -36,18 +38,6 @@ std::pair<float, float> rangeOf(const DenseVolume& v) {
   float lo = v.values[0], hi = v.values[0];
   for (float x : v.values) lo = std::min(lo, x), hi = std::max(hi, x);
   return {lo, hi};
-}
-
-template <typename F>
-void expectError(F&& f, const std::string& file, const std::string& what) {
-  try {
-    f();
-    FAIL() << "no error for " << file;
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(file), std::string::npos) << msg;
-    EXPECT_NE(msg.find(what), std::string::npos) << msg;
-  }
 }
 
 }  // namespace
