@@ -6,6 +6,7 @@
 // A curve without --color takes the default palette colour; a curve without
 // --alpha has opacity 0 once any --alpha is given, else 1 (all curves on).
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -52,7 +53,10 @@ int main(int argc, char** argv) {
   app.add_option("--alpha,-a", alphaArgs, "CURVE=opacity (>= 0), repeatable");
   app.add_option("--quality", quality, "JPEG quality when -o ends in .jpg")->check(CLI::Range(1, 100));
   app.add_option("-o,--output", output, "output image (.png or .jpg)")->required();
+  std::string logLevel = "info";
+  app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
   CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::from_str(logLevel));
 
   try {
     const farm::SampleManifest m = farm::readManifestXml(manifestPath);
@@ -97,11 +101,10 @@ int main(int argc, char** argv) {
     if (ext == ".jpg" || ext == ".jpeg") farm::writeJpeg(output, img, quality);
     else if (ext == ".png") farm::writePng(output, img);
     else throw std::runtime_error("-o " + output + ": the output must end in .png or .jpg");
-    std::printf("wrote %s (%dx%d): time step %d, ring %d (zenith %g), view %d (azimuth %g)\n", output.c_str(),
-                img.width, img.height, time, ringIndex, double(ring.zenith), viewIndex,
-                double(ring.azimuths[size_t(viewIndex)]));
+    spdlog::info("wrote {} ({}x{}): time step {}, ring {} (zenith {}), view {} (azimuth {})", output, img.width,
+                 img.height, time, ringIndex, ring.zenith, viewIndex, ring.azimuths[size_t(viewIndex)]);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "farm-recolor: %s\n", e.what());
+    spdlog::error("farm-recolor: {}", e.what());
     return 1;
   }
   return 0;
