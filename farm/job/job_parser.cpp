@@ -207,6 +207,9 @@ void parseKeyframe(const Reader& r, const pugi::xml_node& n, const JobSpec& job,
       ranges.push_back(rs);
     } else if (name == "annotation") {
       r.allowOnly(c, {});
+      for (const pugi::xml_node& t : c.children())
+        if (t.type() == pugi::node_element)
+          r.fail(t, "unexpected element <" + std::string(t.name()) + "> inside <annotation> (plain UTF-8 text only)");
       if (annotated) r.fail(c, "keyframe has more than one <annotation>");
       annotated = true;
       k.annotation = c.text().get();
