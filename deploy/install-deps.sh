@@ -9,7 +9,7 @@ PACKAGES=(
   libembree-dev
   libopenvdb-dev libboost-iostreams-dev
   libtbb-dev
-  libturbojpeg0-dev libpng-dev zlib1g-dev
+  libturbojpeg0-dev libjpeg62-turbo-dev libpng-dev zlib1g-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libx264-dev
   libzmq3-dev cppzmq-dev
   libprotobuf-dev protobuf-compiler
