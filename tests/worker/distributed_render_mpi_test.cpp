@@ -6,10 +6,13 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "farm/image/image.h"
 #include "farm/io/dataset_source.h"
+#include "farm/io/vdb_file.h"
 #include "farm/job/job_parser.h"
 #include "worker/frame_renderer.h"
 
@@ -92,6 +95,40 @@ TEST_P(DistributedRender, MoreRanksThanBricks) {
   std::unique_ptr<worker::FrameRenderer> alone;
   if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
   for (const OrbitView& v : kViews) EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+}
+
+// A .vdb file whose dims are not multiples of the brick size, with anisotropic
+// spacing and empty space (threshold): each rank reads only its clipped box.
+TEST_P(DistributedRender, VdbFileMatchesOneRank) {
+  const std::string path = (std::filesystem::temp_directory_path() / "volfarm_distributed.vdb").string();
+  if (worldRank() == 0) {
+    DenseVolume v;
+    v.dims = {37, 29, 21};
+    v.spacing = {1.0f, 1.5f, 2.0f};
+    v.values.resize(size_t(v.dims.volume()));
+    for (int k = 0; k < v.dims.z; ++k)
+      for (int j = 0; j < v.dims.y; ++j)
+        for (int i = 0; i < v.dims.x; ++i) {
+          const float x = (i - 18) / 18.0f, y = (j - 14) / 14.0f, z = (k - 10) / 10.0f;
+          v.values[v.index(i, j, k)] = std::max(0.0f, 1.0f - std::sqrt(x * x + y * y + z * z)) * (1.5f + std::sin(6 * x));
+        }
+    writeVdb(path, v, 0.05f, "density");
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
+    const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"vdb\" path=\"" + path + "\"/>" + effects +
+                                           "<compositing strategy=\"" + GetParam() +
+                                           "\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
+                                       "vdb.xml", "/tmp");
+    auto src = makeVolumeSource(job.dataset);
+    worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+    std::unique_ptr<worker::FrameRenderer> alone;
+    if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+    for (const OrbitView& v : kViews) {
+      SCOPED_TRACE(testing::Message() << "vdb " << effects << " view az " << v.azimuth << " zen " << v.zenith);
+      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, DistributedRender,
