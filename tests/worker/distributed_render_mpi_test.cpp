@@ -100,7 +100,9 @@ TEST_P(DistributedRender, MoreRanksThanBricks) {
 // A .vdb file whose dims are not multiples of the brick size, with anisotropic
 // spacing and empty space (threshold): each rank reads only its clipped box.
 TEST_P(DistributedRender, VdbFileMatchesOneRank) {
-  const std::string path = (std::filesystem::temp_directory_path() / "volfarm_distributed.vdb").string();
+  // One file per rank count: the NP variants may run at the same time.
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("volfarm_distributed_np" + std::to_string(worldSize()) + ".vdb")).string();
   if (worldRank() == 0) {
     DenseVolume v;
     v.dims = {37, 29, 21};
