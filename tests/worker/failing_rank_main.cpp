@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "farm/core/atomic_file.h"
 #include "worker/failure.h"
@@ -34,6 +35,12 @@ int main(int argc, char** argv) {
     if (rank == victim) {
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
       if (mode == "throw") throw std::runtime_error("simulated failure in frame 0");
+      if (mode == "oom") {
+        // Out of memory as a rank meets it: operator new throws std::bad_alloc.
+        std::vector<std::unique_ptr<char[]>> hog;
+        const size_t huge = size_t(1) << 46;  // 64 TiB: no machine grants it
+        hog.emplace_back(new char[huge]);
+      }
       if (mode == "sigkill") std::raise(SIGKILL);
     }
     // Everybody else waits in a collective for the victim.

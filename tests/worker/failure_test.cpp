@@ -96,6 +96,17 @@ TEST(RankFailure, ExceptionAbortsTheJobAndNamesTheRank) {
   }
 }
 
+TEST(RankFailure, OutOfMemoryAbortsTheJobAndNamesTheRank) {
+  const std::string out = outputPath("oom.out");
+  const RunResult r = runJob(3, "oom", out, 20);
+  EXPECT_TRUE(r.exited) << "hung: " << r.log;
+  EXPECT_NE(r.status, 0) << r.log;
+  EXPECT_LT(r.seconds, 10.0) << r.log;
+  EXPECT_NE(r.log.find("rank 2 failed: "), std::string::npos) << r.log;
+  EXPECT_NE(r.log.find("bad_alloc"), std::string::npos) << r.log;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(RankFailure, KilledRankEndsTheJob) {
   const std::string out = outputPath("sigkill.out");
   const RunResult r = runJob(3, "sigkill", out, 20);
