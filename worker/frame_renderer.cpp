@@ -5,18 +5,10 @@
 #include <chrono>
 #include <cmath>
 
+#include "farm/animation/time_sample.h"
 #include "farm/render/frame_setup.h"
 
 namespace worker {
-
-TimeSteps timeStepsFor(float time, int timesteps, bool blend) {
-  const float t = std::clamp(time, 0.0f, float(timesteps - 1));
-  if (!blend) return {std::min(int(std::floor(t + 0.5f)), timesteps - 1), -1, 0};
-  const int a = int(std::floor(t));
-  const float w = t - float(a);
-  if (w <= 0 || a + 1 >= timesteps) return {a, -1, 0};
-  return {a, a + 1, w};
-}
 
 FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source)
     : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
@@ -56,13 +48,13 @@ std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
 
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   const farm::VolumeInfo& info = source_->info();
-  const TimeSteps ts = timeStepsFor(req.time, source_->timesteps(), job_.effects.timeBlend);
+  const farm::TimeSample ts = farm::sampleTime(req.time, source_->timesteps(), job_.effects.timeBlend);
   farm::FrameVolume fv;
-  auto a = step(ts.a);
+  auto a = step(ts.step0);
   std::shared_ptr<const farm::BrickVolume> b;
   fv.a = a.get();
-  if (ts.b >= 0) {
-    b = step(ts.b);
+  if (ts.step1 != ts.step0) {
+    b = step(ts.step1);
     fv.b = b.get();
     fv.blend = ts.weight;
   }

@@ -65,11 +65,4 @@ class FrameRenderer {
   std::vector<float> depth_;
 };
 
-// The time steps a fractional time needs: the nearest, or the two around it when blending.
-struct TimeSteps {
-  int a = 0, b = -1;
-  float weight = 0;  // of b
-};
-TimeSteps timeStepsFor(float time, int timesteps, bool blend);
-
 }  // namespace worker

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "farm/animation/keyframe_path.h"
+#include "farm/animation/time_sample.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_spec.h"
 #include "worker/frame_renderer.h"
@@ -44,9 +45,9 @@ JobSpec videoOverTime(bool blend) {
 std::set<int> renderAll(const JobSpec& job, worker::FrameRenderer& renderer, int steps) {
   std::set<int> needed;
   for (const FrameParams& fp : interpolateFrames(job)) {
-    const worker::TimeSteps ts = worker::timeStepsFor(fp.time, steps, job.effects.timeBlend);
-    needed.insert(ts.a);
-    if (ts.b >= 0) needed.insert(ts.b);
+    const TimeSample ts = sampleTime(fp.time, steps, job.effects.timeBlend);
+    needed.insert(ts.step0);
+    needed.insert(ts.step1);
     renderer.render({fp.view, fp.time, fp.ranges, -1, job.video.width, job.video.height});
   }
   return needed;
