@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "worker/composite_plan.h"
 #include "worker/compositor.h"
 #include "worker/cost_model.h"
@@ -26,20 +27,8 @@ using farm::PartialImage;
 
 namespace {
 
-struct Size {
-  int w, h;
-};
-
-std::vector<Size> parseSizes(const std::string& text) {
-  std::vector<Size> sizes;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    Size s{};
-    if (std::sscanf(item.c_str(), "%dx%d", &s.w, &s.h) == 2) sizes.push_back(s);
-  }
-  return sizes;
-}
+using Size = bench::FrameSize;
+using bench::parseSizes;
 
 // What a slab decomposition seen from the front gives: P overlapping column
 // bands (each ~1/P of the width plus 20% overlap, 90% of the height), dense.
@@ -139,13 +128,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-cost-model", noCost, "skip the cost-model table");
   app.add_flag("--all-p", allP, "cost model for every P in 2..4096");
   app.add_flag("--full-frame", fullFrame, "every partial covers the whole frame (worst case)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    MPI_Finalize();
-    return rc;
-  }
+  if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   const std::vector<Size> sizes = parseSizes(sizesText);
 
   if (!costOnly && ranks >= 2) {

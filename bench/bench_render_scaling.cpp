@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
@@ -247,13 +248,7 @@ int main(int argc, char** argv) {
   app.add_option("--group-sizes", groups, "video group sizes (default: 1 and P)");
   app.add_flag("--no-image", noImage, "skip the memory and data-parallel frame section");
   app.add_flag("--no-video", noVideo, "skip the video section");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = worldRank() == 0 ? app.exit(e) : 0;
-    MPI_Finalize();
-    return code;
-  }
+  if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   warmUpThreads();

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "bench/bench_args.h"
 #include "farm/samples/manifest.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/sample_layout.h"
@@ -64,13 +65,7 @@ int main(int argc, char** argv) {
   app.add_flag("--pole-aware", poleAware, "also run the pole-aware layout");
   app.add_flag("--color", color, "also write a colour strip set (one more JPEG per ring)");
   app.add_option("--keep", keep, "write the strips here (default: a temporary folder, removed)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    MPI_Finalize();
-    return rc;
-  }
+  if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   const std::string root = keep.empty() ? (std::filesystem::temp_directory_path() / "bench_samples").string() : keep;
   const std::pair<const char*, farm::DatasetSource> datasets[] = {
       {"marschner-lobb", farm::DatasetSource::MarschnerLobb},

@@ -22,15 +22,15 @@
 #include <thread>
 #include <vector>
 
+#include "bench/bench_args.h"
 #include "farm/video/video_probe.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Size {
-  int w, h;
-};
+using Size = bench::FrameSize;
+using bench::parseSizes;
 
 struct Config {
   int ranks, groupSize;
@@ -43,16 +43,6 @@ struct Result {
   std::string log;
 };
 
-std::vector<Size> parseSizes(const std::string& text) {
-  std::vector<Size> sizes;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    Size s{};
-    if (std::sscanf(item.c_str(), "%dx%d", &s.w, &s.h) == 2) sizes.push_back(s);
-  }
-  return sizes;
-}
 
 std::string loadAverage() {
   std::ifstream in("/proc/loadavg");
