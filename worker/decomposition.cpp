@@ -155,12 +155,6 @@ std::vector<int> Decomposition::visibilityOrder(Vec3f eye) const {
   return order;
 }
 
-std::vector<float> occupancyWeights(Vec3i grid, const std::vector<Vec3i>& occupied) {
-  std::vector<float> w(size_t(grid.volume()), 0.0f);
-  for (const Vec3i& b : occupied) w[brickIndex(grid, b.x, b.y, b.z)] += 1.0f;
-  return w;
-}
-
 Vec3f worldToBrickCoords(Vec3f world, const farm::VolumeInfo& info) {
   const Vec3f index = world / info.spacing + toFloat(info.dims - Vec3i{1, 1, 1}) * 0.5f;
   return index / float(farm::kBrickSize);

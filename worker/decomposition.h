@@ -62,9 +62,6 @@ class Decomposition {
   std::vector<double> leafWeights_;
 };
 
-// Per-brick weights from a list of occupied bricks (one unit each).
-std::vector<float> occupancyWeights(Vec3i brickGrid, const std::vector<Vec3i>& occupiedBricks);
-
 // A world-space point (the camera's eye) in brick coordinates of `info`:
 // world = (index - (dims - 1) / 2) * spacing, brick = index / kBrickSize.
 Vec3f worldToBrickCoords(Vec3f world, const farm::VolumeInfo& info);

@@ -41,7 +41,6 @@ class FrameRenderer {
   const std::vector<float>& halfOpacityDepth() const { return depth_; }
   // Time steps loaded so far (cache misses): the proof that steps are not reloaded per frame.
   int loads() const { return loads_; }
-  const farm::Bounds3i& ownedBricks() const { return ownedBricks_; }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
   int groupRank() const { return rank_; }
   const farm::VolumeInfo& info() const { return source_->info(); }

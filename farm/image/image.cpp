@@ -31,14 +31,6 @@ void PartialImage::compositeOver(const PartialImage& back) {
     for (int x = common.x0; x < common.x1; ++x) at(x, y) = over(at(x, y), back.at(x, y));
 }
 
-void PartialImage::compositeUnder(const PartialImage& front) {
-  const Rect2i u = rect_.unite(front.rect());
-  if (!(u == rect_)) *this = cropped(u);
-  const Rect2i common = rect_.intersect(front.rect());
-  for (int y = common.y0; y < common.y1; ++y)
-    for (int x = common.x0; x < common.x1; ++x) at(x, y) = over(front.at(x, y), at(x, y));
-}
-
 Rect2i PartialImage::occupiedRect() const {
   Rect2i r{rect_.x1, rect_.y1, rect_.x0, rect_.y0};
   bool any = false;

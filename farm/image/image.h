@@ -43,8 +43,6 @@ class PartialImage {
 
   // this = this over back (this is in front), over the union of the rects.
   void compositeOver(const PartialImage& back);
-  // this = front over this.
-  void compositeUnder(const PartialImage& front);
   // A copy restricted (or extended, with transparent pixels) to `r`.
   PartialImage cropped(Rect2i r) const;
   // Smallest rect holding every pixel with alpha > 0 (empty if none).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
@@ -48,4 +49,17 @@ TEST(Invariants, DegenerateValueRangeDoesNotDivideByZero) {
   auto flat = farmtest::volumeOf(16, [](int, int, int) { return 3.0f; }, 3.0f, 3.0f);
   const TransferTable tf = farmtest::gaussianTable(6, 0.04f, 1.0f, 0.5);
   EXPECT_TRUE(farmtest::premultipliedValid(farmtest::renderView(*flat, tf, 0, 90, 24, {})));
+}
+
+// The raw float output (kind="image" format="raw") reads back bit for bit.
+TEST(RawImageFile, RoundTripsEveryChannel) {
+  PartialImage img = PartialImage::full(5, 3);
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 5; ++x) img.at(x, y) = {0.1f * x, 0.2f * y, 0.05f, 0.3f + 0.1f * x};
+  const std::string path = testing::TempDir() + "/volfarm_raw_roundtrip.raw";
+  writeRawRGBA(path, img);
+  const PartialImage back = readRawRGBA(path);
+  ASSERT_EQ(back.width(), 5);
+  ASSERT_EQ(back.height(), 3);
+  EXPECT_EQ(maxAbsDifference(img, back), 0.0f);
 }
