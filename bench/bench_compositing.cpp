@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "bench/bench_args.h"
-#include "worker/composite_plan.h"
-#include "worker/compositor.h"
-#include "worker/cost_model.h"
-#include "worker/strategies.h"
+#include "worker/compositing/composite_plan.h"
+#include "worker/compositing/compositor.h"
+#include "worker/compositing/cost_model.h"
+#include "worker/compositing/strategies.h"
 
 using namespace worker;
 using farm::PartialImage;

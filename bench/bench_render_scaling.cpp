@@ -31,8 +31,8 @@
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
-#include "worker/frame_renderer.h"
-#include "worker/video_job.h"
+#include "worker/groups/frame_renderer.h"
+#include "worker/jobs/video_job.h"
 
 namespace {
 

@@ -15,8 +15,8 @@
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/volume/generators.h"
-#include "worker/frame_renderer.h"
-#include "worker/samples_job.h"
+#include "worker/groups/frame_renderer.h"
+#include "worker/jobs/samples_job.h"
 
 namespace {
 

@@ -14,7 +14,7 @@
 #include "farm/samples/sample_layout.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/volume/generators.h"
-#include "worker/samples_job.h"
+#include "worker/jobs/samples_job.h"
 
 namespace {
 

@@ -11,7 +11,7 @@
 #include "farm/animation/time_sample.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_spec.h"
-#include "worker/frame_renderer.h"
+#include "worker/groups/frame_renderer.h"
 
 using namespace farm;
 

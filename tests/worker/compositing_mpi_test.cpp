@@ -7,11 +7,11 @@
 
 #include <random>
 
-#include "worker/composite_plan.h"
-#include "worker/compositor.h"
-#include "worker/cost_model.h"
-#include "worker/strategies.h"
-#include "worker/wire_format.h"
+#include "worker/compositing/composite_plan.h"
+#include "worker/compositing/compositor.h"
+#include "worker/compositing/cost_model.h"
+#include "worker/compositing/strategies.h"
+#include "worker/compositing/wire_format.h"
 
 using namespace worker;
 using farm::PartialImage;

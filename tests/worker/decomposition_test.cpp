@@ -1,5 +1,5 @@
 // The k-d decomposition: tiling, balance, visibility order, voxel regions.
-#include "worker/decomposition.h"
+#include "worker/decomposition/decomposition.h"
 
 #include <gtest/gtest.h>
 

@@ -14,7 +14,7 @@
 #include "farm/io/dataset_source.h"
 #include "farm/io/vdb_file.h"
 #include "farm/job/job_parser.h"
-#include "worker/frame_renderer.h"
+#include "worker/groups/frame_renderer.h"
 
 using namespace farm;
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "farm/core/atomic_file.h"
-#include "worker/failure.h"
+#include "worker/run/failure.h"
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);

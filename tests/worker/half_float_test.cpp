@@ -1,5 +1,5 @@
 // float <-> binary16: exact round trips and round-to-nearest-even.
-#include "worker/half_float.h"
+#include "worker/compositing/half_float.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Render groups: sizes from memory, and the dynamic frame queue renders every
 // frame exactly once, with a faster group taking more frames.
-#include "worker/render_groups.h"
+#include "worker/groups/render_groups.h"
 
 #include <gtest/gtest.h>
 #include <mpi.h>

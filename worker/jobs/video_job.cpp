@@ -1,4 +1,4 @@
-#include "worker/video_job.h"
+#include "worker/jobs/video_job.h"
 
 #include <mpi.h>
 #include <spdlog/spdlog.h>
@@ -10,10 +10,10 @@
 #include "farm/animation/keyframe_path.h"
 #include "farm/animation/subtitle_cues.h"
 #include "farm/video/video_encoder.h"
-#include "worker/frame_renderer.h"
-#include "worker/job_groups.h"
-#include "worker/ordered_frames.h"
-#include "worker/render_groups.h"
+#include "worker/groups/frame_renderer.h"
+#include "worker/groups/job_groups.h"
+#include "worker/groups/ordered_frames.h"
+#include "worker/groups/render_groups.h"
 
 namespace worker {
 

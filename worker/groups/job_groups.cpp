@@ -1,8 +1,8 @@
-#include "worker/job_groups.h"
+#include "worker/groups/job_groups.h"
 
 #include <spdlog/spdlog.h>
 
-#include "worker/render_groups.h"
+#include "worker/groups/render_groups.h"
 
 namespace worker {
 

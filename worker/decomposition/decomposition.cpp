@@ -1,4 +1,4 @@
-#include "worker/decomposition.h"
+#include "worker/decomposition/decomposition.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "worker/ordered_frames.h"
+#include "worker/groups/ordered_frames.h"
 
 #include <stdexcept>
 #include <string>

@@ -1,4 +1,4 @@
-#include "worker/render_groups.h"
+#include "worker/groups/render_groups.h"
 
 #include <algorithm>
 #include <cmath>

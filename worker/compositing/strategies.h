@@ -3,8 +3,8 @@
 // function of the common signature that executes that plan.
 #pragma once
 
-#include "worker/composite_plan.h"
-#include "worker/compositor.h"
+#include "worker/compositing/composite_plan.h"
+#include "worker/compositing/compositor.h"
 
 namespace worker {
 

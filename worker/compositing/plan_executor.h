@@ -3,8 +3,8 @@
 // kept region in position (= depth) order; finally gather to rank 0.
 #pragma once
 
-#include "worker/composite_plan.h"
-#include "worker/compositor.h"
+#include "worker/compositing/composite_plan.h"
+#include "worker/compositing/compositor.h"
 
 namespace worker {
 

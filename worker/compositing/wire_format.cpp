@@ -1,11 +1,11 @@
-#include "worker/wire_format.h"
+#include "worker/compositing/wire_format.h"
 
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-#include "worker/half_float.h"
+#include "worker/compositing/half_float.h"
 
 namespace worker {
 

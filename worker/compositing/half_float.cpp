@@ -1,4 +1,4 @@
-#include "worker/half_float.h"
+#include "worker/compositing/half_float.h"
 
 #include <cstring>
 

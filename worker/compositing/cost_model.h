@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "worker/composite_plan.h"
+#include "worker/compositing/composite_plan.h"
 
 namespace worker {
 

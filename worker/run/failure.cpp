@@ -1,4 +1,4 @@
-#include "worker/failure.h"
+#include "worker/run/failure.h"
 
 #include <mpi.h>
 

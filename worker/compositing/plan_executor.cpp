@@ -1,10 +1,10 @@
-#include "worker/plan_executor.h"
+#include "worker/compositing/plan_executor.h"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
-#include "worker/wire_format.h"
+#include "worker/compositing/wire_format.h"
 
 namespace worker {
 

@@ -1,4 +1,4 @@
-#include "worker/job_runner.h"
+#include "worker/jobs/job_runner.h"
 
 #include <mpi.h>
 #include <sched.h>
@@ -12,11 +12,11 @@
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/io/dataset_source.h"
-#include "worker/failure.h"
-#include "worker/frame_renderer.h"
-#include "worker/job_groups.h"
-#include "worker/samples_job.h"
-#include "worker/video_job.h"
+#include "worker/run/failure.h"
+#include "worker/groups/frame_renderer.h"
+#include "worker/groups/job_groups.h"
+#include "worker/jobs/samples_job.h"
+#include "worker/jobs/video_job.h"
 
 namespace worker {
 

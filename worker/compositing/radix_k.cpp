@@ -2,8 +2,8 @@
 // round i composites within groups of k_i ranks, each member keeping 1/k_i of
 // the group's region. k = 2 is binary swap without fold-in for powers of two;
 // a prime P > k is one direct-send round. No rank ever idles.
-#include "worker/plan_executor.h"
-#include "worker/strategies.h"
+#include "worker/compositing/plan_executor.h"
+#include "worker/compositing/strategies.h"
 
 namespace worker {
 

@@ -26,7 +26,7 @@
 #include "farm/job/job_spec.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/volume/volume_source.h"
-#include "worker/frame_renderer.h"
+#include "worker/groups/frame_renderer.h"
 
 namespace worker {
 

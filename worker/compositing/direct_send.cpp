@@ -2,8 +2,8 @@
 // P tiles and receives that tile's part of every other partial in one round,
 // composites them in visibility order, then the tiles are gathered. One round,
 // but P - 1 messages per rank: latency-bound for large P.
-#include "worker/plan_executor.h"
-#include "worker/strategies.h"
+#include "worker/compositing/plan_executor.h"
+#include "worker/compositing/strategies.h"
 
 namespace worker {
 

@@ -8,7 +8,7 @@
 #include <tbb/global_control.h>
 
 #include "farm/job/job_parser.h"
-#include "worker/job_runner.h"
+#include "worker/jobs/job_runner.h"
 
 int main(int argc, char** argv) {
   int provided = 0;

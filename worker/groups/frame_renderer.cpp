@@ -1,4 +1,4 @@
-#include "worker/frame_renderer.h"
+#include "worker/groups/frame_renderer.h"
 
 #include <spdlog/spdlog.h>
 

@@ -1,7 +1,7 @@
-#include "worker/samples_job.h"
+#include "worker/jobs/samples_job.h"
 
-#include "worker/job_groups.h"
-#include "worker/render_groups.h"
+#include "worker/groups/job_groups.h"
+#include "worker/groups/render_groups.h"
 
 #include <mpi.h>
 #include <spdlog/spdlog.h>

@@ -14,8 +14,8 @@
 #include "farm/render/camera.h"
 #include "farm/render/raycaster.h"
 #include "farm/volume/volume_source.h"
-#include "worker/compositor.h"
-#include "worker/decomposition.h"
+#include "worker/compositing/compositor.h"
+#include "worker/decomposition/decomposition.h"
 
 namespace worker {
 

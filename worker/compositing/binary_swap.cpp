@@ -3,8 +3,8 @@
 // depth-adjacent pairs sends its whole (occupied) image to the front one, so
 // the 2^m survivors are still depth-contiguous. Costs one extra round and up to
 // one full image per folded pair; 2-3 swap avoids that, radix-k too.
-#include "worker/plan_executor.h"
-#include "worker/strategies.h"
+#include "worker/compositing/plan_executor.h"
+#include "worker/compositing/strategies.h"
 
 namespace worker {
 

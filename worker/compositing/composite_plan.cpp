@@ -1,4 +1,4 @@
-#include "worker/composite_plan.h"
+#include "worker/compositing/composite_plan.h"
 
 #include <algorithm>
 #include <cmath>

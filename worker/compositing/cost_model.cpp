@@ -1,9 +1,9 @@
-#include "worker/cost_model.h"
+#include "worker/compositing/cost_model.h"
 
 #include <algorithm>
 #include <vector>
 
-#include "worker/wire_format.h"
+#include "worker/compositing/wire_format.h"
 
 namespace worker {
 

@@ -1,10 +1,10 @@
-#include "worker/compositor.h"
+#include "worker/compositing/compositor.h"
 
 #include <stdexcept>
 
-#include "worker/cost_model.h"
-#include "worker/plan_executor.h"
-#include "worker/strategies.h"
+#include "worker/compositing/cost_model.h"
+#include "worker/compositing/plan_executor.h"
+#include "worker/compositing/strategies.h"
 
 namespace worker {
 
