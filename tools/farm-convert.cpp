@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "Input volume (.raw .nrrd .nhdr .nii .nii.gz)")->required();
   app.add_option("-o,--output", output, "Output .vdb file")->required();
   app.add_option("--threshold", threshold,
-                 "Voxels with value <= T become inactive background 0 (default: only zeros are inactive)");
+                 "Voxels with value <= T become inactive: empty space in every render (the background is T); "
+                 "default: only zeros are inactive, and read as the value 0");
   app.add_option("--grid", gridName, "Name of the grid in the output file")->capture_default_str();
   app.add_option("--format", format, "Input format, instead of the extension: raw|nrrd|nifti");
   app.add_option("--dims", dims, "Raw input: X,Y,Z voxels");
@@ -89,11 +90,13 @@ int main(int argc, char** argv) {
     const double writeS = std::chrono::duration<double>(t2 - t1).count();
     spdlog::info("dims        {} x {} x {}", volume.dims.x, volume.dims.y, volume.dims.z);
     spdlog::info("spacing     {} x {} x {}", volume.spacing.x, volume.spacing.y, volume.spacing.z);
-    spdlog::info("value range [{}, {}]", stats.valueMin, stats.valueMax);
+    spdlog::info("value range [{}, {}] (data voxels), background {}", stats.valueMin, stats.valueMax, stats.background);
     spdlog::info("active      {} / {} voxels ({:.1f}%), threshold {}", stats.activeVoxels, stats.totalVoxels,
                  100.0 * double(stats.activeVoxels) / double(stats.totalVoxels), threshold);
     if (stats.nonFiniteVoxels > 0)
-      spdlog::warn("{} NaN/Inf voxels written as background", stats.nonFiniteVoxels);
+      spdlog::warn("{}: {} NaN/Inf voxel{} (the first at {}) written as inactive background {}, outside the value range",
+                   input, stats.nonFiniteVoxels, stats.nonFiniteVoxels == 1 ? "" : "s", stats.firstNonFinite.toString(),
+                   stats.background);
     spdlog::info("input       {:.2f} MB as float, output {} {:.2f} MB (grid '{}')",
                  megabytes(stats.totalVoxels * sizeof(float)), output, megabytes(stats.fileBytes), gridName);
     spdlog::info("time        read {:.3f} s, write {:.3f} s", readS, writeS);

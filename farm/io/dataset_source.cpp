@@ -17,9 +17,13 @@ class VdbSeriesSource final : public VolumeSource {
  public:
   VdbSeriesSource(std::vector<std::string> files, std::string grid) : files_(std::move(files)), grid_(std::move(grid)) {
     if (files_.empty()) throw std::invalid_argument("vdb dataset: no files");
-    info_ = readVdbInfo(files_.front(), grid_);
+    VdbGridInfo first = readVdbGridInfo(files_.front(), grid_);
+    info_ = first.volume;
+    warnings_ = std::move(first.warnings);
     for (size_t i = 1; i < files_.size(); ++i) {
-      const VolumeInfo s = readVdbInfo(files_[i], grid_);
+      VdbGridInfo step = readVdbGridInfo(files_[i], grid_);
+      for (std::string& w : step.warnings) warnings_.push_back(std::move(w));
+      const VolumeInfo& s = step.volume;
       if (s.dims != info_.dims)
         throw std::runtime_error(files_[i] + ": time step " + std::to_string(i) + " has dims " + s.dims.toString() +
                                  ", step 0 (" + files_.front() + ") has " + info_.dims.toString());
@@ -28,6 +32,7 @@ class VdbSeriesSource final : public VolumeSource {
     }
   }
   int timesteps() const override { return int(files_.size()); }
+  std::vector<std::string> warnings() const override { return warnings_; }
   const VolumeInfo& info() const override { return info_; }
   std::shared_ptr<const BrickVolume> load(int step, const Bounds3i& region) const override {
     if (step < 0 || step >= timesteps())
@@ -47,6 +52,7 @@ class VdbSeriesSource final : public VolumeSource {
   std::vector<std::string> files_;
   std::string grid_;
   VolumeInfo info_;
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace

@@ -4,12 +4,15 @@
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
@@ -29,6 +32,10 @@ constexpr const char* kOriginKey = "volfarm:origin";
 constexpr const char* kMinKey = "volfarm:value_min";
 constexpr const char* kMaxKey = "volfarm:value_max";
 constexpr const char* kThresholdKey = "volfarm:threshold";
+constexpr const char* kFormatKey = "volfarm:format";
+// 2: the value range is that of the data voxels and a threshold is the
+// background. Files of format 1 (no key) have the range of all input voxels.
+constexpr int kFormat = 2;
 
 void initOnce() {
   static std::once_flag once;
@@ -47,6 +54,13 @@ bool metaVec3i(const vdb::GridBase& g, const char* key, Vec3i& out) {
   if (!m || m->typeName() != vdb::Vec3IMetadata::staticTypeName()) return false;
   const vdb::Vec3i v = static_cast<const vdb::Vec3IMetadata&>(*m).value();
   out = {v.x(), v.y(), v.z()};
+  return true;
+}
+
+bool metaInt(const vdb::GridBase& g, const char* key, int& out) {
+  const auto m = g[key];
+  if (!m || m->typeName() != vdb::Int32Metadata::staticTypeName()) return false;
+  out = static_cast<const vdb::Int32Metadata&>(*m).value();
   return true;
 }
 
@@ -170,6 +184,84 @@ Vec3f spacingOf(const vdb::GridBase& meta) {
 
 int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
+std::string number(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", double(v));
+  return buf;
+}
+
+// True when a comes before b in z, then y, then x order.
+bool earlierZyx(Vec3i a, Vec3i b) {
+  if (a.z != b.z) return a.z < b.z;
+  if (a.y != b.y) return a.y < b.y;
+  return a.x < b.x;
+}
+
+// The value range of a grid's data voxels inside the volume (finite values of
+// active voxels and of inactive ones that differ from the background), and
+// its NaN / Inf voxels.
+struct ValueScan {
+  float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+  uint64_t nonFinite = 0;
+  Vec3i firstNonFinite{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), std::numeric_limits<int>::max()};
+  bool any() const { return lo <= hi; }
+  void add(float v, Vec3i p) {
+    if (!std::isfinite(v)) {
+      ++nonFinite;
+      if (earlierZyx(p, firstNonFinite)) firstNonFinite = p;
+      return;
+    }
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  void merge(const ValueScan& o) {
+    lo = std::min(lo, o.lo);
+    hi = std::max(hi, o.hi);
+    nonFinite += o.nonFinite;
+    if (earlierZyx(o.firstNonFinite, firstNonFinite)) firstNonFinite = o.firstNonFinite;
+  }
+};
+
+ValueScan scanDataValues(const vdb::FloatGrid& grid, Vec3i origin, Vec3i dims) {
+  const FloatTree& tree = grid.tree();
+  const float bg = grid.background();
+  const Bounds3i volume{{0, 0, 0}, dims};
+  const auto isData = [bg](float v, bool active) { return active || !(v == bg); };  // NaN != bg: counted
+  std::vector<const LeafT*> leaves;
+  leaves.reserve(tree.leafCount());
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) leaves.push_back(leaf.getLeaf());
+  ValueScan scan = tbb::parallel_reduce(
+      tbb::blocked_range<size_t>(0, leaves.size()), ValueScan{},
+      [&](const tbb::blocked_range<size_t>& r, ValueScan acc) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+          const LeafT& leaf = *leaves[i];
+          for (vdb::Index n = 0; n < LeafT::SIZE; ++n) {
+            const float v = leaf.getValue(n);
+            if (!isData(v, leaf.isValueOn(n))) continue;
+            const Vec3i p = toVec(leaf.offsetToGlobalCoord(n)) - origin;
+            if (volume.contains(p)) acc.add(v, p);
+          }
+        }
+        return acc;
+      },
+      [](ValueScan a, const ValueScan& b) {
+        a.merge(b);
+        return a;
+      });
+  // Tiles above the leaf level: one value for a whole block.
+  auto tile = tree.cbeginValueAll();
+  tile.setMaxDepth(FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+  for (; tile; ++tile) {
+    if (!isData(*tile, tile.isValueOn())) continue;
+    vdb::CoordBBox b;
+    tile.getBoundingBox(b);
+    const Bounds3i box = Bounds3i{toVec(b.min()) - origin, toVec(b.max()) - origin + Vec3i{1, 1, 1}}.intersect(volume);
+    if (!box.empty()) scan.add(*tile, box.lo);
+    if (!box.empty() && !std::isfinite(*tile)) scan.nonFinite += uint64_t(box.volume()) - 1;
+  }
+  return scan;
+}
+
 }  // namespace
 
 VdbGridInfo readVdbGridInfo(const std::string& path, const std::string& grid) {
@@ -181,8 +273,13 @@ VdbGridInfo readVdbGridInfo(const std::string& path, const std::string& grid) {
 
   Placement place = placementFromMetadata(*g.meta);
   float lo = 0, hi = 0;
-  const bool haveRange = metaFloat(*g.meta, kMinKey, lo) && metaFloat(*g.meta, kMaxKey, hi);
-  out.fromMetadata = place.known && haveRange;
+  int format = 1;
+  const bool volfarmRange = metaFloat(*g.meta, kMinKey, lo) && metaFloat(*g.meta, kMaxKey, hi);
+  const bool currentFormat = metaInt(*g.meta, kFormatKey, format) && format >= kFormat;
+  out.fromMetadata = place.known && volfarmRange && currentFormat;
+  if (volfarmRange && !currentFormat)
+    out.warnings.push_back(path + ": written by an older farm-convert; its value range is read from the voxels "
+                                  "(convert it again to load faster)");
 
   vdb::FloatGrid::Ptr tree;
   if (!out.fromMetadata) {
@@ -197,24 +294,31 @@ VdbGridInfo readVdbGridInfo(const std::string& path, const std::string& grid) {
   }
   out.origin = place.origin;
   out.volume.dims = place.dims;
-  out.volume.background = tree->background();
-  if (haveRange) {
+  const float bg = tree->background();
+  if (!std::isfinite(bg)) fail(path, "grid '" + g.name + "' has a non-finite background value");
+  out.volume.background = bg;
+  if (out.fromMetadata) {
     out.volume.valueMin = lo;
     out.volume.valueMax = hi;
   } else {
-    const uint64_t active = tree->tree().activeVoxelCount();
-    if (active == 0) {
-      out.volume.valueMin = out.volume.valueMax = out.volume.background;
-    } else {
-      const vdb::math::MinMax<float> mm = vdb::tools::minMax(tree->tree());
-      out.volume.valueMin = mm.min();
-      out.volume.valueMax = mm.max();
-      if (active < uint64_t(out.volume.dims.volume())) {  // unstored voxels read as background
-        out.volume.valueMin = std::min(out.volume.valueMin, out.volume.background);
-        out.volume.valueMax = std::max(out.volume.valueMax, out.volume.background);
-      }
-    }
+    const ValueScan scan = scanDataValues(*tree, place.origin, place.dims);
+    out.volume.valueMin = scan.any() ? scan.lo : bg;
+    out.volume.valueMax = scan.any() ? scan.hi : bg;
+    out.nonFiniteVoxels = scan.nonFinite;
+    out.firstNonFinite = scan.firstNonFinite;
+    if (scan.nonFinite > 0)
+      out.warnings.push_back(path + ": " + std::to_string(scan.nonFinite) + " NaN/Inf voxel" +
+                             (scan.nonFinite == 1 ? "" : "s") + " (the first at " +
+                             (scan.firstNonFinite + place.origin).toString() + ", VDB index) read as the background " +
+                             number(bg) + " and stay out of the value range");
   }
+  // farm-convert's own lossless files keep zeros as the background on purpose (they are data).
+  if (!out.fromMetadata && bg >= out.volume.valueMin && bg <= out.volume.valueMax &&
+      out.volume.valueMin < out.volume.valueMax)
+    out.warnings.push_back(path + ": the background " + number(bg) + " lies inside the value range [" +
+                           number(out.volume.valueMin) + ", " + number(out.volume.valueMax) +
+                           "], so inactive space reads as that value and the transfer function classifies it "
+                           "(farm-convert --threshold makes it empty)");
   return out;
 }
 
@@ -337,30 +441,35 @@ VdbWriteStats writeVdb(const std::string& path, const DenseVolume& v, float thre
   VdbWriteStats stats;
   stats.totalVoxels = v.values.size();
 
+  // Without a threshold zeros are inactive background (lossless); with one,
+  // everything at or below it is, and the threshold is the background.
+  const bool thresholded = threshold > -std::numeric_limits<float>::infinity();
+  if (thresholded && !std::isfinite(threshold)) fail(path, "the threshold must be finite");
+  const float background = thresholded ? threshold : 0.0f;
+  const auto active = [&](float val) { return thresholded ? val > threshold : val != 0.0f; };
+  // Data voxels: the active ones, and without a threshold the zeros too.
+  const auto isData = [&](float val) { return thresholded ? val > threshold : true; };
+
   // Leaves are built independently per z row of blocks, then added in order.
   const Vec3i blocks{(v.dims.x + 7) / 8, (v.dims.y + 7) / 8, (v.dims.z + 7) / 8};
   struct Row {
     std::vector<std::unique_ptr<LeafT>> leaves;
-    uint64_t active = 0, nonFinite = 0;
-    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    uint64_t active = 0;
+    ValueScan scan;
   };
   std::vector<Row> rows(size_t(blocks.z) * blocks.y);
   tbb::parallel_for(size_t(0), rows.size(), [&](size_t rowIndex) {
     Row& row = rows[rowIndex];
     const int bz = int(rowIndex / blocks.y), by = int(rowIndex % blocks.y);
     for (int bx = 0; bx < blocks.x; ++bx) {
-      auto leaf = std::make_unique<LeafT>(vdb::Coord(bx * 8, by * 8, bz * 8), 0.0f, false);
+      auto leaf = std::make_unique<LeafT>(vdb::Coord(bx * 8, by * 8, bz * 8), background, false);
       for (int z = bz * 8; z < std::min(bz * 8 + 8, v.dims.z); ++z)
         for (int y = by * 8; y < std::min(by * 8 + 8, v.dims.y); ++y)
           for (int x = bx * 8; x < std::min(bx * 8 + 8, v.dims.x); ++x) {
             const float val = v.at(x, y, z);
-            if (!std::isfinite(val)) {
-              ++row.nonFinite;
-              continue;
-            }
-            row.lo = std::min(row.lo, val);
-            row.hi = std::max(row.hi, val);
-            if (val == 0.0f || !(val > threshold)) continue;
+            if (std::isfinite(val) && !isData(val)) continue;
+            row.scan.add(val, {x, y, z});  // counts NaN / Inf, ranges the rest
+            if (!std::isfinite(val) || !active(val)) continue;
             leaf->setValueOn(LeafT::coordToOffset(vdb::Coord(x, y, z)), val);
             ++row.active;
           }
@@ -368,19 +477,20 @@ VdbWriteStats writeVdb(const std::string& path, const DenseVolume& v, float thre
     }
   });
 
-  auto grid = vdb::FloatGrid::create(0.0f);
+  auto grid = vdb::FloatGrid::create(background);
   grid->setName(gridName.empty() ? "density" : gridName);
-  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  ValueScan scan;
   for (Row& row : rows) {
     for (auto& leaf : row.leaves) grid->tree().addLeaf(leaf.release());
     stats.activeVoxels += row.active;
-    stats.nonFiniteVoxels += row.nonFinite;
-    lo = std::min(lo, row.lo);
-    hi = std::max(hi, row.hi);
+    scan.merge(row.scan);
   }
-  if (lo > hi) lo = hi = 0;  // no finite value at all
+  const float lo = scan.any() ? scan.lo : background, hi = scan.any() ? scan.hi : background;  // no data at all
   stats.valueMin = lo;
   stats.valueMax = hi;
+  stats.background = background;
+  stats.nonFiniteVoxels = scan.nonFinite;
+  stats.firstNonFinite = scan.firstNonFinite;
 
   auto xf = vdb::math::Transform::createLinearTransform(1.0);
   xf->preScale(vdb::Vec3d(v.spacing.x, v.spacing.y, v.spacing.z));
@@ -390,6 +500,7 @@ VdbWriteStats writeVdb(const std::string& path, const DenseVolume& v, float thre
   grid->insertMeta(kMinKey, vdb::FloatMetadata(lo));
   grid->insertMeta(kMaxKey, vdb::FloatMetadata(hi));
   grid->insertMeta(kThresholdKey, vdb::FloatMetadata(threshold));
+  grid->insertMeta(kFormatKey, vdb::Int32Metadata(kFormat));
 
   // Atomic output: a temporary file beside the target, renamed on success.
   namespace fs = std::filesystem;

@@ -26,12 +26,27 @@ struct VdbGridInfo {
   Vec3i origin;       // VDB index of the volume's voxel (0, 0, 0)
   std::string grid;   // the grid's name in the file (resolved when "" was asked for)
   bool fromMetadata;  // dims, origin and value range came from volfarm metadata (no voxels read)
+  // NaN and +-Inf voxels of the volume (they read as the background and never
+  // enter the value range); the first in z, y, x order (volume indices).
+  uint64_t nonFiniteVoxels = 0;
+  Vec3i firstNonFinite;
+  // What a user should know about the file, one sentence each (farm-render
+  // logs them once, on rank 0): non-finite voxels, a background inside the
+  // value range (inactive space is then classified, not empty), an old file.
+  std::vector<std::string> warnings;
 };
 
 // `grid` "" means the first float grid of the file. Reads no voxels when the
-// file has volfarm metadata (farm-convert output); otherwise it loads the grid
-// once for the value range (and the bounding box when OpenVDB's file_bbox
-// stats are missing).
+// file has current volfarm metadata (farm-convert output); otherwise it reads
+// the grid once for the value range (and the bounding box when OpenVDB's
+// file_bbox stats are missing).
+//
+// The value range is that of the data voxels inside the volume: active voxels
+// and inactive ones that differ from the background (a level set's interior),
+// finite values only. The background is not part of it: when it lies outside
+// the range, inactive space is empty in every render (VolumeInfo); when it lies
+// inside (a foreign file, e.g. a fog volume with active zeros), inactive space
+// reads as that value and the transfer function classifies it.
 VdbGridInfo readVdbGridInfo(const std::string& path, const std::string& grid);
 VolumeInfo readVdbInfo(const std::string& path, const std::string& grid);
 
@@ -50,19 +65,25 @@ std::vector<BrickWeight> vdbBrickOccupancy(const std::string& path, const std::s
 struct VdbWriteStats {
   uint64_t activeVoxels = 0;
   uint64_t totalVoxels = 0;
-  uint64_t nonFiniteVoxels = 0;  // NaN / Inf inputs, written as background
-  float valueMin = 0, valueMax = 0;  // over the finite input values
+  uint64_t nonFiniteVoxels = 0;  // NaN / Inf inputs (or beyond float range), written as background
+  Vec3i firstNonFinite;          // the first of them in z, y, x order
+  float valueMin = 0, valueMax = 0;  // over the data voxels (see below)
+  float background = 0;
   uint64_t fileBytes = 0;
 };
 
 // Writes `v` as one FloatGrid named `gridName` ("density" when empty), voxel
 // (0,0,0) at VDB index (0,0,0), transform = scale by v.spacing.
-// The sparsity rule: background is 0, and a voxel is stored (active) iff its
-// value is finite, != 0 and > threshold; every other voxel reads as 0. So
-// threshold = -infinity is lossless, and for data whose empty space is at or
-// below T, --threshold T drops it (values <= T become 0).
+// The sparsity rule, without a threshold (threshold = -infinity): background
+// 0, a voxel is active iff its value is finite and != 0; lossless (zeros read
+// as 0 and are data: the value range includes them when there are any).
+// With a threshold T: background T, a voxel is active iff it is finite and
+// > T; the value range is that of the active voxels, so the background lies
+// below it and everything at or below T is empty space in every render.
+// NaN and Inf voxels become inactive (they read as the background) either way.
 // Metadata: volfarm:dims, volfarm:origin (vec3i), volfarm:value_min,
-// volfarm:value_max (float, range of the finite input), volfarm:threshold.
+// volfarm:value_max (float, range of the data voxels), volfarm:threshold,
+// volfarm:format (2: this rule; files without it get their range recomputed).
 // Atomic: written to a temporary file in the same folder, then renamed; on
 // failure nothing is left under `path`.
 VdbWriteStats writeVdb(const std::string& path, const DenseVolume& v, float threshold,

@@ -53,9 +53,8 @@ struct BrickIntervals::Impl {
   BoxSet set;
 };
 
-BrickIntervals::BrickIntervals(const std::vector<Bounds3i>& brickBoxes) : impl_(std::make_unique<Impl>()) {
-  for (const Bounds3i& b : brickBoxes)
-    impl_->set.boxes.push_back({toFloat(b.lo) * float(kBrickSize), toFloat(b.hi) * float(kBrickSize)});
+BrickIntervals::BrickIntervals(std::vector<Bounds3f> boxes) : impl_(std::make_unique<Impl>()) {
+  impl_->set.boxes = std::move(boxes);
   impl_->device = rtcNewDevice("threads=1");  // built once per frame, small: no thread pool of its own
   if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);

@@ -17,8 +17,8 @@ namespace farm {
 
 class BrickIntervals {
  public:
-  // boxes in brick coordinates (each brick is kBrickSize voxels wide).
-  explicit BrickIntervals(const std::vector<Bounds3i>& brickBoxes);
+  // Boxes in index space (VolumeInfo::sampleRegion of each brick).
+  explicit BrickIntervals(std::vector<Bounds3f> boxes);
   ~BrickIntervals();
   BrickIntervals(const BrickIntervals&) = delete;
   BrickIntervals& operator=(const BrickIntervals&) = delete;

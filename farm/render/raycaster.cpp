@@ -68,36 +68,77 @@ struct RayResult {
   float halfDepth = -1;               // ray distance where 1 - T first reaches 0.5 (depth effect)
 };
 
+// The global sample grid of one ray (docs/rendering.md, "Samples"): the ray's
+// span [t0, t1] through the whole index domain, cut into segments of dt from
+// t0, the last one shorter. Each segment is represented by the sample at its
+// midpoint and weighs by its length, so the picture is continuous in the
+// camera: no sample sits on a face, where rounding would keep or drop it, and
+// a segment that grows from nothing adds nothing.
+struct RayGrid {
+  float t0 = 0, dt = 1;
+  int64_t full = 0;        // segments of length dt
+  float lastLength = 0;    // length of the last, shorter segment (0: none)
+  float lastT = 0;         // its sample
+  double lastFraction = 0;  // lastLength / dt
+
+  RayGrid(float tg0, float tg1, float step) : t0(tg0), dt(step) {
+    const double span = std::max(0.0, double(tg1) - double(tg0));
+    full = int64_t(std::floor(span / dt));
+    const double rest = std::clamp(span - double(full) * dt, 0.0, double(dt));
+    lastLength = float(rest);
+    lastFraction = rest / dt;
+    lastT = t0 + float(double(full) * dt + 0.5 * rest);
+  }
+  int64_t last() const { return lastLength > 0 ? full : full - 1; }
+  float sampleT(int64_t k) const { return k < full ? t0 + (float(k) + 0.5f) * dt : lastT; }
+  float segmentStart(int64_t k) const { return t0 + float(k) * dt; }
+  float segmentLength(int64_t k) const { return k < full ? dt : lastLength; }
+  // Segments whose samples may lie in [ta, tb], with one of margin each side
+  // for rounding (ownership is decided per sample, not by these bounds).
+  int64_t firstFrom(float ta) const { return std::max<int64_t>(0, int64_t(std::ceil((ta - t0) / dt - 0.5f)) - 1); }
+  int64_t lastUpTo(float tb) const { return std::min<int64_t>(last(), int64_t(std::floor((tb - t0) / dt - 0.5f)) + 1); }
+};
+
+// A step's colour and opacity for a segment of `fraction` of a full step:
+// alpha_f = 1 - (1 - alpha)^f, colour scaled with it (premultiplied).
+StepSample shortened(StepSample s, double fraction) {
+  if (!(s.alpha > 0)) return s;
+  const double a = s.alpha >= 1 ? 1.0 : -std::expm1(fraction * std::log1p(-s.alpha));
+  const double k = a / s.alpha;
+  return {float(s.r * k), float(s.g * k), float(s.b * k), a};
+}
+
 // Everything fixed for one frame and one renderer.
 template <class Access, bool kShade, bool kDepth>
 struct Marcher {
   Access vol;
   const TransferTable& tf;
   Vec3f spacing;         // world size of a voxel
-  Vec3f domainHi;        // dims - 1
+  Vec3f centresHi;       // dims - 1: samples are clamped to the voxel centres [0, dims - 1]
+  Bounds3f domain;       // the index domain [-1/2, dims - 1/2]
   Bounds3i owned;        // bricks this renderer owns
-  Vec3f ownedLo, ownedHi;  // owned bricks in index space, clipped to the domain
+  Bounds3f ownedRegion;  // their samples' region in index space
   float dt;              // world step
   float termination;     // accumulated opacity that ends the ray
   const BrickIntervals* intervals;  // null: skip transparent bricks by jumping over them
   bool skipTransparent;             // false: SpaceSkipping::None, every brick is sampled
-  float xScale, xOffset;            // value -> normalised value, without a division per sample
+  Normalisation norm;               // value -> normalised value
 
   // March one ray given in index space: p(t) = o + t d, t in world units.
-  // Sample-driven: each sample k of the global grid is classified by the brick
-  // of its own floor(p), so ownership is exact whatever rounding does at brick
-  // and box faces; transparent bricks are jumped over to their exit.
+  // Sample-driven: each sample of the global grid is classified by the brick
+  // of its own clamped floor(p), so ownership is exact whatever rounding does
+  // at brick and box faces; transparent bricks are jumped over to their exit.
   void march(Vec3f o, Vec3f d, Vec3f dirWorld, RayResult& out, RenderStats& st) const {
     float tg0, tg1;  // the whole volume: defines the global sample grid
-    if (!clipRay(o, d, {0, 0, 0}, domainHi, tg0, tg1)) return;
+    if (!clipRay(o, d, domain.lo, domain.hi, tg0, tg1)) return;
     float tb0, tb1;  // this renderer's box
-    if (!clipRay(o, d, ownedLo, ownedHi, tb0, tb1)) return;
+    if (!clipRay(o, d, ownedRegion.lo, ownedRegion.hi, tb0, tb1)) return;
     ++st.rays;
-    const int64_t kLast = int64_t(std::floor((tg1 - tg0) / dt));
-    int64_t k = std::max<int64_t>(0, int64_t(std::ceil((std::max(tb0, tg0) - tg0) / dt)) - 1);
-    const int64_t kEnd = std::min<int64_t>(kLast, int64_t(std::floor((std::min(tb1, tg1) - tg0) / dt)) + 1);
+    const RayGrid grid(tg0, tg1, dt);
+    const int64_t k = grid.firstFrom(std::max(tb0, tg0));
+    const int64_t kEnd = grid.lastUpTo(std::min(tb1, tg1));
     if (intervals == nullptr) {
-      marchRange(o, d, dirWorld, tg0, k, kEnd, out, st);
+      marchRange(o, d, dirWorld, grid, k, kEnd, out, st);
       return;
     }
     // Only the spans where the BVH of non-transparent bricks says there is something.
@@ -105,17 +146,17 @@ struct Marcher {
     intervals->intersect(o, d, std::max(tb0, tg0), std::min(tb1, tg1), spans);
     int64_t kNext = k;
     for (const auto& [s0, s1] : spans) {
-      const int64_t a = std::max(kNext, int64_t(std::ceil((s0 - tg0) / dt)) - 1);
-      const int64_t b = std::min(kEnd, int64_t(std::floor((s1 - tg0) / dt)) + 1);
+      const int64_t a = std::max(kNext, grid.firstFrom(s0));
+      const int64_t b = std::min(kEnd, grid.lastUpTo(s1));
       if (a > b) continue;
-      if (marchRange(o, d, dirWorld, tg0, a, b, out, st)) return;
+      if (marchRange(o, d, dirWorld, grid, a, b, out, st)) return;
       kNext = b + 1;
     }
   }
 
   // Samples k..kEnd of the global grid; true when the ray terminated early.
   // The accumulators and counters are locals so that they stay in registers.
-  bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, float tg0, int64_t k, int64_t kEnd, RayResult& out,
+  bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, const RayGrid& grid, int64_t k, int64_t kEnd, RayResult& out,
                   RenderStats& st) const {
     const double stopT = 1.0 - double(termination);
     double cr = out.r, cg = out.g, cb = out.b, T = out.T;
@@ -124,11 +165,9 @@ struct Marcher {
     typename Access::Brick ref{};
     bool transparent = true, terminated = false;
     for (; k <= kEnd; ++k) {
-      const float t = tg0 + float(k) * dt;
-      const Vec3f p = o + d * t;
-      if (!(p.x >= 0 && p.y >= 0 && p.z >= 0 && p.x <= domainHi.x && p.y <= domainHi.y && p.z <= domainHi.z))
-        continue;
-      const CellPoint c = CellPoint::ofNonNegative(p);  // p >= 0 was just checked
+      const float t = grid.sampleT(k);
+      const Vec3f p = clampToVoxelCentres(o + d * t, centresHi);
+      const CellPoint c = CellPoint::ofNonNegative(p);
       const Vec3i bc = c.brick();
       if (bc != current) {
         if (!owned.contains(bc)) continue;  // another renderer's sample
@@ -136,22 +175,24 @@ struct Marcher {
         ref = vol.brick(bc);
         float lo, hi;
         vol.range(ref, lo, hi);
-        transparent = skipTransparent && tf.transparentOver(lo * xScale + xOffset, hi * xScale + xOffset);
+        transparent = skipTransparent && tf.transparentOver(norm(lo), norm(hi));
         if (transparent) {
           ++skipped;  // exact: every sample in it adds zero opacity
           // Jump to the last sample before the brick's exit; it is re-examined.
+          const Bounds3f region = sampleRegionOf(bc);
           float e0, e1;
-          const Vec3f blo = toFloat(bc) * float(kBrickSize), bhi = blo + Vec3f{8, 8, 8};
-          if (clipRay(o, d, blo, bhi, e0, e1)) k = std::max(k, int64_t(std::floor((e1 - tg0) / dt)) - 1);
+          if (clipRay(o, d, region.lo, region.hi, e0, e1))
+            k = std::max(k, int64_t(std::floor((e1 - grid.t0) / grid.dt - 0.5f)) - 1);
           continue;
         }
         ++visited;
       }
       if (transparent) continue;
-      const float x = vol.sample(ref, c) * xScale + xOffset;  // normalised value
+      const float x = norm(vol.sample(ref, c));
       ++samples;
-      const StepSample s = tf.lookup(x);
+      StepSample s = tf.lookup(x);
       if (s.alpha <= 0) continue;
+      if (k >= grid.full) s = shortened(s, grid.lastFraction);  // the last, shorter segment
       double r = s.r, g = s.g, bl = s.b;
       if constexpr (kShade) {
         ++st.gradients;
@@ -169,8 +210,9 @@ struct Marcher {
       const double before = T;
       T -= T * s.alpha;
       if constexpr (kDepth) {
-        // Linear in opacity within the step that crosses one half.
-        if (before > 0.5 && T <= 0.5) out.halfDepth = t - dt + dt * float((before - 0.5) / (before - T));
+        // Linear in opacity within the segment that crosses one half.
+        if (before > 0.5 && T <= 0.5)
+          out.halfDepth = grid.segmentStart(k) + grid.segmentLength(k) * float((before - 0.5) / (before - T));
       }
       if (T <= stopT) {
         terminated = true;
@@ -188,6 +230,8 @@ struct Marcher {
     if (terminated) ++st.raysTerminatedEarly;
     return terminated;
   }
+
+  Bounds3f sampleRegionOf(Vec3i b) const { return vol.info().sampleRegion({b, b + Vec3i{1, 1, 1}}); }
 };
 
 template <class Access, bool kShade, bool kDepth>
@@ -195,34 +239,38 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
                         const Bounds3i& ownedIn, RenderStats& stats, std::vector<float>* depth) {
   const VolumeInfo& info = access.info();
   const Bounds3i owned = ownedIn.intersect({{0, 0, 0}, info.brickGrid()});
-  const Vec3f domainHi = toFloat(info.dims - Vec3i{1, 1, 1});
   if (owned.empty()) return PartialImage(cam.width(), cam.height(), {});
 
-  Marcher<Access, kShade, kDepth> m{access, tf, info.spacing, domainHi, owned, {}, {}, 0, s.earlyTermination, nullptr,
-                             s.skipping != SpaceSkipping::None, info.normalise(1) - info.normalise(0), info.normalise(0)};
-  for (int a = 0; a < 3; ++a) {
-    m.ownedLo[a] = std::min(float(owned.lo[a] * kBrickSize), domainHi[a]);
-    m.ownedHi[a] = std::min(float(owned.hi[a] * kBrickSize), domainHi[a]);
-  }
-  m.dt = s.step * info.unitLength();
+  Marcher<Access, kShade, kDepth> m{access,
+                                    tf,
+                                    info.spacing,
+                                    toFloat(info.dims - Vec3i{1, 1, 1}),
+                                    info.indexDomain(),
+                                    owned,
+                                    info.sampleRegion(owned),
+                                    s.step * info.unitLength(),
+                                    s.earlyTermination,
+                                    nullptr,
+                                    s.skipping != SpaceSkipping::None,
+                                    info.normalisation()};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) {
-    // Boxes of the owned bricks that are not transparent under this frame's transfer function.
-    std::vector<Bounds3i> boxes;
+    // Sample regions of the owned bricks that are not transparent under this frame's transfer function.
+    std::vector<Bounds3f> boxes;
     for (int z = owned.lo.z; z < owned.hi.z; ++z)
       for (int y = owned.lo.y; y < owned.hi.y; ++y)
         for (int x = owned.lo.x; x < owned.hi.x; ++x) {
           float lo, hi;
           access.range(access.brick({x, y, z}), lo, hi);
-          if (!tf.transparentOver(info.normalise(lo), info.normalise(hi))) boxes.push_back({{x, y, z}, {x + 1, y + 1, z + 1}});
+          if (!tf.transparentOver(m.norm(lo), m.norm(hi))) boxes.push_back(m.sampleRegionOf({x, y, z}));
         }
-    bvh = std::make_unique<BrickIntervals>(boxes);
+    bvh = std::make_unique<BrickIntervals>(std::move(boxes));
     m.intervals = bvh.get();
   }
 
-  // Screen footprint of the owned box.
-  const Bounds3f world = info.worldBounds();
-  const Bounds3f boxWorld{world.lo + m.ownedLo * info.spacing, world.lo + m.ownedHi * info.spacing};
+  // Screen footprint of the owned region.
+  const Vec3f zero = info.voxelZeroWorld();
+  const Bounds3f boxWorld{zero + m.ownedRegion.lo * info.spacing, zero + m.ownedRegion.hi * info.spacing};
   PartialImage img(cam.width(), cam.height(), cam.screenRect(boxWorld));
   const Rect2i r = img.rect();
   if constexpr (kDepth) depth->assign(size_t(r.area()), -1.0f);
@@ -235,8 +283,8 @@ PartialImage renderWith(const Access& access, const Camera& cam, const TransferT
     for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
       for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
         const Ray ray = cam.ray(x, y);
-        // To index space: p_index = (p_world - world.lo) / spacing, t stays world distance.
-        const Vec3f o = (ray.origin - world.lo) / info.spacing;
+        // To index space: p_index = (p_world - voxel 0's centre) / spacing, t stays world distance.
+        const Vec3f o = (ray.origin - zero) / info.spacing;
         const Vec3f d = ray.direction / info.spacing;
         RayResult res;
         m.march(o, d, ray.direction, res, st);

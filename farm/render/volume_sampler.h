@@ -6,6 +6,7 @@
 // effects that are off.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "farm/volume/brick_volume.h"
@@ -42,15 +43,20 @@ struct CellPoint {
   Vec3i brick() const { return {cx >> 3, cy >> 3, cz >> 3}; }
 };
 
-// Any point of a sampler's volume: finds the brick of floor(p) (background
-// outside the volume) and samples in it.
+// A point of the index domain [-1/2, dims - 1/2] moved to where its value is
+// reconstructed: clamped to the voxel centres [0, dims - 1] (the outer half
+// voxel takes the value of the face). Also keeps p >= 0 for ofNonNegative.
+inline Vec3f clampToVoxelCentres(Vec3f p, Vec3f hi) {
+  return {std::min(std::max(p.x, 0.0f), hi.x), std::min(std::max(p.y, 0.0f), hi.y), std::min(std::max(p.z, 0.0f), hi.z)};
+}
+
+// Any point of a sampler's volume: clamped to the voxel centres (so that
+// gradients at a face see the face's values, not the background beyond it),
+// then sampled in the brick of floor(p).
 template <class S>
 float sampleAnywhere(const S& s, Vec3f p) {
-  const CellPoint c = CellPoint::of(p);
-  const Vec3i g = s.v->brickGrid();
-  const Vec3i b = c.brick();
-  if (c.cx < 0 || c.cy < 0 || c.cz < 0 || b.x >= g.x || b.y >= g.y || b.z >= g.z) return s.v->info().background;
-  return s.inBrick(s.v->brickId(b), c);
+  const CellPoint c = CellPoint::ofNonNegative(clampToVoxelCentres(p, toFloat(s.v->info().dims - Vec3i{1, 1, 1})));
+  return s.inBrick(s.v->brickId(c.brick()), c);
 }
 
 struct TrilinearSampler {

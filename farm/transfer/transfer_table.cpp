@@ -31,6 +31,7 @@ Color TransferTable::color(float x) const {
 
 bool TransferTable::transparentOver(float x0, float x1) const {
   if (table_.empty()) return true;
+  if (x1 < -kRangeSlack || x0 > 1 + kRangeSlack) return true;  // all empty space
   // Interpolation between entries reaches one entry beyond each end.
   auto idx = [](float x) { return int(std::clamp(x, 0.0f, 1.0f) * float(kEntries - 1)); };
   const int lo = std::max(idx(x0), 0);

@@ -6,6 +6,7 @@
 // Entries are premultiplied (colour * alpha_dt) and interpolated linearly.
 // Opacities below kOpacityFloor count as zero, in the table and in the
 // empty-space test alike, so skipping a span never changes the image.
+// Normalised values outside [0, 1] are empty space (VolumeInfo, "Value range").
 #pragma once
 
 #include <cmath>
@@ -32,9 +33,16 @@ class TransferTable {
 
   double step() const { return dt_; }
 
-  // Step colour and opacity at normalised value x (clamped to [0, 1]).
+  // Normalised values further than this outside [0, 1] are empty space (no
+  // opacity): a background outside the value range. Within it, x is clamped:
+  // the slack absorbs the rounding of interpolation between range-end voxels.
+  static constexpr float kRangeSlack = 1e-6f;
+  static bool isEmpty(float x) { return !(x >= -kRangeSlack && x <= 1 + kRangeSlack); }  // NaN too
+
+  // Step colour and opacity at normalised value x; zero where x is empty.
   StepSample lookup(float x) const {
-    x = x > 0 ? (x < 1 ? x : 1) : 0;  // also maps NaN to 0
+    if (isEmpty(x)) return {0, 0, 0, 0};
+    x = x > 0 ? (x < 1 ? x : 1) : 0;
     const float f = x * float(kEntries - 1);
     int i = int(f);
     if (i >= kEntries - 1) i = kEntries - 2;
@@ -46,7 +54,8 @@ class TransferTable {
   // Straight (not premultiplied) colour at x, for shading.
   Color color(float x) const;
 
-  // True when every value in [x0, x1] maps to zero opacity: spans of it can be skipped.
+  // True when every value in [x0, x1] maps to zero opacity (empty values
+  // included): spans of it can be skipped.
   bool transparentOver(float x0, float x1) const;
 
   // The per-step opacity for a per-voxel opacity: the formula above.

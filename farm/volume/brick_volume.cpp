@@ -9,8 +9,29 @@
 namespace farm {
 
 Bounds3f VolumeInfo::worldBounds() const {
-  const Vec3f ext = toFloat(dims - Vec3i{1, 1, 1}) * spacing;
+  const Vec3f ext = toFloat(dims) * spacing;
   return {ext * -0.5f, ext * 0.5f};
+}
+
+Bounds3f VolumeInfo::sampleRegion(const Bounds3i& bricks) const {
+  Bounds3f r;
+  for (int a = 0; a < 3; ++a) {
+    r.lo[a] = bricks.lo[a] <= 0 ? -0.5f : float(bricks.lo[a] * kBrickSize);
+    r.hi[a] = bricks.hi[a] * kBrickSize >= dims[a] ? float(dims[a]) - 0.5f : float(bricks.hi[a] * kBrickSize);
+  }
+  return r;
+}
+
+Normalisation VolumeInfo::normalisation() const {
+  double lo = valueMin, hi = valueMax;
+  if (!(hi > lo)) {
+    // A flat range: its value at 1/2, a differing background at -1/2 or 3/2 (empty).
+    const double v = valueMin;
+    const double half = background != valueMin ? 0.5 * std::fabs(v - double(background)) : 0.5 * std::max(1.0, std::fabs(v));
+    lo = v - half;
+    hi = v + half;
+  }
+  return {float(lo), float(1.0 / (hi - lo))};
 }
 
 BrickVolume::BrickVolume(VolumeInfo info, Bounds3i loaded)

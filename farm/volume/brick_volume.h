@@ -30,13 +30,34 @@ constexpr int kBrickSize = 8;
 constexpr int kPaddedSize = kBrickSize + 1;
 constexpr int kPaddedVoxels = kPaddedSize * kPaddedSize * kPaddedSize;
 
+// How a volume's values map to the transfer function's [0, 1]:
+// x = (v - lo) * invSpan. Subtracting first keeps the sign of v - lo exact, so
+// a value below the range never rounds into it (that is how empty space stays
+// empty, see VolumeInfo).
+struct Normalisation {
+  float lo = 0, invSpan = 1;
+  float operator()(float v) const { return (v - lo) * invSpan; }
+};
+
 // What is known of a volume without its voxels: enough to build cameras, the
 // transfer-function normalisation and the decomposition on every rank alike.
+//
+// Extent: voxel i covers [i - 1/2, i + 1/2] on each axis (cell-centred, as in
+// OpenVDB), so the volume is the box [-1/2, dims - 1/2] in index space, one
+// voxel thick for a one-voxel slab. Values are reconstructed between voxel
+// centres and clamped to the nearest voxel centre in the outer half voxel.
+//
+// Value range and empty space: [valueMin, valueMax] is the range of the data
+// voxels (never NaN or Inf). A normalised value outside [0, 1] (beyond a
+// rounding slack) has no opacity: so a background outside the range, e.g. the
+// threshold of a thresholded import, is empty space whatever the transfer
+// function. A flat range [v, v] is widened so that v maps to 1/2 and the
+// background (when it differs) to -1/2 or 3/2: empty.
 struct VolumeInfo {
   std::string name;
   Vec3i dims{1, 1, 1};           // voxels per axis of the whole volume
   Vec3f spacing{1, 1, 1};        // world size of one voxel per axis
-  float valueMin = 0, valueMax = 1;  // value range of the whole volume (normalisation)
+  float valueMin = 0, valueMax = 1;  // value range of the data voxels (normalisation)
   float background = 0;          // value of voxels that are not stored
 
   Vec3i brickGrid() const {
@@ -44,15 +65,20 @@ struct VolumeInfo {
             (dims.z + kBrickSize - 1) / kBrickSize};
   }
   Bounds3i voxelBounds() const { return {{0, 0, 0}, dims}; }
-  // World-space box, centred at the origin.
+  // The volume's extent in index space: [-1/2, dims - 1/2].
+  Bounds3f indexDomain() const { return {Vec3f{-0.5f, -0.5f, -0.5f}, toFloat(dims) - Vec3f{0.5f, 0.5f, 0.5f}}; }
+  // The part of the index domain whose samples a box of bricks owns: the
+  // bricks' voxels, plus the outer half voxel where the box reaches a face.
+  Bounds3f sampleRegion(const Bounds3i& bricks) const;
+  // World-space extent (dims * spacing), centred at the origin.
   Bounds3f worldBounds() const;
+  // World position of voxel (0, 0, 0)'s centre: p_world = voxelZeroWorld() + p_index * spacing.
+  Vec3f voxelZeroWorld() const { return toFloat(dims - Vec3i{1, 1, 1}) * spacing * -0.5f; }
   // The smallest voxel edge: "one voxel" for step sizes and opacity correction.
   float unitLength() const { return minComponent(spacing); }
-  // Value mapped to [0, 1] by the value range (a flat range maps to 0).
-  float normalise(float v) const {
-    const float span = valueMax - valueMin;
-    return span > 0 ? (v - valueMin) / span : 0.0f;
-  }
+  // Value -> normalised value (see above for flat ranges).
+  Normalisation normalisation() const;
+  float normalise(float v) const { return normalisation()(v); }
 };
 
 class BrickVolume {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "farm/core/bounds.h"
@@ -23,6 +24,9 @@ class VolumeSource {
   std::shared_ptr<const BrickVolume> loadAll(int step) const { return load(step, info().voxelBounds()); }
   // Estimated work per brick (x fastest over info().brickGrid()), for balancing ranks.
   virtual std::vector<float> brickWeights() const;
+  // What a user should know about the data (non-finite voxels, a background
+  // inside the value range, ...), one sentence each; the caller logs them once.
+  virtual std::vector<std::string> warnings() const { return {}; }
 };
 
 }  // namespace farm

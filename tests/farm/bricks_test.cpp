@@ -101,7 +101,7 @@ TEST(BrickOwnership, HalvesCompositeToTheWholeImage) {
       PartialImage l = renderPartial({v.get()}, cam, tf, s, left, st);
       PartialImage r = renderPartial({v.get()}, cam, tf, s, right, st);
       // The eye's side of the plane x = split is in front.
-      const float splitWorld = v->info().worldBounds().lo.x + float(g.x / 2 * kBrickSize) * v->info().spacing.x;
+      const float splitWorld = v->info().voxelZeroWorld().x + float(g.x / 2 * kBrickSize) * v->info().spacing.x;
       const bool leftFirst = cam.eye().x < splitWorld;
       PartialImage front = leftFirst ? l : r;
       front.compositeOver(leftFirst ? r : l);

@@ -3,6 +3,7 @@
 // MarschnerLobb::value itself (no voxels, no bricks, no skipping).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "farm/render/frame_setup.h"
@@ -17,6 +18,7 @@ namespace {
 PartialImage renderAnalytic(const VolumeInfo& info, const TransferTable& tf, const Camera& cam) {
   PartialImage img = PartialImage::full(cam.width(), cam.height());
   const Bounds3f w = info.worldBounds();
+  const Vec3f lo = info.voxelZeroWorld(), hi = lo + toFloat(info.dims - Vec3i{1, 1, 1}) * info.spacing;
   const double dt = tf.step() * info.unitLength();
   for (int y = 0; y < cam.height(); ++y)
     for (int x = 0; x < cam.width(); ++x) {
@@ -31,10 +33,13 @@ PartialImage renderAnalytic(const VolumeInfo& info, const TransferTable& tf, con
       double T = 1, cr = 0, cg = 0, cb = 0;
       for (double t = t0; t <= t1; t += dt) {
         const Vec3f p = r.origin + r.direction * float(t);
-        // World box [lo, hi] is the field's [-1, 1]^3.
-        const double u = 2.0 * (p.x - w.lo.x) / (w.hi.x - w.lo.x) - 1, v = 2.0 * (p.y - w.lo.y) / (w.hi.y - w.lo.y) - 1,
-                     s = 2.0 * (p.z - w.lo.z) / (w.hi.z - w.lo.z) - 1;
-        const StepSample smp = tf.lookup(float(MarschnerLobb::value(u, v, s)));
+        // The voxel centres span the field's [-1, 1]^3; the outer half voxel
+        // of the volume's extent takes the value of the face (clamped).
+        const auto field = [&](int a) {
+          const double c = (p[a] - lo[a]) / (hi[a] - lo[a]);
+          return std::clamp(2.0 * c - 1.0, -1.0, 1.0);
+        };
+        const StepSample smp = tf.lookup(float(MarschnerLobb::value(field(0), field(1), field(2))));
         cr += T * smp.r;
         cg += T * smp.g;
         cb += T * smp.b;
@@ -61,8 +66,8 @@ TEST(MarschnerLobb, AnalyticFormHasItsKnownRangeAndSymmetry) {
   EXPECT_NEAR(MarschnerLobb::value(0.3, 0.4, 0.1), MarschnerLobb::value(-0.4, 0.3, 0.1), 1e-12);  // radial in x, y
 }
 
-// The step error shrinks towards the reconstruction floor of the voxel grid,
-// and a finer grid lowers that floor: the render converges to the analytic one.
+// The step error shrinks to the reconstruction floor of the voxel grid, and a
+// finer grid lowers that floor: the render converges to the analytic one.
 TEST(MarschnerLobb, RenderConvergesToTheAnalyticFieldAsTheStepShrinks) {
   const int size = 40;
   const auto table = [](double step) {
@@ -84,8 +89,13 @@ TEST(MarschnerLobb, RenderConvergesToTheAnalyticFieldAsTheStepShrinks) {
       const PartialImage img = render({vol.get()}, cam, table(step), s, st);
       const double e = farmtest::rmse(img, analytic);
       SCOPED_TRACE(testing::Message() << "resolution " << n << " step " << step << " rmse vs analytic " << e);
-      EXPECT_LT(e, previous);
-      previous = e;
+      // Midpoint segments converge fast: from step 1 on the error sits at the
+      // floor (measured 0.0489, 0.0484, 0.0484 at 64^3), so it may only stay level.
+      if (step >= 1.0)
+        EXPECT_LT(e, previous);
+      else
+        EXPECT_LT(e, previous * 1.001);
+      previous = std::min(previous, e);
     }
     floorAt[which++] = previous;
   }

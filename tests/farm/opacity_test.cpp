@@ -44,7 +44,7 @@ TEST(OpacityCorrection, HalvingTheStepConvergesMonotonically) {
 
 // A homogeneous slab: transmittance exp(L ln(1 - a)) for a path of L voxels.
 TEST(OpacityCorrection, TinyStepMatchesTheAnalyticSlabTransmittance) {
-  const int n = 17;  // path through the centre from the north pole: 16 voxels
+  const int n = 17;  // path through the centre from the north pole: 17 voxels (each one voxel thick)
   auto vol = farmtest::volumeOf(n, [](int, int, int) { return 0.5f; });
   for (float alpha : {0.05f, 0.3f, 0.9f, 0.999f}) {
     const double step = 1e-3;
@@ -54,9 +54,8 @@ TEST(OpacityCorrection, TinyStepMatchesTheAnalyticSlabTransmittance) {
     const PartialImage img = farmtest::renderView(*vol, tf, 0, 0, 9, s);
     ASSERT_TRUE(farmtest::premultipliedValid(img));
     const RGBA c = img.get(4, 4);  // the centre ray runs along -z through the whole volume
-    const double L = n - 1;
-    // Samples at k dt for k = 0 .. L/dt: a Riemann sum of L + dt voxels.
-    const double expected = 1.0 - std::pow(1.0 - alpha, L + step);
+    // Segments of dt tile the path of n voxels exactly (the last one shorter).
+    const double expected = 1.0 - std::pow(1.0 - alpha, double(n));
     SCOPED_TRACE(testing::Message() << "alpha " << alpha);
     EXPECT_NEAR(c.a, expected, 2e-4);
     EXPECT_LE(c.a, 1.0f);
@@ -80,7 +79,7 @@ TEST(HalfOpacityDepth, MatchesTheAnalyticCrossingInAHomogeneousSlab) {
   const Rect2i r = img.rect();
   ASSERT_TRUE(r.x0 <= 4 && r.x1 > 4 && r.y0 <= 4 && r.y1 > 4);
   const float d = depth[size_t(4 - r.y0) * r.width() + (4 - r.x0)];
-  const float entry = length(cam.eye()) - float(n - 1) / 2;  // the top face, unit spacing
+  const float entry = length(cam.eye()) - float(n) / 2;  // the top face, unit spacing
   const double expected = entry + std::log(0.5) / std::log(1.0 - alpha);
   EXPECT_NEAR(d, expected, 0.02);
   // A transparent volume never crosses one half.

@@ -61,9 +61,16 @@ TEST(TransferTable, TransparentRangesAreExactlyThoseOfZeroOpacity) {
   EXPECT_TRUE(t.transparentOver(0.0f, 0.45f));
   EXPECT_FALSE(t.transparentOver(0.0f, 0.55f));
   EXPECT_FALSE(t.transparentOver(0.7f, 0.8f));
-  // NaN and out-of-range values clamp, never index out of the table.
+  // NaN and values outside [0, 1] are empty space, never an index out of the table.
   EXPECT_EQ(t.lookup(std::nanf("")).alpha, 0.0);
-  EXPECT_GT(t.lookup(7.0f).alpha, 0.0);
+  EXPECT_EQ(t.lookup(7.0f).alpha, 0.0);
+  EXPECT_EQ(t.lookup(-0.01f).alpha, 0.0);
+  EXPECT_TRUE(t.transparentOver(1.5f, 7.0f));
+  EXPECT_TRUE(t.transparentOver(-3.0f, -0.5f));
+  EXPECT_FALSE(t.transparentOver(-3.0f, 0.7f));
+  // Within the rounding slack a value is clamped, not dropped.
+  EXPECT_EQ(t.lookup(1.0f + TransferTable::kRangeSlack / 2).alpha, t.lookup(1.0f).alpha);
+  EXPECT_GT(t.lookup(1.0f).alpha, 0.0);
 }
 
 TEST(Recolor, ZeroTotalOpacityGivesBlackNotNan) {

@@ -4,7 +4,10 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
+#include <limits>
+#include <vector>
 
 #include "farm/io/vdb_file.h"
 #include "io_test_util.h"
@@ -46,7 +49,8 @@ TEST(FarmConvert, BrainSmallRawToVdb) {
   const farm::VolumeInfo info = farm::readVdbInfo(out, "density");
   EXPECT_EQ(info.dims, farm::Vec3i(128, 128, 84));
   EXPECT_FLOAT_EQ(info.spacing.z, 1.5f);
-  EXPECT_EQ(info.valueMin, 0.0f);
+  EXPECT_GT(info.valueMin, 10.0f) << "the range of the voxels above the threshold";
+  EXPECT_EQ(info.background, 10.0f) << "the threshold is the background: empty space";
   EXPECT_GT(info.valueMax, 100.0f);
   // The threshold drops the scanner noise: far fewer bricks than the whole box.
   const auto weights = farm::vdbBrickOccupancy(out, "density", info);
@@ -92,4 +96,50 @@ TEST(FarmConvert, ErrorsExitNonZeroAndLeaveNoOutput) {
   r = run(raw + " -o " + out + " --dims 10,10,1");
   EXPECT_EQ(r.exitCode, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(out));
+}
+
+// NaN and +-Inf voxels in float input of every format: counted and named by
+// the first one's index, written as inactive background, never in the range.
+TEST(FarmConvert, NonFiniteVoxelsAreReportedAndKeptOutOfTheRange) {
+  iotest::TempDir dir;
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  // 6 x 5 x 4 float32 voxels: a ramp 1..120 with three non-finite voxels.
+  std::vector<float> values(120);
+  for (size_t i = 0; i < values.size(); ++i) values[i] = float(i + 1);
+  values[2 + 6 * (1 + 5 * 3)] = nan;   // (2, 1, 3)
+  values[4 + 6 * (3 + 5 * 1)] = -inf;  // (4, 3, 1): the first in z, y, x order
+  values[0 + 6 * (4 + 5 * 2)] = inf;   // (0, 4, 2)
+  const auto bytesOf = [&](bool bigEndian) {
+    iotest::Bytes b;
+    for (float v : values) iotest::put(b, v, bigEndian);
+    return b;
+  };
+  const std::string raw = dir.file("ramp.raw"), nrrd = dir.file("ramp.nrrd"), nii = dir.file("ramp.nii");
+  iotest::writeFile(raw, bytesOf(false));
+  iotest::Bytes n;
+  const std::string header = "NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nendian: big\nencoding: raw\n\n";
+  n.insert(n.end(), header.begin(), header.end());
+  const iotest::Bytes big = bytesOf(true);
+  n.insert(n.end(), big.begin(), big.end());
+  iotest::writeFile(nrrd, n);
+  iotest::NiftiSpec spec;
+  spec.dims[0] = 6, spec.dims[1] = 5, spec.dims[2] = 4;
+  spec.datatype = 16, spec.bitpix = 32;  // float32
+  iotest::Bytes ni = iotest::niftiHeader(spec);
+  const iotest::Bytes little = bytesOf(false);
+  ni.insert(ni.end(), little.begin(), little.end());
+  iotest::writeFile(nii, ni);
+
+  for (const std::string& in : {raw + " --dims 6,5,4 --type float32", nrrd, nii})
+    for (const std::string threshold : {"", " --threshold 10"}) {
+      SCOPED_TRACE(in + threshold);
+      const std::string out = dir.file("out.vdb");
+      const ToolRun r = run(in + " -o " + out + threshold);
+      ASSERT_EQ(r.exitCode, 0) << r.output;
+      EXPECT_NE(r.output.find("3 NaN/Inf voxels (the first at (4, 3, 1))"), std::string::npos) << r.output;
+      const farm::VolumeInfo info = farm::readVdbInfo(out, "density");
+      EXPECT_TRUE(std::isfinite(info.valueMin) && std::isfinite(info.valueMax));
+      EXPECT_EQ(info.valueMin, threshold.empty() ? 1.0f : 11.0f);
+      EXPECT_EQ(info.valueMax, 120.0f);
+    }
 }

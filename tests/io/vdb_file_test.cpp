@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "farm/io/vdb_file.h"
+#include "farm/transfer/transfer_table.h"
 #include "io_test_util.h"
 
 using namespace farm;
@@ -112,13 +113,21 @@ TEST(VdbFile, ThresholdMakesEmptySpaceInactive) {
   EXPECT_LT(cut.activeVoxels, all.activeVoxels / 2);
   EXPECT_LT(cut.fileBytes, all.fileBytes);
   const VolumeInfo info = readVdbInfo(sparse, "");
-  EXPECT_FLOAT_EQ(info.valueMin, rangeOf(src).first);  // the range of the input, not of what is stored
+  // The range of the stored (active) voxels; the threshold is the background, below it.
+  float activeMin = 1e30f, activeMax = -1e30f;
+  for (float v : src.values)
+    if (v > 0.1f) activeMin = std::min(activeMin, v), activeMax = std::max(activeMax, v);
+  EXPECT_EQ(info.valueMin, activeMin);
+  EXPECT_EQ(info.valueMax, activeMax);
+  EXPECT_EQ(info.background, 0.1f);
+  EXPECT_EQ(cut.background, 0.1f);
+  EXPECT_LT(info.normalise(info.background), -TransferTable::kRangeSlack) << "inactive space is empty";
   const auto bv = loadVdb(sparse, "", info.voxelBounds(), info);
   for (int z = 0; z < 24; ++z)
     for (int y = 0; y < 24; ++y)
       for (int x = 0; x < 24; ++x) {
         const float v = src.at(x, y, z);
-        ASSERT_EQ(bv->voxel({x, y, z}), v <= 0.1f ? 0.0f : v);
+        ASSERT_EQ(bv->voxel({x, y, z}), v <= 0.1f ? 0.1f : v);
       }
   // The active count is what the occupancy reports, brick by brick.
   uint64_t occupied = 0;
@@ -132,11 +141,48 @@ TEST(VdbFile, NonFiniteVoxelsBecomeBackground) {
   src.values[src.index(8, 8, 8)] = std::numeric_limits<float>::quiet_NaN();
   src.values[src.index(8, 8, 9)] = std::numeric_limits<float>::infinity();
   const std::string path = dir.file("nan.vdb");
+  src.values[src.index(3, 9, 8)] = -std::numeric_limits<float>::infinity();
   const VdbWriteStats s = writeVdb(path, src, kNoThreshold, "");
-  EXPECT_EQ(s.nonFiniteVoxels, 2u);
+  EXPECT_EQ(s.nonFiniteVoxels, 3u);
+  EXPECT_EQ(s.firstNonFinite, Vec3i(8, 8, 8)) << "the first in z, y, x order";
   const VolumeInfo info = readVdbInfo(path, "");
-  EXPECT_TRUE(std::isfinite(info.valueMin) && std::isfinite(info.valueMax));
+  DenseVolume finite = src;
+  for (float& v : finite.values)
+    if (!std::isfinite(v)) v = 0;
+  EXPECT_EQ(info.valueMin, rangeOf(finite).first);
+  EXPECT_EQ(info.valueMax, rangeOf(finite).second);
   EXPECT_EQ(loadVdb(path, "", info.voxelBounds(), info)->voxel({8, 8, 8}), 0.0f);
+  // With a threshold they read as the background: empty space.
+  const VdbWriteStats t = writeVdb(path, src, 0.5f, "");
+  EXPECT_EQ(t.nonFiniteVoxels, 3u);
+  const VolumeInfo ti = readVdbInfo(path, "");
+  EXPECT_TRUE(std::isfinite(ti.valueMin) && std::isfinite(ti.valueMax));
+  const auto tv = loadVdb(path, "", ti.voxelBounds(), ti);
+  EXPECT_EQ(tv->voxel({3, 9, 8}), 0.5f);
+  EXPECT_TRUE(TransferTable::isEmpty(ti.normalise(tv->voxel({8, 8, 9}))));
+}
+
+// A CT scan in Hounsfield units: air -1024, soft tissue about 40, bone 300 to
+// 3000. Thresholded at 200 the air and tissue are gone: the background 200 lies
+// below the active range, so it is empty space under any transfer function.
+TEST(VdbFile, ThresholdedHounsfieldScanKeepsOnlyItsStructures) {
+  iotest::TempDir dir;
+  DenseVolume ct;
+  ct.dims = {40, 40, 40};
+  ct.values.assign(size_t(ct.dims.volume()), -1024.0f);
+  for (int z = 4; z < 36; ++z)
+    for (int y = 4; y < 36; ++y)
+      for (int x = 4; x < 36; ++x) {
+        const float r = length(Vec3f(float(x), float(y), float(z)) - Vec3f{20, 20, 20});
+        ct.values[ct.index(x, y, z)] = r < 14 ? (r > 11 ? 300.0f + 200.0f * (14 - r) : 40.0f) : -1024.0f;
+      }
+  const std::string path = dir.file("ct.vdb");
+  const VdbWriteStats s = writeVdb(path, ct, 200.0f, "");
+  EXPECT_EQ(s.background, 200.0f);
+  const VolumeInfo info = readVdbInfo(path, "");
+  EXPECT_GT(info.valueMin, 200.0f);
+  EXPECT_LE(info.valueMax, 900.0f);
+  EXPECT_LT(info.normalise(200.0f), -TransferTable::kRangeSlack);
 }
 
 TEST(VdbFile, BrickOccupancyMatchesTheVoxels) {

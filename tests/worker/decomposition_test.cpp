@@ -175,10 +175,14 @@ TEST(Decomposition, WorldToBrickCoordinates) {
   info.spacing = {1, 0.5f, 2};
   const farm::Bounds3f w = info.worldBounds();
   const Vec3f lo = worldToBrickCoords(w.lo, info), hi = worldToBrickCoords(w.hi, info);
-  EXPECT_NEAR(lo.x, 0, 1e-5);
-  EXPECT_NEAR(lo.y, 0, 1e-5);
-  EXPECT_NEAR(lo.z, 0, 1e-5);
-  EXPECT_NEAR(hi.x, 16.0f / 8, 1e-5);
-  EXPECT_NEAR(hi.y, 32.0f / 8, 1e-5);
-  EXPECT_NEAR(hi.z, 8.0f / 8, 1e-5);
+  // The extent is cell-centred: index -1/2 to dims - 1/2.
+  EXPECT_NEAR(lo.x, -0.5f / 8, 1e-5);
+  EXPECT_NEAR(lo.y, -0.5f / 8, 1e-5);
+  EXPECT_NEAR(lo.z, -0.5f / 8, 1e-5);
+  EXPECT_NEAR(hi.x, 16.5f / 8, 1e-5);
+  EXPECT_NEAR(hi.y, 32.5f / 8, 1e-5);
+  EXPECT_NEAR(hi.z, 8.5f / 8, 1e-5);
+  const Vec3f zero = worldToBrickCoords(info.voxelZeroWorld(), info);
+  EXPECT_NEAR(zero.x, 0, 1e-5);
+  EXPECT_NEAR(zero.z, 0, 1e-5);
 }

@@ -133,6 +133,40 @@ TEST_P(DistributedRender, VdbFileMatchesOneRank) {
   }
 }
 
+// Slabs one and two voxels thin along each axis (a radial ramp in their plane):
+// the outer half voxel of the extent (docs/rendering.md) splits like the rest.
+TEST_P(DistributedRender, ThinSlabsMatchOneRank) {
+  for (const Vec3i dims : {Vec3i{40, 40, 1}, Vec3i{1, 40, 40}, Vec3i{40, 2, 40}}) {
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("volfarm_slab_" + dims.toString() + "_np" + std::to_string(worldSize()) + ".vdb"))
+                                 .string();
+    if (worldRank() == 0) {
+      DenseVolume v;
+      v.dims = dims;
+      v.values.resize(size_t(dims.volume()));
+      for (int k = 0; k < dims.z; ++k)
+        for (int j = 0; j < dims.y; ++j)
+          for (int i = 0; i < dims.x; ++i)
+            v.values[v.index(i, j, k)] = float(std::hypot(i - dims.x / 2.0, j - dims.y / 2.0) + std::hypot(k - dims.z / 2.0, 1.0));
+      writeVdb(path, v, -INFINITY, "density");
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+    const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"vdb\" path=\"" + path +
+                                           "\"/><transfer curves=\"6\" sigma=\"0.08\"/><compositing strategy=\"" +
+                                           GetParam() + "\"/><image width=\"56\" height=\"48\"/><keyframe>" +
+                                           "<range index=\"1\" alpha=\"1\"/><range index=\"4\" alpha=\"1\"/></keyframe></job>",
+                                       "slab.xml", "/tmp");
+    auto src = makeVolumeSource(job.dataset);
+    worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+    std::unique_ptr<worker::FrameRenderer> alone;
+    if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+    for (const OrbitView& v : kViews) {
+      SCOPED_TRACE(testing::Message() << "slab " << dims.toString() << " view az " << v.azimuth << " zen " << v.zenith);
+      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Strategies, DistributedRender,
                          ::testing::Values("auto", "binary-swap", "radix-k", "direct-send"),
                          [](const auto& info) {

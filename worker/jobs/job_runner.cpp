@@ -47,8 +47,7 @@ void printStats(const char* what, const farm::RenderStats& s) {
   std::fflush(stdout);
 }
 
-int runImage(const farm::JobSpec& job, const std::string& output) {
-  auto source = farm::makeVolumeSource(job.dataset);
+int runImage(const farm::JobSpec& job, const std::string& output, std::shared_ptr<const farm::VolumeSource> source) {
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
@@ -94,16 +93,18 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
   return runRankGuarded([&]() -> int {
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    const auto source = farm::makeVolumeSource(job.dataset);
+    if (rank == 0)  // every rank reads the same files: say it once
+      for (const std::string& w : source->warnings()) spdlog::warn("{}", w);
     switch (job.kind) {
-      case farm::JobKind::Image: return runImage(job, output);
+      case farm::JobKind::Image: return runImage(job, output, source);
       case farm::JobKind::Video: {
-        const auto source = farm::makeVolumeSource(job.dataset);
         const VideoJobResult r =
             runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples: return runSamplesJob(job, output, farm::makeVolumeSource(job.dataset));
+      case farm::JobKind::Samples: return runSamplesJob(job, output, source);
     }
     return 3;
   });
