@@ -63,6 +63,20 @@ const OrbitView kViews[] = {
     {200, 120, 3},  // zoomed in: some boxes are off screen
 };
 
+// The job's image from every view of kViews on all ranks against world rank 0
+// alone; returns the group renderer's load region (this rank's).
+Bounds3i expectEveryViewMatchesOneRank(const JobSpec& job, const std::string& what) {
+  auto src = makeVolumeSource(job.dataset);
+  worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+  std::unique_ptr<worker::FrameRenderer> alone;
+  if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+  for (const OrbitView& v : kViews) {
+    SCOPED_TRACE(testing::Message() << what << " view az " << v.azimuth << " zen " << v.zenith << " zoom " << v.zoom);
+    EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+  }
+  return group.loadRegion();
+}
+
 }  // namespace
 
 class DistributedRender : public ::testing::TestWithParam<std::string> {};
@@ -71,30 +85,15 @@ TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
   for (const std::string source : {"gen:marschner-lobb", "gen:taylor-green", "gen:sphere-shells"})
     for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
       const JobSpec job = jobFor(source, 40, GetParam(), effects);
-      auto src = makeVolumeSource(job.dataset);
-      worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
-      std::unique_ptr<worker::FrameRenderer> alone;
-      if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
-      for (const OrbitView& v : kViews) {
-        SCOPED_TRACE(testing::Message() << source << " " << effects << " strategy " << GetParam() << " view az "
-                                        << v.azimuth << " zen " << v.zenith << " zoom " << v.zoom);
-        EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
-      }
+      const Bounds3i loaded = expectEveryViewMatchesOneRank(job, source + " " + effects + " strategy " + GetParam());
       // Each rank loaded only its box (plus ghost layer), not the volume.
-      if (worldSize() > 1) {
-        EXPECT_LT(group.loadRegion().volume(), src->info().voxelBounds().volume());
-      }
+      if (worldSize() > 1) EXPECT_LT(loaded.volume(), makeVolumeSource(job.dataset)->info().voxelBounds().volume());
     }
 }
 
 // One brick (8^3 voxels): with 2-4 ranks every rank but one has an empty box.
 TEST_P(DistributedRender, MoreRanksThanBricks) {
-  const JobSpec job = jobFor("gen:sphere-shells", 8, GetParam(), "");
-  auto src = makeVolumeSource(job.dataset);
-  worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
-  std::unique_ptr<worker::FrameRenderer> alone;
-  if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
-  for (const OrbitView& v : kViews) EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+  expectEveryViewMatchesOneRank(jobFor("gen:sphere-shells", 8, GetParam(), ""), "one brick");
 }
 
 // A .vdb file whose dims are not multiples of the brick size, with anisotropic
@@ -122,14 +121,7 @@ TEST_P(DistributedRender, VdbFileMatchesOneRank) {
                                            "<compositing strategy=\"" + GetParam() +
                                            "\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
                                        "vdb.xml", "/tmp");
-    auto src = makeVolumeSource(job.dataset);
-    worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
-    std::unique_ptr<worker::FrameRenderer> alone;
-    if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
-    for (const OrbitView& v : kViews) {
-      SCOPED_TRACE(testing::Message() << "vdb " << effects << " view az " << v.azimuth << " zen " << v.zenith);
-      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
-    }
+    expectEveryViewMatchesOneRank(job, "vdb " + effects);
   }
 }
 
@@ -156,14 +148,7 @@ TEST_P(DistributedRender, ThinSlabsMatchOneRank) {
                                            GetParam() + "\"/><image width=\"56\" height=\"48\"/><keyframe>" +
                                            "<range index=\"1\" alpha=\"1\"/><range index=\"4\" alpha=\"1\"/></keyframe></job>",
                                        "slab.xml", "/tmp");
-    auto src = makeVolumeSource(job.dataset);
-    worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
-    std::unique_ptr<worker::FrameRenderer> alone;
-    if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
-    for (const OrbitView& v : kViews) {
-      SCOPED_TRACE(testing::Message() << "slab " << dims.toString() << " view az " << v.azimuth << " zen " << v.zenith);
-      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
-    }
+    expectEveryViewMatchesOneRank(job, "slab " + dims.toString());
   }
 }
 
