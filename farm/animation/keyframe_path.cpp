@@ -6,6 +6,7 @@
 #include "farm/animation/keyframe_timeline.h"
 #include "farm/animation/orbit_angles.h"
 #include "farm/animation/spline_camera_path.h"
+#include "farm/render/frame_setup.h"
 
 namespace farm {
 
@@ -13,8 +14,12 @@ namespace {
 
 float smoothstep(float t) { return t * t * (3.0f - 2.0f * t); }
 
+// Exactly the keyframe's own view (the image job's camera); the azimuth only
+// written in [0, 360), which gives the same camera.
 FrameParams onKeyframe(const Keyframe& k, int index) {
-  return {OrbitView{wrapAzimuth(k.azimuth), k.zenith, k.zoom}, k.time, lerpRanges(k.ranges, k.ranges, 0), index};
+  OrbitView view = viewOf(k);
+  view.azimuth = wrapAzimuth(view.azimuth);
+  return {view, k.time, lerpRanges(k.ranges, k.ranges, 0), index};
 }
 
 }  // namespace
@@ -57,14 +62,17 @@ std::vector<FrameParams> interpolateFrames(const JobSpec& job) {
     switch (a.easing) {
       case KeyframeEasing::Spline: {
         // The previous frame's azimuth is the one to keep on the Z axis.
-        const OrbitView previous = frames.empty() ? OrbitView{a.azimuth, a.zenith, a.zoom} : frames.back().view;
+        const OrbitView previous = frames.empty() ? viewOf(a) : frames.back().view;
         f.view = spline.at(pos.segment, pos.fraction, previous);
         break;
       }
       case KeyframeEasing::Smooth:
       case KeyframeEasing::Linear: {
         const float e = a.easing == KeyframeEasing::Smooth ? smoothstep(u) : u;
-        f.view = {lerpAzimuth(a.azimuth, b.azimuth, e), lerp(a.zenith, b.zenith, e), lerp(a.zoom, b.zoom, e)};
+        // Upright angles never cross a pole (zenith moves monotonically), so
+        // the picture stays continuous; the roll follows its shorter arc.
+        f.view = {lerpAzimuth(a.azimuth, b.azimuth, e), lerp(a.zenith, b.zenith, e), lerp(a.zoom, b.zoom, e),
+                  lerpRoll(a.roll, b.roll, e)};
         break;
       }
     }

@@ -10,12 +10,6 @@ constexpr float kDegrees = 180.0f / kPi;
 constexpr float kAxisEpsilon = 1e-6f;
 }  // namespace
 
-float wrapAzimuth(float degrees) {
-  float a = std::fmod(degrees, 360.0f);
-  if (a < 0) a += 360.0f;
-  return a >= 360.0f ? 0.0f : a;  // -1e-8 + 360 rounds to 360
-}
-
 float shortestAzimuthDelta(float a, float b) {
   float d = std::fmod(b - a, 360.0f);
   if (d > 180.0f) d -= 360.0f;
@@ -25,10 +19,9 @@ float shortestAzimuthDelta(float a, float b) {
 
 float lerpAzimuth(float a, float b, float t) { return wrapAzimuth(a + shortestAzimuthDelta(a, b) * t); }
 
-Vec3f orbitDirection(float azimuthDeg, float zenithDeg) {
-  const float th = radians(zenithDeg), ph = radians(azimuthDeg);
-  return {std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)};
-}
+float lerpRoll(float a, float b, float t) { return shortestAzimuthDelta(0, a + shortestAzimuthDelta(a, b) * t); }
+
+Vec3f orbitDirection(float azimuthDeg, float zenithDeg) { return orbitFrame({azimuthDeg, zenithDeg}).position; }
 
 OrbitView anglesOf(Vec3f p, const OrbitView& previous) {
   OrbitView v = previous;
@@ -37,6 +30,13 @@ OrbitView anglesOf(Vec3f p, const OrbitView& previous) {
   const float axial = std::sqrt(p.x * p.x + p.y * p.y);
   v.zenith = std::atan2(axial, p.z) * kDegrees;
   if (axial > kAxisEpsilon * r) v.azimuth = wrapAzimuth(std::atan2(p.y, p.x) * kDegrees);
+  return v;
+}
+
+OrbitView viewWithUp(Vec3f position, Vec3f up, const OrbitView& previous) {
+  OrbitView v = anglesOf(position, previous);
+  const OrbitFrame upright = orbitFrame({v.azimuth, v.zenith});
+  v.roll = shortestAzimuthDelta(0, std::atan2(dot(up, upright.right), dot(up, upright.up)) * kDegrees);
   return v;
 }
 

@@ -177,11 +177,12 @@ void parseRange(const Reader& r, const pugi::xml_node& n, int curves, RangeSpec&
 }
 
 void parseKeyframe(const Reader& r, const pugi::xml_node& n, const JobSpec& job, Keyframe& k) {
-  r.allowOnly(n, {"azimuth", "zenith", "zoom", "time", "hold", "transition", "interpolation"});
+  r.allowOnly(n, {"azimuth", "zenith", "zoom", "roll", "time", "hold", "transition", "interpolation"});
   k.line = r.line(n);
   k.azimuth = float(r.number(n, "azimuth", 0, 0, 360));
   k.zenith = float(r.number(n, "zenith", 90, 0, 180));
   k.zoom = float(r.number(n, "zoom", 1, 0.01, 100, true));
+  k.roll = float(r.number(n, "roll", 0, -180, 180));
   k.time = float(r.number(n, "time", 0, 0, std::max(0, job.dataset.timesteps - 1)));
   k.hold = r.number(n, "hold", 0, 0, 36000);
   if (n.attribute("transition")) k.transition = r.number(n, "transition", 0, 0, 36000);

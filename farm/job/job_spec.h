@@ -93,6 +93,7 @@ struct RangeSpec {
 
 struct Keyframe {
   float azimuth = 0, zenith = 90, zoom = 1;  // degrees, degrees, 1 = volume fits
+  float roll = 0;                            // degrees about the viewing direction (camera.h)
   float time = 0;                            // fractional time step
   std::vector<RangeSpec> ranges;             // one per curve after parsing (defaults filled)
   std::string annotation;                    // UTF-8, may be empty

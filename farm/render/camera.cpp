@@ -5,20 +5,33 @@
 
 namespace farm {
 
-Camera::Camera(const OrbitView& view, const Bounds3f& world, int width, int height)
-    : width_(width), height_(height) {
-  const float th = radians(view.zenith), ph = radians(view.azimuth);
+float wrapAzimuth(float degrees) {
+  float a = std::fmod(degrees, 360.0f);
+  if (a < 0) a += 360.0f;
+  return a >= 360.0f ? 0.0f : a;  // -1e-8 + 360 rounds to 360
+}
+
+OrbitFrame orbitFrame(const OrbitView& view) {
+  const float th = radians(view.zenith), ph = radians(wrapAzimuth(view.azimuth));
   const float st = std::sin(th), ct = std::cos(th), sp = std::sin(ph), cp = std::cos(ph);
   const Vec3f er{st * cp, st * sp, ct};       // outward radial
   const Vec3f etheta{ct * cp, ct * sp, -st};  // towards growing zenith
   const Vec3f ephi{-sp, cp, 0};               // towards growing azimuth
+  // Roll 0 gives cos 1 and sin 0 exactly: the upright frame unchanged.
+  const float r = radians(view.roll), cr = std::cos(r), sr = std::sin(r);
+  return {er, -er, ephi * cr + etheta * sr, etheta * -cr + ephi * sr};
+}
+
+Camera::Camera(const OrbitView& view, const Bounds3f& world, int width, int height)
+    : width_(width), height_(height) {
+  const OrbitFrame f = orbitFrame(view);
   const float radius = std::max(length(world.extent()) * 0.5f, 1e-6f);
   const float halfFov = radians(kFovDegrees) * 0.5f;
   const float distance = radius / std::sin(halfFov);
-  eye_ = world.center() + er * distance;
-  forward_ = -er;
-  right_ = ephi;
-  up_ = -etheta;
+  eye_ = world.center() + f.position * distance;
+  forward_ = f.forward;
+  right_ = f.right;
+  up_ = f.up;
   tanHalf_ = std::tan(halfFov) / std::max(view.zoom, 1e-6f);
 }
 

@@ -32,6 +32,6 @@ Camera makeCamera(const OrbitView& view, const VolumeInfo& info, int width, int 
   return Camera(view, info.worldBounds(), width, height);
 }
 
-OrbitView viewOf(const Keyframe& k) { return {k.azimuth, k.zenith, k.zoom}; }
+OrbitView viewOf(const Keyframe& k) { return {k.azimuth, k.zenith, k.zoom, k.roll}; }
 
 }  // namespace farm

@@ -19,6 +19,8 @@ TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>
 TransferTable makeCurveTable(const JobSpec& job, int curve);
 
 Camera makeCamera(const OrbitView& view, const VolumeInfo& info, int width, int height);
+// A keyframe's own view: its angles, zoom and roll. Image jobs, video frames
+// on keyframes and the camera paths between them all start from this.
 OrbitView viewOf(const Keyframe& k);
 
 }  // namespace farm

@@ -35,4 +35,17 @@ inline float angleBetween(const OrbitView& a, const OrbitView& b) {
   return std::acos(std::clamp(dot(da, db), -1.0f, 1.0f)) * 180.0f / kPi;
 }
 
+// Angle of the rotation that takes one view's camera frame to the other's,
+// degrees: the whole turn of the camera, roll included.
+inline float cameraTurn(const OrbitView& a, const OrbitView& b) {
+  const OrbitFrame fa = orbitFrame(a), fb = orbitFrame(b);
+  const float trace = dot(fa.forward, fb.forward) + dot(fa.right, fb.right) + dot(fa.up, fb.up);
+  return std::acos(std::clamp((trace - 1) * 0.5f, -1.0f, 1.0f)) * 180.0f / kPi;
+}
+
+inline Keyframe spline(Keyframe k) {
+  k.easing = KeyframeEasing::Spline;
+  return k;
+}
+
 }  // namespace farm::test

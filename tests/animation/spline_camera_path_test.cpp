@@ -49,3 +49,55 @@ TEST(SplineCameraPath, ZoomFollowsItsOwnCurveAndStaysPositive) {
   }
   EXPECT_NEAR(path.at(1, 1, OrbitView{}).zoom, 8, 1e-4);
 }
+
+TEST(OrbitAngles, RollTakesTheShorterArcInMinus180To180) {
+  EXPECT_FLOAT_EQ(lerpRoll(10, 30, 0.5f), 20);
+  EXPECT_FLOAT_EQ(lerpRoll(170, -170, 0.5f), 180);  // through 180, not through 0
+  EXPECT_FLOAT_EQ(lerpRoll(170, -170, 0.75f), -175);
+  EXPECT_FLOAT_EQ(lerpRoll(-90, 90, 0), -90);
+}
+
+TEST(OrbitAngles, ViewWithUpFindsTheRollOfAFrameAndMakesUpForTheAxis) {
+  for (const OrbitView v : {OrbitView{123, 45, 1, 30}, OrbitView{10, 100, 1, -170}, OrbitView{300, 179, 2, 90}}) {
+    const OrbitFrame f = orbitFrame(v);
+    const OrbitView back = viewWithUp(f.position * 2.0f, f.up, OrbitView{});
+    EXPECT_NEAR(back.azimuth, v.azimuth, 1e-3);
+    EXPECT_NEAR(back.zenith, v.zenith, 1e-3);
+    EXPECT_NEAR(back.roll, v.roll, 1e-3);
+  }
+  // On the axis the azimuth is kept, and the roll gives the same frame anyway.
+  const OrbitFrame pole = orbitFrame({200, 0, 1, 25});
+  const OrbitView kept = viewWithUp(pole.position, pole.up, OrbitView{35, 3, 1, 0});
+  EXPECT_EQ(kept.azimuth, 35);
+  EXPECT_LT(length(orbitFrame(kept).up - pole.up), 1e-5);
+  EXPECT_LT(length(orbitFrame(kept).right - pole.right), 1e-5);
+}
+
+TEST(SplineCameraPath, SpreadsHalfATurnOverAPoleAndNothingAwayFromIt) {
+  using farm::test::spline;
+  // Straight over a pole the upright frame turns over: that half turn is spread.
+  EXPECT_NEAR(std::abs(SplineCameraPath({key(0, 40), key(180, 10)}).spreadRoll(0)), 180, 0.01);
+  EXPECT_NEAR(std::abs(SplineCameraPath({key(0, 140), key(180, 170)}).spreadRoll(0)), 180, 0.01);
+  // Arriving turned over, as the path carries the camera there: nothing to spread.
+  Keyframe over = key(180, 10);
+  over.roll = 180;
+  EXPECT_NEAR(SplineCameraPath({key(0, 40), over}).spreadRoll(0), 0, 0.01);
+  // A close pass: most of a half turn.
+  EXPECT_GT(std::abs(SplineCameraPath({key(0, 10), key(170, 10)}).spreadRoll(0)), 160);
+  // Away from the poles the camera stays upright: nothing to spread.
+  const SplineCameraPath orbit({key(0, 60), key(90, 60), key(180, 60), key(270, 60), key(360, 60)});
+  for (int s = 0; s < 4; ++s) EXPECT_NEAR(orbit.spreadRoll(s), 0, 1e-3) << s;
+  EXPECT_NEAR(SplineCameraPath({key(0, 40), key(0, 80)}).spreadRoll(0), 0, 1e-3);  // along a meridian
+}
+
+TEST(SplineCameraPath, ArrivesAtAKeyframesOwnRollAndSpreadsItEvenly) {
+  Keyframe a = key(0, 90), b = key(60, 90);
+  b.roll = 40;
+  const SplineCameraPath path({a, b});
+  EXPECT_NEAR(path.spreadRoll(0), 40, 1e-3);
+  EXPECT_NEAR(path.at(0, 0.5, OrbitView{}).roll, 20, 1e-3);  // the equator: upright is the carried frame
+  EXPECT_NEAR(path.at(0, 0.25, OrbitView{}).roll, 10, 1e-3);
+  const OrbitView end = path.at(0, 1, OrbitView{});
+  EXPECT_NEAR(end.roll, 40, 1e-3);
+  EXPECT_NEAR(end.azimuth, 60, 1e-3);
+}

@@ -93,3 +93,60 @@ TEST(Camera, PoleImagesAreFiniteNonEmptyAndContinuous) {
     EXPECT_LT(farmtest::rmse(at, further), 0.1);
   }
 }
+
+TEST(Camera, RollTurnsTheFrameAboutTheViewingDirection) {
+  const Bounds3f box{{-1, -1, -1}, {1, 1, 1}};
+  for (float z : {0.0f, 40.0f, 90.0f, 180.0f}) {
+    const Camera upright({70, z, 1}, box, 32, 32);
+    // Roll 0 is the spherical basis itself, bit for bit.
+    const Camera zero({70, z, 1, 0}, box, 32, 32);
+    EXPECT_EQ(zero.up().x, upright.up().x);
+    EXPECT_EQ(zero.up().z, upright.up().z);
+    EXPECT_EQ(zero.right().y, upright.right().y);
+    // Positive roll banks right: up turns towards right, the picture counter-clockwise.
+    const Camera rolled({70, z, 1, 90}, box, 32, 32);
+    expectOrthonormal(rolled);
+    EXPECT_LT(length(rolled.forward() - upright.forward()), 1e-6);
+    EXPECT_LT(length(rolled.eye() - upright.eye()), 1e-5);
+    EXPECT_LT(length(rolled.up() - upright.right()), 1e-6);
+    EXPECT_LT(length(rolled.right() + upright.up()), 1e-6);
+    const Camera half({70, z, 1, -180}, box, 32, 32);
+    EXPECT_LT(length(half.up() + upright.up()), 1e-6);
+  }
+}
+
+TEST(Camera, AzimuthsAWholeTurnApartBuildOneCamera) {
+  const Bounds3f box{{-1, -2, -1}, {1, 2, 3}};
+  for (float z : {0.0f, 35.0f, 180.0f}) {
+    const Camera a({0, z, 1.2f}, box, 16, 16), b({360, z, 1.2f}, box, 16, 16), c({-330, z, 1.2f}, box, 16, 16),
+        d({30, z, 1.2f}, box, 16, 16);
+    for (const Vec3f& v : {a.eye() - b.eye(), a.forward() - b.forward(), a.up() - b.up(), a.right() - b.right()})
+      EXPECT_EQ(length(v), 0.0f) << "zenith " << z;
+    EXPECT_EQ(length(c.eye() - d.eye()), 0.0f);
+    EXPECT_EQ(length(c.up() - d.up()), 0.0f);
+  }
+}
+
+// A quarter roll of a square frame sends pixel (x, y) of the upright image
+// to (N-1-y, x): the image turns counter-clockwise.
+TEST(Camera, QuarterRollRendersTheUprightImageTurned) {
+  auto src = makeMarschnerLobb(40);
+  auto vol = src->loadAll(0);
+  const TransferTable tf = farmtest::gaussianTable(6, 0.05f, 0.5f, 0.5);
+  const int n = 48;
+  RenderStats stats;
+  RenderSettings s;
+  const PartialImage upright = render({vol.get()}, Camera({30, 60, 1.3f}, vol->info().worldBounds(), n, n), tf, s, stats);
+  const PartialImage rolled = render({vol.get()}, Camera({30, 60, 1.3f, 90}, vol->info().worldBounds(), n, n), tf, s, stats);
+  double diff = 0, against = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      diff += std::abs(rolled.get(x, y).a - upright.get(n - 1 - y, x).a);
+      against += std::abs(rolled.get(x, y).a - upright.get(x, y).a);
+    }
+  diff /= n * n;
+  against /= n * n;
+  EXPECT_GT(farmtest::meanAlpha(upright), 0.05);
+  EXPECT_LT(diff, 0.002) << "the same rays, rounded differently";
+  EXPECT_GT(against, 20 * diff) << "and not the unturned image";
+}

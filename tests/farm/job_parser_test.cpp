@@ -60,7 +60,7 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   <effects shading="phong" time-blend="true"/>
   <transfer curves="4" sigma="0.05"/>
   <video width="320" height="180" fps="30" duration="2.5" bitrate="800k"/>
-  <keyframe azimuth="350" zenith="10" zoom="1.5" time="0" hold="0.5" interpolation="spline">
+  <keyframe azimuth="350" zenith="10" zoom="1.5" roll="-30" time="0" hold="0.5" interpolation="spline">
     <range index="2" color="#ff8000" alpha="0.25"/>
     <annotation>  Vortex sheets  </annotation>
   </keyframe>
@@ -84,6 +84,8 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   ASSERT_EQ(j.keyframes.size(), 3u);  // one + the repeated one twice
   const Keyframe& k = j.keyframes[0];
   EXPECT_FLOAT_EQ(k.azimuth, 350);
+  EXPECT_FLOAT_EQ(k.roll, -30);
+  EXPECT_FLOAT_EQ(j.keyframes[1].roll, 0) << "upright unless rolled";
   EXPECT_EQ(k.easing, KeyframeEasing::Spline);
   EXPECT_DOUBLE_EQ(k.hold, 0.5);
   EXPECT_FALSE(k.transition.has_value());

@@ -12,12 +12,16 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
+#include "../animation/asymmetric_volume.h"
 #include "farm/animation/keyframe_path.h"
 #include "farm/animation/time_sample.h"
 #include "farm/image/image.h"
+#include "farm/image/image_io.h"
 #include "farm/io/dataset_source.h"
+#include "farm/io/vdb_file.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
 #include "farm/video/video_probe.h"
@@ -68,11 +72,11 @@ struct CliRun {
 };
 
 // mpirun -np 2 farm-render; one thread per rank, as the machine has 2 cores.
-CliRun farmRender(const fs::path& job, const fs::path& out, int groupSize) {
+CliRun farmRender(const fs::path& job, const fs::path& out, int groupSize, int ranks = 2) {
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
   setenv("OMPI_MCA_rmaps_base_oversubscribe", "1", 1);
-  const std::string cmd = std::string(MPIEXEC) + " -np 2 " + VOLFARM_BINARY_DIR "/worker/farm-render " +
+  const std::string cmd = std::string(MPIEXEC) + " -np " + std::to_string(ranks) + " " + VOLFARM_BINARY_DIR "/worker/farm-render " +
                           job.string() + " -o " + out.string() + " --threads 1 --log-level info --group-size " +
                           std::to_string(groupSize) + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
@@ -83,9 +87,11 @@ CliRun farmRender(const fs::path& job, const fs::path& out, int groupSize) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, log};
 }
 
-// Frame `index` of the job rendered on one process from the whole volume.
-ImageRGB8 renderDirectly(const JobSpec& job, int index) {
-  const FrameParams fp = interpolateFrames(job).at(size_t(index));
+// Frame `index` of the job rendered on one process from the whole volume
+// (with `roll` instead of the frame's own when given).
+ImageRGB8 renderDirectly(const JobSpec& job, int index, std::optional<float> roll = std::nullopt) {
+  FrameParams fp = interpolateFrames(job).at(size_t(index));
+  if (roll) fp.view.roll = *roll;
   const auto source = makeVolumeSource(job.dataset);
   const TimeSample ts = sampleTime(fp.time, source->timesteps(), job.effects.timeBlend);
   const auto a = source->loadAll(ts.step0);
@@ -181,3 +187,62 @@ TEST_P(VideoJobMpi, FileHoldsTheStreamsAndFramesMatchADirectRender) {
 
 INSTANTIATE_TEST_SUITE_P(GroupSizes, VideoJobMpi, ::testing::Values(1, 2),
                          [](const auto& info) { return "g" + std::to_string(info.param); });
+
+// A spline path straight over the north pole on a volume without symmetry,
+// frame-parallel on 2 ranks: every frame of the file, rolled ones included,
+// is the direct render of its view; and an image job naming a frame's view
+// (its roll included) renders that frame pixel for pixel, keyframes and a
+// frame beside the pole alike: video ranks and image jobs build one camera.
+TEST(VideoJobMpiPole, RolledFramesAreTheirViewsAndImageJobsOfThemMatchExactly) {
+  writeVdb(scratch("asymmetric.vdb").string(), farm::test::asymmetricVolume(), 0, "density");
+  const char* ranges = R"(<range index="2" color="#2a6fdb" alpha="0.3"/><range index="4" color="#f2c14e" alpha="0.8"/>)";
+  auto jobText = [&](const std::string& kind, const std::string& output, const std::string& keyframes) {
+    return "<job kind=\"" + kind + "\"><dataset source=\"vdb\" path=\"asymmetric.vdb\"/><quality step=\"0.75\"/>" +
+           "<transfer curves=\"6\" sigma=\"0.08\"/>" + output + keyframes + "</job>";
+  };
+  const fs::path jobPath = scratch("pole.xml"), out = scratch("pole.mkv");
+  std::ofstream(jobPath) << jobText("video", "<video width=\"96\" height=\"64\" fps=\"10\" duration=\"1.2\"/>",
+                                    std::string("<keyframe azimuth=\"0\" zenith=\"40\" interpolation=\"spline\">") + ranges +
+                                        "</keyframe><keyframe azimuth=\"180\" zenith=\"10\">" + ranges + "</keyframe>");
+  fs::remove(out);
+  const CliRun r = farmRender(jobPath, out, 1);
+  ASSERT_EQ(r.exitCode, 0) << r.log;
+  const JobSpec job = parseJobFile(jobPath.string());
+  const std::vector<FrameParams> frames = interpolateFrames(job);
+  ASSERT_EQ(int(frames.size()), kFrames);
+  // The most rolled frame: beside the pole, where the upright picture would be upside down.
+  int rolled = 0;
+  for (int i = 0; i < kFrames; ++i)
+    if (std::abs(frames[size_t(i)].view.roll) > std::abs(frames[size_t(rolled)].view.roll)) rolled = i;
+  ASSERT_GT(std::abs(frames[size_t(rolled)].view.roll), 90) << rolled;
+
+  for (int index : {0, rolled, kFrames - 1}) {
+    SCOPED_TRACE(testing::Message() << "frame " << index);
+    ImageRGB8 decoded;
+    ASSERT_TRUE(decodeFrame(out.string(), index, decoded));
+    const ImageRGB8 direct = renderDirectly(job, index);
+    const double own = psnr(decoded, direct);
+    EXPECT_GT(own, kMinPsnr);
+    EXPECT_GT(lumaPsnr(decoded, direct), kMinLumaPsnr);
+    if (index == rolled) {
+      const double upright = psnr(decoded, renderDirectly(job, index, 0.0f));
+      std::printf("pole frame %d (roll %.1f): PSNR %.1f dB, against its upright view %.1f dB\n", index,
+                  frames[size_t(index)].view.roll, own, upright);
+      EXPECT_GT(own, upright + 10) << "the file's frame is rolled as its view says";
+    }
+    // The frame's view as an image job's keyframe, on one rank like the direct render.
+    const OrbitView& v = frames[size_t(index)].view;
+    char keyframe[256];
+    std::snprintf(keyframe, sizeof keyframe, "<keyframe azimuth=\"%.9g\" zenith=\"%.9g\" zoom=\"%.9g\" roll=\"%.9g\">",
+                  v.azimuth, v.zenith, v.zoom, v.roll);
+    const fs::path imageJob = scratch("pole-image.xml"), png = scratch("pole-image.png");
+    std::ofstream(imageJob) << jobText("image", "<image width=\"96\" height=\"64\"/>", keyframe + std::string(ranges) + "</keyframe>");
+    fs::remove(png);
+    const CliRun ri = farmRender(imageJob, png, 0, 1);
+    ASSERT_EQ(ri.exitCode, 0) << ri.log;
+    const ImageRGB8 image = readPng(png.string());
+    ASSERT_EQ(image.rgb.size(), direct.rgb.size());
+    EXPECT_TRUE(image.rgb == direct.rgb) << "the image job of the frame's view is that frame";
+  }
+  fs::remove(out);
+}
