@@ -1,22 +1,21 @@
-// Spline paths over the north and the south pole, rendered frame by frame from
-// asymmetric volumes (a made-up one and the ITK T1 head scan imported with
-// farm-convert): the picture never jumps between two consecutive frames, and
-// a frame on a keyframe is the image job of that keyframe, pixel for pixel.
+// Spline paths over the north and the south pole (and close by), rendered
+// frame by frame as the video job renders them, from asymmetric volumes (a
+// made-up one and the ITK T1 head scan imported with farm-convert): the
+// picture never jumps between two consecutive frames. (That a frame on a
+// keyframe is the image job of it: keyframe_path_test, tests/video.)
 //
 // VOLFARM_POLE_FRAMES=DIR writes every rendered frame there as a PNG, to look at.
 #include <gtest/gtest.h>
-#include <stdlib.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <memory>
 #include <string>
 #include <vector>
 
+#include "../io/io_test_util.h"
 #include "asymmetric_volume.h"
 #include "farm/animation/keyframe_path.h"
 #include "farm/image/image_io.h"
@@ -33,19 +32,7 @@ namespace {
 const char* const kItkT1 = "/usr/share/doc/insighttoolkit5-examples/examples/Data/KmeansTest_T1UCharRaw.nii.gz";
 const std::string kConvert = std::string(VOLFARM_BINARY_DIR) + "/tools/farm-convert";
 
-// A scratch folder, removed at scope exit.
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    std::string t = (std::filesystem::temp_directory_path() / "volfarm-pole-XXXXXX").string();
-    if (!mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
-    path = t;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-};
+using iotest::TempDir;
 
 // A video job over `keyframes` (XML elements) on `dataset`, 25 fps.
 JobSpec poleJob(const std::string& dataset, const std::string& transfer, const std::string& keyframes,
@@ -81,8 +68,7 @@ std::string seriesText(const std::vector<double>& d) {
 }
 
 // Renders every frame of the job's timeline; returns the mean absolute
-// difference (8-bit levels) between each frame and the next. Also checks that
-// each frame shown on a keyframe is that keyframe's image-job view.
+// difference (8-bit levels, over RGB) between each frame and the next.
 std::vector<double> frameDifferences(const JobSpec& job, const BrickVolume& volume, const std::string& tag) {
   const std::vector<FrameParams> frames = interpolateFrames(job);
   const char* dump = std::getenv("VOLFARM_POLE_FRAMES");
@@ -101,20 +87,23 @@ std::vector<double> frameDifferences(const JobSpec& job, const BrickVolume& volu
   return diffs;
 }
 
+double median(std::vector<double> d) {
+  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
 // The largest ratio of a difference to the mean of its two neighbours, and
 // of the largest difference to the median: the numbers the checks bound.
-std::string summary(std::vector<double> d) {
+std::string summary(const std::vector<double>& d) {
   double worst = 0;
   size_t at = 0;
   for (size_t i = 1; i + 1 < d.size(); ++i) {
     const double r = d[i] / (0.5 * (d[i - 1] + d[i + 1]));
     if (r > worst) worst = r, at = i;
   }
-  const double most = *std::max_element(d.begin(), d.end());
-  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
   char buf[128];
   std::snprintf(buf, sizeof buf, "largest jump %.2f x its neighbours (frame %zu -> %zu), largest %.2f x the median",
-                worst, at, at + 1, most / d[d.size() / 2]);
+                worst, at, at + 1, *std::max_element(d.begin(), d.end()) / median(d));
   return buf;
 }
 
@@ -132,17 +121,14 @@ std::string summary(std::vector<double> d) {
 // An even pace: no difference above twice the median (a spin burst as the
 // upright frame whirls round close to a pole is no jump from one frame to the
 // next, but it is one to the eye).
-::testing::AssertionResult evenPace(std::vector<double> d) {
-  const double most = *std::max_element(d.begin(), d.end());
-  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
-  const double median = d[d.size() / 2];
-  if (most > 2 * median)
-    return ::testing::AssertionFailure() << "largest difference " << most << " is " << most / median << " x the median";
+::testing::AssertionResult evenPace(const std::vector<double>& d) {
+  const double most = *std::max_element(d.begin(), d.end()), middle = median(d);
+  if (most > 2 * middle)
+    return ::testing::AssertionFailure() << "largest difference " << most << " is " << most / middle << " x the median";
   return ::testing::AssertionSuccess();
 }
 
-const char* const kSyntheticTransfer =
-    "<transfer curves=\"6\" sigma=\"0.08\"/>";
+const char* const kSyntheticTransfer = "<transfer curves=\"6\" sigma=\"0.08\"/>";
 const char* const kT1Transfer = "<transfer curves=\"6\" sigma=\"0.04\"/>";
 const char* const kT1Ranges =
     "<range index=\"1\" color=\"#c89070\" alpha=\"0.015\"/><range index=\"2\" color=\"#d8a070\" alpha=\"0.05\"/>"
@@ -160,48 +146,52 @@ std::string overThePole(bool north, const std::string& ranges) {
                : keyframe(0, 140, "spline", ranges) + keyframe(180, 170, "spline", ranges);
 }
 
+// Renders the frames of a video job over `keys` on `dataset` (beside the
+// job in `dir`); prints and returns the frame-to-frame differences.
+std::vector<double> pathDifferences(const std::string& dataset, const std::string& transfer, const std::string& keys,
+                                    double seconds, const TempDir& dir, const std::string& tag) {
+  const JobSpec job = poleJob(dataset, transfer, keys, seconds, dir.path().string());
+  const auto volume = makeVolumeSource(job.dataset)->loadAll(0);
+  const std::vector<double> d = frameDifferences(job, *volume, tag);
+  std::printf("%s: %s\n  %s\n", tag.c_str(), summary(d).c_str(), seriesText(d).c_str());
+  return d;
+}
+
+const char* const kAsymmetric = "<dataset source=\"vdb\" path=\"asymmetric.vdb\"/>";
+const char* const kAsymmetricRanges = "<range index=\"2\" alpha=\"0.3\"/><range index=\"4\" alpha=\"0.6\"/>";
+
 }  // namespace
 
 TEST(PolePathRender, AsymmetricVolumeNoJumpOverEitherPole) {
   TempDir dir;
-  writeVdb((dir.path / "asymmetric.vdb").string(), test::asymmetricVolume(), 0, "density");
+  writeVdb(dir.file("asymmetric.vdb"), test::asymmetricVolume(), 0, "density");
   for (bool north : {true, false}) {
-    const std::string ranges = "<range index=\"2\" alpha=\"0.3\"/><range index=\"4\" alpha=\"0.6\"/>";
-    const JobSpec job = poleJob("<dataset source=\"vdb\" path=\"asymmetric.vdb\"/>", kSyntheticTransfer,
-                                overThePole(north, ranges), 2, dir.path.string());
-    const auto volume = makeVolumeSource(job.dataset)->loadAll(0);
-    const std::vector<double> d = frameDifferences(job, *volume, north ? "synthetic_north" : "synthetic_south");
+    const std::vector<double> d = pathDifferences(kAsymmetric, kSyntheticTransfer, overThePole(north, kAsymmetricRanges),
+                                                  2, dir, north ? "synthetic_north" : "synthetic_south");
     ASSERT_EQ(d.size(), 49u);
     EXPECT_TRUE(noJump(d)) << (north ? "north" : "south");
-    std::printf("%s: %s\n  %s\n", north ? "synthetic north" : "synthetic south", summary(d).c_str(),
-                seriesText(d).c_str());
   }
 }
 
 TEST(PolePathRender, T1HeadScanNoJumpOverEitherPole) {
   if (!std::filesystem::exists(kItkT1)) GTEST_SKIP() << "insighttoolkit5-examples not installed";
   TempDir dir;
-  const std::string vdb = (dir.path / "t1.vdb").string();
-  const std::string cmd = kConvert + " " + kItkT1 + " -o " + vdb + " --grid t1 --log-level warn";
+  const std::string cmd = kConvert + " " + kItkT1 + " -o " + dir.file("t1.vdb") + " --grid t1 --log-level warn";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   for (bool north : {true, false}) {
-    const JobSpec job = poleJob("<dataset source=\"vdb\" path=\"t1.vdb\" grid=\"t1\"/>", kT1Transfer,
-                                overThePole(north, kT1Ranges), 2, dir.path.string());
-    const auto volume = makeVolumeSource(job.dataset)->loadAll(0);
-    const std::vector<double> d = frameDifferences(job, *volume, north ? "t1_north" : "t1_south");
+    const std::vector<double> d = pathDifferences("<dataset source=\"vdb\" path=\"t1.vdb\" grid=\"t1\"/>", kT1Transfer,
+                                                  overThePole(north, kT1Ranges), 2, dir, north ? "t1_north" : "t1_south");
     ASSERT_EQ(d.size(), 49u);
     EXPECT_TRUE(noJump(d)) << (north ? "north" : "south");
-    std::printf("%s: %s\n  %s\n", north ? "t1 north" : "t1 south", summary(d).c_str(), seriesText(d).c_str());
   }
 }
 
 // Paths that pass close to a pole, cross one between other keyframes, stop on
-// one, or hold and repeat: no jump on any of them either.
+// one, or circle one: no jump on any of them either.
 TEST(PolePathRender, NoJumpNearAcrossAndOnThePoles) {
   TempDir dir;
-  writeVdb((dir.path / "asymmetric.vdb").string(), test::asymmetricVolume(), 0, "density");
-  const std::string r = "<range index=\"2\" alpha=\"0.3\"/><range index=\"4\" alpha=\"0.6\"/>";
-  auto k = [&](float a, float z) { return keyframe(a, z, "spline", r); };
+  writeVdb(dir.file("asymmetric.vdb"), test::asymmetricVolume(), 0, "density");
+  auto k = [&](float a, float z) { return keyframe(a, z, "spline", kAsymmetricRanges); };
   struct Path {
     const char* name;
     std::string keys;
@@ -219,14 +209,10 @@ TEST(PolePathRender, NoJumpNearAcrossAndOnThePoles) {
       {"circle_pole_15", k(0, 15) + k(90, 15) + k(180, 15) + k(270, 15) + k(360, 15), 4, true},
   };
   for (const Path& p : paths) {
-    const JobSpec job = poleJob("<dataset source=\"vdb\" path=\"asymmetric.vdb\"/>", kSyntheticTransfer, p.keys,
-                                p.seconds, dir.path.string());
-    const auto volume = makeVolumeSource(job.dataset)->loadAll(0);
-    const std::vector<double> d = frameDifferences(job, *volume, p.name);
+    const std::vector<double> d = pathDifferences(kAsymmetric, kSyntheticTransfer, p.keys, p.seconds, dir, p.name);
     EXPECT_TRUE(noJump(d)) << p.name;
     if (p.even) {
       EXPECT_TRUE(evenPace(d)) << p.name;
     }
-    std::printf("%s: %s\n  %s\n", p.name, summary(d).c_str(), seriesText(d).c_str());
   }
 }
