@@ -87,7 +87,9 @@ TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
       const JobSpec job = jobFor(source, 40, GetParam(), effects);
       const Bounds3i loaded = expectEveryViewMatchesOneRank(job, source + " " + effects + " strategy " + GetParam());
       // Each rank loaded only its box (plus ghost layer), not the volume.
-      if (worldSize() > 1) EXPECT_LT(loaded.volume(), makeVolumeSource(job.dataset)->info().voxelBounds().volume());
+      if (worldSize() > 1) {
+        EXPECT_LT(loaded.volume(), makeVolumeSource(job.dataset)->info().voxelBounds().volume());
+      }
     }
 }
 
