@@ -292,12 +292,15 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   parseDataset(r, once["dataset"], baseDir, opt, job.dataset);
 
   if (auto n = once["quality"]) {
-    r.allowOnly(n, {"step", "early-termination", "interpolation"});
+    r.allowOnly(n, {"step", "early-termination", "interpolation", "classification"});
     r.noChildren(n);
     job.quality.step = float(r.number(n, "step", 0.5, 0, 16, true));
     job.quality.earlyTermination = float(r.number(n, "early-termination", 0.998, 0, 1, true));
     job.quality.interpolation = r.choice(n, "interpolation", Interpolation::Trilinear,
                                          {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
+    job.quality.classification =
+        r.choice(n, "classification", QualitySpec{}.classification,
+                 {{"point", Classification::Point}, {"preintegrated", Classification::PreIntegrated}});
   }
   if (auto n = once["effects"]) {
     r.allowOnly(n, {"shading", "time-blend"});

@@ -20,6 +20,7 @@ const char* toString(DatasetSource s) {
   return "?";
 }
 const char* toString(Interpolation i) { return i == Interpolation::Nearest ? "nearest" : "trilinear"; }
+const char* toString(Classification c) { return c == Classification::PreIntegrated ? "preintegrated" : "point"; }
 const char* toString(Shading s) { return s == Shading::Phong ? "phong" : "none"; }
 const char* toString(ImageFormat f) {
   switch (f) {

@@ -17,6 +17,7 @@ namespace farm {
 enum class JobKind { Image, Video, Samples };
 enum class DatasetSource { MarschnerLobb, TaylorGreen, SphereShells, Vdb };
 enum class Interpolation { Trilinear, Nearest };
+enum class Classification { Point, PreIntegrated };
 enum class Shading { None, Phong };
 enum class ImageFormat { Png, Jpeg, Raw };
 enum class KeyframeEasing { Linear, Smooth, Spline };
@@ -38,6 +39,7 @@ struct QualitySpec {
   // below 1/255.
   float earlyTermination = 0.998f;
   Interpolation interpolation = Interpolation::Trilinear;
+  Classification classification = Classification::Point;
 };
 
 struct EffectsSpec {
@@ -124,6 +126,7 @@ struct JobSpec {
 const char* toString(JobKind k);
 const char* toString(DatasetSource s);
 const char* toString(Interpolation i);
+const char* toString(Classification c);
 const char* toString(Shading s);
 const char* toString(ImageFormat f);
 

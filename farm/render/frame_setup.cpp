@@ -4,11 +4,19 @@
 
 namespace farm {
 
+namespace {
+// The job's classification decides whether the table carries its pre-integration.
+TransferTable bakedFor(const JobSpec& job, const std::function<ColorAlpha(float)>& f) {
+  TransferTable t(f, job.quality.step);
+  if (job.quality.classification == Classification::PreIntegrated) t.preIntegrate();
+  return t;
+}
+}  // namespace
+
 TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
-  const double dt = job.quality.step;
   if (job.transfer.kind == TransferKind::Piecewise) {
     const PiecewiseTransfer tf(job.transfer.points);
-    return TransferTable([&](float x) { return tf(x); }, dt);
+    return bakedFor(job, [&](float x) { return tf(x); });
   }
   const int n = job.transfer.curves;
   std::vector<Color> colors(static_cast<size_t>(n));
@@ -20,12 +28,12 @@ TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>
       alphas[size_t(r.index)] = r.alpha;
     }
   const GaussianTransfer tf(n, job.transfer.sigma, colors, alphas);
-  return TransferTable([&](float x) { return tf(x); }, dt);
+  return bakedFor(job, [&](float x) { return tf(x); });
 }
 
 TransferTable makeCurveTable(const JobSpec& job, int curve) {
   const GaussianTransfer tf = GaussianTransfer::singleCurve(job.transfer.curves, job.transfer.sigma, curve);
-  return TransferTable([&](float x) { return tf(x); }, job.quality.step);
+  return bakedFor(job, [&](float x) { return tf(x); });
 }
 
 Camera makeCamera(const OrbitView& view, const VolumeInfo& info, int width, int height) {

@@ -1,14 +1,15 @@
 // The ray caster: front-to-back emission-absorption over a brick volume.
 //
-// Samples lie on the global ray grid t = t0 + k*dt, where t0 is the ray's entry
-// into the whole volume's box, never restarted per brick or per rank's box. A
-// sample is taken by the renderer that owns the brick holding floor(p), so the
-// ranks of a render group take disjoint sample sets whose union is the 1-rank
-// set: their partial images composite to the 1-rank image within rounding.
+// Pieces of the global ray grid (ray_grid.h) are classified at their
+// midpoint or, pre-integrated, from their two ends; a piece is taken by the
+// renderer that owns the brick of its midpoint, so the ranks of a render
+// group take disjoint piece sets whose union is the 1-rank set: their partial
+// images composite to the 1-rank image within rounding.
 //
 // The pipeline is specialised at compile time for what the job declares
-// (interpolation, shading, time blending): an effect that is off has no code
-// in the inner loop.
+// (interpolation, time blending, classification, shading, one image or N
+// opacity maps): an effect that is off has no code in the inner loop
+// (marcher.h, the scalar reference).
 #pragma once
 
 #include <vector>
@@ -34,6 +35,7 @@ struct RenderSettings {
   float step = 0.5f;               // voxels
   float earlyTermination = 0.998f;  // accumulated opacity
   Interpolation interpolation = Interpolation::Trilinear;
+  Classification classification = Classification::Point;  // PreIntegrated needs TransferTable::preIntegrate()
   Shading shading = Shading::None;
   SpaceSkipping skipping = SpaceSkipping::BrickDda;
   int tileSize = 16;
@@ -49,21 +51,30 @@ struct FrameVolume {
 };
 
 // Voxels a renderer needs beyond the bricks it owns (its ghost layer): one for
-// trilinear cells, two when gradients are taken by central differences.
+// trilinear cells, two when gradients are taken by central differences, and
+// half a step more for the ends of pre-integrated pieces.
 int ghostVoxels(const RenderSettings& s);
 
 // Renders the bricks in `owned` (brick coordinates; default: all) into a
 // partial image covering their screen rectangle. Adds to `stats`.
-// With `halfOpacityDepth` (the depth effect of sample images) it also gets, per
-// pixel of the image's rect (row-major), the ray distance from the eye at
-// which the accumulated opacity first reaches 0.5, or -1. Exact for a whole
-// volume only: a box behind others cannot know the opacity in front of it.
 PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
-                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats,
-                           std::vector<float>* halfOpacityDepth = nullptr);
+                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats);
 
 // The whole volume: renderPartial over all bricks.
 PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
                     const RenderSettings& settings, RenderStats& stats);
+
+// N opacity maps in one pass (sample images): map i is the accumulated
+// opacity under maps[i] (colour = alpha, white), equal to renderPartial with
+// maps[i] alone. One brick walk and one set of values per piece; a ray ends
+// when every map has terminated. Shading does not apply (opacity only).
+// With `halfOpacityDepth` also, per map and pixel of the map's rect
+// (row-major), the ray distance from the eye at which that map's opacity
+// first reaches 0.5, or -1. Exact for a whole volume only: a box behind
+// others cannot know the opacity in front of it.
+std::vector<PartialImage> renderMaps(const FrameVolume& volume, const Camera& camera,
+                                     const std::vector<TransferTable>& maps, const RenderSettings& settings,
+                                     const Bounds3i& owned, RenderStats& stats,
+                                     std::vector<std::vector<float>>* halfOpacityDepth = nullptr);
 
 }  // namespace farm

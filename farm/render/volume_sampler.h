@@ -89,8 +89,10 @@ struct OneStep {
   static constexpr bool kBlend = false;
   struct Brick {
     int32_t id;
+    Vec3i cell;
   };
-  Brick brick(Vec3i b) const { return {s.v->brickId(b)}; }
+  Brick brick(Vec3i b) const { return {s.v->brickId(b), b}; }
+  void dilatedRange(Brick r, float& lo, float& hi) const { s.v->dilatedRange(r.cell, lo, hi); }
   // The brick's voxels, or null for a background brick: looked up once per brick, not per sample.
   const float* data(Brick r) const { return r.id < 0 ? nullptr : s.v->brickData(r.id); }
   void range(Brick r, float& lo, float& hi) const {
@@ -110,8 +112,16 @@ struct TwoSteps {
   static constexpr bool kBlend = true;
   struct Brick {
     int32_t ia, ib;
+    Vec3i cell;
   };
-  Brick brick(Vec3i q) const { return {a.v->brickId(q), b.v->brickId(q)}; }
+  Brick brick(Vec3i q) const { return {a.v->brickId(q), b.v->brickId(q), q}; }
+  void dilatedRange(Brick r, float& lo, float& hi) const {
+    float la, ha, lb, hb;
+    a.v->dilatedRange(r.cell, la, ha);
+    b.v->dilatedRange(r.cell, lb, hb);
+    lo = std::fmin(la, lb);
+    hi = std::fmax(ha, hb);
+  }
   void range(Brick r, float& lo, float& hi) const {
     const float la = r.ia < 0 ? a.v->info().background : a.v->brickMin(r.ia);
     const float ha = r.ia < 0 ? a.v->info().background : a.v->brickMax(r.ia);

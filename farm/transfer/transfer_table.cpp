@@ -8,11 +8,13 @@ TransferTable::TransferTable(const std::function<ColorAlpha(float)>& tf, double 
   table_.resize(kEntries);
   straight_.resize(kEntries);
   opaquePrefix_.resize(kEntries);
+  voxelAlpha_.resize(kEntries);
   int count = 0;
   for (int i = 0; i < kEntries; ++i) {
     const ColorAlpha ca = tf(float(i) / float(kEntries - 1));
     float a = ca.alpha >= kOpacityFloor ? std::min(ca.alpha, 1.0f) : 0.0f;
     if (!(a >= 0)) a = 0;  // NaN from a user function
+    voxelAlpha_[size_t(i)] = a;
     const double ad = correctOpacity(a, dt);
     const Color c{clamp01(ca.color.r), clamp01(ca.color.g), clamp01(ca.color.b)};
     straight_[size_t(i)] = c;

@@ -11,8 +11,10 @@
 
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <vector>
 
+#include "farm/transfer/preintegrated_table.h"
 #include "farm/transfer/transfer_function.h"
 
 namespace farm {
@@ -24,7 +26,7 @@ struct StepSample {
 
 class TransferTable {
  public:
-  static constexpr int kEntries = 4096;
+  static constexpr int kEntries = PreIntegratedTable::kEntries;
   static constexpr float kOpacityFloor = 1e-6f;  // per voxel
 
   TransferTable() = default;
@@ -54,6 +56,14 @@ class TransferTable {
   // Straight (not premultiplied) colour at x, for shading.
   Color color(float x) const;
 
+  // Per-voxel opacity and straight colour of entry i (what pre-integration integrates).
+  double voxelAlpha(int i) const { return voxelAlpha_[size_t(i)]; }
+  const Color& straight(int i) const { return straight_[size_t(i)]; }
+
+  // Adds the pre-integrated tables of this function and step (O(entries)).
+  void preIntegrate() { pre_ = std::make_shared<const PreIntegratedTable>(*this); }
+  const PreIntegratedTable* preIntegrated() const { return pre_.get(); }
+
   // True when every value in [x0, x1] maps to zero opacity (empty values
   // included): spans of it can be skipped.
   bool transparentOver(float x0, float x1) const;
@@ -70,6 +80,8 @@ class TransferTable {
   std::vector<StepSample> table_;
   std::vector<Color> straight_;
   std::vector<int> opaquePrefix_;  // number of non-zero entries in [0, i]
+  std::vector<double> voxelAlpha_;
+  std::shared_ptr<const PreIntegratedTable> pre_;
 };
 
 }  // namespace farm

@@ -92,6 +92,43 @@ void BrickVolume::finalize() {
   });
 }
 
+void BrickVolume::dilatedRange(Vec3i b, float& lo, float& hi) const {
+  std::call_once(dilatedOnce_, [this] {
+    const auto cell = [this](int x, int y, int z) { return (size_t(z) * grid_.y + y) * grid_.x + x; };
+    // Each cell's own range, then the 3 x 3 x 3 hull one axis at a time.
+    std::vector<float> own(2 * size_t(grid_.volume()));
+    for (size_t i = 0; i < index_.size(); ++i) {
+      const int32_t id = index_[i];
+      own[2 * i] = id < 0 ? info_.background : brickMin(id);
+      own[2 * i + 1] = id < 0 ? info_.background : brickMax(id);
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      std::vector<float> next(own.size());
+      tbb::parallel_for(0, grid_.z, [&](int z) {
+        for (int y = 0; y < grid_.y; ++y)
+          for (int x = 0; x < grid_.x; ++x) {
+            const Vec3i c{x, y, z};
+            float l = own[2 * cell(x, y, z)], h = own[2 * cell(x, y, z) + 1];
+            for (int step : {-1, 1}) {
+              Vec3i n = c;
+              n[axis] += step;
+              if (n[axis] < 0 || n[axis] >= grid_[axis]) continue;
+              l = std::min(l, own[2 * cell(n.x, n.y, n.z)]);
+              h = std::max(h, own[2 * cell(n.x, n.y, n.z) + 1]);
+            }
+            next[2 * cell(x, y, z)] = l;
+            next[2 * cell(x, y, z) + 1] = h;
+          }
+      });
+      own.swap(next);
+    }
+    dilated_ = std::move(own);
+  });
+  const size_t i = (size_t(b.z) * grid_.y + b.y) * grid_.x + b.x;
+  lo = dilated_[2 * i];
+  hi = dilated_[2 * i + 1];
+}
+
 float BrickVolume::voxel(Vec3i p) const {
   if (!info_.voxelBounds().contains(p)) return info_.background;
   const int32_t id = brickId({p.x / kBrickSize, p.y / kBrickSize, p.z / kBrickSize});

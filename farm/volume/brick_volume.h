@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,10 @@ class BrickVolume {
   // Value range over the brick's padded region (what trilinear can produce in it).
   float brickMin(int32_t id) const { return range_[2 * size_t(id)]; }
   float brickMax(int32_t id) const { return range_[2 * size_t(id) + 1]; }
+  // The range over the brick cell b and its 26 neighbours (stored or not):
+  // what a pre-integrated segment whose midpoint lies in b can reach, for
+  // steps up to 16 voxels. Computed on first use (only pre-integration asks).
+  void dilatedRange(Vec3i b, float& lo, float& hi) const;
   size_t storedBricks() const { return pool_.size() / kPaddedVoxels; }
   size_t memoryBytes() const;
 
@@ -129,6 +134,8 @@ class BrickVolume {
   std::vector<int32_t> index_;
   std::vector<float> pool_;
   std::vector<float> range_;
+  mutable std::once_flag dilatedOnce_;
+  mutable std::vector<float> dilated_;  // min, max per brick cell of the grid
   uint64_t nonFinite_ = 0;
 };
 

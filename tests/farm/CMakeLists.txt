@@ -1,5 +1,5 @@
 volfarm_test(farm_core_tests
-  SOURCES camera_test.cpp face_sampling_test.cpp opacity_test.cpp invariants_test.cpp transfer_test.cpp
+  SOURCES camera_test.cpp classification_test.cpp face_sampling_test.cpp opacity_test.cpp invariants_test.cpp transfer_test.cpp
           marschner_lobb_test.cpp bricks_test.cpp job_parser_test.cpp progress_test.cpp test_scenes.cpp
   LIBS farm_core farm_samples)
 

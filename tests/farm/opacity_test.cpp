@@ -74,16 +74,16 @@ TEST(HalfOpacityDepth, MatchesTheAnalyticCrossingInAHomogeneousSlab) {
   s.step = float(step);
   RenderStats st;
   const Camera cam = makeCamera({0, 0, 1}, vol->info(), 9, 9);  // centre ray straight down -z
-  std::vector<float> depth;
-  const PartialImage img = renderPartial({vol.get()}, cam, tf, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
+  std::vector<std::vector<float>> depth;
+  const PartialImage img = renderMaps({vol.get()}, cam, {tf}, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth).front();
   const Rect2i r = img.rect();
   ASSERT_TRUE(r.x0 <= 4 && r.x1 > 4 && r.y0 <= 4 && r.y1 > 4);
-  const float d = depth[size_t(4 - r.y0) * r.width() + (4 - r.x0)];
+  const float d = depth[0][size_t(4 - r.y0) * r.width() + (4 - r.x0)];
   const float entry = length(cam.eye()) - float(n) / 2;  // the top face, unit spacing
   const double expected = entry + std::log(0.5) / std::log(1.0 - alpha);
   EXPECT_NEAR(d, expected, 0.02);
   // A transparent volume never crosses one half.
   const TransferTable clear = farmtest::constantTable({1, 1, 1}, 0.0f, step);
-  renderPartial({vol.get()}, cam, clear, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
-  for (float v : depth) EXPECT_EQ(v, -1.0f);
+  renderMaps({vol.get()}, cam, {clear}, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
+  for (float v : depth[0]) EXPECT_EQ(v, -1.0f);
 }

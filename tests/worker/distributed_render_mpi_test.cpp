@@ -83,7 +83,10 @@ class DistributedRender : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
   for (const std::string source : {"gen:marschner-lobb", "gen:taylor-green", "gen:sphere-shells"})
-    for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
+    for (const std::string effects :
+         {"", "<effects shading=\"phong\"/>", "<quality classification=\"preintegrated\"/>",
+          // A step of 3 voxels: the ends of a piece reach 1.5 voxels into the neighbour's box.
+          "<quality classification=\"preintegrated\" step=\"3\"/><effects shading=\"phong\"/>"}) {
       const JobSpec job = jobFor(source, 40, GetParam(), effects);
       const Bounds3i loaded = expectEveryViewMatchesOneRank(job, source + " " + effects + " strategy " + GetParam());
       // Each rank loaded only its box (plus ghost layer), not the volume.

@@ -3,7 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "farm/animation/time_sample.h"
 #include "farm/render/frame_setup.h"
@@ -46,43 +48,80 @@ std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
   return v;
 }
 
-farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
-  const farm::VolumeInfo& info = source_->info();
-  const farm::TimeSample ts = farm::sampleTime(req.time, source_->timesteps(), job_.effects.timeBlend);
+farm::FrameVolume FrameRenderer::frameVolume(float time, std::shared_ptr<const farm::BrickVolume> hold[2]) {
+  const farm::TimeSample ts = farm::sampleTime(time, source_->timesteps(), job_.effects.timeBlend);
   farm::FrameVolume fv;
-  auto a = step(ts.step0);
-  std::shared_ptr<const farm::BrickVolume> b;
-  fv.a = a.get();
+  hold[0] = step(ts.step0);
+  fv.a = hold[0].get();
   if (ts.step1 != ts.step0) {
-    b = step(ts.step1);
-    fv.b = b.get();
+    hold[1] = step(ts.step1);
+    fv.b = hold[1].get();
     fv.blend = ts.weight;
   }
-  const farm::TransferTable tf =
-      req.curve >= 0 ? farm::makeCurveTable(job_, req.curve) : farm::makeTransferTable(job_, req.ranges);
-  const farm::Camera cam = farm::makeCamera(req.view, info, req.width, req.height);
-  if (req.halfOpacityDepth && size_ > 1)
-    throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
-  std::vector<float> rectDepth;
-  farm::PartialImage local =
-      farm::renderPartial(fv, cam, tf, settings_, ownedBricks_, stats_, req.halfOpacityDepth ? &rectDepth : nullptr);
-  if (size_ == 1) {
-    if (req.halfOpacityDepth) {
-      // From the image's rect to the whole frame.
-      depth_.assign(size_t(req.width) * req.height, -1.0f);
-      const farm::Rect2i r = local.rect();
-      for (int y = r.y0; y < r.y1; ++y)
-        for (int x = r.x0; x < r.x1; ++x)
-          depth_[size_t(y) * req.width + x] = rectDepth[size_t(y - r.y0) * r.width() + (x - r.x0)];
-    }
-    return local.cropped({0, 0, req.width, req.height});
+  return fv;
+}
+
+const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::RangeSpec>& ranges) {
+  const auto same = [](const farm::RangeSpec& a, const farm::RangeSpec& b) {
+    return a.index == b.index && a.alpha == b.alpha && a.color.r == b.color.r && a.color.g == b.color.g &&
+           a.color.b == b.color.b;
+  };
+  if (!table_ || ranges.size() != tableRanges_.size() ||
+      !std::equal(ranges.begin(), ranges.end(), tableRanges_.begin(), same)) {
+    table_ = std::make_unique<farm::TransferTable>(farm::makeTransferTable(job_, ranges));
+    tableRanges_ = ranges;
   }
+  return *table_;
+}
+
+const std::vector<farm::TransferTable>& FrameRenderer::curveTables() {
+  if (curves_.empty())
+    for (int c = 0; c < job_.transfer.curves; ++c) curves_.push_back(farm::makeCurveTable(job_, c));
+  return curves_;
+}
+
+farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam) {
+  if (size_ == 1) return local.cropped({0, 0, cam.width(), cam.height()});
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
-  const std::vector<int> order = decomposition_.visibilityOrder(worldToBrickCoords(cam.eye(), info));
+  const std::vector<int> order = decomposition_.visibilityOrder(worldToBrickCoords(cam.eye(), source_->info()));
   CompositeStats cs;
   farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
   stats_.compositeSeconds += cs.seconds;
   return frame;
+}
+
+farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
+  if (req.curve >= 0) return mapsOf(req, {curveTables().at(size_t(req.curve))}).front();
+  std::shared_ptr<const farm::BrickVolume> hold[2];
+  const farm::FrameVolume fv = frameVolume(req.time, hold);
+  const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
+  const farm::PartialImage local = farm::renderPartial(fv, cam, tableFor(req.ranges), settings_, ownedBricks_, stats_);
+  return compositeInGroup(local, cam);
+}
+
+std::vector<farm::PartialImage> FrameRenderer::renderMaps(const FrameRequest& req) { return mapsOf(req, curveTables()); }
+
+std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps) {
+  if (req.halfOpacityDepth && size_ > 1)
+    throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
+  std::shared_ptr<const farm::BrickVolume> hold[2];
+  const farm::FrameVolume fv = frameVolume(req.time, hold);
+  const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
+  std::vector<std::vector<float>> rectDepth;
+  std::vector<farm::PartialImage> local =
+      farm::renderMaps(fv, cam, maps, settings_, ownedBricks_, stats_, req.halfOpacityDepth ? &rectDepth : nullptr);
+  if (req.halfOpacityDepth) {
+    // From each map's rect to the whole frame.
+    depth_.assign(maps.size(), std::vector<float>(size_t(req.width) * req.height, -1.0f));
+    const farm::Rect2i r = local.front().rect();
+    for (size_t c = 0; c < maps.size(); ++c)
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x)
+          depth_[c][size_t(y) * req.width + x] = rectDepth[c][size_t(y - r.y0) * r.width() + (x - r.x0)];
+  }
+  std::vector<farm::PartialImage> out;
+  for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam));
+  return out;
 }
 
 }  // namespace worker

@@ -7,6 +7,7 @@
 #include <mpi.h>
 
 #include <list>
+#include <vector>
 #include <memory>
 
 #include "farm/image/image.h"
@@ -34,11 +35,14 @@ class FrameRenderer {
 
   // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
   farm::PartialImage render(const FrameRequest& request);
+  // Every curve's opacity map in one pass (sample images; request.curve is
+  // ignored), composited like render(): on group rank 0, one per curve.
+  std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
   const farm::RenderStats& stats() const { return stats_; }
   // After a request with halfOpacityDepth: per pixel of the frame (row-major),
-  // the ray distance from the eye where the opacity first reaches 0.5, or -1.
-  const std::vector<float>& halfOpacityDepth() const { return depth_; }
+  // the ray distance from the eye where curve c's opacity first reaches 0.5, or -1.
+  const std::vector<float>& halfOpacityDepth(int curve = 0) const { return depth_.at(size_t(curve)); }
   // Time steps loaded so far (cache misses): the proof that steps are not reloaded per frame.
   int loads() const { return loads_; }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
@@ -48,6 +52,11 @@ class FrameRenderer {
 
  private:
   std::shared_ptr<const farm::BrickVolume> step(int index);
+  farm::FrameVolume frameVolume(float time, std::shared_ptr<const farm::BrickVolume> hold[2]);
+  const farm::TransferTable& tableFor(const std::vector<farm::RangeSpec>& ranges);
+  const std::vector<farm::TransferTable>& curveTables();
+  std::vector<farm::PartialImage> mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps);
+  farm::PartialImage compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam);
 
   MPI_Comm group_;
   int rank_ = 0, size_ = 1;
@@ -61,7 +70,12 @@ class FrameRenderer {
   std::list<std::pair<int, std::shared_ptr<const farm::BrickVolume>>> cache_;  // most recent first
   farm::RenderStats stats_;
   int loads_ = 0;
-  std::vector<float> depth_;
+  std::vector<std::vector<float>> depth_;  // per curve, the whole frame
+  // The transfer function of the last frame (rebuilt only when its ranges change:
+  // pre-integration costs milliseconds) and the curves' opacity maps.
+  std::vector<farm::RangeSpec> tableRanges_;
+  std::unique_ptr<farm::TransferTable> table_;
+  std::vector<farm::TransferTable> curves_;
 };
 
 }  // namespace worker

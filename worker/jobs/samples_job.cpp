@@ -115,15 +115,14 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     const auto start = Clock::now();
     const farm::DepthRange range =
         farm::depthRangeOf(farm::makeCamera(req.view, info, layout.width, layout.height), info.worldBounds());
+    // Every curve's map in one pass: one brick walk and one value per sample.
+    const std::vector<farm::PartialImage> maps = renderer.renderMaps(req);
     for (int c = 0; c < layout.curves; ++c) {
-      req.curve = c;
-      const farm::PartialImage map = renderer.render(req);
-      if (writer) packed.put(v, c, map);
-      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(), range);
+      if (writer) packed.put(v, c, maps[size_t(c)]);
+      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(c), range);
     }
     req.halfOpacityDepth = false;
     if (layout.colorStrips) {
-      req.curve = -1;
       req.ranges = job.keyframes.front().ranges;
       const farm::PartialImage img = renderer.render(req);
       if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));

@@ -1,0 +1,322 @@
+// The scalar ray marcher: the reference inner loop (docs/rendering.md).
+// Included by raycaster.cpp only: it is a template over
+//   Access   the frame's volume (one time step or two blended) and its sampler,
+//   Model    what a piece of the ray adds: a colour image (point or
+//            pre-integrated classification, with or without shading) or N
+//            opacity maps at once (sample images, with or without depth),
+// so an effect that is off has no code in the loop.
+//
+// The loop walks the pieces of the global ray grid (ray_grid.h) inside one
+// interval of the ray, takes those whose midpoint lies in an owned brick, jumps
+// over bricks the classification makes transparent, and hands each piece's
+// values to the model, which composites front to back and says when the ray
+// is done.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "farm/core/bounds.h"
+#include "farm/render/brick_intervals.h"
+#include "farm/render/ray_grid.h"
+#include "farm/render/render_stats.h"
+#include "farm/render/volume_sampler.h"
+#include "farm/transfer/transfer_table.h"
+
+namespace farm::march {
+
+// Slab test of a ray against an index-space box; false when it misses.
+inline bool clipRay(Vec3f o, Vec3f d, Vec3f lo, Vec3f hi, float& t0, float& t1) {
+  t0 = 0;
+  t1 = std::numeric_limits<float>::max();
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    const float inv = 1.0f / d[a];
+    float ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t0 <= t1;
+}
+
+// A step's colour and opacity for a piece of `fraction` of a full step:
+// alpha_f = 1 - (1 - alpha)^f, colour scaled with it (premultiplied).
+inline StepSample shortened(StepSample s, double fraction) {
+  if (!(s.alpha > 0) || fraction == 1.0) return s;
+  const double a = s.alpha >= 1 ? 1.0 : -std::expm1(fraction * std::log1p(-s.alpha));
+  const double k = a / s.alpha;
+  return {float(s.r * k), float(s.g * k), float(s.b * k), a};
+}
+
+// The normalised values a piece is classified by: its midpoint (point) or its
+// two ends (pre-integration).
+struct PieceValues {
+  float x = 0;          // midpoint
+  float xf = 0, xb = 0;  // front and back ends
+};
+
+// --- classifications ---------------------------------------------------
+
+// The transfer function at the piece's midpoint.
+struct PointClassify {
+  const TransferTable* tf;
+  static constexpr bool kPreIntegrated = false;
+  bool transparent(float x0, float x1) const { return tf->transparentOver(x0, x1); }
+  StepSample at(const PieceValues& v, double fraction) const { return shortened(tf->lookup(v.x), fraction); }
+  Color straight(const PieceValues& v) const { return tf->color(v.x); }
+};
+
+// The segment from x_f to x_b integrated (preintegrated_table.h). Values
+// outside [0, 1] are empty: P is constant there, so a piece that enters
+// empty space integrates only its part inside the range.
+struct PreIntegratedClassify {
+  const TransferTable* tf;
+  const PreIntegratedTable* pre;
+  static constexpr bool kPreIntegrated = true;
+  bool transparent(float x0, float x1) const { return tf->transparentOver(x0, x1); }
+  StepSample at(const PieceValues& v, double fraction) const {
+    const PreIntegratedTable::Segment seg = pre->segment(v.xf, v.xb, pre->step() * fraction);
+    if (!(seg.depth > 0)) return {0, 0, 0, 0};
+    const double a = -std::expm1(-seg.depth);
+    return {float(seg.color.r * a), float(seg.color.g * a), float(seg.color.b * a), a};
+  }
+  Color straight(const PieceValues& v) const { return pre->segment(v.xf, v.xb, 1.0).color; }
+};
+
+// --- models: what the pieces add up to ----------------------------------
+
+// Headlight Phong: two-sided, light and eye along the ray.
+struct Phong {
+  static constexpr float ka = 0.25f, kd = 0.65f, ks = 0.35f, shininess = 24.0f;
+  static Color shade(Color c, Vec3f gradWorld, Vec3f rayDir) {
+    const float g = length(gradWorld);
+    if (!(g > 1e-12f)) return c;  // flat region: no normal, leave the colour as it is
+    const float ndl = std::fabs(dot(gradWorld, rayDir)) / g;  // light = eye = -rayDir, half vector = light
+    const float spec = ks * std::pow(ndl, shininess);
+    const float diffuse = ka + kd * ndl;
+    // Clamped to 1 so that every sample keeps colour <= alpha: otherwise a
+    // partial image would need clamping that the whole image does not, and
+    // P ranks would differ from one.
+    return {clamp01(c.r * diffuse + spec), clamp01(c.g * diffuse + spec), clamp01(c.b * diffuse + spec)};
+  }
+};
+
+// A colour image: premultiplied colour and transmittance, front to back, in double.
+template <class Classify, bool kShade>
+struct ColorModel {
+  struct Ray {
+    double r = 0, g = 0, b = 0, T = 1;
+  };
+  Classify cls;
+  double stopT;  // 1 - early termination
+  static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
+  bool transparent(float x0, float x1) const { return cls.transparent(x0, x1); }
+  bool done(const Ray& ray) const { return ray.T <= stopT; }
+
+  // Adds one piece; `gradient()` is the world-space gradient at its midpoint.
+  // True when the ray has terminated.
+  template <class Gradient>
+  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&& gradient, Vec3f dirWorld,
+           RenderStats& st) const {
+    const StepSample s = cls.at(v, pc.fraction);
+    if (s.alpha <= 0) return false;
+    double r = s.r, g = s.g, b = s.b;
+    if constexpr (kShade) {
+      ++st.gradients;
+      const Color sc = Phong::shade(cls.straight(v), gradient(), dirWorld);
+      r = sc.r * s.alpha;
+      g = sc.g * s.alpha;
+      b = sc.b * s.alpha;
+    }
+    ray.r += ray.T * r;
+    ray.g += ray.T * g;
+    ray.b += ray.T * b;
+    ray.T -= ray.T * s.alpha;
+    return ray.T <= stopT;
+  }
+};
+
+// N opacity maps at once (sample images): one brick walk and one set of
+// values per piece, an accumulator per map; a map stops at its own early
+// termination, the ray when every map has. With kDepth also the ray distance
+// where each map's opacity first reaches one half.
+template <class Classify, bool kDepth>
+struct MapsModel {
+  static constexpr int kMaxMaps = 64;
+  struct Ray {
+    double T[kMaxMaps];
+    float halfDepth[kMaxMaps];
+    int live;
+  };
+  const Classify* maps;  // one per map
+  int count;
+  double stopT;
+  static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
+
+  Ray start() const {
+    Ray ray;
+    for (int i = 0; i < count; ++i) ray.T[i] = 1, ray.halfDepth[i] = -1;
+    ray.live = count;
+    return ray;
+  }
+  bool transparent(float x0, float x1) const {
+    for (int i = 0; i < count; ++i)
+      if (!maps[i].transparent(x0, x1)) return false;
+    return true;
+  }
+  bool done(const Ray& ray) const { return ray.live == 0; }
+
+  template <class Gradient>
+  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&&, Vec3f, RenderStats&) const {
+    for (int i = 0; i < count; ++i) {
+      double& T = ray.T[i];
+      if (T <= stopT) continue;  // this map has terminated
+      const StepSample s = maps[i].at(v, pc.fraction);
+      if (s.alpha <= 0) continue;
+      const double before = T;
+      T -= T * s.alpha;
+      if constexpr (kDepth) {
+        // Linear in opacity within the piece that crosses one half.
+        if (before > 0.5 && T <= 0.5) ray.halfDepth[i] = pc.start + pc.length * float((before - 0.5) / (before - T));
+      }
+      if (T <= stopT) --ray.live;
+    }
+    return ray.live == 0;
+  }
+};
+
+// --- the march -------------------------------------------------------------
+
+// Everything fixed for one frame and one renderer.
+struct Setup {
+  Vec3f spacing;         // world size of a voxel
+  Vec3f centresHi;       // dims - 1: samples are clamped to the voxel centres [0, dims - 1]
+  Bounds3f domain;       // the index domain [-1/2, dims - 1/2]
+  Bounds3i owned;        // bricks this renderer owns
+  Bounds3f ownedRegion;  // their pieces' midpoints' region in index space
+  float dt;              // world step
+  bool skipTransparent;  // false: SpaceSkipping::None, every brick is sampled
+  Normalisation norm;    // value -> normalised value
+};
+
+template <class Access, class Model>
+struct Marcher {
+  Access vol;
+  Model model;
+  Setup s;
+  const BrickIntervals* intervals = nullptr;  // null: skip transparent bricks by jumping over them
+
+  // March one ray given in index space: p(t) = o + t d, t in world units.
+  void march(Vec3f o, Vec3f d, Vec3f dirWorld, typename Model::Ray& ray, RenderStats& st) const {
+    float tg0, tg1;  // the whole volume: defines the global grid
+    if (!clipRay(o, d, s.domain.lo, s.domain.hi, tg0, tg1)) return;
+    float tb0, tb1;  // this renderer's region
+    if (!clipRay(o, d, s.ownedRegion.lo, s.ownedRegion.hi, tb0, tb1)) return;
+    ++st.rays;
+    const RayGrid grid(tg0, s.dt);
+    marchInterval(o, d, dirWorld, grid, tg0, tg1, std::max(tb0, tg0), std::min(tb1, tg1), ray, st);
+  }
+
+  // The pieces of [a, b] whose midpoints may lie in the owned part [ta, tb].
+  // True when the ray has terminated.
+  bool marchInterval(Vec3f o, Vec3f d, Vec3f dirWorld, const RayGrid& grid, float a, float b, float ta, float tb,
+                     typename Model::Ray& ray, RenderStats& st) const {
+    const int64_t ka = grid.firstSegment(a), kb = grid.lastSegment(a, b);
+    const int64_t k0 = std::max(ka, grid.firstFrom(ta)), k1 = std::min(kb, grid.lastUpTo(tb));
+    if (intervals == nullptr) return marchRange(o, d, dirWorld, grid, a, b, ka, kb, k0, k1, ray, st);
+    // Only the spans where the BVH of non-transparent bricks says there is something.
+    thread_local std::vector<std::pair<float, float>> spans;
+    intervals->intersect(o, d, ta, tb, spans);
+    int64_t kNext = k0;
+    for (const auto& [s0, s1] : spans) {
+      const int64_t from = std::max(kNext, grid.firstFrom(s0));
+      const int64_t to = std::min(k1, grid.lastUpTo(s1));
+      if (from > to) continue;
+      if (marchRange(o, d, dirWorld, grid, a, b, ka, kb, from, to, ray, st)) return true;
+      kNext = to + 1;
+    }
+    return false;
+  }
+
+  // Pieces k..kEnd of the interval [a, b] (whose first and last segments are
+  // ka and kb). Each piece is classified by the brick of its own clamped
+  // midpoint, so ownership is exact whatever rounding does at brick and box
+  // faces; transparent bricks are jumped over to their exit.
+  bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, const RayGrid& grid, float a, float b, int64_t ka, int64_t kb,
+                  int64_t k, int64_t kEnd, typename Model::Ray& ray, RenderStats& st) const {
+    uint64_t samples = 0, skipped = 0, visited = 0;
+    Vec3i current{-1, -1, -1};
+    typename Access::Brick ref{};
+    bool transparent = true, terminated = false;
+    // Pre-integration: the back value of the last piece, the front of the next when they touch.
+    float lastEnd = -std::numeric_limits<float>::infinity(), lastValue = 0;
+    for (; k <= kEnd; ++k) {
+      const RayPiece pc = (k == ka || k == kb) ? grid.piece(k, a, b) : RayPiece{grid.segmentStart(k), grid.dt, 1.0};
+      if (!(pc.length > 0)) continue;
+      const Vec3f p = clampToVoxelCentres(o + d * pc.mid(), s.centresHi);
+      const CellPoint c = CellPoint::ofNonNegative(p);
+      const Vec3i bc = c.brick();
+      if (bc != current) {
+        if (!s.owned.contains(bc)) continue;  // another renderer's piece
+        current = bc;
+        ref = vol.brick(bc);
+        float lo, hi;
+        // A pre-integrated piece reaches half a step into the neighbours.
+        if constexpr (Model::kPreIntegrated) vol.dilatedRange(ref, lo, hi);
+        else vol.range(ref, lo, hi);
+        transparent = s.skipTransparent && model.transparent(s.norm(lo), s.norm(hi));
+        if (transparent) {
+          ++skipped;  // exact: every piece in it adds zero opacity
+          // Jump to the last piece before the brick's exit; it is re-examined.
+          const Bounds3f region = vol.info().sampleRegion({bc, bc + Vec3i{1, 1, 1}});
+          float e0, e1;
+          if (clipRay(o, d, region.lo, region.hi, e0, e1))
+            k = std::max(k, int64_t(std::floor((e1 - grid.t0) / grid.dt - 0.5f)) - 1);
+          continue;
+        }
+        ++visited;
+      }
+      if (transparent) continue;
+      PieceValues v;
+      if constexpr (Model::kPreIntegrated) {
+        v.xf = pc.start == lastEnd ? lastValue : valueAt(o, d, pc.start);
+        v.xb = valueAt(o, d, pc.end());
+        v.x = 0.5f * (v.xf + v.xb);
+        lastEnd = pc.end();
+        lastValue = v.xb;
+      } else {
+        v.x = s.norm(vol.sample(ref, c));
+      }
+      ++samples;
+      const auto gradient = [&] {
+        return Vec3f{(vol.anywhere(p + Vec3f{1, 0, 0}) - vol.anywhere(p - Vec3f{1, 0, 0})) / s.spacing.x,
+                     (vol.anywhere(p + Vec3f{0, 1, 0}) - vol.anywhere(p - Vec3f{0, 1, 0})) / s.spacing.y,
+                     (vol.anywhere(p + Vec3f{0, 0, 1}) - vol.anywhere(p - Vec3f{0, 0, 1})) / s.spacing.z};
+      };
+      if (model.add(ray, pc, v, gradient, dirWorld, st)) {
+        terminated = true;
+        break;
+      }
+    }
+    st.samples += samples;
+    st.bricksSkipped += skipped;
+    st.bricksVisited += visited;
+    if constexpr (Access::kBlend) st.blendedSamples += samples;
+    if (terminated) ++st.raysTerminatedEarly;
+    return terminated;
+  }
+
+  // The normalised value at ray distance t (clamped into the voxel centres).
+  float valueAt(Vec3f o, Vec3f d, float t) const {
+    return s.norm(vol.anywhere(clampToVoxelCentres(o + d * t, s.centresHi)));
+  }
+};
+
+}  // namespace farm::march
