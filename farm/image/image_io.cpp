@@ -26,11 +26,20 @@ FilePtr openOrThrow(const std::string& path, const char* mode) {
   return f;
 }
 
+// The error names the user's path first; the temporary only in passing.
+FilePtr openTemporary(const AtomicFile& out) {
+  FilePtr f(std::fopen(out.tempPath().c_str(), "wb"));
+  if (!f)
+    throw std::runtime_error("cannot write " + out.finalPath() + ": " + std::strerror(errno) + " (creating its temporary " +
+                             out.tempPath() + ")");
+  return f;
+}
+
 void writePngRows(const std::string& path, int w, int h, int colorType, int bitDepth,
                   const std::vector<png_bytep>& rows) {
   AtomicFile out(path);
   {
-    FilePtr f = openOrThrow(out.tempPath(), "wb");
+    FilePtr f = openTemporary(out);
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png ? png_create_info_struct(png) : nullptr;
     if (!png || !info) throw std::runtime_error("libpng: out of memory writing " + path);
@@ -105,7 +114,7 @@ void writeJpeg(const std::string& path, const ImageRGB8& img, int quality) {
   const std::vector<unsigned char> data = encodeJpeg(img, quality);
   AtomicFile out(path);
   {
-    FilePtr f = openOrThrow(out.tempPath(), "wb");
+    FilePtr f = openTemporary(out);
     if (std::fwrite(data.data(), 1, data.size(), f.get()) != data.size() || std::fflush(f.get()) != 0)
       throw std::runtime_error("cannot write " + path);
   }
@@ -135,7 +144,7 @@ ImageRGB8 decodeJpeg(const std::string& path) {
 void writeRawRGBA(const std::string& path, const PartialImage& img) {
   AtomicFile out(path);
   {
-    FilePtr f = openOrThrow(out.tempPath(), "wb");
+    FilePtr f = openTemporary(out);
     std::fprintf(f.get(), "VFRGBA32F %d %d\n", img.width(), img.height());
     for (int y = 0; y < img.height(); ++y)
       for (int x = 0; x < img.width(); ++x) {

@@ -134,7 +134,7 @@ int64_t parseBitrate(const Reader& r, const pugi::xml_node& n) {
 }
 
 void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& baseDir, const ParseOptions& opt,
-                  DatasetSpec& d) {
+                  DatasetSpec& d, std::vector<std::string>& warnings) {
   r.allowOnly(n, {"source", "path", "grid", "resolution", "timesteps"});
   r.noChildren(n);
   const std::string source = n.attribute("source").value();
@@ -152,15 +152,18 @@ void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& b
     if (d.path.empty()) r.fail(n, "dataset source=\"vdb\" needs path=\"file.vdb\" (a file, a glob, or a ';' list)");
     if (n.attribute("resolution")) r.fail(n, "dataset resolution applies to generators only");
     if (opt.checkFiles) {
+      std::vector<std::string> gaps;
       try {
-        d.files = expandTimeSeries(d.path, baseDir);
+        d.files = expandTimeSeries(d.path, baseDir, &gaps);
       } catch (const std::exception& e) {
         r.fail(n, std::string("dataset path: ") + e.what());
       }
       if (n.attribute("timesteps") && int(d.files.size()) != d.timesteps)
         r.fail(n, "dataset timesteps=\"" + std::to_string(d.timesteps) + "\" but path names " +
-                      std::to_string(d.files.size()) + " files");
+                      std::to_string(d.files.size()) + " files" + (gaps.empty() ? "" : " (" + gaps.front() + ")"));
       d.timesteps = int(d.files.size());
+      for (const std::string& g : gaps)
+        warnings.push_back(r.file() + ":" + std::to_string(r.line(n)) + ": dataset path: " + g);
     }
   } else if (!d.path.empty() || !d.grid.empty()) {
     r.fail(n, "dataset path and grid apply to source=\"vdb\" only");
@@ -288,7 +291,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     once[name] = c;
   }
   if (!once.count("dataset")) r.fail(root, "job needs a <dataset>");
-  parseDataset(r, once["dataset"], baseDir, opt, job.dataset);
+  parseDataset(r, once["dataset"], baseDir, opt, job.dataset, job.warnings);
 
   if (auto n = once["quality"]) {
     r.allowOnly(n, {"step", "early-termination", "interpolation"});
@@ -329,6 +332,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     job.image.width = r.integer(n, "width", 512, 1, 16384);
     job.image.height = r.integer(n, "height", 512, 1, 16384);
     job.image.format = r.choice(n, "format", ImageFormat::Png, {{"png", ImageFormat::Png}, {"jpeg", ImageFormat::Jpeg}, {"raw", ImageFormat::Raw}});
+    job.image.formatLine = n.attribute("format") ? r.line(n) : 0;
     job.image.jpegQuality = r.integer(n, "jpeg-quality", 90, 1, 100);
     job.image.background = r.color(n, "background", {0, 0, 0});
   }

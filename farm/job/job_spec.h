@@ -6,6 +6,7 @@
 // render pipeline of a frame is built only from what is switched on here.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,7 @@ struct TransferSpec {
 struct ImageSpec {
   int width = 512, height = 512;
   ImageFormat format = ImageFormat::Png;
+  int formatLine = 0;  // line of <image format="..."> in the job file, 0 when not given (then -o decides)
   int jpegQuality = 90;
   Color background{0, 0, 0};
 };
@@ -118,6 +120,8 @@ struct JobSpec {
   int radixK = 4;
   int groupSize = 0;                 // 0: chosen from data size and memory
   bool float16Wire = false;
+  uint64_t memoryPerRank = 0;        // bytes a rank may hold; 0: the node's MemAvailable over its ranks (farm-render --memory-per-rank)
+  std::vector<std::string> warnings; // "file:line: message": accepted, but worth telling the user (a gap in a time series)
 };
 
 const char* toString(JobKind k);

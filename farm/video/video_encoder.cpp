@@ -236,7 +236,7 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
 
   s->temporaryPath = partialVideoPath(path);
   ffmpeg::check(avio_open(&s->output->pb, s->temporaryPath.c_str(), AVIO_FLAG_WRITE),
-                "cannot create " + s->temporaryPath);
+                "cannot create " + path + " (its temporary " + s->temporaryPath + ")");
   ffmpeg::check(avformat_write_header(s->output, nullptr), "cannot write the Matroska header of " + path);
 
   spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,

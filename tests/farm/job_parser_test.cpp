@@ -110,3 +110,38 @@ TEST(JobParser, RelativeDatasetPathsResolveAgainstTheJobFolder) {
   EXPECT_EQ(j.samples.lastTimestep, 2);
   fs::remove_all(dir);
 }
+
+TEST(JobParser, AGapInTheTimeSeriesIsAWarningOrWithTimestepsAnError) {
+  const fs::path dir = fs::temp_directory_path() / "volfarm_parser_gap_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* f : {"step_0.vdb", "step_1.vdb", "step_3.vdb"}) std::ofstream(dir / f) << "x";
+  std::ofstream(dir / "job.xml") << "<job kind=\"samples\">\n<dataset source=\"vdb\" path=\"step_*.vdb\"/>\n<samples/></job>";
+  const JobSpec j = parseJobFile((dir / "job.xml").string());
+  EXPECT_EQ(j.dataset.timesteps, 3);
+  ASSERT_EQ(j.warnings.size(), 1u);
+  EXPECT_EQ(j.warnings[0], (dir / "job.xml").string() +
+                               ":2: dataset path: time series: 'step_*.vdb' matches 3 files numbered 0 to 3, without "
+                               "step_2.vdb; they become time steps 0 to 2");
+  std::ofstream(dir / "strict.xml") << "<job kind=\"samples\">\n<dataset source=\"vdb\" path=\"step_*.vdb\" timesteps=\"4\"/>\n<samples/></job>";
+  try {
+    parseJobFile((dir / "strict.xml").string());
+    ADD_FAILURE() << "accepted 3 files for 4 time steps";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_NE(std::string(e.what()).find("timesteps=\"4\" but path names 3 files (time series: 'step_*.vdb' matches 3 "
+                                         "files numbered 0 to 3, without step_2.vdb"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(parseJobString("<job kind=\"image\"><dataset source=\"gen:marschner-lobb\"/><image/><keyframe/></job>",
+                             "a.xml", "/tmp").warnings.empty());
+  fs::remove_all(dir);
+}
+
+TEST(JobParser, RemembersWhetherTheImageFormatWasGiven) {
+  const char* given = "<job kind=\"image\">\n<dataset source=\"gen:marschner-lobb\"/>\n<image format=\"jpeg\"/><keyframe/></job>";
+  EXPECT_EQ(parseJobString(given, "a.xml", "/tmp").image.formatLine, 3);
+  const char* implicit = "<job kind=\"image\"><dataset source=\"gen:marschner-lobb\"/><image/><keyframe/></job>";
+  EXPECT_EQ(parseJobString(implicit, "a.xml", "/tmp").image.formatLine, 0);
+}

@@ -2,6 +2,7 @@
 # compositing and render groups under mpirun, and rank-failure handling.
 volfarm_test(worker_decomposition_test SOURCES decomposition_test.cpp LIBS volfarm_worker)
 volfarm_test(worker_compositing_plan_test SOURCES half_float_test.cpp composite_plan_test.cpp LIBS volfarm_worker)
+volfarm_test(worker_memory_estimate_test SOURCES memory_estimate_test.cpp LIBS volfarm_worker)
 
 volfarm_mpi_test(worker_compositing_mpi NP 1 SOURCES compositing_mpi_test.cpp mpi_test_main.cpp
                  LIBS volfarm_worker TIMEOUT 120)
@@ -36,3 +37,9 @@ endforeach()
 volfarm_test(worker_farm_render_kill_test SOURCES farm_render_kill_test.cpp TIMEOUT 120)
 add_dependencies(worker_farm_render_kill_test farm-render farm-convert)
 target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# Errors before work: the real farm-render refuses user errors before rendering,
+# with one line and exit code 2, alone and under mpirun -np 2.
+volfarm_test(worker_farm_render_errors_test SOURCES farm_render_errors_test.cpp TIMEOUT 300)
+add_dependencies(worker_farm_render_errors_test farm-render farm-convert)
+target_compile_definitions(worker_farm_render_errors_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -11,10 +11,11 @@
 
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
-#include "farm/io/dataset_source.h"
+#include "farm/job/output_check.h"
 #include "worker/run/failure.h"
 #include "worker/groups/frame_renderer.h"
 #include "worker/groups/job_groups.h"
+#include "worker/jobs/job_preflight.h"
 #include "worker/jobs/samples_job.h"
 #include "worker/jobs/video_job.h"
 
@@ -22,18 +23,9 @@ namespace worker {
 
 namespace {
 
-// The -o extension wins when it names a known format; else the job's format.
-farm::ImageFormat outputFormat(const std::string& path, farm::ImageFormat jobFormat) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = char(std::tolower((unsigned char)c));
-  if (ext == ".png") return farm::ImageFormat::Png;
-  if (ext == ".jpg" || ext == ".jpeg") return farm::ImageFormat::Jpeg;
-  if (ext == ".raw" || ext == ".rgba") return farm::ImageFormat::Raw;
-  return jobFormat;
-}
-
+// The -o extension names the format (prepareJob refused any other extension).
 void writeImage(const farm::JobSpec& job, const farm::PartialImage& img, const std::string& output) {
-  switch (outputFormat(output, job.image.format)) {
+  switch (farm::imageFormatOfPath(output).value_or(job.image.format)) {
     case farm::ImageFormat::Png: farm::writePng(output, farm::toRGB8(img, job.image.background)); break;
     case farm::ImageFormat::Jpeg:
       farm::writeJpeg(output, farm::toRGB8(img, job.image.background), job.image.jpegQuality);
@@ -47,8 +39,7 @@ void printStats(const char* what, const farm::RenderStats& s) {
   std::fflush(stdout);
 }
 
-int runImage(const farm::JobSpec& job, const std::string& output) {
-  auto source = farm::makeVolumeSource(job.dataset);
+int runImage(const farm::JobSpec& job, const std::string& output, std::shared_ptr<const farm::VolumeSource> source) {
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
@@ -90,20 +81,22 @@ void warnIfBoundToFewCores() {
 
 int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
   installTerminateHandler();
+  const auto prepared = prepareJob(job, output, MPI_COMM_WORLD);
+  if (!prepared) return kUserErrorExitCode;
+  const std::shared_ptr<const farm::VolumeSource> source = *prepared;
   warnIfBoundToFewCores();
   return runRankGuarded([&]() -> int {
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     switch (job.kind) {
-      case farm::JobKind::Image: return runImage(job, output);
+      case farm::JobKind::Image: return runImage(job, output, source);
       case farm::JobKind::Video: {
-        const auto source = farm::makeVolumeSource(job.dataset);
         const VideoJobResult r =
             runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples: return runSamplesJob(job, output, farm::makeVolumeSource(job.dataset));
+      case farm::JobKind::Samples: return runSamplesJob(job, output, source);
     }
     return 3;
   });

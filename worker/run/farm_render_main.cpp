@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   std::string jobPath, output, logLevel = "info", compositing;
   int threads = 0, groupSize = -1, radixK = 0;
   bool float16 = false;
+  uint64_t memoryPerRank = 0;
   app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
   app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
@@ -28,6 +29,9 @@ int main(int argc, char** argv) {
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
+  app.add_option("--memory-per-rank", memoryPerRank,
+                 "memory a rank may use, e.g. 4G or 512M (default: the node's MemAvailable over its ranks)")
+      ->transform(CLI::AsSizeValue(false));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -53,6 +57,9 @@ int main(int argc, char** argv) {
   if (radixK > 0) job.radixK = radixK;
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
+  if (memoryPerRank > 0) job.memoryPerRank = memoryPerRank;
+  if (rank == 0)
+    for (const std::string& w : job.warnings) spdlog::warn("{}", w);
 
   const int rc = worker::runJobOrAbort(job, output);
   MPI_Finalize();
