@@ -52,6 +52,8 @@ struct Ranks {
   }
 };
 
+void PrintTo(const Ranks& r, std::ostream* os) { *os << r.np << (r.np == 1 ? " rank" : " ranks under mpirun"); }
+
 class FarmRenderErrors : public ::testing::TestWithParam<Ranks> {
  protected:
   void SetUp() override {
