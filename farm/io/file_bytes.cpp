@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -27,7 +28,10 @@ bool looksGzipped(const std::vector<unsigned char>& bytes) {
 
 std::vector<unsigned char> gunzip(const unsigned char* data, size_t size, const std::string& path,
                                   size_t expectedBytes) {
-  std::vector<unsigned char> out(expectedBytes > 0 ? expectedBytes : size * 4 + 1024);
+  // Deflate expands at most 1032 times (zlib's FAQ): a header's promise of
+  // more is not believed before the data deliver it.
+  const size_t mostPossible = size > (SIZE_MAX - 1024) / 1032 ? SIZE_MAX : size * 1032 + 1024;
+  std::vector<unsigned char> out(expectedBytes > 0 ? std::min(expectedBytes, mostPossible) : size * 4 + 1024);
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK)  // +32: accept gzip and zlib headers
     throw std::runtime_error(path + ": zlib init failed");

@@ -15,6 +15,9 @@ bool looksGzipped(const std::vector<unsigned char>& bytes);
 
 // Inflates a gzip (or zlib) stream, concatenated gzip members included.
 // `path` only names the file in errors (corrupt or truncated stream).
+// `expectedBytes` sizes the first allocation, at most what `size` bytes of
+// deflate data can hold (1032 times), so a header cannot make it allocate
+// more than its data could fill.
 std::vector<unsigned char> gunzip(const unsigned char* data, size_t size, const std::string& path,
                                   size_t expectedBytes = 0);
 

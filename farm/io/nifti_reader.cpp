@@ -20,13 +20,13 @@ constexpr size_t kDimOffset = 40, kDatatypeOffset = 70, kPixdimOffset = 76, kVox
   throw std::runtime_error(path + ": " + what);
 }
 
-int16_t int16At(const std::vector<unsigned char>& b, size_t offset, Endian e) {
+int16_t int16At(const unsigned char* b, size_t offset, Endian e) {
   float f;
   decodeSamples(&b[offset], 1, SampleType::Int16, e, &f);
   return int16_t(f);
 }
 
-float floatAt(const std::vector<unsigned char>& b, size_t offset, Endian e) {
+float floatAt(const unsigned char* b, size_t offset, Endian e) {
   float f;
   decodeSamples(&b[offset], 1, SampleType::Float32, e, &f);
   return f;
@@ -48,17 +48,15 @@ bool niftiType(int16_t code, SampleType& out) {
 
 }  // namespace
 
-DenseVolume readNifti(const std::string& path) {
-  const std::vector<unsigned char> b = readMaybeGzipped(path);
-  if (b.size() < kHeaderBytes)
-    fail(path, "truncated NIfTI header: " + std::to_string(b.size()) + " of 348 bytes");
-
+NiftiLayout parseNiftiHeader(const unsigned char* b, size_t size, const std::string& path) {
+  if (size < kHeaderBytes) fail(path, "truncated NIfTI header: " + std::to_string(size) + " of 348 bytes");
+  NiftiLayout l;
   // sizeof_hdr is 348 in the file's byte order: that is how the order is told.
-  Endian e = Endian::Little;
+  Endian& e = l.endian;
   float hdrSize;
-  decodeSamples(b.data(), 1, SampleType::Int32, Endian::Little, &hdrSize);
+  decodeSamples(b, 1, SampleType::Int32, Endian::Little, &hdrSize);
   if (hdrSize != 348.0f) {
-    decodeSamples(b.data(), 1, SampleType::Int32, Endian::Big, &hdrSize);
+    decodeSamples(b, 1, SampleType::Int32, Endian::Big, &hdrSize);
     if (hdrSize != 348.0f) fail(path, "not a NIfTI-1 file (sizeof_hdr is not 348)");
     e = Endian::Big;
   }
@@ -69,33 +67,40 @@ DenseVolume readNifti(const std::string& path) {
 
   const int16_t rank = int16At(b, kDimOffset, e);
   if (rank < 3 || rank > 7) fail(path, "dim[0] = " + std::to_string(rank) + ", need a 3D volume");
-  Vec3i dims;
-  for (int i = 0; i < 3; ++i) dims[i] = int16At(b, kDimOffset + 2 * size_t(i + 1), e);
+  for (int i = 0; i < 3; ++i) l.dims[i] = int16At(b, kDimOffset + 2 * size_t(i + 1), e);
   for (int i = 4; i <= rank; ++i)
     if (int16At(b, kDimOffset + 2 * size_t(i), e) > 1)
       fail(path, "dim[" + std::to_string(i) + "] > 1: 4D NIfTI (several volumes) is not supported");
 
   const int16_t code = int16At(b, kDatatypeOffset, e);
-  SampleType type;
-  if (!niftiType(code, type)) fail(path, "unsupported NIfTI datatype " + std::to_string(code));
+  if (!niftiType(code, l.type)) fail(path, "unsupported NIfTI datatype " + std::to_string(code));
 
-  Vec3f spacing;
   for (int i = 0; i < 3; ++i) {
     const float p = std::fabs(floatAt(b, kPixdimOffset + 4 * size_t(i + 1), e));
-    spacing[i] = (std::isfinite(p) && p > 0) ? p : 1.0f;
+    l.spacing[i] = (std::isfinite(p) && p > 0) ? p : 1.0f;
   }
   const float voxOffset = floatAt(b, kVoxOffset, e);
-  if (!std::isfinite(voxOffset) || voxOffset < float(kHeaderBytes) || voxOffset > float(b.size()))
-    fail(path, "bad vox_offset " + std::to_string(voxOffset) + " (file has " + std::to_string(b.size()) +
-                   " bytes)");
-  const size_t offset = size_t(voxOffset);
+  // float(size) rounds for files over 16 MiB: compare whole bytes too.
+  if (!std::isfinite(voxOffset) || voxOffset < float(kHeaderBytes) || voxOffset > float(size) ||
+      size_t(voxOffset) > size)
+    fail(path, "bad vox_offset " + std::to_string(voxOffset) + " (file has " + std::to_string(size) + " bytes)");
+  l.voxOffset = size_t(voxOffset);
+  l.slope = floatAt(b, kSlopeOffset, e);
+  l.inter = floatAt(b, kInterOffset, e);
+  return l;
+}
 
-  DenseVolume v = decodeDense(b.data() + offset, b.size() - offset, dims, type, e, path);
-  v.spacing = spacing;
-  const float slope = floatAt(b, kSlopeOffset, e), inter = floatAt(b, kInterOffset, e);
-  if (slope != 0 && std::isfinite(slope) && std::isfinite(inter) && !(slope == 1 && inter == 0))
-    for (float& x : v.values) x = x * slope + inter;
+DenseVolume decodeNifti(const NiftiLayout& l, const unsigned char* b, size_t size, const std::string& path) {
+  DenseVolume v = decodeDense(b + l.voxOffset, size - l.voxOffset, l.dims, l.type, l.endian, path);
+  v.spacing = l.spacing;
+  if (l.slope != 0 && std::isfinite(l.slope) && std::isfinite(l.inter) && !(l.slope == 1 && l.inter == 0))
+    for (float& x : v.values) x = x * l.slope + l.inter;
   return v;
+}
+
+DenseVolume readNifti(const std::string& path) {
+  const std::vector<unsigned char> b = readMaybeGzipped(path);
+  return decodeNifti(parseNiftiHeader(b.data(), b.size(), path), b.data(), b.size(), path);
 }
 
 }  // namespace farm

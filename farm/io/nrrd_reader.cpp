@@ -36,15 +36,16 @@ struct NrrdHeader {
   throw std::runtime_error(path + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + what);
 }
 
-NrrdHeader parseHeader(const std::vector<unsigned char>& bytes, const std::string& path) {
+NrrdHeader parseHeader(const unsigned char* bytes, size_t size, const std::string& path) {
   NrrdHeader h;
   size_t pos = 0;
   int lineNo = 0;
   bool first = true;
-  while (pos < bytes.size()) {
-    const auto nl = std::find(bytes.begin() + long(pos), bytes.end(), '\n');
-    std::string line(bytes.begin() + long(pos), nl);
-    pos = size_t(nl - bytes.begin()) + (nl == bytes.end() ? 0 : 1);
+  const unsigned char* end = bytes + size;
+  while (pos < size) {
+    const unsigned char* nl = std::find(bytes + pos, end, '\n');
+    std::string line(bytes + pos, nl);
+    pos = size_t(nl - bytes) + (nl == end ? 0 : 1);
     ++lineNo;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (first) {
@@ -61,9 +62,9 @@ NrrdHeader parseHeader(const std::vector<unsigned char>& bytes, const std::strin
     const size_t colon = line.find(": ");
     if (colon == std::string::npos) fail(path, lineNo, "malformed header line '" + line + "'");
     h.fields[lower(trim(line.substr(0, colon)))] = trim(line.substr(colon + 2));
-    if (nl == bytes.end()) break;
+    if (nl == end) break;
   }
-  h.dataOffset = bytes.size();  // a detached header may end without a blank line
+  h.dataOffset = size;  // a detached header may end without a blank line
   return h;
 }
 
@@ -141,6 +142,11 @@ Vec3f spacingOf(const NrrdHeader& h, const std::string& path) {
 // Re-encodes ASCII numbers as host-order float64 so that one decoder handles all encodings.
 std::vector<unsigned char> decodeAscii(const unsigned char* data, size_t size, size_t count,
                                        const std::string& path) {
+  // Every value takes a character and a separator: refuse a header that asks
+  // for more before allocating for it (sizes 1024 1024 512 on a tiny file).
+  if (count > size / 2 + 1)
+    fail(path, 0, "ASCII data of " + std::to_string(size) + " bytes holds at most " + std::to_string(size / 2 + 1) +
+                      " values; the header's sizes need " + std::to_string(count));
   std::vector<unsigned char> out(count * sizeof(double));
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
   for (size_t i = 0; i < count; ++i) {
@@ -154,79 +160,83 @@ std::vector<unsigned char> decodeAscii(const unsigned char* data, size_t size, s
 
 }  // namespace
 
-DenseVolume readNrrd(const std::string& path) {
-  const std::vector<unsigned char> file = readFileBytes(path);
-  const NrrdHeader h = parseHeader(file, path);
-
+NrrdLayout parseNrrdHeader(const unsigned char* bytes, size_t size, const std::string& path) {
+  const NrrdHeader h = parseHeader(bytes, size, path);
+  NrrdLayout l;
+  l.dataOffset = h.dataOffset;
   const int dimension = std::atoi(field(h, "dimension", path).c_str());
   if (dimension != 3) fail(path, 0, "NRRD dimension " + std::to_string(dimension) + " is not supported (need 3)");
-  Vec3i dims;
   {
     std::istringstream in(field(h, "sizes", path));
     long long v;
     for (int i = 0; i < 3; ++i) {
       if (!(in >> v) || v <= 0 || v > (1 << 30)) fail(path, 0, "bad 'sizes': " + field(h, "sizes", path));
-      dims[i] = int(v);
+      l.dims[i] = int(v);
     }
   }
-  const SampleType type = parseNrrdType(field(h, "type", path), path);
-  Endian endian = hostEndian();
-  if (sampleBytes(type) > 1) {
+  l.type = parseNrrdType(field(h, "type", path), path);
+  l.endian = hostEndian();
+  if (sampleBytes(l.type) > 1) {
     const std::string* e = optionalField(h, {"endian"});
     if (!e) fail(path, 0, "NRRD header has no 'endian' field (required for multi-byte types)");
-    if (!parseEndian(lower(*e), endian)) fail(path, 0, "bad endian '" + *e + "'");
+    if (!parseEndian(lower(*e), l.endian)) fail(path, 0, "bad endian '" + *e + "'");
   }
-  const std::string encoding = lower(field(h, "encoding", path));
-
-  // Where the data is: after the header, or in a detached file.
-  std::vector<unsigned char> detached;
-  const unsigned char* data = file.data() + h.dataOffset;
-  size_t size = file.size() - h.dataOffset;
-  std::string dataName = path;
+  l.encoding = lower(field(h, "encoding", path));
+  if (l.encoding == "gz") l.encoding = "gzip";
+  if (l.encoding == "text" || l.encoding == "txt") l.encoding = "ascii";
+  if (l.encoding != "raw" && l.encoding != "gzip" && l.encoding != "ascii")
+    fail(path, 0, "unsupported NRRD encoding '" + l.encoding + "' (supported: raw, gzip, ascii)");
   if (const std::string* df = optionalField(h, {"data file", "datafile"})) {
     if (df->rfind("LIST", 0) == 0 || df->find('%') != std::string::npos)
       fail(path, 0, "multi-file NRRD data ('" + *df + "') is not supported");
-    std::filesystem::path p(*df);
-    if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
-    dataName = p.string();
-    detached = readFileBytes(dataName);
-    data = detached.data();
-    size = detached.size();
+    l.dataFile = *df;
   }
-  if (const std::string* ls = optionalField(h, {"line skip", "lineskip"})) {
-    for (int n = std::atoi(ls->c_str()); n > 0 && size > 0; --n) {
-      const unsigned char* nl = static_cast<const unsigned char*>(std::memchr(data, '\n', size));
-      if (!nl) fail(dataName, 0, "fewer lines than 'line skip' " + *ls);
-      size -= size_t(nl + 1 - data);
-      data = nl + 1;
-    }
-  }
-  long long byteSkip = 0;
-  if (const std::string* bs = optionalField(h, {"byte skip", "byteskip"})) byteSkip = std::atoll(bs->c_str());
+  if (const std::string* ls = optionalField(h, {"line skip", "lineskip"})) l.lineSkip = std::atoi(ls->c_str());
+  if (const std::string* bs = optionalField(h, {"byte skip", "byteskip"})) l.byteSkip = std::atoll(bs->c_str());
+  l.spacing = spacingOf(h, path);
+  return l;
+}
 
-  const uint64_t need = denseBytes(dims, type, path);
-  std::vector<unsigned char> inflated;
+DenseVolume decodeNrrdData(const NrrdLayout& l, const unsigned char* data, size_t size, const std::string& path,
+                           const std::string& dataName) {
+  for (int n = l.lineSkip; n > 0 && size > 0; --n) {
+    const unsigned char* nl = static_cast<const unsigned char*>(std::memchr(data, '\n', size));
+    if (!nl) fail(dataName, 0, "fewer lines than 'line skip' " + std::to_string(l.lineSkip));
+    size -= size_t(nl + 1 - data);
+    data = nl + 1;
+  }
+  long long byteSkip = l.byteSkip;
+  const uint64_t need = denseBytes(l.dims, l.type, path);
   DenseVolume v;
-  if (encoding == "raw") {
+  if (l.encoding == "raw") {
     if (byteSkip == -1) {  // data is the last `need` bytes of the file
       if (size < need) byteSkip = 0;
       else byteSkip = (long long)(size - need);
     }
     if (byteSkip < 0 || size_t(byteSkip) > size) fail(path, 0, "bad 'byte skip'");
-    v = decodeDense(data + byteSkip, size - size_t(byteSkip), dims, type, endian, dataName);
-  } else if (encoding == "gzip" || encoding == "gz") {
-    inflated = gunzip(data, size, dataName, size_t(need));
+    v = decodeDense(data + byteSkip, size - size_t(byteSkip), l.dims, l.type, l.endian, dataName);
+  } else if (l.encoding == "gzip") {
+    const std::vector<unsigned char> inflated = gunzip(data, size, dataName, size_t(need));
     if (byteSkip < 0) fail(path, 0, "'byte skip' -1 is not allowed with gzip encoding");
     if (size_t(byteSkip) > inflated.size()) fail(path, 0, "'byte skip' beyond the decompressed data");
-    v = decodeDense(inflated.data() + byteSkip, inflated.size() - size_t(byteSkip), dims, type, endian, dataName);
-  } else if (encoding == "ascii" || encoding == "text" || encoding == "txt") {
-    inflated = decodeAscii(data, size, size_t(dims.volume()), dataName);
-    v = decodeDense(inflated.data(), inflated.size(), dims, SampleType::Float64, hostEndian(), dataName);
+    v = decodeDense(inflated.data() + byteSkip, inflated.size() - size_t(byteSkip), l.dims, l.type, l.endian, dataName);
   } else {
-    fail(path, 0, "unsupported NRRD encoding '" + encoding + "' (supported: raw, gzip, ascii)");
+    const std::vector<unsigned char> values = decodeAscii(data, size, size_t(l.dims.volume()), dataName);
+    v = decodeDense(values.data(), values.size(), l.dims, SampleType::Float64, hostEndian(), dataName);
   }
-  v.spacing = spacingOf(h, path);
+  v.spacing = l.spacing;
   return v;
+}
+
+DenseVolume readNrrd(const std::string& path) {
+  const std::vector<unsigned char> file = readFileBytes(path);
+  const NrrdLayout l = parseNrrdHeader(file.data(), file.size(), path);
+  if (l.dataFile.empty())
+    return decodeNrrdData(l, file.data() + l.dataOffset, file.size() - l.dataOffset, path, path);
+  std::filesystem::path p(l.dataFile);
+  if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
+  const std::vector<unsigned char> detached = readFileBytes(p.string());
+  return decodeNrrdData(l, detached.data(), detached.size(), path, p.string());
 }
 
 }  // namespace farm

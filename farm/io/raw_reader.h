@@ -21,12 +21,19 @@ struct RawLayout {
 // bytes; anything else is an error that gives expected and actual sizes.
 DenseVolume readRaw(const std::string& path, const RawLayout& layout);
 
+// headerBytes + dims.volume() * sampleBytes(type): the size a raw file must
+// have; the same errors as denseBytes, and one for a header of 2^62 bytes or more.
+uint64_t rawFileBytes(const RawLayout& layout, const std::string& what);
+// The error readRaw gives when a file of `actualBytes` does not fit `layout`.
+void checkRawFileSize(const RawLayout& layout, uint64_t actualBytes, const std::string& what);
+
 // Decodes dims.volume() samples from `bytes`, of which `available` exist
 // (shared by the NRRD and NIfTI readers). `what` names the source in errors.
 DenseVolume decodeDense(const unsigned char* bytes, size_t available, Vec3i dims, SampleType type,
                         Endian endian, const std::string& what);
 
-// dims.volume() * bytes per sample, with a clear error for non-positive dims.
+// dims.volume() * bytes per sample, with a clear error for non-positive dims
+// and for dims whose voxels (as 4-byte floats) would need 2^62 bytes or more.
 uint64_t denseBytes(Vec3i dims, SampleType type, const std::string& what);
 
 }  // namespace farm
