@@ -229,6 +229,12 @@ void parseKeyframe(const Reader& r, const pugi::xml_node& n, const JobSpec& job,
   for (const RangeSpec& rs : ranges) k.ranges[size_t(rs.index)] = rs;
 }
 
+// More keyframes than this in one job (after <repeat> expansion) are refused,
+// and repeats nested deeper (each level is a stack frame here: 200000 levels
+// overflowed the stack).
+constexpr size_t kMaxKeyframes = 100000;
+constexpr int kMaxRepeatDepth = 32;
+
 void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job, int depth) {
   for (const pugi::xml_node& c : parent.children()) {
     if (c.type() != pugi::node_element) continue;
@@ -238,6 +244,8 @@ void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job,
       parseKeyframe(r, c, job, k);
       job.keyframes.push_back(k);
     } else if (name == "repeat") {
+      if (depth + 1 > kMaxRepeatDepth)
+        r.fail(c, "repeats nest more than " + std::to_string(kMaxRepeatDepth) + " deep");
       r.allowOnly(c, {"count"});
       if (!c.attribute("count")) r.fail(c, "repeat needs count=\"n\"");
       const int count = r.integer(c, "count", 1, 1, 1000);
@@ -245,6 +253,10 @@ void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job,
       parseKeyframes(r, c, job, depth + 1);
       const size_t last = job.keyframes.size();
       if (last == first) r.fail(c, "repeat holds no keyframe");
+      // Nested repeats multiply: three of count="1000" would be 10^9 keyframes from 150 bytes.
+      if (first + (last - first) * size_t(count) > kMaxKeyframes)
+        r.fail(c, "repeat count=\"" + std::to_string(count) + "\" makes more than " + std::to_string(kMaxKeyframes) +
+                      " keyframes (" + std::to_string(last - first) + " inside, " + std::to_string(first) + " before)");
       for (int i = 1; i < count; ++i)
         for (size_t j = first; j < last; ++j) job.keyframes.push_back(job.keyframes[j]);
     } else if (depth > 0) {
