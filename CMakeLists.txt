@@ -11,6 +11,13 @@ endif()
 
 option(VOLFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(VOLFARM_BUILD_BENCH "Build the benchmarks under bench/" ON)
+option(VOLFARM_FUZZ "Build only the libFuzzer targets of fuzz/ (clang; the fuzz preset)" OFF)
+
+if(VOLFARM_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 include(cmake/Dependencies.cmake)
 

@@ -19,6 +19,7 @@ PACKAGES=(
   ffmpeg
   gnuplot-nox
   insighttoolkit5-examples libvolpack1-dev
+  clang-15 libfuzzer-15-dev
 )
 
 missing=()

@@ -145,3 +145,45 @@ TEST(JobParser, RemembersWhetherTheImageFormatWasGiven) {
   const char* implicit = "<job kind=\"image\"><dataset source=\"gen:marschner-lobb\"/><image/><keyframe/></job>";
   EXPECT_EQ(parseJobString(implicit, "a.xml", "/tmp").image.formatLine, 0);
 }
+
+TEST(JobParser, EveryFuzzSeedJobParses) {
+  // The seeds of fuzz/targets/job_xml.cpp start the fuzzer deep in the parser only if they are valid.
+  ParseOptions structureOnly;
+  structureOnly.checkFiles = false;
+  int parsed = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(VOLFARM_TEST_DATA) + "/fuzz/job_xml")) {
+    SCOPED_TRACE(entry.path().string());
+    EXPECT_NO_THROW(parseJobFile(entry.path().string(), structureOnly));
+    ++parsed;
+  }
+  EXPECT_GE(parsed, 3);
+}
+
+// Found by review while fuzzing the parser: a small job file could make the
+// parser allocate without bound (nested repeats multiply) or overflow its stack
+// (one recursion per nesting level: 200000 levels crashed farm-render).
+TEST(JobParser, RepeatsCannotExhaustMemoryOrStack) {
+  const std::string head = "<job kind=\"video\"><dataset source=\"gen:marschner-lobb\"/><video/>";
+  const std::string explosion = head + "<repeat count=\"1000\"><repeat count=\"1000\"><repeat count=\"1000\"><keyframe/>"
+                                       "</repeat></repeat></repeat></job>";
+  EXPECT_THROW(parseJobString(explosion, "x.xml", "/tmp"), JobError);
+  std::string deep = head;
+  for (int i = 0; i < 200000; ++i) deep += "<repeat count=\"1\">";
+  deep += "<keyframe/>";
+  for (int i = 0; i < 200000; ++i) deep += "</repeat>";
+  deep += "</job>";
+  try {
+    parseJobString(deep, "deep.xml", "/tmp");
+    ADD_FAILURE() << "accepted 200000 nested repeats";
+  } catch (const JobError& e) {
+    EXPECT_NE(std::string(e.what()).find("repeats nest more than 32 deep"), std::string::npos) << e.what();
+  }
+  // Up to the limits is fine: 32 levels, and 100000 keyframes.
+  std::string ok = head;
+  for (int i = 0; i < 32; ++i) ok += "<repeat count=\"1\">";
+  ok += "<keyframe/>";
+  for (int i = 0; i < 32; ++i) ok += "</repeat>";
+  EXPECT_EQ(parseJobString(ok + "</job>", "ok.xml", "/tmp").keyframes.size(), 1u);
+  const std::string many = head + "<repeat count=\"100\"><repeat count=\"1000\"><keyframe/></repeat></repeat></job>";
+  EXPECT_EQ(parseJobString(many, "many.xml", "/tmp").keyframes.size(), 100000u);
+}

@@ -263,3 +263,18 @@ TEST(DebianData, BrainSmallDenAsRaw) {
   layout.headerBytes = 0;
   expectError([&] { readRaw(kBrainSmall, layout); }, kBrainSmall, "expected 1376256 bytes");
 }
+
+TEST(VolumeImport, EverySampleUnderTestDataImportReads) {
+  // Small volumes of each format and encoding (also the fuzz targets' seeds): 4 x 3 x 2, values rising with the index.
+  int read = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(VOLFARM_TEST_DATA) + "/import")) {
+    const std::string path = entry.path().string();
+    if (entry.path().extension() == ".raw") continue;  // the detached data of ramp-detached.nhdr
+    SCOPED_TRACE(path);
+    const DenseVolume v = importVolume(path, detectVolumeFormat(path));
+    EXPECT_EQ(v.dims, Vec3i(4, 3, 2));
+    for (size_t i = 1; i < v.values.size(); ++i) EXPECT_GT(v.values[i], v.values[i - 1]);
+    ++read;
+  }
+  EXPECT_EQ(read, 7);
+}
