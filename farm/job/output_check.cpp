@@ -25,15 +25,6 @@ std::string lowerExtension(const std::string& path) {
   throw std::runtime_error("output " + output + ": " + what);
 }
 
-const char* formatName(ImageFormat f) {
-  switch (f) {
-    case ImageFormat::Png: return "PNG";
-    case ImageFormat::Jpeg: return "JPEG";
-    case ImageFormat::Raw: return "raw float RGBA";
-  }
-  return "?";
-}
-
 // Creates and removes a file in `dir`: the only sure test of "may write here"
 // (root passes access(2) on a folder that a read-only mount or /proc refuses).
 // "" when it worked, else why not.
@@ -70,7 +61,7 @@ void checkImageOutput(const JobSpec& job, const std::string& output) {
     refuse(output, "an image job writes .png, .jpg/.jpeg or .raw/.rgba files, not " +
                        (ext.empty() ? std::string("a name without extension") : ext));
   if (job.image.formatLine > 0 && *f != job.image.format)
-    refuse(output, "names a " + std::string(formatName(*f)) + " file, but the job asks for format=\"" +
+    refuse(output, "names a " + ext + " file, but the job asks for format=\"" +
                        toString(job.image.format) + "\" (" + job.sourceFile + ":" + std::to_string(job.image.formatLine) +
                        "); change the extension or the format");
   checkFolderOf(output);

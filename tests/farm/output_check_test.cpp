@@ -67,7 +67,7 @@ TEST(OutputCheck, AFormatInTheJobMustAgreeWithTheExtension) {
   const JobSpec j = job(kJpegImage);
   EXPECT_EQ(refusal(j, d / "a.jpeg"), "");
   EXPECT_EQ(refusal(j, d / "a.png"), "output " + (d / "a.png").string() +
-                                         ": names a PNG file, but the job asks for format=\"jpeg\" (job.xml:2); "
+                                         ": names a .png file, but the job asks for format=\"jpeg\" (job.xml:2); "
                                          "change the extension or the format");
 }
 

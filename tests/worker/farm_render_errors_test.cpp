@@ -138,7 +138,7 @@ TEST_P(FarmRenderErrors, ExtensionDisagreesWithTheJobsFormat) {
                                     "<image width=\"24\" height=\"16\" format=\"jpeg\"/>\n<keyframe/>\n</job>\n");
   const fs::path out = path("image.png");
   const Result r = farmRender(j.string() + " -o " + out.string());
-  expectUserError(r, out.string(), "names a PNG file, but the job asks for format=\"jpeg\" (" + j.string() + ":3)");
+  expectUserError(r, out.string(), "names a .png file, but the job asks for format=\"jpeg\" (" + j.string() + ":3)");
   EXPECT_FALSE(fs::exists(out));
 }
 

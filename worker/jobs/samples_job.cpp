@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "farm/image/image_io.h"
+#include "farm/job/output_check.h"
 #include "farm/render/frame_setup.h"
 #include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
@@ -39,20 +40,16 @@ std::string broadcastString(std::string s, MPI_Comm comm) {
   return s;
 }
 
-// The staging folder beside `out`, or "" with `error` set when `out` is refused.
-std::string prepareStaging(const fs::path& out, std::string& error) {
-  std::error_code ec;
-  if (fs::exists(out, ec)) {
-    if (!fs::is_directory(out, ec)) {
-      error = out.string() + " exists and is not a folder";
-      return "";
-    }
-    if (!fs::is_empty(out, ec)) {
-      error = out.string() + " is not empty: a samples job never overwrites or mixes with earlier output; "
-              "choose a new folder or empty this one";
-      return "";
-    }
+// The staging folder beside `out`, or "" with `error` set when `out` is refused
+// (farm::checkOutput, again: the folder may have changed since prepareJob).
+std::string prepareStaging(const farm::JobSpec& job, const fs::path& out, std::string& error) {
+  try {
+    farm::checkOutput(job, out.string());
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+    return "";
   }
+  std::error_code ec;
   const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
   fs::create_directories(parent, ec);
   if (ec) {
@@ -167,7 +164,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   }
   const fs::path out = fs::absolute(outDir);
   StagingGuard staging;
-  if (rank == 0 && error.empty()) staging.path = prepareStaging(out, error);
+  if (rank == 0 && error.empty()) staging.path = prepareStaging(job, out, error);
   error = broadcastString(error, MPI_COMM_WORLD);
   if (!error.empty()) {
     if (rank == 0) spdlog::error("samples job refused: {}", error);
