@@ -12,6 +12,11 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   gradients += o.gradients;
   raysTerminatedEarly += o.raysTerminatedEarly;
   blendedSamples += o.blendedSamples;
+  surfaceCalls += o.surfaceCalls;
+  surfaceHits += o.surfaceHits;
+  clippedSamples += o.clippedSamples;
+  shadowSamples += o.shadowSamples;
+  overlayPixels += o.overlayPixels;
   loadSeconds += o.loadSeconds;
   renderSeconds += o.renderSeconds;
   compositeSeconds += o.compositeSeconds;
@@ -20,7 +25,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 }
 
 std::string RenderStats::table() const {
-  char b[1024];
+  char b[1536];
   std::snprintf(b, sizeof b,
                 "  rays                   %llu\n"
                 "  samples                %llu\n"
@@ -29,13 +34,20 @@ std::string RenderStats::table() const {
                 "  gradients evaluated    %llu\n"
                 "  rays terminated early  %llu\n"
                 "  time-blended samples   %llu\n"
+                "  surface calls          %llu\n"
+                "  surface hits           %llu\n"
+                "  clipped samples        %llu\n"
+                "  shadow samples         %llu\n"
+                "  overlay pixels         %llu\n"
                 "  load      %9.3f s\n"
                 "  render    %9.3f s\n"
                 "  composite %9.3f s\n"
                 "  encode    %9.3f s",
                 (unsigned long long)rays, (unsigned long long)samples, (unsigned long long)bricksVisited,
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
-                (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples, loadSeconds,
+                (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
+                (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,
+                (unsigned long long)shadowSamples, (unsigned long long)overlayPixels, loadSeconds,
                 renderSeconds, compositeSeconds, encodeSeconds);
   return b;
 }

@@ -15,6 +15,12 @@ struct RenderStats {
   uint64_t gradients = 0;            // gradients evaluated (shading only)
   uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity
   uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
+  // Scene effects (docs/effects.md): each stays 0 unless the job declares its effect.
+  uint64_t surfaceCalls = 0;         // surface queries sent to Embree (one per ray segment with surfaces)
+  uint64_t surfaceHits = 0;          // surface hits handed to the marcher (clipped and hidden ones not counted)
+  uint64_t clippedSamples = 0;       // samples removed by clip planes and cut-aways
+  uint64_t shadowSamples = 0;        // volume samples taken towards the light (shadows only)
+  uint64_t overlayPixels = 0;        // frame pixels painted by overlays (title, time label, legend)
   double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
 
   RenderStats& operator+=(const RenderStats& o);
