@@ -10,6 +10,9 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)  # gzip-encoded NRRD and .nii.gz (farm_io)
 find_package(embree 3 CONFIG REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(Freetype REQUIRED)  # overlay text (farm_overlay)
+# The overlays' font: DejaVu Sans of fonts-dejavu-core, compiled into farm_overlay.
+find_file(VOLFARM_FONT_FILE DejaVuSans.ttf PATHS /usr/share/fonts/truetype/dejavu NO_DEFAULT_PATH REQUIRED)
 
 # OpenVDB ships only a Find module, and its Boost lookup needs iostreams.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)

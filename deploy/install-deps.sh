@@ -16,6 +16,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libpugixml-dev libcli11-dev libsqlite3-dev
+  libfreetype-dev fonts-dejavu-core
   ffmpeg
   gnuplot-nox
   insighttoolkit5-examples libvolpack1-dev

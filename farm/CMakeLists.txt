@@ -21,9 +21,11 @@ function(volfarm_library name)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
 endfunction()
 
-# Value types, images and their files, volumes, transfer functions, the ray caster, job XML.
+# Value types, images and their files, volumes, transfer functions, the ray caster, job XML,
+# and what the ray caster takes of a scene: lights and shading, clipping, surfaces through
+# Embree (Embree only in render/brick_intervals.cpp and surfaces/surface_scene.cpp).
 volfarm_library(farm_core
-  DIRS core image volume transfer render job
+  DIRS core image volume transfer render job shading scene surfaces
   DEPS TBB::tbb spdlog::spdlog pugixml::pugixml libjpeg-turbo::turbojpeg PNG::PNG embree)
 
 # OpenVDB files and the importers of raw, NRRD and NIfTI scans.
@@ -40,5 +42,14 @@ volfarm_library(farm_samples DIRS samples DEPS farm_core libjpeg-turbo::jpeg)
 # Strips are written without the RGB -> YCbCr transform (libjpeg's full API),
 # so that the three opacity maps of a strip do not leak into each other.
 
+# Isosurfaces (OpenVDB's volume-to-mesh, only in isosurface/isosurface.cpp) and the
+# assembly of a scene's surfaces per time step.
+volfarm_library(farm_isosurface DIRS isosurface DEPS farm_core OpenVDB::openvdb)
+
+# Overlays burned into frames: text by FreeType in DejaVu Sans, the colour legend.
+volfarm_library(farm_overlay DIRS overlay DEPS farm_core Freetype::Freetype)
+target_compile_definitions(farm_overlay PRIVATE VOLFARM_FONT_FILE="${VOLFARM_FONT_FILE}")
+
 add_library(farm INTERFACE)
-target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples)
+target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples
+                      farm_isosurface farm_overlay)

@@ -13,7 +13,11 @@
 #include <sstream>
 
 #include "farm/core/time_series.h"
+#include "farm/job/scene_check.h"
+#include "farm/scene/time_label.h"
+#include "farm/surfaces/mesh_file.h"
 #include "farm/transfer/transfer_function.h"
+#include "farm/volume/generators.h"
 
 namespace farm {
 
@@ -255,6 +259,230 @@ void parseKeyframes(const Reader& r, const pugi::xml_node& parent, JobSpec& job,
         r.fail(parent, "unexpected text inside <repeat>");
 }
 
+// ----- <scene> and <overlays> (docs/job-format.md, docs/effects.md) ---------
+
+// "x y z": three finite numbers separated by spaces or commas.
+Vec3f vec3Attr(const Reader& r, const pugi::xml_node& n, const char* attr, Vec3f def, bool required) {
+  const pugi::xml_attribute a = n.attribute(attr);
+  if (!a) {
+    if (required) r.fail(n, std::string(n.name()) + " needs " + attr + "=\"x y z\"");
+    return def;
+  }
+  std::string s = a.value();
+  for (char& c : s)
+    if (c == ',') c = ' ';
+  std::istringstream in(s);
+  std::vector<double> v;
+  std::string tok;
+  bool numbers = true;
+  while (in >> tok) {
+    char* end = nullptr;
+    errno = 0;
+    v.push_back(std::strtod(tok.c_str(), &end));
+    numbers = numbers && end == tok.c_str() + tok.size() && errno != ERANGE && std::isfinite(v.back());
+  }
+  if (v.size() != 3 || !numbers)
+    r.fail(n, std::string(n.name()) + " " + attr + "=\"" + a.value() + "\" must be three numbers \"x y z\"");
+  return {float(v[0]), float(v[1]), float(v[2])};
+}
+
+SceneCoordinates coordinatesAttr(const Reader& r, const pugi::xml_node& n) {
+  return r.choice(n, "coordinates", SceneCoordinates::Index,
+                  {{"index", SceneCoordinates::Index}, {"world", SceneCoordinates::World}, {"unit", SceneCoordinates::Unit}});
+}
+
+void parseScene(const Reader& r, const pugi::xml_node& n, const std::string& baseDir, const ParseOptions& opt,
+                SceneSpec& s) {
+  r.allowOnly(n, {});
+  s.line = r.line(n);
+  std::map<std::string, int> onceAt;  // outline, light, shadows: at most once
+  for (const pugi::xml_node& c : n.children()) {
+    if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+        std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+      r.fail(n, "unexpected text inside <scene>");
+    if (c.type() != pugi::node_element) continue;
+    const std::string name = c.name();
+    const int line = r.line(c);
+    static const std::set<std::string> known = {"isosurface", "mesh", "outline", "light", "shadows", "clip-plane", "cut-away"};
+    if (!known.count(name))
+      r.fail(c, "unknown element <" + name +
+                    "> in <scene> (allowed: isosurface, mesh, outline, light, shadows, clip-plane, cut-away)");
+    if (name == "outline" || name == "light" || name == "shadows") {
+      if (onceAt.count(name)) r.fail(c, "<" + name + "> given twice in <scene> (first at line " + std::to_string(onceAt[name]) + ")");
+      onceAt[name] = line;
+    }
+    r.noChildren(c);
+    if (name == "isosurface") {
+      r.allowOnly(c, {"value", "normalized", "color", "opacity"});
+      if (!c.attribute("value")) r.fail(c, "isosurface needs value=\"...\" (data units, or [0, 1] with normalized=\"true\")");
+      IsosurfaceSpec iso;
+      iso.normalized = r.boolean(c, "normalized", false);
+      iso.value = iso.normalized ? r.number(c, "value", 0, 0, 1) : r.number(c, "value", 0, -1e30, 1e30);
+      iso.color = r.color(c, "color", iso.color);
+      iso.opacity = float(r.number(c, "opacity", 1, 0, 1));
+      iso.line = line;
+      if (s.isosurfaces.size() >= 64) r.fail(c, "more than 64 isosurfaces");
+      s.isosurfaces.push_back(iso);
+    } else if (name == "mesh") {
+      r.allowOnly(c, {"path", "color", "opacity", "coordinates"});
+      MeshSpec m;
+      m.path = c.attribute("path").value();
+      if (m.path.empty()) r.fail(c, "mesh needs path=\"file.obj|file.ply\"");
+      const std::filesystem::path p(m.path);
+      m.file = p.is_absolute() ? m.path : (std::filesystem::path(baseDir) / p).lexically_normal().string();
+      m.color = r.color(c, "color", m.color);
+      m.opacity = float(r.number(c, "opacity", 1, 0, 1));
+      m.coordinates = coordinatesAttr(r, c);
+      m.line = line;
+      if (opt.checkFiles) {
+        try {
+          const TriangleMesh mesh = readMeshFile(m.file);
+        } catch (const std::exception& e) {
+          r.fail(c, std::string("mesh path: ") + e.what());
+        }
+      }
+      if (s.meshes.size() >= 64) r.fail(c, "more than 64 meshes");
+      s.meshes.push_back(m);
+    } else if (name == "outline") {
+      r.allowOnly(c, {"color", "opacity", "radius"});
+      OutlineSpec o;
+      o.color = r.color(c, "color", o.color);
+      o.opacity = float(r.number(c, "opacity", 1, 0, 1));
+      o.radius = float(r.number(c, "radius", 0, 0, 1000));
+      o.line = line;
+      s.outline = o;
+    } else if (name == "light") {
+      r.allowOnly(c, {"type", "direction", "color", "intensity", "ambient", "diffuse", "specular", "shininess"});
+      LightSpec& l = s.light;
+      l.kind = r.choice(c, "type", LightKind::Headlight, {{"headlight", LightKind::Headlight}, {"scene", LightKind::Scene}});
+      if (l.kind == LightKind::Scene) {
+        l.direction = vec3Attr(r, c, "direction", {}, true);
+        if (!(length(l.direction) > 0)) r.fail(c, "light direction=\"0 0 0\" has no direction");
+        l.direction = normalize(l.direction);
+      } else if (c.attribute("direction")) {
+        r.fail(c, "light direction applies to type=\"scene\" only (the headlight shines from the eye)");
+      }
+      l.color = r.color(c, "color", l.color);
+      l.intensity = float(r.number(c, "intensity", 1, 0, 100));
+      l.ambient = float(r.number(c, "ambient", 0.25, 0, 1));
+      l.diffuse = float(r.number(c, "diffuse", 0.65, 0, 1));
+      l.specular = float(r.number(c, "specular", 0.35, 0, 1));
+      l.shininess = float(r.number(c, "shininess", 24, 0, 1000));
+      l.line = line;
+    } else if (name == "shadows") {
+      r.allowOnly(c, {"step"});
+      ShadowSpec sh;
+      sh.step = float(r.number(c, "step", 1, 0, 16, true));
+      sh.line = line;
+      s.shadows = sh;
+    } else if (name == "clip-plane") {
+      r.allowOnly(c, {"origin", "normal", "coordinates"});
+      ClipPlaneSpec cp;
+      cp.origin = vec3Attr(r, c, "origin", {}, true);
+      cp.normal = vec3Attr(r, c, "normal", {}, true);
+      if (!(length(cp.normal) > 0)) r.fail(c, "clip-plane normal=\"0 0 0\" has no direction");
+      cp.coordinates = coordinatesAttr(r, c);
+      cp.line = line;
+      if (s.clipPlanes.size() >= 16) r.fail(c, "more than 16 clip planes");
+      s.clipPlanes.push_back(cp);
+    } else if (name == "cut-away") {
+      r.allowOnly(c, {"min", "max", "coordinates"});
+      CutAwaySpec ca;
+      ca.min = vec3Attr(r, c, "min", {}, true);
+      ca.max = vec3Attr(r, c, "max", {}, true);
+      if (!(ca.min.x < ca.max.x && ca.min.y < ca.max.y && ca.min.z < ca.max.z))
+        r.fail(c, "cut-away min=\"" + std::string(c.attribute("min").value()) + "\" must be below max=\"" +
+                      c.attribute("max").value() + "\" on every axis");
+      ca.coordinates = coordinatesAttr(r, c);
+      ca.line = line;
+      if (s.cutAways.size() >= 16) r.fail(c, "more than 16 cut-aways");
+      s.cutAways.push_back(ca);
+    }
+  }
+  if (s.shadows && s.light.kind != LightKind::Scene)
+    r.failAt(s.shadows->line, "shadows need <light type=\"scene\" direction=\"x y z\"> in the <scene> (the headlight casts no visible shadow)");
+}
+
+OverlayPosition positionAttr(const Reader& r, const pugi::xml_node& n, OverlayPosition def) {
+  return r.choice(n, "position", def,
+                  {{"upper-left", OverlayPosition::UpperLeft}, {"upper-center", OverlayPosition::UpperCenter},
+                   {"upper-right", OverlayPosition::UpperRight}, {"lower-left", OverlayPosition::LowerLeft},
+                   {"lower-center", OverlayPosition::LowerCenter}, {"lower-right", OverlayPosition::LowerRight}});
+}
+
+TextStyle textStyleAttrs(const Reader& r, const pugi::xml_node& n, TextStyle def) {
+  def.size = float(r.number(n, "size", def.size, 0, 0.5, true));
+  def.color = r.color(n, "color", def.color);
+  def.shadow = r.boolean(n, "shadow", def.shadow);
+  return def;
+}
+
+void parseOverlays(const Reader& r, const pugi::xml_node& n, const JobSpec& job, OverlaySpec& o) {
+  if (job.kind == JobKind::Samples)
+    r.fail(n, "<overlays> do not apply to kind=\"samples\" jobs: sample strips are data (opacity maps), not pictures");
+  r.allowOnly(n, {"size", "color", "shadow"});
+  o.line = r.line(n);
+  const TextStyle base = textStyleAttrs(r, n, {});
+  std::map<std::string, int> onceAt;
+  for (const pugi::xml_node& c : n.children()) {
+    if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+        std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+      r.fail(n, "unexpected text inside <overlays>");
+    if (c.type() != pugi::node_element) continue;
+    const std::string name = c.name();
+    const int line = r.line(c);
+    if (name != "title" && name != "time-label" && name != "legend")
+      r.fail(c, "unknown element <" + name + "> in <overlays> (allowed: title, time-label, legend)");
+    if (onceAt.count(name)) r.fail(c, "<" + name + "> given twice in <overlays> (first at line " + std::to_string(onceAt[name]) + ")");
+    onceAt[name] = line;
+    if (name == "title") {
+      r.allowOnly(c, {"position", "size", "color", "shadow"});
+      for (const pugi::xml_node& t : c.children())
+        if (t.type() == pugi::node_element)
+          r.fail(t, "unexpected element <" + std::string(t.name()) + "> inside <title> (plain UTF-8 text only)");
+      TitleOverlaySpec t;
+      // One line: runs of white space (line breaks too) become one space.
+      std::string text;
+      for (const char ch : std::string(c.text().get())) {
+        const bool space = ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n';
+        if (space && (text.empty() || text.back() == ' ')) continue;
+        text += space ? ' ' : ch;
+      }
+      if (!text.empty() && text.back() == ' ') text.pop_back();
+      t.text = text.empty() ? job.name : text;
+      t.position = positionAttr(r, c, OverlayPosition::UpperCenter);
+      t.style = textStyleAttrs(r, c, {base.size * 1.25f, base.color, base.shadow});
+      t.line = line;
+      o.title = t;
+    } else if (name == "time-label") {
+      r.noChildren(c);
+      r.allowOnly(c, {"format", "time-start", "time-per-step", "position", "size", "color", "shadow"});
+      TimeLabelSpec t;
+      if (c.attribute("format")) t.format = c.attribute("format").value();
+      const std::string err = timeLabelFormatError(t.format);
+      if (!err.empty()) r.fail(c, "time-label format=\"" + t.format + "\": " + err);
+      t.timeStart = r.number(c, "time-start", 0, -1e30, 1e30);
+      t.timePerStep = r.number(c, "time-per-step", 1, -1e30, 1e30);
+      t.position = positionAttr(r, c, OverlayPosition::UpperLeft);
+      t.style = textStyleAttrs(r, c, base);
+      t.line = line;
+      o.timeLabel = t;
+    } else if (name == "legend") {
+      r.noChildren(c);
+      r.allowOnly(c, {"position", "orientation", "title", "length", "opacity", "size", "color", "shadow"});
+      LegendSpec l;
+      l.position = positionAttr(r, c, OverlayPosition::LowerRight);
+      l.vertical = r.choice(c, "orientation", true, {{"vertical", true}, {"horizontal", false}});
+      l.title = c.attribute("title").value();
+      l.length = float(r.number(c, "length", 0.4, 0.05, 1));
+      l.opacity = r.boolean(c, "opacity", true);
+      l.style = textStyleAttrs(r, c, base);
+      l.line = line;
+      o.legend = l;
+    }
+  }
+}
+
 JobSpec parse(const std::string& text, const std::string& file, const std::string& baseDir, const ParseOptions& opt) {
   Reader r(file, text);
   pugi::xml_document doc;
@@ -273,7 +501,8 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
   // Elements that may appear once, in any order; keyframes come last so that
   // their ranges can be checked against the transfer function.
   static const std::set<std::string> known = {"dataset", "quality", "effects", "transfer", "image",
-                                              "video", "samples", "keyframe", "repeat", "compositing"};
+                                              "video", "samples", "keyframe", "repeat", "compositing",
+                                              "scene", "overlays"};
   std::map<std::string, pugi::xml_node> once;
   for (const pugi::xml_node& c : root.children()) {
     if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
@@ -282,7 +511,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     if (c.type() != pugi::node_element) continue;
     const std::string name = c.name();
     if (!known.count(name))
-      r.fail(c, "unknown element <" + name + "> (allowed: dataset, quality, effects, transfer, image, video, samples, keyframe, repeat, compositing)");
+      r.fail(c, "unknown element <" + name + "> (allowed: dataset, quality, effects, transfer, image, video, samples, keyframe, repeat, compositing, scene, overlays)");
     if (name == "keyframe" || name == "repeat") continue;
     if (once.count(name)) r.fail(c, "<" + name + "> given twice (first at line " + std::to_string(r.line(once[name])) + ")");
     once[name] = c;
@@ -389,6 +618,9 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     job.float16Wire = r.boolean(n, "float16", false);
   }
 
+  if (auto n = once["scene"]) parseScene(r, n, baseDir, opt, job.scene);
+  if (auto n = once["overlays"]) parseOverlays(r, n, job, job.overlays);
+
   parseKeyframes(r, root, job, 0);
   switch (job.kind) {
     case JobKind::Image:
@@ -404,6 +636,10 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
       if (!once.count("samples")) r.fail(root, "kind=\"samples\" needs a <samples>");
       break;
   }
+  // A generator's geometry and value range are known without data: check the scene against them now
+  // (for files farm-render does, once their description is read).
+  if (job.dataset.source != DatasetSource::Vdb && sceneNeedsVolumeCheck(job))
+    checkScene(job, makeGenerator(job.dataset)->info());
   return job;
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "farm/core/vec.h"
+#include "farm/job/scene_spec.h"
 
 namespace farm {
 
@@ -114,6 +115,8 @@ struct JobSpec {
   VideoSpec video;
   SamplesSpec samples;
   std::vector<Keyframe> keyframes;  // after <repeat> expansion
+  SceneSpec scene;                  // <scene>: surfaces, light, shadows, clipping (scene_spec.h)
+  OverlaySpec overlays;             // <overlays>: title, time label, legend burned into frames
   std::string compositing = "auto";  // worker: auto|binary-swap|radix-k|direct-send
   int radixK = 4;
   int groupSize = 0;                 // 0: chosen from data size and memory
