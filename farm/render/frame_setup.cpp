@@ -4,11 +4,9 @@
 
 namespace farm {
 
-TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
-  const double dt = job.quality.step;
+std::function<ColorAlpha(float)> makeTransferFunction(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
   if (job.transfer.kind == TransferKind::Piecewise) {
-    const PiecewiseTransfer tf(job.transfer.points);
-    return TransferTable([&](float x) { return tf(x); }, dt);
+    return [tf = PiecewiseTransfer(job.transfer.points)](float x) { return tf(x); };
   }
   const int n = job.transfer.curves;
   std::vector<Color> colors(static_cast<size_t>(n));
@@ -19,8 +17,11 @@ TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>
       colors[size_t(r.index)] = r.color;
       alphas[size_t(r.index)] = r.alpha;
     }
-  const GaussianTransfer tf(n, job.transfer.sigma, colors, alphas);
-  return TransferTable([&](float x) { return tf(x); }, dt);
+  return [tf = GaussianTransfer(n, job.transfer.sigma, colors, alphas)](float x) { return tf(x); };
+}
+
+TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
+  return TransferTable(makeTransferFunction(job, ranges), job.quality.step);
 }
 
 TransferTable makeCurveTable(const JobSpec& job, int curve) {

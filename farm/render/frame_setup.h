@@ -2,6 +2,7 @@
 // transfer function, the camera. Shared by the image, video and sample jobs.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "farm/job/job_spec.h"
@@ -13,7 +14,9 @@
 namespace farm {
 
 // The job's transfer function with a keyframe's (or an interpolated frame's)
-// subrange colours and opacities, baked for the job's step.
+// subrange colours and opacities: normalised value -> colour and opacity per voxel.
+std::function<ColorAlpha(float)> makeTransferFunction(const JobSpec& job, const std::vector<RangeSpec>& ranges);
+// The same, baked for the job's step.
 TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges);
 // The opacity map of one Gaussian curve alone (sample images).
 TransferTable makeCurveTable(const JobSpec& job, int curve);

@@ -12,6 +12,7 @@
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/io/dataset_source.h"
+#include "farm/overlay/job_overlays.h"
 #include "worker/run/failure.h"
 #include "worker/groups/frame_renderer.h"
 #include "worker/groups/job_groups.h"
@@ -52,13 +53,14 @@ int runImage(const farm::JobSpec& job, const std::string& output) {
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
-  const farm::PartialImage img = renderer.render(req);
+  farm::PartialImage img = renderer.render(req);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank == 0) {
+    farm::RenderStats s = renderer.stats();
+    s.overlayPixels += farm::JobOverlays(job, renderer.info()).paint(img, k.time, 0, k.ranges);
     const auto start = std::chrono::steady_clock::now();
     writeImage(job, img, output);
-    farm::RenderStats s = renderer.stats();
     s.encodeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::info("wrote {} ({}x{})", output, job.image.width, job.image.height);
     printStats("this rank", s);

@@ -9,6 +9,7 @@
 
 #include "farm/animation/keyframe_path.h"
 #include "farm/animation/subtitle_cues.h"
+#include "farm/overlay/job_overlays.h"
 #include "farm/video/video_encoder.h"
 #include "worker/groups/frame_renderer.h"
 #include "worker/groups/job_groups.h"
@@ -87,13 +88,17 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
 
   int receivedFromOthers = 0;
   std::deque<PendingSend> sends;
+  std::unique_ptr<farm::JobOverlays> overlays;  // on group roots, which finish frames
+  uint64_t overlayPixels = 0;
   const FrameQueueResult done = runFrameQueue(groups, total, [&](const FrameContext& ctx) {
     const farm::FrameParams& fp = frames[size_t(ctx.frame)];
     if (root) drain(false, receivedFromOthers);
     FrameRequest req{fp.view, fp.time, fp.ranges, -1, w, h};
-    const farm::PartialImage img = renderer.render(req);
+    farm::PartialImage img = renderer.render(req);
     if (ctx.poll) ctx.poll();
     if (!groups.isGroupRoot()) return;
+    if (!overlays) overlays = std::make_unique<farm::JobOverlays>(job, source->info());
+    overlayPixels += overlays->paint(img, fp.time, ctx.frame, fp.ranges);
     farm::ImageRGB8 rgb = farm::toRGB8(img, job.video.background);
     if (root) {
       ordered->add(ctx.frame, std::move(rgb));
@@ -129,6 +134,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   }
   result.frames = total;
   result.stats = renderer.stats();
+  result.stats.overlayPixels += overlayPixels;
   result.stats.encodeSeconds += encodeSeconds;
   return result;
 }

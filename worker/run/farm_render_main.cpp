@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <tbb/global_control.h>
 
+#include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
+#include "farm/job/scene_check.h"
 #include "worker/jobs/job_runner.h"
 
 int main(int argc, char** argv) {
@@ -43,6 +45,9 @@ int main(int argc, char** argv) {
   farm::JobSpec job;
   try {
     job = farm::parseJobFile(jobPath);
+    // What the parser cannot check of a scene without the dataset's value range and geometry.
+    if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
+      farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
