@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace farm {
@@ -34,11 +35,16 @@ struct RawHit {
 // tfar so that Embree skips what lies behind them.
 struct QueryContext {
   RTCIntersectContext base;
-  float t0, t1;
+  float t0, t1;      // the segment: hits in it are returned, opaque ones committed
+  float recordFrom;  // hits from here to t0 are recorded only to find duplicates (see intersect)
   const std::vector<RaySpan>* spans;  // null: no clipping
   const std::vector<const GeometryData*>* geometries;
   std::vector<RawHit>* hits;
 };
+
+// Two hits of one surface closer than this are one crossing: a ray through the
+// shared edge of two triangles, or through the overlapping caps of two tubes.
+inline float duplicateGap(float t) { return 1e-6f * (1 + std::fabs(t)); }
 
 bool inSpans(const std::vector<RaySpan>& spans, float t) {
   for (const RaySpan& s : spans)
@@ -52,13 +58,13 @@ void filter(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
     const float t = RTCRayN_tfar(args->ray, args->N, i);
-    const bool inside = t >= ctx->t0 && t < ctx->t1 && !(g->clipped && ctx->spans && !inSpans(*ctx->spans, t));
-    if (inside)
+    const bool recorded = t >= ctx->recordFrom && t < ctx->t1 && !(g->clipped && ctx->spans && !inSpans(*ctx->spans, t));
+    if (recorded)
       ctx->hits->push_back({t, RTCHitN_geomID(args->hit, args->N, i), RTCHitN_primID(args->hit, args->N, i),
                             RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i),
                             {RTCHitN_Ng_x(args->hit, args->N, i), RTCHitN_Ng_y(args->hit, args->N, i),
                              RTCHitN_Ng_z(args->hit, args->N, i)}});
-    if (!inside || !g->opaque) args->valid[i] = 0;  // keep looking beyond it
+    if (!recorded || !g->opaque || t < ctx->t0) args->valid[i] = 0;  // keep looking beyond it
   }
 }
 
@@ -214,10 +220,14 @@ void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<Sur
   rtcInitIntersectContext(&ctx.base);
   ctx.t0 = t0;
   ctx.t1 = t1;
+  // A hit is a duplicate when an earlier hit of its surface lies within
+  // duplicateGap: look that far before t0 too, so that the decision depends on
+  // the ray alone and not on where the segments are cut.
+  ctx.recordFrom = t0 - duplicateGap(t0);
   ctx.spans = nullptr;
   if (!opt.clip.empty()) {
     // The spans the volume is clipped by: the same index-space ray, the same t.
-    opt.clip.keptSpans(opt.frame.toIndex(ray.origin), ray.direction / opt.frame.spacing, t0, t1, spans);
+    opt.clip.keptSpans(opt.frame.toIndex(ray.origin), ray.direction / opt.frame.spacing, ctx.recordFrom, t1, spans);
     ctx.spans = &spans;
   }
   ctx.geometries = &impl_->byGeomId;
@@ -229,7 +239,7 @@ void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<Sur
   rh.ray.org_x = ray.origin.x;
   rh.ray.org_y = ray.origin.y;
   rh.ray.org_z = ray.origin.z;
-  rh.ray.tnear = std::max(0.0f, t0 - margin);
+  rh.ray.tnear = std::max(0.0f, ctx.recordFrom - margin);
   rh.ray.dir_x = ray.direction.x;
   rh.ray.dir_y = ray.direction.y;
   rh.ray.dir_z = ray.direction.z;
@@ -251,11 +261,13 @@ void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<Sur
     return a.prim < b.prim;
   });
   const float opaqueT = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar : t1;
-  for (size_t i = 0; i < raw.size(); ++i) {
-    const RawHit& h = raw[i];
+  thread_local std::vector<float> lastT;  // per geometry, the t of its previous hit
+  lastT.assign(impl_->byGeomId.size(), -std::numeric_limits<float>::infinity());
+  for (const RawHit& h : raw) {
     if (h.t > opaqueT) break;
-    // A ray through the shared edge of two triangles of one surface hits both at one t: one crossing.
-    if (i > 0 && raw[i - 1].geom == h.geom && h.t - raw[i - 1].t <= 1e-6f * (1 + std::fabs(h.t))) continue;
+    const bool duplicate = h.t - lastT[h.geom] <= duplicateGap(h.t);
+    lastT[h.geom] = h.t;
+    if (duplicate || h.t < t0) continue;
     const GeometryData& g = *impl_->byGeomId[h.geom];
     const Surface& s = surfaces_[g.surface];
     Vec3f n = h.ng;
