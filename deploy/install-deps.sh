@@ -16,7 +16,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libpugixml-dev libcli11-dev libsqlite3-dev
-  libfreetype-dev fonts-dejavu-core
+  libfreetype-dev fonts-dejavu-core libxml2-utils
   ffmpeg
   gnuplot-nox
   insighttoolkit5-examples libvolpack1-dev

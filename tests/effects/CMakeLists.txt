@@ -5,7 +5,7 @@ volfarm_test(effects_scene_tests
   SOURCES mesh_file_test.cpp surface_scene_test.cpp clip_region_test.cpp shading_test.cpp scene_job_test.cpp
   LIBS farm_core)
 
-volfarm_test(effects_isosurface_tests SOURCES isosurface_test.cpp LIBS farm_isosurface TIMEOUT 300)
+volfarm_test(effects_isosurface_tests SOURCES isosurface_test.cpp surface_frame_test.cpp LIBS farm_isosurface TIMEOUT 300)
 
 volfarm_test(effects_overlay_tests SOURCES overlay_test.cpp time_label_test.cpp LIBS farm_overlay)
 
