@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 
 #include "farm/scene/scene_coordinates.h"
@@ -67,6 +68,21 @@ std::vector<TriangleMesh> extractIsosurfaces(const BrickVolume& volume, const st
   const Bounds3i& loaded = volume.loaded();
   const Vec3i ext = loaded.extent();
   if (values.empty() || ext.x < 2 || ext.y < 2 || ext.z < 2) return out;  // no whole cell
+  // A value no voxel reaches and no voxel passes cannot be crossed: no grid for it.
+  float vmin = std::numeric_limits<float>::infinity(), vmax = -vmin;
+  bool unstored = false;
+  const Vec3i g = volume.brickGrid();
+  for (int bz = 0; bz < g.z; ++bz)
+    for (int by = 0; by < g.y; ++by)
+      for (int bx = 0; bx < g.x; ++bx) {
+        const int32_t id = volume.brickId(bx, by, bz);
+        if (id < 0) unstored = true;
+        else vmin = std::min(vmin, volume.brickMin(id)), vmax = std::max(vmax, volume.brickMax(id));
+      }
+  if (unstored) vmin = std::min(vmin, volume.info().background), vmax = std::max(vmax, volume.info().background);
+  bool crossed = false;
+  for (float v : values) crossed = crossed || (v >= vmin && v <= vmax && vmin < vmax);
+  if (!crossed) return out;
   const vdb::FloatGrid::Ptr grid = gridOf(volume);
   vdb::FloatGrid::ConstAccessor acc = grid->getConstAccessor();
   const IndexToWorld toWorld = IndexToWorld::of(volume.info());
