@@ -105,7 +105,7 @@ SurfaceScene::SurfaceScene(std::vector<Surface> surfaces, SurfaceSceneOptions op
   impl_->scene = rtcNewScene(impl_->device);
   // Robust: no ray slips between two triangles that share an edge.
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_MEDIUM);
 
   // A primitive is built when its bounds meet the cull box, grown by a hair so
   // that rounding at the box's faces drops nothing a segment inside could hit.
