@@ -286,6 +286,13 @@ Vec3f vec3Attr(const Reader& r, const pugi::xml_node& n, const char* attr, Vec3f
   return {float(v[0]), float(v[1]), float(v[2])};
 }
 
+// Text between the children of an element that holds elements only.
+void refuseText(const Reader& r, const pugi::xml_node& parent, const pugi::xml_node& c) {
+  if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
+      std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
+    r.fail(parent, "unexpected text inside <" + std::string(parent.name()) + ">");
+}
+
 SceneCoordinates coordinatesAttr(const Reader& r, const pugi::xml_node& n) {
   return r.choice(n, "coordinates", SceneCoordinates::Index,
                   {{"index", SceneCoordinates::Index}, {"world", SceneCoordinates::World}, {"unit", SceneCoordinates::Unit}});
@@ -297,9 +304,7 @@ void parseScene(const Reader& r, const pugi::xml_node& n, const std::string& bas
   s.line = r.line(n);
   std::map<std::string, int> onceAt;  // outline, light, shadows: at most once
   for (const pugi::xml_node& c : n.children()) {
-    if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
-        std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
-      r.fail(n, "unexpected text inside <scene>");
+    refuseText(r, n, c);
     if (c.type() != pugi::node_element) continue;
     const std::string name = c.name();
     const int line = r.line(c);
@@ -425,9 +430,7 @@ void parseOverlays(const Reader& r, const pugi::xml_node& n, const JobSpec& job,
   const TextStyle base = textStyleAttrs(r, n, {});
   std::map<std::string, int> onceAt;
   for (const pugi::xml_node& c : n.children()) {
-    if ((c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) &&
-        std::string(c.value()).find_first_not_of(" \t\r\n") != std::string::npos)
-      r.fail(n, "unexpected text inside <overlays>");
+    refuseText(r, n, c);
     if (c.type() != pugi::node_element) continue;
     const std::string name = c.name();
     const int line = r.line(c);

@@ -14,30 +14,16 @@
 #include "farm/overlay/job_overlays.h"
 #include "farm/video/video_probe.h"
 #include "farm/volume/generators.h"
+#include "tests/farm_render_run.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int exitCode;
-  std::string output;
-};
-CliRun farmRender(const std::string& args) {
-  const std::string cmd = std::string(VOLFARM_BINARY_DIR) + "/worker/farm-render " + args + " --threads 2 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, out};
-}
-fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / "volfarm_overlay_cli_test";
-  fs::create_directories(d);
-  return d / name;
-}
+using farmtest::CliRun;
+CliRun farmRender(const std::string& args) { return farmtest::runFarmRender(args + " --threads 2"); }
+fs::path scratch(const std::string& name) { return farmtest::scratchFile("volfarm_overlay_cli_test", name); }
 uint64_t counter(const std::string& out, const std::string& name) {
   std::smatch m;
   if (!std::regex_search(out, m, std::regex(name + R"(\s+(\d+))"))) return ~0ull;

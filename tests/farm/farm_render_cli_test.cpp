@@ -8,27 +8,14 @@
 #include <sstream>
 #include <string>
 
+#include "tests/farm_render_run.h"
+
 namespace fs = std::filesystem;
 
 namespace {
-struct CliRun {
-  int exitCode;
-  std::string output;
-};
-CliRun runFarmRender(const std::string& args) {
-  const std::string cmd = std::string(VOLFARM_BINARY_DIR) + "/worker/farm-render " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, out};
-}
-fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / "volfarm_cli_test";
-  fs::create_directories(d);
-  return d / name;
-}
+using farmtest::CliRun;
+using farmtest::runFarmRender;
+fs::path scratch(const std::string& name) { return farmtest::scratchFile("volfarm_cli_test", name); }
 }  // namespace
 
 TEST(FarmRenderCli, RendersAnImageJobAndPrintsStatistics) {
