@@ -23,6 +23,7 @@ void checkScene(const JobSpec& job, const VolumeInfo& info) {
   }
   if (!s.hasClipping()) return;
   const ClipRegion clip = ClipRegion::fromScene(s, info);
+  // The box of the voxels' centres: clipping that keeps none of them removes all data.
   Bounds3f domain{{0, 0, 0}, toFloat(info.dims - Vec3i{1, 1, 1})};
   for (int a = 0; a < 3; ++a)
     if (info.dims[a] < 2) domain.lo[a] = -0.5f, domain.hi[a] = 0.5f;  // a flat axis: a slab, not nothing
@@ -32,9 +33,9 @@ void checkScene(const JobSpec& job, const VolumeInfo& info) {
     if (culprit < planes)
       throw JobError(job.sourceFile, s.clipPlanes[size_t(culprit)].line,
                      "clip-plane removes all that is left of the volume (it keeps the side its normal points into; "
-                     "the volume is [0, dims - 1] = " + domain.toString() + " in index coordinates)");
+                     "the voxels' centres span " + domain.toString() + " in index coordinates)");
     throw JobError(job.sourceFile, s.cutAways[size_t(culprit - planes)].line,
-                   "cut-away removes all of the volume that the clip planes leave (the volume is " +
+                   "cut-away removes all of the volume that the clip planes leave (the voxels' centres span " +
                        domain.toString() + " in index coordinates)");
   }
 }

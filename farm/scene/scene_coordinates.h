@@ -2,9 +2,9 @@
 // the conversions to the index space the ray caster marches in and to the
 // world space of cameras and surfaces.
 //
-//   index: voxel (i, j, k) at (i, j, k); the volume is [0, dims - 1]
-//   world: index * spacing, centred at the origin (VolumeInfo::worldBounds)
-//   unit:  [0, 1]^3 over the volume's box: index / (dims - 1)
+//   index: voxel (i, j, k)'s centre at (i, j, k)
+//   world: the cameras' space: index * spacing, the voxel centres centred at the origin
+//   unit:  index / (dims - 1): 0 and 1 are the first and the last voxel centres
 //
 // All three share their axes; only scales and origins differ. A plane's normal
 // transforms with the inverse scale, so it is converted apart from points.
@@ -18,10 +18,14 @@ namespace farm {
 
 // Affine map between index and world space of one volume.
 struct IndexToWorld {
-  Vec3f worldLo;  // world position of voxel (0, 0, 0)
+  Vec3f worldLo;  // world position of voxel (0, 0, 0)'s centre
   Vec3f spacing;
 
-  static IndexToWorld of(const VolumeInfo& info) { return {info.worldBounds().lo, info.spacing}; }
+  // The voxel centres are centred at the origin, whatever extent the volume
+  // is given around them (vertex- or cell-centred).
+  static IndexToWorld of(const VolumeInfo& info) {
+    return {toFloat(info.dims - Vec3i{1, 1, 1}) * info.spacing * -0.5f, info.spacing};
+  }
   Vec3f point(Vec3f index) const { return worldLo + index * spacing; }
   Vec3f toIndex(Vec3f world) const { return (world - worldLo) / spacing; }
   // A world-space normal of an index-space normal (not normalised).

@@ -75,7 +75,8 @@ TEST(Isosurface, OpenAtTheVolumesFacesLikeParaView) {
   const auto v = ballWhole({44, 44, 44}, {1, 1, 1});
   const TriangleMesh s = extractIsosurfaces(*v, {-5.0f})[0];
   ASSERT_FALSE(s.empty());
-  const Bounds3f world = v->info().worldBounds();
+  const IndexToWorld w = IndexToWorld::of(v->info());
+  const Bounds3f world{w.point({0, 0, 0}), w.point({43, 43, 43})};  // the last trusted cells end at the voxel centres
   for (const Vec3f& p : s.positions)
     for (int a = 0; a < 3; ++a) {
       EXPECT_GE(p[a], world.lo[a]);
@@ -190,13 +191,14 @@ TEST(SceneSurfaces, BuiltOncePerStepAndOncePerJobWithoutIsosurfaces) {
 
 TEST(SceneSurfaces, MeshesArePlacedInTheCoordinatesTheJobNames) {
   const auto v = ballWhole({33, 17, 9}, {1, 2, 4});
-  const Bounds3f world = v->info().worldBounds();
+  const IndexToWorld w = IndexToWorld::of(v->info());
+  const Bounds3f world{w.point({0, 0, 0}), w.point({32, 16, 8})};  // the voxels' centres
   for (const SceneCoordinates c : {SceneCoordinates::Unit, SceneCoordinates::Index, SceneCoordinates::World}) {
     SceneSpec spec;
     spec.meshes.push_back({"cube.obj", std::string(VOLFARM_TEST_DATA) + "/meshes/cube.obj", {1, 1, 1}, 1, c, 4});
     SceneSurfaces s(spec, v->info());
     const Bounds3f b = s.forStep(0, *v)->surfaces()[0].mesh->bounds();
-    const Bounds3f expected = c == SceneCoordinates::Unit    ? world  // the unit cube is the volume's box
+    const Bounds3f expected = c == SceneCoordinates::Unit    ? world  // the unit cube spans the voxel centres
                               : c == SceneCoordinates::World ? Bounds3f{{0, 0, 0}, {1, 1, 1}}
                                                              : Bounds3f{world.lo, world.lo + Vec3f{1, 2, 4}};  // one voxel
     for (int a = 0; a < 3; ++a) {
