@@ -216,7 +216,8 @@ TEST(SceneSurfaces, IsovaluesAndOutlineRadius) {
   EXPECT_FLOAT_EQ(isoValueOf({0.25, true, {}, 1, 0}, info), 15.0f);
   EXPECT_FLOAT_EQ(isoValueOf({12, false, {}, 1, 0}, info), 12.0f);
   OutlineSpec o;
-  EXPECT_NEAR(outlineRadius(o, info), 0.002f * std::sqrt(3.0f) * 1000, 1e-3f);
+  EXPECT_NEAR(outlineRadius(o, info), 0.002f * length(info.worldBounds().extent()), 1e-5f);  // 0.2 % of the diagonal
+  EXPECT_GT(outlineRadius(o, info), 3.4f);
   info.dims = {101, 101, 101};
   EXPECT_FLOAT_EQ(outlineRadius(o, info), 0.5f);  // at least half a voxel
   o.radius = 2;
