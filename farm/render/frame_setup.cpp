@@ -13,10 +13,9 @@ TransferTable bakedFor(const JobSpec& job, const std::function<ColorAlpha(float)
 }
 }  // namespace
 
-TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
+std::function<ColorAlpha(float)> makeTransferFunction(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
   if (job.transfer.kind == TransferKind::Piecewise) {
-    const PiecewiseTransfer tf(job.transfer.points);
-    return bakedFor(job, [&](float x) { return tf(x); });
+    return [tf = PiecewiseTransfer(job.transfer.points)](float x) { return tf(x); };
   }
   const int n = job.transfer.curves;
   std::vector<Color> colors(static_cast<size_t>(n));
@@ -27,8 +26,11 @@ TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>
       colors[size_t(r.index)] = r.color;
       alphas[size_t(r.index)] = r.alpha;
     }
-  const GaussianTransfer tf(n, job.transfer.sigma, colors, alphas);
-  return bakedFor(job, [&](float x) { return tf(x); });
+  return [tf = GaussianTransfer(n, job.transfer.sigma, colors, alphas)](float x) { return tf(x); };
+}
+
+TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges) {
+  return bakedFor(job, makeTransferFunction(job, ranges));
 }
 
 TransferTable makeCurveTable(const JobSpec& job, int curve) {
