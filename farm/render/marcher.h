@@ -24,6 +24,10 @@
 #include "farm/render/ray_grid.h"
 #include "farm/render/render_stats.h"
 #include "farm/render/volume_sampler.h"
+#include "farm/scene/clip_region.h"
+#include "farm/shading/blinn_phong.h"
+#include "farm/shading/light.h"
+#include "farm/surfaces/surface_scene.h"
 #include "farm/transfer/transfer_table.h"
 
 namespace farm::march {
@@ -92,19 +96,25 @@ struct PreIntegratedClassify {
 
 // --- models: what the pieces add up to ----------------------------------
 
-// Headlight Phong: two-sided, light and eye along the ray.
-struct Phong {
-  static constexpr float ka = 0.25f, kd = 0.65f, ks = 0.35f, shininess = 24.0f;
-  static Color shade(Color c, Vec3f gradWorld, Vec3f rayDir) {
-    const float g = length(gradWorld);
-    if (!(g > 1e-12f)) return c;  // flat region: no normal, leave the colour as it is
-    const float ndl = std::fabs(dot(gradWorld, rayDir)) / g;  // light = eye = -rayDir, half vector = light
-    const float spec = ks * std::pow(ndl, shininess);
-    const float diffuse = ka + kd * ndl;
-    // Clamped to 1 so that every sample keeps colour <= alpha: otherwise a
-    // partial image would need clamping that the whole image does not, and
-    // P ranks would differ from one.
-    return {clamp01(c.r * diffuse + spec), clamp01(c.g * diffuse + spec), clamp01(c.b * diffuse + spec)};
+// The one light of a frame and its Blinn-Phong parameters, for shaded volume
+// samples and surface hits alike (farm/shading/). The headlight with the
+// default parameters is milestone 1's Phong, operation for operation.
+struct Lighting {
+  BlinnPhong model;
+  bool sceneLight = false;
+  Headlight head;
+  DirectionalLight scene;
+  static Lighting of(const LightSpec& spec) {
+    Lighting l;
+    l.model = BlinnPhong::of(spec);
+    l.sceneLight = spec.kind == LightKind::Scene;
+    l.head = headlightOf(spec);
+    if (l.sceneLight) l.scene = directionalLightOf(spec);
+    return l;
+  }
+  // `visibility` scales what comes from the light (shadows).
+  Color shade(Color c, Vec3f normal, Vec3f rayDir, float visibility = 1.0f) const {
+    return sceneLight ? model.shade(c, normal, rayDir, scene, visibility) : model.shade(c, normal, rayDir, head, visibility);
   }
 };
 
@@ -116,6 +126,7 @@ struct ColorModel {
   };
   Classify cls;
   double stopT;  // 1 - early termination
+  Lighting light;
   static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
   bool transparent(float x0, float x1) const { return cls.transparent(x0, x1); }
   bool done(const Ray& ray) const { return ray.T <= stopT; }
@@ -130,7 +141,7 @@ struct ColorModel {
     double r = s.r, g = s.g, b = s.b;
     if constexpr (kShade) {
       ++st.gradients;
-      const Color sc = Phong::shade(cls.straight(v), gradient(), dirWorld);
+      const Color sc = light.shade(cls.straight(v), gradient(), dirWorld);
       r = sc.r * s.alpha;
       g = sc.g * s.alpha;
       b = sc.b * s.alpha;
@@ -140,6 +151,18 @@ struct ColorModel {
     ray.b += ray.T * b;
     ray.T -= ray.T * s.alpha;
     return ray.T <= stopT;
+  }
+
+  // Adds a surface crossing (always shaded: a surface has a normal). True when
+  // the ray has terminated (an opaque crossing, or early termination).
+  bool addSurface(Ray& ray, const SurfaceHit& hit, Vec3f dirWorld) const {
+    const Color c = light.shade(hit.color, hit.normal, dirWorld);
+    const double a = hit.opacity;
+    ray.r += ray.T * double(c.r) * a;
+    ray.g += ray.T * double(c.g) * a;
+    ray.b += ray.T * double(c.b) * a;
+    ray.T -= ray.T * a;
+    return !(ray.T > stopT) || a >= 1.0;
   }
 };
 
@@ -172,6 +195,8 @@ struct MapsModel {
     return true;
   }
   bool done(const Ray& ray) const { return ray.live == 0; }
+
+  bool addSurface(Ray&, const SurfaceHit&, Vec3f) const { return false; }  // maps are data: no surfaces
 
   template <class Gradient>
   bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&&, Vec3f, RenderStats&) const {
@@ -206,31 +231,79 @@ struct Setup {
   Normalisation norm;    // value -> normalised value
 };
 
-template <class Access, class Model>
+// The scene effects a ray meets (docs/effects.md), from what the job declares.
+struct RayEffects {
+  const ClipRegion* clip = nullptr;        // non-null only when the job clips
+  const SurfaceScene* surfaces = nullptr;  // non-null only with surfaces (then kSurfaces)
+  Bounds3f surfaceCell;                    // index space: whose surface hits this renderer composites
+};
+
+// A ray's surface hits in its renderer's cell, composited in t order with the
+// volume's pieces: a hit before a piece's midpoint goes first.
+struct RayHits {
+  const std::vector<SurfaceHit>* hits = nullptr;
+  size_t next = 0;
+  bool pending(float t) const { return next < hits->size() && (*hits)[next].t < t; }
+};
+
+template <class Access, class Model, bool kSurfaces = false>
 struct Marcher {
   Access vol;
   Model model;
   Setup s;
   const BrickIntervals* intervals = nullptr;  // null: skip transparent bricks by jumping over them
+  RayEffects fx;
 
-  // March one ray given in index space: p(t) = o + t d, t in world units.
-  void march(Vec3f o, Vec3f d, Vec3f dirWorld, typename Model::Ray& ray, RenderStats& st) const {
-    float tg0, tg1;  // the whole volume: defines the global grid
-    if (!clipRay(o, d, s.domain.lo, s.domain.hi, tg0, tg1)) return;
-    float tb0, tb1;  // this renderer's region
-    if (!clipRay(o, d, s.ownedRegion.lo, s.ownedRegion.hi, tb0, tb1)) return;
-    ++st.rays;
-    const RayGrid grid(tg0, s.dt);
-    marchInterval(o, d, dirWorld, grid, tg0, tg1, std::max(tb0, tg0), std::min(tb1, tg1), ray, st);
+  // March one ray given in index space: p(t) = o + t d, t in world units
+  // (`world` is the same ray in world space, for the surface query).
+  void march(Vec3f o, Vec3f d, const Ray& world, typename Model::Ray& ray, RenderStats& st) const {
+    const Vec3f dirWorld = world.direction;
+    RayHits hits;
+    if constexpr (kSurfaces) {
+      // This renderer's cell of the ray: its bricks, extended to infinity at
+      // the domain's faces, so that geometry beyond the volume has one owner.
+      thread_local std::vector<SurfaceHit> found;
+      float c0, c1;
+      found.clear();
+      if (clipRay(o, d, fx.surfaceCell.lo, fx.surfaceCell.hi, c0, c1)) fx.surfaces->intersect(world, c0, c1, found, st);
+      hits.hits = &found;
+    }
+    float tg0, tg1, tb0, tb1;  // the whole volume (defines the global grid) and this renderer's region
+    const bool volume = clipRay(o, d, s.domain.lo, s.domain.hi, tg0, tg1) &&
+                        clipRay(o, d, s.ownedRegion.lo, s.ownedRegion.hi, tb0, tb1);
+    bool done = false;
+    if (volume) {
+      ++st.rays;
+      const RayGrid grid(tg0, s.dt);
+      const float ta = std::max(tb0, tg0), tb = std::min(tb1, tg1);
+      if (fx.clip) {
+        // The kept spans of the whole ray; the grid stays the whole ray's.
+        thread_local std::vector<RaySpan> spans;
+        fx.clip->keptSpans(o, d, tg0, tg1, spans);
+        float kept = 0;
+        for (const RaySpan& sp : spans) {
+          kept += std::max(0.0f, std::min(sp.t1, tb) - std::max(sp.t0, ta));
+          if (!done && sp.t1 > ta && sp.t0 < tb)
+            done = marchInterval(o, d, dirWorld, grid, sp.t0, sp.t1, std::max(ta, sp.t0), std::min(tb, sp.t1), ray, hits, st);
+        }
+        st.clippedSamples += uint64_t(std::max(0.0f, std::round((tb - ta - kept) / s.dt)));
+      } else {
+        done = marchInterval(o, d, dirWorld, grid, tg0, tg1, ta, tb, ray, hits, st);
+      }
+    }
+    if constexpr (kSurfaces) {
+      // Hits behind the last piece (or outside the volume).
+      while (!done && hits.next < hits.hits->size()) done = model.addSurface(ray, (*hits.hits)[hits.next++], dirWorld);
+    }
   }
 
   // The pieces of [a, b] whose midpoints may lie in the owned part [ta, tb].
   // True when the ray has terminated.
   bool marchInterval(Vec3f o, Vec3f d, Vec3f dirWorld, const RayGrid& grid, float a, float b, float ta, float tb,
-                     typename Model::Ray& ray, RenderStats& st) const {
+                     typename Model::Ray& ray, RayHits& hits, RenderStats& st) const {
     const int64_t ka = grid.firstSegment(a), kb = grid.lastSegment(a, b);
     const int64_t k0 = std::max(ka, grid.firstFrom(ta)), k1 = std::min(kb, grid.lastUpTo(tb));
-    if (intervals == nullptr) return marchRange(o, d, dirWorld, grid, a, b, ka, kb, k0, k1, ray, st);
+    if (intervals == nullptr) return marchRange(o, d, dirWorld, grid, a, b, ka, kb, k0, k1, ray, hits, st);
     // Only the spans where the BVH of non-transparent bricks says there is something.
     thread_local std::vector<std::pair<float, float>> spans;
     intervals->intersect(o, d, ta, tb, spans);
@@ -239,7 +312,7 @@ struct Marcher {
       const int64_t from = std::max(kNext, grid.firstFrom(s0));
       const int64_t to = std::min(k1, grid.lastUpTo(s1));
       if (from > to) continue;
-      if (marchRange(o, d, dirWorld, grid, a, b, ka, kb, from, to, ray, st)) return true;
+      if (marchRange(o, d, dirWorld, grid, a, b, ka, kb, from, to, ray, hits, st)) return true;
       kNext = to + 1;
     }
     return false;
@@ -250,7 +323,7 @@ struct Marcher {
   // midpoint, so ownership is exact whatever rounding does at brick and box
   // faces; transparent bricks are jumped over to their exit.
   bool marchRange(Vec3f o, Vec3f d, Vec3f dirWorld, const RayGrid& grid, float a, float b, int64_t ka, int64_t kb,
-                  int64_t k, int64_t kEnd, typename Model::Ray& ray, RenderStats& st) const {
+                  int64_t k, int64_t kEnd, typename Model::Ray& ray, RayHits& hits, RenderStats& st) const {
     uint64_t samples = 0, skipped = 0, visited = 0;
     Vec3i current{-1, -1, -1};
     typename Access::Brick ref{};
@@ -282,6 +355,15 @@ struct Marcher {
           continue;
         }
         ++visited;
+      }
+      if constexpr (kSurfaces) {
+        // Surface crossings before this piece (also those in skipped bricks) go first.
+        bool stop = false;
+        while (!stop && hits.pending(pc.mid())) stop = model.addSurface(ray, (*hits.hits)[hits.next++], dirWorld);
+        if (stop) {
+          terminated = true;
+          break;
+        }
       }
       if (transparent) continue;
       PieceValues v;

@@ -98,22 +98,40 @@ void forEachPixel(const Rect2i& rect, int tileSize, RenderStats& stats, PerPixel
   local.combine_each([&](const RenderStats& st) { stats += st; });
 }
 
-template <class Access, class Model>
+// The effects of a ray for this renderer: clipping when declared, and the
+// renderer's cell for surface hits (its bricks, extended to infinity at the
+// domain's faces: geometry beyond the volume belongs to the outer boxes).
+march::RayEffects rayEffectsOf(const FrameEffects& fx, const VolumeInfo& info, const Bounds3i& owned) {
+  march::RayEffects r;
+  if (fx.clip && !fx.clip->empty()) r.clip = fx.clip;
+  if (fx.surfaces && !fx.surfaces->empty()) r.surfaces = fx.surfaces;
+  const Vec3i grid = info.brickGrid();
+  constexpr float kFar = 1e30f;
+  for (int a = 0; a < 3; ++a) {
+    r.surfaceCell.lo[a] = owned.lo[a] <= 0 ? -kFar : float(owned.lo[a] * kBrickSize);
+    r.surfaceCell.hi[a] = owned.hi[a] >= grid[a] ? kFar : float(owned.hi[a] * kBrickSize);
+  }
+  return r;
+}
+
+template <class Access, class Model, bool kSurfaces>
 PartialImage renderColor(const Access& access, const Model& model, const Camera& cam, const RenderSettings& s,
-                         const Bounds3i& owned, RenderStats& stats) {
+                         const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
   Frame f;
+  // With surfaces, a renderer whose bricks are all empty still owns its cell's hits.
   if (!frameOf(access, cam, s, owned, f)) return PartialImage(cam.width(), cam.height(), {});
-  Marcher<Access, Model> m{access, model, f.setup};
+  Marcher<Access, Model, kSurfaces> m{access, model, f.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
-  PartialImage img(cam.width(), cam.height(), f.rect);
+  // Surfaces may lie anywhere in the renderer's cell: then every pixel may see one.
+  PartialImage img(cam.width(), cam.height(), kSurfaces ? Rect2i{0, 0, cam.width(), cam.height()} : f.rect);
   if (img.rect().empty()) return img;
   const Vec3f spacing = access.info().spacing;
   forEachPixel(img.rect(), s.tileSize, stats, [&](int x, int y, RenderStats& st) {
     const Ray ray = cam.ray(x, y);
     // To index space: p_index = (p_world - voxel 0's centre) / spacing, t stays world distance.
     typename Model::Ray res;
-    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray.direction, res, st);
+    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray, res, st);
     // Rounding may leave colour a hair above alpha: clamp to the premultiplied invariant.
     RGBA& px = img.at(x, y);
     px.a = std::clamp(float(1.0 - res.T), 0.0f, 1.0f);
@@ -127,12 +145,12 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
 template <class Access, class Model>
 std::vector<PartialImage> renderMapsWith(const Access& access, const Model& model, const Camera& cam,
                                          const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                         std::vector<std::vector<float>>* depth) {
+                                         std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
   const int n = model.count;
   Frame f;
   if (!frameOf(access, cam, s, owned, f))
     return std::vector<PartialImage>(size_t(n), PartialImage(cam.width(), cam.height(), {}));
-  Marcher<Access, Model> m{access, model, f.setup};
+  Marcher<Access, Model> m{access, model, f.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
   std::vector<PartialImage> maps(size_t(n), PartialImage(cam.width(), cam.height(), f.rect));
@@ -143,7 +161,7 @@ std::vector<PartialImage> renderMapsWith(const Access& access, const Model& mode
   forEachPixel(r, s.tileSize, stats, [&](int x, int y, RenderStats& st) {
     const Ray ray = cam.ray(x, y);
     typename Model::Ray res = model.start();
-    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray.direction, res, st);
+    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray, res, st);
     for (int i = 0; i < n; ++i) {
       const float a = std::clamp(float(1.0 - res.T[i]), 0.0f, 1.0f);
       maps[size_t(i)].at(x, y) = {a, a, a, a};
@@ -158,47 +176,59 @@ const PreIntegratedTable& preIntegrationOf(const TransferTable& tf) {
   return *tf.preIntegrated();
 }
 
+template <class Access, class Model>
+PartialImage withSurfaces(const Access& acc, const Model& model, const Camera& cam, const RenderSettings& s,
+                          const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
+  if (fx.surfaces) return renderColor<Access, Model, true>(acc, model, cam, s, owned, stats, fx);
+  return renderColor<Access, Model, false>(acc, model, cam, s, owned, stats, fx);
+}
+
 template <class Access>
 PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const bool shade = s.shading == Shading::Phong;
+  const march::Lighting light = march::Lighting::of(effects.light);
+  const march::RayEffects fx = rayEffectsOf(effects, acc.info(), owned);
   using march::ColorModel;
   if (s.classification == Classification::PreIntegrated) {
     const march::PreIntegratedClassify c{&tf, &preIntegrationOf(tf)};
-    if (shade) return renderColor(acc, ColorModel<march::PreIntegratedClassify, true>{c, stopT}, cam, s, owned, stats);
-    return renderColor(acc, ColorModel<march::PreIntegratedClassify, false>{c, stopT}, cam, s, owned, stats);
+    if (shade) return withSurfaces(acc, ColorModel<march::PreIntegratedClassify, true>{c, stopT, light}, cam, s, owned, stats, fx);
+    return withSurfaces(acc, ColorModel<march::PreIntegratedClassify, false>{c, stopT, light}, cam, s, owned, stats, fx);
   }
   const march::PointClassify c{&tf};
-  if (shade) return renderColor(acc, ColorModel<march::PointClassify, true>{c, stopT}, cam, s, owned, stats);
-  return renderColor(acc, ColorModel<march::PointClassify, false>{c, stopT}, cam, s, owned, stats);
+  if (shade) return withSurfaces(acc, ColorModel<march::PointClassify, true>{c, stopT, light}, cam, s, owned, stats, fx);
+  return withSurfaces(acc, ColorModel<march::PointClassify, false>{c, stopT, light}, cam, s, owned, stats, fx);
 }
 
 template <class Access, class Classify>
 std::vector<PartialImage> dispatchMapsWith(const Access& acc, const std::vector<Classify>& c, const Camera& cam,
                                            const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                           std::vector<std::vector<float>>* depth) {
+                                           std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const int n = int(c.size());
-  if (depth) return renderMapsWith(acc, march::MapsModel<Classify, true>{c.data(), n, stopT}, cam, s, owned, stats, depth);
-  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, depth);
+  if (depth)
+    return renderMapsWith(acc, march::MapsModel<Classify, true>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
+  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
 }
 
 template <class Access>
 std::vector<PartialImage> dispatchMaps(const Access& acc, const Camera& cam, const std::vector<TransferTable>& tfs,
                                        const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                       std::vector<std::vector<float>>* depth) {
+                                       std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
+  march::RayEffects fx;
+  if (clip && !clip->empty()) fx.clip = clip;
   const int n = int(tfs.size());
   if (n < 1 || n > march::MapsModel<march::PointClassify, false>::kMaxMaps)
     throw std::invalid_argument("renderMaps: 1 to 64 maps, got " + std::to_string(n));
   if (s.classification == Classification::PreIntegrated) {
     std::vector<march::PreIntegratedClassify> c;
     for (const TransferTable& t : tfs) c.push_back({&t, &preIntegrationOf(t)});
-    return dispatchMapsWith(acc, c, cam, s, owned, stats, depth);
+    return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
   }
   std::vector<march::PointClassify> c;
   for (const TransferTable& t : tfs) c.push_back({&t});
-  return dispatchMapsWith(acc, c, cam, s, owned, stats, depth);
+  return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
 }
 
 // Calls f(access) with the frame's volume access: one step or two blended, trilinear or nearest.
@@ -219,25 +249,25 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 PartialImage renderPartial(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
   const auto start = std::chrono::steady_clock::now();
-  PartialImage img =
-      withAccess(v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats); });
+  PartialImage img = withAccess(
+      v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats, effects); });
   stats.renderSeconds += secondsSince(start);
   return img;
 }
 
 PartialImage render(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                    RenderStats& stats) {
-  return renderPartial(v, cam, tf, s, {{0, 0, 0}, v.a->brickGrid()}, stats);
+                    RenderStats& stats, const FrameEffects& effects) {
+  return renderPartial(v, cam, tf, s, {{0, 0, 0}, v.a->brickGrid()}, stats, effects);
 }
 
 std::vector<PartialImage> renderMaps(const FrameVolume& v, const Camera& cam, const std::vector<TransferTable>& maps,
                                      const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* depth) {
+                                     std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
   const auto start = std::chrono::steady_clock::now();
   auto out = withAccess(v, s.interpolation,
-                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, depth); });
+                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, depth, clip); });
   stats.renderSeconds += secondsSince(start);
   return out;
 }

@@ -19,6 +19,8 @@
 #include "farm/job/job_spec.h"
 #include "farm/render/camera.h"
 #include "farm/render/render_stats.h"
+#include "farm/scene/clip_region.h"
+#include "farm/surfaces/surface_scene.h"
 #include "farm/transfer/transfer_table.h"
 #include "farm/volume/brick_volume.h"
 
@@ -50,6 +52,15 @@ struct FrameVolume {
   float blend = 0;                 // weight of b
 };
 
+// The scene effects of one frame (docs/effects.md), from what the job
+// declares: the default declares nothing, and then the loop has no code for
+// any of them. Pointers stay owned by the caller.
+struct FrameEffects {
+  const ClipRegion* clip = nullptr;        // clip planes and cut-aways; null or empty: none
+  const SurfaceScene* surfaces = nullptr;  // null or empty: no surfaces
+  LightSpec light;                          // lights shaded volume samples and surfaces
+};
+
 // Voxels a renderer needs beyond the bricks it owns (its ghost layer): one for
 // trilinear cells, two when gradients are taken by central differences, and
 // half a step more for the ends of pre-integrated pieces.
@@ -58,11 +69,12 @@ int ghostVoxels(const RenderSettings& s);
 // Renders the bricks in `owned` (brick coordinates; default: all) into a
 // partial image covering their screen rectangle. Adds to `stats`.
 PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
-                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats);
+                           const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats,
+                           const FrameEffects& effects = {});
 
 // The whole volume: renderPartial over all bricks.
 PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
-                    const RenderSettings& settings, RenderStats& stats);
+                    const RenderSettings& settings, RenderStats& stats, const FrameEffects& effects = {});
 
 // N opacity maps in one pass (sample images): map i is the accumulated
 // opacity under maps[i] (colour = alpha, white), equal to renderPartial with
@@ -72,9 +84,12 @@ PartialImage render(const FrameVolume& volume, const Camera& camera, const Trans
 // (row-major), the ray distance from the eye at which that map's opacity
 // first reaches 0.5, or -1. Exact for a whole volume only: a box behind
 // others cannot know the opacity in front of it.
+// Clip planes and cut-aways (`clip`) apply to the maps as to the volume; surfaces
+// and lights do not (a map is data of its curve alone).
 std::vector<PartialImage> renderMaps(const FrameVolume& volume, const Camera& camera,
                                      const std::vector<TransferTable>& maps, const RenderSettings& settings,
                                      const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* halfOpacityDepth = nullptr);
+                                     std::vector<std::vector<float>>* halfOpacityDepth = nullptr,
+                                     const ClipRegion* clip = nullptr);
 
 }  // namespace farm

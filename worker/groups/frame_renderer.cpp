@@ -8,9 +8,26 @@
 #include <stdexcept>
 
 #include "farm/animation/time_sample.h"
+#include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
 
 namespace worker {
+
+namespace {
+// A renderer's cell for surface hits in world space: its bricks, reaching to
+// infinity where they touch the domain's faces (raycaster.cpp does the same in
+// index space), for culling what its Embree scene builds.
+farm::Bounds3f surfaceCellWorld(const farm::Bounds3i& bricks, const farm::VolumeInfo& info) {
+  constexpr float kFar = 1e30f;
+  const farm::Vec3f zero = info.voxelZeroWorld();
+  farm::Bounds3f w;
+  for (int a = 0; a < 3; ++a) {
+    w.lo[a] = bricks.lo[a] <= 0 ? -kFar : zero[a] + float(bricks.lo[a] * farm::kBrickSize) * info.spacing[a];
+    w.hi[a] = bricks.hi[a] >= info.brickGrid()[a] ? kFar : zero[a] + float(bricks.hi[a] * farm::kBrickSize) * info.spacing[a];
+  }
+  return w;
+}
+}  // namespace
 
 FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source)
     : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
@@ -20,7 +37,16 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
   // Every rank computes the same split from the same weights: no communication.
   decomposition_ = Decomposition::build(info.brickGrid(), source_->brickWeights(), size_);
   ownedBricks_ = decomposition_.box(rank_);
-  loadRegion_ = size_ == 1 ? info.voxelBounds() : voxelRegion(ownedBricks_, info, farm::ghostVoxels(settings_));
+  // Isosurfaces are extracted from the loaded region: they need a wider ghost layer.
+  const int ghost = std::max(farm::ghostVoxels(settings_), job.scene.isosurfaces.empty() ? 0 : farm::kIsosurfaceGhostVoxels);
+  loadRegion_ = size_ == 1 ? info.voxelBounds() : voxelRegion(ownedBricks_, info, ghost);
+  // Scene effects, only what the job declares (docs/effects.md).
+  if (job.scene.hasClipping()) clip_ = farm::ClipRegion::fromScene(job.scene, info);
+  if (job.scene.hasSurfaces()) {
+    std::optional<farm::Bounds3f> cull;
+    if (size_ > 1) cull = surfaceCellWorld(ownedBricks_, info);
+    surfaces_ = std::make_unique<farm::SceneSurfaces>(job.scene, info, cull);
+  }
   composite_.strategy = job.compositing;
   composite_.radixK = job.radixK;
   composite_.float16 = job.float16Wire;
@@ -48,17 +74,20 @@ std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
   return v;
 }
 
-farm::FrameVolume FrameRenderer::frameVolume(float time, std::shared_ptr<const farm::BrickVolume> hold[2]) {
+FrameRenderer::LoadedFrame FrameRenderer::loadFrame(float time) {
   const farm::TimeSample ts = farm::sampleTime(time, source_->timesteps(), job_.effects.timeBlend);
-  farm::FrameVolume fv;
-  hold[0] = step(ts.step0);
-  fv.a = hold[0].get();
+  LoadedFrame f;
+  f.hold[0] = step(ts.step0);
+  f.volume.a = f.hold[0].get();
+  f.nearestStep = ts.step0;
+  f.nearestVolume = f.volume.a;
   if (ts.step1 != ts.step0) {
-    hold[1] = step(ts.step1);
-    fv.b = hold[1].get();
-    fv.blend = ts.weight;
+    f.hold[1] = step(ts.step1);
+    f.volume.b = f.hold[1].get();
+    f.volume.blend = ts.weight;
+    if (ts.weight >= 0.5f) f.nearestStep = ts.step1, f.nearestVolume = f.volume.b;
   }
-  return fv;
+  return f;
 }
 
 const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::RangeSpec>& ranges) {
@@ -92,10 +121,18 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
 
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   if (req.curve >= 0) return mapsOf(req, {curveTables().at(size_t(req.curve))}).front();
-  std::shared_ptr<const farm::BrickVolume> hold[2];
-  const farm::FrameVolume fv = frameVolume(req.time, hold);
+  const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
-  const farm::PartialImage local = farm::renderPartial(fv, cam, tableFor(req.ranges), settings_, ownedBricks_, stats_);
+  farm::FrameEffects fx;
+  fx.light = job_.scene.light;
+  if (!clip_.empty()) fx.clip = &clip_;
+  std::shared_ptr<const farm::SurfaceScene> scene;
+  if (surfaces_) {
+    scene = surfaces_->forStep(frame.nearestStep, *frame.nearestVolume);  // a blended frame: its nearer step's
+    fx.surfaces = scene.get();
+  }
+  const farm::PartialImage local =
+      farm::renderPartial(frame.volume, cam, tableFor(req.ranges), settings_, ownedBricks_, stats_, fx);
   return compositeInGroup(local, cam);
 }
 
@@ -104,12 +141,12 @@ std::vector<farm::PartialImage> FrameRenderer::renderMaps(const FrameRequest& re
 std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps) {
   if (req.halfOpacityDepth && size_ > 1)
     throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
-  std::shared_ptr<const farm::BrickVolume> hold[2];
-  const farm::FrameVolume fv = frameVolume(req.time, hold);
+  const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
   std::vector<std::vector<float>> rectDepth;
-  std::vector<farm::PartialImage> local =
-      farm::renderMaps(fv, cam, maps, settings_, ownedBricks_, stats_, req.halfOpacityDepth ? &rectDepth : nullptr);
+  std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings_, ownedBricks_, stats_,
+                                                           req.halfOpacityDepth ? &rectDepth : nullptr,
+                                                           clip_.empty() ? nullptr : &clip_);
   if (req.halfOpacityDepth) {
     // From each map's rect to the whole frame.
     depth_.assign(maps.size(), std::vector<float>(size_t(req.width) * req.height, -1.0f));

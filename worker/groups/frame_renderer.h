@@ -13,7 +13,9 @@
 #include "farm/image/image.h"
 #include "farm/job/job_spec.h"
 #include "farm/render/camera.h"
+#include "farm/isosurface/scene_surfaces.h"
 #include "farm/render/raycaster.h"
+#include "farm/scene/clip_region.h"
 #include "farm/volume/volume_source.h"
 #include "worker/compositing/compositor.h"
 #include "worker/decomposition/decomposition.h"
@@ -52,7 +54,13 @@ class FrameRenderer {
 
  private:
   std::shared_ptr<const farm::BrickVolume> step(int index);
-  farm::FrameVolume frameVolume(float time, std::shared_ptr<const farm::BrickVolume> hold[2]);
+  struct LoadedFrame {
+    farm::FrameVolume volume;
+    int nearestStep = 0;                               // of a blended frame: the nearer of its two
+    const farm::BrickVolume* nearestVolume = nullptr;
+    std::shared_ptr<const farm::BrickVolume> hold[2];  // keeps the steps while the frame renders
+  };
+  LoadedFrame loadFrame(float time);
   const farm::TransferTable& tableFor(const std::vector<farm::RangeSpec>& ranges);
   const std::vector<farm::TransferTable>& curveTables();
   std::vector<farm::PartialImage> mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps);
@@ -76,6 +84,9 @@ class FrameRenderer {
   std::vector<farm::RangeSpec> tableRanges_;
   std::unique_ptr<farm::TransferTable> table_;
   std::vector<farm::TransferTable> curves_;
+  // Scene effects, only what the job declares.
+  farm::ClipRegion clip_;
+  std::unique_ptr<farm::SceneSurfaces> surfaces_;
 };
 
 }  // namespace worker

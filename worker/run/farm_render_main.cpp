@@ -53,9 +53,9 @@ int main(int argc, char** argv) {
     if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
       farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
     // Until the ray caster's loop takes them (issue 12), say so rather than render without them silently.
-    if (rank == 0 && (job.scene.hasSurfaces() || job.scene.hasClipping() || job.scene.shadows || job.scene.light.line))
-      spdlog::warn("{}:{}: <scene> is checked, but this build does not render its surfaces, light, shadows or "
-                   "clipping yet (docs/effects.md)", job.sourceFile, job.scene.line);
+    if (rank == 0 && job.scene.shadows)
+      spdlog::warn("{}:{}: <shadows> are checked, but this build does not render them yet (docs/effects.md)",
+                   job.sourceFile, job.scene.shadows->line);
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
