@@ -40,5 +40,9 @@ volfarm_library(farm_samples DIRS samples DEPS farm_core libjpeg-turbo::jpeg)
 # Strips are written without the RGB -> YCbCr transform (libjpeg's full API),
 # so that the three opacity maps of a strip do not leak into each other.
 
+# The outputs of a job split into tasks joined into what one run writes: the
+# job's video file, video segments, sample sets (farm-assemble, the worker).
+volfarm_library(farm_assembly DIRS assembly DEPS farm_animation farm_video farm_samples)
+
 add_library(farm INTERFACE)
-target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples)
+target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples farm_assembly)

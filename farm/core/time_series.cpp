@@ -58,14 +58,21 @@ std::vector<std::string> globSorted(const std::string& pattern) {
 
 }  // namespace
 
-std::vector<std::string> expandTimeSeries(const std::string& spec, const std::string& baseDir) {
-  std::vector<std::string> files;
+std::vector<std::string> splitTimeSeries(const std::string& spec) {
+  std::vector<std::string> items;
   size_t start = 0;
   while (start <= spec.size()) {
     const size_t end = std::min(spec.find(';', start), spec.size());
     const std::string item = trim(spec.substr(start, end - start));
     start = end + 1;
-    if (item.empty()) continue;
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+std::vector<std::string> expandTimeSeries(const std::string& spec, const std::string& baseDir) {
+  std::vector<std::string> files;
+  for (const std::string& item : splitTimeSeries(spec)) {
     std::filesystem::path p(item);
     if (p.is_relative() && !baseDir.empty()) p = std::filesystem::path(baseDir) / p;
     const std::string full = p.string();

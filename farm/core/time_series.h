@@ -13,6 +13,9 @@ namespace farm {
 // std::runtime_error when an item matches nothing or a path does not exist.
 std::vector<std::string> expandTimeSeries(const std::string& spec, const std::string& baseDir);
 
+// The items of `spec` (split at ';', trimmed, empty ones dropped), unexpanded.
+std::vector<std::string> splitTimeSeries(const std::string& spec);
+
 // "Natural" less-than: runs of digits compare by value.
 bool naturalLess(const std::string& a, const std::string& b);
 

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "farm/core/path_confinement.h"
 #include "farm/core/time_series.h"
 #include "farm/transfer/transfer_function.h"
 
@@ -151,12 +152,20 @@ void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& b
   if (d.source == DatasetSource::Vdb) {
     if (d.path.empty()) r.fail(n, "dataset source=\"vdb\" needs path=\"file.vdb\" (a file, a glob, or a ';' list)");
     if (n.attribute("resolution")) r.fail(n, "dataset resolution applies to generators only");
+    if (!opt.dataRoot.empty()) {
+      for (const std::string& item : splitTimeSeries(d.path))
+        if (const std::string why = relativePathProblem(item); !why.empty()) r.fail(n, "dataset path " + why);
+    }
     if (opt.checkFiles) {
       try {
-        d.files = expandTimeSeries(d.path, baseDir);
+        d.files = expandTimeSeries(d.path, opt.dataRoot.empty() ? baseDir : opt.dataRoot);
       } catch (const std::exception& e) {
         r.fail(n, std::string("dataset path: ") + e.what());
       }
+      if (!opt.dataRoot.empty())
+        for (const std::string& f : d.files)
+          if (const std::string why = outsideRootProblem(f, opt.dataRoot); !why.empty())
+            r.fail(n, "dataset path " + why);
       if (n.attribute("timesteps") && int(d.files.size()) != d.timesteps)
         r.fail(n, "dataset timesteps=\"" + std::to_string(d.timesteps) + "\" but path names " +
                       std::to_string(d.files.size()) + " files");

@@ -26,6 +26,10 @@ class JobError : public std::runtime_error {
 struct ParseOptions {
   // Check that dataset files exist (off for a client that only forwards the job).
   bool checkFiles = true;
+  // When set (a server's data root): dataset paths resolve against it instead
+  // of the job's folder, and absolute paths, '..' and files that resolve
+  // outside it (through symlinks) are refused (farm/core/path_confinement.h).
+  std::string dataRoot;
 };
 
 // Relative dataset paths are relative to the job file's folder.

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -74,6 +75,9 @@ struct VideoEncoder::State {
   int width = 0, height = 0;
   int64_t frames = 0;
   bool finished = false;
+  AVPixelFormat pixelFormat = AV_PIX_FMT_YUV420P;
+  AVRational frameTime{1, 25};  // one frame, the time base of frame indices
+  bool copying = false;         // remux mode: no encoder
 
   AVFormatContext* output = nullptr;  // freed in the destructor (with its AVIO)
   ffmpeg::CodecContext video, subtitle;
@@ -97,6 +101,57 @@ struct VideoEncoder::State {
       if (std::filesystem::remove(temporaryPath, ignored))
         spdlog::info("video: discarded unfinished {} ({} frames)", path, frames);
     }
+  }
+
+  // The video stream of a segment copied without re-encoding (copy mode).
+  void addCopiedStream(const std::string& from, AVRational frameRate) {
+    ffmpeg::Input first = ffmpeg::openInput(from);
+    const int index =
+        ffmpeg::check(av_find_best_stream(first.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0), "no video stream in " + from);
+    videoStream = avformat_new_stream(output, nullptr);
+    if (!videoStream) throw std::runtime_error("cannot add a video stream");
+    ffmpeg::check(avcodec_parameters_copy(videoStream->codecpar, first->streams[index]->codecpar),
+                  "cannot copy the codec parameters of " + from);
+    videoStream->codecpar->codec_tag = 0;
+    videoStream->time_base = frameTime;
+    videoStream->avg_frame_rate = frameRate;
+    if (videoStream->codecpar->width != width || videoStream->codecpar->height != height)
+      throw std::invalid_argument(from + " is " + std::to_string(videoStream->codecpar->width) + "x" +
+                                  std::to_string(videoStream->codecpar->height) + ", not " + std::to_string(width) +
+                                  "x" + std::to_string(height));
+  }
+
+  // An H.264 (or lossless FFV1) encoder and its stream.
+  void addEncodedStream(AVRational frameRate, int64_t bitrate, const VideoEncoderOptions& options) {
+    const AVCodec* codec = avcodec_find_encoder(options.lossless ? AV_CODEC_ID_FFV1 : AV_CODEC_ID_H264);
+    if (!codec)
+      throw std::runtime_error(options.lossless ? "no FFV1 encoder in this FFmpeg"
+                                                : "no H.264 encoder in this FFmpeg (libx264 expected)");
+    pixelFormat = options.lossless ? AV_PIX_FMT_BGR0 : AV_PIX_FMT_YUV420P;
+    video.reset(avcodec_alloc_context3(codec));
+    AVCodecContext& v = *video;
+    v.width = width;
+    v.height = height;
+    v.pix_fmt = pixelFormat;
+    v.framerate = frameRate;
+    v.time_base = frameTime;  // pts = frame index
+    v.thread_count = options.threads;
+    if (output->oformat->flags & AVFMT_GLOBALHEADER) v.flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    if (!options.lossless) {
+      v.bit_rate = bitrate;
+      // What swscale produces by default: BT.601, limited range; say so to players.
+      v.colorspace = AVCOL_SPC_SMPTE170M;
+      v.color_range = AVCOL_RANGE_MPEG;
+      ffmpeg::check(av_opt_set(v.priv_data, "preset", options.preset.c_str(), 0),
+                    "libx264 does not know the preset \"" + options.preset + "\"");
+    }
+    ffmpeg::check(avcodec_open2(&v, codec, nullptr),
+                  options.lossless ? "cannot open the FFV1 encoder" : "cannot open the H.264 encoder");
+    videoStream = avformat_new_stream(output, nullptr);
+    if (!videoStream) throw std::runtime_error("cannot add a video stream");
+    videoStream->time_base = v.time_base;
+    videoStream->avg_frame_rate = frameRate;
+    ffmpeg::check(avcodec_parameters_from_context(videoStream->codecpar, &v), "cannot describe the video stream");
   }
 
   void writeCue(const SubtitleCueToWrite& cue) {
@@ -147,10 +202,15 @@ struct VideoEncoder::State {
       ffmpeg::check(r, "cannot encode a video frame");
       av_packet_rescale_ts(packet.get(), video->time_base, videoStream->time_base);
       packet->stream_index = videoStream->index;
-      videoWrittenUpTo = packet->dts * av_q2d(videoStream->time_base);
-      if (subtitleStream) writeCuesUpTo(videoWrittenUpTo);
-      ffmpeg::check(av_interleaved_write_frame(output, packet.get()), "cannot write a video packet to " + temporaryPath);
+      writeVideoPacket();
     }
+  }
+
+  // Writes `packet` (in the stream's time base), with the cues due before it.
+  void writeVideoPacket() {
+    videoWrittenUpTo = packet->dts * av_q2d(videoStream->time_base);
+    if (subtitleStream) writeCuesUpTo(videoWrittenUpTo);
+    ffmpeg::check(av_interleaved_write_frame(output, packet.get()), "cannot write a video packet to " + temporaryPath);
   }
 };
 
@@ -182,31 +242,13 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
   ffmpeg::check(avformat_alloc_output_context2(&s->output, nullptr, "matroska", nullptr),
                 "cannot create a Matroska container");
 
-  const AVCodec* h264 = avcodec_find_encoder(AV_CODEC_ID_H264);
-  if (!h264) throw std::runtime_error("no H.264 encoder in this FFmpeg (libx264 expected)");
-  s->video.reset(avcodec_alloc_context3(h264));
-  AVCodecContext& v = *s->video;
   const AVRational frameRate = av_d2q(fps, 1000000);
-  v.width = width;
-  v.height = height;
-  v.pix_fmt = AV_PIX_FMT_YUV420P;
-  v.framerate = frameRate;
-  v.time_base = av_inv_q(frameRate);  // pts = frame index
-  v.bit_rate = bitrate;
-  v.thread_count = options.threads;
-  // What swscale produces by default: BT.601, limited range; say so to players.
-  v.colorspace = AVCOL_SPC_SMPTE170M;
-  v.color_range = AVCOL_RANGE_MPEG;
-  if (s->output->oformat->flags & AVFMT_GLOBALHEADER) v.flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-  ffmpeg::check(av_opt_set(v.priv_data, "preset", options.preset.c_str(), 0),
-                "libx264 does not know the preset \"" + options.preset + "\"");
-  ffmpeg::check(avcodec_open2(&v, h264, nullptr), "cannot open the H.264 encoder");
-
-  s->videoStream = avformat_new_stream(s->output, nullptr);
-  if (!s->videoStream) throw std::runtime_error("cannot add a video stream");
-  s->videoStream->time_base = v.time_base;
-  s->videoStream->avg_frame_rate = frameRate;
-  ffmpeg::check(avcodec_parameters_from_context(s->videoStream->codecpar, &v), "cannot describe the video stream");
+  s->frameTime = av_inv_q(frameRate);
+  s->copying = !options.copyCodecFrom.empty();
+  if (s->copying)
+    s->addCopiedStream(options.copyCodecFrom, frameRate);
+  else
+    s->addEncodedStream(frameRate, bitrate, options);
 
   if (options.subtitles) {
     const AVCodec* subrip = avcodec_find_encoder(AV_CODEC_ID_SUBRIP);
@@ -226,27 +268,38 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
                   "cannot describe the subtitle stream");
   }
 
-  s->yuv->format = AV_PIX_FMT_YUV420P;
+  if (!s->copying) {
+  s->yuv->format = s->pixelFormat;
   s->yuv->width = width;
   s->yuv->height = height;
   ffmpeg::check(av_frame_get_buffer(s->yuv.get(), 0), "out of memory for a video frame");
-  s->toYuv.reset(sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, AV_PIX_FMT_YUV420P, SWS_BICUBIC,
-                                nullptr, nullptr, nullptr));
+  // RGB -> BGR0 is a lossless repack (point sampling, no scaling).
+  s->toYuv.reset(sws_getContext(width, height, AV_PIX_FMT_RGB24, width, height, s->pixelFormat,
+                                options.lossless ? SWS_POINT : SWS_BICUBIC, nullptr, nullptr, nullptr));
   if (!s->toYuv) throw std::runtime_error("cannot set up the RGB to YUV conversion");
+  }
 
   s->temporaryPath = partialVideoPath(path);
   ffmpeg::check(avio_open(&s->output->pb, s->temporaryPath.c_str(), AVIO_FLAG_WRITE),
                 "cannot create " + s->temporaryPath);
   ffmpeg::check(avformat_write_header(s->output, nullptr), "cannot write the Matroska header of " + path);
 
-  spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,
-               frameRate.num, frameRate.den, bitrate, options.preset, options.subtitles ? ", subtitles" : "");
+  if (s->copying)
+    spdlog::info("video: writing {} ({}x{}, {} fps, copying the H.264 segments{})", path, width, height, fps,
+                 options.subtitles ? ", subtitles" : "");
+  else if (options.lossless)
+    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, lossless FFV1{})", path, width, height, fps, frameRate.num,
+                 frameRate.den, options.subtitles ? ", subtitles" : "");
+  else
+    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,
+                 frameRate.num, frameRate.den, bitrate, options.preset, options.subtitles ? ", subtitles" : "");
   state_ = std::move(s);
 }
 
 void VideoEncoder::addFrame(const uint8_t* rgb24, int strideBytes) {
   if (!isOpen()) throw std::logic_error("VideoEncoder::addFrame: not open");
   State& s = *state_;
+  if (s.copying) throw std::logic_error("VideoEncoder::addFrame: opened to copy segments");
   if (!rgb24) throw std::invalid_argument("VideoEncoder::addFrame: no pixels");
   const int stride = strideBytes > 0 ? strideBytes : 3 * s.width;
   ffmpeg::check(av_frame_make_writable(s.yuv.get()), "cannot reuse the video frame");
@@ -283,10 +336,53 @@ void VideoEncoder::addSubtitle(double startSeconds, double endSeconds, const std
   s.writeCuesUpTo(s.videoWrittenUpTo);  // a late cue goes out now; the muxer reorders within its window
 }
 
+void VideoEncoder::appendEncoded(const std::string& segmentPath) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::appendEncoded: not open");
+  State& s = *state_;
+  if (!s.copying) throw std::logic_error("VideoEncoder::appendEncoded: opened to encode, not to copy");
+  ffmpeg::Input in = ffmpeg::openInput(segmentPath);
+  const int index = ffmpeg::check(av_find_best_stream(in.get(), AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0),
+                                  "no video stream in " + segmentPath);
+  const AVStream& from = *in->streams[index];
+  const AVCodecParameters& a = *from.codecpar;
+  const AVCodecParameters& b = *s.videoStream->codecpar;
+  if (a.codec_id != b.codec_id || a.width != b.width || a.height != b.height || a.format != b.format ||
+      a.extradata_size != b.extradata_size ||
+      (a.extradata_size > 0 && std::memcmp(a.extradata, b.extradata, size_t(a.extradata_size)) != 0))
+    throw std::invalid_argument(segmentPath + " was encoded with other codec parameters than " + s.path +
+                                "'s first segment: it cannot be joined without re-encoding");
+  // Segment pts -> frame indices -> indices after the frames so far. Matroska
+  // keeps no decode times, so they are made anew: packet n of the segment
+  // decodes at first + n - kMaxReorder, never after its pts (H.264 reorders
+  // at most 16 frames) and always after the previous segment's packets.
+  constexpr int64_t kMaxReorder = 16;
+  const int64_t first = s.frames;
+  int64_t last = first - 1, decodeIndex = 0;
+  for (;;) {
+    const int r = av_read_frame(in.get(), s.packet.get());
+    if (r == AVERROR_EOF) break;
+    ffmpeg::check(r, "cannot read " + segmentPath);
+    if (s.packet->stream_index != index) {
+      av_packet_unref(s.packet.get());
+      continue;
+    }
+    if (s.packet->pts == AV_NOPTS_VALUE) throw std::runtime_error(segmentPath + ": a video packet without a time");
+    s.packet->pts = first + av_rescale_q_rnd(s.packet->pts, from.time_base, s.frameTime, AV_ROUND_NEAR_INF);
+    s.packet->dts = first + decodeIndex++ - kMaxReorder;
+    s.packet->duration = 1;
+    s.packet->pos = -1;
+    last = std::max(last, s.packet->pts);
+    av_packet_rescale_ts(s.packet.get(), s.frameTime, s.videoStream->time_base);
+    s.packet->stream_index = s.videoStream->index;
+    s.writeVideoPacket();
+  }
+  s.frames = last + 1;
+}
+
 void VideoEncoder::finish() {
   if (!isOpen()) throw std::logic_error("VideoEncoder::finish: not open");
   State& s = *state_;
-  s.encode(nullptr);
+  if (!s.copying) s.encode(nullptr);
   if (s.subtitleStream) s.writeCuesUpTo(1e300);
   ffmpeg::check(av_write_trailer(s.output), "cannot finish " + s.temporaryPath);
   ffmpeg::check(avio_closep(&s.output->pb), "cannot close " + s.temporaryPath);

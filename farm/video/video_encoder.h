@@ -1,5 +1,5 @@
 // H.264 (libx264, yuv420p) in Matroska with an optional SubRip subtitle
-// track, through the FFmpeg C API.
+// track, through the FFmpeg C API; or lossless FFV1 (RGB) for segments.
 //
 // Atomic output: everything is written to a hidden temporary file next to the
 // output (".NAME.partial-PID.mkv" in the same folder, so the rename stays on
@@ -23,6 +23,13 @@ struct VideoEncoderOptions {
   std::string preset = "veryfast";  // libx264 preset: speed against size at the same quality
   bool subtitles = true;            // add a subtitle stream (false: addSubtitle() throws)
   int threads = 0;                  // libx264 threads, 0 = its own choice
+  // FFV1 of the exact RGB pixels instead of H.264 (no bit rate, no preset):
+  // a video segment that a final encode reads back unchanged (video_reader.h).
+  bool lossless = false;
+  // Remuxing instead of encoding: the video stream takes its codec parameters
+  // from this H.264 segment (written by an encoder with the same settings),
+  // and appendEncoded() copies segments' packets without re-encoding.
+  std::string copyCodecFrom;
 };
 
 class VideoEncoder {
@@ -42,6 +49,12 @@ class VideoEncoder {
   // first, `strideBytes` apart (0: tightly packed, 3 * width).
   void addFrame(const uint8_t* rgb24, int strideBytes = 0);
   void addFrame(const ImageRGB8& frame);  // must be width x height
+
+  // Copy mode (options.copyCodecFrom): the packets of `segmentPath`, a video
+  // of the same codec parameters, follow the frames so far, retimed as if one
+  // encoder had written them all. Throws std::invalid_argument for a segment
+  // of other parameters.
+  void appendEncoded(const std::string& segmentPath);
 
   // A cue shown from startSeconds to endSeconds (UTF-8, '\n' for new lines).
   // Any time before finish(); cues given before the frames they cover

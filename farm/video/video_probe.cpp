@@ -4,6 +4,7 @@
 
 #include "farm/image/image.h"
 #include "farm/video/ffmpeg_handles.h"
+#include "farm/video/video_reader.h"
 
 namespace farm {
 
@@ -16,18 +17,6 @@ ProbedStream::Kind kindOf(AVMediaType type) {
     case AVMEDIA_TYPE_SUBTITLE: return ProbedStream::Kind::Subtitle;
     default: return ProbedStream::Kind::Other;
   }
-}
-
-void toRGB(const AVFrame& frame, ImageRGB8& out) {
-  ffmpeg::Scale scale(sws_getContext(frame.width, frame.height, AVPixelFormat(frame.format), frame.width,
-                                     frame.height, AV_PIX_FMT_RGB24, SWS_BICUBIC, nullptr, nullptr, nullptr));
-  if (!scale) throw std::runtime_error("cannot convert a decoded frame to RGB");
-  out.width = frame.width;
-  out.height = frame.height;
-  out.rgb.assign(size_t(frame.width) * frame.height * 3, 0);
-  uint8_t* planes[] = {out.rgb.data()};
-  const int strides[] = {3 * frame.width};
-  sws_scale(scale.get(), frame.data, frame.linesize, 0, frame.height, planes, strides);
 }
 
 }  // namespace
@@ -82,45 +71,11 @@ VideoProbe probeVideo(const std::string& path) {
 
 bool decodeFrame(const std::string& path, int index, ImageRGB8& out) {
   if (index < 0) return false;
-  ffmpeg::Input input = ffmpeg::openInput(path);
-  const AVCodec* codec = nullptr;
-  const int stream = av_find_best_stream(input.get(), AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
-  ffmpeg::check(stream, "no video stream in " + path);
-  ffmpeg::CodecContext decoder(avcodec_alloc_context3(codec));
-  ffmpeg::check(avcodec_parameters_to_context(decoder.get(), input->streams[stream]->codecpar),
-                "cannot set up the decoder for " + path);
-  ffmpeg::check(avcodec_open2(decoder.get(), codec, nullptr), "cannot open the decoder for " + path);
-
-  ffmpeg::Packet packet(av_packet_alloc());
-  ffmpeg::Frame frame(av_frame_alloc());
-  int decoded = 0;
-  // Receives what the decoder has; true once frame `index` is converted.
-  auto drain = [&]() {
-    for (;;) {
-      const int r = avcodec_receive_frame(decoder.get(), frame.get());
-      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return false;
-      ffmpeg::check(r, "cannot decode " + path);
-      if (decoded++ == index) {
-        toRGB(*frame, out);
-        return true;
-      }
-      av_frame_unref(frame.get());
-    }
-  };
+  VideoFrameReader reader(path);
   for (;;) {
-    const int r = av_read_frame(input.get(), packet.get());
-    if (r == AVERROR_EOF) break;
-    ffmpeg::check(r, "cannot read " + path);
-    if (packet->stream_index == stream) {
-      ffmpeg::check(avcodec_send_packet(decoder.get(), packet.get()), "cannot decode " + path);
-      av_packet_unref(packet.get());
-      if (drain()) return true;
-    } else {
-      av_packet_unref(packet.get());
-    }
+    if (!reader.next(out)) return false;
+    if (reader.framesRead() == index + 1) return true;
   }
-  ffmpeg::check(avcodec_send_packet(decoder.get(), nullptr), "cannot flush the decoder of " + path);
-  return drain();
 }
 
 }  // namespace farm

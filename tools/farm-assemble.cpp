@@ -1,0 +1,55 @@
+// farm-assemble: joins the outputs of a job's tasks into what one farm-render
+// run of the whole job writes. farm-scheduler runs it as a job's last task;
+// a user who ran the tasks by hand (farm-render --frames / --timesteps) may
+// run it too.
+//   farm-assemble video JOB.xml -o OUT.mkv [--mode encode|concat] SEGMENT...
+//   farm-assemble samples -o OUT PART...
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "farm/assembly/sample_merge.h"
+#include "farm/assembly/video_assembly.h"
+#include "farm/job/job_parser.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"volfarm assembly: joins a job's task outputs into one video or one sample set"};
+  app.require_subcommand(1);
+  std::string logLevel = "info";
+  app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
+
+  std::string jobPath, output, mode = "encode";
+  std::vector<std::string> inputs;
+  CLI::App* video = app.add_subcommand("video", "video segments (in frame order) -> the job's Matroska file");
+  video->add_option("job", jobPath, "the job XML")->required();
+  video->add_option("-o,--output", output, "the video file")->required();
+  video->add_option("--mode", mode, "encode: lossless segments encoded once (default); concat: H.264 joined as is");
+  video->add_option("segments", inputs, "segment files in frame order")->required();
+
+  CLI::App* samples = app.add_subcommand("samples", "sample folders of some time steps each -> one sample folder");
+  samples->add_option("-o,--output", output, "the sample folder")->required();
+  samples->add_option("parts", inputs, "sample folders")->required();
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::from_str(logLevel));
+
+  try {
+    if (*video) {
+      farm::ParseOptions structure;
+      structure.checkFiles = false;  // the frames are rendered: the dataset is not needed
+      const farm::JobSpec job = farm::parseJobFile(jobPath, structure);
+      if (job.kind != farm::JobKind::Video) throw std::runtime_error(jobPath + ": not a video job");
+      const farm::VideoAssemblyResult r =
+          farm::assembleVideo(job, inputs, output, farm::parseVideoAssembly(mode), farm::logProgress());
+      spdlog::info("assembled {} frames from {} segments into {} ({}, {:.2f} s)", r.frames, inputs.size(), output, mode,
+                   r.seconds);
+    } else {
+      const farm::SampleMergeResult r = farm::mergeSampleSets(inputs, output);
+      spdlog::info("merged {} time steps ({} files) from {} parts into {}", r.timesteps, r.files, inputs.size(), output);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "farm-assemble: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
