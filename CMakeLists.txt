@@ -18,6 +18,7 @@ include(cmake/Dependencies.cmake)
 set(VOLFARM_WARNINGS -Wall -Wextra)
 
 add_subdirectory(farm)
+add_subdirectory(proto)
 add_subdirectory(worker)
 add_subdirectory(tools)
 if(VOLFARM_BUILD_BENCH)

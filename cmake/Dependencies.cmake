@@ -22,3 +22,10 @@ if(VOLFARM_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)
   include(GoogleTest)
 endif()
+
+# The front door (proto/, scheduler/, client/): ZeroMQ with CURVE (libsodium
+# underneath, also our SHA-256), protobuf messages, the SQLite queue.
+find_package(cppzmq CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(SQLite3 REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)

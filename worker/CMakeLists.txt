@@ -3,8 +3,9 @@
 #   compositing/    sort-last compositing strategies (IceT-style table), wire format, cost model
 #   groups/         render groups, the frame queue, the group's frame renderer
 #   jobs/           the image, video and samples jobs on render groups
-#   run/            rank-failure handling and the farm-render program
-set(worker_parts decomposition compositing groups jobs run)
+#   report/         rank 0's reports to farm-scheduler (ZeroMQ, protobuf; no MPI in that thread)
+#   run/            rank-failure handling, task options and the farm-render program
+set(worker_parts decomposition compositing groups jobs report run)
 set(worker_sources)
 foreach(part ${worker_parts})
   file(GLOB part_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/*.cpp)
@@ -14,7 +15,7 @@ list(REMOVE_ITEM worker_sources ${CMAKE_CURRENT_SOURCE_DIR}/run/farm_render_main
 add_library(volfarm_worker STATIC ${worker_sources})
 target_include_directories(volfarm_worker PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(volfarm_worker PRIVATE ${VOLFARM_WARNINGS})
-target_link_libraries(volfarm_worker PUBLIC farm MPI::MPI_CXX)
+target_link_libraries(volfarm_worker PUBLIC farm MPI::MPI_CXX volfarm_wire CLI11::CLI11)
 
 add_executable(farm-render run/farm_render_main.cpp)
 target_compile_options(farm-render PRIVATE ${VOLFARM_WARNINGS})

@@ -86,9 +86,19 @@ void warnIfBoundToFewCores() {
                  mine, online, ranksOnNode, std::max<long>(1, online / ranksOnNode));
 }
 
+// The log's progress lines, and `extra` (a scheduler's reporter) when given.
+farm::ProgressCallback withLog(const farm::ProgressCallback& extra) {
+  farm::ProgressCallback log = farm::logProgress();
+  if (!extra) return log;
+  return [log, extra](const farm::Progress& p) {
+    log(p);
+    extra(p);
+  };
+}
+
 }  // namespace
 
-int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
+int runJobOrAbort(const farm::JobSpec& job, const std::string& output, const TaskOptions& task) {
   installTerminateHandler();
   warnIfBoundToFewCores();
   return runRankGuarded([&]() -> int {
@@ -98,12 +108,13 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
       case farm::JobKind::Image: return runImage(job, output);
       case farm::JobKind::Video: {
         const auto source = farm::makeVolumeSource(job.dataset);
-        const VideoJobResult r =
-            runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
+        const VideoJobResult r = runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD),
+                                             withLog(task.progress), task.frames);
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples: return runSamplesJob(job, output, farm::makeVolumeSource(job.dataset));
+      case farm::JobKind::Samples:
+        return runSamplesJob(job, output, farm::makeVolumeSource(job.dataset), withLog(task.progress));
     }
     return 3;
   });

@@ -5,12 +5,21 @@
 
 #include <string>
 
+#include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
+#include "worker/jobs/video_job.h"
 
 namespace worker {
 
+// What a scheduler task changes in a run (worker/run/task_cli.h has the
+// command line): one segment of a video, and who hears about progress.
+struct TaskOptions {
+  FrameSpan frames;               // video jobs; the default is the whole video
+  farm::ProgressCallback progress;  // on world rank 0, besides the log
+};
+
 // Returns the process exit code (0 on success). A failure on any rank is
 // logged with the rank and ends the whole job through MPI_Abort (never a hang).
-int runJobOrAbort(const farm::JobSpec& job, const std::string& output);
+int runJobOrAbort(const farm::JobSpec& job, const std::string& output, const TaskOptions& task = {});
 
 }  // namespace worker

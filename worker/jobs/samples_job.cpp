@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <deque>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -86,6 +87,53 @@ struct StagingGuard {
   }
 };
 
+// Views done, for the progress of world rank 0: other group roots send their
+// counts without blocking; rank 0 takes what has arrived after each of its
+// own tasks, and the rest at the end.
+class ViewsDone {
+ public:
+  ViewsDone(const RenderGroups& groups, int total, const farm::ProgressCallback& progress) : groups_(groups) {
+    if (groups.worldRank() == 0) meter_ = std::make_unique<farm::ProgressMeter>("sample views", total, progress);
+  }
+  void add(int views) {
+    if (meter_) {
+      meter_->advance(views);
+      drain(false);
+      return;
+    }
+    counts_.push_back(views);
+    MPI_Isend(&counts_.back(), 1, MPI_INT, 0, kTag, groups_.world(), &requests_.emplace_back());
+  }
+  // Collective end: rank 0 receives the counts of `tasksByOthers` tasks.
+  void finish(int tasksByOthers) {
+    for (MPI_Request& r : requests_) MPI_Wait(&r, MPI_STATUS_IGNORE);
+    if (!meter_) return;
+    while (received_ < tasksByOthers) drain(true);
+  }
+
+ private:
+  static constexpr int kTag = 0x7720;
+  void drain(bool block) {
+    for (;;) {
+      int flag = 0;
+      MPI_Status st;
+      if (block) MPI_Probe(MPI_ANY_SOURCE, kTag, groups_.world(), &st), flag = 1;
+      else MPI_Iprobe(MPI_ANY_SOURCE, kTag, groups_.world(), &flag, &st);
+      if (!flag) return;
+      int views = 0;
+      MPI_Recv(&views, 1, MPI_INT, st.MPI_SOURCE, kTag, groups_.world(), MPI_STATUS_IGNORE);
+      ++received_;
+      meter_->advance(views);
+      if (block) return;
+    }
+  }
+  const RenderGroups& groups_;
+  std::unique_ptr<farm::ProgressMeter> meter_;
+  std::deque<int> counts_;  // a deque: Isend buffers must not move
+  std::deque<MPI_Request> requests_;
+  int received_ = 0;
+};
+
 farm::OrbitView viewOf(const farm::SampleRing& ring, int v) { return {ring.azimuths[size_t(v)], ring.zenith, 1.0f}; }
 
 }  // namespace
@@ -151,7 +199,8 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   return res;
 }
 
-int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source) {
+int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
+                  const farm::ProgressCallback& progress) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -191,11 +240,15 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   RenderGroups groups(MPI_COMM_WORLD, job.samples.depth ? 1 : resolveGroupSize(job, *source, MPI_COMM_WORLD));
   FrameRenderer renderer(groups.group(), job, source);
   SampleTaskResult mine;
+  ViewsDone viewsDone(groups, layout.views() * int(layout.timesteps.size()), progress);
+  int myTasks = 0;
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
     const SampleTask& task = tasks[size_t(ctx.frame)];
     const SampleTaskResult r = renderSampleTask(renderer, job, layout, task, dir);
     if (ctx.poll) ctx.poll();
     if (!groups.isGroupRoot()) return;  // the group root wrote the files and counts them once
+    ++myTasks;
+    viewsDone.add(r.views);
     spdlog::debug("group {}: t={} ring {}: {} views, {:.1f} ms/view render, {:.1f} ms encode, {} bytes",
                   groups.groupIndex(), task.timestep, task.ring, r.views, 1e3 * r.renderSeconds / r.views,
                   1e3 * r.writeSeconds, r.bytes);
@@ -205,6 +258,8 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
     mine.renderSeconds += r.renderSeconds;
     mine.writeSeconds += r.writeSeconds;
   });
+
+  viewsDone.finish(int(tasks.size()) - myTasks);
 
   unsigned long long bytes = mine.bytes, totalBytes = 0;
   long long counts[2] = {mine.views, mine.files}, totalCounts[2] = {0, 0};

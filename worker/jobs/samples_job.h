@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/volume/volume_source.h"
@@ -55,6 +56,8 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
 // Collective over MPI_COMM_WORLD. Returns 0 on success, 2 when the job or the
 // output folder is refused (the same on every rank; the reason is logged by
 // world rank 0). Throws on a failure during rendering (runJobOrAbort aborts).
-int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source);
+// `progress` counts views (all curves of one camera position) on world rank 0.
+int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
+                  const farm::ProgressCallback& progress = {});
 
 }  // namespace worker

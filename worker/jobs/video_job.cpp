@@ -8,7 +8,7 @@
 #include <deque>
 
 #include "farm/animation/keyframe_path.h"
-#include "farm/animation/subtitle_cues.h"
+#include "farm/assembly/job_video.h"
 #include "farm/video/video_encoder.h"
 #include "worker/groups/frame_renderer.h"
 #include "worker/groups/job_groups.h"
@@ -35,8 +35,15 @@ struct PendingSend {
 
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
-                           const farm::ProgressCallback& progress) {
-  const std::vector<farm::FrameParams> frames = farm::interpolateFrames(job);
+                           const farm::ProgressCallback& progress, const FrameSpan& span) {
+  std::vector<farm::FrameParams> frames = farm::interpolateFrames(job);
+  const int all = int(frames.size());
+  const int last = span.last < 0 ? all - 1 : span.last;
+  if (span.first < 0 || span.first > last || last >= all)
+    throw std::invalid_argument("frames " + std::to_string(span.first) + "-" + std::to_string(last) +
+                                " are not in the video's 0-" + std::to_string(all - 1));
+  const bool segment = span.first > 0 || last < all - 1;
+  frames = std::vector<farm::FrameParams>(frames.begin() + span.first, frames.begin() + last + 1);
   const int total = int(frames.size());
   const int w = job.video.width, h = job.video.height;
   // Callers other than farm-render may leave the choice to us (job_groups.h).
@@ -51,12 +58,11 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   std::unique_ptr<farm::ProgressMeter> meter;
   double encodeSeconds = 0;
   if (root) {
-    const std::vector<farm::SubtitleCue> cues = farm::subtitleCues(job);
-    farm::VideoEncoderOptions opt;
-    opt.subtitles = !cues.empty();  // no annotations: no subtitle stream at all
     encoder = std::make_unique<farm::VideoEncoder>();
-    encoder->open(output, w, h, job.video.fps, job.video.bitrate, opt);
-    for (const farm::SubtitleCue& c : cues) encoder->addSubtitle(c.start, c.end, c.text);
+    farm::openJobVideo(*encoder, job, output,
+                       !segment        ? farm::VideoFileKind::Whole
+                       : span.lossless ? farm::VideoFileKind::LosslessSegment
+                                       : farm::VideoFileKind::Segment);
     meter = std::make_unique<farm::ProgressMeter>("video frames", total, progress);
     ordered = std::make_unique<OrderedFrames>([&](int, const farm::ImageRGB8& f) {
       const auto start = std::chrono::steady_clock::now();
@@ -122,7 +128,10 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
     const auto start = std::chrono::steady_clock::now();
     encoder->finish();
     encodeSeconds += seconds(start);
-    spdlog::info("wrote {}: {} frames {}x{} at {} fps", output, ordered->written(), w, h, job.video.fps);
+    if (segment)
+      spdlog::info("wrote {}: frames {}-{} of {}, {}x{} at {} fps", output, span.first, last, all, w, h, job.video.fps);
+    else
+      spdlog::info("wrote {}: {} frames {}x{} at {} fps", output, ordered->written(), w, h, job.video.fps);
     if (groups.groupCount() > 1)
       for (int g = 0; g < groups.groupCount(); ++g)
         spdlog::info("group {} rendered {} frames", g, done.framesByGroup[size_t(g)].size());

@@ -13,6 +13,16 @@
 
 namespace worker {
 
+// A contiguous part of the job's timeline: frames first..last (0-based,
+// inclusive) of the whole video, each interpolated exactly as in the whole
+// run. A part short of the whole video is a segment: its file holds those
+// frames only, without subtitles (farm/assembly/video_assembly.h joins them).
+struct FrameSpan {
+  int first = 0;
+  int last = -1;  // -1: the last frame
+  bool lossless = false;  // segment as FFV1 for a final encode (else H.264)
+};
+
 struct VideoJobResult {
   int frames = 0;
   farm::RenderStats stats;  // this rank's
@@ -21,6 +31,6 @@ struct VideoJobResult {
 // Collective over MPI_COMM_WORLD; the file is written by world rank 0 only.
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
-                           const farm::ProgressCallback& progress);
+                           const farm::ProgressCallback& progress, const FrameSpan& span = {});
 
 }  // namespace worker

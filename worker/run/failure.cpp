@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <utility>
 
 namespace worker {
 
@@ -18,12 +19,23 @@ int worldRank() {
   return rank;
 }
 
+std::function<void(const std::string&)>& failureObserver() {
+  static std::function<void(const std::string&)> observer;
+  return observer;
+}
+
 }  // namespace
+
+void setFailureObserver(std::function<void(const std::string& what)> observer) {
+  failureObserver() = std::move(observer);
+}
 
 void abortJob(const std::string& what, int abortCode) {
   // One fprintf per line so ranks' messages do not interleave mid-line.
   std::fprintf(stderr, "rank %d failed: %s\n", worldRank(), what.c_str());
   std::fflush(stderr);
+  if (auto observer = std::exchange(failureObserver(), nullptr))
+    observer("rank " + std::to_string(worldRank()) + " failed: " + what);
   int initialized = 0, finalized = 0;
   MPI_Initialized(&initialized);
   MPI_Finalized(&finalized);

@@ -26,6 +26,10 @@ int runRankGuarded(const std::function<int()>& body, int abortCode = kRankFailed
 // Logs "rank R failed: what" (R = rank in MPI_COMM_WORLD) and aborts the job.
 [[noreturn]] void abortJob(const std::string& what, int abortCode = kRankFailedExitCode);
 
+// Called by abortJob on this rank before it aborts (farm-render's rank 0 tells
+// the scheduler why). Keep it short: the job is going down.
+void setFailureObserver(std::function<void(const std::string& what)> observer);
+
 // std::terminate -> abortJob("terminate called ..."). Call once after MPI_Init.
 void installTerminateHandler();
 

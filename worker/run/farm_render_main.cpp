@@ -9,6 +9,7 @@
 
 #include "farm/job/job_parser.h"
 #include "worker/jobs/job_runner.h"
+#include "worker/run/task_cli.h"
 
 int main(int argc, char** argv) {
   int provided = 0;
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
+  worker::TaskCli task;
+  worker::addTaskOptions(app, task);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -41,8 +44,10 @@ int main(int argc, char** argv) {
   if (threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   farm::JobSpec job;
+  worker::TaskOptions taskOptions;
   try {
-    job = farm::parseJobFile(jobPath);
+    job = farm::parseJobFile(jobPath, worker::parseOptionsOf(task));
+    taskOptions = worker::applyTaskOptions(task, job);
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
@@ -54,7 +59,10 @@ int main(int argc, char** argv) {
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
 
-  const int rc = worker::runJobOrAbort(job, output);
+  const double start = MPI_Wtime();
+  auto reporter = rank == 0 ? worker::startReporting(task, taskOptions) : nullptr;
+  const int rc = worker::runJobOrAbort(job, output, taskOptions);
+  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start);
   MPI_Finalize();
   return rc;
 }
