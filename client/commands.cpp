@@ -1,0 +1,260 @@
+#include "client/commands.h"
+
+#include <sodium.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "farm/job/job_parser.h"
+#include "proto/file_digest.h"
+#include "proto/wire.h"
+
+namespace client {
+
+namespace pb = volfarm::wire;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+std::string randomId() {
+  unsigned char b[16];
+  randombytes_buf(b, sizeof b);
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (unsigned char x : b) s += {digits[x >> 4], digits[x & 15]};
+  return s;
+}
+
+int refused(const std::string& message) {
+  std::fprintf(stderr, "farm-client: error: %s\n", message.c_str());
+  return kExitRefused;
+}
+
+std::string timeText(double unixSeconds) {
+  if (unixSeconds <= 0) return "-";
+  const std::time_t t = std::time_t(unixSeconds);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", std::localtime(&t));
+  return buf;
+}
+
+int exitCodeOf(pb::State s) {
+  switch (s) {
+    case pb::DONE: return kExitOk;
+    case pb::CANCELLED: return kExitCancelled;
+    default: return kExitJobFailed;
+  }
+}
+
+}  // namespace
+
+std::string clockText(double s) {
+  if (s < 0) return "?";
+  const long t = std::lround(s);
+  char buf[32];
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+std::string progressLine(const pb::JobStatus& j, int width) {
+  const double f = j.total() > 0 ? double(j.done()) / j.total() : 0;
+  const int filled = int(std::floor(f * width));
+  std::string bar = "[" + std::string(size_t(filled), '#') + std::string(size_t(width - filled), '-') + "]";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%s %d/%d %s %3.0f%%  ETA %s  %s", bar.c_str(), j.done(), j.total(), j.unit().c_str(),
+                100 * f, clockText(j.eta_seconds()).c_str(), j.stage().c_str());
+  return buf;
+}
+
+int submitJob(Connection& c, const SubmitOptions& o, std::string& jobId) {
+  std::ifstream in(o.jobFile, std::ios::binary);
+  if (!in) return refused(o.jobFile + ": cannot read the job file");
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    // The same parser as the server's: its errors show here, before anything
+    // is sent. Datasets live on the server's data root, so only their names
+    // are checked (relative, no '..'), not the files.
+    farm::ParseOptions local;
+    local.checkFiles = false;
+    local.dataRoot = ".";
+    farm::parseJobString(text.str(), o.jobFile, fs::path(o.jobFile).parent_path().string(), local);
+  } catch (const std::exception& e) {
+    return refused(e.what());
+  }
+  pb::ClientRequest r;
+  pb::SubmitRequest& s = *r.mutable_submit();
+  s.set_client_request_id(randomId());  // the same on every retry: one job however often it is sent
+  s.set_job_xml(text.str());
+  s.set_file_name(fs::path(o.jobFile).filename().string());
+  s.set_priority(o.priority);
+  s.set_chunk_frames(o.chunk);
+  s.set_ranks_per_task(o.ranks);
+  const pb::ServerReply reply = c.call(r, 3);
+  if (reply.has_error()) return refused(reply.error().message());
+  if (!reply.has_submitted()) return refused("the server answered the submit with something else");
+  jobId = reply.submitted().job_id();
+  std::printf("submitted %s (%d task%s)%s as job %s\n", fs::path(o.jobFile).filename().c_str(), reply.submitted().tasks(),
+              reply.submitted().tasks() == 1 ? "" : "s", reply.submitted().duplicate() ? " earlier" : "", jobId.c_str());
+  std::fflush(stdout);
+  return kExitOk;
+}
+
+int listJobs(Connection& c, bool all) {
+  pb::ClientRequest r;
+  r.mutable_list()->set_all_clients(all);
+  const pb::ServerReply reply = c.call(r);
+  if (reply.has_error()) return refused(reply.error().message());
+  std::printf("%-6s %-10s %-8s %-24s %-10s %12s  %s\n", "ID", "STATE", "KIND", "NAME", "OWNER", "PROGRESS", "SUBMITTED");
+  for (const pb::JobStatus& j : reply.list().jobs()) {
+    const std::string progress = std::to_string(j.done()) + "/" + std::to_string(j.total());
+    std::printf("%-6s %-10s %-8s %-24s %-10s %12s  %s\n", j.job_id().c_str(), wire::stateName(j.state()), j.kind().c_str(),
+                j.name().substr(0, 24).c_str(), j.owner().substr(0, 10).c_str(), progress.c_str(),
+                timeText(j.submitted_at()).c_str());
+  }
+  return kExitOk;
+}
+
+int showStatus(Connection& c, const std::string& jobId) {
+  pb::ClientRequest r;
+  r.mutable_status()->set_job_id(jobId);
+  const pb::ServerReply reply = c.call(r);
+  if (reply.has_error()) return refused(reply.error().message());
+  const pb::JobStatus& j = reply.status();
+  std::printf("job %s: %s (%s, owner %s, priority %d)\n", j.job_id().c_str(), j.name().c_str(), j.kind().c_str(),
+              j.owner().c_str(), j.priority());
+  std::printf("state: %s%s%s\n", wire::stateName(j.state()), j.error().empty() ? "" : ": ", j.error().c_str());
+  std::printf("progress: %s\n", progressLine(j).c_str());
+  std::printf("submitted %s, started %s, finished %s\n", timeText(j.submitted_at()).c_str(),
+              timeText(j.started_at()).c_str(), timeText(j.finished_at()).c_str());
+  if (!j.result().empty()) std::printf("result: %s (farm-client fetch %s -o OUT)\n", j.result().c_str(), j.job_id().c_str());
+  std::printf("%-5s %-9s %-10s %-10s %8s %9s  %s\n", "TASK", "KIND", "RANGE", "STATE", "ATTEMPTS", "DONE", "LAST ERROR");
+  for (const pb::TaskStatus& t : j.tasks()) {
+    const std::string done = std::to_string(t.done()) + "/" + std::to_string(t.total());
+    std::printf("%-5d %-9s %-10s %-10s %8d %9s  %s\n", t.index(), t.kind().c_str(), t.range().empty() ? "all" : t.range().c_str(),
+                wire::stateName(t.state()), t.attempts(), done.c_str(), t.error().c_str());
+  }
+  return j.state() == pb::FAILED ? kExitJobFailed : kExitOk;
+}
+
+int watchJob(Connection& c, const std::string& jobId) {
+  pb::ClientRequest r;
+  r.mutable_watch()->set_job_id(jobId);
+  const uint64_t id = c.send(r);
+  const bool tty = ::isatty(2);
+  auto lastEvent = Clock::now(), lastAsk = Clock::now(), lastPrint = Clock::now() - std::chrono::hours(1);
+  std::string lastStage;
+  for (;;) {
+    pb::ServerReply reply;
+    if (c.receive(id, reply, 0.5)) {
+      lastEvent = Clock::now();
+      if (reply.has_error()) return refused(reply.error().message());
+      if (!reply.has_progress()) continue;
+      const pb::ProgressEvent& e = reply.progress();
+      if (!e.has_job()) return refused("job " + jobId + " is gone from the server");
+      const std::string line = progressLine(e.job());
+      if (tty) {
+        std::fprintf(stderr, "\r%s\033[K", line.c_str());
+      } else if (e.final() || e.job().stage() != lastStage || seconds(lastPrint) >= 2) {
+        std::fprintf(stderr, "%s\n", line.c_str());
+        lastPrint = Clock::now();
+      }
+      lastStage = e.job().stage();
+      if (e.final()) {
+        if (tty) std::fprintf(stderr, "\n");
+        std::fprintf(stderr, "job %s %s%s%s\n", jobId.c_str(), wire::stateName(e.job().state()),
+                     e.job().error().empty() ? "" : ": ", e.job().error().c_str());
+        return exitCodeOf(e.job().state());
+      }
+      continue;
+    }
+    // Quiet for a while: the server may have restarted; ask again (the same request).
+    if (seconds(lastEvent) > 6 && seconds(lastAsk) > 6) {
+      c.send(r);
+      lastAsk = Clock::now();
+    }
+    if (seconds(lastEvent) > std::max(10.0, c.config().timeout)) {
+      if (tty) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "farm-client: error: no word from %s for %.0f s while watching job %s\n",
+                   c.config().server.c_str(), seconds(lastEvent), jobId.c_str());
+      return kExitNoServer;
+    }
+  }
+}
+
+int fetchResult(Connection& c, const std::string& jobId, const std::string& out) {
+  pb::ClientRequest r;
+  r.mutable_fetch()->set_job_id(jobId);
+  r.mutable_fetch()->set_list(true);
+  const pb::ServerReply reply = c.call(r, 3);
+  if (reply.has_error()) return refused(reply.error().message());
+  const pb::ResultListing& listing = reply.fetch().listing();
+  std::error_code ec;
+  if (fs::exists(out, ec)) return refused(out + " exists: fetch never overwrites; choose another name");
+  const fs::path partial = out + ".partial";
+  if (listing.folder()) fs::create_directories(partial);
+  int64_t total = 0;
+  for (const pb::ResultFile& f : listing.files()) total += f.size();
+  const auto start = Clock::now();
+  for (const pb::ResultFile& f : listing.files()) {
+    const fs::path path = listing.folder() ? partial / f.path() : partial;
+    if (listing.folder()) {
+      // The server's paths are relative and plain; refuse anything else.
+      const fs::path rel(f.path());
+      bool plain = !rel.is_absolute() && !f.path().empty();
+      for (const fs::path& part : rel) plain = plain && part != ".." && part != ".";
+      if (!plain) return refused("the server listed an unsafe path '" + f.path() + "'");
+      fs::create_directories(path.parent_path());
+    }
+    int64_t have = fs::exists(path, ec) ? int64_t(fs::file_size(path)) : 0;
+    if (have > f.size()) fs::remove(path), have = 0;
+    if (have == f.size() && wire::sha256File(path.string()) == f.sha256()) continue;  // complete from an earlier run
+    if (have == f.size()) fs::remove(path), have = 0;
+    std::ofstream file(path, std::ios::binary | std::ios::app);
+    while (have < f.size()) {
+      pb::ClientRequest chunk;
+      chunk.mutable_fetch()->set_job_id(jobId);
+      chunk.mutable_fetch()->set_path(f.path());
+      chunk.mutable_fetch()->set_offset(have);
+      const pb::ServerReply part = c.call(chunk, 3);
+      if (part.has_error()) return refused(part.error().message());
+      const std::string& data = part.fetch().chunk().data();
+      if (part.fetch().chunk().offset() != have || data.empty())
+        return refused("the server sent a chunk at the wrong place of " + f.path());
+      file.write(data.data(), std::streamsize(data.size()));
+      if (!file) return refused("cannot write " + path.string());
+      have += int64_t(data.size());
+    }
+    file.close();
+    if (wire::sha256File(path.string()) != f.sha256()) {
+      fs::remove(path);
+      return refused(path.string() + ": SHA-256 differs from the server's; removed it, fetch again");
+    }
+  }
+  fs::rename(partial, out);
+  std::printf("fetched %s: %lld bytes in %zu file%s (SHA-256 checked), %.1f s\n", out.c_str(), (long long)total,
+              size_t(listing.files_size()), listing.files_size() == 1 ? "" : "s", seconds(start));
+  return kExitOk;
+}
+
+int cancelJob(Connection& c, const std::string& jobId) {
+  pb::ClientRequest r;
+  r.mutable_cancel()->set_job_id(jobId);
+  const pb::ServerReply reply = c.call(r);
+  if (reply.has_error()) return refused(reply.error().message());
+  std::printf("job %s cancelled\n", jobId.c_str());
+  return kExitOk;
+}
+
+}  // namespace client

@@ -1,0 +1,40 @@
+// farm-client's subcommands, each a function of a connection that returns
+// the process exit code (docs/scheduler.md, "farm-client"):
+//   0 done / ok, 1 the job failed, 2 refused (bad job, bad request, usage),
+//   3 the job was cancelled, 4 no answer from the server.
+#pragma once
+
+#include <string>
+
+#include "client/connection.h"
+
+namespace client {
+
+constexpr int kExitOk = 0, kExitJobFailed = 1, kExitRefused = 2, kExitCancelled = 3, kExitNoServer = 4;
+
+struct SubmitOptions {
+  std::string jobFile;
+  int priority = 0;
+  int chunk = 0;
+  int ranks = 0;
+};
+
+// Validates the job with farm's parser first: a bad job never leaves this
+// machine. Prints the job id as the last word of its last line.
+int submitJob(Connection& c, const SubmitOptions& options, std::string& jobId);
+int listJobs(Connection& c, bool all);
+int showStatus(Connection& c, const std::string& jobId);
+// Draws a progress bar until the job ends; the exit code says how it ended.
+int watchJob(Connection& c, const std::string& jobId);
+// Writes the result to `out` (a file, or a folder for sample sets), through
+// OUT.partial so that a second run resumes where the first stopped; every
+// file's SHA-256 is checked.
+int fetchResult(Connection& c, const std::string& jobId, const std::string& out);
+int cancelJob(Connection& c, const std::string& jobId);
+
+// "3:07" / "1:02:03"
+std::string clockText(double seconds);
+// The progress line of a job ("[####----] 12/50 frames  24%  ETA 0:31  render").
+std::string progressLine(const volfarm::wire::JobStatus& job, int width = 30);
+
+}  // namespace client

@@ -1,0 +1,70 @@
+// farm-client: the thin client of the farm (docs/scheduler.md). No rendering
+// code: it checks a job with farm's parser and talks to farm-scheduler.
+//   farm-client submit JOB.xml [--watch] [--fetch OUT]
+//   farm-client list | status ID | watch ID | fetch ID -o OUT | cancel ID
+//   farm-client keygen DIR
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "client/client_config.h"
+#include "client/commands.h"
+#include "proto/curve_keys.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"volfarm client: submit jobs to a farm-scheduler, watch them, fetch their results"};
+  app.require_subcommand(1);
+  client::ClientConfig config;
+  client::addClientOptions(app, config);
+
+  client::SubmitOptions submit;
+  bool watchAfter = false, all = false;
+  std::string fetchTo, jobId, out, keyDir;
+  CLI::App* submitCmd = app.add_subcommand("submit", "check a job XML here, send it, print its id");
+  submitCmd->add_option("job", submit.jobFile, "the job XML (docs/job-format.md)")->required();
+  submitCmd->add_option("--priority", submit.priority, "higher runs first (default 0)");
+  submitCmd->add_option("--chunk", submit.chunk, "frames (or time steps) per task; default: the server's choice");
+  submitCmd->add_option("--ranks", submit.ranks, "MPI ranks per task; default: the server's choice");
+  submitCmd->add_flag("--watch", watchAfter, "then watch it until it ends");
+  submitCmd->add_option("--fetch", fetchTo, "then watch it and fetch its result to this path");
+  CLI::App* listCmd = app.add_subcommand("list", "jobs, newest first");
+  listCmd->add_flag("--all", all, "every client's jobs, not only mine");
+  CLI::App* statusCmd = app.add_subcommand("status", "a job and its tasks");
+  CLI::App* watchCmd = app.add_subcommand("watch", "a progress bar until the job ends (exit code: how it ended)");
+  CLI::App* fetchCmd = app.add_subcommand("fetch", "download a done job's result (resumable, checksummed)");
+  CLI::App* cancelCmd = app.add_subcommand("cancel", "stop a job: its ranks stop and its outputs go");
+  for (CLI::App* c : {statusCmd, watchCmd, fetchCmd, cancelCmd}) c->add_option("id", jobId, "the job id")->required();
+  fetchCmd->add_option("-o,--output", out, "where to write it (a file, or a folder for sample sets)")->required();
+  CLI::App* keygen = app.add_subcommand("keygen", "write this client's key pair (client.key, client.pub)");
+  keygen->add_option("dir", keyDir, "the folder")->required();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (*keygen) {
+      wire::writeKeyPair(keyDir, "client", wire::generateCurveKeyPair());
+      std::printf("wrote %s/client.key (secret) and %s/client.pub; give client.pub to the farm's operator, who copies "
+                  "it into the server's clients folder as NAME.pub\n",
+                  keyDir.c_str(), keyDir.c_str());
+      return 0;
+    }
+    client::Connection connection(config);
+    if (*submitCmd) {
+      const int rc = client::submitJob(connection, submit, jobId);
+      if (rc != client::kExitOk || (!watchAfter && fetchTo.empty())) return rc;
+      const int ended = client::watchJob(connection, jobId);
+      if (ended != client::kExitOk || fetchTo.empty()) return ended;
+      return client::fetchResult(connection, jobId, fetchTo);
+    }
+    if (*listCmd) return client::listJobs(connection, all);
+    if (*statusCmd) return client::showStatus(connection, jobId);
+    if (*watchCmd) return client::watchJob(connection, jobId);
+    if (*fetchCmd) return client::fetchResult(connection, jobId, out);
+    if (*cancelCmd) return client::cancelJob(connection, jobId);
+  } catch (const client::ConnectionError& e) {
+    std::fprintf(stderr, "farm-client: error: %s\n", e.what());
+    return client::kExitNoServer;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "farm-client: error: %s\n", e.what());
+    return client::kExitRefused;
+  }
+  return client::kExitRefused;
+}

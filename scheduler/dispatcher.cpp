@@ -1,0 +1,422 @@
+#include "scheduler/dispatcher.h"
+
+#include <sodium.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "farm/core/atomic_file.h"
+#include "proto/file_digest.h"
+#include "proto/wire.h"
+#include "scheduler/job_status.h"
+#include "scheduler/process_session.h"
+
+namespace scheduler {
+
+namespace fs = std::filesystem;
+namespace pb = volfarm::wire;
+
+namespace {
+
+constexpr double kStopGrace = 3;        // SIGTERM (scancel) before SIGKILL
+constexpr double kProgressWriteEvery = 2;  // seconds between progress writes to the database
+
+std::string randomToken() {
+  unsigned char bytes[16];
+  randombytes_buf(bytes, sizeof bytes);
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (unsigned char b : bytes) s += {digits[b >> 4], digits[b & 15]};
+  return s;
+}
+
+// Removes a file or folder, and the hidden partial outputs a killed writer
+// leaves beside it (".NAME.partial-PID...").
+void removeOutput(const fs::path& out) {
+  std::error_code ec;
+  fs::remove_all(out, ec);
+  const fs::path dir = out.parent_path();
+  if (!fs::is_directory(dir, ec)) return;
+  const std::string stem = "." + out.stem().string() + ".partial-", name = "." + out.filename().string() + ".partial-";
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind(stem, 0) == 0 || f.rfind(name, 0) == 0) fs::remove_all(e.path(), ec);
+  }
+}
+
+// The lines of a task log that say why it failed (farm-render's own error
+// lines first), at most a few.
+std::string failureFromLog(const std::string& log) {
+  const std::string tail = tailOfFile(log, 40, 16384);
+  std::istringstream lines(tail);
+  std::string line, found;
+  for (int kept = 0; std::getline(lines, line);) {
+    const bool telling = line.find("error") != std::string::npos || line.find("failed") != std::string::npos ||
+                         line.find("refused") != std::string::npos || line.find("signal") != std::string::npos;
+    if (telling && kept++ < 4) found += (found.empty() ? "" : " | ") + line;
+  }
+  return found.empty() ? tailOfFile(log, 2, 1024) : found;
+}
+
+pb::SchedulerMessage answer(uint64_t seq) {
+  pb::SchedulerMessage m;
+  m.set_protocol_version(wire::kProtocolVersion);
+  m.set_seq(seq);
+  return m;
+}
+
+}  // namespace
+
+Dispatcher::Dispatcher(const ServerConfig& config, JobStore& store, Launcher& render, Launcher& local)
+    : config_(config), store_(store), render_(render), local_(local) {}
+
+void Dispatcher::setWorkerEndpoint(const std::string& endpoint, const std::string& serverPublicKey) {
+  workerEndpoint_ = endpoint;
+  serverPublicKey_ = serverPublicKey;
+}
+
+std::string Dispatcher::jobFolder(int64_t job) const { return (fs::path(config_.outputRoot) / std::to_string(job)).string(); }
+std::string Dispatcher::outputPath(const TaskRow& t) const { return (fs::path(jobFolder(t.job)) / t.output).string(); }
+std::string Dispatcher::logPath(const TaskRow& t) const {
+  return (fs::path(jobFolder(t.job)) / "tasks" / ("task-" + std::to_string(t.index) + ".log")).string();
+}
+bool Dispatcher::outputExists(const TaskRow& t) const {
+  std::error_code ec;
+  return fs::exists(outputPath(t), ec);
+}
+
+Launcher& Dispatcher::launcherOf(const std::string& id) { return local_.owns(id) ? local_ : render_; }
+
+int Dispatcher::freeRanks() const {
+  int used = 0;
+  for (const auto& [id, l] : live_) used += l.task.ranks;
+  return config_.ranks - used;
+}
+
+int Dispatcher::liveDone(const TaskRow& t) const {
+  const auto l = live_.find(t.id());
+  return l == live_.end() ? -1 : l->second.done;
+}
+
+std::set<int64_t> Dispatcher::takeChangedJobs() { return std::exchange(changed_, {}); }
+
+void Dispatcher::writeJobFile(int64_t job) {
+  const fs::path file = fs::path(jobFolder(job)) / "job.xml";
+  if (fs::exists(file)) return;
+  const std::optional<JobRow> row = store_.job(job);
+  fs::create_directories(file.parent_path());
+  farm::AtomicFile out(file.string());
+  {
+    std::ofstream f(out.tempPath(), std::ios::binary);
+    f << row->xml;
+    if (!f.flush()) throw std::runtime_error("cannot write " + file.string());
+  }
+  out.commit();
+}
+
+void Dispatcher::recover(double now) {
+  for (const int64_t job : store_.completeRunningJobs()) finalizeJob(job, now);
+  for (const JobRow& j : store_.jobs("", 1 << 30))
+    if (j.state == State::Cancelled && fs::exists(jobFolder(j.id))) cancelledJobs_.insert(j.id);
+  for (const TaskRow& t : store_.runningTasks()) {
+    Live l;
+    l.task = t;
+    l.attempt = t.attempts;
+    l.launchId = t.launchId;
+    l.reports = t.kind == TaskKind::Render;
+    // Time to hear from it again: ZeroMQ redials within a second or two.
+    l.deadline = now + std::max(config_.heartbeatTimeout, 2 * config_.heartbeatSeconds);
+    live_[t.id()] = l;
+    spdlog::info("task {} attempt {} was running ({}): following it again", t.id(), t.attempts,
+                 t.launchId.empty() ? "launch unknown" : t.launchId);
+  }
+  // Launches that ended while we were away are judged by the next tick.
+}
+
+void Dispatcher::tick(double now) {
+  // Poll every live launch, by launcher.
+  std::map<Launcher*, std::vector<std::string>> ids;
+  for (auto& [id, l] : live_)
+    if (!l.launchId.empty()) ids[&launcherOf(l.launchId)].push_back(l.launchId);
+  std::map<std::string, LaunchPoll> polls;
+  for (auto& [launcher, list] : ids) {
+    try {
+      for (auto& [k, v] : launcher->poll(list)) polls[k] = v;
+    } catch (const std::exception& e) {
+      spdlog::warn("{} launcher: cannot poll: {}", launcher->name(), e.what());
+    }
+  }
+  std::vector<std::string> ended;
+  for (auto& [id, l] : live_) {
+    const auto p = l.launchId.empty() ? polls.end() : polls.find(l.launchId);
+    if (p == polls.end()) {
+      // No handle (the scheduler died mid-launch): only heartbeats tell.
+      if (l.launchId.empty() && now > l.deadline) {
+        judge(l, -1, false, now);
+        ended.push_back(id);
+      }
+      continue;
+    }
+    const LaunchPoll& poll = p->second;
+    if (poll.status == LaunchStatus::Exited || poll.status == LaunchStatus::Gone) {
+      judge(l, poll.exitCode, poll.status == LaunchStatus::Exited, now);
+      ended.push_back(id);
+      continue;
+    }
+    if (poll.status == LaunchStatus::Pending) l.deadline = now + config_.startTimeout;  // Slurm's queue is not silence
+    if (!l.stopReason.empty()) {
+      if (l.killAt > 0 && now >= l.killAt) {
+        spdlog::warn("task {}: still running {:.0f} s after stop: killing its processes", id, kStopGrace);
+        launcherOf(l.launchId).kill(l.launchId);
+        l.killAt = 0;
+      }
+    } else if (l.reports && now > l.deadline) {
+      const std::string why = l.attached ? "no heartbeat for " + std::to_string(int(config_.heartbeatTimeout)) + " s"
+                                         : "no word from farm-render within " +
+                                               std::to_string(int(now - l.task.startedAt)) + " s of its start";
+      spdlog::warn("task {} attempt {}: {}: stopping it", id, l.attempt, why);
+      stopLive(l, why, now);
+    }
+  }
+  for (const std::string& id : ended) live_.erase(id);
+  removeCancelledFolders();
+  launchNext(now);
+}
+
+void Dispatcher::stopLive(Live& l, const std::string& reason, double now) {
+  l.stopReason = reason;
+  l.killAt = now + kStopGrace;
+  if (!l.launchId.empty()) launcherOf(l.launchId).stop(l.launchId);
+}
+
+void Dispatcher::judge(Live& l, int exitCode, bool exitKnown, double now) {
+  const TaskRow& t = l.task;
+  changed_.insert(t.job);
+  if (l.stopReason == "cancelled") {
+    store_.endAttempt(t.job, t.index, "cancelled", "", now);
+    spdlog::info("task {} attempt {}: stopped (cancelled)", t.id(), l.attempt);
+    return;
+  }
+  const bool exitedWell = exitKnown ? exitCode == 0 : l.resultReceived || !l.reports;
+  if (l.stopReason.empty() && exitedWell && outputExists(t)) {
+    store_.endAttempt(t.job, t.index, "done", "", now);
+    store_.taskDone(t.job, t.index);
+    spdlog::info("task {} ({} {}) attempt {}: done", t.id(), toString(t.kind), rangeText(t), l.attempt);
+    if (store_.allTasksDone(t.job)) finalizeJob(t.job, now);
+    return;
+  }
+  std::string error = l.stopReason;
+  if (error.empty()) error = l.failure;
+  if (error.empty() && exitedWell) error = "ended without its output " + t.output;
+  if (error.empty()) error = failureFromLog(logPath(t));
+  if (exitKnown && exitCode != 0) error += " (exit code " + std::to_string(exitCode) + ")";
+  if (!exitKnown && !l.resultReceived && l.stopReason.empty()) error = "lost: " + error;
+  taskFailed(l, error, true, now);
+}
+
+void Dispatcher::taskFailed(Live& l, const std::string& error, bool counts, double now) {
+  const TaskRow& t = l.task;
+  store_.endAttempt(t.job, t.index, "failed", error, now);
+  const int failures = t.failures + (counts ? 1 : 0);
+  spdlog::warn("task {} attempt {} failed ({} of {}): {}", t.id(), l.attempt, failures, config_.maxAttempts, error);
+  if (failures < config_.maxAttempts) {
+    store_.requeueTask(t.job, t.index, error, counts);
+    return;
+  }
+  const std::string range = rangeText(t);
+  const std::string jobError = "task " + std::to_string(t.index) + " (" + toString(t.kind) +
+                               (range.empty() ? "" : " " + range) + ") failed " + std::to_string(failures) +
+                               " times; the last time: " + error;
+  for (const TaskRow& other : store_.failTask(t.job, t.index, jobError, now)) {
+    const auto o = live_.find(other.id());
+    if (o != live_.end() && o->second.stopReason.empty()) stopLive(o->second, "cancelled", now);
+  }
+  spdlog::error("job {} failed: {}", t.job, jobError);
+  if (!config_.keepTaskOutputs)
+    for (const TaskRow& task : store_.tasks(t.job))
+      if (task.kind == TaskKind::Render && task.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(task));
+}
+
+void Dispatcher::finalizeJob(int64_t job, double now) {
+  const std::optional<JobRow> row = store_.job(job);
+  if (!row) return;
+  const fs::path result = fs::path(jobFolder(job)) / row->result;
+  std::vector<JobStore::ResultFile> files;
+  std::error_code ec;
+  if (fs::is_directory(result, ec)) {
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(result))
+      if (e.is_regular_file())
+        files.push_back({fs::relative(e.path(), result).generic_string(), int64_t(e.file_size()), wire::sha256File(e.path().string())});
+  } else {
+    files.push_back({"", int64_t(fs::file_size(result)), wire::sha256File(result.string())});
+  }
+  store_.setResultFiles(job, files);
+  if (!config_.keepTaskOutputs)
+    for (const TaskRow& t : store_.tasks(job))
+      if (t.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(t));
+  store_.finishJobIfComplete(job, now);
+  changed_.insert(job);
+  spdlog::info("job {} done: {} ({} files)", job, result.string(), files.size());
+}
+
+void Dispatcher::launchNext(double now) {
+  for (;;) {
+    const int free = freeRanks();
+    if (free <= 0) return;
+    const std::optional<TaskRow> next = store_.nextRunnable(free);
+    if (!next) return;
+    launch(*next, now);
+  }
+}
+
+void Dispatcher::launch(const TaskRow& queued, double now) {
+  const std::string token = randomToken();
+  Live l;
+  l.attempt = store_.startAttempt(queued.job, queued.index, token, now);
+  l.task = *store_.task(queued.job, queued.index);
+  l.reports = queued.kind == TaskKind::Render;
+  l.deadline = now + config_.startTimeout;
+  const TaskRow& t = l.task;
+  changed_.insert(t.job);
+  const std::string jobDir = jobFolder(t.job), out = outputPath(t), log = logPath(t);
+  try {
+    writeJobFile(t.job);
+    fs::create_directories(fs::path(out).parent_path());
+    fs::create_directories(fs::path(log).parent_path());
+    removeOutput(out);
+    std::ofstream(log, std::ios::app) << "=== task " << t.id() << " attempt " << l.attempt << " ===" << std::endl;
+    const std::string jobFile = (fs::path(jobDir) / "job.xml").string();
+    const std::optional<JobRow> job = store_.job(t.job);
+    LaunchSpec spec;
+    spec.name = "volfarm-" + std::to_string(t.job) + "-" + std::to_string(t.index);
+    spec.logPath = log;
+    spec.workDir = jobDir;
+    if (t.kind == TaskKind::Render) {
+      spec.mpi = true;
+      spec.ranks = t.ranks;
+      spec.threadsPerRank = config_.threadsPerRank;
+      spec.argv = {config_.farmRender, jobFile, "-o", out, "--data-root", config_.dataRoot, "--log-level", "info"};
+      if (t.first >= 0 && job->kind == "video")
+        spec.argv.insert(spec.argv.end(), {"--frames", rangeText(t), "--segment",
+                                           config_.videoAssembly == "encode" ? "lossless" : "h264"});
+      if (t.first >= 0 && job->kind == "samples") spec.argv.insert(spec.argv.end(), {"--timesteps", rangeText(t)});
+      spec.argv.insert(spec.argv.end(), {"--report", workerEndpoint_, "--report-task", t.id(), "--report-attempt",
+                                         std::to_string(l.attempt), "--report-interval",
+                                         std::to_string(config_.heartbeatSeconds)});
+      if (!serverPublicKey_.empty()) spec.argv.insert(spec.argv.end(), {"--report-server-key", serverPublicKey_});
+      spec.env = {{"VOLFARM_REPORT_TOKEN", token}};
+    } else {
+      spec.mpi = false;
+      std::vector<std::string> parts;
+      for (const TaskRow& r : store_.tasks(t.job))
+        if (r.kind == TaskKind::Render) parts.push_back(outputPath(r));
+      if (job->kind == "video")
+        spec.argv = {config_.farmAssemble, "video", jobFile, "-o", out, "--mode", config_.videoAssembly};
+      else
+        spec.argv = {config_.farmAssemble, "samples", "-o", out};
+      spec.argv.insert(spec.argv.end(), parts.begin(), parts.end());
+    }
+    Launcher& launcher = t.kind == TaskKind::Render ? render_ : local_;
+    l.launchId = launcher.launch(spec);
+    store_.setLaunchId(t.job, t.index, l.launchId);
+    spdlog::info("task {} ({} {}) attempt {}: launched {} on {} rank(s)", t.id(), toString(t.kind), rangeText(t),
+                 l.attempt, l.launchId, spec.mpi ? spec.ranks : 1);
+    live_[t.id()] = l;
+  } catch (const std::exception& e) {
+    spdlog::error("task {}: cannot launch: {}", t.id(), e.what());
+    taskFailed(l, std::string("cannot launch: ") + e.what(), true, now);
+  }
+}
+
+std::string Dispatcher::handleWorker(const void* data, size_t size, double now) {
+  pb::WorkerMessage m;
+  if (const auto refusal = wire::decode(data, size, size_t(config_.maxMessageBytes), m)) {
+    pb::SchedulerMessage a = answer(0);
+    a.mutable_error()->set_code(refusal->code);
+    a.mutable_error()->set_message(refusal->message);
+    return wire::encode(a);
+  }
+  pb::SchedulerMessage a = answer(m.seq());
+  const auto it = live_.find(m.task_id());
+  if (it == live_.end() || it->second.attempt != m.attempt() || it->second.task.token != m.token() ||
+      !it->second.stopReason.empty()) {
+    a.mutable_stop()->set_reason("task " + m.task_id() + " attempt " + std::to_string(m.attempt()) +
+                                 " is not running here (cancelled, finished, timed out or replaced)");
+    return wire::encode(a);
+  }
+  Live& l = it->second;
+  l.attached = true;
+  l.deadline = now + config_.heartbeatTimeout;
+  switch (m.body_case()) {
+    case pb::WorkerMessage::kHello: {
+      spdlog::info("task {} attempt {}: farm-render pid {} on {} reports", m.task_id(), m.attempt(), m.hello().pid(),
+                   m.hello().host());
+      pb::Assignment& as = *a.mutable_assignment();
+      as.set_task_id(m.task_id());
+      as.set_attempt(m.attempt());
+      as.set_range(rangeText(l.task));
+      as.set_output(outputPath(l.task));
+      as.set_heartbeat_seconds(config_.heartbeatSeconds);
+      break;
+    }
+    case pb::WorkerMessage::kProgress: {
+      const pb::TaskProgress& p = m.progress();
+      l.done = std::clamp(p.done(), 0, l.task.total);
+      changed_.insert(l.task.job);
+      if (now - l.lastProgressWrite >= kProgressWriteEvery) {
+        store_.recordProgress(l.task.job, l.task.index, l.done, 0);
+        l.lastProgressWrite = now;
+      }
+      a.mutable_ack();
+      break;
+    }
+    case pb::WorkerMessage::kResult:
+      l.resultReceived = true;
+      l.done = l.task.total;
+      changed_.insert(l.task.job);
+      a.mutable_ack();
+      break;
+    case pb::WorkerMessage::kFailure:
+      l.failure = m.failure().message().substr(0, 2000);
+      a.mutable_ack();
+      break;
+    case pb::WorkerMessage::kHeartbeat:
+      a.mutable_ack();
+      break;
+    default:
+      a.mutable_error()->set_code(pb::Error::BAD_MESSAGE);
+      a.mutable_error()->set_message("worker message without a body");
+  }
+  return wire::encode(a);
+}
+
+bool Dispatcher::cancelJob(int64_t job, double now) {
+  const std::optional<JobRow> row = store_.job(job);
+  if (!row || isFinal(row->state)) return false;
+  store_.cancel(job, now);
+  for (auto& [id, l] : live_)
+    if (l.task.job == job && l.stopReason.empty()) stopLive(l, "cancelled", now);
+  cancelledJobs_.insert(job);
+  changed_.insert(job);
+  removeCancelledFolders();
+  spdlog::info("job {} cancelled", job);
+  return true;
+}
+
+void Dispatcher::removeCancelledFolders() {
+  for (auto it = cancelledJobs_.begin(); it != cancelledJobs_.end();) {
+    bool running = false;
+    for (const auto& [id, l] : live_) running = running || l.task.job == *it;
+    if (running) {
+      ++it;
+      continue;
+    }
+    std::error_code ec;
+    fs::remove_all(jobFolder(*it), ec);
+    it = cancelledJobs_.erase(it);
+  }
+}
+
+}  // namespace scheduler

@@ -1,0 +1,24 @@
+// A job as clients see it (proto JobStatus): state, progress over all its
+// tasks (frames, views or images done), an estimate of the time left, and
+// optionally each task with its attempts and last error.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "proto/volfarm.pb.h"
+#include "scheduler/job_store.h"
+
+namespace scheduler {
+
+// Live progress of running tasks, newer than the database (done; -1 = none).
+using LiveDone = std::function<int(const TaskRow&)>;
+
+volfarm::wire::JobStatus describeJob(const JobRow& job, const std::vector<TaskRow>& tasks, bool withTasks,
+                                     const LiveDone& live, double now);
+
+// "0-24" for a chunk, "" for a whole job.
+std::string rangeText(const TaskRow& task);
+
+}  // namespace scheduler

@@ -1,0 +1,52 @@
+// Launchers start a task's processes and follow them: the local one through
+// mpirun on this machine, the Slurm one through sbatch and squeue. A launch
+// is named by an id that survives a restart of the scheduler ("local:PID:START",
+// "slurm:JOBID"), so running tasks can be found again.
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace scheduler {
+
+struct LaunchSpec {
+  std::string name;                    // e.g. "volfarm-12-3" (Slurm's job name)
+  std::vector<std::string> argv;       // farm-render ... or farm-assemble ...
+  int ranks = 1;
+  bool mpi = true;                     // under mpirun / srun with `ranks` ranks
+  int threadsPerRank = 0;              // 0: the program's own choice
+  std::vector<std::pair<std::string, std::string>> env;
+  std::string logPath;
+  std::string workDir;
+};
+
+enum class LaunchStatus {
+  Pending,  // waiting for resources (Slurm's queue)
+  Running,
+  Exited,   // ended, exitCode known
+  Gone,     // ended, exit code unknown (not our child, or Slurm forgot it)
+};
+
+struct LaunchPoll {
+  LaunchStatus status = LaunchStatus::Gone;
+  int exitCode = -1;
+  std::string detail;  // e.g. Slurm's state
+};
+
+class Launcher {
+ public:
+  virtual ~Launcher() = default;
+  virtual const char* name() const = 0;
+  // Throws std::runtime_error when the launch is refused.
+  virtual std::string launch(const LaunchSpec& spec) = 0;
+  virtual std::map<std::string, LaunchPoll> poll(const std::vector<std::string>& ids) = 0;
+  // Asks the launch to end (SIGTERM, scancel); kill() insists (SIGKILL to
+  // every process). Neither waits: poll() says when it is gone.
+  virtual void stop(const std::string& id) = 0;
+  virtual void kill(const std::string& id) = 0;
+  virtual bool owns(const std::string& id) const = 0;
+};
+
+}  // namespace scheduler

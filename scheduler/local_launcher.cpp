@@ -1,0 +1,92 @@
+#include "scheduler/local_launcher.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cinttypes>
+#include <cstdio>
+#include <stdexcept>
+
+#include "scheduler/process_session.h"
+
+namespace scheduler {
+
+namespace {
+
+struct LocalId {
+  pid_t pid = 0;
+  uint64_t start = 0;
+};
+
+LocalId parseId(const std::string& id) {
+  LocalId l;
+  if (std::sscanf(id.c_str(), "local:%d:%" SCNu64, &l.pid, &l.start) != 2)
+    throw std::invalid_argument("not a local launch: " + id);
+  return l;
+}
+
+}  // namespace
+
+LocalLauncher::LocalLauncher(LocalLauncherOptions options) : options_(std::move(options)) {}
+
+std::vector<std::string> LocalLauncher::commandLine(const LaunchSpec& spec) const {
+  std::vector<std::string> cmd;
+  if (spec.mpi) {
+    cmd.push_back(options_.mpirun);
+    cmd.insert(cmd.end(), options_.mpirunArgs.begin(), options_.mpirunArgs.end());
+    cmd.insert(cmd.end(), {"-np", std::to_string(spec.ranks)});
+  }
+  cmd.insert(cmd.end(), spec.argv.begin(), spec.argv.end());
+  if (spec.mpi && spec.threadsPerRank > 0) cmd.insert(cmd.end(), {"--threads", std::to_string(spec.threadsPerRank)});
+  return cmd;
+}
+
+std::string LocalLauncher::launch(const LaunchSpec& spec) {
+  SpawnRequest r;
+  r.argv = commandLine(spec);
+  r.env = spec.env;
+  // OpenMPI refuses root without both; more ranks than cores is allowed.
+  r.env.insert(r.env.end(), {{"OMPI_ALLOW_RUN_AS_ROOT", "1"},
+                             {"OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1"},
+                             {"OMPI_MCA_rmaps_base_oversubscribe", "1"}});
+  r.logPath = spec.logPath;
+  r.workDir = spec.workDir;
+  const pid_t pid = spawnSession(r);
+  const uint64_t start = processStartTime(pid);
+  return "local:" + std::to_string(pid) + ":" + std::to_string(start);
+}
+
+LaunchPoll LocalLauncher::pollOne(const std::string& id) {
+  const LocalId l = parseId(id);
+  int status = 0;
+  const pid_t r = waitpid(l.pid, &status, WNOHANG);
+  if (r == l.pid) exited_[l.pid] = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const bool leaderAlive = r == 0 || (r < 0 && processStartTime(l.pid) == l.start && l.start != 0);
+  if (leaderAlive) return {LaunchStatus::Running, -1, ""};
+  // The leader is gone; ranks it left behind (an abnormal end) go too.
+  const std::vector<pid_t> rest = sessionMembers(l.pid);
+  if (!rest.empty()) {
+    for (pid_t p : rest) ::kill(p, SIGKILL);
+    return {LaunchStatus::Running, -1, "ending the processes it left"};
+  }
+  const auto e = exited_.find(l.pid);
+  if (e == exited_.end()) return {LaunchStatus::Gone, -1, "not a child of this scheduler"};
+  return {LaunchStatus::Exited, e->second, ""};
+}
+
+std::map<std::string, LaunchPoll> LocalLauncher::poll(const std::vector<std::string>& ids) {
+  std::map<std::string, LaunchPoll> out;
+  for (const std::string& id : ids) out[id] = pollOne(id);
+  return out;
+}
+
+void LocalLauncher::stop(const std::string& id) {
+  const LocalId l = parseId(id);
+  // mpirun passes SIGTERM on to its ranks and ends.
+  if (processStartTime(l.pid) == l.start) ::kill(l.pid, SIGTERM);
+}
+
+void LocalLauncher::kill(const std::string& id) { signalSession(parseId(id).pid, SIGKILL); }
+
+}  // namespace scheduler

@@ -1,0 +1,56 @@
+// farm-scheduler's settings: command-line options, also from a TOML config
+// file (--config; the keys are the long option names). docs/scheduler.md
+// lists them with their defaults.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+
+namespace scheduler {
+
+struct ServerConfig {
+  std::string listen = "tcp://127.0.0.1:5555";
+  std::string workerListen;    // "" : the client host, a port kept in the queue's database
+  std::string workerEndpoint;  // what workers connect to; "" : the bound worker address
+  std::string endpointFile;    // write the bound client endpoint here (tests pick ports with '*')
+  std::string db = "farm-queue.sqlite";
+  std::string dataRoot = ".";
+  std::string outputRoot = "farm-output";
+  int ranks = 2;               // ranks in use at once, over all tasks
+  int ranksPerTask = 0;        // 0: min(ranks, 2)
+  int threadsPerRank = 0;      // 0: cores / ranks
+  std::string launcher = "local";
+  std::string mpirun = "mpirun";
+  std::string mpirunArgs = "--bind-to none";
+  std::string srun = "srun --mpi=pmix";
+  std::string sbatchArgs;
+  std::string farmRender, farmAssemble;  // "": beside farm-scheduler, then in PATH
+  std::string keys;            // folder with server.key / server.pub
+  std::string clients;         // folder of allowed client keys ("": KEYS/clients)
+  bool insecure = false;
+  double heartbeatSeconds = 2;
+  double heartbeatTimeout = 30;
+  double startTimeout = 120;   // launch to first word from farm-render (not counting Slurm's queue)
+  int maxAttempts = 3;
+  int chunkFrames = 0;         // 0: automatic (tasks of about taskSeconds)
+  double taskSeconds = 60;
+  double samplesPerSecond = 20e6;  // per rank, for the automatic chunk size
+  std::string videoAssembly = "encode";
+  int64_t maxMessageBytes = 16 << 20;
+  int64_t maxPixels = 8192LL * 8192;
+  int maxFrames = 100000;
+  int64_t maxViews = 1000000;  // views x time steps of a samples job
+  int maxQueuedPerClient = 100;
+  int fetchChunkBytes = 1 << 20;
+  bool keepTaskOutputs = false;
+  double stopAfter = 0;        // > 0: stop by itself after this many seconds (tests, demos)
+  std::string logLevel = "info";
+};
+
+void addServerOptions(CLI::App& app, ServerConfig& config);
+// Fills the defaults that depend on others and checks the whole; throws
+// std::invalid_argument with what to change.
+void finishConfig(ServerConfig& config, const std::string& programPath);
+
+}  // namespace scheduler

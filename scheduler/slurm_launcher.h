@@ -1,0 +1,43 @@
+// Tasks through Slurm: each launch is a batch job (sbatch --parsable) of N
+// tasks that runs `srun --mpi=pmix farm-render ...` (shared/STACK.md: pmix is
+// the MPI plug-in that works with Debian's OpenMPI); squeue says whether it
+// waits or runs, scontrol how it ended; stop is scancel. The scheduler polls
+// squeue (sbatch --wait polls slowly).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "scheduler/launcher.h"
+
+namespace scheduler {
+
+struct SlurmLauncherOptions {
+  std::string sbatch = "sbatch", squeue = "squeue", scancel = "scancel", scontrol = "scontrol";
+  std::vector<std::string> srun = {"srun", "--mpi=pmix"};
+  std::vector<std::string> sbatchArgs;  // e.g. --partition=render
+};
+
+class SlurmLauncher : public Launcher {
+ public:
+  explicit SlurmLauncher(SlurmLauncherOptions options = {});
+  const char* name() const override { return "slurm"; }
+  std::string launch(const LaunchSpec& spec) override;
+  std::map<std::string, LaunchPoll> poll(const std::vector<std::string>& ids) override;
+  void stop(const std::string& id) override;
+  void kill(const std::string& id) override;
+  bool owns(const std::string& id) const override { return id.rfind("slurm:", 0) == 0; }
+
+  // The batch script of a spec (what launch() submits).
+  std::string batchScript(const LaunchSpec& spec) const;
+
+ private:
+  LaunchPoll finalState(const std::string& jobId);
+  SlurmLauncherOptions options_;
+};
+
+// A word for a POSIX shell, single-quoted when it needs to be.
+std::string shellQuote(const std::string& word);
+
+}  // namespace scheduler
