@@ -199,7 +199,9 @@ void Dispatcher::judge(Live& l, int exitCode, bool exitKnown, double now) {
     spdlog::info("task {} attempt {}: stopped (cancelled)", t.id(), l.attempt);
     return;
   }
-  const bool exitedWell = exitKnown ? exitCode == 0 : l.resultReceived || !l.reports;
+  // An unknown exit (not our child: we restarted) is judged by the output
+  // alone: written atomically, it stands under its name only when complete.
+  const bool exitedWell = exitKnown ? exitCode == 0 : true;
   if (l.stopReason.empty() && exitedWell && outputExists(t)) {
     store_.endAttempt(t.job, t.index, "done", "", now);
     store_.taskDone(t.job, t.index);
@@ -212,7 +214,7 @@ void Dispatcher::judge(Live& l, int exitCode, bool exitKnown, double now) {
   if (error.empty() && exitedWell) error = "ended without its output " + t.output;
   if (error.empty()) error = failureFromLog(logPath(t));
   if (exitKnown && exitCode != 0) error += " (exit code " + std::to_string(exitCode) + ")";
-  if (!exitKnown && !l.resultReceived && l.stopReason.empty()) error = "lost: " + error;
+  if (!exitKnown && l.stopReason.empty()) error = "ended while the scheduler was away, without its output: " + error;
   taskFailed(l, error, true, now);
 }
 

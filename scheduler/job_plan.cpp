@@ -37,7 +37,7 @@ std::string safeName(const std::string& name) {
   for (char c : name)
     if (std::isalnum((unsigned char)c) || c == '-' || c == '_' || c == '.') s += c;
     else if (!s.empty() && s.back() != '_') s += '_';
-  while (!s.empty() && s.front() == '.') s.erase(s.begin());
+  while (!s.empty() && (s.front() == '.' || s.front() == '_')) s.erase(s.begin());
   if (s.size() > 64) s.resize(64);
   return s.empty() ? "job" : s;
 }

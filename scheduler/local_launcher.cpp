@@ -87,6 +87,10 @@ void LocalLauncher::stop(const std::string& id) {
   if (processStartTime(l.pid) == l.start) ::kill(l.pid, SIGTERM);
 }
 
-void LocalLauncher::kill(const std::string& id) { signalSession(parseId(id).pid, SIGKILL); }
+void LocalLauncher::kill(const std::string& id) {
+  const LocalId l = parseId(id);
+  if (processStartTime(l.pid) == l.start) ::kill(l.pid, SIGKILL);  // also before its setsid
+  signalSession(l.pid, SIGKILL);
+}
 
 }  // namespace scheduler

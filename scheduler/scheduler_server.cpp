@@ -157,7 +157,12 @@ int runScheduler(const ServerConfig& config) {
       break;
     }
     zmq::pollitem_t items[] = {{clients.handle(), 0, ZMQ_POLLIN, 0}, {workers.handle(), 0, ZMQ_POLLIN, 0}};
-    zmq::poll(items, 2, std::chrono::milliseconds(50));
+    try {
+      zmq::poll(items, 2, std::chrono::milliseconds(50));
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EINTR) continue;  // a signal: the loop looks at the stop flag
+      throw;
+    }
     const double now = wallNow();
     // Clients: [routing id][one body frame].
     for (int n = 0; n < 100 && (items[0].revents & ZMQ_POLLIN); ++n) {

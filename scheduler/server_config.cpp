@@ -13,6 +13,8 @@ namespace scheduler {
 namespace fs = std::filesystem;
 
 void addServerOptions(CLI::App& app, ServerConfig& c) {
+  // A later value wins (a script's defaults, then the caller's).
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--listen", c.listen, "client endpoint (ZeroMQ ROUTER), e.g. tcp://127.0.0.1:5555 ('*' port: any)");
   app.add_option("--worker-listen", c.workerListen, "worker endpoint to bind (default: the client host, a kept port)");
   app.add_option("--worker-endpoint", c.workerEndpoint, "worker endpoint as farm-render must dial it (default: the bound one)");
@@ -83,8 +85,8 @@ void finishConfig(ServerConfig& c, const std::string& programPath) {
   if (!(c.heartbeatSeconds > 0) || !(c.heartbeatTimeout > c.heartbeatSeconds))
     throw std::invalid_argument("--heartbeat-timeout must be longer than --heartbeat");
   if (c.maxMessageBytes < 1024) throw std::invalid_argument("--max-message-bytes must be at least 1024");
-  if (c.fetchChunkBytes < 1024 || c.fetchChunkBytes > c.maxMessageBytes)
-    throw std::invalid_argument("--fetch-chunk-bytes must be from 1024 to --max-message-bytes");
+  if (c.fetchChunkBytes < 1024 || c.fetchChunkBytes > (64 << 20))
+    throw std::invalid_argument("--fetch-chunk-bytes must be from 1 KiB to 64 MiB");
   std::error_code ec;
   if (!fs::is_directory(c.dataRoot, ec)) throw std::invalid_argument("--data-root " + c.dataRoot + " is not a folder");
   c.dataRoot = fs::canonical(c.dataRoot).string();

@@ -18,8 +18,14 @@ enum class VideoFileKind {
   LosslessSegment,   // FFV1 RGB frames only: for a final encode
 };
 
+// x264's output depends on its thread count, and its automatic count on the
+// cores a process may use (mpirun's binding): a fixed count makes a job's
+// file the same wherever it is encoded, by farm-render or by an assembly.
+constexpr int kJobVideoEncoderThreads = 4;
+
 // Opens `encoder` on `output` for `job`. A Whole file gets every cue at once
-// (before any frame), as the encoder interleaves best.
+// (before any frame), as the encoder interleaves best. H.264 runs with
+// kJobVideoEncoderThreads unless `options` says otherwise.
 void openJobVideo(VideoEncoder& encoder, const JobSpec& job, const std::string& output, VideoFileKind kind,
                   VideoEncoderOptions options = {});
 

@@ -1,0 +1,316 @@
+// The front door end to end, with real processes on loopback: farm-scheduler
+// (CURVE on, fresh keys), farm-client, farm-render under mpirun, farm-assemble.
+// Results are compared with a single farm-render run of the same job.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "farm/image/image.h"
+#include "farm/video/video_probe.h"
+#include "farm/video/video_reader.h"
+#include "tests/scheduler/farm_harness.h"
+#include "tests/scheduler/front_door_jobs.h"
+
+using namespace farmtest;
+
+namespace {
+
+// farm-render of the whole job on 2 ranks: the reference.
+fs::path singleRun(Farm& farm, const std::string& xml, const std::string& name) {
+  const fs::path job = farm.dir / (name + ".xml"), out = farm.dir / name;
+  writeFile(job, xml);
+  const Outcome r = run({MPIEXEC, "-np", "2", program("worker/farm-render"), job.string(), "-o", out.string(), "--threads",
+                     "1", "--log-level", "warn"});
+  if (r.exitCode != 0) throw std::runtime_error("single run failed: " + r.err);
+  return out;
+}
+
+std::vector<farm::ImageRGB8> frames(const fs::path& video) {
+  std::vector<farm::ImageRGB8> all;
+  farm::VideoFrameReader reader(video.string());
+  farm::ImageRGB8 f;
+  while (reader.next(f)) all.push_back(f);
+  return all;
+}
+
+double psnr(const farm::ImageRGB8& a, const farm::ImageRGB8& b, bool luma) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgb.size(); i += 3) {
+    if (luma) {
+      auto y = [](const uint8_t* p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; };
+      sum += std::pow(y(&a.rgb[i]) - y(&b.rgb[i]), 2), ++n;
+    } else {
+      for (int c = 0; c < 3; ++c) sum += std::pow(double(a.rgb[i + c]) - double(b.rgb[i + c]), 2), ++n;
+    }
+  }
+  return sum > 0 ? 10 * std::log10(255.0 * 255.0 * double(n) / sum) : 99;
+}
+
+// Streams, frame count, timing and subtitles of `video` are those of `reference`.
+void expectSameStreams(const fs::path& video, const fs::path& reference) {
+  const farm::VideoProbe a = farm::probeVideo(video.string()), b = farm::probeVideo(reference.string());
+  ASSERT_EQ(a.count(farm::ProbedStream::Kind::Video), 1);
+  ASSERT_EQ(a.count(farm::ProbedStream::Kind::Subtitle), 1);
+  const farm::ProbedStream &va = *a.first(farm::ProbedStream::Kind::Video), &vb = *b.first(farm::ProbedStream::Kind::Video);
+  EXPECT_EQ(va.codec, "h264");
+  EXPECT_EQ(va.packets, vb.packets);
+  EXPECT_NEAR(va.fps, vb.fps, 1e-6);
+  EXPECT_EQ(va.width, vb.width);
+  EXPECT_NEAR(a.durationSeconds, b.durationSeconds, 1e-3);
+  const auto &sa = a.first(farm::ProbedStream::Kind::Subtitle)->subtitles, &sb = b.first(farm::ProbedStream::Kind::Subtitle)->subtitles;
+  ASSERT_EQ(sa.size(), sb.size());
+  for (size_t i = 0; i < sa.size(); ++i) {
+    EXPECT_NEAR(sa[i].start, sb[i].start, 1e-3);
+    EXPECT_NEAR(sa[i].end, sb[i].end, 1e-3);
+    EXPECT_EQ(sa[i].text, sb[i].text);
+  }
+}
+
+std::string field(const std::string& status, const std::string& key) {
+  const size_t at = status.find(key);
+  return at == std::string::npos ? "" : status.substr(at + key.size(), status.find('\n', at) - at - key.size());
+}
+
+// Rows of the queue's attempts table: (task, attempt) -> [start, end].
+std::map<std::pair<int, int>, std::pair<double, double>> attempts(const fs::path& db, int job) {
+  std::map<std::pair<int, int>, std::pair<double, double>> rows;
+  sqlite3* h = nullptr;
+  sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h, "SELECT idx, attempt, started_at, ended_at FROM attempts WHERE job_id = ?", -1, &s, nullptr);
+  sqlite3_bind_int(s, 1, job);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    rows[{sqlite3_column_int(s, 0), sqlite3_column_int(s, 1)}] = {sqlite3_column_double(s, 2), sqlite3_column_double(s, 3)};
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return rows;
+}
+
+// Waits until the job has done at least `done` units (status's progress line).
+bool progressReaches(Farm& farm, const std::string& id, int done, double seconds) {
+  return eventually(
+      [&] {
+        const std::string p = field(farm.status(id), "progress: ");
+        const size_t slash = p.find('/');
+        const size_t start = p.rfind(' ', slash);
+        return slash != std::string::npos && std::stoi(p.substr(start + 1, slash - start - 1)) >= done;
+      },
+      seconds);
+}
+
+}  // namespace
+
+TEST(FrontDoor, AChunkedVideoIsTheSingleRunsVideo) {
+  Farm farm("video");
+  farm.start({"--chunk-frames", "10"});
+  const fs::path out = farm.dir / "fetched.mkv";
+  const std::string job = (farm.dir / "tour.xml").string();
+  writeFile(job, smallVideo());
+  const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
+  ASSERT_EQ(r.exitCode, 0) << r.err << r.out << farm.schedulerLog();
+  EXPECT_NE(r.out.find("(4 tasks)"), std::string::npos) << r.out;  // 3 chunks + assembly
+  EXPECT_NE(r.err.find("frames"), std::string::npos) << "the progress bar";
+  EXPECT_NE(r.err.find("job 1 done"), std::string::npos) << r.err;
+  const fs::path single = singleRun(farm, smallVideo(), "single.mkv");
+  expectSameStreams(out, single);
+  // The final encode sees the single run's frames in its order: the same frames, bit for bit.
+  const std::vector<farm::ImageRGB8> a = frames(out), b = frames(single);
+  ASSERT_EQ(a.size(), 30u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, b[i].rgb) << "frame " << i;
+  // The segments are gone, the logs stay.
+  EXPECT_FALSE(fs::exists(farm.jobFolder("1") / "tasks" / "segment-0000.mkv"));
+  EXPECT_TRUE(fs::exists(farm.jobFolder("1") / "tasks" / "task-0.log"));
+}
+
+TEST(FrontDoor, ConcatenatedSegmentsStayWithinTheVideoTestsBounds) {
+  Farm farm("concat");
+  farm.start({"--chunk-frames", "10", "--video-assembly", "concat"});
+  const fs::path out = farm.dir / "fetched.mkv";
+  const std::string job = (farm.dir / "tour.xml").string();
+  writeFile(job, smallVideo());
+  const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
+  ASSERT_EQ(r.exitCode, 0) << r.err << farm.schedulerLog();
+  const fs::path single = singleRun(farm, smallVideo(), "single.mkv");
+  expectSameStreams(out, single);
+  const std::vector<farm::ImageRGB8> a = frames(out), b = frames(single);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    // tests/video/video_job_mpi_test.cpp's bounds (there against a direct render).
+    EXPECT_GT(psnr(a[i], b[i], false), 28) << "frame " << i;
+    EXPECT_GT(psnr(a[i], b[i], true), 42) << "frame " << i;
+  }
+}
+
+TEST(FrontDoor, ASamplesJobIsTheSingleRunsFolder) {
+  Farm farm("samples");
+  farm.start({"--chunk-frames", "1"});
+  const fs::path out = farm.dir / "fetched";
+  const std::string job = (farm.dir / "samples.xml").string();
+  writeFile(job, smallSamples());
+  const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
+  ASSERT_EQ(r.exitCode, 0) << r.err << farm.schedulerLog();
+  EXPECT_NE(r.out.find("(5 tasks)"), std::string::npos) << r.out;  // 4 time steps + merge
+  EXPECT_NE(r.err.find("views"), std::string::npos) << r.err;
+  const fs::path single = singleRun(farm, smallSamples(), "single");
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(single)) {
+    names.insert(e.path().filename().string());
+    EXPECT_EQ(readFile(out / e.path().filename()), readFile(e.path())) << e.path().filename();
+  }
+  EXPECT_TRUE(names.count("manifest.json") && names.count("manifest.xml"));
+  EXPECT_EQ(size_t(std::distance(fs::directory_iterator(out), fs::directory_iterator())), names.size());
+}
+
+TEST(FrontDoor, TwoClientsAtOnce) {
+  Farm farm("two");
+  farm.start({"--chunk-frames", "10"});
+  const std::string video = (farm.dir / "tour.xml").string(), still = (farm.dir / "still.xml").string();
+  writeFile(video, smallVideo(2));
+  writeFile(still, smallImage());
+  std::vector<std::string> a = farm.clientArgs("alice"), b = farm.clientArgs("bob");
+  a.insert(a.end(), {"submit", video, "--fetch", (farm.dir / "alice.mkv").string()});
+  b.insert(b.end(), {"submit", still, "--fetch", (farm.dir / "bob.png").string()});
+  Outcome ra, rb;
+  std::thread ta([&] { ra = run(a); }), tb([&] { rb = run(b); });
+  ta.join();
+  tb.join();
+  ASSERT_EQ(ra.exitCode, 0) << ra.err << farm.schedulerLog();
+  ASSERT_EQ(rb.exitCode, 0) << rb.err << farm.schedulerLog();
+  EXPECT_EQ(farm::probeVideo((farm.dir / "alice.mkv").string()).first(farm::ProbedStream::Kind::Video)->packets, 20);
+  EXPECT_GT(fs::file_size(farm.dir / "bob.png"), 100u);
+  const Outcome list = farm.client({"list", "--all"}, "bob");
+  EXPECT_NE(list.out.find("alice"), std::string::npos) << list.out;
+  EXPECT_NE(list.out.find("bob"), std::string::npos) << list.out;
+  // Each fetches and cancels only its own.
+  const std::string aliceJob = lastWord(ra.out.substr(0, ra.out.find('\n')));
+  const Outcome steal = farm.client({"fetch", aliceJob, "-o", (farm.dir / "stolen.mkv").string()}, "bob");
+  EXPECT_EQ(steal.exitCode, 2);
+  EXPECT_NE(steal.err.find("only its owner"), std::string::npos) << steal.err;
+}
+
+TEST(FrontDoor, CancelStopsTheRanksAndLeavesNoOutput) {
+  Farm farm("cancel");
+  farm.start({"--chunk-frames", "100"});  // one long task
+  const std::string id = farm.submit(smallVideo(30));  // 300 frames
+  ASSERT_TRUE(progressReaches(farm, id, 1, 120)) << farm.status(id) << farm.schedulerLog();
+  const fs::path folder = farm.jobFolder(id);
+  ASSERT_FALSE(processesMentioning(folder.string()).empty()) << "farm-render runs";
+  const Outcome c = farm.client({"cancel", id});
+  ASSERT_EQ(c.exitCode, 0) << c.err;
+  EXPECT_TRUE(eventually([&] { return processesMentioning(folder.string()).empty(); }, 20))
+      << "ranks still running after the cancel";
+  EXPECT_TRUE(eventually([&] { return !fs::exists(folder); }, 10)) << "the job's folder is left";
+  EXPECT_EQ(field(farm.status(id), "state: "), "cancelled");
+  const Outcome w = farm.client({"watch", id});
+  EXPECT_EQ(w.exitCode, 3) << w.err;  // 3: cancelled
+  const Outcome f = farm.client({"fetch", id, "-o", (farm.dir / "x.mkv").string()});
+  EXPECT_EQ(f.exitCode, 2);
+  EXPECT_FALSE(fs::exists(farm.dir / "x.mkv"));
+}
+
+TEST(FrontDoor, KillingTheSchedulerLosesNothing) {
+  Farm farm("restart");
+  farm.start({"--chunk-frames", "20"});
+  const std::string xml = smallVideo(6, "tour", 128, 96);  // 60 frames: 3 chunks of a few seconds
+  const std::string id = farm.submit(xml);
+  const std::string queuedToo = farm.submit(smallImage("queued-still"));
+  ASSERT_TRUE(progressReaches(farm, id, 3, 120)) << farm.status(id);
+  farm.kill9();
+  const std::vector<pid_t> survivors = processesMentioning(farm.jobFolder(id).string());
+  EXPECT_FALSE(survivors.empty()) << "the running task outlives the scheduler";
+  farm.start({"--chunk-frames", "20"});  // the same port, database and folders
+  const fs::path out = farm.dir / "after-restart.mkv";
+  const Outcome w = farm.client({"watch", id});
+  ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
+  ASSERT_EQ(farm.client({"fetch", id, "-o", out.string()}).exitCode, 0);
+  ASSERT_EQ(farm.client({"watch", queuedToo}).exitCode, 0) << "the queued job ran after the restart";
+  // Nothing duplicated: one job each, every task done, no two attempts of a task at once.
+  const Outcome list = farm.client({"list"});
+  EXPECT_EQ(std::count(list.out.begin(), list.out.end(), '\n'), 3) << list.out;  // header + 2 jobs
+  const auto rows = attempts(farm.dir / "queue.sqlite", std::stoi(id));
+  for (const auto& [key, span] : rows)
+    for (const auto& [other, otherSpan] : rows)
+      if (key.first == other.first && key.second < other.second) {
+        EXPECT_LE(span.second, otherSpan.first) << "task " << key.first << " attempts " << key.second << " and " << other.second;
+      }
+  EXPECT_EQ(rows.size(), 4u) << "the running task was re-attached, not run again";
+  EXPECT_NE(farm.schedulerLog().find("task 1/0 attempt 1 was running"), std::string::npos);
+  const fs::path single = singleRun(farm, xml, "single.mkv");
+  expectSameStreams(out, single);
+  const std::vector<farm::ImageRGB8> a = frames(out), b = frames(single);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, b[i].rgb) << "frame " << i;
+}
+
+TEST(FrontDoor, AKilledWorkerRetriesOnlyItsTask) {
+  Farm farm("worker-kill");
+  farm.start({"--chunk-frames", "10"});
+  const std::string id = farm.submit(smallVideo(3, "tour", 128, 96));
+  // Task 1 renders frames 10-19: kill one of its ranks mid-task.
+  std::vector<pid_t> ranks;
+  ASSERT_TRUE(eventually(
+      [&] {
+        ranks.clear();
+        for (pid_t p : processesMentioning("--frames 10-19"))
+          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
+        return ranks.size() == 2;
+      },
+      120))
+      << farm.status(id);
+  kill(ranks.back(), SIGKILL);
+  const Outcome w = farm.client({"watch", id});
+  ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
+  const std::string status = farm.status(id);
+  const auto rows = attempts(farm.dir / "queue.sqlite", std::stoi(id));
+  EXPECT_EQ(rows.count({1, 2}), 1u) << status;
+  for (int task : {0, 2, 3}) EXPECT_EQ(rows.count({task, 2}), 0u) << "task " << task << " ran again\n" << status;
+  const fs::path out = farm.dir / "out.mkv";
+  ASSERT_EQ(farm.client({"fetch", id, "-o", out.string()}).exitCode, 0);
+  EXPECT_EQ(frames(out).size(), 30u);
+}
+
+TEST(FrontDoor, ASilentWorkerIsKilledAndRetried) {
+  Farm farm("silent");
+  farm.start({"--chunk-frames", "100", "--heartbeat", "0.5", "--heartbeat-timeout", "3"});
+  const std::string id = farm.submit(smallVideo(2));
+  std::vector<pid_t> ranks;
+  ASSERT_TRUE(eventually(
+      [&] {
+        ranks.clear();
+        for (pid_t p : processesMentioning(farm.jobFolder(id).string()))
+          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
+        return ranks.size() == 2 && farm.schedulerLog().find("task 1/0 attempt 1: farm-render pid") != std::string::npos;
+      },
+      60));
+  for (pid_t p : ranks) kill(p, SIGSTOP);  // alive, but silent
+  const Outcome w = farm.client({"watch", id});
+  ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
+  EXPECT_NE(farm.schedulerLog().find("no heartbeat for 3 s"), std::string::npos);
+  for (pid_t p : ranks) EXPECT_NE(readFile("/proc/" + std::to_string(p) + "/stat").find(") T"), 0u);
+  EXPECT_TRUE(eventually([&] { return processesMentioning("--report-attempt 1 ").empty(); }, 10))
+      << "the stopped attempt's processes are gone";
+  EXPECT_EQ(attempts(farm.dir / "queue.sqlite", std::stoi(id)).size(), 2u);
+}
+
+TEST(FrontDoor, AJobThatAlwaysFailsEndsWithTheReason) {
+  Farm farm("fail", {"--max-attempts", "2"});
+  writeFile(farm.dataRoot / "broken.vdb", "this is not a VDB file");
+  farm.start();
+  const std::string id = farm.submit(R"(<job kind="image" name="broken">
+  <dataset source="vdb" path="broken.vdb"/>
+  <image width="32" height="32"/>
+  <keyframe/>
+</job>
+)");
+  const Outcome w = farm.client({"watch", id});
+  EXPECT_EQ(w.exitCode, 1) << w.err;  // 1: failed
+  const std::string status = farm.status(id);
+  EXPECT_NE(status.find("failed 2 times"), std::string::npos) << status;
+  EXPECT_NE(field(status, "state: ").find("failed"), std::string::npos) << status;
+}
