@@ -11,12 +11,13 @@ PACKAGES=(
   libtbb-dev
   libturbojpeg0-dev libjpeg62-turbo-dev libpng-dev zlib1g-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libx264-dev
-  libzmq3-dev cppzmq-dev
+  libzmq3-dev cppzmq-dev libsodium-dev
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   libpugixml-dev libcli11-dev libsqlite3-dev
   ffmpeg
+  slurm-wlm munge
   gnuplot-nox
   insighttoolkit5-examples libvolpack1-dev
 )

@@ -142,6 +142,8 @@ void Dispatcher::tick(double now) {
     if (!l.launchId.empty()) ids[&launcherOf(l.launchId)].push_back(l.launchId);
   std::map<std::string, LaunchPoll> polls;
   for (auto& [launcher, list] : ids) {
+    if (now - lastPoll_[launcher] < launcher->pollSeconds()) continue;
+    lastPoll_[launcher] = now;
     try {
       for (auto& [k, v] : launcher->poll(list)) polls[k] = v;
     } catch (const std::exception& e) {

@@ -85,6 +85,7 @@ class Dispatcher {
   std::map<std::string, Live> live_;  // by task id "JOB/INDEX"
   std::set<int64_t> changed_;
   std::set<int64_t> cancelledJobs_;   // folders to remove once their tasks are gone
+  std::map<const Launcher*, double> lastPoll_;
 };
 
 }  // namespace scheduler

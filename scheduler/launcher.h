@@ -47,6 +47,9 @@ class Launcher {
   virtual void stop(const std::string& id) = 0;
   virtual void kill(const std::string& id) = 0;
   virtual bool owns(const std::string& id) const = 0;
+  // Polls closer together than this are not made (Slurm's controller is asked
+  // at most once a second).
+  virtual double pollSeconds() const { return 0; }
 };
 
 }  // namespace scheduler

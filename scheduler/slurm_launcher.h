@@ -28,6 +28,7 @@ class SlurmLauncher : public Launcher {
   void stop(const std::string& id) override;
   void kill(const std::string& id) override;
   bool owns(const std::string& id) const override { return id.rfind("slurm:", 0) == 0; }
+  double pollSeconds() const override { return 1; }
 
   // The batch script of a spec (what launch() submits).
   std::string batchScript(const LaunchSpec& spec) const;
