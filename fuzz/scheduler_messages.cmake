@@ -1,0 +1,30 @@
+# farm-scheduler's message handling (targets/scheduler_messages.cpp) for the
+# fuzz/ infrastructure: include(scheduler_messages.cmake) from
+# fuzz/CMakeLists.txt, after volfarm_fuzz_library and volfarm_fuzzer are
+# defined. It needs what the scheduler links, without OpenVDB, Embree or MPI:
+# the job parser and the job model's counting functions, proto/ (generated
+# here with protoc), SQLite, libsodium, spdlog, CLI11's header.
+find_package(Protobuf REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(spdlog CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(cppzmq CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+
+volfarm_fuzz_library(fuzz_scheduler
+  SOURCES farm/job/job_parser.cpp farm/job/job_spec.cpp farm/core/time_series.cpp farm/core/path_confinement.cpp
+          farm/core/atomic_file.cpp farm/core/to_string.cpp farm/transfer/transfer_function.cpp
+          farm/animation/keyframe_timeline.cpp farm/samples/sample_layout.cpp
+          proto/wire.cpp proto/file_digest.cpp
+          scheduler/client_service.cpp scheduler/dispatcher.cpp scheduler/job_store.cpp scheduler/job_intake.cpp
+          scheduler/job_plan.cpp scheduler/job_status.cpp scheduler/sqlite_db.cpp scheduler/local_launcher.cpp
+          scheduler/process_session.cpp
+  DEPS pugixml::pugixml protobuf::libprotobuf SQLite::SQLite3 spdlog::spdlog CLI11::CLI11 cppzmq PkgConfig::SODIUM)
+protobuf_generate(TARGET fuzz_scheduler PROTOS ${PROJECT_SOURCE_DIR}/proto/volfarm.proto
+                  IMPORT_DIRS ${PROJECT_SOURCE_DIR}/proto PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/proto)
+target_sources(fuzz_scheduler PRIVATE ${PROJECT_SOURCE_DIR}/proto/volfarm.proto)
+target_include_directories(fuzz_scheduler PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+volfarm_fuzzer(scheduler_messages LIBS fuzz_scheduler
+               SEEDS tests/data/fuzz/scheduler_messages)
