@@ -5,5 +5,9 @@ foreach(src ${bench_sources})
   add_executable(${name} ${src})
   target_compile_options(${name} PRIVATE ${VOLFARM_WARNINGS})
   target_link_libraries(${name} PRIVATE farm volfarm_worker CLI11::CLI11)
-  target_compile_definitions(${name} PRIVATE VOLFARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE VOLFARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VOLFARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 endforeach()
+
+# The front door's benchmark runs farm-scheduler and farm-render as processes.
+target_link_libraries(bench_scheduler PRIVATE SQLite::SQLite3)
+add_dependencies(bench_scheduler farm-scheduler farm-client farm-render farm-assemble)

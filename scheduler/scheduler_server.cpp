@@ -27,7 +27,6 @@ namespace {
 constexpr double kTickSeconds = 0.2;
 constexpr double kWatchKeepAlive = 2;    // a watcher hears at least this often
 constexpr double kWatchMinGap = 0.2;     // and at most this often
-constexpr double kWatchLifetime = 30;    // unless it asks again
 
 double wallNow() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -83,7 +82,7 @@ std::string bindWorkerSocket(zmq::socket_t& socket, const ServerConfig& config, 
 
 struct Watch {
   int64_t job = 0;
-  double lastSent = 0, expires = 0;
+  double lastSent = 0;
   bool due = false;
 };
 
@@ -109,6 +108,9 @@ int runScheduler(const ServerConfig& config) {
 
   JobStore store(config.db);
   zmq::socket_t clients(context, zmq::socket_type::router), workers(context, zmq::socket_type::router);
+  // A reply to a client that has gone fails (and ends its watches) instead
+  // of vanishing.
+  clients.set(zmq::sockopt::router_mandatory, true);
   for (zmq::socket_t* s : {&clients, &workers}) {
     s->set(zmq::sockopt::linger, 0);
     // Over this, ZeroMQ drops the connection; up to it we answer with an error.
@@ -147,9 +149,16 @@ int runScheduler(const ServerConfig& config) {
 
   std::map<std::pair<std::string, uint64_t>, Watch> watches;  // (client routing id, request id)
   double nextTick = 0;
+  // False when the client is gone (its watches end with it).
   auto sendTo = [&](const std::string& routing, const std::string& body) {
-    clients.send(zmq::buffer(routing), zmq::send_flags::sndmore);
-    clients.send(zmq::buffer(body), zmq::send_flags::dontwait);
+    try {
+      if (!clients.send(zmq::buffer(routing), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return true;
+      (void)clients.send(zmq::buffer(body), zmq::send_flags::dontwait);  // full: this one is dropped
+      return true;
+    } catch (const zmq::error_t& e) {
+      if (e.num() == EHOSTUNREACH) return false;
+      throw;
+    }
   };
   while (!stopRequested()) {
     if (config.stopAfter > 0 && wallNow() - started > config.stopAfter) {
@@ -189,7 +198,7 @@ int runScheduler(const ServerConfig& config) {
         out = service.handle(owner, body.front().data(), body.front().size(), now);
       const std::string id = routing.to_string();
       for (const std::string& r : out.replies) sendTo(id, r);
-      if (out.watch) watches[{id, out.watch->requestId}] = {out.watch->job, now, now + kWatchLifetime, false};
+      if (out.watch) watches[{id, out.watch->requestId}] = {out.watch->job, now, false};
     }
     // Workers: [routing id][one body frame]; every message is answered.
     for (int n = 0; n < 100 && (items[1].revents & ZMQ_POLLIN); ++n) {
@@ -217,16 +226,12 @@ int runScheduler(const ServerConfig& config) {
     for (auto it = watches.begin(); it != watches.end();) {
       Watch& w = it->second;
       w.due = w.due || changed.count(w.job) > 0;
-      if (now > w.expires) {
-        it = watches.erase(it);
-        continue;
-      }
       if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive) {
         bool final = false;
-        sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
+        const bool delivered = sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
         w.lastSent = now;
         w.due = false;
-        if (final) {
+        if (final || !delivered) {
           it = watches.erase(it);
           continue;
         }

@@ -1,6 +1,6 @@
 volfarm_test(video_tests
-  SOURCES video_encoder_test.cpp
-  LIBS farm_video
+  SOURCES video_encoder_test.cpp video_assembly_test.cpp
+  LIBS farm_video farm_assembly
   TIMEOUT 120)
 
 # A 2-rank video job through mpirun and farm-render, read back and compared

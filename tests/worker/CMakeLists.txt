@@ -36,3 +36,9 @@ endforeach()
 volfarm_test(worker_farm_render_kill_test SOURCES farm_render_kill_test.cpp TIMEOUT 120)
 add_dependencies(worker_farm_render_kill_test farm-render farm-convert)
 target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# farm-render's task options (--frames, --segment, --timesteps, --data-root)
+# and farm-assemble, as farm-scheduler runs them.
+volfarm_test(worker_farm_render_task_test SOURCES farm_render_task_test.cpp LIBS farm TIMEOUT 180)
+add_dependencies(worker_farm_render_task_test farm-render farm-assemble)
+target_include_directories(worker_farm_render_task_test PRIVATE ${PROJECT_SOURCE_DIR})

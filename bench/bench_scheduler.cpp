@@ -1,0 +1,306 @@
+// The front door's costs, measured with a real farm-scheduler on loopback
+// (CURVE on), real farm-render launches under mpirun and a client in this
+// process (no farm-client start-up in the numbers):
+//   1. submit-to-first-progress latency: submit answered, first task running,
+//      first frame done (median, min, max over --latency-runs jobs);
+//   2. throughput of tiny jobs through the queue (N one-task image jobs);
+//   3. what chunking costs: one video as one task against chunks of --chunk
+//      frames, on 2 ranks, with each assembly (final encode, concatenation);
+//   4. the seams: every frame of each assembled video against the rendered
+//      frames (the lossless segments), the frames just after a chunk boundary
+//      apart.
+//
+//   build/release/bench/bench_scheduler [--frames 200] [--chunk 25] [--size 640x360]
+#include <sqlite3.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <zmq.hpp>
+
+#include "bench/bench_args.h"
+#include "farm/image/image.h"
+#include "farm/video/video_probe.h"
+#include "farm/video/video_reader.h"
+#include "proto/curve_keys.h"
+#include "proto/wire.h"
+#include "tests/scheduler/farm_harness.h"
+
+using namespace farmtest;
+namespace pb = volfarm::wire;
+
+namespace {
+
+double wall() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
+
+// A client of the wire in this process.
+class Client {
+ public:
+  explicit Client(const Farm& farm) : socket_(context_, zmq::socket_type::dealer) {
+    socket_.set(zmq::sockopt::linger, 0);
+    wire::makeCurveClient(socket_, wire::readPublicKey((farm.keys / "server.pub").string()),
+                          wire::readKeyPair((farm.dir / "alice").string(), "client"));
+    socket_.connect(farm.endpoint);
+  }
+  pb::ServerReply next(uint64_t id, double seconds = 600) {
+    const auto start = Clock::now();
+    while (since(start) < seconds) {
+      zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
+      if (zmq::poll(&item, 1, std::chrono::milliseconds(100)) <= 0) continue;
+      zmq::message_t m;
+      (void)socket_.recv(m);
+      pb::ServerReply r;
+      if (r.ParseFromArray(m.data(), int(m.size())) && r.request_id() == id) return r;
+    }
+    throw std::runtime_error("no answer from the scheduler");
+  }
+  uint64_t send(pb::ClientRequest r) {
+    r.set_protocol_version(wire::kProtocolVersion);
+    r.set_request_id(++id_);
+    const std::string b = wire::encode(r);
+    socket_.send(zmq::buffer(b), zmq::send_flags::none);
+    return id_;
+  }
+  std::string submit(const std::string& xml, int chunk) {
+    pb::ClientRequest r;
+    r.mutable_submit()->set_job_xml(xml);
+    r.mutable_submit()->set_file_name("bench.xml");
+    r.mutable_submit()->set_chunk_frames(chunk);
+    r.mutable_submit()->set_client_request_id(std::to_string(wall()) + "-" + std::to_string(id_));
+    const pb::ServerReply reply = next(send(r));
+    if (!reply.has_submitted()) throw std::runtime_error("refused: " + reply.error().message());
+    return reply.submitted().job_id();
+  }
+  // Watches until the job ends; `onEvent` sees every event.
+  pb::JobStatus watch(const std::string& job, const std::function<void(const pb::JobStatus&)>& onEvent = {}) {
+    pb::ClientRequest r;
+    r.mutable_watch()->set_job_id(job);
+    const uint64_t id = send(r);
+    for (;;) {
+      const pb::ServerReply e = next(id);
+      if (!e.has_progress()) throw std::runtime_error("watch: " + e.error().message());
+      if (onEvent) onEvent(e.progress().job());
+      if (e.progress().final()) return e.progress().job();
+    }
+  }
+
+ private:
+  zmq::context_t context_{1};
+  zmq::socket_t socket_;
+  uint64_t id_ = 0;
+};
+
+std::string videoJob(int frames, int w, int h, int resolution) {
+  char xml[2048];
+  std::snprintf(xml, sizeof xml, R"(<job kind="video" name="bench-video">
+  <dataset source="gen:taylor-green" resolution="%d" timesteps="4"/>
+  <quality step="0.75"/>
+  <effects time-blend="true"/>
+  <transfer curves="6" sigma="0.04"/>
+  <video width="%d" height="%d" fps="25" duration="%g" bitrate="4M"/>
+  <keyframe azimuth="20" zenith="70" zoom="1.1" time="0">
+    <range index="2" color="#2a6fdb" alpha="0.1"/><range index="4" color="#f2c14e" alpha="0.6"/>
+    <annotation>start</annotation>
+  </keyframe>
+  <keyframe azimuth="200" zenith="50" zoom="1.3" time="3" interpolation="smooth">
+    <range index="3" color="#76b041" alpha="0.5"/><range index="5" color="#e4572e" alpha="0.9"/>
+    <annotation>end</annotation>
+  </keyframe>
+</job>
+)",
+                resolution, w, h, frames / 25.0);
+  return xml;
+}
+
+std::string tinyImage(int i) {
+  return R"(<job kind="image" name="tiny-)" + std::to_string(i) + R"(">
+  <dataset source="gen:marschner-lobb" resolution="16"/>
+  <image width="16" height="16"/>
+  <keyframe azimuth=")" + std::to_string(i * 7 % 360) + R"("/>
+</job>
+)";
+}
+
+// Task durations of a job from the queue's attempts table.
+std::map<int, double> taskSeconds(const fs::path& db, const std::string& job) {
+  std::map<int, double> out;
+  sqlite3* h = nullptr;
+  sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h, "SELECT idx, ended_at - started_at FROM attempts WHERE job_id = ? AND outcome = 'done'", -1, &s,
+                     nullptr);
+  sqlite3_bind_int(s, 1, std::stoi(job));
+  while (sqlite3_step(s) == SQLITE_ROW) out[sqlite3_column_int(s, 0)] = sqlite3_column_double(s, 1);
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return out;
+}
+
+std::vector<farm::ImageRGB8> framesOf(const std::vector<fs::path>& videos) {
+  std::vector<farm::ImageRGB8> all;
+  for (const fs::path& v : videos) {
+    farm::VideoFrameReader reader(v.string());
+    farm::ImageRGB8 f;
+    while (reader.next(f)) all.push_back(f);
+  }
+  return all;
+}
+
+double psnr(const farm::ImageRGB8& a, const farm::ImageRGB8& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) sum += std::pow(double(a.rgb[i]) - double(b.rgb[i]), 2);
+  return sum > 0 ? 10 * std::log10(255.0 * 255.0 * double(a.rgb.size()) / sum) : 99;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+struct VideoRun {
+  std::string label;
+  int tasks = 0;
+  double wall = 0, renderTasks = 0, assembly = 0;
+  fs::path result;
+  std::vector<fs::path> segments;  // lossless, kept
+};
+
+VideoRun videoRun(const std::string& label, const std::vector<std::string>& args, const std::string& xml, int chunk) {
+  Farm farm("bench-" + label, args);
+  farm.start({"--keep-task-outputs"});
+  Client c(farm);
+  VideoRun r;
+  r.label = label;
+  const double start = wall();
+  const std::string job = c.submit(xml, chunk);
+  const pb::JobStatus end = c.watch(job);
+  r.wall = wall() - start;
+  if (end.state() != pb::DONE) throw std::runtime_error(label + ": the job " + wire::stateName(end.state()) + ": " + end.error());
+  const std::map<int, double> tasks = taskSeconds(farm.dir / "queue.sqlite", job);
+  r.tasks = int(tasks.size());
+  for (const auto& [i, s] : tasks) (i + 1 == int(tasks.size()) && tasks.size() > 1 ? r.assembly : r.renderTasks) += s;
+  // Keep what the seam table needs beyond the farm's life.
+  const fs::path keep = fs::temp_directory_path() / ("volfarm-bench-" + label + "-" + std::to_string(getpid()));
+  fs::remove_all(keep);
+  fs::create_directories(keep);
+  r.result = keep / "result.mkv";
+  fs::copy_file(farm.jobFolder(job) / "bench-video.mkv", r.result);
+  for (int i = 0;; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "segment-%04d.mkv", i);
+    const fs::path seg = farm.jobFolder(job) / "tasks" / name;
+    if (!fs::exists(seg)) break;
+    r.segments.push_back(keep / name);
+    fs::copy_file(seg, r.segments.back());
+  }
+  std::fprintf(stderr, "  %s: %.1f s\n", label.c_str(), r.wall);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"farm-scheduler benchmark: latency, tiny-job throughput, the cost of chunking"};
+  int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5;
+  std::string size = "640x360";
+  app.add_option("--frames", frames, "video length in frames");
+  app.add_option("--chunk", chunk, "frames per chunk");
+  app.add_option("--size", size, "video frame size");
+  app.add_option("--resolution", resolution, "Taylor-Green voxels per axis");
+  app.add_option("--tiny-jobs", tinyJobs, "one-task image jobs for the throughput");
+  app.add_option("--latency-runs", latencyRuns, "jobs for the latency");
+  CLI11_PARSE(app, argc, argv);
+  const std::vector<bench::FrameSize> sizes = bench::parseSizes(size);
+  if (sizes.empty()) return 2;
+  const int w = sizes[0].w, h = sizes[0].h;
+  std::printf("bench_scheduler: %d-frame video %dx%d (Taylor-Green %d^3), chunks of %d, %d tiny jobs, on %u cores\n\n",
+              frames, w, h, resolution, chunk, tinyJobs, std::thread::hardware_concurrency());
+
+  // 1. Latency.
+  {
+    Farm farm("bench-latency");
+    farm.start();
+    Client c(farm);
+    std::vector<double> accepted, running, progress;
+    for (int i = 0; i < latencyRuns; ++i) {
+      const double t0 = wall();
+      const std::string job = c.submit(videoJob(50, 320, 180, 32), 50);
+      accepted.push_back(wall() - t0);
+      double tRun = -1, tProgress = -1;
+      c.watch(job, [&](const pb::JobStatus& s) {
+        if (tRun < 0 && s.state() == pb::RUNNING) tRun = wall() - t0;
+        if (tProgress < 0 && s.done() > 0) tProgress = wall() - t0;
+      });
+      running.push_back(tRun);
+      progress.push_back(tProgress);
+    }
+    auto row = [](const char* what, const std::vector<double>& v) {
+      std::printf("| %-36s | %8.1f | %8.1f | %8.1f |\n", what, 1e3 * median(v), 1e3 * *std::min_element(v.begin(), v.end()),
+                  1e3 * *std::max_element(v.begin(), v.end()));
+    };
+    std::printf("Submit-to-first-progress latency (%d jobs, 1 task of 2 ranks each, 320x180):\n\n", latencyRuns);
+    std::printf("| %-36s | %8s | %8s | %8s |\n|---|---:|---:|---:|\n", "from submit to", "median ms", "min ms", "max ms");
+    row("submit answered (parsed, queued)", accepted);
+    row("job running (task launched)", running);
+    row("first frame done (progress event)", progress);
+    std::printf("\n");
+  }
+
+  // 2. Tiny jobs.
+  {
+    Farm farm("bench-tiny", {"--ranks", "2", "--ranks-per-task", "1"});
+    farm.start();
+    Client c(farm);
+    const double t0 = wall();
+    std::vector<std::string> jobs;
+    for (int i = 0; i < tinyJobs; ++i) jobs.push_back(c.submit(tinyImage(i), 0));
+    const double submitted = wall() - t0;
+    for (const std::string& j : jobs) c.watch(j);
+    const double all = wall() - t0;
+    std::printf("Tiny jobs through the queue (%d one-task 16x16 image jobs, 2 tasks of 1 rank at once):\n\n", tinyJobs);
+    std::printf("| what | value |\n|---|---:|\n");
+    std::printf("| submits answered | %.1f ms each (%.0f/s) |\n", 1e3 * submitted / tinyJobs, tinyJobs / submitted);
+    std::printf("| all %d done | %.1f s |\n", tinyJobs, all);
+    std::printf("| throughput | %.2f jobs/s (%.2f s per job per slot) |\n\n", tinyJobs / all, 2 * all / tinyJobs);
+  }
+
+  // 3. Chunking, and 4. seams.
+  const std::string xml = videoJob(frames, w, h, resolution);
+  std::vector<VideoRun> runs;
+  runs.push_back(videoRun("one-task", {}, xml, frames));
+  runs.push_back(videoRun("chunks-encode", {"--video-assembly", "encode"}, xml, chunk));
+  runs.push_back(videoRun("chunks-concat", {"--video-assembly", "concat"}, xml, chunk));
+  std::printf("What chunking costs: a %d-frame video on 2 ranks (ranks per task 2, one task at a time):\n\n", frames);
+  std::printf("| run | tasks | submit to done s | render tasks s | assembly s | vs one task |\n|---|---:|---:|---:|---:|---:|\n");
+  for (const VideoRun& r : runs)
+    std::printf("| %s | %d | %.1f | %.1f | %.2f | %.2fx |\n", r.label.c_str(), r.tasks, r.wall, r.renderTasks, r.assembly,
+                r.wall / runs[0].wall);
+
+  const std::vector<farm::ImageRGB8> truth = framesOf(runs[1].segments);  // the rendered frames, lossless
+  std::printf("\nSeams: each video's frames against the rendered frames (PSNR dB, RGB; 'boundary' = the first frame of "
+              "every chunk but the first):\n\n");
+  std::printf("| video | bytes | mean | min | boundary frames mean | other frames mean |\n|---|---:|---:|---:|---:|---:|\n");
+  for (const VideoRun& r : runs) {
+    const std::vector<farm::ImageRGB8> f = framesOf({r.result});
+    if (f.size() != truth.size()) {
+      std::printf("| %s | frame count %zu, expected %zu |\n", r.label.c_str(), f.size(), truth.size());
+      continue;
+    }
+    double sum = 0, least = 1e9, boundary = 0, other = 0;
+    int nb = 0, no = 0;
+    for (size_t i = 0; i < f.size(); ++i) {
+      const double p = psnr(f[i], truth[i]);
+      sum += p;
+      least = std::min(least, p);
+      if (i > 0 && int(i) % chunk == 0) boundary += p, ++nb;
+      else other += p, ++no;
+    }
+    std::printf("| %s | %ju | %.2f | %.2f | %.2f | %.2f |\n", r.label.c_str(), uintmax_t(fs::file_size(r.result)),
+                sum / double(f.size()), least, nb ? boundary / nb : 0, no ? other / no : 0);
+  }
+  std::printf("\n(one-task and chunks-encode are the same file content: the final encode sees the same frames.)\n");
+  for (const VideoRun& r : runs) fs::remove_all(r.result.parent_path());
+  return 0;
+}

@@ -1,0 +1,149 @@
+// Video segments and their assembly (farm/assembly/video_assembly.h): lossless
+// FFV1 segments give back their exact pixels; a final encode of segments is
+// the file one encoder writes from the same frames; H.264 segments joined
+// without re-encoding keep the frame count, timing and cues; what does not add
+// up is refused with nothing under the output name.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "farm/animation/keyframe_timeline.h"
+#include "farm/assembly/job_video.h"
+#include "farm/assembly/video_assembly.h"
+#include "farm/image/image.h"
+#include "farm/job/job_parser.h"
+#include "farm/video/video_encoder.h"
+#include "farm/video/video_probe.h"
+#include "farm/video/video_reader.h"
+
+using namespace farm;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kJob = R"(<job kind="video" name="assembly">
+  <dataset source="gen:taylor-green" resolution="16" timesteps="2"/>
+  <video width="64" height="48" fps="12.5" duration="2" bitrate="800k"/>
+  <keyframe azimuth="0" time="0"><annotation>first</annotation></keyframe>
+  <keyframe azimuth="90" time="1"><annotation>second</annotation></keyframe>
+</job>)";
+
+ImageRGB8 frame(int index) {
+  ImageRGB8 img{64, 48, std::vector<uint8_t>(64 * 48 * 3)};
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) {
+      uint8_t* p = &img.rgb[(size_t(y) * 64 + x) * 3];
+      p[0] = uint8_t((x * 4 + index * 9) & 255);
+      p[1] = uint8_t((y * 5 + index * 3) & 255);
+      p[2] = uint8_t(std::lround(128 + 100 * std::sin(0.2 * (x + y) + 0.3 * index)));
+    }
+  return img;
+}
+
+std::vector<ImageRGB8> decodeAll(const std::string& path) {
+  std::vector<ImageRGB8> out;
+  VideoFrameReader r(path);
+  ImageRGB8 f;
+  while (r.next(f)) out.push_back(f);
+  return out;
+}
+
+class VideoSegments : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() / ("volfarm-assembly-" + std::to_string(::getpid()) + "-" +
+                                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    ParseOptions o;
+    o.checkFiles = false;
+    job = parseJobString(kJob, "assembly.xml", "", o);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  // Frames [a, b] as a segment of the given kind.
+  std::string segment(int a, int b, VideoFileKind kind, const std::string& name) {
+    const std::string p = (dir / name).string();
+    VideoEncoder e;
+    openJobVideo(e, job, p, kind);
+    for (int i = a; i <= b; ++i) e.addFrame(frame(i));
+    e.finish();
+    return p;
+  }
+  fs::path dir;
+  JobSpec job;
+};
+
+}  // namespace
+
+TEST_F(VideoSegments, LosslessSegmentsGiveBackTheirPixels) {
+  const std::string s = segment(0, 7, VideoFileKind::LosslessSegment, "s.mkv");
+  const VideoProbe p = probeVideo(s);
+  EXPECT_EQ(p.first(ProbedStream::Kind::Video)->codec, "ffv1");
+  EXPECT_EQ(p.count(ProbedStream::Kind::Subtitle), 0);
+  const std::vector<ImageRGB8> back = decodeAll(s);
+  ASSERT_EQ(back.size(), 8u);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(back[size_t(i)].rgb, frame(i).rgb) << i;
+}
+
+TEST_F(VideoSegments, AFinalEncodeIsTheWholeFile) {
+  const int n = videoFrameCount(job.video);  // 25
+  ASSERT_EQ(n, 25);
+  const std::string whole = segment(0, n - 1, VideoFileKind::Whole, "whole.mkv");
+  const std::vector<std::string> parts = {segment(0, 9, VideoFileKind::LosslessSegment, "a.mkv"),
+                                          segment(10, 19, VideoFileKind::LosslessSegment, "b.mkv"),
+                                          segment(20, 24, VideoFileKind::LosslessSegment, "c.mkv")};
+  const std::string out = (dir / "out.mkv").string();
+  EXPECT_EQ(assembleVideo(job, parts, out, VideoAssembly::Encode).frames, n);
+  const std::vector<ImageRGB8> a = decodeAll(out), b = decodeAll(whole);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, b[i].rgb) << i;
+  const VideoProbe pa = probeVideo(out), pb = probeVideo(whole);
+  ASSERT_EQ(pa.count(ProbedStream::Kind::Subtitle), 1);
+  EXPECT_EQ(pa.first(ProbedStream::Kind::Subtitle)->subtitles.size(), 2u);
+  EXPECT_NEAR(pa.durationSeconds, pb.durationSeconds, 1e-3);
+}
+
+TEST_F(VideoSegments, ConcatenationKeepsCountTimingAndCues) {
+  const std::vector<std::string> parts = {segment(0, 11, VideoFileKind::Segment, "a.mkv"),
+                                          segment(12, 24, VideoFileKind::Segment, "b.mkv")};
+  const std::string out = (dir / "out.mkv").string(), whole = segment(0, 24, VideoFileKind::Whole, "whole.mkv");
+  EXPECT_EQ(assembleVideo(job, parts, out, VideoAssembly::Concat).frames, 25);
+  const VideoProbe p = probeVideo(out), w = probeVideo(whole);
+  const ProbedStream& v = *p.first(ProbedStream::Kind::Video);
+  EXPECT_EQ(v.codec, "h264");
+  EXPECT_EQ(v.packets, 25);
+  EXPECT_NEAR(v.fps, 12.5, 1e-6);
+  EXPECT_NEAR(p.durationSeconds, w.durationSeconds, 1e-3);
+  const auto& cues = p.first(ProbedStream::Kind::Subtitle)->subtitles;
+  const auto& wholeCues = w.first(ProbedStream::Kind::Subtitle)->subtitles;
+  ASSERT_EQ(cues.size(), wholeCues.size());
+  for (size_t i = 0; i < cues.size(); ++i) {
+    EXPECT_NEAR(cues[i].start, wholeCues[i].start, 1e-3);
+    EXPECT_EQ(cues[i].text, wholeCues[i].text);
+  }
+  // The second segment's frames follow the first's in time and content.
+  const std::vector<ImageRGB8> f = decodeAll(out);
+  ASSERT_EQ(f.size(), 25u);
+  auto close = [](const ImageRGB8& a, const ImageRGB8& b) {
+    double sum = 0;
+    for (size_t i = 0; i < a.rgb.size(); ++i) sum += std::abs(double(a.rgb[i]) - double(b.rgb[i]));
+    return sum / double(a.rgb.size());
+  };
+  for (int i : {0, 11, 12, 24}) EXPECT_LT(close(f[size_t(i)], frame(i)), close(f[size_t(i)], frame((i + 6) % 25))) << i;
+}
+
+TEST_F(VideoSegments, SegmentsThatDoNotAddUpAreRefused) {
+  const std::string out = (dir / "out.mkv").string();
+  const std::vector<std::string> short_ = {segment(0, 9, VideoFileKind::LosslessSegment, "a.mkv")};
+  try {
+    assembleVideo(job, short_, out, VideoAssembly::Encode);
+    ADD_FAILURE() << "assembled 10 of 25 frames";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("hold 10 frames, the job 25"), std::string::npos) << e.what();
+  }
+  const std::vector<std::string> h264 = {segment(0, 24, VideoFileKind::Segment, "h.mkv")};
+  EXPECT_THROW(assembleVideo(job, h264, out, VideoAssembly::Encode), std::runtime_error);  // not lossless
+  EXPECT_FALSE(fs::exists(out));
+}
