@@ -203,7 +203,7 @@ VideoRun videoRun(const std::string& label, const std::vector<std::string>& args
 
 int main(int argc, char** argv) {
   CLI::App app{"farm-scheduler benchmark: latency, tiny-job throughput, the cost of chunking"};
-  int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5;
+  int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5, repeat = 2;
   std::string size = "640x360";
   app.add_option("--frames", frames, "video length in frames");
   app.add_option("--chunk", chunk, "frames per chunk");
@@ -211,6 +211,7 @@ int main(int argc, char** argv) {
   app.add_option("--resolution", resolution, "Taylor-Green voxels per axis");
   app.add_option("--tiny-jobs", tinyJobs, "one-task image jobs for the throughput");
   app.add_option("--latency-runs", latencyRuns, "jobs for the latency");
+  app.add_option("--repeat", repeat, "rounds of the three video runs (interleaved: a shared machine drifts)");
   CLI11_PARSE(app, argc, argv);
   const std::vector<bench::FrameSize> sizes = bench::parseSizes(size);
   if (sizes.empty()) return 2;
@@ -268,15 +269,35 @@ int main(int argc, char** argv) {
 
   // 3. Chunking, and 4. seams.
   const std::string xml = videoJob(frames, w, h, resolution);
-  std::vector<VideoRun> runs;
-  runs.push_back(videoRun("one-task", {}, xml, frames));
-  runs.push_back(videoRun("chunks-encode", {"--video-assembly", "encode"}, xml, chunk));
-  runs.push_back(videoRun("chunks-concat", {"--video-assembly", "concat"}, xml, chunk));
-  std::printf("What chunking costs: a %d-frame video on 2 ranks (ranks per task 2, one task at a time):\n\n", frames);
-  std::printf("| run | tasks | submit to done s | render tasks s | assembly s | vs one task |\n|---|---:|---:|---:|---:|---:|\n");
+  std::vector<VideoRun> runs;  // the last round's, for the seams
+  std::map<std::string, std::vector<double>> walls, renders, assemblies;
+  for (int round = 0; round < repeat; ++round) {
+    for (const VideoRun& r : runs) fs::remove_all(r.result.parent_path());
+    runs.clear();
+    runs.push_back(videoRun("one-task", {}, xml, frames));
+    runs.push_back(videoRun("chunks-encode", {"--video-assembly", "encode"}, xml, chunk));
+    runs.push_back(videoRun("chunks-concat", {"--video-assembly", "concat"}, xml, chunk));
+    for (const VideoRun& r : runs) {
+      walls[r.label].push_back(r.wall);
+      renders[r.label].push_back(r.renderTasks);
+      assemblies[r.label].push_back(r.assembly);
+    }
+  }
+  auto range = [](const std::vector<double>& v, const char* format) {
+    char a[32], b[32];
+    std::snprintf(a, sizeof a, format, *std::min_element(v.begin(), v.end()));
+    std::snprintf(b, sizeof b, format, *std::max_element(v.begin(), v.end()));
+    return v.size() > 1 ? std::string(a) + "-" + b : std::string(a);
+  };
+  const double oneTask = *std::min_element(walls["one-task"].begin(), walls["one-task"].end());
+  std::printf("What chunking costs: a %d-frame video on 2 ranks (ranks per task 2, one task at a time), %d round(s) "
+              "(min-max):\n\n", frames, repeat);
+  std::printf("| run | tasks | submit to done s | render tasks s | assembly s | best vs best one task |\n"
+              "|---|---:|---:|---:|---:|---:|\n");
   for (const VideoRun& r : runs)
-    std::printf("| %s | %d | %.1f | %.1f | %.2f | %.2fx |\n", r.label.c_str(), r.tasks, r.wall, r.renderTasks, r.assembly,
-                r.wall / runs[0].wall);
+    std::printf("| %s | %d | %s | %s | %s | %.2fx |\n", r.label.c_str(), r.tasks, range(walls[r.label], "%.1f").c_str(),
+                range(renders[r.label], "%.1f").c_str(), range(assemblies[r.label], "%.2f").c_str(),
+                *std::min_element(walls[r.label].begin(), walls[r.label].end()) / oneTask);
 
   const std::vector<farm::ImageRGB8> truth = framesOf(runs[1].segments);  // the rendered frames, lossless
   std::printf("\nSeams: each video's frames against the rendered frames (PSNR dB, RGB; 'boundary' = the first frame of "

@@ -1,6 +1,5 @@
 #include "client/commands.h"
 
-#include <sodium.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -23,15 +22,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
-
-std::string randomId() {
-  unsigned char b[16];
-  randombytes_buf(b, sizeof b);
-  static const char* digits = "0123456789abcdef";
-  std::string s;
-  for (unsigned char x : b) s += {digits[x >> 4], digits[x & 15]};
-  return s;
-}
 
 int refused(const std::string& message) {
   std::fprintf(stderr, "farm-client: error: %s\n", message.c_str());
@@ -95,7 +85,7 @@ int submitJob(Connection& c, const SubmitOptions& o, std::string& jobId) {
   }
   pb::ClientRequest r;
   pb::SubmitRequest& s = *r.mutable_submit();
-  s.set_client_request_id(randomId());  // the same on every retry: one job however often it is sent
+  s.set_client_request_id(wire::randomHex());  // the same on every retry: one job however often it is sent
   s.set_job_xml(text.str());
   s.set_file_name(fs::path(o.jobFile).filename().string());
   s.set_priority(o.priority);

@@ -9,24 +9,24 @@
 
 namespace wire {
 
-namespace {
-
-std::string hex(const unsigned char* digest) {
+std::string toHex(const unsigned char* bytes, size_t size) {
   static const char* const digits = "0123456789abcdef";
   std::string s;
-  for (size_t i = 0; i < crypto_hash_sha256_BYTES; ++i) {
-    s += digits[digest[i] >> 4];
-    s += digits[digest[i] & 15];
-  }
+  for (size_t i = 0; i < size; ++i) s += {digits[bytes[i] >> 4], digits[bytes[i] & 15]};
   return s;
 }
 
-}  // namespace
+std::string randomHex(size_t bytes) {
+  if (sodium_init() < 0) throw std::runtime_error("libsodium does not start");
+  std::vector<unsigned char> b(bytes);
+  randombytes_buf(b.data(), b.size());
+  return toHex(b.data(), b.size());
+}
 
 std::string sha256Hex(const void* data, size_t size) {
   unsigned char digest[crypto_hash_sha256_BYTES];
   crypto_hash_sha256(digest, static_cast<const unsigned char*>(data), size);
-  return hex(digest);
+  return toHex(digest, sizeof digest);
 }
 
 std::string sha256File(const std::string& path) {
@@ -40,7 +40,7 @@ std::string sha256File(const std::string& path) {
   if (std::ferror(f.get())) throw std::runtime_error(path + ": read error");
   unsigned char digest[crypto_hash_sha256_BYTES];
   crypto_hash_sha256_final(&state, digest);
-  return hex(digest);
+  return toHex(digest, sizeof digest);
 }
 
 }  // namespace wire

@@ -3,8 +3,9 @@
 // here, so the fuzz target drives exactly this. Every malformed, oversized or
 // refused request gets an Error reply and changes nothing.
 //
-// Who may do what: every client sees every job (list, status, watch: the
-// farm is shared, the owner is shown); only a job's owner fetches or cancels it.
+// Who may do what: every client sees every job (list with all_clients,
+// status, watch: the farm is shared, the owner is shown); only a job's owner
+// fetches or cancels it.
 #pragma once
 
 #include <cstdint>

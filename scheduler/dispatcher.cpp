@@ -1,6 +1,5 @@
 #include "scheduler/dispatcher.h"
 
-#include <sodium.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -22,15 +21,6 @@ namespace {
 
 constexpr double kStopGrace = 3;        // SIGTERM (scancel) before SIGKILL
 constexpr double kProgressWriteEvery = 2;  // seconds between progress writes to the database
-
-std::string randomToken() {
-  unsigned char bytes[16];
-  randombytes_buf(bytes, sizeof bytes);
-  static const char* digits = "0123456789abcdef";
-  std::string s;
-  for (unsigned char b : bytes) s += {digits[b >> 4], digits[b & 15]};
-  return s;
-}
 
 // Removes a file or folder, and the hidden partial outputs a killed writer
 // leaves beside it (".NAME.partial-PID...").
@@ -276,7 +266,7 @@ void Dispatcher::launchNext(double now) {
 }
 
 void Dispatcher::launch(const TaskRow& queued, double now) {
-  const std::string token = randomToken();
+  const std::string token = wire::randomHex();
   Live l;
   l.attempt = store_.startAttempt(queued.job, queued.index, token, now);
   l.task = *store_.task(queued.job, queued.index);

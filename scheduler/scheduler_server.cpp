@@ -209,7 +209,13 @@ int runScheduler(const ServerConfig& config) {
         zmq::message_t extra;
         (void)workers.recv(extra);
       }
-      const std::string answer = dispatcher.handleWorker(body.data(), body.size(), now);
+      std::string answer;
+      try {
+        answer = dispatcher.handleWorker(body.data(), body.size(), now);
+      } catch (const std::exception& e) {  // e.g. the queue could not be written: keep serving
+        spdlog::error("worker message: {}", e.what());
+        continue;
+      }
       workers.send(routing, zmq::send_flags::sndmore);
       workers.send(zmq::buffer(answer), zmq::send_flags::dontwait);
     }
@@ -227,8 +233,12 @@ int runScheduler(const ServerConfig& config) {
       Watch& w = it->second;
       w.due = w.due || changed.count(w.job) > 0;
       if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive) {
-        bool final = false;
-        const bool delivered = sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
+        bool final = false, delivered = true;
+        try {
+          delivered = sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
+        } catch (const std::exception& e) {
+          spdlog::error("watch of job {}: {}", w.job, e.what());
+        }
         w.lastSent = now;
         w.due = false;
         if (final || !delivered) {

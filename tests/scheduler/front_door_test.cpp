@@ -14,28 +14,16 @@
 #include "farm/video/video_reader.h"
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
+#include "tests/scheduler/reference_run.h"
 
 using namespace farmtest;
 
 namespace {
 
-// farm-render of the whole job on 2 ranks: the reference.
 fs::path singleRun(Farm& farm, const std::string& xml, const std::string& name) {
-  const fs::path job = farm.dir / (name + ".xml"), out = farm.dir / name;
-  writeFile(job, xml);
-  const Outcome r = run({MPIEXEC, "-np", "2", program("worker/farm-render"), job.string(), "-o", out.string(), "--threads",
-                     "1", "--log-level", "warn"});
-  if (r.exitCode != 0) throw std::runtime_error("single run failed: " + r.err);
-  return out;
+  return farmtest::singleRun(farm.dir, xml, name);
 }
-
-std::vector<farm::ImageRGB8> frames(const fs::path& video) {
-  std::vector<farm::ImageRGB8> all;
-  farm::VideoFrameReader reader(video.string());
-  farm::ImageRGB8 f;
-  while (reader.next(f)) all.push_back(f);
-  return all;
-}
+std::vector<farm::ImageRGB8> frames(const fs::path& video) { return decodedFrames(video); }
 
 double psnr(const farm::ImageRGB8& a, const farm::ImageRGB8& b, bool luma) {
   double sum = 0;
@@ -313,4 +301,35 @@ TEST(FrontDoor, AJobThatAlwaysFailsEndsWithTheReason) {
   const std::string status = farm.status(id);
   EXPECT_NE(status.find("failed 2 times"), std::string::npos) << status;
   EXPECT_NE(field(status, "state: ").find("failed"), std::string::npos) << status;
+}
+
+TEST(FrontDoor, FetchResumesAndChecksEveryFile) {
+  Farm farm("fetch", {"--fetch-chunk-bytes", "1024"});
+  farm.start();
+  const std::string id = farm.submit(smallImage("still", 64));
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0);
+  const fs::path whole = farm.dir / "whole.png";
+  ASSERT_EQ(farm.client({"fetch", id, "-o", whole.string()}).exitCode, 0);
+  const std::string bytes = readFile(whole);
+  ASSERT_GT(bytes.size(), 3000u) << "several chunks";
+  // A fetch that stopped halfway resumes from what is there ...
+  const fs::path resumed = farm.dir / "resumed.png";
+  writeFile(resumed.string() + ".partial", bytes.substr(0, bytes.size() / 2));
+  const Outcome r = farm.client({"fetch", id, "-o", resumed.string()});
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_EQ(readFile(resumed), bytes);
+  EXPECT_FALSE(fs::exists(resumed.string() + ".partial"));
+  // ... and what is there is checked: a wrong first half is found out, removed, and the next fetch is whole.
+  const fs::path damaged = farm.dir / "damaged.png";
+  writeFile(damaged.string() + ".partial", std::string(bytes.size() / 2, 'x'));
+  const Outcome bad = farm.client({"fetch", id, "-o", damaged.string()});
+  EXPECT_EQ(bad.exitCode, 2);
+  EXPECT_NE(bad.err.find("SHA-256 differs"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(damaged));
+  ASSERT_EQ(farm.client({"fetch", id, "-o", damaged.string()}).exitCode, 0);
+  EXPECT_EQ(readFile(damaged), bytes);
+  // Never over an existing file.
+  const Outcome again = farm.client({"fetch", id, "-o", whole.string()});
+  EXPECT_EQ(again.exitCode, 2);
+  EXPECT_NE(again.err.find("exists"), std::string::npos) << again.err;
 }

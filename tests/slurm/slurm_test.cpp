@@ -9,6 +9,7 @@
 #include "farm/video/video_reader.h"
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
+#include "tests/scheduler/reference_run.h"
 
 using namespace farmtest;
 
@@ -34,21 +35,9 @@ bool waitForSlurmJob(const std::string& id, double seconds) {
   return eventually([&] { return run({"squeue", "-h", "-j", id}, 20).out.find(id) == std::string::npos; }, seconds);
 }
 
-std::vector<farm::ImageRGB8> frames(const fs::path& video) {
-  std::vector<farm::ImageRGB8> all;
-  farm::VideoFrameReader reader(video.string());
-  farm::ImageRGB8 f;
-  while (reader.next(f)) all.push_back(f);
-  return all;
-}
-
+std::vector<farm::ImageRGB8> frames(const fs::path& video) { return decodedFrames(video); }
 fs::path localRun(Farm& farm, const std::string& xml, const std::string& name) {
-  const fs::path job = farm.dir / (name + ".xml"), out = farm.dir / name;
-  writeFile(job, xml);
-  const Outcome r = run({MPIEXEC, "-np", "2", program("worker/farm-render"), job.string(), "-o", out.string(),
-                         "--threads", "1", "--log-level", "warn"});
-  if (r.exitCode != 0) throw std::runtime_error("local run failed: " + r.err);
-  return out;
+  return farmtest::singleRun(farm.dir, xml, name);
 }
 
 const std::string kScripts = std::string(VOLFARM_SOURCE_DIR) + "/deploy/slurm/";

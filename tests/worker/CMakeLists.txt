@@ -42,3 +42,4 @@ target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEX
 volfarm_test(worker_farm_render_task_test SOURCES farm_render_task_test.cpp LIBS farm TIMEOUT 180)
 add_dependencies(worker_farm_render_task_test farm-render farm-assemble)
 target_include_directories(worker_farm_render_task_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(worker_farm_render_task_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")

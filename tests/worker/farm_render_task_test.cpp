@@ -14,6 +14,7 @@
 #include "farm/video/video_reader.h"
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
+#include "tests/scheduler/reference_run.h"
 
 using namespace farmtest;
 
@@ -32,13 +33,7 @@ Outcome farmRender(const std::vector<std::string>& args) {
   return run(argv);
 }
 
-std::vector<farm::ImageRGB8> frames(const fs::path& video) {
-  std::vector<farm::ImageRGB8> all;
-  farm::VideoFrameReader reader(video.string());
-  farm::ImageRGB8 f;
-  while (reader.next(f)) all.push_back(f);
-  return all;
-}
+std::vector<farm::ImageRGB8> frames(const fs::path& video) { return decodedFrames(video); }
 
 }  // namespace
 
