@@ -204,20 +204,35 @@ TEST(FrontDoor, CancelStopsTheRanksAndLeavesNoOutput) {
 
 TEST(FrontDoor, KillingTheSchedulerLosesNothing) {
   Farm farm("restart");
-  farm.start({"--chunk-frames", "20"});
-  const std::string xml = smallVideo(6, "tour", 128, 96);  // 60 frames: 3 chunks of a few seconds
+  farm.start({"--chunk-frames", "30"});
+  const std::string xml = smallVideo(6, "tour", 128, 96);  // 60 frames: 2 chunks
   const std::string id = farm.submit(xml);
   const std::string queuedToo = farm.submit(smallImage("queued-still"));
-  ASSERT_TRUE(progressReaches(farm, id, 3, 120)) << farm.status(id);
+  // The first task, caught mid-render and held still (SIGSTOP) over the
+  // restart, so that it is certainly running then whatever the machine's speed.
+  std::vector<pid_t> task;
+  ASSERT_TRUE(eventually(
+      [&] {
+        task = processesMentioning("--frames 0-29");
+        return !task.empty() && farm.schedulerLog().find("task 1/0 attempt 1: farm-render pid") != std::string::npos;
+      },
+      120))
+      << farm.status(id);
+  for (pid_t p : task) kill(p, SIGSTOP);
+  // A watch that outlives the scheduler: it asks again when the new one is up.
+  std::vector<std::string> watchArgs = farm.clientArgs();
+  watchArgs.insert(watchArgs.end(), {"watch", id});
+  Background watcher(watchArgs, (farm.dir / "watcher.log").string());
   farm.kill9();
-  const std::vector<pid_t> survivors = processesMentioning(farm.jobFolder(id).string());
-  EXPECT_FALSE(survivors.empty()) << "the running task outlives the scheduler";
-  farm.start({"--chunk-frames", "20"});  // the same port, database and folders
+  EXPECT_FALSE(processesMentioning(farm.jobFolder(id).string()).empty()) << "the running task outlives the scheduler";
+  farm.start({"--chunk-frames", "30"});  // the same port, database and folders
+  for (pid_t p : task) kill(p, SIGCONT);
   const fs::path out = farm.dir / "after-restart.mkv";
   const Outcome w = farm.client({"watch", id});
   ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
   ASSERT_EQ(farm.client({"fetch", id, "-o", out.string()}).exitCode, 0);
   ASSERT_EQ(farm.client({"watch", queuedToo}).exitCode, 0) << "the queued job ran after the restart";
+  EXPECT_EQ(watcher.wait(60), 0) << readFile(farm.dir / "watcher.log");
   // Nothing duplicated: one job each, every task done, no two attempts of a task at once.
   const Outcome list = farm.client({"list"});
   EXPECT_EQ(std::count(list.out.begin(), list.out.end(), '\n'), 3) << list.out;  // header + 2 jobs
@@ -227,7 +242,7 @@ TEST(FrontDoor, KillingTheSchedulerLosesNothing) {
       if (key.first == other.first && key.second < other.second) {
         EXPECT_LE(span.second, otherSpan.first) << "task " << key.first << " attempts " << key.second << " and " << other.second;
       }
-  EXPECT_EQ(rows.size(), 4u) << "the running task was re-attached, not run again";
+  EXPECT_EQ(rows.size(), 3u) << "the running task was re-attached, not run again";
   EXPECT_NE(farm.schedulerLog().find("task 1/0 attempt 1 was running"), std::string::npos);
   const fs::path single = singleRun(farm, xml, "single.mkv");
   expectSameStreams(out, single);
