@@ -50,6 +50,10 @@ volfarm_library(farm_isosurface DIRS isosurface DEPS farm_core OpenVDB::openvdb)
 volfarm_library(farm_overlay DIRS overlay DEPS farm_core Freetype::Freetype)
 target_compile_definitions(farm_overlay PRIVATE VOLFARM_FONT_FILE="${VOLFARM_FONT_FILE}")
 
+# The outputs of a job split into tasks joined into what one run writes: the
+# job's video file, video segments, sample sets (farm-assemble, the worker).
+volfarm_library(farm_assembly DIRS assembly DEPS farm_animation farm_video farm_samples)
+
 add_library(farm INTERFACE)
 target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples
-                      farm_isosurface farm_overlay)
+                      farm_isosurface farm_overlay farm_assembly)

@@ -34,6 +34,9 @@ struct NumberingGap {
 // when the names follow no single numbering.
 std::optional<NumberingGap> numberingGap(const std::vector<std::string>& files);
 
+// The items of `spec` (split at ';', trimmed, empty ones dropped), unexpanded.
+std::vector<std::string> splitTimeSeries(const std::string& spec);
+
 // "Natural" less-than: runs of digits compare by value.
 bool naturalLess(const std::string& a, const std::string& b);
 

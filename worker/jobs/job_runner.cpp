@@ -80,9 +80,19 @@ void warnIfBoundToFewCores() {
                  mine, online, ranksOnNode, std::max<long>(1, online / ranksOnNode));
 }
 
+// The log's progress lines, and `extra` (a scheduler's reporter) when given.
+farm::ProgressCallback withLog(const farm::ProgressCallback& extra) {
+  farm::ProgressCallback log = farm::logProgress();
+  if (!extra) return log;
+  return [log, extra](const farm::Progress& p) {
+    log(p);
+    extra(p);
+  };
+}
+
 }  // namespace
 
-int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
+int runJobOrAbort(const farm::JobSpec& job, const std::string& output, const TaskOptions& task) {
   installTerminateHandler();
   const auto prepared = prepareJob(job, output, MPI_COMM_WORLD);
   if (!prepared) return kUserErrorExitCode;
@@ -96,12 +106,12 @@ int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
     switch (job.kind) {
       case farm::JobKind::Image: return runImage(job, output, source);
       case farm::JobKind::Video: {
-        const VideoJobResult r =
-            runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
+        const VideoJobResult r = runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD),
+                                             withLog(task.progress), task.frames);
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples: return runSamplesJob(job, output, source);
+      case farm::JobKind::Samples: return runSamplesJob(job, output, source, withLog(task.progress));
     }
     return 3;
   });

@@ -11,6 +11,7 @@
 #include "farm/job/job_parser.h"
 #include "farm/job/scene_check.h"
 #include "worker/jobs/job_runner.h"
+#include "worker/run/task_cli.h"
 
 int main(int argc, char** argv) {
   int provided = 0;
@@ -34,6 +35,8 @@ int main(int argc, char** argv) {
   app.add_option("--memory-per-rank", memoryPerRank,
                  "memory a rank may use, e.g. 4G or 512M (default: the node's MemAvailable over its ranks)")
       ->transform(CLI::AsSizeValue(false));
+  worker::TaskCli task;
+  worker::addTaskOptions(app, task);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -47,8 +50,10 @@ int main(int argc, char** argv) {
   if (threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   farm::JobSpec job;
+  worker::TaskOptions taskOptions;
   try {
-    job = farm::parseJobFile(jobPath);
+    job = farm::parseJobFile(jobPath, worker::parseOptionsOf(task));
+    taskOptions = worker::applyTaskOptions(task, job);
     // What the parser cannot check of a scene without the dataset's value range and geometry.
     if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
       farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
@@ -70,7 +75,10 @@ int main(int argc, char** argv) {
   if (rank == 0)
     for (const std::string& w : job.warnings) spdlog::warn("{}", w);
 
-  const int rc = worker::runJobOrAbort(job, output);
+  const double start = MPI_Wtime();
+  auto reporter = rank == 0 ? worker::startReporting(task, taskOptions) : nullptr;
+  const int rc = worker::runJobOrAbort(job, output, taskOptions);
+  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start);
   MPI_Finalize();
   return rc;
 }
