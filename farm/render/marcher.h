@@ -27,6 +27,7 @@
 #include "farm/scene/clip_region.h"
 #include "farm/shading/blinn_phong.h"
 #include "farm/shading/light.h"
+#include "farm/shading/light_volume.h"
 #include "farm/surfaces/surface_scene.h"
 #include "farm/transfer/transfer_table.h"
 
@@ -119,7 +120,9 @@ struct Lighting {
 };
 
 // A colour image: premultiplied colour and transmittance, front to back, in double.
-template <class Classify, bool kShade>
+// With kShadows, what comes from the light is scaled by the light volume's
+// transmittance at the sample or hit (shadows.h); shadowSamples counts the lookups.
+template <class Classify, bool kShade, bool kShadows = false>
 struct ColorModel {
   struct Ray {
     double r = 0, g = 0, b = 0, T = 1;
@@ -127,21 +130,30 @@ struct ColorModel {
   Classify cls;
   double stopT;  // 1 - early termination
   Lighting light;
+  const LightVolume* shadows = nullptr;  // with kShadows
   static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
   bool transparent(float x0, float x1) const { return cls.transparent(x0, x1); }
   bool done(const Ray& ray) const { return ray.T <= stopT; }
 
-  // Adds one piece; `gradient()` is the world-space gradient at its midpoint.
-  // True when the ray has terminated.
+  float visibility(Vec3f pIndex, RenderStats& st) const {
+    if constexpr (kShadows) {
+      ++st.shadowSamples;
+      return shadows->visibility(pIndex);
+    }
+    return 1.0f;
+  }
+
+  // Adds one piece whose midpoint is at index-space `p`; `gradient()` is the
+  // world-space gradient there. True when the ray has terminated.
   template <class Gradient>
-  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&& gradient, Vec3f dirWorld,
+  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&& gradient, Vec3f dirWorld, Vec3f p,
            RenderStats& st) const {
     const StepSample s = cls.at(v, pc.fraction);
     if (s.alpha <= 0) return false;
     double r = s.r, g = s.g, b = s.b;
     if constexpr (kShade) {
       ++st.gradients;
-      const Color sc = light.shade(cls.straight(v), gradient(), dirWorld);
+      const Color sc = light.shade(cls.straight(v), gradient(), dirWorld, visibility(p, st));
       r = sc.r * s.alpha;
       g = sc.g * s.alpha;
       b = sc.b * s.alpha;
@@ -155,8 +167,8 @@ struct ColorModel {
 
   // Adds a surface crossing (always shaded: a surface has a normal). True when
   // the ray has terminated (an opaque crossing, or early termination).
-  bool addSurface(Ray& ray, const SurfaceHit& hit, Vec3f dirWorld) const {
-    const Color c = light.shade(hit.color, hit.normal, dirWorld);
+  bool addSurface(Ray& ray, const SurfaceHit& hit, Vec3f dirWorld, Vec3f p, RenderStats& st) const {
+    const Color c = light.shade(hit.color, hit.normal, dirWorld, visibility(p, st));
     const double a = hit.opacity;
     ray.r += ray.T * double(c.r) * a;
     ray.g += ray.T * double(c.g) * a;
@@ -196,10 +208,10 @@ struct MapsModel {
   }
   bool done(const Ray& ray) const { return ray.live == 0; }
 
-  bool addSurface(Ray&, const SurfaceHit&, Vec3f) const { return false; }  // maps are data: no surfaces
+  bool addSurface(Ray&, const SurfaceHit&, Vec3f, Vec3f, RenderStats&) const { return false; }  // maps are data
 
   template <class Gradient>
-  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&&, Vec3f, RenderStats&) const {
+  bool add(Ray& ray, const RayPiece& pc, const PieceValues& v, Gradient&&, Vec3f, Vec3f, RenderStats&) const {
     for (int i = 0; i < count; ++i) {
       double& T = ray.T[i];
       if (T <= stopT) continue;  // this map has terminated
@@ -293,7 +305,7 @@ struct Marcher {
     }
     if constexpr (kSurfaces) {
       // Hits behind the last piece (or outside the volume).
-      while (!done && hits.next < hits.hits->size()) done = model.addSurface(ray, (*hits.hits)[hits.next++], dirWorld);
+      while (!done && hits.next < hits.hits->size()) done = addHit(o, d, dirWorld, ray, hits, st);
     }
   }
 
@@ -359,7 +371,7 @@ struct Marcher {
       if constexpr (kSurfaces) {
         // Surface crossings before this piece (also those in skipped bricks) go first.
         bool stop = false;
-        while (!stop && hits.pending(pc.mid())) stop = model.addSurface(ray, (*hits.hits)[hits.next++], dirWorld);
+        while (!stop && hits.pending(pc.mid())) stop = addHit(o, d, dirWorld, ray, hits, st);
         if (stop) {
           terminated = true;
           break;
@@ -382,7 +394,7 @@ struct Marcher {
                      (vol.anywhere(p + Vec3f{0, 1, 0}) - vol.anywhere(p - Vec3f{0, 1, 0})) / s.spacing.y,
                      (vol.anywhere(p + Vec3f{0, 0, 1}) - vol.anywhere(p - Vec3f{0, 0, 1})) / s.spacing.z};
       };
-      if (model.add(ray, pc, v, gradient, dirWorld, st)) {
+      if (model.add(ray, pc, v, gradient, dirWorld, p, st)) {
         terminated = true;
         break;
       }
@@ -393,6 +405,12 @@ struct Marcher {
     if constexpr (Access::kBlend) st.blendedSamples += samples;
     if (terminated) ++st.raysTerminatedEarly;
     return terminated;
+  }
+
+  // Composites the next surface hit; true when the ray has terminated.
+  bool addHit(Vec3f o, Vec3f d, Vec3f dirWorld, typename Model::Ray& ray, RayHits& hits, RenderStats& st) const {
+    const SurfaceHit& h = (*hits.hits)[hits.next++];
+    return model.addSurface(ray, h, dirWorld, o + d * h.t, st);
   }
 
   // The normalised value at ray distance t (clamped into the voxel centres).

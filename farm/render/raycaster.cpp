@@ -11,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "farm/render/brick_intervals.h"
@@ -190,15 +191,21 @@ PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferT
   const bool shade = s.shading == Shading::Phong;
   const march::Lighting light = march::Lighting::of(effects.light);
   const march::RayEffects fx = rayEffectsOf(effects, acc.info(), owned);
-  using march::ColorModel;
-  if (s.classification == Classification::PreIntegrated) {
-    const march::PreIntegratedClassify c{&tf, &preIntegrationOf(tf)};
-    if (shade) return withSurfaces(acc, ColorModel<march::PreIntegratedClassify, true>{c, stopT, light}, cam, s, owned, stats, fx);
-    return withSurfaces(acc, ColorModel<march::PreIntegratedClassify, false>{c, stopT, light}, cam, s, owned, stats, fx);
-  }
-  const march::PointClassify c{&tf};
-  if (shade) return withSurfaces(acc, ColorModel<march::PointClassify, true>{c, stopT, light}, cam, s, owned, stats, fx);
-  return withSurfaces(acc, ColorModel<march::PointClassify, false>{c, stopT, light}, cam, s, owned, stats, fx);
+  // Shadows matter where something is lit: shaded samples or surfaces.
+  const LightVolume* shadows = effects.shadows && (shade || fx.surfaces) ? effects.shadows : nullptr;
+  const auto withClassify = [&](const auto& c) {
+    using C = std::decay_t<decltype(c)>;
+    using march::ColorModel;
+    if (shadows) {
+      if (shade) return withSurfaces(acc, ColorModel<C, true, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
+      return withSurfaces(acc, ColorModel<C, false, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
+    }
+    if (shade) return withSurfaces(acc, ColorModel<C, true>{c, stopT, light}, cam, s, owned, stats, fx);
+    return withSurfaces(acc, ColorModel<C, false>{c, stopT, light}, cam, s, owned, stats, fx);
+  };
+  if (s.classification == Classification::PreIntegrated)
+    return withClassify(march::PreIntegratedClassify{&tf, &preIntegrationOf(tf)});
+  return withClassify(march::PointClassify{&tf});
 }
 
 template <class Access, class Classify>

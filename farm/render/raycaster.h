@@ -20,6 +20,7 @@
 #include "farm/render/camera.h"
 #include "farm/render/render_stats.h"
 #include "farm/scene/clip_region.h"
+#include "farm/shading/light_volume.h"
 #include "farm/surfaces/surface_scene.h"
 #include "farm/transfer/transfer_table.h"
 #include "farm/volume/brick_volume.h"
@@ -59,6 +60,7 @@ struct FrameEffects {
   const ClipRegion* clip = nullptr;        // clip planes and cut-aways; null or empty: none
   const SurfaceScene* surfaces = nullptr;  // null or empty: no surfaces
   LightSpec light;                          // lights shaded volume samples and surfaces
+  const LightVolume* shadows = nullptr;     // shadows of the scene light; null: none
 };
 
 // Voxels a renderer needs beyond the bricks it owns (its ghost layer): one for

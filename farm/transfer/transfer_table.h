@@ -9,6 +9,7 @@
 // Normalised values outside [0, 1] are empty space (VolumeInfo, "Value range").
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -58,6 +59,13 @@ class TransferTable {
 
   // Per-voxel opacity and straight colour of entry i (what pre-integration integrates).
   double voxelAlpha(int i) const { return voxelAlpha_[size_t(i)]; }
+  // Per-voxel opacity at normalised value x (linear between entries; 0 where x is empty).
+  double voxelAlphaAt(float x) const {
+    if (isEmpty(x)) return 0;
+    const float f = (x > 0 ? (x < 1 ? x : 1) : 0) * float(kEntries - 1);
+    const int i = std::min(int(f), kEntries - 2);
+    return voxelAlpha_[size_t(i)] + (voxelAlpha_[size_t(i) + 1] - voxelAlpha_[size_t(i)]) * double(f - float(i));
+  }
   const Color& straight(int i) const { return straight_[size_t(i)]; }
 
   // Adds the pre-integrated tables of this function and step (O(entries)).

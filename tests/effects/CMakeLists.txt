@@ -11,3 +11,6 @@ volfarm_test(effects_overlay_tests SOURCES overlay_test.cpp time_label_test.cpp 
 
 volfarm_test(effects_overlay_cli_tests SOURCES overlays_cli_test.cpp LIBS farm_overlay farm_video TIMEOUT 300)
 add_dependencies(effects_overlay_cli_tests farm-render)
+
+# The effects in the ray caster's loop: off costs nothing, each changes only its part.
+volfarm_test(effects_render_tests SOURCES effects_render_test.cpp LIBS farm_isosurface TIMEOUT 300)

@@ -31,6 +31,9 @@ volfarm_mpi_test(worker_distributed_render_mpi NP 1 SOURCES distributed_render_m
 foreach(np 2 3 4)
   volfarm_mpi_test(worker_distributed_render_mpi NP ${np} TARGET worker_distributed_render_mpi TIMEOUT 300)
 endforeach()
+# Five ranks (an odd k-d split) for the scene effects.
+volfarm_mpi_test(worker_distributed_render_mpi NP 5 TARGET worker_distributed_render_mpi TIMEOUT 300
+                 ARGS --gtest_filter=*SceneEffects*)
 
 # End to end: mpirun -np 3 farm-render on a video job; one rank is SIGKILLed,
 # or fails by an exception (a time step's file deleted mid-job).

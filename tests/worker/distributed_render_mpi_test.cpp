@@ -157,6 +157,26 @@ TEST_P(DistributedRender, ThinSlabsMatchOneRank) {
   }
 }
 
+// Surfaces and volume together (an opaque and a translucent isosurface, a
+// translucent mesh crossing box faces, the outline outside the volume), clip
+// planes and a cut-away, a scene light and shadows: every rank composites only
+// its cell's hits and pieces, and the whole equals one rank.
+TEST_P(DistributedRender, SceneEffectsMatchOneRank) {
+  const std::string mesh = std::string(VOLFARM_TEST_DATA) + "/meshes/cube.obj";
+  for (const std::string scene :
+       {std::string("<scene><isosurface value=\"1.2\" color=\"#f08c33\"/><isosurface value=\"0.6\" opacity=\"0.4\"/><outline/></scene>"),
+        "<scene><mesh path=\"" + mesh + "\" coordinates=\"unit\" opacity=\"0.5\"/><light type=\"scene\" direction=\"0.3 -0.5 -1\"/>"
+        "<shadows step=\"1\"/><clip-plane origin=\"0.4 0.5 0.5\" normal=\"1 0.2 0\" coordinates=\"unit\"/>"
+        "<cut-away min=\"0.5 0.5 0.5\" max=\"1.2 1.2 1.2\" coordinates=\"unit\"/></scene>"}) {
+    const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"gen:taylor-green\" resolution=\"40\" timesteps=\"1\"/>"
+                                       "<effects shading=\"phong\"/>" + scene + "<compositing strategy=\"" + GetParam() +
+                                       "\"/><image width=\"56\" height=\"48\"/><keyframe><range index=\"1\" alpha=\"0.4\"/>"
+                                       "<range index=\"3\" alpha=\"0.6\"/></keyframe></job>",
+                                       "scene.xml", "/tmp");
+    expectEveryViewMatchesOneRank(job, "scene " + scene);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Strategies, DistributedRender,
                          ::testing::Values("auto", "binary-swap", "radix-k", "direct-send"),
                          [](const auto& info) {

@@ -109,6 +109,28 @@ const std::vector<farm::TransferTable>& FrameRenderer::curveTables() {
   return curves_;
 }
 
+const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::TransferTable& tf) {
+  // tableFor keeps one table while the ranges hold: its address names the transfer function.
+  if (light_ && lightStep_ == step && lightTable_ == &tf) return *light_;
+  const auto start = std::chrono::steady_clock::now();
+  std::shared_ptr<const farm::CoarseVolume> coarse;
+  for (const auto& [s, c] : coarse_)
+    if (s == step) coarse = c;
+  if (!coarse) {
+    const farm::VolumeInfo& info = source_->info();
+    coarse = std::make_shared<const farm::CoarseVolume>(
+        farm::coarseVolumeOf(*source_, step, farm::coarseFactorFor(info, job_.scene.shadows->step)));
+    coarse_.emplace_front(step, coarse);
+    while (coarse_.size() > 2) coarse_.pop_back();
+  }
+  light_ = std::make_unique<farm::LightVolume>(*coarse, source_->info(), tf,
+                                               farm::directionalLightOf(job_.scene.light).towards);
+  lightStep_ = step;
+  lightTable_ = &tf;
+  stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return *light_;
+}
+
 farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam) {
   if (size_ == 1) return local.cropped({0, 0, cam.width(), cam.height()});
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
@@ -131,8 +153,9 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
     scene = surfaces_->forStep(frame.nearestStep, *frame.nearestVolume);  // a blended frame: its nearer step's
     fx.surfaces = scene.get();
   }
-  const farm::PartialImage local =
-      farm::renderPartial(frame.volume, cam, tableFor(req.ranges), settings_, ownedBricks_, stats_, fx);
+  const farm::TransferTable& tf = tableFor(req.ranges);
+  if (job_.scene.shadows) fx.shadows = &lightVolume(frame.nearestStep, tf);
+  const farm::PartialImage local = farm::renderPartial(frame.volume, cam, tf, settings_, ownedBricks_, stats_, fx);
   return compositeInGroup(local, cam);
 }
 

@@ -16,6 +16,8 @@
 #include "farm/isosurface/scene_surfaces.h"
 #include "farm/render/raycaster.h"
 #include "farm/scene/clip_region.h"
+#include "farm/shading/light.h"
+#include "farm/shading/light_volume.h"
 #include "farm/volume/volume_source.h"
 #include "worker/compositing/compositor.h"
 #include "worker/decomposition/decomposition.h"
@@ -87,6 +89,13 @@ class FrameRenderer {
   // Scene effects, only what the job declares.
   farm::ClipRegion clip_;
   std::unique_ptr<farm::SceneSurfaces> surfaces_;
+  // Shadows: the coarse copy of the whole step (every rank the same) and the
+  // light volume of the last frame's step and transfer function.
+  const farm::LightVolume& lightVolume(int step, const farm::TransferTable& tf);
+  std::list<std::pair<int, std::shared_ptr<const farm::CoarseVolume>>> coarse_;
+  std::unique_ptr<farm::LightVolume> light_;
+  int lightStep_ = -1;
+  const farm::TransferTable* lightTable_ = nullptr;
 };
 
 }  // namespace worker

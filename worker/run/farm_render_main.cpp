@@ -57,10 +57,10 @@ int main(int argc, char** argv) {
     // What the parser cannot check of a scene without the dataset's value range and geometry.
     if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
       farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
-    // Until the ray caster's loop takes them (issue 12), say so rather than render without them silently.
-    if (rank == 0 && job.scene.shadows)
-      spdlog::warn("{}:{}: <shadows> are checked, but this build does not render them yet (docs/effects.md)",
-                   job.sourceFile, job.scene.shadows->line);
+    // Shadows darken what is lit: shaded volume samples and surfaces. Say so when there is neither.
+    if (rank == 0 && job.scene.shadows && job.effects.shading == farm::Shading::None && !job.scene.hasSurfaces())
+      spdlog::warn("{}:{}: <shadows> have nothing to fall on: the volume is not shaded (<effects shading=\"phong\"/>) "
+                   "and the scene has no surfaces", job.sourceFile, job.scene.shadows->line);
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
