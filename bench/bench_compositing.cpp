@@ -1,16 +1,17 @@
 // Compositing benchmark: time per frame of every strategy at 1024x1024 and
 // 1920x1080 on the ranks of this mpirun, next to the bandwidth bound of the
 // busiest rank's bytes (an MPI ping-pong of the same bytes between ranks 0 and
-// 1), and the cost-model table for P = 2..4096 from the same plans.
+// 1, measured right after each frame, so both see the same machine load), and
+// the cost-model table for P = 2..4096 from the same plans.
 //
 //   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
-#include <malloc.h>
 #include <mpi.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
@@ -50,27 +51,32 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
-// One-way time of a `bytes` message between ranks 0 and 1 (median of round trips / 2).
-double pingPongSeconds(size_t bytes, int repeat) {
+// One-way time of a `bytes` message between ranks 0 and 1 (round trip / 2),
+// through a buffer kept from call to call.
+double pingPongSeconds(size_t bytes) {
+  static std::vector<char> buffer;
+  if (buffer.size() < std::max<size_t>(bytes, 1)) buffer.resize(std::max<size_t>(bytes, 1));
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
-  std::vector<char> buffer(std::max<size_t>(bytes, 1));
-  std::vector<double> times;
-  for (int i = 0; i < repeat + 1; ++i) {
-    MPI_Barrier(MPI_COMM_WORLD);
-    const double t0 = MPI_Wtime();
-    if (me == 0) {
-      MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
-      MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    } else if (me == 1) {
-      MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
-    }
-    if (i > 0) times.push_back((MPI_Wtime() - t0) / 2);
+  MPI_Barrier(MPI_COMM_WORLD);
+  const double t0 = MPI_Wtime();
+  if (me == 0) {
+    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
+    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  } else if (me == 1) {
+    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
   }
-  double t = median(times);
+  double t = (MPI_Wtime() - t0) / 2;
   MPI_Bcast(&t, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
   return t;
+}
+
+std::string loadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
 }
 
 void printCostModel(const std::vector<Size>& sizes, bool allP) {
@@ -109,10 +115,6 @@ void printCostModel(const std::vector<Size>& sizes, bool allP) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Frame-sized buffers from the heap, not fresh mmaps: first touch of new
-  // pages costs more than the compositing itself on this VM (docs/compositing.md).
-  mallopt(M_MMAP_THRESHOLD, 512 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   MPI_Init(&argc, &argv);
   int me = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
@@ -121,23 +123,27 @@ int main(int argc, char** argv) {
   CLI::App app{"sort-last compositing benchmark"};
   std::string sizesText = "1024x1024,1920x1080";
   int repeat = 10;
-  bool costOnly = false, noCost = false, allP = false, fullFrame = false;
+  bool costOnly = false, noCost = false, allP = false, fullFrame = false, noFloat16 = false;
+  std::string only;
   app.add_option("--sizes", sizesText, "frame sizes, WxH[,WxH...]");
   app.add_option("--repeat", repeat, "timed frames per case (median reported)");
   app.add_flag("--cost-model-only", costOnly, "print the cost-model table only");
   app.add_flag("--no-cost-model", noCost, "skip the cost-model table");
   app.add_flag("--all-p", allP, "cost model for every P in 2..4096");
   app.add_flag("--full-frame", fullFrame, "every partial covers the whole frame (worst case)");
+  app.add_flag("--no-float16", noFloat16, "float32 on the wire only");
+  app.add_option("--strategy", only, "one strategy label only (e.g. auto, binary-swap, \"radix-k k=4\")");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   const std::vector<Size> sizes = parseSizes(sizesText);
 
   if (!costOnly && ranks >= 2) {
     if (me == 0) {
-      std::printf("Compositing time per frame, P = %d, %s partials, median of %d (max over ranks)\n", ranks,
-                  fullFrame ? "full-frame" : "overlapping column-band", repeat);
-      std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s\n", "size", "P", "strategy", "wire", "ms/frame",
-                  "MB max/rank", "msgs", "rounds", "ping-pong ms", "GB/s pp");
-      std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s   (rank 0: pack / wait / composite ms)\n", "", "", "", "", "", "", "", "", "", "");
+      std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by a ping-pong of\n"
+                  "the busiest rank's bytes between ranks 0 and 1 (the bound); medians of %d pairs; load average %s\n",
+                  ranks, fullFrame ? "full-frame" : "overlapping column-band", repeat, loadAverage().c_str());
+      std::printf("%-10s %3s  %-18s %-7s %9s %9s %7s %11s %5s %6s   %s\n", "size", "P", "strategy", "wire", "ms/frame",
+                  "pp ms", "ratio", "MB max/rank", "msgs", "rounds",
+                  "slowest rank: pack / wait / composite / rest ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -146,11 +152,11 @@ int main(int argc, char** argv) {
     };
     std::vector<Variant> variants;
     for (bool f16 : {false, true}) {
-      variants.push_back({"binary-swap", "binary-swap", 2, f16});
-      variants.push_back({"radix-k k=2", "radix-k", 2, f16});
-      variants.push_back({"radix-k k=4", "radix-k", 4, f16});
-      variants.push_back({"direct-send", "direct-send", 0, f16});
-      variants.push_back({"auto", "auto", 4, f16});
+      if (f16 && noFloat16) continue;
+      for (const Variant& v : {Variant{"binary-swap", "binary-swap", 2, f16}, Variant{"radix-k k=2", "radix-k", 2, f16},
+                               Variant{"radix-k k=4", "radix-k", 4, f16}, Variant{"direct-send", "direct-send", 0, f16},
+                               Variant{"auto", "auto", 4, f16}})
+        if (only.empty() || only == v.label) variants.push_back(v);
     }
     for (const Size& s : sizes) {
       const PartialImage local = syntheticPartial(s.w, s.h, me, ranks, fullFrame);
@@ -164,29 +170,45 @@ int main(int argc, char** argv) {
         opt.radixK = v.k;
         opt.float16 = v.f16;
         CompositeStats stats;
-        std::vector<double> times;
-        for (int i = 0; i < repeat + 1; ++i) {
-          MPI_Barrier(MPI_COMM_WORLD);
-          const double t0 = MPI_Wtime();
-          composite(MPI_COMM_WORLD, local, order, opt, &stats);
-          double t = MPI_Wtime() - t0, tmax = 0;
-          MPI_Allreduce(&t, &tmax, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-          if (i > 0) times.push_back(tmax);  // the first frame warms up buffers
-        }
+        PartialImage frame;  // kept from frame to frame, as a caller of compositeInto keeps it
+        // Warm-up frame: buffers grow to their size; its bytes size the ping-pong.
+        compositeInto(MPI_COMM_WORLD, local, order, opt, frame, &stats);
         unsigned long long bytes = stats.bytesSent, maxBytes = 0, msgs = stats.messagesSent, maxMsgs = 0;
         MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
-        const double pp = pingPongSeconds(size_t(maxBytes), std::max(3, repeat / 2));
+        pingPongSeconds(size_t(maxBytes));
+        std::vector<double> times, pps, ratios, pack, wait, comp, rest;
+        for (int i = 0; i < repeat; ++i) {
+          MPI_Barrier(MPI_COMM_WORLD);
+          const double t0 = MPI_Wtime();
+          compositeInto(MPI_COMM_WORLD, local, order, opt, frame, &stats);
+          const double t = MPI_Wtime() - t0;
+          // The slowest rank's time and its split.
+          struct {
+            double t;
+            int rank;
+          } mine{t, me}, slowest{};
+          MPI_Allreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD);
+          double split[3] = {stats.packSeconds, stats.waitSeconds, stats.compositeSeconds};
+          MPI_Bcast(split, 3, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
+          const double pp = pingPongSeconds(size_t(maxBytes));
+          times.push_back(slowest.t);
+          pps.push_back(pp);
+          ratios.push_back(pp > 0 ? slowest.t / pp : 0);
+          pack.push_back(split[0]);
+          wait.push_back(split[1]);
+          comp.push_back(split[2]);
+          rest.push_back(slowest.t - split[0] - split[1] - split[2]);
+        }
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-12s %-7s %9.2f %11.2f %6llu %7d %13.2f %9.2f\n", s.w, s.h, ranks,
-                      (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(), v.f16 ? "float16" : "float32",
-                      median(times) * 1e3, maxBytes / 1e6, maxMsgs, stats.rounds, pp * 1e3,
-                      pp > 0 ? maxBytes / pp / 1e9 : 0.0);
-        if (me == 0)
-          std::printf("%-10s %3s  %-12s %-7s %9s %11s %6s %7s %13s %9s   %.1f / %.1f / %.1f\n", "", "", "", "", "", "", "", "", "", "",
-                      stats.packSeconds * 1e3, stats.waitSeconds * 1e3, stats.compositeSeconds * 1e3);
+          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %7.2f %11.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f\n", s.w,
+                      s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
+                      v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
+                      maxBytes / 1e6, maxMsgs, stats.rounds, median(pack) * 1e3, median(wait) * 1e3,
+                      median(comp) * 1e3, median(rest) * 1e3);
       }
     }
+    if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());
   }
   if (me == 0 && !noCost) printCostModel(sizes, allP);
   MPI_Finalize();

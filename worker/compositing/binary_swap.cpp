@@ -16,11 +16,11 @@ CompositePlan binarySwapPlan(int ranks, int width, int height) {
   return CompositePlan("binary-swap", ranks, width, height, factors, ranks - survivors);
 }
 
-farm::PartialImage compositeBinarySwap(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
-                                       const CompositeOptions& options, CompositeStats& stats) {
+void compositeBinarySwap(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                         const CompositeOptions& options, farm::PartialImage& frame, CompositeStats& stats) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  return executePlan(binarySwapPlan(ranks, local.width(), local.height()), comm, local, order, options, stats);
+  executePlan(binarySwapPlan(ranks, local.width(), local.height()), comm, local, order, options, frame, stats);
 }
 
 }  // namespace worker

@@ -76,6 +76,9 @@ Rect2i CompositePlan::finalRegion(int position) const {
 RegionSplit splitRegion(const Rect2i& region, int k) {
   RegionSplit split{region, 1, std::max(k, 1)};
   if (k <= 1) return split;
+  // Full-width strips while they stay a few rows high: a strip of any image
+  // is one block of its memory, so pieces are sent and received in place.
+  if (region.height() >= k * kMinStripRows) return split;
   const int w = region.width(), h = region.height();
   double best = 1e300;
   for (int c = 1; c <= k; ++c) {

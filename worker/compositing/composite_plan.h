@@ -69,9 +69,12 @@ class CompositePlan {
   int folded_;
 };
 
-// A region cut into k pieces: a cols x rows grid (cols * rows = k) whose tiles
-// are as square as the divisors of k allow. Pieces tile the region; some are
-// empty when k exceeds its pixels.
+// A region cut into k pieces: k full-width strips while each keeps at least
+// kMinStripRows rows (the rows of a strip are one block of memory in any
+// image, so pieces need no packing), else a cols x rows grid (cols * rows = k)
+// whose tiles are as square as the divisors of k allow. Pieces tile the
+// region; some are empty when k exceeds its pixels.
+constexpr int kMinStripRows = 8;
 struct RegionSplit {
   Rect2i region;
   int cols = 1, rows = 1;

@@ -12,12 +12,12 @@ using farm::PartialImage;
 
 namespace {
 
-PartialImage compositeAuto(MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
-                           const CompositeOptions& options, CompositeStats& stats) {
+void compositeAuto(MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
+                   const CompositeOptions& options, PartialImage& frame, CompositeStats& stats) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
   const std::string chosen = chooseCompositeStrategy(ranks, local.width(), local.height(), options);
-  return findCompositeStrategy(chosen)->function(comm, local, order, options, stats);
+  findCompositeStrategy(chosen)->function(comm, local, order, options, frame, stats);
 }
 
 }  // namespace
@@ -67,15 +67,21 @@ CompositePlan planFor(const std::string& strategy, int ranks, int width, int hei
   throw std::invalid_argument("unknown compositing strategy '" + strategy + "' (known: " + compositeStrategyNames() + ")");
 }
 
-PartialImage composite(MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
-                       const CompositeOptions& options, CompositeStats* stats) {
+void compositeInto(MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
+                   const CompositeOptions& options, PartialImage& frame, CompositeStats* stats) {
   const CompositeStrategy* s = findCompositeStrategy(options.strategy);
   if (!s)
     throw std::invalid_argument("unknown compositing strategy '" + options.strategy +
                                 "' (known: " + compositeStrategyNames() + ")");
-  CompositeStats local_stats;
-  PartialImage out = s->function(comm, local, order, options, stats ? *stats : local_stats);
-  return out;
+  CompositeStats localStats;
+  s->function(comm, local, order, options, frame, stats ? *stats : localStats);
+}
+
+PartialImage composite(MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
+                       const CompositeOptions& options, CompositeStats* stats) {
+  PartialImage frame;
+  compositeInto(comm, local, order, options, frame, stats);
+  return frame;
 }
 
 PartialImage compositeSerial(const std::vector<PartialImage>& partials, const std::vector<int>& order, int width,

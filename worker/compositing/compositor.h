@@ -38,14 +38,14 @@ struct CompositeStats {
   uint64_t bytesReceived = 0;
   int rounds = 0;                // exchange rounds + 1 for the gather
   double seconds = 0;            // wall time of the call on this rank
-  double packSeconds = 0;        // of which: packing pieces (occupied rects, float16)
-  double waitSeconds = 0;        //           waiting for messages
-  double compositeSeconds = 0;   //           unpacking and "over"
+  double packSeconds = 0;        // of which: outgoing pieces (occupied rects, copies, float16)
+  double waitSeconds = 0;        //           inside MPI waits (transfers, and peers not there yet)
+  double compositeSeconds = 0;   //           "over", float16 decoding, clearing uncovered pixels
 };
 
-using CompositeFunction = farm::PartialImage (*)(MPI_Comm comm, const farm::PartialImage& local,
-                                                 const std::vector<int>& order, const CompositeOptions& options,
-                                                 CompositeStats& stats);
+// Leaves the composited frame in `frame` on rank 0 of `comm` (see compositeInto).
+using CompositeFunction = void (*)(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                                   const CompositeOptions& options, farm::PartialImage& frame, CompositeStats& stats);
 
 struct CompositeStrategy {
   std::string_view name;
@@ -68,6 +68,12 @@ std::string chooseCompositeStrategy(int ranks, int width, int height, const Comp
 // or an order that is not a permutation of the ranks of `comm`.
 farm::PartialImage composite(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
                              const CompositeOptions& options, CompositeStats* stats = nullptr);
+
+// The same, into `frame`: on rank 0 it becomes the full frame, reusing its
+// pixels when it already has the frame's size (so a caller that keeps it
+// pays no allocation and no clearing per frame); elsewhere it is untouched.
+void compositeInto(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                   const CompositeOptions& options, farm::PartialImage& frame, CompositeStats* stats = nullptr);
 
 // The serial reference: front-to-back "over" of `partials` in `order` over a
 // full frame. No MPI; used by tests and benchmarks.

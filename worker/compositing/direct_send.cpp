@@ -13,11 +13,11 @@ CompositePlan directSendPlan(int ranks, int width, int height) {
   return CompositePlan("direct-send", ranks, width, height, factors, 0);
 }
 
-farm::PartialImage compositeDirectSend(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
-                                       const CompositeOptions& options, CompositeStats& stats) {
+void compositeDirectSend(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                         const CompositeOptions& options, farm::PartialImage& frame, CompositeStats& stats) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  return executePlan(directSendPlan(ranks, local.width(), local.height()), comm, local, order, options, stats);
+  executePlan(directSendPlan(ranks, local.width(), local.height()), comm, local, order, options, frame, stats);
 }
 
 }  // namespace worker

@@ -56,7 +56,8 @@ float halfToFloat(uint16_t h) {
     const float mag = float(m) * 5.9604644775390625e-8f;  // m * 2^-24, exact
     return floatOf(sign | bitsOf(mag));
   }
-  if (e == 31) return floatOf(sign | 0x7f800000 | (m << 13));
+  // A NaN comes back quiet, as conversions in hardware (F16C) return it.
+  if (e == 31) return floatOf(sign | 0x7f800000 | (m << 13) | (m ? 0x400000u : 0u));
   return floatOf(sign | ((e + 112) << 23) | (m << 13));
 }
 

@@ -1,9 +1,14 @@
 #include "worker/compositing/plan_executor.h"
 
 #include <algorithm>
+#include <cstring>
+#include <memory>
+#include <new>
 #include <stdexcept>
 #include <string>
 
+#include "worker/compositing/pixel_rows.h"
+#include "worker/compositing/pixel_view.h"
 #include "worker/compositing/wire_format.h"
 
 namespace worker {
@@ -15,32 +20,193 @@ namespace {
 
 constexpr int kGatherTag = kCompositeTagBase + 63;
 
-// One image piece that contributes to the kept region, at its depth position.
-struct Contribution {
-  int position;
-  const PartialImage* image;
-  Rect2i rect;  // the part of image inside the kept region
-};
-
-// The pieces of `keep`, composited front to back ("over" in position order).
-PartialImage compositeInOrder(std::vector<Contribution>& pieces, const Rect2i& keep, int width, int height) {
-  std::sort(pieces.begin(), pieces.end(),
-            [](const Contribution& a, const Contribution& b) { return a.position < b.position; });
-  Rect2i bounds;
-  for (const Contribution& c : pieces) bounds = bounds.unite(c.rect);
-  PartialImage result(width, height, bounds.intersect(keep));
-  for (const Contribution& c : pieces) {
-    for (int y = c.rect.y0; y < c.rect.y1; ++y) {
-      RGBA* dst = &result.at(c.rect.x0, y);
-      const RGBA* src = &c.image->at(c.rect.x0, y);
-      for (int x = 0, n = c.rect.width(); x < n; ++x) dst[x] = farm::over(dst[x], src[x]);
-    }
-  }
-  return result;
-}
-
 void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
+}
+
+// Memory that grows and is never cleared: compositing writes every byte before
+// it reads it, and a frame-sized clear costs as much as the over itself.
+class Scratch {
+ public:
+  template <class T>
+  T* get(size_t count) {
+    const size_t bytes = std::max<size_t>(count * sizeof(T), 1);
+    if (bytes > capacity_) {
+      data_.reset(static_cast<std::byte*>(::operator new(bytes, std::align_val_t(64))));
+      capacity_ = bytes;
+    }
+    return reinterpret_cast<T*>(data_.get());
+  }
+
+ private:
+  struct Free {
+    void operator()(std::byte* p) const { ::operator delete(p, std::align_val_t(64)); }
+  };
+  std::unique_ptr<std::byte, Free> data_;
+  size_t capacity_ = 0;
+};
+
+// Buffers kept from one call to the next on the thread that does MPI, so a
+// frame costs no allocation and no page faults.
+struct Workspace {
+  Scratch held[2];              // what this rank holds between rounds
+  std::vector<Scratch> pixels;  // received (and packed outgoing) pixels
+  Scratch row;                  // one decoded float16 row
+  Scratch& buffer(size_t i) {
+    if (pixels.size() <= i) pixels.resize(i + 1);
+    return pixels[i];
+  }
+};
+
+Workspace& workspace() {
+  thread_local Workspace w;
+  return w;
+}
+
+// One piece of the region being composited, at its depth position: float32
+// pixels, or float16 pixels that are decoded one row at a time.
+struct Source {
+  int position = 0;
+  farm::Rect2i rect;
+  const RGBA* f32 = nullptr;
+  const uint16_t* f16 = nullptr;
+  size_t stride = 0;  // pixels
+};
+
+// Every pixel of `out`: the sources composited front to back (position order),
+// transparent where none covers it. Row by row, so a row stays in cache while
+// its sources are laid over it; the front-most source of a row is copied.
+void compositeRows(std::vector<Source>& sources, const MutablePixelView& out, Scratch& rowScratch) {
+  std::sort(sources.begin(), sources.end(), [](const Source& a, const Source& b) { return a.position < b.position; });
+  const int x0 = out.rect.x0, x1 = out.rect.x1;
+  RGBA* decoded = rowScratch.get<RGBA>(size_t(std::max(out.rect.width(), 1)));
+  for (int y = out.rect.y0; y < out.rect.y1; ++y) {
+    RGBA* o = out.row(y);
+    bool written = false;
+    for (const Source& s : sources) {
+      if (y < s.rect.y0 || y >= s.rect.y1) continue;
+      const int a = std::max(s.rect.x0, x0), b = std::min(s.rect.x1, x1);
+      if (a >= b) continue;
+      const size_t n = size_t(b - a);
+      const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(a - s.rect.x0);
+      const RGBA* src = s.f32 ? s.f32 + offset : decoded;
+      if (!written) {
+        clearRow(o, size_t(a - x0));
+        clearRow(o + (b - x0), size_t(x1 - b));
+        if (s.f32)
+          std::memcpy(o + (a - x0), src, n * sizeof(RGBA));
+        else
+          halfRowToFloat(s.f16 + 4 * offset, o + (a - x0), n);
+        written = true;
+        continue;
+      }
+      if (!s.f32) halfRowToFloat(s.f16 + 4 * offset, decoded, n);
+      overRow(o + (a - x0), src, n);
+    }
+    if (!written) clearRow(o, size_t(x1 - x0));
+  }
+}
+
+// An outgoing piece: header and (for a non-empty rect) pixels, straight from
+// the image when they are one block of float32, else packed into `scratch`.
+struct Outgoing {
+  uint8_t header[kPieceHeaderBytes];
+  MPI_Request requests[2] = {MPI_REQUEST_NULL, MPI_REQUEST_NULL};
+};
+
+void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding encoding, int dest, int tag,
+               MPI_Comm comm, Outgoing& out, Scratch& scratch, CompositeStats& stats) {
+  const double start = MPI_Wtime();
+  const PieceHeader h{occupiedWithin(image, region), encoding};
+  writeHeader(h, out.header);
+  const void* pixels = nullptr;
+  if (!h.rect.empty()) {
+    const PixelView piece = image.sub(h.rect);
+    if (encoding == PixelEncoding::Float32 && piece.contiguous()) {
+      pixels = piece.data;
+    } else {
+      uint8_t* packed = scratch.get<uint8_t>(h.pixelBytes());
+      packPixels(image, h.rect, encoding, packed);
+      pixels = packed;
+    }
+  }
+  stats.packSeconds += MPI_Wtime() - start;
+  check(MPI_Isend(out.header, int(kPieceHeaderBytes), MPI_BYTE, dest, tag, comm, &out.requests[0]), "MPI_Isend");
+  if (pixels)
+    check(MPI_Isend(pixels, int(h.pixelBytes()), MPI_BYTE, dest, tag, comm, &out.requests[1]), "MPI_Isend");
+  stats.bytesSent += kPieceHeaderBytes + h.pixelBytes();
+  ++stats.messagesSent;
+}
+
+// An incoming piece: the header first, then its pixels where the caller puts them.
+struct Incoming {
+  Incoming(int source, farm::Rect2i region) : source(source), region(region) {}
+  int source;           // rank
+  farm::Rect2i region;  // where its rect must lie
+  uint8_t header[kPieceHeaderBytes] = {};
+  PieceHeader piece;
+};
+
+// Receives of pixels in flight, with what each must turn out to be.
+struct PixelReceives {
+  std::vector<MPI_Request> requests;
+  std::vector<MPI_Datatype> types;  // the receive's datatype
+  std::vector<int> counts;          // of that datatype
+  std::vector<MPI_Datatype> owned;  // committed here, freed after the wait
+
+  void post(void* buffer, int count, MPI_Datatype type, int source, int tag, MPI_Comm comm) {
+    requests.push_back(MPI_REQUEST_NULL);
+    types.push_back(type);
+    counts.push_back(count);
+    check(MPI_Irecv(buffer, count, type, source, tag, comm, &requests.back()), "MPI_Irecv");
+  }
+  void wait(CompositeStats& stats) {
+    std::vector<MPI_Status> statuses(requests.size());
+    const double start = MPI_Wtime();
+    check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
+    stats.waitSeconds += MPI_Wtime() - start;
+    for (size_t i = 0; i < statuses.size(); ++i) {
+      int n = 0;
+      MPI_Get_count(&statuses[i], types[i], &n);
+      if (n != counts[i]) throw std::runtime_error("compositing: pixels of a piece do not match its header");
+    }
+    for (MPI_Datatype& t : owned) MPI_Type_free(&t);
+    owned.clear();
+  }
+};
+
+void waitAll(std::vector<MPI_Request>& requests, CompositeStats& stats) {
+  const double start = MPI_Wtime();
+  check(MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+  stats.waitSeconds += MPI_Wtime() - start;
+}
+
+std::vector<MPI_Request> postHeaders(std::vector<Incoming>& in, int tag, MPI_Comm comm) {
+  std::vector<MPI_Request> headers(in.size(), MPI_REQUEST_NULL);
+  for (size_t i = 0; i < in.size(); ++i)
+    check(MPI_Irecv(in[i].header, int(kPieceHeaderBytes), MPI_BYTE, in[i].source, tag, comm, &headers[i]),
+          "MPI_Irecv");
+  return headers;
+}
+
+// Waits for the headers of `in` and, as each arrives, lets `postPixels(i)`
+// post the receive of its pixels; returns when every header has arrived.
+template <class PostPixels>
+void completeHeaders(std::vector<Incoming>& in, std::vector<MPI_Request>& headers, CompositeStats& stats,
+                     PostPixels postPixels) {
+  for (size_t done = 0; done < in.size(); ++done) {
+    int i = MPI_UNDEFINED;
+    MPI_Status status;
+    const double start = MPI_Wtime();
+    check(MPI_Waitany(int(headers.size()), headers.data(), &i, &status), "MPI_Waitany");
+    stats.waitSeconds += MPI_Wtime() - start;
+    int bytes = 0;
+    MPI_Get_count(&status, MPI_BYTE, &bytes);
+    Incoming& c = in[size_t(i)];
+    c.piece = readHeader(c.header, size_t(bytes), c.region);
+    stats.bytesReceived += kPieceHeaderBytes + c.piece.pixelBytes();
+    if (!c.piece.rect.empty()) postPixels(size_t(i));
+  }
 }
 
 }  // namespace
@@ -59,8 +225,8 @@ std::vector<int> positionsOf(const std::vector<int>& order, int ranks) {
   return position;
 }
 
-PartialImage executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& local,
-                         const std::vector<int>& order, const CompositeOptions& options, CompositeStats& stats) {
+void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& local, const std::vector<int>& order,
+                 const CompositeOptions& options, PartialImage& frame, CompositeStats& stats) {
   const double start = MPI_Wtime();
   int ranks = 0, me = 0;
   MPI_Comm_size(comm, &ranks);
@@ -74,110 +240,157 @@ PartialImage executePlan(const CompositePlan& plan, MPI_Comm comm, const Partial
   const std::vector<int> position = positionsOf(order, ranks);
   const int myPos = position[size_t(me)];
   const PixelEncoding encoding = options.float16 ? PixelEncoding::Float16 : PixelEncoding::Float32;
-
   stats = {};
   stats.strategy = plan.name();
-  const PartialImage* current = &local;  // what this rank holds; no copy until the first round
-  PartialImage held;
-  std::vector<std::vector<uint8_t>> sendBuffers, recvBuffers;
-  std::vector<MPI_Request> requests;
-  std::vector<MPI_Status> statuses;
+  Workspace& ws = workspace();
 
-  for (int r = 0; r < plan.rounds(); ++r) {
-    const PlanRound round = plan.round(myPos, r);
-    const int tag = kCompositeTagBase + std::min(r, 62);
-    const size_t nRecv = round.receives.size(), nSend = round.sends.size();
-    recvBuffers.resize(nRecv);
-    sendBuffers.resize(nSend);
-    requests.assign(nRecv + nSend, MPI_REQUEST_NULL);
-    for (size_t i = 0; i < nRecv; ++i) {
-      const Transfer& t = round.receives[i];
-      recvBuffers[i].resize(maxPieceBytes(t.region, encoding));
-      check(MPI_Irecv(recvBuffers[i].data(), int(recvBuffers[i].size()), MPI_BYTE, order[size_t(t.peer)], tag, comm,
-                      &requests[i]),
-            "MPI_Irecv");
-    }
-    for (size_t i = 0; i < nSend; ++i) {
-      const Transfer& t = round.sends[i];
-      const double packStart = MPI_Wtime();
-      packPiece(*current, t.region, encoding, sendBuffers[i]);
-      stats.packSeconds += MPI_Wtime() - packStart;
-      check(MPI_Isend(sendBuffers[i].data(), int(sendBuffers[i].size()), MPI_BYTE, order[size_t(t.peer)], tag, comm,
-                      &requests[nRecv + i]),
-            "MPI_Isend");
-      stats.bytesSent += sendBuffers[i].size();
-      ++stats.messagesSent;
-    }
-    statuses.resize(requests.size());
-    const double waitStart = MPI_Wtime();
-    check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
-    const double compositeStart = MPI_Wtime();
-    stats.waitSeconds += compositeStart - waitStart;
-
-    std::vector<PartialImage> received;
-    received.reserve(nRecv);
-    std::vector<Contribution> pieces;
-    for (size_t i = 0; i < nRecv; ++i) {
-      int bytes = 0;
-      MPI_Get_count(&statuses[i], MPI_BYTE, &bytes);
-      stats.bytesReceived += uint64_t(bytes);
-      received.push_back(unpackPiece(recvBuffers[i].data(), size_t(bytes), width, height, round.keep));
-      pieces.push_back({round.receives[i].peer, &received.back(), received.back().rect()});
-    }
-    pieces.push_back({myPos, current, current->rect().intersect(round.keep)});
-    PartialImage next = compositeInOrder(pieces, round.keep, width, height);
-    held = std::move(next);
-    current = &held;
-    stats.compositeSeconds += MPI_Wtime() - compositeStart;
+  // The root composites its own final region straight into the frame.
+  const farm::Rect2i full{0, 0, width, height};
+  MutablePixelView frameView;
+  if (me == 0) {
+    if (!(frame.width() == width && frame.height() == height && frame.rect() == full))
+      frame = PartialImage::full(width, height);
+    frameView = viewOf(frame);
   }
 
-  // Gather: every rank that holds a final region sends it to rank 0.
-  PartialImage result;
-  const Rect2i mine = plan.finalRegion(myPos);
+  PixelView current = viewOf(local);  // what this rank holds; no copy until a round composites
+  int currentBuffer = -1;             // -1: `local`, else ws.held[i]
+  const int lastRound = plan.rounds() - 1;
+  for (int r = 0; r <= lastRound; ++r) {
+    const PlanRound round = plan.round(myPos, r);
+    const int tag = kCompositeTagBase + std::min(r, 62);
+    std::vector<Outgoing> out(round.sends.size());
+    std::vector<Incoming> in;
+    for (const Transfer& t : round.receives) in.emplace_back(order[size_t(t.peer)], t.region);
+    // Receives are posted before anything is sent, so no header waits in an
+    // unexpected-message queue.
+    std::vector<MPI_Request> headers = postHeaders(in, tag, comm);
+    for (size_t i = 0; i < round.sends.size(); ++i)
+      sendPiece(current, round.sends[i].region, encoding, order[size_t(round.sends[i].peer)], tag, comm, out[i],
+                ws.buffer(in.size() + i), stats);
+    PixelReceives pixels;
+    completeHeaders(in, headers, stats, [&](size_t i) {
+      const PieceHeader& piece = in[i].piece;
+      pixels.post(ws.buffer(i).get<uint8_t>(piece.pixelBytes()), int(piece.pixelBytes()), MPI_BYTE, in[i].source,
+                  tag, comm);
+    });
+    pixels.wait(stats);
+
+    const double compositeStart = MPI_Wtime();
+    std::vector<Source> sources;
+    for (size_t i = 0; i < in.size(); ++i) {
+      const PieceHeader& p = in[i].piece;
+      if (p.rect.empty()) continue;
+      Source s{round.receives[i].peer, p.rect, nullptr, nullptr, size_t(p.rect.width())};
+      if (p.encoding == PixelEncoding::Float32)
+        s.f32 = ws.buffer(i).get<RGBA>(0);
+      else
+        s.f16 = ws.buffer(i).get<uint16_t>(0);
+      sources.push_back(s);
+    }
+    const PixelView mine = current.sub(round.keep);
+    const farm::Rect2i mineOccupied = in.empty() ? mine.rect : occupiedWithin(current, round.keep);
+    if (!mineOccupied.empty()) sources.push_back({myPos, mineOccupied, current.sub(mineOccupied).data, nullptr, current.stride});
+
+    const bool intoFrame = me == 0 && r == lastRound;
+    if (in.empty() && !intoFrame) {
+      // Nothing arrives (a survivor without a fold-in partner, or a rank that
+      // folded): keep holding the same pixels.
+      current = mine;
+    } else {
+      farm::Rect2i bounds;
+      for (const Source& s : sources) bounds = bounds.unite(s.rect);
+      MutablePixelView target;
+      int targetBuffer = -1;
+      if (intoFrame) {
+        target = frameView.sub(round.keep);
+      } else {
+        targetBuffer = currentBuffer == 0 ? 1 : 0;
+        const farm::Rect2i rect = bounds.intersect(round.keep);
+        target = {rect, ws.held[targetBuffer].get<RGBA>(size_t(rect.area())), size_t(rect.width())};
+      }
+      if (!target.rect.empty()) compositeRows(sources, target, ws.row);
+      current = {target.rect, target.data, target.stride};
+      currentBuffer = targetBuffer;
+    }
+    stats.compositeSeconds += MPI_Wtime() - compositeStart;
+    // Outgoing pixels may live in the buffer the next round writes: finish the sends.
+    std::vector<MPI_Request> sends;
+    for (Outgoing& o : out) sends.insert(sends.end(), std::begin(o.requests), std::end(o.requests));
+    waitAll(sends, stats);
+  }
+
+  // Gather: every rank that holds a final region sends it to rank 0, which
+  // receives the pixels into their place in the frame.
+  const farm::Rect2i mineFinal = plan.finalRegion(myPos);
   if (me != 0) {
-    if (!mine.empty()) {
-      std::vector<uint8_t> buffer;
-      packPiece(*current, mine, encoding, buffer);
-      check(MPI_Send(buffer.data(), int(buffer.size()), MPI_BYTE, 0, kGatherTag, comm), "MPI_Send");
-      stats.bytesSent += buffer.size();
-      ++stats.messagesSent;
+    if (!mineFinal.empty()) {
+      Outgoing o;
+      sendPiece(current, mineFinal, encoding, 0, kGatherTag, comm, o, ws.buffer(0), stats);
+      std::vector<MPI_Request> sends(std::begin(o.requests), std::end(o.requests));
+      waitAll(sends, stats);
     }
   } else {
-    result = PartialImage::full(width, height);
-    std::vector<int> sources;
-    std::vector<Rect2i> regions;
+    if (lastRound < 0) {
+      // One rank: the frame is its own image.
+      std::vector<Source> sources;
+      if (!current.rect.empty()) sources.push_back({0, current.rect, current.data, nullptr, current.stride});
+      compositeRows(sources, frameView, ws.row);
+    }
+    std::vector<Incoming> in;
     for (int pos = 0; pos < ranks; ++pos) {
-      const Rect2i region = plan.finalRegion(pos);
-      if (pos == myPos || region.empty()) continue;
-      sources.push_back(order[size_t(pos)]);
-      regions.push_back(region);
+      const farm::Rect2i region = plan.finalRegion(pos);
+      if (pos != myPos && !region.empty()) in.emplace_back(order[size_t(pos)], region);
     }
-    recvBuffers.resize(sources.size());
-    requests.assign(sources.size(), MPI_REQUEST_NULL);
-    for (size_t i = 0; i < sources.size(); ++i) {
-      recvBuffers[i].resize(maxPieceBytes(regions[i], encoding));
-      check(MPI_Irecv(recvBuffers[i].data(), int(recvBuffers[i].size()), MPI_BYTE, sources[i], kGatherTag, comm,
-                      &requests[i]),
-            "MPI_Irecv");
+    std::vector<MPI_Request> headers = postHeaders(in, kGatherTag, comm);
+    PixelReceives pixels;
+    completeHeaders(in, headers, stats, [&](size_t i) {
+      const PieceHeader& piece = in[i].piece;
+      const farm::Rect2i& rc = piece.rect;
+      if (piece.encoding == PixelEncoding::Float16) {
+        pixels.post(ws.buffer(i).get<uint8_t>(piece.pixelBytes()), int(piece.pixelBytes()), MPI_BYTE, in[i].source,
+                    kGatherTag, comm);
+        return;
+      }
+      const MutablePixelView place = frameView.sub(rc);
+      if (place.contiguous()) {
+        pixels.post(place.data, int(piece.pixelBytes()), MPI_BYTE, in[i].source, kGatherTag, comm);
+        return;
+      }
+      MPI_Datatype rows;  // the rect's rows inside the frame
+      MPI_Type_vector(rc.height(), rc.width() * 4, width * 4, MPI_FLOAT, &rows);
+      MPI_Type_commit(&rows);
+      pixels.owned.push_back(rows);
+      pixels.post(place.data, 1, rows, in[i].source, kGatherTag, comm);
+    });
+    // While the pixels arrive: clear what no piece covers.
+    const double clearStart = MPI_Wtime();
+    for (const Incoming& c : in) {
+      const farm::Rect2i& rc = c.piece.rect;
+      for (int y = c.region.y0; y < c.region.y1; ++y) {
+        RGBA* row = frameView.at(c.region.x0, y);
+        if (rc.empty() || y < rc.y0 || y >= rc.y1) {
+          clearRow(row, size_t(c.region.width()));
+          continue;
+        }
+        clearRow(row, size_t(rc.x0 - c.region.x0));
+        clearRow(frameView.at(rc.x1, y), size_t(c.region.x1 - rc.x1));
+      }
     }
-    auto place = [&result](const PartialImage& piece, const Rect2i& rect) {
-      for (int y = rect.y0; y < rect.y1; ++y)
-        std::copy_n(&piece.at(rect.x0, y), rect.width(), &result.at(rect.x0, y));
-    };
-    place(*current, current->rect().intersect(mine));
-    statuses.resize(requests.size());
-    check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
-    for (size_t i = 0; i < sources.size(); ++i) {
-      int bytes = 0;
-      MPI_Get_count(&statuses[i], MPI_BYTE, &bytes);
-      stats.bytesReceived += uint64_t(bytes);
-      const PartialImage piece = unpackPiece(recvBuffers[i].data(), size_t(bytes), width, height, regions[i]);
-      place(piece, piece.rect());
+    stats.compositeSeconds += MPI_Wtime() - clearStart;
+    pixels.wait(stats);
+    const double decodeStart = MPI_Wtime();
+    for (size_t i = 0; i < in.size(); ++i) {
+      const PieceHeader& p = in[i].piece;
+      if (p.rect.empty() || p.encoding != PixelEncoding::Float16) continue;
+      const uint16_t* src = ws.buffer(i).get<uint16_t>(0);
+      for (int y = p.rect.y0; y < p.rect.y1; ++y, src += 4 * size_t(p.rect.width()))
+        halfRowToFloat(src, frameView.at(p.rect.x0, y), size_t(p.rect.width()));
     }
+    stats.compositeSeconds += MPI_Wtime() - decodeStart;
   }
   stats.rounds = plan.rounds() + 1;
   stats.seconds = MPI_Wtime() - start;
-  return result;
 }
 
 }  // namespace worker

@@ -11,12 +11,12 @@ CompositePlan radixKPlan(int ranks, int width, int height, int k) {
   return CompositePlan("radix-k", ranks, width, height, radixFactors(ranks, k), 0);
 }
 
-farm::PartialImage compositeRadixK(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
-                                   const CompositeOptions& options, CompositeStats& stats) {
+void compositeRadixK(MPI_Comm comm, const farm::PartialImage& local, const std::vector<int>& order,
+                     const CompositeOptions& options, farm::PartialImage& frame, CompositeStats& stats) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  return executePlan(radixKPlan(ranks, local.width(), local.height(), options.radixK), comm, local, order, options,
-                     stats);
+  executePlan(radixKPlan(ranks, local.width(), local.height(), options.radixK), comm, local, order, options, frame,
+              stats);
 }
 
 }  // namespace worker

@@ -11,18 +11,18 @@ namespace worker {
 // Binary swap; a non-power-of-two P first folds the back rank of each of the
 // first P - 2^m depth-adjacent pairs into its front neighbour.
 CompositePlan binarySwapPlan(int ranks, int width, int height);
-farm::PartialImage compositeBinarySwap(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
-                                       const CompositeOptions&, CompositeStats&);
+void compositeBinarySwap(MPI_Comm, const farm::PartialImage&, const std::vector<int>&, const CompositeOptions&,
+                         farm::PartialImage&, CompositeStats&);
 
 // Radix-k with P factored into group sizes <= k (radixFactors).
 CompositePlan radixKPlan(int ranks, int width, int height, int k);
-farm::PartialImage compositeRadixK(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
-                                   const CompositeOptions&, CompositeStats&);
+void compositeRadixK(MPI_Comm, const farm::PartialImage&, const std::vector<int>&, const CompositeOptions&,
+                     farm::PartialImage&, CompositeStats&);
 
 // Direct send: one round, every rank owns a tile and receives it from all.
 CompositePlan directSendPlan(int ranks, int width, int height);
-farm::PartialImage compositeDirectSend(MPI_Comm, const farm::PartialImage&, const std::vector<int>&,
-                                       const CompositeOptions&, CompositeStats&);
+void compositeDirectSend(MPI_Comm, const farm::PartialImage&, const std::vector<int>&, const CompositeOptions&,
+                         farm::PartialImage&, CompositeStats&);
 
 // The plan a named strategy would run ("auto" resolved); throws for unknown names.
 CompositePlan planFor(const std::string& strategy, int ranks, int width, int height, const CompositeOptions& options);

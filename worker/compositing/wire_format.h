@@ -1,4 +1,4 @@
-// The compositing wire format: one message per image piece.
+// The compositing wire format: one piece per planned transfer.
 //
 //   header (24 bytes, native endianness: all ranks of a job run the same build)
 //     int32 x0, y0, x1, y1   the rectangle of pixels that follows (frame coordinates)
@@ -9,6 +9,12 @@
 // Only the occupied rectangle (pixels with alpha > 0) of a piece is sent; an
 // empty piece is a header with an empty rectangle. Premultiplied pixels with
 // alpha 0 are exactly transparent, so dropping them loses nothing.
+//
+// Over MPI the header and the pixels travel as two messages (no pixel message
+// for an empty piece): the receiver learns the rectangle first and receives
+// the pixels where they belong (the final frame, at the root) or into a
+// buffer of exactly their size, and a sender whose rectangle is one block of
+// its image sends it from there, unpacked.
 #pragma once
 
 #include <cstddef>
@@ -16,6 +22,7 @@
 #include <vector>
 
 #include "farm/image/image.h"
+#include "worker/compositing/pixel_view.h"
 
 namespace worker {
 
@@ -24,17 +31,32 @@ enum class PixelEncoding : int32_t { Float32 = 0, Float16 = 1 };
 constexpr size_t kPieceHeaderBytes = 6 * sizeof(int32_t);
 
 size_t pixelBytes(PixelEncoding encoding);
-// Largest message a piece of `region` can need: what a receiver posts.
+// Largest piece (header and pixels) of `region`.
 size_t maxPieceBytes(const farm::Rect2i& region, PixelEncoding encoding);
 
+struct PieceHeader {
+  farm::Rect2i rect;
+  PixelEncoding encoding = PixelEncoding::Float32;
+  size_t pixelBytes() const;  // of the pixel part
+};
+void writeHeader(const PieceHeader& header, uint8_t* out);  // kPieceHeaderBytes
+// Throws std::runtime_error for a short or malformed header, an unknown
+// encoding, or a rect that leaves `region`.
+PieceHeader readHeader(const uint8_t* data, size_t bytes, const farm::Rect2i& region);
+
 // Smallest rect within `region` holding every pixel of `image` with alpha > 0.
+farm::Rect2i occupiedWithin(const PixelView& image, const farm::Rect2i& region);
 farm::Rect2i occupiedWithin(const farm::PartialImage& image, const farm::Rect2i& region);
 
-// Packs the occupied part of `image` within `region` into `out` (replaced).
+// The pixels of `rect` (inside image.rect) in `encoding`, row-major, to `out`
+// (header.pixelBytes() bytes).
+void packPixels(const PixelView& image, const farm::Rect2i& rect, PixelEncoding encoding, uint8_t* out);
+
+// The whole piece (header and pixels) in one buffer: what the two messages
+// carry, for tests and tools that keep pieces in memory.
 void packPiece(const farm::PartialImage& image, const farm::Rect2i& region, PixelEncoding encoding,
                std::vector<uint8_t>& out);
-
-// Unpacks a message of `bytes` bytes into an image of frame width x height.
+// Unpacks a piece of `bytes` bytes into an image of frame width x height.
 // Throws std::runtime_error if it is malformed or its rect leaves `region`.
 farm::PartialImage unpackPiece(const uint8_t* data, size_t bytes, int width, int height,
                                const farm::Rect2i& region);
