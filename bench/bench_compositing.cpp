@@ -11,13 +11,13 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "bench/bench_args.h"
+#include "bench/bench_report.h"
 #include "worker/compositing/composite_plan.h"
 #include "worker/compositing/compositor.h"
 #include "worker/compositing/cost_model.h"
@@ -29,6 +29,8 @@ using farm::PartialImage;
 namespace {
 
 using Size = bench::FrameSize;
+using bench::loadAverage;
+using bench::median;
 using bench::parseSizes;
 
 // What a slab decomposition seen from the front gives: P overlapping column
@@ -46,10 +48,6 @@ PartialImage syntheticPartial(int w, int h, int rank, int ranks, bool fullFrame)
   return img;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
 
 // One-way time of a `bytes` message between ranks 0 and 1 (round trip / 2),
 // through a buffer kept from call to call.
@@ -72,12 +70,6 @@ double pingPongSeconds(size_t bytes) {
   return t;
 }
 
-std::string loadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 void printCostModel(const std::vector<Size>& sizes, bool allP) {
   std::vector<int> ps;

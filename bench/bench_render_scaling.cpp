@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "bench/bench_args.h"
+#include "bench/bench_report.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
@@ -35,6 +36,8 @@
 #include "worker/jobs/video_job.h"
 
 namespace {
+
+using bench::median;
 
 int worldRank() {
   int r = 0;
@@ -65,13 +68,10 @@ std::vector<double> allValues(double v) {
 }
 double maxOf(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
 double meanOf(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / double(v.size()); }
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
 
-std::string imageJob(int resolution, int w, int h) {
+std::string imageJob(int resolution, int w, int h, const std::string& balance) {
   return R"(<job kind="image" name="scaling">
+  <compositing balance=")" + balance + R"("/>
   <dataset source="gen:marschner-lobb" resolution=")" + std::to_string(resolution) + R"("/>
   <quality step="0.5" early-termination="0.99" interpolation="trilinear"/>
   <effects shading="none"/>
@@ -86,8 +86,9 @@ std::string imageJob(int resolution, int w, int h) {
 }
 
 // An orbit of `frames` frames at 24 fps.
-std::string videoJob(int resolution, int w, int h, int frames) {
+std::string videoJob(int resolution, int w, int h, int frames, const std::string& balance) {
   return R"(<job kind="video" name="scaling-video">
+  <compositing balance=")" + balance + R"("/>
   <dataset source="gen:marschner-lobb" resolution=")" + std::to_string(resolution) + R"("/>
   <quality step="0.5" early-termination="0.99" interpolation="trilinear"/>
   <effects shading="none"/>
@@ -106,10 +107,10 @@ void warmUpThreads() {
 }
 
 // Memory and data-parallel timing of one image job on all ranks.
-void imageSection(int resolution, int w, int h, int repeat) {
+void imageSection(int resolution, int w, int h, int repeat, const std::string& balance) {
   const int me = worldRank(), P = worldSize();
   const double hwmInit = statusMiB("VmHWM");
-  const farm::JobSpec job = farm::parseJobString(imageJob(resolution, w, h), "scaling", ".");
+  const farm::JobSpec job = farm::parseJobString(imageJob(resolution, w, h, balance), "scaling", ".");
   auto source = farm::makeVolumeSource(job.dataset);
   worker::FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const double hwmBefore = statusMiB("VmHWM");  // decomposition done, nothing loaded
@@ -182,9 +183,10 @@ void imageSection(int resolution, int w, int h, int repeat) {
 }
 
 // A video job through the real video path (render groups, frame queue, encoding on rank 0).
-void videoSection(int resolution, int w, int h, int frames, const std::vector<int>& groupSizes) {
+void videoSection(int resolution, int w, int h, int frames, const std::vector<int>& groupSizes,
+                  const std::string& balance) {
   const int me = worldRank(), P = worldSize();
-  const farm::JobSpec job = farm::parseJobString(videoJob(resolution, w, h, frames), "scaling-video", ".");
+  const farm::JobSpec job = farm::parseJobString(videoJob(resolution, w, h, frames, balance), "scaling-video", ".");
   const std::string out =
       (std::filesystem::temp_directory_path() / ("bench_render_scaling_" + std::to_string(::getpid()) + ".mkv")).string();
   std::string outName = out;  // rank 0's name, the only one that writes
@@ -234,7 +236,7 @@ int main(int argc, char** argv) {
   CLI::App app{"render scaling and memory per rank on the ranks of this mpirun"};
   int threads = 0, resolution = 256, width = 512, height = 512, repeat = 5;
   int videoResolution = 128, videoWidth = 320, videoHeight = 240, videoFrames = 24;
-  std::string groups;
+  std::string groups, balance = "static";
   bool noImage = false, noVideo = false;
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
   app.add_option("--resolution", resolution, "marschner-lobb resolution of the memory / frame section")->capture_default_str();
@@ -247,6 +249,11 @@ int main(int argc, char** argv) {
   app.add_option("--video-frames", videoFrames)->capture_default_str();
   app.add_option("--group-sizes", groups, "video group sizes (default: 1 and P)");
   app.add_flag("--no-image", noImage, "skip the memory and data-parallel frame section");
+  app.add_option("--balance", balance,
+                 "data-parallel boxes: static (each rank holds its box: the memory table) or view (split per view, "
+                 "holding what the memory budget allows)")
+      ->check(CLI::IsMember({"static", "view"}))
+      ->capture_default_str();
   app.add_flag("--no-video", noVideo, "skip the video section");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   std::unique_ptr<tbb::global_control> limit;
@@ -255,10 +262,10 @@ int main(int argc, char** argv) {
   if (worldRank() == 0)
     std::printf("bench_render_scaling: P = %d ranks, %s threads per rank, %u hardware threads\n", worldSize(),
                 threads > 0 ? std::to_string(threads).c_str() : "all", std::thread::hardware_concurrency());
-  if (!noImage) imageSection(resolution, width, height, repeat);
+  if (!noImage) imageSection(resolution, width, height, repeat, balance);
   std::vector<int> groupSizes = groups.empty() ? std::vector<int>{1, worldSize()} : parseInts(groups);
   groupSizes.erase(std::unique(groupSizes.begin(), groupSizes.end()), groupSizes.end());
-  if (!noVideo) videoSection(videoResolution, videoWidth, videoHeight, videoFrames, groupSizes);
+  if (!noVideo) videoSection(videoResolution, videoWidth, videoHeight, videoFrames, groupSizes, balance);
   MPI_Finalize();
   return 0;
 }

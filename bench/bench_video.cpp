@@ -1,6 +1,7 @@
 // Video benchmark: frames per second end to end, `mpirun -np P farm-render
 // job.xml -o out.mkv` as a user runs it, at 640x360 and 1280x720, on 1 rank and
-// on 2 ranks frame-parallel (group size 1) and data-parallel (group size 2).
+// on 2 ranks frame-parallel (group size 1) and data-parallel (group size 2,
+// with fixed boxes and with boxes split per view: --balance static / view).
 // The job: the built-in Taylor-Green vortex (resolution 128, 4 steps, no time
 // blending) on a full orbit that runs through the steps. Wall time includes
 // mpirun's start (~0.5 s) and generating the volume (in "load"); the split is
@@ -12,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "bench/bench_args.h"
+#include "bench/bench_report.h"
 #include "farm/video/video_probe.h"
 
 namespace fs = std::filesystem;
@@ -30,26 +33,22 @@ namespace fs = std::filesystem;
 namespace {
 
 using Size = bench::FrameSize;
+using bench::loadAverage;
 using bench::parseSizes;
 
 struct Config {
   int ranks, groupSize;
+  const char* balance;  // data-parallel boxes: "view" or "static"
 };
 
 struct Result {
   bool ok = false;
-  double wall = 0, load = 0, render = 0, composite = 0, encode = 0;
+  double wall = 0, load = 0, render = 0, composite = 0, encode = 0, imbalance = 0;
   int framesInFile = 0;
   std::string log;
 };
 
 
-std::string loadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 // A full orbit (three arcs of 120 degrees, so none is taken the short way
 // round backwards) while time runs through the 4 steps; `frames` at 25 fps.
@@ -88,7 +87,7 @@ Result run(const std::string& mpirun, const std::string& farmRender, const fs::p
   // --bind-to none: with few ranks mpirun binds each to one core, and 1 rank x 2 threads would get one.
   const std::string cmd = mpirun + " --bind-to none -np " + std::to_string(c.ranks) + " " + farmRender + " " + job.string() +
                           " -o " + out.string() + " --log-level warn --threads " + std::to_string(threads) +
-                          " --group-size " + std::to_string(c.groupSize) + " 2>&1";
+                          " --group-size " + std::to_string(c.groupSize) + " --balance " + c.balance + " 2>&1";
   fs::remove(out);
   Result r;
   const auto start = std::chrono::steady_clock::now();
@@ -103,6 +102,7 @@ Result run(const std::string& mpirun, const std::string& farmRender, const fs::p
   r.render = statistic(r.log, "render");
   r.composite = statistic(r.log, "composite");
   r.encode = statistic(r.log, "encode");
+  r.imbalance = std::max(0.0, statistic(r.log, "imbalance mean"));
   const farm::VideoProbe probe = farm::probeVideo(out.string());
   if (const farm::ProbedStream* v = probe.first(farm::ProbedStream::Kind::Video)) r.framesInFile = int(v->packets);
   fs::remove(out);
@@ -139,23 +139,24 @@ int main(int argc, char** argv) {
               std::thread::hardware_concurrency());
   std::printf("load average before: %s\n", loadAverage().c_str());
   std::printf("wall includes mpirun start-up and volume generation; load/render/composite/encode are rank 0's\n\n");
-  std::printf("%-10s %5s %5s %6s %8s %7s %8s %8s %9s %8s\n", "size", "ranks", "group", "frames", "wall s", "fps",
-              "load s", "render s", "compose s", "encode s");
+  std::printf("%-10s %5s %5s %-7s %6s %8s %7s %8s %8s %9s %8s %9s\n", "size", "ranks", "group", "balance", "frames",
+              "wall s", "fps", "load s", "render s", "compose s", "encode s", "imbalance");
   int failures = 0;
   for (const Size& size : parseSizes(sizesText)) {
     const fs::path job = dir / ("job-" + std::to_string(size.w) + "x" + std::to_string(size.h) + ".xml");
     std::ofstream(job) << jobXml(size, frames, resolution);
-    for (const Config c : {Config{1, 1}, Config{2, 1}, Config{2, 2}}) {
+    for (const Config c : {Config{1, 1, "view"}, Config{2, 1, "view"}, Config{2, 2, "static"}, Config{2, 2, "view"}}) {
       const Result r = run(mpirun, farmRender, job, dir / "out.mkv", c);
       char label[32];
       std::snprintf(label, sizeof label, "%dx%d", size.w, size.h);
       if (!r.ok) {
         ++failures;
-        std::printf("%-10s %5d %5d  failed:\n%s\n", label, c.ranks, c.groupSize, r.log.c_str());
+        std::printf("%-10s %5d %5d %-7s  failed:\n%s\n", label, c.ranks, c.groupSize, c.balance, r.log.c_str());
         continue;
       }
-      std::printf("%-10s %5d %5d %6d %8.2f %7.1f %8.2f %8.2f %9.2f %8.2f\n", label, c.ranks, c.groupSize,
-                  r.framesInFile, r.wall, r.framesInFile / r.wall, r.load, r.render, r.composite, r.encode);
+      std::printf("%-10s %5d %5d %-7s %6d %8.2f %7.1f %8.2f %8.2f %9.2f %8.2f %9.3f\n", label, c.ranks, c.groupSize,
+                  c.groupSize > 1 ? c.balance : "-", r.framesInFile, r.wall, r.framesInFile / r.wall, r.load, r.render,
+                  r.composite, r.encode, r.imbalance);
       std::fflush(stdout);
     }
   }

@@ -118,6 +118,7 @@ struct JobSpec {
   int radixK = 4;
   int groupSize = 0;                 // 0: chosen from data size and memory
   bool float16Wire = false;
+  std::string balance = "view";      // worker: view|static (data-parallel boxes per view, or fixed)
 };
 
 const char* toString(JobKind k);

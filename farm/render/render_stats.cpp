@@ -1,5 +1,6 @@
 #include "farm/render/render_stats.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace farm {
@@ -16,6 +17,10 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   renderSeconds += o.renderSeconds;
   compositeSeconds += o.compositeSeconds;
   encodeSeconds += o.encodeSeconds;
+  groupFrames += o.groupFrames;
+  imbalanceSum += o.imbalanceSum;
+  imbalanceMax = std::max(imbalanceMax, o.imbalanceMax);
+  balanceWaitSeconds += o.balanceWaitSeconds;
   return *this;
 }
 
@@ -37,7 +42,15 @@ std::string RenderStats::table() const {
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
                 (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples, loadSeconds,
                 renderSeconds, compositeSeconds, encodeSeconds);
-  return b;
+  std::string out = b;
+  if (groupFrames > 0) {
+    std::snprintf(b, sizeof b,
+                  "\n  imbalance mean %.3f, max %.3f over %llu data-parallel frames (slowest rank's render / mean)"
+                  "\n  balance wait %9.3f s (for the slowest rank, before compositing)",
+                  meanImbalance(), imbalanceMax, (unsigned long long)groupFrames, balanceWaitSeconds);
+    out += b;
+  }
+  return out;
 }
 
 }  // namespace farm

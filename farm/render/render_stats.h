@@ -16,6 +16,13 @@ struct RenderStats {
   uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity
   uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
   double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
+  // Data-parallel frames (render groups of more than one rank). A frame's
+  // render imbalance is its slowest rank's render time over the ranks' mean;
+  // balanceWaitSeconds is this rank's wait for the slowest before compositing.
+  uint64_t groupFrames = 0;
+  double imbalanceSum = 0, imbalanceMax = 0;
+  double balanceWaitSeconds = 0;
+  double meanImbalance() const { return groupFrames ? imbalanceSum / double(groupFrames) : 0.0; }
 
   RenderStats& operator+=(const RenderStats& o);
   std::string table() const;  // human-readable, one line per counter

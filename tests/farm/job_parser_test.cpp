@@ -60,6 +60,7 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   <effects shading="phong" time-blend="true"/>
   <transfer curves="4" sigma="0.05"/>
   <video width="320" height="180" fps="30" duration="2.5" bitrate="800k"/>
+  <compositing strategy="radix-k" radix-k="8" group-size="2" float16="true" balance="static"/>
   <keyframe azimuth="350" zenith="10" zoom="1.5" time="0" hold="0.5" interpolation="spline">
     <range index="2" color="#ff8000" alpha="0.25"/>
     <annotation>  Vortex sheets  </annotation>
@@ -81,6 +82,15 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   EXPECT_EQ(j.transfer.curves, 4);
   EXPECT_EQ(j.video.bitrate, 800000);
   EXPECT_DOUBLE_EQ(j.video.duration, 2.5);
+  EXPECT_EQ(j.compositing, "radix-k");
+  EXPECT_EQ(j.radixK, 8);
+  EXPECT_EQ(j.groupSize, 2);
+  EXPECT_TRUE(j.float16Wire);
+  EXPECT_EQ(j.balance, "static");
+  EXPECT_EQ(parseJobString(R"(<job kind="image"><dataset source="gen:marschner-lobb"/><image width="8" height="8"/><keyframe/></job>)",
+                           "default.xml", "/tmp")
+                .balance,
+            "view");
   ASSERT_EQ(j.keyframes.size(), 3u);  // one + the repeated one twice
   const Keyframe& k = j.keyframes[0];
   EXPECT_FLOAT_EQ(k.azimuth, 350);

@@ -1,4 +1,6 @@
-// The k-d decomposition: tiling, balance, visibility order, voxel regions.
+// The k-d decomposition: tiling, balance, visibility order, voxel regions;
+// splits per view (aligned with it, under a fixed top, balanced by a cost
+// model that learns from measured times).
 #include "worker/decomposition/decomposition.h"
 
 #include <gtest/gtest.h>
@@ -6,7 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
+
+#include "worker/decomposition/view_balancer.h"
 
 using namespace worker;
 using farm::length;
@@ -181,4 +186,147 @@ TEST(Decomposition, WorldToBrickCoordinates) {
   EXPECT_NEAR(hi.x, 16.0f / 8, 1e-5);
   EXPECT_NEAR(hi.y, 32.0f / 8, 1e-5);
   EXPECT_NEAR(hi.z, 8.0f / 8, 1e-5);
+}
+
+// --- splits per view (SplitOptions, ViewBalancer) ---------------------------
+
+namespace {
+
+farm::VolumeInfo cubeInfo(int voxels) {
+  farm::VolumeInfo info;
+  info.dims = {voxels, voxels, voxels};
+  return info;
+}
+
+// Opaque above `threshold` of the normalised value, transparent below.
+farm::TransferTable stepTable(float threshold) {
+  return farm::TransferTable([threshold](float x) { return farm::ColorAlpha{{1, 1, 1}, x > threshold ? 0.5f : 0.0f}; }, 1);
+}
+
+}  // namespace
+
+TEST(SplitOptions, ViewAlignedCutsRunAlongTheView) {
+  std::mt19937 rng(4);
+  const Vec3i g{16, 16, 16};
+  const std::vector<float> w(size_t(g.volume()), 1.0f);
+  // Eyes far out along each axis: the cut planes contain the view direction.
+  for (int axis = 0; axis < 3; ++axis) {
+    SplitOptions o;
+    o.alignToView = true;
+    o.eye = toFloat(g) * 0.5f;
+    o.eye[axis] += 200;
+    for (int p : {2, 3, 4, 7}) {
+      const Decomposition d = Decomposition::build(g, w, p, o);
+      expectTiling(d);
+      expectVisibilityOrder(d, o.eye, rng);
+      for (const Decomposition::Node& n : d.nodes())
+        if (n.leaf < 0) {
+          EXPECT_NE(n.axis, axis) << "P = " << p;
+        }
+    }
+  }
+}
+
+TEST(SplitOptions, FreePartsKeepTheTopOfTheReference) {
+  std::mt19937 rng(5);
+  const Vec3i g{16, 12, 8};
+  const std::vector<float> w = sphereWeights(g, rng);
+  const Decomposition ref = Decomposition::build(g, w, 8);
+  SplitOptions o;
+  o.alignToView = true;
+  o.eye = {8, -300, 4};
+  o.reference = &ref;
+  for (int free : {1, 2, 4, 8}) {
+    o.freeParts = free;
+    const Decomposition d = Decomposition::build(g, w, 8, o);
+    expectTiling(d);
+    for (size_t i = 0; i < d.nodes().size(); ++i) {
+      const Decomposition::Node &n = d.nodes()[i], &r = ref.nodes()[i];
+      ASSERT_EQ(n.parts, r.parts);
+      if (n.parts > free) {
+        EXPECT_EQ(n.axis, r.axis);
+        EXPECT_EQ(n.plane, r.plane);
+      }
+    }
+    // Every leaf lies in the box its rank holds: the reference node of at most `free` parts.
+    for (int leaf = 0; leaf < 8; ++leaf) {
+      const Bounds3i held = ref.ancestorWithin(leaf, free).box, box = d.box(leaf);
+      EXPECT_GE(ref.ancestorWithin(leaf, free).parts, 1);
+      if (!box.empty()) {
+        EXPECT_EQ(box.intersect(held), box) << "leaf " << leaf << " free " << free;
+      }
+    }
+    if (free == 1) {
+      for (int leaf = 0; leaf < 8; ++leaf) EXPECT_EQ(d.box(leaf), ref.box(leaf));
+    }
+  }
+  EXPECT_EQ(ref.ancestorWithin(3, 8).parts, 8);  // the root
+  EXPECT_EQ(ref.ancestorWithin(3, 1).leaf, 3);
+  EXPECT_EQ(ref.ancestorWithin(5, 2).parts, 2);
+}
+
+TEST(ViewBalancer, NearerBricksAndVisibleBricksWeighMore) {
+  const farm::VolumeInfo info = cubeInfo(128);  // 16^3 bricks
+  const Vec3i g = info.brickGrid();
+  const std::vector<float> w(size_t(g.volume()), 1.0f);
+  const Decomposition ref = Decomposition::build(g, w, 2);
+  const farm::TransferTable tf = stepTable(0.5f);
+  auto at = [&](int x, int y, int z) { return (size_t(z) * g.y + y) * g.x + x; };
+  // Seen from +x: the cut runs along the view (y or z), through the middle.
+  const farm::Camera fromX({0, 90, 1}, info.worldBounds(), 64, 64);
+  ViewBalancer vb(info, w, ref, 2);
+  const Decomposition& d = vb.plan(fromX, tf);
+  EXPECT_NE(d.nodes()[0].axis, 0);
+  EXPECT_EQ(d.nodes()[0].plane, 8);
+  // A brick near the eye covers more of the screen than one far from it.
+  const std::vector<float>& c = vb.brickCosts();
+  EXPECT_GT(c[at(15, 8, 8)], 1.5f * c[at(0, 8, 8)]);
+  EXPECT_NEAR(c[at(8, 8, 8)], 1.0f, 0.1f) << "about 1 at the eye's distance to the centre";
+
+  // Values rise with z: only the upper half is visible under the transfer function.
+  auto ranges = std::make_shared<BrickRanges>();
+  for (int z = 0; z < g.z; ++z)
+    for (int y = 0; y < g.y; ++y)
+      for (int x = 0; x < g.x; ++x) {
+        ranges->lo.push_back(z < 8 ? 0.0f : 0.9f);
+        ranges->hi.push_back(z < 8 ? 0.1f : 1.0f);
+      }
+  ViewBalancer visible(info, w, ref, 2);
+  visible.setBrickRanges(ranges);
+  const Decomposition& v = visible.plan(fromX, tf);
+  const std::vector<float>& cv = visible.brickCosts();
+  EXPECT_NEAR(cv[at(8, 8, 4)] / cv[at(8, 8, 11)], ViewBalancer::kSkippedBrickCost, 0.01f);
+  // The estimated work is shared evenly, whichever axis the cut took.
+  const std::vector<double> cost = visible.estimatedBoxCosts();
+  EXPECT_NEAR(cost[0] / (cost[0] + cost[1]), 0.5, 0.05);
+  EXPECT_NE(v.nodes()[0].axis, 0);
+}
+
+TEST(ViewBalancer, LearnsFromMeasuredBoxTimes) {
+  const farm::VolumeInfo info = cubeInfo(128);
+  const Vec3i g = info.brickGrid();
+  const std::vector<float> w(size_t(g.volume()), 1.0f);
+  const Decomposition ref = Decomposition::build(g, w, 2);
+  const farm::TransferTable tf = stepTable(0.0f);
+  const farm::Camera cam({90, 90, 1}, info.worldBounds(), 64, 64);
+  ViewBalancer vb(info, w, ref, 2);
+  const Decomposition first = vb.plan(cam, tf);
+  // Box 0 took three times as long as box 1 (say, its rank shares a busy core).
+  for (int frame = 0; frame < 6; ++frame) {
+    const Decomposition& d = vb.plan(cam, tf);
+    const double v0 = double(d.box(0).volume()), v1 = double(d.box(1).volume());
+    vb.learn({3.0 * v0, 1.0 * v1});
+  }
+  const Decomposition& later = vb.plan(cam, tf);
+  EXPECT_EQ(later.nodes()[0].axis, first.nodes()[0].axis);
+  EXPECT_LT(later.box(0).volume(), first.box(0).volume()) << "the slow box shrinks";
+  const double share = double(later.box(0).volume()) / double(later.box(0).volume() + later.box(1).volume());
+  EXPECT_NEAR(share, 0.25, 0.07) << "a box three times as costly per brick gets a quarter";
+  // Times that agree with the estimates change nothing.
+  ViewBalancer calm(info, w, ref, 2);
+  const Decomposition a = calm.plan(cam, tf);
+  const std::vector<double> est = calm.estimatedBoxCosts();
+  calm.learn(est);
+  EXPECT_EQ(calm.plan(cam, tf).box(0), a.box(0));
+  EXPECT_THROW(calm.learn({1.0}), std::invalid_argument);
 }

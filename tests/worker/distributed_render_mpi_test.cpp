@@ -1,8 +1,10 @@
 // The P-rank image equals the 1-rank image within 1/255, for every built-in
-// dataset, every compositing strategy, views along split planes and from the
-// poles, boxes that are empty or off screen, and more ranks than bricks.
-// Each rank holds only its own box: the 1-rank reference is rendered by world
-// rank 0 alone on MPI_COMM_SELF.
+// dataset, every compositing strategy, both balance modes (boxes split per
+// view, or fixed), views along split planes and from the poles, boxes that
+// are empty or off screen, and more ranks than bricks. With fixed boxes each
+// rank holds only its own box; per view, a rank holds what its memory budget
+// allows and every box it renders lies in it. The 1-rank reference is
+// rendered by world rank 0 alone on MPI_COMM_SELF.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -31,13 +33,23 @@ int worldSize() {
   return s;
 }
 
-JobSpec jobFor(const std::string& source, int resolution, const std::string& strategy, const std::string& effects) {
+JobSpec jobFor(const std::string& source, int resolution, const std::string& strategy, const std::string& effects,
+              const std::string& balance = "view") {
   JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"" + source + "\" resolution=\"" +
                                    std::to_string(resolution) + "\" timesteps=\"1\"/>" + effects +
-                                   "<compositing strategy=\"" + strategy +
-                                   "\" radix-k=\"3\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
+                                   "<compositing strategy=\"" + strategy + "\" radix-k=\"3\" balance=\"" + balance +
+                                   "\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
                                "test.xml", "/tmp");
   return job;
+}
+
+// The rank renders only what it holds: its box of the frame's split, with the ghost layer.
+void expectHoldsItsBox(const worker::FrameRenderer& r) {
+  const farm::Bounds3i need =
+      worker::voxelRegion(r.split().box(r.groupRank()), r.info(), ghostVoxels(RenderSettings{}));
+  if (need.empty()) return;
+  EXPECT_EQ(need.intersect(r.loadRegion()), need) << "box " << r.split().box(r.groupRank()).toString() << " held "
+                                                   << r.loadRegion().toString();
 }
 
 // Max channel difference between the group's frame and rank 0's own render, on every rank.
@@ -69,22 +81,25 @@ class DistributedRender : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
   for (const std::string source : {"gen:marschner-lobb", "gen:taylor-green", "gen:sphere-shells"})
-    for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
-      const JobSpec job = jobFor(source, 40, GetParam(), effects);
-      auto src = makeVolumeSource(job.dataset);
-      worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
-      std::unique_ptr<worker::FrameRenderer> alone;
-      if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
-      for (const OrbitView& v : kViews) {
-        SCOPED_TRACE(testing::Message() << source << " " << effects << " strategy " << GetParam() << " view az "
-                                        << v.azimuth << " zen " << v.zenith << " zoom " << v.zoom);
-        EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+    for (const std::string effects : {"", "<effects shading=\"phong\"/>"})
+      for (const std::string balance : {"view", "static"}) {
+        const JobSpec job = jobFor(source, 40, GetParam(), effects, balance);
+        auto src = makeVolumeSource(job.dataset);
+        worker::FrameRenderer group(MPI_COMM_WORLD, job, src);
+        std::unique_ptr<worker::FrameRenderer> alone;
+        if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+        for (const OrbitView& v : kViews) {
+          SCOPED_TRACE(testing::Message() << source << " " << effects << " balance " << balance << " strategy "
+                                          << GetParam() << " view az " << v.azimuth << " zen " << v.zenith
+                                          << " zoom " << v.zoom);
+          EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+          expectHoldsItsBox(group);
+        }
+        // With fixed boxes each rank loaded only its box (plus ghost layer), not the volume.
+        if (worldSize() > 1 && balance == "static") {
+          EXPECT_LT(group.loadRegion().volume(), src->info().voxelBounds().volume());
+        }
       }
-      // Each rank loaded only its box (plus ghost layer), not the volume.
-      if (worldSize() > 1) {
-        EXPECT_LT(group.loadRegion().volume(), src->info().voxelBounds().volume());
-      }
-    }
 }
 
 // One brick (8^3 voxels): with 2-4 ranks every rank but one has an empty box.
@@ -129,6 +144,51 @@ TEST_P(DistributedRender, VdbFileMatchesOneRank) {
     for (const OrbitView& v : kViews) {
       SCOPED_TRACE(testing::Message() << "vdb " << effects << " view az " << v.azimuth << " zen " << v.zenith);
       EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+    }
+  }
+}
+
+// Per-view splits within a memory budget: holding the whole volume (every
+// node free), one box only (the fixed split), or, with 3-4 ranks, the box of
+// a node of two ranks. The split moves with the view where it may, never
+// leaves what the rank holds, and the image stays the 1-rank image.
+TEST_P(DistributedRender, ViewBalancedSplitsAtEveryMemoryBudget) {
+  const JobSpec job = jobFor("gen:taylor-green", 40, GetParam(), "");
+  auto src = makeVolumeSource(job.dataset);
+  std::unique_ptr<worker::FrameRenderer> alone;
+  if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+  const double voxels = double(src->info().voxelBounds().volume());
+  // 4 bytes a voxel, 1.5 for padding and ghost layers, 2 time steps cached.
+  for (const double share : {2.0, 0.9, 0.0}) {
+    const uint64_t budget = share > 0 ? uint64_t(voxels * 12 * share) : 1;
+    worker::FrameRenderer group(MPI_COMM_WORLD, job, src, budget);
+    const int P = worldSize();
+    if (share == 2.0) {
+      EXPECT_EQ(group.freeParts(), P);
+    } else if (share == 0.9) {
+      EXPECT_EQ(group.freeParts(), P >= 3 ? 2 : 1) << "a node of two ranks holds at most 4 of the 5 brick slabs";
+    } else {
+      EXPECT_EQ(group.freeParts(), 1);
+    }
+    bool moved = false;
+    for (const OrbitView& v : kViews) {
+      SCOPED_TRACE(testing::Message() << "budget share " << share << " strategy " << GetParam() << " view az "
+                                      << v.azimuth << " zen " << v.zenith);
+      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+      expectHoldsItsBox(group);
+      for (int leaf = 0; leaf < P; ++leaf)
+        moved = moved || !(group.split().box(leaf) == worker::Decomposition::build(src->info().brickGrid(),
+                                                                                     src->brickWeights(), P)
+                                                               .box(leaf));
+    }
+    if (group.freeParts() > 1) {
+      EXPECT_TRUE(moved) << "per-view splits differ from the fixed one for some view";
+    } else {
+      EXPECT_FALSE(moved);
+    }
+    if (P > 1) {
+      EXPECT_EQ(group.stats().groupFrames, sizeof kViews / sizeof kViews[0]);
+      EXPECT_GE(group.stats().meanImbalance(), 1.0);
     }
   }
 }

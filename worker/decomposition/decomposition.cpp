@@ -30,13 +30,19 @@ struct PlaneChoice {
   double error = 0;
 };
 
-// The plane whose low side weighs closest to `target`. Empty slabs make runs of
-// equally good planes; take the middle of the run so the cut sits in the gap.
-PlaneChoice bestPlane(const std::vector<double>& slabs, int lo, double target) {
+// The plane in [lo + minCut, lo + maxCut] whose low side weighs closest to
+// `target`. Empty slabs make runs of equally good planes; take the middle of
+// the run so the cut sits in the gap.
+PlaneChoice bestPlane(const std::vector<double>& slabs, int lo, double target, size_t minCut = 0,
+                      size_t maxCut = ~size_t(0)) {
+  maxCut = std::min(maxCut, slabs.size());
+  minCut = std::min(minCut, maxCut);
   // Plane lo + i has the first i slabs on its low side.
-  size_t first = 0;
-  double bestError = std::fabs(target), prefix = 0;
-  for (size_t i = 1; i <= slabs.size(); ++i) {
+  double prefix = 0;
+  for (size_t i = 0; i < minCut; ++i) prefix += slabs[i];
+  size_t first = minCut;
+  double bestError = std::fabs(prefix - target);
+  for (size_t i = minCut + 1; i <= maxCut; ++i) {
     prefix += slabs[i - 1];
     const double err = std::fabs(prefix - target);
     if (err < bestError) {
@@ -45,23 +51,30 @@ PlaneChoice bestPlane(const std::vector<double>& slabs, int lo, double target) {
     }
   }
   size_t last = first;
-  while (last < slabs.size() && slabs[last] == 0) ++last;
+  while (last < maxCut && slabs[last] == 0) ++last;
   return {lo + int((first + last) / 2), bestError};
 }
 
 }  // namespace
 
 Decomposition Decomposition::build(Vec3i grid, const std::vector<float>& weights, int parts) {
+  return build(grid, weights, parts, SplitOptions{});
+}
+
+Decomposition Decomposition::build(Vec3i grid, const std::vector<float>& weights, int parts,
+                                   const SplitOptions& options) {
   if (parts < 1) throw std::invalid_argument("Decomposition: parts must be >= 1");
   if (grid.x < 1 || grid.y < 1 || grid.z < 1) throw std::invalid_argument("Decomposition: empty brick grid");
   if (weights.size() != size_t(grid.volume()))
     throw std::invalid_argument("Decomposition: one weight per brick expected");
+  if (options.reference && (options.reference->parts() != parts || !(options.reference->brickGrid() == grid)))
+    throw std::invalid_argument("Decomposition: the reference split has another grid or part count");
   Decomposition d;
   d.grid_ = grid;
   d.boxes_.resize(size_t(parts));
   d.leafWeights_.assign(size_t(parts), 0.0);
   int nextLeaf = 0;
-  d.split({{0, 0, 0}, grid}, parts, weights, nextLeaf);
+  d.split({{0, 0, 0}, grid}, parts, weights, options, nextLeaf);
   for (int leaf = 0; leaf < parts; ++leaf) {
     const Bounds3i& b = d.boxes_[size_t(leaf)];
     double sum = 0;
@@ -83,7 +96,8 @@ Decomposition Decomposition::build(Vec3i grid, const std::vector<std::pair<Vec3i
   return build(grid, dense, parts);
 }
 
-int Decomposition::split(const Bounds3i& box, int parts, const std::vector<float>& weights, int& nextLeaf) {
+int Decomposition::split(const Bounds3i& box, int parts, const std::vector<float>& weights,
+                         const SplitOptions& options, int& nextLeaf) {
   const int id = int(nodes_.size());
   nodes_.push_back({});
   nodes_[size_t(id)].box = box;
@@ -106,34 +120,69 @@ int Decomposition::split(const Bounds3i& box, int parts, const std::vector<float
 
   int axis = 0;
   PlaneChoice choice{box.empty() ? box.lo.x : box.hi.x, total};
-  // Axes by decreasing extent: among nearly equally balanced cuts, the longest
-  // axis keeps the boxes compact (smaller screen footprints to composite).
-  int axes[3] = {0, 1, 2};
-  std::stable_sort(axes, axes + 3, [&](int a, int b) { return e[a] > e[b]; });
-  for (int a : axes) {
-    if (e[a] < 2) continue;
-    const PlaneChoice c = bestPlane(slabWeights(box, a, grid_, weights, unit), box.lo[a], target);
-    if (c.error < choice.error - 0.01 * total) {
-      choice = c;
-      axis = a;
+  const Node* ref = options.reference && parts > options.freeParts ? &options.reference->nodes_[size_t(id)] : nullptr;
+  if (ref) {
+    // Node ids agree: both trees are built in the same order for the same parts.
+    axis = ref->axis;
+    choice.plane = ref->plane;
+  } else {
+    // Axes by preference: the longest first (among nearly equally balanced
+    // cuts compact boxes have smaller screen footprints to composite), or the
+    // one the view runs along most nearly.
+    int axes[3] = {0, 1, 2};
+    double tolerance = 0.01;
+    if (options.alignToView) {
+      const Vec3f centre = (toFloat(box.lo) + toFloat(box.hi)) * 0.5f;
+      const Vec3f view = (centre - options.eye) * options.brickSize;
+      std::stable_sort(axes, axes + 3, [&](int a, int b) { return std::fabs(view[a]) < std::fabs(view[b]); });
+      // Alignment matters more than a few percent of balance, which the next
+      // frame's measured times correct anyway.
+      tolerance = 0.05;
+    } else {
+      std::stable_sort(axes, axes + 3, [&](int a, int b) { return e[a] > e[b]; });
     }
-  }
-  if (choice.error >= total && !box.empty()) {
-    // Nothing to split (one brick): the low side keeps it, the high side is empty.
-    axis = axes[0];
-    choice.plane = box.hi[axis];
+    for (int a : axes) {
+      if (e[a] < 2) continue;
+      const PlaneChoice c = bestPlane(slabWeights(box, a, grid_, weights, unit), box.lo[a], target);
+      if (c.error < choice.error - tolerance * total) {
+        choice = c;
+        axis = a;
+      }
+    }
+    if (choice.error >= total && !box.empty()) {
+      // Nothing to split (one brick): the low side keeps it, the high side is empty.
+      axis = axes[0];
+      choice.plane = box.hi[axis];
+    }
   }
   Bounds3i lowBox = box, highBox = box;
   lowBox.hi[axis] = choice.plane;
   highBox.lo[axis] = choice.plane;
-  const int low = split(lowBox, lowParts, weights, nextLeaf);
-  const int high = split(highBox, parts - lowParts, weights, nextLeaf);
+  const int low = split(lowBox, lowParts, weights, options, nextLeaf);
+  const int high = split(highBox, parts - lowParts, weights, options, nextLeaf);
   Node& n = nodes_[size_t(id)];
   n.axis = axis;
   n.plane = choice.plane;
   n.low = low;
   n.high = high;
   return id;
+}
+
+const Decomposition::Node& Decomposition::ancestorWithin(int leaf, int parts) const {
+  const Node* n = &nodes_.front();
+  while (n->leaf < 0 && n->parts > parts) {
+    const Node& low = nodes_[size_t(n->low)];
+    n = leaf < firstLeaf(low) + low.parts ? &low : &nodes_[size_t(n->high)];
+  }
+  return *n;
+}
+
+// Leaves are numbered depth first, the low child's first: a node's leaves are
+// firstLeaf(node) .. firstLeaf(node) + node.parts - 1.
+int Decomposition::firstLeaf(const Node& node) const {
+  const Node* m = &node;
+  while (m->leaf < 0) m = &nodes_[size_t(m->low)];
+  return m->leaf;
 }
 
 std::vector<int> Decomposition::visibilityOrder(Vec3f eye) const {

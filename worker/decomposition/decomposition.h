@@ -22,6 +22,28 @@ using farm::Bounds3i;
 using farm::Vec3f;
 using farm::Vec3i;
 
+class Decomposition;
+
+// How the planes of a k-d split are chosen beyond balancing the weights.
+struct SplitOptions {
+  // Cut each node on the axis the view runs along most nearly (the plane
+  // normal most nearly perpendicular to the line from the eye to the node's
+  // centre): boxes then lie beside each other on screen rather than behind
+  // each other, so no box renders what a box in front of it hides (sort-last
+  // loses early ray termination across boxes). Brick coordinates; `brickSize`
+  // is the world size of a brick, for anisotropic voxels.
+  bool alignToView = false;
+  Vec3f eye{0, 0, 0};
+  Vec3f brickSize{1, 1, 1};
+  // Keep the top of `reference` (a split into as many parts): a node of more
+  // than `freeParts` parts keeps its reference axis and plane (so its box is
+  // the reference box), a smaller one is split anew. The ranks of a node of
+  // at most `freeParts` parts may then share its reference box out in any way
+  // among themselves: each holds that box, not just its own leaf.
+  const Decomposition* reference = nullptr;
+  int freeParts = 0;
+};
+
 class Decomposition {
  public:
   struct Node {
@@ -36,6 +58,8 @@ class Decomposition {
 
   // weights: one per brick of the grid, index (z * grid.y + y) * grid.x + x.
   static Decomposition build(Vec3i brickGrid, const std::vector<float>& weights, int parts);
+  static Decomposition build(Vec3i brickGrid, const std::vector<float>& weights, int parts,
+                             const SplitOptions& options);
   // Sparse weights: bricks not listed weigh zero.
   static Decomposition build(Vec3i brickGrid, const std::vector<std::pair<Vec3i, float>>& weights,
                              int parts);
@@ -44,6 +68,10 @@ class Decomposition {
   Vec3i brickGrid() const { return grid_; }
   const Bounds3i& box(int leaf) const { return boxes_[size_t(leaf)]; }
   const std::vector<Bounds3i>& boxes() const { return boxes_; }
+  // The node that holds `leaf` and has at most `parts` parts, highest first: the
+  // region the leaf's rank must hold to take any box below it (the root
+  // for parts >= this->parts(), the leaf itself for parts <= 1).
+  const Node& ancestorWithin(int leaf, int parts) const;
   // Sum of the weights in each leaf's box.
   const std::vector<double>& leafWeights() const { return leafWeights_; }
   const std::vector<Node>& nodes() const { return nodes_; }
@@ -55,7 +83,9 @@ class Decomposition {
   std::vector<int> visibilityOrder(Vec3f eye) const;
 
  private:
-  int split(const Bounds3i& box, int parts, const std::vector<float>& weights, int& nextLeaf);
+  int split(const Bounds3i& box, int parts, const std::vector<float>& weights, const SplitOptions& options,
+            int& nextLeaf);
+  int firstLeaf(const Node& node) const;
   Vec3i grid_;
   std::vector<Node> nodes_;
   std::vector<Bounds3i> boxes_;

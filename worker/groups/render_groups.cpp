@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -46,16 +47,18 @@ uint64_t memAvailableBytes() {
   return 0;
 }
 
-uint64_t defaultMemoryBudgetPerRank(MPI_Comm world) {
+uint64_t defaultMemoryBudgetPerRank(MPI_Comm comm) {
   MPI_Comm node;
-  MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
   int ranksOnNode = 1;
   MPI_Comm_size(node, &ranksOnNode);
   MPI_Comm_free(&node);
+  for (const char* name : {"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"})
+    if (const char* v = std::getenv(name)) ranksOnNode = std::max(ranksOnNode, std::atoi(v));
   // The smallest budget of all ranks, the same everywhere: ranks that chose
   // different group sizes would split the world inconsistently and hang.
   unsigned long long mine = memAvailableBytes() / uint64_t(std::max(ranksOnNode, 1)), all = 0;
-  MPI_Allreduce(&mine, &all, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, world);
+  MPI_Allreduce(&mine, &all, 1, MPI_UNSIGNED_LONG_LONG, MPI_MIN, comm);
   return all;
 }
 

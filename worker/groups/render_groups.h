@@ -31,8 +31,13 @@ GroupSizeChoice chooseGroupSize(int worldRanks, uint64_t volumeBytes, uint64_t m
 
 // MemAvailable from /proc/meminfo in bytes (0 if unreadable).
 uint64_t memAvailableBytes();
-// MemAvailable shared by the ranks of this node (MPI_COMM_TYPE_SHARED). Collective.
-uint64_t defaultMemoryBudgetPerRank(MPI_Comm world);
+// MemAvailable shared by the ranks on this node, the smallest over `comm`
+// (collective over it). The ranks on a node are those of `comm` there
+// (MPI_COMM_TYPE_SHARED) or, where the MPI launcher says
+// (OMPI_COMM_WORLD_LOCAL_SIZE, MPI_LOCALNRANKS), the whole job's there,
+// whichever is more: so a render group's communicator gives the same answer
+// as the world's.
+uint64_t defaultMemoryBudgetPerRank(MPI_Comm comm);
 
 class RenderGroups {
  public:

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
 
   CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
-  std::string jobPath, output, logLevel = "info", compositing;
+  std::string jobPath, output, logLevel = "info", compositing, balance;
   int threads = 0, groupSize = -1, radixK = 0;
   bool float16 = false;
   app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
+  app.add_option("--balance", balance, "view|static: data-parallel boxes per view, or fixed (overrides the job)")
+      ->check(CLI::IsMember({"view", "static"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -53,6 +55,7 @@ int main(int argc, char** argv) {
   if (radixK > 0) job.radixK = radixK;
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
+  if (!balance.empty()) job.balance = balance;
 
   const int rc = worker::runJobOrAbort(job, output);
   MPI_Finalize();
