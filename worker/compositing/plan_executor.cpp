@@ -290,7 +290,8 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     }
     const PixelView mine = current.sub(round.keep);
     const farm::Rect2i mineOccupied = in.empty() ? mine.rect : occupiedWithin(current, round.keep);
-    if (!mineOccupied.empty()) sources.push_back({myPos, mineOccupied, current.sub(mineOccupied).data, nullptr, current.stride});
+    if (!mineOccupied.empty())
+      sources.push_back({myPos, mineOccupied, current.sub(mineOccupied).data, nullptr, current.stride});
 
     const bool intoFrame = me == 0 && r == lastRound;
     if (in.empty() && !intoFrame) {

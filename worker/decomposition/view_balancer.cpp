@@ -53,7 +53,8 @@ ViewBalancer::ViewBalancer(const farm::VolumeInfo& info, const std::vector<float
     throw std::invalid_argument("ViewBalancer: one weight per brick expected");
   // A floor under every brick: even an empty one costs the rays that cross it,
   // and a density of zero could never learn otherwise.
-  const double mean = std::accumulate(density_.begin(), density_.end(), 0.0) / double(std::max<size_t>(density_.size(), 1));
+  const double mean =
+      std::accumulate(density_.begin(), density_.end(), 0.0) / double(std::max<size_t>(density_.size(), 1));
   const float floor = float(std::max(mean, 1e-30) * 1e-3);
   for (float& d : density_) d = std::max(d, floor);
 }

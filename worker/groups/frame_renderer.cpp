@@ -184,6 +184,9 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   CompositeStats cs;
   farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
   stats_.compositeSeconds += cs.seconds;
+  spdlog::debug("frame: render {:.1f} ms (imbalance {:.3f}), composite {:.1f} ms (pack {:.1f}, wait {:.1f}, "
+                "over {:.1f}), {} bytes out", 1e3 * mine.renderSeconds, imbalance, 1e3 * cs.seconds, 1e3 * cs.packSeconds,
+                1e3 * cs.waitSeconds, 1e3 * cs.compositeSeconds, cs.bytesSent);
   return frame;
 }
 
