@@ -130,11 +130,13 @@ int main(int argc, char** argv) {
 
   if (!costOnly && ranks >= 2) {
     if (me == 0) {
-      std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by a ping-pong of\n"
-                  "the busiest rank's bytes between ranks 0 and 1 (the bound); medians of %d pairs; load average %s\n",
+      std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by ping-pongs\n"
+                  "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
+                  "receiver's (pp in: the root receives most of the frame in the gather); medians of %d frames;\n"
+                  "load average %s\n",
                   ranks, fullFrame ? "full-frame" : "overlapping column-band", repeat, loadAverage().c_str());
-      std::printf("%-10s %3s  %-18s %-7s %9s %9s %7s %11s %5s %6s   %s\n", "size", "P", "strategy", "wire", "ms/frame",
-                  "pp ms", "ratio", "MB max/rank", "msgs", "rounds",
+      std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %5s %6s   %s\n", "size", "P", "strategy", "wire",
+                  "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "msgs", "rounds",
                   "slowest rank: pack / wait / composite / rest ms");
     }
     struct Variant {
@@ -166,10 +168,12 @@ int main(int argc, char** argv) {
         // Warm-up frame: buffers grow to their size; its bytes size the ping-pong.
         compositeInto(MPI_COMM_WORLD, local, order, opt, frame, &stats);
         unsigned long long bytes = stats.bytesSent, maxBytes = 0, msgs = stats.messagesSent, maxMsgs = 0;
+        unsigned long long in = stats.bytesReceived, maxIn = 0;
         MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+        MPI_Allreduce(&in, &maxIn, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
-        pingPongSeconds(size_t(maxBytes));
-        std::vector<double> times, pps, ratios, pack, wait, comp, rest;
+        pingPongSeconds(size_t(std::max(maxBytes, maxIn)));
+        std::vector<double> times, pps, ratios, ppIns, ratioIns, pack, wait, comp, rest;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
           const double t0 = MPI_Wtime();
@@ -183,21 +187,23 @@ int main(int argc, char** argv) {
           MPI_Allreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD);
           double split[3] = {stats.packSeconds, stats.waitSeconds, stats.compositeSeconds};
           MPI_Bcast(split, 3, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
-          const double pp = pingPongSeconds(size_t(maxBytes));
+          const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
           times.push_back(slowest.t);
           pps.push_back(pp);
           ratios.push_back(pp > 0 ? slowest.t / pp : 0);
+          ppIns.push_back(ppIn);
+          ratioIns.push_back(ppIn > 0 ? slowest.t / ppIn : 0);
           pack.push_back(split[0]);
           wait.push_back(split[1]);
           comp.push_back(split[2]);
           rest.push_back(slowest.t - split[0] - split[1] - split[2]);
         }
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %7.2f %11.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f\n", s.w,
-                      s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
+          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f\n",
+                      s.w, s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
                       v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
-                      maxBytes / 1e6, maxMsgs, stats.rounds, median(pack) * 1e3, median(wait) * 1e3,
-                      median(comp) * 1e3, median(rest) * 1e3);
+                      maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), maxMsgs, stats.rounds,
+                      median(pack) * 1e3, median(wait) * 1e3, median(comp) * 1e3, median(rest) * 1e3);
       }
     }
     if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());

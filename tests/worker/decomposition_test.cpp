@@ -200,7 +200,8 @@ farm::VolumeInfo cubeInfo(int voxels) {
 
 // Opaque above `threshold` of the normalised value, transparent below.
 farm::TransferTable stepTable(float threshold) {
-  return farm::TransferTable([threshold](float x) { return farm::ColorAlpha{{1, 1, 1}, x > threshold ? 0.5f : 0.0f}; }, 1);
+  return farm::TransferTable(
+      [threshold](float x) { return farm::ColorAlpha{{1, 1, 1}, x > threshold ? 0.5f : 0.0f}; }, 1);
 }
 
 }  // namespace

@@ -14,8 +14,8 @@ size_t brickIndex(Vec3i grid, int x, int y, int z) { return (size_t(z) * grid.y 
 
 // How far one frame's measurement moves a box's density: half of the way (as
 // an exponent) and at most 4x, so that a frame on a momentarily busy core
-// does not swing the next split all the way. Measured on the orbit of
-// bench_data_parallel, rates of 0.25 to 1 balance alike.
+// does not swing the next split all the way. On the orbit of
+// bench_balance_work (learning from samples) rates of 0.25 to 1 balance alike.
 constexpr double kLearningRate = 0.5;
 constexpr double kMaxCorrection = 4.0;
 
