@@ -2,33 +2,36 @@
 // effects cost"): FrameRenderer::render of the job with that one effect
 // declared, next to the plain render of the same job, on the built-in
 // datasets at 512x512; then the same effect declared but made irrelevant
-// (an isosurface at a value no voxel reaches... of the data's own range, a
-// clip plane beside the volume, a cut-away outside it), which shows that
+// (an isosurface at the very top of the data's range, a mesh of one voxel in
+// a corner, a clip plane beside the volume, a cut-away outside it), which shows that
 // declared-but-idle costs little; and undeclared costs nothing (the plain
 // row's counters are all zero).
 //
-// Time: median ms per frame over an orbit of views (the first frame of each
-// row, which builds per-step state such as isosurfaces, the Embree scene or
-// the light volume, is reported apart as "setup"). Memory: the process's
-// resident memory after the row's frames, above the plain row's.
+// Time: the effect's renderer and the plain one render the same orbit of
+// views in turns, so the machine's load hits both alike; ms/frame is the
+// effect's median, "x plain" the median of the per-frame ratios. The first
+// frame of each, which loads the step and builds per-step state (isosurfaces,
+// the Embree scene, the light volume), is the setup, given above the plain
+// one's. Memory: the heap the effect's renderer holds (mallinfo2: Embree's and
+// OpenVDB's allocations included) above what the plain renderer holds.
 //
 // Shadows: the light-attenuation volume is the measured choice. The shadow-ray
 // column estimates what a shadow ray per shaded sample would cost instead:
 // the shaded samples (gradients) times the samples each ray would take to the
 // volume's face towards the light (the mean over the shaded samples' cells,
-// at the job's shadow step), times the per-sample cost the plain phong row
-// measured.
+// at the job's shadow step), times the plain render's measured cost per
+// sample.
 //
-//   mpirun -np 1 build/.../bench/bench_effect_frames [--resolution 128] [--size 512] [--views 8]
+//   mpirun --bind-to none -np 1 build/.../bench/bench_effect_frames [--resolution 128] [--size 512] [--views 8]
 #include <mpi.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -44,13 +47,6 @@ namespace {
 
 using bench::median;
 
-double residentMB() {
-  std::ifstream statm("/proc/self/statm");
-  long pages = 0, resident = 0;
-  statm >> pages >> resident;
-  return double(resident) * double(sysconf(_SC_PAGESIZE)) / 1e6;
-}
-
 struct Effect {
   const char* name;
   std::string effects;  // <effects> element
@@ -59,7 +55,7 @@ struct Effect {
 };
 
 struct Row {
-  double setupMs = 0, frameMs = 0, memoryMB = 0;
+  double setupMs = 0, frameMs = 0, ratio = 0, memoryMB = 0;
   farm::RenderStats stats;
 };
 
@@ -75,28 +71,50 @@ std::string jobXml(const std::string& dataset, int resolution, int size, const E
   return xml;
 }
 
-Row measure(const farm::JobSpec& job, int views) {
-  auto source = farm::makeVolumeSource(job.dataset);
-  worker::FrameRenderer renderer(MPI_COMM_SELF, job, source);
-  farm::JobOverlays overlays(job, renderer.info());
-  Row row;
-  farm::RenderStats painted;
-  auto frame = [&](int i) {
+// Bytes the heap holds now (Embree's and OpenVDB's allocations included).
+double heapMB() {
+  const struct mallinfo2 m = mallinfo2();
+  return double(m.uordblks + m.hblkhd) / 1e6;
+}
+
+// One renderer of a job with its overlays, frame by frame.
+struct Subject {
+  explicit Subject(const farm::JobSpec& j)
+      : job(j), renderer(MPI_COMM_SELF, job, farm::makeVolumeSource(job.dataset)), overlays(job, renderer.info()) {}
+  double frame(int i, int views) {
     worker::FrameRequest req{{360.0f * float(i) / float(views), 65.0f, 1.0f}, 0, job.keyframes.front().ranges, -1,
                              job.image.width, job.image.height};
     const auto t = std::chrono::steady_clock::now();
     farm::PartialImage img = renderer.render(req);
-    if (overlays.any()) painted.overlayPixels += overlays.paint(img, 0, i, req.ranges);
+    if (overlays.any()) overlayPixels += overlays.paint(img, 0, i, req.ranges);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  };
-  // The step is loaded before the first frame: loading is not a frame's cost.
-  row.setupMs = 1e3 * frame(0);
-  std::vector<double> t;
-  for (int i = 0; i < views; ++i) t.push_back(frame(i));
+  }
+  const farm::JobSpec& job;
+  worker::FrameRenderer renderer;
+  farm::JobOverlays overlays;
+  uint64_t overlayPixels = 0;
+};
+
+// The effect's job against the plain one, frame by frame in turns, so that the
+// machine's load hits both alike: the median of the per-frame ratios. The
+// first frame of each (the step's load, and the effect's per-step build) is
+// the setup; memory is the heap the effect's renderer holds above the plain one's.
+Row measure(Subject& plain, double plainHeapMB, const farm::JobSpec& job, int views) {
+  const double before = heapMB();
+  Subject effect(job);
+  Row row;
+  row.setupMs = 1e3 * effect.frame(0, views);
+  std::vector<double> t, ratio;
+  for (int i = 0; i < views; ++i) {
+    const double p = plain.frame(i, views);
+    t.push_back(effect.frame(i, views));
+    ratio.push_back(t.back() / p);
+  }
   row.frameMs = 1e3 * median(t);
-  row.memoryMB = residentMB();
-  row.stats = renderer.stats();
-  row.stats.overlayPixels = painted.overlayPixels;
+  row.ratio = median(ratio);
+  row.memoryMB = heapMB() - before - plainHeapMB;
+  row.stats = effect.renderer.stats();
+  row.stats.overlayPixels = effect.overlayPixels;
   return row;
 }
 
@@ -169,13 +187,18 @@ int main(int argc, char** argv) {
        {"", "", "", ""}},
   };
 
-  std::printf("| dataset | effect | declared | setup ms | ms/frame | × plain | MB above plain | gradients | surface hits | "
+  std::printf("| dataset | effect | declared | setup ms above plain | ms/frame | × plain | heap MB above plain | gradients | surface hits | "
               "clipped | shadow samples | overlay px |\n");
   std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   std::stringstream list(datasets);
   std::string dataset;
   while (std::getline(list, dataset, ',')) {
-    Row plain, phong;
+    const farm::JobSpec plainJob = farm::parseJobString(jobXml(dataset, resolution, size, effects.front().first), "bench.xml", "/tmp");
+    const double heapBefore = heapMB();
+    Subject plain(plainJob);
+    const double plainSetup = 1e3 * plain.frame(0, views);
+    const double plainHeap = heapMB() - heapBefore;
+    const farm::RenderStats plainStats = plain.renderer.stats();
     for (const auto& [on, idle] : effects) {
       for (const Effect* e : {&on, &idle}) {
         if (e->name[0] == 0) continue;
@@ -186,27 +209,24 @@ int main(int argc, char** argv) {
           std::printf("| %s | %s | %s | refused: %s |\n", dataset.c_str(), e->name, e == &on ? "on" : "idle", ex.what());
           continue;
         }
-        const Row r = measure(job, views);
-        if (e == &on && std::string(e->name) == "plain") plain = r;
-        if (e == &on && std::string(e->name) == "phong, headlight") phong = r;
+        const Row r = measure(plain, plainHeap, job, views);
         const farm::RenderStats& s = r.stats;
-        std::printf("| %s | %s | %s | %.1f | %.1f | %.2f | %+.1f | %llu | %llu | %llu | %llu | %llu |\n", dataset.c_str(),
-                    e->name, e == &on ? "on" : "idle", r.setupMs, r.frameMs, r.frameMs / plain.frameMs,
-                    r.memoryMB - plain.memoryMB, (unsigned long long)s.gradients, (unsigned long long)s.surfaceHits,
+        std::printf("| %s | %s | %s | %+.0f | %.1f | %.2f | %+.1f | %llu | %llu | %llu | %llu | %llu |\n", dataset.c_str(),
+                    e->name, e == &on ? "on" : "idle", r.setupMs - plainSetup, r.frameMs, r.ratio, r.memoryMB,
+                    (unsigned long long)s.gradients, (unsigned long long)s.surfaceHits,
                     (unsigned long long)s.clippedSamples, (unsigned long long)s.shadowSamples,
                     (unsigned long long)s.overlayPixels);
         std::fflush(stdout);
-        if (job.scene.shadows && phong.stats.samples > 0) {
-          // The alternative: a shadow ray per shaded sample, at the per-sample cost of the phong row.
-          const auto source = farm::makeVolumeSource(job.dataset);
+        if (job.scene.shadows) {
+          // The alternative: a shadow ray per shaded sample, at the plain render's cost per sample.
           const farm::Vec3f towards = -job.scene.light.direction;
-          const double perSample = phong.stats.renderSeconds / double(phong.stats.samples);
-          const double raySamples = meanShadowRaySamples(source->info(), towards, job.scene.shadows->step);
-          const double frames = double(views + 1);
-          const double estimate = double(s.gradients) / frames * raySamples * perSample;
-          std::printf("| %s | shadow rays instead (estimate) | on | - | %.1f | %.2f | - | - | - | - | %.0f | - |\n",
-                      dataset.c_str(), phong.frameMs + 1e3 * estimate, (phong.frameMs + 1e3 * estimate) / plain.frameMs,
-                      double(s.gradients) / frames * raySamples);
+          const double perSample = plainStats.renderSeconds / double(std::max<uint64_t>(plainStats.samples, 1));
+          const double raySamples = meanShadowRaySamples(plain.renderer.info(), towards, job.scene.shadows->step);
+          const double shaded = double(s.gradients) / double(views + 1);  // per frame
+          const double extraMs = 1e3 * shaded * raySamples * perSample;
+          std::printf("| %s | shadow rays instead (estimate) | on | - | %.1f | %.2f | - | - | - | %.0f | - |\n",
+                      dataset.c_str(), r.frameMs + extraMs, (r.frameMs + extraMs) / (r.frameMs / r.ratio),
+                      shaded * raySamples);
         }
       }
     }
