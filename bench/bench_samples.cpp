@@ -44,7 +44,7 @@ Row runOne(farm::JobSpec job, const std::string& dir) {
     row.writeSeconds += r.writeSeconds;
   }
   row.loadSeconds = renderer.stats().loadSeconds;
-  farm::writeManifests(dir, farm::makeSampleManifest(job, source->info(), layout));  // for farm-recolor
+  farm::writeManifest(dir, farm::makeSampleManifest(job, source->info(), layout));  // for farm-recolor
   return row;
 }
 

@@ -4,6 +4,7 @@
 find_package(TBB CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(pugixml CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)  # the sample sets' manifest.json
 find_package(CLI11 CONFIG REQUIRED)
 find_package(libjpeg-turbo CONFIG REQUIRED)
 find_package(PNG REQUIRED)
@@ -32,3 +33,7 @@ find_package(cppzmq CONFIG REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(SQLite3 REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+
+# farm-client view: the explorer page's loopback server. Debian builds
+# cpp-httplib as a library; its pkg-config flags (OpenSSL support) must match.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

@@ -38,7 +38,7 @@ volfarm_library(farm_animation DIRS animation DEPS farm_core)
 volfarm_library(farm_video DIRS video DEPS farm_core PkgConfig::FFMPEG)
 
 # Sample-image (object movie) layout, packing, manifest and recolouring.
-volfarm_library(farm_samples DIRS samples DEPS farm_core libjpeg-turbo::jpeg)
+volfarm_library(farm_samples DIRS samples DEPS farm_core libjpeg-turbo::jpeg nlohmann_json::nlohmann_json)
 # Strips are written without the RGB -> YCbCr transform (libjpeg's full API),
 # so that the three opacity maps of a strip do not leak into each other.
 

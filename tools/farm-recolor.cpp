@@ -2,9 +2,11 @@
 // does, with the recolour formula (farm/samples/recolor.h):
 //   farm-recolor OUT/manifest.json --time 0 --ring 2 --view 5
 //       --color 1=#3060c0 --alpha 1=0.5 --color 4=#f0a030 --alpha 4=1 -o view.png
-// It reads the manifest's XML twin (manifest.xml beside manifest.json).
 // A curve without --color takes the default palette colour; a curve without
 // --alpha has opacity 0 once any --alpha is given, else 1 (all curves on).
+// --blend: weighted (the thesis formula), depth (the subranges in depth
+// order, for sets with depth layers), auto (depth when the set has them).
+// The explorer page recolours the same way (docs/explorer.md).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -44,8 +46,7 @@ int main(int argc, char** argv) {
   std::string manifestPath, output;
   int time = -1, ringIndex = 0, viewIndex = 0, quality = 90;
   std::vector<std::string> colorArgs, alphaArgs;
-  app.add_option("manifest", manifestPath, "manifest.json (its manifest.xml twin is read) or the output folder")
-      ->required();
+  app.add_option("manifest", manifestPath, "manifest.json or the sample set's folder")->required();
   app.add_option("--time,-t", time, "dataset time step (default: the first in the manifest)");
   app.add_option("--ring,-r", ringIndex, "ring index (0 = nearest the +z pole)");
   app.add_option("--view,-v", viewIndex, "view index in the ring (azimuth order)");
@@ -53,13 +54,18 @@ int main(int argc, char** argv) {
   app.add_option("--alpha,-a", alphaArgs, "CURVE=opacity (>= 0), repeatable");
   app.add_option("--quality", quality, "JPEG quality when -o ends in .jpg")->check(CLI::Range(1, 100));
   app.add_option("-o,--output", output, "output image (.png or .jpg)")->required();
+  std::string blend = "auto";
+  app.add_option("--blend", blend, "weighted | depth | auto (depth when the set has depth layers)")
+      ->check(CLI::IsMember({"auto", "weighted", "depth"}));
   std::string logLevel = "info";
   app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(logLevel));
 
   try {
-    const farm::SampleManifest m = farm::readManifestXml(manifestPath);
+    const farm::SampleManifest m = farm::readManifest(manifestPath);
+    if (blend == "depth" && !m.depthLayers)
+      throw std::runtime_error("--blend depth: this set has no depth layers (render it with <samples depth=\"true\">)");
     const std::filesystem::path folder = std::filesystem::path(
         std::filesystem::is_directory(manifestPath) ? manifestPath + "/x" : manifestPath).parent_path();
     if (time < 0) time = m.timesteps.front();
@@ -95,14 +101,27 @@ int main(int argc, char** argv) {
                                  std::to_string(ring.stripHeight));
       strips.push_back(std::move(s));
     }
-    const farm::ImageRGB8 img = farm::recolorView(strips, ring.views[size_t(viewIndex)], colors, alphas);
+    const bool depthOrder = blend == "depth" || (blend == "auto" && m.depthLayers);
+    farm::ImageRGB8 img;
+    if (depthOrder) {
+      std::vector<farm::DepthStripImage> depth;
+      for (const std::string& name : ring.files[size_t(slot)].depth) {
+        farm::DepthStripImage d;
+        d.codes = farm::readPngGray16((folder / name).string(), d.width, d.height);
+        depth.push_back(std::move(d));
+      }
+      img = farm::recolorViewInDepthOrder(strips, depth, ring.views[size_t(viewIndex)], colors, alphas);
+    } else {
+      img = farm::recolorView(strips, ring.views[size_t(viewIndex)], colors, alphas);
+    }
     std::string ext = std::filesystem::path(output).extension().string();
     for (char& ch : ext) ch = char(std::tolower((unsigned char)ch));
     if (ext == ".jpg" || ext == ".jpeg") farm::writeJpeg(output, img, quality);
     else if (ext == ".png") farm::writePng(output, img);
     else throw std::runtime_error("-o " + output + ": the output must end in .png or .jpg");
-    spdlog::info("wrote {} ({}x{}): time step {}, ring {} (zenith {}), view {} (azimuth {})", output, img.width,
-                 img.height, time, ringIndex, ring.zenith, viewIndex, ring.azimuths[size_t(viewIndex)]);
+    spdlog::info("wrote {} ({}x{}): time step {}, ring {} (zenith {}), view {} (azimuth {}), {}", output, img.width,
+                 img.height, time, ringIndex, ring.zenith, viewIndex, ring.azimuths[size_t(viewIndex)],
+                 depthOrder ? "subranges in depth order" : "weighted (thesis formula)");
   } catch (const std::exception& e) {
     spdlog::error("farm-recolor: {}", e.what());
     return 1;

@@ -19,7 +19,7 @@ namespace {
 std::string withoutTimesteps(SampleManifest m) {
   m.timesteps.clear();
   for (ManifestRing& r : m.rings) r.files.clear();
-  return manifestXml(m);
+  return manifestJson(m);
 }
 
 void linkOrCopy(const fs::path& from, const fs::path& to) {
@@ -40,7 +40,7 @@ std::vector<std::string> filesOf(const ManifestFiles& f) {
 SampleMergeResult mergeSampleSets(const std::vector<std::string>& parts, const std::string& output) {
   if (parts.empty()) throw std::runtime_error("no sample sets to merge");
   std::vector<SampleManifest> manifests;
-  for (const std::string& p : parts) manifests.push_back(readManifestXml(p));
+  for (const std::string& p : parts) manifests.push_back(readManifest(p));
   SampleManifest merged = manifests.front();
   const std::string common = withoutTimesteps(merged);
   merged.timesteps.clear();
@@ -80,7 +80,7 @@ SampleMergeResult mergeSampleSets(const std::vector<std::string>& parts, const s
         merged.rings[r].files.push_back(files);
       }
     }
-    writeManifests(staging.string(), merged);
+    writeManifest(staging.string(), merged);
     if (fs::exists(out)) fs::remove(out);  // an empty folder
     fs::rename(staging, out);
   } catch (...) {

@@ -91,6 +91,38 @@ ImageRGB8 readPng(const std::string& path) {
   return out;
 }
 
+std::vector<uint16_t> readPngGray16(const std::string& path, int& width, int& height) {
+  // The low-level API: the simplified one turns 16-bit data into linear light.
+  FilePtr f(std::fopen(path.c_str(), "rb"));
+  if (!f) throw std::runtime_error("cannot read PNG " + path + ": " + std::strerror(errno));
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info) throw std::runtime_error("libpng: out of memory reading " + path);
+  std::vector<uint16_t> out;  // declared before setjmp: a longjmp skips no destructor
+  std::vector<png_bytep> rows;
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw std::runtime_error("cannot decode PNG " + path);
+  }
+  png_init_io(png, f.get());
+  png_read_info(png, info);
+  if (png_get_bit_depth(png, info) != 16 || png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY ||
+      png_get_interlace_type(png, info) != PNG_INTERLACE_NONE) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw std::runtime_error(path + ": not a 16-bit greyscale PNG");
+  }
+  width = int(png_get_image_width(png, info));
+  height = int(png_get_image_height(png, info));
+  png_set_swap(png);  // to little-endian, as in memory
+  out.resize(size_t(width) * size_t(height));
+  rows.resize(size_t(height));
+  for (int y = 0; y < height; ++y) rows[size_t(y)] = reinterpret_cast<png_bytep>(&out[size_t(y) * size_t(width)]);
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return out;
+}
+
 std::vector<unsigned char> encodeJpeg(const ImageRGB8& img, int quality) {
   tjhandle tj = tjInitCompress();
   if (!tj) throw std::runtime_error("TurboJPEG: cannot initialise the compressor");

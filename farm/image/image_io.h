@@ -17,6 +17,8 @@ void writeJpeg(const std::string& path, const ImageRGB8& img, int quality);
 std::vector<unsigned char> encodeJpeg(const ImageRGB8& img, int quality);
 ImageRGB8 decodeJpeg(const std::string& path);
 ImageRGB8 readPng(const std::string& path);
+// A 16-bit greyscale PNG as it is stored (no gamma or other transform): depth layers.
+std::vector<uint16_t> readPngGray16(const std::string& path, int& width, int& height);
 
 // "VFRGBA32F <width> <height>\n" then width*height*4 little-endian floats, top row first.
 void writeRawRGBA(const std::string& path, const PartialImage& img);

@@ -1,10 +1,11 @@
 // The manifest of a sample-image set: everything a viewer needs to find and
 // recolour any view of any time step, and nothing it must guess.
 //
-// Two files with the same content: manifest.json, the documented viewer
-// format (hand-written JSON: the stack has no JSON library), and its
-// mandatory twin manifest.xml, which farm-recolor and the tests read back
-// with pugixml (readManifestXml).
+// One file, manifest.json, written and read with nlohmann-json
+// (manifest_json.cpp): the explorer page, farm-recolor and the assembly of a
+// chunked samples job all read this one. Sets written before it (which also
+// had a manifest.xml twin) have the same manifest.json, format version 1, and
+// read the same way; their manifest.xml is ignored.
 #pragma once
 
 #include <cstdint>
@@ -39,7 +40,7 @@ struct SampleManifest {
   static constexpr int kVersion = 1;
   std::string job;
   // dataset
-  std::string datasetName, datasetSource, datasetPath;
+  std::string datasetName, datasetSource, datasetPath, datasetGrid;
   Vec3i dims;
   Vec3f spacing;
   float valueMin = 0, valueMax = 1;
@@ -72,20 +73,20 @@ struct SampleManifest {
 
 SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, const SampleLayout& layout);
 
+// The manifest as JSON text (format "volfarm-samples", version 1; docs/explorer.md).
 std::string manifestJson(const SampleManifest& m);
-std::string manifestXml(const SampleManifest& m);
-// Writes manifest.json and manifest.xml into `dir` atomically; returns their bytes.
-uint64_t writeManifests(const std::string& dir, const SampleManifest& m);
+// Writes manifest.json into `dir` atomically; returns its bytes.
+uint64_t writeManifest(const std::string& dir, const SampleManifest& m);
 
 // "What is wrong, in which file" for a manifest that cannot be read.
 class ManifestError : public std::runtime_error {
  public:
   ManifestError(const std::string& file, const std::string& what) : std::runtime_error(file + ": " + what) {}
 };
-// Reads manifest.xml (given it, or manifest.json beside it, or their folder).
-SampleManifest readManifestXml(const std::string& path);
-
-// JSON string literal with quotes and escapes (", \, control characters).
-std::string jsonString(const std::string& s);
+// Parses manifest JSON text; `file` names it in errors.
+SampleManifest parseManifestJson(const std::string& text, const std::string& file);
+// Reads manifest.json: given it, its folder, or the manifest.xml of an older
+// set (then the manifest.json beside it).
+SampleManifest readManifest(const std::string& path);
 
 }  // namespace farm

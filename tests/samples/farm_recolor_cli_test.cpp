@@ -12,6 +12,7 @@
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/recolor_view.h"
 #include "farm/samples/strip_packing.h"
+#include "farm/transfer/transfer_function.h"
 
 namespace farm {
 namespace {
@@ -54,7 +55,7 @@ SampleSet writeSampleSet() {
         writeStripJpeg((s.dir / curveStripName(t, r, g, 4)).string(), p.strips()[size_t(g)], 95);
     }
   s.manifest = makeSampleManifest(job, VolumeInfo{}, l);
-  writeManifests(s.dir.string(), s.manifest);
+  writeManifest(s.dir.string(), s.manifest);
   return s;
 }
 
@@ -115,8 +116,101 @@ TEST(FarmRecolor, BadInputGetsAClearError) {
   EXPECT_NE(r.output.find(curveStripName(0, 0, 1, 4)), std::string::npos) << r.output;
   r = runTool((s.dir / "nothing.json").string() + " -o " + out);
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("nothing.xml: no such file"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("nothing.json: no such file"), std::string::npos) << r.output;
+  r = runTool(m + " --blend depth -o " + out);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("this set has no depth layers"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// tests/data/samples/set-before-one-manifest was written before manifest.xml
+// went, and recoloured then by that farm-recolor (weighted: it knew no other
+// blend); today's farm-recolor reads its manifest.json and gives the same
+// pixels, and blends its depth layers in depth order by default.
+TEST(FarmRecolor, ASetWrittenBeforeTheOneManifestRecoloursAsThen) {
+  const std::string set = std::string(VOLFARM_TEST_DATA) + "/samples/set-before-one-manifest";
+  const std::string settings = " --time 1 --ring 1 --view 1 --color 1=#ff8000 --alpha 1=1 --alpha 3=0.5 --alpha 0=0.25";
+  const std::string out = testing::TempDir() + "/old_set_weighted.png", depth = testing::TempDir() + "/old_set_depth.png";
+  fs::remove(out);
+  fs::remove(depth);
+  ToolRun r = runTool(set + settings + " --blend weighted -o " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readPng(out).rgb, readPng(set + "-recolor-t1-r1-v1.png").rgb);
+  r = runTool(set + settings + " -o " + depth);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("subranges in depth order"), std::string::npos) << r.output;
+  const SampleManifest m = readManifest(set);
+  const ManifestRing& ring = m.ring(1);
+  std::vector<ImageRGB8> strips;
+  for (const std::string& f : ring.files[1].curveGroups) strips.push_back(decodeJpeg(set + "/" + f));
+  std::vector<DepthStripImage> layers;
+  for (const std::string& f : ring.files[1].depth) {
+    DepthStripImage d;
+    d.codes = readPngGray16(set + "/" + f, d.width, d.height);
+    layers.push_back(std::move(d));
+  }
+  std::vector<Color> colors;
+  for (int i = 0; i < 4; ++i) colors.push_back(defaultCurveColor(i, 4));
+  Color::fromHex("#ff8000", colors[1]);
+  EXPECT_EQ(readPng(depth).rgb, recolorViewInDepthOrder(strips, layers, ring.views[1], colors, {0.25f, 1, 0, 0.5f}).rgb);
+}
+
+// The thesis's figure 6.10: without depth, the weighted formula mixes the
+// colours of subranges that lie behind one another. Nested shells (curve 2 the
+// outermost, opaque) seen from outside: a direct render shows the outer
+// shell's colour; the recolour in depth order shows the same colour where
+// the direct render does, the weighted one mixes them to grey.
+TEST(FarmRecolor, DepthOrderShowsTheFrontSubrangeAsADirectRenderDoes) {
+  const fs::path dir = fs::path(testing::TempDir()) / "recolor_depth_order";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string render = VOLFARM_BINARY_DIR "/worker/farm-render";
+  const std::string ranges =
+      R"(<range index="0" color="#ff0000" alpha="1"/><range index="1" color="#00ff00" alpha="1"/>)"
+      R"(<range index="2" color="#0000ff" alpha="1"/>)";
+  std::ofstream(dir / "samples.xml") << R"(<job kind="samples" name="shells">
+  <dataset source="gen:sphere-shells" resolution="48"/>
+  <transfer curves="3" sigma="0.04"/>
+  <samples zenith-steps="1" azimuth-steps="1" width="96" height="96" jpeg-quality="95" depth="true"/>
+</job>)";
+  std::ofstream(dir / "direct.xml") << R"(<job kind="image" name="direct">
+  <dataset source="gen:sphere-shells" resolution="48"/>
+  <transfer curves="3" sigma="0.04"/>
+  <image width="96" height="96"/>
+  <keyframe azimuth="0" zenith="90">)" << ranges << R"(</keyframe>
+</job>)";
+  for (const auto& [job, out] : {std::pair<std::string, std::string>{"samples.xml", "set"}, {"direct.xml", "direct.png"}}) {
+    const std::string cmd = render + " " + (dir / job).string() + " -o " + (dir / out).string() + " > " +
+                            (dir / "render.log").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  const std::string colours = " --color 0=#ff0000 --color 1=#00ff00 --color 2=#0000ff --alpha 0=1 --alpha 1=1 --alpha 2=1";
+  const std::string set = (dir / "set").string();
+  ASSERT_EQ(runTool(set + colours + " --blend weighted -o " + (dir / "weighted.png").string()).status, 0);
+  ASSERT_EQ(runTool(set + colours + " -o " + (dir / "depth.png").string()).status, 0);
+  const ImageRGB8 direct = readPng((dir / "direct.png").string());
+  // Which subrange's colour a pixel shows: its largest channel. The shells are
+  // thin and finely sampled, so pixel-exact errors mostly measure aliasing;
+  // the dominant colour is what figure 6.10 gets wrong.
+  auto dominant = [](const ImageRGB8& img, size_t p) {
+    const uint8_t* c = &img.rgb[p];
+    return c[0] >= c[1] && c[0] >= c[2] ? 0 : (c[1] >= c[2] ? 1 : 2);
+  };
+  auto agreement = [&](const ImageRGB8& img) {
+    size_t same = 0, n = 0;
+    for (size_t p = 0; p < direct.rgb.size(); p += 3) {
+      if (direct.rgb[p] + direct.rgb[p + 1] + direct.rgb[p + 2] < 96) continue;  // background and faint edges
+      same += dominant(direct, p) == dominant(img, p);
+      ++n;
+    }
+    return n ? double(same) / double(n) : 0.0;
+  };
+  const double weighted = agreement(readPng((dir / "weighted.png").string()));
+  const double depth = agreement(readPng((dir / "depth.png").string()));
+  std::printf("pixels showing the direct render's dominant colour: depth order %.1f%%, weighted %.1f%%\n",
+              100 * depth, 100 * weighted);
+  EXPECT_GT(depth, 0.75);
+  EXPECT_GT(depth, weighted + 0.25);
 }
 
 }  // namespace

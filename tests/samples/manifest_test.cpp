@@ -1,5 +1,7 @@
-// The manifest: the XML twin reads back what was written (farm-recolor's
-// reader), the JSON is valid and escaped, and a bad manifest gets a clear error.
+// The manifest: manifest.json reads back what was written (the one reader of
+// farm-recolor and the assembly), it is valid and escaped JSON for any other
+// reader, sets written before the one-manifest change still read, and a bad
+// manifest gets a clear error naming the field.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -58,12 +60,13 @@ fs::path freshDir(const std::string& name) {
   return d;
 }
 
-TEST(Manifest, XmlTwinRoundTrips) {
+TEST(Manifest, RoundTrips) {
   const SampleManifest m = richManifest();
   const fs::path dir = freshDir("manifest_roundtrip");
-  writeManifests(dir.string(), m);
-  for (const std::string& given : {(dir / "manifest.xml").string(), (dir / "manifest.json").string(), dir.string()}) {
-    const SampleManifest r = readManifestXml(given);
+  writeManifest(dir.string(), m);
+  EXPECT_FALSE(fs::exists(dir / "manifest.xml"));  // the XML twin is gone
+  for (const std::string& given : {(dir / "manifest.json").string(), dir.string()}) {
+    const SampleManifest r = readManifest(given);
     EXPECT_EQ(r.job, m.job);
     EXPECT_EQ(r.datasetName, m.datasetName);
     EXPECT_EQ(r.datasetSource, "gen:taylor-green");
@@ -120,18 +123,48 @@ TEST(Manifest, XmlTwinRoundTrips) {
   }
 }
 
-TEST(Manifest, JsonStringsAreEscaped) {
-  EXPECT_EQ(jsonString("a\"b\\c"), "\"a\\\"b\\\\c\"");
-  EXPECT_EQ(jsonString("\n\t\r\b\f"), "\"\\n\\t\\r\\b\\f\"");
-  EXPECT_EQ(jsonString(std::string("\x01", 1)), "\"\\u0001\"");
-  EXPECT_EQ(jsonString("ü/<>"), "\"ü/<>\"");
+TEST(Manifest, StringsAreEscaped) {
+  SampleManifest m = richManifest();
+  m.job = std::string("a\"b\\c\n\t\x01 ü/<>", 14);
+  const SampleManifest r = parseManifestJson(manifestJson(m), "mem.json");
+  EXPECT_EQ(r.job, m.job);
+  EXPECT_NE(manifestJson(m).find("\\u0001"), std::string::npos);
 }
 
-TEST(Manifest, JsonIsValidAndSaysWhatTheXmlSays) {
+TEST(Manifest, NumbersAreTheShortestDecimals) {
+  const std::string json = manifestJson(richManifest());
+  EXPECT_NE(json.find("\"sigma\": 0.05,"), std::string::npos) << json.substr(0, 2000);
+  EXPECT_NE(json.find("\"zenith\": 30.0,"), std::string::npos);
+  EXPECT_EQ(json.find("0.0500000"), std::string::npos);
+}
+
+TEST(Manifest, ASetWrittenBeforeTheOneManifestStillReads) {
+  // tests/data/samples/set-before-one-manifest: written by the hand-made JSON
+  // writer (with its manifest.xml twin), a 4-curve pole-aware set with colour
+  // strips and depth layers; its manifest.json is read, given the file, the
+  // folder, or the old twin's name.
+  const std::string set = std::string(VOLFARM_TEST_DATA) + "/samples/set-before-one-manifest";
+  for (const std::string& given : {set, set + "/manifest.json", set + "/manifest.xml"}) {
+    const SampleManifest r = readManifest(given);
+    EXPECT_EQ(r.job, "before-one-manifest");
+    EXPECT_EQ(r.datasetSource, "gen:taylor-green");
+    EXPECT_EQ(r.datasetGrid, "");  // not written then
+    EXPECT_EQ(r.curves, 4);
+    EXPECT_EQ(r.timesteps, (std::vector<int>{0, 1}));
+    EXPECT_TRUE(r.poleAware);
+    EXPECT_TRUE(r.depthLayers);
+    ASSERT_EQ(r.rings.size(), 2u);
+    EXPECT_EQ(r.rings[1].azimuths, (std::vector<float>{0, 180}));
+    EXPECT_EQ(r.rings[1].files[1].depth[3], "t0001_ring1_depth_curve3.png");
+    EXPECT_EQ(r.colorRanges[3].color.toHex(), "#e4572e");
+  }
+}
+
+TEST(Manifest, JsonIsValidForAnotherReader) {
   if (std::system("python3 -c 'import json' > /dev/null 2>&1") != 0) GTEST_SKIP() << "no python3 to validate JSON";
   const SampleManifest m = richManifest();
   const fs::path dir = freshDir("manifest_json");
-  writeManifests(dir.string(), m);
+  writeManifest(dir.string(), m);
   // Checks a few fields through an independent JSON parser.
   const std::string check =
       "python3 -c \"import json,sys; m=json.load(open(sys.argv[1], encoding='utf-8')); "
@@ -141,33 +174,53 @@ TEST(Manifest, JsonIsValidAndSaysWhatTheXmlSays) {
       "assert m['rings'][0]['views'][1]['x'] == 40; "
       "assert m['layout']['poleAware'] is True and m['timesteps'] == [1,2,3]; "
       "assert m['colorStrips']['ranges'][3]['color'] == '#0080ff'; "
-      "assert len(m['rings'][1]['files'][0]['depth']) == 5\" " +
+      "assert len(m['rings'][1]['files'][0]['depth']) == 5; "
+      "assert m['curves']['list'][0]['defaultColor'].startswith('#')\" " +
       (dir / "manifest.json").string();
   EXPECT_EQ(std::system(check.c_str()), 0) << check;
 }
 
-TEST(Manifest, BadManifestsNameTheFileAndTheProblem) {
+TEST(Manifest, BadManifestsNameTheFileAndTheField) {
   const fs::path dir = freshDir("manifest_bad");
+  const std::string file = (dir / "manifest.json").string();
+  auto error = [&](const std::string& text) -> std::string {
+    std::ofstream(file, std::ios::trunc) << text;
+    try {
+      readManifest(dir.string());
+    } catch (const ManifestError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
   try {
-    readManifestXml((dir / "manifest.json").string());
+    readManifest(file);
     FAIL();
   } catch (const ManifestError& e) {
-    EXPECT_NE(std::string(e.what()).find((dir / "manifest.xml").string()), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file + ": no such file"), std::string::npos) << e.what();
   }
-  std::ofstream(dir / "manifest.xml") << "<samples-manifest format=\"volfarm-samples\" version=\"1\"><oops></samples-manifest>";
-  EXPECT_THROW(readManifestXml(dir.string()), ManifestError);
-  // A dropped view attribute.
-  std::string xml = manifestXml(richManifest());
-  const size_t at = xml.find(" azimuth=\"");
-  xml.erase(at, xml.find('"', at + 10) + 1 - at);
-  std::ofstream(dir / "manifest.xml", std::ios::trunc) << xml;
-  try {
-    readManifestXml(dir.string());
-    FAIL();
-  } catch (const ManifestError& e) {
-    EXPECT_NE(std::string(e.what()).find("<view> has no attribute azimuth"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(error("{\"format\": ").find(file + ": not valid JSON at byte"), std::string::npos);
+  EXPECT_NE(error("[1, 2]").find("not a JSON object"), std::string::npos);
+  EXPECT_NE(error("{\"format\": \"other\"}").find("format: must be \"volfarm-samples\""), std::string::npos);
+  const std::string good = manifestJson(richManifest());
+  auto edited = [&](const std::string& from, const std::string& to) {
+    std::string t = good;
+    const size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return error(t.replace(at, from.size(), to));
+  };
+  EXPECT_NE(edited("\"version\": 1", "\"version\": 7").find("version: 7, this reader knows 1"), std::string::npos);
+  std::string e = edited("\"azimuth\": 0.0,", "");
+  EXPECT_NE(e.find("rings[0].views[0].azimuth: missing"), std::string::npos) << e;
+  e = edited("\"x\": 40,\n          \"y\": 0,\n          \"width\": 40", "\"x\": 40,\n          \"y\": 0,\n          \"width\": 40.5");
+  EXPECT_NE(e.find("rings[0].views[1].width: must be a whole number"), std::string::npos) << e;
+  e = edited("\"x\": 40", "\"x\": 400");
+  EXPECT_NE(e.find("rings[0].views[1]: [400,0 .. 440,30) lies outside its 120x30 strip"), std::string::npos) << e;
+  e = edited("\"t0002_ring2_curves3-4.jpg\"", "\"../../etc/passwd\"");
+  EXPECT_NE(e.find("rings[2].files[1]: file name '../../etc/passwd' must be a plain name"), std::string::npos) << e;
+  e = edited("\"poleAware\": true", "\"poleAware\": \"yes\"");
+  EXPECT_NE(e.find("layout.poleAware: must be true or false"), std::string::npos) << e;
+  e = edited("\"timestep\": 2", "\"timestep\": 5");
+  EXPECT_NE(e.find("rings[0].files[1].timestep: must be 2"), std::string::npos) << e;
 }
 
 }  // namespace

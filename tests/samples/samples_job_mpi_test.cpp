@@ -59,9 +59,9 @@ std::set<std::string> filesIn(const fs::path& dir) {
 TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
   const Ran r = runJob(jobXml("", true), "full");
   ASSERT_EQ(r.status, 0);
-  const farm::SampleManifest m = farm::readManifestXml(r.out.string());
-  // 2 time steps x 3 rings x (2 curve groups + 1 colour strip) + 2 manifests.
-  std::set<std::string> expected = {"manifest.json", "manifest.xml"};
+  const farm::SampleManifest m = farm::readManifest(r.out.string());
+  // 2 time steps x 3 rings x (2 curve groups + 1 colour strip) + the manifest.
+  std::set<std::string> expected = {"manifest.json"};
   for (int t = 0; t < 2; ++t)
     for (int ring = 0; ring < 3; ++ring) {
       expected.insert(farm::curveStripName(t, ring, 0, 4));
@@ -112,7 +112,7 @@ TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
 TEST(SamplesJob, PoleAwareWritesFewerViews) {
   const Ran r = runJob(jobXml(R"(pole-aware="true")", false), "pole");
   ASSERT_EQ(r.status, 0);
-  const farm::SampleManifest m = farm::readManifestXml(r.out.string());
+  const farm::SampleManifest m = farm::readManifest(r.out.string());
   // round(6 sin 30) = 3, 6, 3.
   ASSERT_EQ(m.rings.size(), 3u);
   EXPECT_EQ(m.rings[0].views.size(), 3u);
@@ -121,7 +121,7 @@ TEST(SamplesJob, PoleAwareWritesFewerViews) {
   EXPECT_EQ(m.pixelsPerTimestep, 12 * 32 * 32);
   EXPECT_EQ(m.fullLayoutPixels, 18 * 32 * 32);
   EXPECT_FALSE(m.colorStrips);
-  EXPECT_EQ(filesIn(r.out).size(), 2u * 3 * 2 + 2);
+  EXPECT_EQ(filesIn(r.out).size(), 2u * 3 * 2 + 1);  // + manifest.json
   EXPECT_EQ(farm::decodeJpeg((r.out / m.rings[0].files[1].curveGroups[0]).string()).width, 3 * 32);
 }
 
@@ -137,7 +137,7 @@ TEST(SamplesJob, RefusesANonEmptyFolderAndLeavesItAlone) {
 TEST(SamplesJob, WritesOneDepthLayerPerCurveAndRing) {
   const Ran r = runJob(jobXml(R"(depth="true")", false), "depth");
   ASSERT_EQ(r.status, 0);
-  std::set<std::string> expected = {"manifest.json", "manifest.xml"};
+  std::set<std::string> expected = {"manifest.json"};
   for (int t = 0; t < 2; ++t)
     for (int ring = 0; ring < 3; ++ring) {
       expected.insert(farm::curveStripName(t, ring, 0, 4));

@@ -55,10 +55,13 @@ TEST(StripPacking, ChannelMappingIsTheOneTheManifestWrites) {
   job.samples.zenithSteps = 1;
   job.samples.azimuthSteps = 2;
   const SampleLayout l = makeSampleLayout(job, 1);
-  const std::string xml = manifestXml(makeSampleManifest(job, VolumeInfo{}, l));
-  EXPECT_NE(xml.find("<curve index=\"4\" centre=\"0.833333313\" group=\"1\" channel=\"g\""), std::string::npos) << xml;
+  const SampleManifest m = parseManifestJson(manifestJson(makeSampleManifest(job, VolumeInfo{}, l)), "mem.json");
+  ASSERT_EQ(m.centres.size(), 5u);
+  EXPECT_FLOAT_EQ(m.centres[4], 5.0f / 6.0f);
   const std::string json = manifestJson(makeSampleManifest(job, VolumeInfo{}, l));
-  EXPECT_NE(json.find("{\"index\": 4, \"centre\": 0.833333313, \"group\": 1, \"channel\": \"g\"}"), std::string::npos);
+  EXPECT_NE(json.find("\"index\": 4,\n        \"centre\": 0.8333333,\n        \"group\": 1,\n        \"channel\": \"g\""),
+            std::string::npos)
+      << json;
 }
 
 TEST(StripPacking, RenderedMapsUseTheirAlphaAsGrey) {

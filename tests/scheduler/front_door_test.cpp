@@ -151,7 +151,7 @@ TEST(FrontDoor, ASamplesJobIsTheSingleRunsFolder) {
     names.insert(e.path().filename().string());
     EXPECT_EQ(readFile(out / e.path().filename()), readFile(e.path())) << e.path().filename();
   }
-  EXPECT_TRUE(names.count("manifest.json") && names.count("manifest.xml"));
+  EXPECT_TRUE(names.count("manifest.json") && !names.count("manifest.xml"));
   EXPECT_EQ(size_t(std::distance(fs::directory_iterator(out), fs::directory_iterator())), names.size());
 }
 

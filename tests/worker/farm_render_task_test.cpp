@@ -71,7 +71,7 @@ TEST(FarmRenderTask, TimeStepPartsMergeIntoTheWholeSet) {
   ASSERT_EQ(farmRender({job.string(), "-o", scratch("whole").string()}).exitCode, 0);
   ASSERT_EQ(farmRender({job.string(), "-o", scratch("part-a").string(), "--timesteps", "0-1"}).exitCode, 0);
   ASSERT_EQ(farmRender({job.string(), "-o", scratch("part-b").string(), "--timesteps", "2-3"}).exitCode, 0);
-  EXPECT_EQ(farm::readManifestXml(scratch("part-b").string()).timesteps, (std::vector<int>{2, 3}));
+  EXPECT_EQ(farm::readManifest(scratch("part-b").string()).timesteps, (std::vector<int>{2, 3}));
   const Outcome m = run({program("tools/farm-assemble"), "samples", "-o", scratch("merged").string(),
                          scratch("part-b").string(), scratch("part-a").string()});
   ASSERT_EQ(m.exitCode, 0) << m.err;

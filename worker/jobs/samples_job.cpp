@@ -265,11 +265,11 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   MPI_Reduce(seconds, totalSeconds, 2, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);  // also the barrier before publishing
   if (rank == 0) {
     const farm::SampleManifest manifest = farm::makeSampleManifest(job, source->info(), layout);
-    const uint64_t manifestBytes = farm::writeManifests(dir, manifest);
+    const uint64_t manifestBytes = farm::writeManifest(dir, manifest);
     publish(dir, out);
     staging.published = true;
     const double views = double(std::max(1LL, totalCounts[0]));
-    spdlog::info("samples: wrote {} strips, {} bytes ({:.1f} kB per time step) + {} bytes of manifests to {}",
+    spdlog::info("samples: wrote {} strips, {} bytes ({:.1f} kB per time step) + {} bytes of manifest to {}",
                  totalCounts[1], totalBytes, totalBytes / 1e3 / double(layout.timesteps.size()), manifestBytes,
                  out.string());
     spdlog::info("samples: {:.1f} ms per view rendering ({} curves{}), {:.1f} ms per view encoding, {:.2f} s wall on {} ranks",
