@@ -67,11 +67,9 @@ std::string progressLine(const pb::JobStatus& j, int width) {
   return buf;
 }
 
-int submitJob(Connection& c, const SubmitOptions& o, std::string& jobId) {
-  std::ifstream in(o.jobFile, std::ios::binary);
-  if (!in) return refused(o.jobFile + ": cannot read the job file");
-  std::stringstream text;
-  text << in.rdbuf();
+SubmitOutcome submitJobXml(Connection& c, const std::string& xml, const std::string& fileName,
+                           const std::string& baseDir, const SubmitOptions& o) {
+  SubmitOutcome out;
   try {
     // The same parser as the server's: its errors show here, before anything
     // is sent. Datasets live on the server's data root, so only their names
@@ -79,24 +77,41 @@ int submitJob(Connection& c, const SubmitOptions& o, std::string& jobId) {
     farm::ParseOptions local;
     local.checkFiles = false;
     local.dataRoot = ".";
-    farm::parseJobString(text.str(), o.jobFile, fs::path(o.jobFile).parent_path().string(), local);
+    farm::parseJobString(xml, fileName, baseDir, local);
   } catch (const std::exception& e) {
-    return refused(e.what());
+    out.error = e.what();
+    return out;
   }
   pb::ClientRequest r;
   pb::SubmitRequest& s = *r.mutable_submit();
   s.set_client_request_id(wire::randomHex());  // the same on every retry: one job however often it is sent
-  s.set_job_xml(text.str());
-  s.set_file_name(fs::path(o.jobFile).filename().string());
+  s.set_job_xml(xml);
+  s.set_file_name(fileName);
   s.set_priority(o.priority);
   s.set_chunk_frames(o.chunk);
   s.set_ranks_per_task(o.ranks);
   const pb::ServerReply reply = c.call(r, 3);
-  if (reply.has_error()) return refused(reply.error().message());
-  if (!reply.has_submitted()) return refused("the server answered the submit with something else");
-  jobId = reply.submitted().job_id();
-  std::printf("submitted %s (%d task%s)%s as job %s\n", fs::path(o.jobFile).filename().c_str(), reply.submitted().tasks(),
-              reply.submitted().tasks() == 1 ? "" : "s", reply.submitted().duplicate() ? " earlier" : "", jobId.c_str());
+  if (reply.has_error()) out.error = reply.error().message();
+  else if (!reply.has_submitted()) out.error = "the server answered the submit with something else";
+  else {
+    out.jobId = reply.submitted().job_id();
+    out.tasks = reply.submitted().tasks();
+    out.duplicate = reply.submitted().duplicate();
+  }
+  return out;
+}
+
+int submitJob(Connection& c, const SubmitOptions& o, std::string& jobId) {
+  std::ifstream in(o.jobFile, std::ios::binary);
+  if (!in) return refused(o.jobFile + ": cannot read the job file");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string name = fs::path(o.jobFile).filename().string();
+  const SubmitOutcome s = submitJobXml(c, text.str(), o.jobFile, fs::path(o.jobFile).parent_path().string(), o);
+  if (!s.error.empty()) return refused(s.error);
+  jobId = s.jobId;
+  std::printf("submitted %s (%d task%s)%s as job %s\n", name.c_str(), s.tasks, s.tasks == 1 ? "" : "s",
+              s.duplicate ? " earlier" : "", jobId.c_str());
   std::fflush(stdout);
   return kExitOk;
 }

@@ -19,6 +19,14 @@ struct SubmitOptions {
   int ranks = 0;
 };
 
+struct SubmitOutcome {
+  std::string jobId, error;  // error: farm's parser's or the server's words
+  int tasks = 0;
+  bool duplicate = false;
+};
+// Checks the job text with farm's parser and sends it (farm-client view's page submits this way).
+SubmitOutcome submitJobXml(Connection& c, const std::string& xml, const std::string& fileName,
+                           const std::string& baseDir, const SubmitOptions& options);
 // Validates the job with farm's parser first: a bad job never leaves this
 // machine. Prints the job id as the last word of its last line.
 int submitJob(Connection& c, const SubmitOptions& options, std::string& jobId);

@@ -3,11 +3,13 @@
 //   farm-client submit JOB.xml [--watch] [--fetch OUT]
 //   farm-client list | status ID | watch ID | fetch ID -o OUT | cancel ID
 //   farm-client keygen DIR
+//   farm-client view DIR|JOB_ID [--port N] [--no-open]   (the explorer page)
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "client/client_config.h"
 #include "client/commands.h"
+#include "client/view_server.h"
 #include "proto/curve_keys.h"
 
 int main(int argc, char** argv) {
@@ -36,7 +38,18 @@ int main(int argc, char** argv) {
   fetchCmd->add_option("-o,--output", out, "where to write it (a file, or a folder for sample sets)")->required();
   CLI::App* keygen = app.add_subcommand("keygen", "write this client's key pair (client.key, client.pub)");
   keygen->add_option("dir", keyDir, "the folder")->required();
+  client::ViewOptions view;
+  view.pageDir = VOLFARM_EXPLORER_DIR;
+  CLI::App* viewCmd = app.add_subcommand("view", "explore a sample set in the browser (docs/explorer.md)");
+  viewCmd->add_option("set", view.target, "a sample set's folder, or the id of a samples job to fetch first")->required();
+  viewCmd->add_option("--port", view.port, "port on 127.0.0.1 (default: one the system picks)")->check(CLI::Range(0, 65535));
+  bool noOpen = false;
+  viewCmd->add_flag("--no-open", noOpen, "do not start the browser (print the address only)");
+  viewCmd->add_option("--page", view.pageDir, "the explorer page's folder")->capture_default_str();
+  viewCmd->add_option("--fetch-to", view.fetchTo, "where a job id's sample set is fetched (default: ./JOB_ID-samples)");
+  viewCmd->add_option("--stop-after", view.stopAfter, "stop after this many seconds (tests)");
   CLI11_PARSE(app, argc, argv);
+  view.open = !noOpen;
 
   try {
     if (*keygen) {
@@ -46,6 +59,7 @@ int main(int argc, char** argv) {
                   keyDir.c_str(), keyDir.c_str());
       return 0;
     }
+    if (*viewCmd) return client::viewSampleSet(config, view);  // exploring works without a farm
     client::Connection connection(config);
     if (*submitCmd) {
       const int rc = client::submitJob(connection, submit, jobId);

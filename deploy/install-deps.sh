@@ -17,6 +17,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libpugixml-dev libcli11-dev libsqlite3-dev
   libfreetype-dev fonts-dejavu-core libxml2-utils
+  nlohmann-json3-dev libcpp-httplib-dev
+  chromium chromium-driver python3-selenium
   ffmpeg
   slurm-wlm munge
   gnuplot-nox

@@ -1,0 +1,93 @@
+// The sample set's manifest.json (farm/samples/manifest.h, docs/explorer.md):
+// read, checked for what this page relies on, and given the page's shape:
+// every view numbered across the rings (the layer of a view in the GPU's
+// texture arrays).
+
+export class ManifestError extends Error {}
+
+function need(cond, what) {
+  if (!cond) throw new ManifestError(`manifest.json: ${what}`);
+}
+
+export async function loadManifest(url) {
+  let response;
+  try {
+    response = await fetch(url, { cache: 'no-cache' });
+  } catch (e) {
+    throw new ManifestError(`cannot load ${url}: ${e.message}`);
+  }
+  if (!response.ok) throw new ManifestError(`cannot load ${url}: HTTP ${response.status}`);
+  let json;
+  try {
+    json = await response.json();
+  } catch (e) {
+    throw new ManifestError(`manifest.json is not valid JSON: ${e.message}`);
+  }
+  return shapeManifest(json);
+}
+
+export function shapeManifest(m) {
+  need(m && m.format === 'volfarm-samples', 'format must be "volfarm-samples"');
+  need(m.version === 1, `version ${m.version}; this page knows version 1`);
+  const width = m.image?.width, height = m.image?.height;
+  need(Number.isInteger(width) && Number.isInteger(height) && width > 0 && height > 0, 'image width and height');
+  const curves = m.curves?.count;
+  need(Number.isInteger(curves) && curves >= 1, 'curves.count');
+  need(Array.isArray(m.curves.list) && m.curves.list.length === curves, 'curves.list has one entry per curve');
+  need(Array.isArray(m.timesteps) && m.timesteps.length > 0, 'timesteps');
+  need(Array.isArray(m.rings) && m.rings.length > 0, 'rings');
+  const groups = Math.ceil(curves / 3);
+  const depth = !!m.depthLayers;
+  const rings = [];
+  const views = [];
+  for (const [ri, r] of m.rings.entries()) {
+    need(Array.isArray(r.views) && r.views.length > 0, `rings[${ri}].views`);
+    need(Array.isArray(r.files) && r.files.length === m.timesteps.length, `rings[${ri}].files has one entry per time step`);
+    const ring = { index: r.index, zenith: r.zenith, azimuths: [], rects: [], first: views.length, files: r.files };
+    for (const [vi, v] of r.views.entries()) {
+      need(v.width === width && v.height === height, `rings[${ri}].views[${vi}] is ${v.width}x${v.height}, not the image size ${width}x${height}`);
+      ring.azimuths.push(v.azimuth);
+      ring.rects.push({ x: v.x, y: v.y, width: v.width, height: v.height });
+      views.push({ ring: rings.length, view: vi, azimuth: v.azimuth, zenith: r.zenith });
+    }
+    for (const [ti, f] of r.files.entries()) {
+      need(Array.isArray(f.curveGroups) && f.curveGroups.length === groups, `rings[${ri}].files[${ti}].curveGroups`);
+      if (depth) need(Array.isArray(f.depth) && f.depth.length === curves, `rings[${ri}].files[${ti}].depth`);
+    }
+    rings.push(ring);
+  }
+  const palette = m.curves.list.map((c) => c.defaultColor || '#808080');
+  // The first colours and opacities: the samples job's keyframe when it had
+  // one (its colour strips), else every curve at 0.5 in the default palette,
+  // as a video keyframe without ranges.
+  let initial = palette.map((color, index) => ({ index, color, alpha: 0.5 }));
+  if (m.colorStrips && Array.isArray(m.colorStrips.ranges) && m.colorStrips.ranges.length === curves)
+    initial = m.colorStrips.ranges.map((r) => ({ index: r.index, color: r.color, alpha: r.alpha }));
+  return {
+    raw: m,
+    job: m.job,
+    dataset: m.dataset,
+    width,
+    height,
+    curves,
+    groups,
+    sigma: m.curves.sigma,
+    centres: m.curves.list.map((c) => c.centre),
+    palette,
+    initial,
+    timesteps: m.timesteps,
+    datasetTimesteps: m.dataset?.timesteps ?? m.timesteps.length,
+    depth,
+    rings,
+    views,
+  };
+}
+
+// The files of one time step (its slot in manifest.timesteps), ring by ring.
+export function filesOfSlot(manifest, slot) {
+  return manifest.rings.map((ring) => ({
+    ring,
+    groups: ring.files[slot].curveGroups,
+    depth: manifest.depth ? ring.files[slot].depth : [],
+  }));
+}

@@ -1,0 +1,304 @@
+#include "client/view_server.h"
+
+#include <httplib.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "client/commands.h"
+#include "client/connection.h"
+#include "proto/wire.h"
+
+namespace client {
+
+namespace fs = std::filesystem;
+namespace pb = volfarm::wire;
+using Json = nlohmann::json;
+
+namespace {
+
+std::atomic<bool> stopRequested{false};
+void onSignal(int) { stopRequested = true; }
+
+const char* contentType(const fs::path& p) {
+  const std::string e = p.extension().string();
+  if (e == ".html") return "text/html; charset=utf-8";
+  if (e == ".js" || e == ".mjs") return "text/javascript; charset=utf-8";
+  if (e == ".css") return "text/css; charset=utf-8";
+  if (e == ".json") return "application/json; charset=utf-8";
+  if (e == ".jpg" || e == ".jpeg") return "image/jpeg";
+  if (e == ".png") return "image/png";
+  if (e == ".xml") return "application/xml; charset=utf-8";
+  if (e == ".mp4") return "video/mp4";
+  if (e == ".mkv") return "video/x-matroska";
+  if (e == ".webm") return "video/webm";
+  return "application/octet-stream";
+}
+
+// `relative` under `root`, or "" when it would leave it ("..", an absolute
+// path, a symlink pointing out) or names no regular file.
+fs::path confined(const fs::path& root, const std::string& relative) {
+  const fs::path rel(relative);
+  if (rel.is_absolute()) return {};
+  for (const fs::path& part : rel)
+    if (part == "..") return {};
+  std::error_code ec;
+  const fs::path real = fs::canonical(root / rel, ec);
+  if (ec || !fs::is_regular_file(real, ec)) return {};
+  const std::string r = root.string() + "/";
+  if (real.string().compare(0, r.size(), r) != 0) return {};
+  return real;
+}
+
+void serveFile(const fs::path& root, const std::string& relative, httplib::Response& res) {
+  const fs::path file = confined(root, relative);
+  if (file.empty()) {
+    res.status = 404;
+    res.set_content("not found: " + relative + "\n", "text/plain");
+    return;
+  }
+  std::ifstream in(file, std::ios::binary);
+  std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) {
+    res.status = 500;
+    res.set_content("cannot read " + relative + "\n", "text/plain");
+    return;
+  }
+  res.set_header("Cache-Control", "no-cache");
+  res.set_content(std::move(body), contentType(file));  // httplib answers Range requests from it (video seeking)
+}
+
+void replyJson(httplib::Response& res, const Json& j, int status = 200) {
+  res.status = status;
+  res.set_content(j.dump(), "application/json; charset=utf-8");
+}
+
+Json progressJson(const pb::JobStatus& j) {
+  const bool final = j.state() == pb::DONE || j.state() == pb::FAILED || j.state() == pb::CANCELLED;
+  return {{"state", wire::stateName(j.state())}, {"done", j.done()}, {"total", j.total()}, {"unit", j.unit()},
+          {"eta", j.eta_seconds()}, {"stage", j.stage()}, {"error", j.error()}, {"final", final}};
+}
+
+// The one line to the scheduler, shared by the server's threads.
+class Farm {
+ public:
+  explicit Farm(const ClientConfig& config) : config_(config) {
+    try {
+      connection_ = std::make_unique<Connection>(config_);
+    } catch (const std::exception& e) {
+      problem_ = e.what();
+    }
+  }
+  bool configured() const { return connection_ != nullptr; }
+  const std::string& problem() const { return problem_; }
+  const ClientConfig& config() const { return config_; }
+
+  // Runs f(connection) under the lock; ConnectionError and friends become `error`.
+  template <class F>
+  bool with(F f, std::string& error) {
+    if (!connection_) {
+      error = "farm-client has no connection: " + problem_;
+      return false;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      f(*connection_);
+      return true;
+    } catch (const std::exception& e) {
+      error = e.what();
+      return false;
+    }
+  }
+
+ private:
+  ClientConfig config_;
+  std::unique_ptr<Connection> connection_;
+  std::string problem_;
+  std::mutex mutex_;
+};
+
+bool jobStatus(Farm& farm, const std::string& id, pb::JobStatus& out, std::string& error) {
+  pb::ServerReply reply;
+  if (!farm.with([&](Connection& c) {
+        pb::ClientRequest r;
+        r.mutable_status()->set_job_id(id);
+        reply = c.call(r, 2);
+      }, error))
+    return false;
+  if (reply.has_error()) {
+    error = reply.error().message();
+    return false;
+  }
+  out = reply.status();
+  return true;
+}
+
+void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir) {
+  server.Get("/api/farm", [&](const httplib::Request&, httplib::Response& res) {
+    Json j = {{"configured", farm.configured()}, {"reachable", false}, {"server", farm.config().server}};
+    std::string error;
+    pb::ServerReply reply;
+    const bool ok = farm.with([&](Connection& c) {
+      pb::ClientRequest r;
+      r.mutable_list()->set_all_clients(false);
+      reply = c.call(r, 1);
+    }, error);
+    if (ok && reply.has_error()) error = reply.error().message();
+    j["reachable"] = ok && !reply.has_error();
+    j["message"] = error;
+    replyJson(res, j);
+  });
+  server.Post("/api/submit", [&](const httplib::Request& req, httplib::Response& res) {
+    std::string name = req.get_header_value("X-File-Name");
+    if (name.empty() || name.find('/') != std::string::npos) name = "explorer.xml";
+    SubmitOutcome s;
+    std::string error;
+    if (!farm.with([&](Connection& c) { s = submitJobXml(c, req.body, name, setDir.string(), SubmitOptions{}); }, error))
+      return replyJson(res, {{"error", error}}, 502);
+    if (!s.error.empty()) return replyJson(res, {{"error", s.error}}, 400);
+    std::printf("explorer: submitted %s as job %s\n", name.c_str(), s.jobId.c_str());
+    std::fflush(stdout);
+    replyJson(res, {{"jobId", s.jobId}, {"tasks", s.tasks}});
+  });
+  // Server-Sent Events: the job's progress every half second until it ends.
+  server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/events)", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    res.set_header("Cache-Control", "no-cache");
+    res.set_chunked_content_provider("text/event-stream", [&farm, id](size_t, httplib::DataSink& sink) {
+      std::string last;
+      while (!stopRequested) {
+        pb::JobStatus j;
+        std::string error;
+        std::string event;
+        bool final = false;
+        if (jobStatus(farm, id, j, error)) {
+          const Json p = progressJson(j);
+          final = p["final"];
+          event = "event: progress\ndata: " + p.dump() + "\n\n";
+        } else {
+          event = "event: failure\ndata: " + Json{{"error", error}}.dump() + "\n\n";
+          final = true;
+        }
+        if (event != last && !sink.write(event.data(), event.size())) return false;
+        last = event;
+        if (final) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        if (!sink.is_writable()) return false;
+      }
+      sink.done();
+      return true;
+    });
+  });
+  // Fetches a done job's result into the set's results/ folder and says where it is served.
+  server.Post(R"(/api/jobs/([A-Za-z0-9_-]+)/fetch)", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    pb::ServerReply listing;
+    std::string error;
+    int rc = kExitOk;
+    fs::path out;
+    const bool ok = farm.with([&](Connection& c) {
+      pb::ClientRequest r;
+      r.mutable_fetch()->set_job_id(id);
+      r.mutable_fetch()->set_list(true);
+      listing = c.call(r, 2);
+      if (listing.has_error()) return;
+      const pb::ResultListing& l = listing.fetch().listing();
+      const std::string name = fs::path(l.name()).filename().string();
+      out = setDir / "results" / (id + "-" + (name.empty() ? std::string("result") : name));
+      fs::create_directories(out.parent_path());
+      if (!fs::exists(out)) rc = fetchResult(c, id, out.string());
+    }, error);
+    if (!ok) return replyJson(res, {{"error", error}}, 502);
+    if (listing.has_error()) return replyJson(res, {{"error", listing.error().message()}}, 409);
+    if (rc != kExitOk || !fs::is_regular_file(out))
+      return replyJson(res, {{"error", "the fetch of job " + id + " failed (farm-client's log says why)"}}, 502);
+    const std::string rel = fs::relative(out, setDir).generic_string();
+    replyJson(res, {{"url", "set/" + rel}, {"file", out.filename().string()}, {"bytes", fs::file_size(out)}});
+  });
+}
+
+void openBrowser(const std::string& url) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execlp("xdg-open", "xdg-open", url.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+}
+
+}  // namespace
+
+int viewSampleSet(const ClientConfig& config, const ViewOptions& o) {
+  ClientConfig quick = config;
+  quick.timeout = std::min(config.timeout, 5.0);  // the page waits on these answers
+  Farm farm(quick);
+  std::error_code ec;
+  fs::path setDir = o.target;
+  if (!fs::is_directory(setDir, ec)) {
+    // A job id: fetch its sample set first (resumable; an earlier fetch is reused).
+    setDir = o.fetchTo.empty() ? fs::path(o.target + "-samples") : fs::path(o.fetchTo);
+    if (!fs::exists(setDir / "manifest.json")) {
+      std::string error;
+      int rc = kExitOk;
+      if (!farm.with([&](Connection& c) { rc = fetchResult(c, o.target, setDir.string()); }, error)) {
+        std::fprintf(stderr, "farm-client: error: %s is no folder, and fetching it as a job failed: %s\n",
+                     o.target.c_str(), error.c_str());
+        return kExitNoServer;
+      }
+      if (rc != kExitOk) return rc;
+    }
+  }
+  setDir = fs::canonical(setDir, ec);
+  if (ec || !fs::is_regular_file(setDir / "manifest.json")) {
+    std::fprintf(stderr, "farm-client: error: %s has no manifest.json: not a sample set\n", o.target.c_str());
+    return kExitRefused;
+  }
+  const fs::path pageDir = fs::canonical(o.pageDir, ec);
+  if (ec || !fs::is_regular_file(pageDir / "index.html")) {
+    std::fprintf(stderr, "farm-client: error: the explorer page is not at %s (--page)\n", o.pageDir.c_str());
+    return kExitRefused;
+  }
+
+  httplib::Server server;
+  addApi(server, farm, setDir);
+  server.Get("/set/(.*)", [&](const httplib::Request& req, httplib::Response& res) { serveFile(setDir, req.matches[1], res); });
+  server.Get("/(.*)", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string path = req.matches[1];
+    serveFile(pageDir, path.empty() ? "index.html" : path, res);
+  });
+  const int port = o.port > 0 ? (server.bind_to_port("127.0.0.1", o.port) ? o.port : -1)
+                              : server.bind_to_any_port("127.0.0.1");
+  if (port <= 0) {
+    std::fprintf(stderr, "farm-client: error: cannot listen on 127.0.0.1:%d\n", o.port);
+    return kExitRefused;
+  }
+  const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/";
+  std::printf("explorer: %s (sample set %s; farm %s%s)\n", url.c_str(), setDir.c_str(), config.server.c_str(),
+              farm.configured() ? "" : ", not configured: exploring only");
+  std::fflush(stdout);
+  signal(SIGINT, onSignal);
+  signal(SIGTERM, onSignal);
+  signal(SIGCHLD, SIG_IGN);  // xdg-open reaps itself
+  std::thread listener([&] { server.listen_after_bind(); });
+  if (o.open) openBrowser(url);
+  const auto start = std::chrono::steady_clock::now();
+  while (!stopRequested) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (o.stopAfter > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > o.stopAfter)
+      break;
+  }
+  stopRequested = true;
+  server.stop();
+  listener.join();
+  return kExitOk;
+}
+
+}  // namespace client

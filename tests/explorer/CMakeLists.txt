@@ -1,0 +1,20 @@
+# The explorer page in a real browser (Debian's chromium + chromium-driver,
+# driven by python3-selenium; headless). Each suite renders its own small
+# sample set, serves it with farm-client view and, for the farm suite, starts
+# a farm-scheduler on loopback. /usr/bin/python3: Debian's, which has selenium.
+set(VOLFARM_EXPLORER_TESTS
+  explore_test.Explore             120
+  keyframes_test.Keyframes         300
+  farm_test.WithAFarm              420
+  farm_test.WithoutAFarm           120)
+list(LENGTH VOLFARM_EXPLORER_TESTS n)
+math(EXPR last "${n} - 1")
+foreach(i RANGE 0 ${last} 2)
+  math(EXPR j "${i} + 1")
+  list(GET VOLFARM_EXPLORER_TESTS ${i} suite)
+  list(GET VOLFARM_EXPLORER_TESTS ${j} timeout)
+  add_test(NAME explorer.${suite} COMMAND /usr/bin/python3 -m unittest -v ${suite}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(explorer.${suite} PROPERTIES TIMEOUT ${timeout}
+    ENVIRONMENT "VOLFARM_BINARY_DIR=${PROJECT_BINARY_DIR};VOLFARM_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

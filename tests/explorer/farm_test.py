@@ -1,0 +1,152 @@
+"""The page and the farm: with a real farm-scheduler on loopback, submit from
+the page, see the progress, and play the fetched video; without one, the page
+says so and offers the job XML to save. Also the page's server: it serves
+only its two folders."""
+
+import glob
+import os
+import shutil
+import subprocess
+import sys
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+from selenium.webdriver.common.by import By
+
+sys.path.insert(0, os.path.dirname(__file__))
+from explorer_harness import ENV, PageTest, program, run, wait_for  # noqa: E402
+
+
+class Scheduler:
+    """farm-scheduler on 127.0.0.1 (a port it picks), with fresh keys and one allowed client."""
+
+    def __init__(self, folder):
+        self.dir = folder
+        keys = os.path.join(folder, 'keys')
+        run([program('scheduler/farm-scheduler'), 'keygen', keys])
+        run([program('client/farm-client'), 'keygen', os.path.join(folder, 'alice')])
+        shutil.copy(os.path.join(folder, 'alice', 'client.pub'), os.path.join(keys, 'clients', 'alice.pub'))
+        endpoint_file = os.path.join(folder, 'endpoint')
+        os.makedirs(os.path.join(folder, 'data'), exist_ok=True)
+        self.log = open(os.path.join(folder, 'scheduler.log'), 'w')
+        self.process = subprocess.Popen(
+            [program('scheduler/farm-scheduler'), '--listen', 'tcp://127.0.0.1:*', '--endpoint-file', endpoint_file,
+             '--db', os.path.join(folder, 'queue.sqlite'), '--data-root', os.path.join(folder, 'data'),
+             '--output-root', os.path.join(folder, 'out'), '--keys', keys, '--ranks', '2', '--threads-per-rank', '1',
+             '--stop-after', '600'], stdout=self.log, stderr=subprocess.STDOUT, env=ENV)
+        wait_for(lambda: os.path.exists(endpoint_file) or self.process.poll() is not None, 30, 'farm-scheduler')
+        if self.process.poll() is not None:
+            raise AssertionError('farm-scheduler did not start:\n' + open(os.path.join(folder, 'scheduler.log')).read())
+        time.sleep(0.2)
+        self.endpoint = open(endpoint_file).read().strip()
+        self.client_args = ['--server', self.endpoint, '--server-key', os.path.join(keys, 'server.pub'),
+                            '--key', os.path.join(folder, 'alice'), '--timeout', '20']
+
+    def stop(self):
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(20)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
+
+
+def small_video(page):
+    for k, v in [('video-name', 'from-the-page'), ('video-width', 64), ('video-height', 48), ('video-fps', 4),
+                 ('video-duration', 2)]:
+        page.js("const e = document.getElementById(arguments[0]); e.value = arguments[1]; e.dispatchEvent(new Event('input'))",
+                k, str(v))
+    for az in (0, 120):
+        page.js('window.explorer.camera.azimuth = arguments[0]', az)
+        page.redraw()
+        n = page.js('return window.explorer.keyframes.keyframes.length')
+        page.driver.find_element(By.ID, 'add-keyframe').click()
+        wait_for(lambda: page.js('return window.explorer.keyframes.keyframes.length') == n + 1, 10, 'a keyframe')
+
+
+class WithAFarm(PageTest):
+    @classmethod
+    def client_args(cls):
+        cls.scheduler = Scheduler(os.path.join(cls.dir, 'farm'))
+        return cls.scheduler.client_args
+
+    @classmethod
+    def tearDownClass(cls):
+        super().tearDownClass()
+        cls.scheduler.stop()
+
+    def test_submit_watch_and_play_the_video(self):
+        self.open_page()
+        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'reachable', 30,
+                 'the farm badge')
+        small_video(self)
+        self.driver.find_element(By.ID, 'submit-job').click()
+        wait_for(lambda: self.driver.find_element(By.ID, 'job-progress').is_displayed(), 30,
+                 'the job in the page' + self.page_message())
+        job = self.driver.find_element(By.ID, 'job-id').text
+        self.assertRegex(job, r'^job \S+$')
+        seen = set()
+
+        def progressed():
+            seen.add(self.driver.find_element(By.ID, 'job-progress-text').text)
+            return self.driver.find_element(By.ID, 'result').is_displayed() or bool(self.page_message()[2:])
+        wait_for(progressed, 300, 'the video to come back')
+        self.assertEqual(self.page_message(), ': ')
+        print('progress texts seen:', sorted(seen))
+        self.assertTrue(any(t.endswith('frames') or 'frame' in t for t in seen if t), seen)
+        self.assertIn('done', self.driver.find_element(By.ID, 'job-stage').text)
+        wait_for(lambda: self.js("return document.getElementById('result-video').readyState") >= 1, 60,
+                 'the video element to load the video')
+        size = self.js("const v = document.getElementById('result-video'); return [v.videoWidth, v.videoHeight, v.duration]")
+        print('the video element reports', size)
+        self.assertEqual(size[:2], [64, 48])
+        self.assertAlmostEqual(size[2], 2.0, delta=0.3)
+        self.js("document.getElementById('result-video').play()")
+        wait_for(lambda: self.js("return document.getElementById('result-video').currentTime") > 0.2, 20, 'playback')
+        screenshot = os.path.join(os.environ.get('VOLFARM_BINARY_DIR', self.dir), 'explorer-farm.png')
+        self.driver.save_screenshot(screenshot)
+
+
+class WithoutAFarm(PageTest):
+    @classmethod
+    def client_args(cls):
+        # Nothing listens there: the page must say so.
+        return ['--server', 'tcp://127.0.0.1:9', '--insecure', '--timeout', '2']
+
+    def test_unreachable_farm_offers_the_job_xml(self):
+        self.open_page()
+        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'unreachable', 30,
+                 'the offline badge')
+        small_video(self)
+        self.driver.find_element(By.ID, 'submit-job').click()
+        wait_for(lambda: self.driver.find_element(By.ID, 'farm-offline').is_displayed(), 30, 'the offline notice')
+        self.assertIn('cannot be reached', self.driver.find_element(By.ID, 'farm-offline-text').text)
+        self.driver.find_element(By.ID, 'save-offline').click()
+        path = os.path.join(self.downloads, 'from-the-page.xml')
+        wait_for(lambda: os.path.exists(path) and not glob.glob(path + '.crdownload'), 20, 'the saved XML')
+        self.assertIn('<job kind="video" name="from-the-page">', open(path, encoding='utf-8').read())
+
+    def test_the_server_keeps_to_its_folders(self):
+        base = self.server.url
+        ok = urllib.request.urlopen(base + 'set/manifest.json', timeout=10)
+        self.assertEqual(ok.status, 200)
+        self.assertIn('application/json', ok.headers['Content-Type'])
+        self.assertIn('text/javascript', urllib.request.urlopen(base + 'js/main.js', timeout=10).headers['Content-Type'])
+        outside = os.path.join(self.dir, 'secret.txt')
+        with open(outside, 'w') as f:
+            f.write('not for the page')
+        os.symlink(outside, os.path.join(self.set_dir, 'link.txt'))
+        for path in ['set/../secret.txt', 'set/%2e%2e/secret.txt', 'set/..%2fsecret.txt', '../../etc/passwd',
+                     'set/link.txt', '%2e%2e/%2e%2e/etc/passwd', 'set//etc/passwd']:
+            with self.subTest(path=path):
+                with self.assertRaises(urllib.error.HTTPError) as e:
+                    urllib.request.urlopen(base + path, timeout=10)
+                self.assertIn(e.exception.code, (400, 403, 404))
+
+
+if __name__ == '__main__':
+    unittest.main(verbosity=2)
