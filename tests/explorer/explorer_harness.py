@@ -38,6 +38,11 @@ SAMPLES_JOB = """<job kind="samples" name="explorer-test">
 """
 
 
+def read_text(path):
+    with open(path, encoding='utf-8') as f:
+        return f.read()
+
+
 def run(argv, timeout=300, **kw):
     r = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout, env=ENV, **kw)
     if r.returncode != 0:
@@ -61,18 +66,22 @@ def png_rgb(path):
 
 
 class ViewServer:
-    """farm-client view DIR --no-open, its address read from its first line."""
+    """farm-client view DIR --no-open, its address read from its log."""
 
     def __init__(self, set_dir, client_args=(), log=None):
         self.log = log or os.path.join(os.path.dirname(set_dir), 'view.log')
         self.logfile = open(self.log, 'w')
         argv = [program('client/farm-client'), *client_args, 'view', set_dir, '--no-open', '--stop-after', '600']
-        self.process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=self.logfile, text=True, env=ENV)
-        line = self.process.stdout.readline()
-        m = re.search(r'(http://127\.0\.0\.1:\d+/)', line)
+        self.process = subprocess.Popen(argv, stdout=self.logfile, stderr=subprocess.STDOUT, env=ENV)
+        found = lambda: re.search(r'explorer: (http://127\.0\.0\.1:\d+/)', read_text(self.log)) or self.process.poll() is not None
+        try:
+            wait_for(found, 30, 'farm-client view to print its address')
+        except AssertionError:
+            pass
+        m = re.search(r'explorer: (http://127\.0\.0\.1:\d+/)', read_text(self.log))
         if not m:
             self.stop()
-            raise AssertionError(f'farm-client view did not start: {line!r}\n{open(self.log).read()}')
+            raise AssertionError(f'farm-client view did not start:\n{read_text(self.log)}')
         self.url = m.group(1)
 
     def stop(self):

@@ -16,7 +16,7 @@ import urllib.request
 from selenium.webdriver.common.by import By
 
 sys.path.insert(0, os.path.dirname(__file__))
-from explorer_harness import ENV, PageTest, program, run, wait_for  # noqa: E402
+from explorer_harness import ENV, PageTest, program, read_text, run, wait_for  # noqa: E402
 
 
 class Scheduler:
@@ -38,9 +38,9 @@ class Scheduler:
              '--stop-after', '600'], stdout=self.log, stderr=subprocess.STDOUT, env=ENV)
         wait_for(lambda: os.path.exists(endpoint_file) or self.process.poll() is not None, 30, 'farm-scheduler')
         if self.process.poll() is not None:
-            raise AssertionError('farm-scheduler did not start:\n' + open(os.path.join(folder, 'scheduler.log')).read())
+            raise AssertionError('farm-scheduler did not start:\n' + read_text(os.path.join(folder, 'scheduler.log')))
         time.sleep(0.2)
-        self.endpoint = open(endpoint_file).read().strip()
+        self.endpoint = read_text(endpoint_file).strip()
         self.client_args = ['--server', self.endpoint, '--server-key', os.path.join(keys, 'server.pub'),
                             '--key', os.path.join(folder, 'alice'), '--timeout', '20']
 
@@ -128,7 +128,7 @@ class WithoutAFarm(PageTest):
         self.driver.find_element(By.ID, 'save-offline').click()
         path = os.path.join(self.downloads, 'from-the-page.xml')
         wait_for(lambda: os.path.exists(path) and not glob.glob(path + '.crdownload'), 20, 'the saved XML')
-        self.assertIn('<job kind="video" name="from-the-page">', open(path, encoding='utf-8').read())
+        self.assertIn('<job kind="video" name="from-the-page">', read_text(path))
 
     def test_the_server_keeps_to_its_folders(self):
         base = self.server.url

@@ -14,7 +14,7 @@ from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 
 sys.path.insert(0, os.path.dirname(__file__))
-from explorer_harness import SOURCE, PageTest, program, run, wait_for  # noqa: E402
+from explorer_harness import SOURCE, PageTest, program, read_text, run, wait_for  # noqa: E402
 
 ANNOTATION = 'Wirbel über der Mitte — 渦'
 
@@ -73,7 +73,7 @@ class Keyframes(PageTest):
         self.driver.find_element(By.ID, 'export-job').click()
         path = os.path.join(self.downloads, 'explorer-tour.xml')
         wait_for(lambda: os.path.exists(path) and not glob.glob(path + '.crdownload'), 20, 'the downloaded XML')
-        text = open(path, encoding='utf-8').read()
+        text = read_text(path)
 
         # Valid against the schema, rendered unchanged by farm-render.
         run(['xmllint', '--noout', '--schema', os.path.join(SOURCE, 'docs/job.xsd'), path])
@@ -103,9 +103,9 @@ class Keyframes(PageTest):
         # Import it into a fresh page: the same keyframes, thumbnails made anew.
         self.open_page()
         self.driver.find_element(By.ID, 'import-job').send_keys(path)
-        wait_for(lambda: len(self.items()) == 3 and all(
-            li.find_element(By.TAG_NAME, 'img').get_attribute('src').startswith('data:') for li in self.items()), 30,
-            'the imported keyframes')
+        thumbnails = "return [...document.querySelectorAll('#keyframes li.keyframe img')].map((i) => i.src)"
+        wait_for(lambda: (lambda t: len(t) == 3 and all(s.startswith('data:image/jpeg') for s in t))(self.js(thumbnails)),
+                 30, 'the imported keyframes with their thumbnails')
         self.assertEqual(self.items()[2].find_element(By.CLASS_NAME, 'annotation').get_attribute('value'), ANNOTATION)
         self.assertEqual(self.js('return window.explorer.jobXml()'), text)
 
