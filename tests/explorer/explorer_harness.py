@@ -65,17 +65,28 @@ def png_rgb(path):
                           stdout=subprocess.PIPE, check=True, timeout=60).stdout
 
 
+def stop_process(process, seconds):
+    """SIGTERM, then SIGKILL after `seconds`: our own child, by its id."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(seconds)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
 class ViewServer:
     """farm-client view DIR --no-open, its address read from its log."""
 
-    def __init__(self, set_dir, client_args=(), log=None):
+    def __init__(self, set_dir, client_args=(), log=None, extra=()):
         self.log = log or os.path.join(os.path.dirname(set_dir), 'view.log')
         self.logfile = open(self.log, 'w')
-        argv = [program('client/farm-client'), *client_args, 'view', set_dir, '--no-open', '--stop-after', '600']
+        argv = [program('client/farm-client'), *client_args, 'view', set_dir, *extra, '--no-open', '--stop-after', '600']
         self.process = subprocess.Popen(argv, stdout=self.logfile, stderr=subprocess.STDOUT, env=ENV)
         found = lambda: re.search(r'explorer: (http://127\.0\.0\.1:\d+/)', read_text(self.log)) or self.process.poll() is not None
         try:
-            wait_for(found, 30, 'farm-client view to print its address')
+            wait_for(found, 120, 'farm-client view to print its address')
         except AssertionError:
             pass
         m = re.search(r'explorer: (http://127\.0\.0\.1:\d+/)', read_text(self.log))
@@ -85,13 +96,7 @@ class ViewServer:
         self.url = m.group(1)
 
     def stop(self):
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGTERM)
-            try:
-                self.process.wait(10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        stop_process(self.process, 10)
         self.logfile.close()
 
 

@@ -16,7 +16,7 @@ import urllib.request
 from selenium.webdriver.common.by import By
 
 sys.path.insert(0, os.path.dirname(__file__))
-from explorer_harness import ENV, PageTest, program, read_text, run, wait_for  # noqa: E402
+from explorer_harness import ENV, PageTest, ViewServer, program, read_text, run, stop_process, wait_for  # noqa: E402
 
 
 class Scheduler:
@@ -45,14 +45,17 @@ class Scheduler:
                             '--key', os.path.join(folder, 'alice'), '--timeout', '20']
 
     def stop(self):
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(20)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        stop_process(self.process, 20)
         self.log.close()
+
+
+def submit_from_the_page(page, badge):
+    """Waits for the farm badge to say `badge`, makes a small two-keyframe video and sends it."""
+    page.open_page()
+    wait_for(lambda: page.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == badge, 30,
+             f'the farm badge to say {badge}')
+    small_video(page)
+    page.driver.find_element(By.ID, 'submit-job').click()
 
 
 def small_video(page):
@@ -80,11 +83,7 @@ class WithAFarm(PageTest):
         cls.scheduler.stop()
 
     def test_submit_watch_and_play_the_video(self):
-        self.open_page()
-        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'reachable', 30,
-                 'the farm badge')
-        small_video(self)
-        self.driver.find_element(By.ID, 'submit-job').click()
+        submit_from_the_page(self, 'reachable')
         wait_for(lambda: self.driver.find_element(By.ID, 'job-progress').is_displayed(), 30,
                  'the job in the page' + self.page_message())
         job = self.driver.find_element(By.ID, 'job-id').text
@@ -110,6 +109,23 @@ class WithAFarm(PageTest):
         screenshot = os.path.join(os.environ.get('VOLFARM_BINARY_DIR', self.dir), 'explorer-farm.png')
         self.driver.save_screenshot(screenshot)
 
+    def test_view_a_job_id_fetches_its_set_first(self):
+        job = os.path.join(self.dir, 'samples.xml')  # the set's own job, rendered again by the farm
+        client = [program('client/farm-client'), *self.scheduler.client_args]
+        out = run([*client, 'submit', job, '--watch'], timeout=300)
+        job_id = out.strip().split('\n')[0].split()[-1]
+        fetched = os.path.join(self.dir, 'fetched-set')
+        server = ViewServer(job_id, [*self.scheduler.client_args], log=os.path.join(self.dir, 'view-job.log'),
+                            extra=['--fetch-to', fetched])
+        try:
+            self.assertTrue(os.path.exists(os.path.join(fetched, 'manifest.json')))
+            served = urllib.request.urlopen(server.url + 'set/manifest.json', timeout=10).read()
+            with open(os.path.join(fetched, 'manifest.json'), 'rb') as f:
+                self.assertEqual(served, f.read())
+            self.assertIn(b'"format":"volfarm-samples"', served.replace(b' ', b''))
+        finally:
+            server.stop()
+
 
 class WithoutAFarm(PageTest):
     @classmethod
@@ -118,11 +134,7 @@ class WithoutAFarm(PageTest):
         return ['--server', 'tcp://127.0.0.1:9', '--insecure', '--timeout', '2']
 
     def test_unreachable_farm_offers_the_job_xml(self):
-        self.open_page()
-        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'unreachable', 30,
-                 'the offline badge')
-        small_video(self)
-        self.driver.find_element(By.ID, 'submit-job').click()
+        submit_from_the_page(self, 'unreachable')
         wait_for(lambda: self.driver.find_element(By.ID, 'farm-offline').is_displayed(), 30, 'the offline notice')
         self.assertIn('cannot be reached', self.driver.find_element(By.ID, 'farm-offline-text').text)
         self.driver.find_element(By.ID, 'save-offline').click()
