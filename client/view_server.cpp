@@ -281,6 +281,20 @@ int viewSampleSet(const ClientConfig& config, const ViewOptions& o) {
     return kExitRefused;
   }
   const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/";
+  // Only this page may ask: another site open in the same browser must not
+  // reach the farm through us (a cross-site POST carries its Origin), nor read
+  // the set by a DNS name rebound to 127.0.0.1 (its Host is not ours).
+  const std::string origin = url.substr(0, url.size() - 1);
+  const std::string hosts[] = {"127.0.0.1:" + std::to_string(port), "localhost:" + std::to_string(port)};
+  server.set_pre_routing_handler([=](const httplib::Request& req, httplib::Response& res) {
+    const std::string host = req.get_header_value("Host"), from = req.get_header_value("Origin");
+    const bool ourHost = host == hosts[0] || host == hosts[1];
+    const bool ourOrigin = from.empty() || from == origin || from == "http://" + hosts[1];
+    if (ourHost && (req.method == "GET" || ourOrigin)) return httplib::Server::HandlerResponse::Unhandled;
+    res.status = 403;
+    res.set_content(ourHost ? "requests from another origin are refused\n" : "unknown Host " + host + "\n", "text/plain");
+    return httplib::Server::HandlerResponse::Handled;
+  });
   std::printf("explorer: %s (sample set %s; farm %s%s)\n", url.c_str(), setDir.c_str(), config.server.c_str(),
               farm.configured() ? "" : ", not configured: exploring only");
   std::fflush(stdout);

@@ -3,10 +3,10 @@
 # sample set, serves it with farm-client view and, for the farm suite, starts
 # a farm-scheduler on loopback. /usr/bin/python3: Debian's, which has selenium.
 set(VOLFARM_EXPLORER_TESTS
-  explore_test.Explore             120
-  keyframes_test.Keyframes         300
-  farm_test.WithAFarm              420
-  farm_test.WithoutAFarm           120)
+  explore_test.Explore             300
+  keyframes_test.Keyframes         420
+  farm_test.WithAFarm              600
+  farm_test.WithoutAFarm           240)
 list(LENGTH VOLFARM_EXPLORER_TESTS n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

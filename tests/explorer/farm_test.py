@@ -158,6 +158,14 @@ class WithoutAFarm(PageTest):
                 with self.assertRaises(urllib.error.HTTPError) as e:
                     urllib.request.urlopen(base + path, timeout=10)
                 self.assertIn(e.exception.code, (400, 403, 404))
+        # Another site in the same browser: a POST with its Origin, a DNS name rebound to us.
+        for headers, method in [({'Origin': 'http://evil.example'}, 'POST'), ({'Host': 'evil.example'}, 'GET')]:
+            with self.subTest(headers=headers):
+                request = urllib.request.Request(base + ('api/submit' if method == 'POST' else 'set/manifest.json'),
+                                                 data=b'<job/>' if method == 'POST' else None, headers=headers, method=method)
+                with self.assertRaises(urllib.error.HTTPError) as e:
+                    urllib.request.urlopen(request, timeout=10)
+                self.assertEqual(e.exception.code, 403)
 
 
 if __name__ == '__main__':
