@@ -31,28 +31,46 @@ class Explore(PageTest):
         return self.driver.find_element(By.ID, 'view-status').text
 
     def test_drag_turns_to_the_expected_ring_and_azimuth(self):
-        # The page starts on the middle ring (zenith 90) at azimuth 0. A drag
-        # across the view's height turns half a turn: left by a quarter of it
-        # is +45 degrees of azimuth (view 1), down by a third is -60 degrees of
-        # zenith (ring 0, zenith 30).
+        # The page starts on the middle ring (zenith 90, 8 views) at azimuth 0.
+        # A drag across the view's height turns half a turn: left by a third
+        # of it is about +60 degrees of azimuth, down by a third about -60 of
+        # zenith: ring 0 (zenith 30), whose 4 views (pole-aware) are 90 apart,
+        # so the nearest is view 1 at azimuth 90.
         h = self.js("return document.getElementById('view').clientHeight")
         self.assertEqual(self.js('return window.explorer.current()'), {'ring': 1, 'view': 0})
-        self.drag(-(h // 4) // 8 * 8, (h // 3) // 8 * 8)
-        current = self.js('return window.explorer.current()')
-        self.assertEqual(current, {'ring': 0, 'view': 1}, self.status())
-        self.assertIn('ring 0 (zenith 30°), view 1 (azimuth 45°)', self.status())
-        # Right by half the height: -90 degrees, across the seam at 0/360 to view 7 (315).
+        self.assertEqual(self.js('return window.explorer.manifest.rings.map((r) => r.azimuths.length)'), [4, 8, 4])
+        third = (h // 3) // 8 * 8
+        self.drag(-third, third)
+        self.assertEqual(self.js('return window.explorer.current()'), {'ring': 0, 'view': 1}, self.status())
+        self.assertIn('ring 0 (zenith 30°), view 1 (azimuth 90°)', self.status())
+        # Right by half the height: -90 degrees, across the seam to about 330,
+        # nearer the view at 0 than the one at 270.
         self.drag((h // 2) // 8 * 8, 0)
-        self.assertEqual(self.js('return window.explorer.current()'), {'ring': 0, 'view': 7}, self.status())
+        self.assertEqual(self.js('return window.explorer.current()'), {'ring': 0, 'view': 0}, self.status())
         az = self.js('return window.explorer.camera.azimuth')
-        self.assertGreater(az, 300)
-        self.assertLess(az, 330)
+        self.assertGreater(az, 315)
+        self.assertLess(az, 345)
+        # Blending the neighbouring views (across the seam, and the two rings around zenith 31) changes the picture.
+        alone = self.canvas_pixels()[2]
+        self.driver.find_element(By.ID, 'blend-views').click()
+        self.redraw()
+        self.assertNotEqual(self.canvas_pixels()[2], alone)
         # The wheel zooms; the status says so.
         canvas = self.driver.find_element(By.ID, 'view')
         self.js("arguments[0].dispatchEvent(new WheelEvent('wheel', {deltaY: -200, bubbles: true, cancelable: true}))", canvas)
         self.redraw()
         self.assertGreater(self.js('return window.explorer.camera.zoom'), 1.2)
         self.assertIn('zoom ×1.3', self.status())
+        # A pinch (two touch pointers moving apart to twice their distance) doubles the zoom.
+        before = self.js('return window.explorer.camera.zoom')
+        self.js("""const c = arguments[0], r = c.getBoundingClientRect(), x = r.left + r.width / 2, y = r.top + r.height / 2;
+          const at = (type, id, dx) => c.dispatchEvent(new PointerEvent(type, {pointerId: id, pointerType: 'touch',
+            isPrimary: id === 11, clientX: x + dx, clientY: y, bubbles: true, cancelable: true}));
+          at('pointerdown', 11, -50); at('pointerdown', 12, 50);
+          for (let k = 1; k <= 5; ++k) { at('pointermove', 11, -50 - 10 * k); at('pointermove', 12, 50 + 10 * k); }
+          at('pointerup', 11, -100); at('pointerup', 12, 100);""", canvas)
+        self.redraw()
+        self.assertAlmostEqual(self.js('return window.explorer.camera.zoom') / before, 2.0, delta=0.01)
 
     def test_time_slider_changes_the_step(self):
         wait_for(lambda: self.js('return window.explorer.loader.readyCount()') == 3, 60, 'all three time steps')

@@ -28,12 +28,13 @@ def program(relative):
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT='1', OMPI_ALLOW_RUN_AS_ROOT_CONFIRM='1',
            OMPI_MCA_rmaps_base_oversubscribe='1')
 
-# 3 rings at zenith 30, 90, 150 of 8 views each (azimuth 0, 45, ...), 3 time
-# steps, 4 subranges, depth layers, 64x64 views.
+# Pole-aware: rings at zenith 30, 90, 150 with 4, 8, 4 views (azimuth 0, 90,
+# ... and 0, 45, ...), 3 time steps, 4 subranges, depth layers, 64x64 views.
 SAMPLES_JOB = """<job kind="samples" name="explorer-test">
   <dataset source="gen:taylor-green" resolution="32" timesteps="3"/>
   <transfer curves="4" sigma="0.06"/>
-  <samples zenith-steps="3" azimuth-steps="8" width="64" height="64" jpeg-quality="95" depth="true"/>
+  <samples zenith-steps="3" azimuth-steps="8" width="64" height="64" jpeg-quality="95" depth="true"
+           pole-aware="true"/>
 </job>
 """
 

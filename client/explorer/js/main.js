@@ -150,7 +150,11 @@ async function start() {
   const pointers = new Map();
   let dragStart = null, pinchStart = null;
   canvas.addEventListener('pointerdown', (e) => {
-    canvas.setPointerCapture(e.pointerId);
+    try {
+      canvas.setPointerCapture(e.pointerId);
+    } catch {
+      // a pointer the browser does not track (synthetic): no capture, the rest works
+    }
     pointers.set(e.pointerId, { x: e.clientX, y: e.clientY });
     if (pointers.size === 1) dragStart = { x: e.clientX, y: e.clientY, azimuth: camera.azimuth, zenith: camera.zenith };
     if (pointers.size === 2) {

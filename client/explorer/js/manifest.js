@@ -9,6 +9,17 @@ function need(cond, what) {
   if (!cond) throw new ManifestError(`manifest.json: ${what}`);
 }
 
+// The farm's default palette (farm/transfer/transfer_function.cpp,
+// defaultCurveColor): for sets written before the manifest listed each
+// curve's defaultColor.
+function defaultCurveColor(i, n) {
+  const ramp = [[0.267, 0.005, 0.329], [0.230, 0.322, 0.546], [0.128, 0.567, 0.551], [0.369, 0.789, 0.383], [0.993, 0.906, 0.144]];
+  const t = n > 1 ? (i / (n - 1)) * 4 : 2;
+  const k = Math.min(Math.floor(t), 3), f = t - k;
+  const byte = (v) => Math.floor(Math.min(1, Math.max(0, v)) * 255 + 0.5);
+  return '#' + ramp[k].map((a, c) => byte(a * (1 - f) + ramp[k + 1][c] * f).toString(16).padStart(2, '0')).join('');
+}
+
 export async function loadManifest(url) {
   let response;
   try {
@@ -56,7 +67,7 @@ export function shapeManifest(m) {
     }
     rings.push(ring);
   }
-  const palette = m.curves.list.map((c) => c.defaultColor || '#808080');
+  const palette = m.curves.list.map((c, i) => c.defaultColor || defaultCurveColor(i, curves));
   // The first colours and opacities: the samples job's keyframe when it had
   // one (its colour strips), else every curve at 0.5 in the default palette,
   // as a video keyframe without ranges.
