@@ -87,7 +87,7 @@ void checkSamplesOutput(const std::string& output) {
   } else {
     const std::string ext = lowerExtension(output);
     if (imageFormatOfPath(output) || ext == ".mkv" || ext == ".mp4")
-      refuse(output, "a samples job writes a folder of strips and manifests, not a " + ext + " file; name a folder");
+      refuse(output, "a samples job writes a folder of strips and a manifest, not a " + ext + " file; name a folder");
   }
   // The nearest folder that exists must take new entries.
   fs::path existing = fs::absolute(out, ec).parent_path();

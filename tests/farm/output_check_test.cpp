@@ -107,7 +107,7 @@ TEST(OutputCheck, SamplesJobWritesANewFolder) {
   std::ofstream(d / "file") << "x";
   EXPECT_NE(refusal(j, d / "file").find("exists and is not a folder"), std::string::npos);
   EXPECT_NE(refusal(j, d / "file" / "set").find((d / "file").string() + " is not a folder"), std::string::npos);
-  EXPECT_NE(refusal(j, d / "set.png").find("a samples job writes a folder of strips and manifests, not a .png file"),
+  EXPECT_NE(refusal(j, d / "set.png").find("a samples job writes a folder of strips and a manifest, not a .png file"),
             std::string::npos);
   EXPECT_NE(refusal(j, "/proc/volfarm-samples").find("cannot create files in /proc"), std::string::npos);
 }
