@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_measure.h"
 #include "bench/bench_scenes.h"
 #include "farm/core/atomic_file.h"
 #include "farm/image/image.h"
@@ -36,6 +37,11 @@
 #include "farm/volume/generators.h"
 
 using namespace farm;
+using bench::name;
+using bench::psnr;
+using bench::rmse;
+using bench::terminationName;
+using bench::Timed;
 
 namespace {
 
@@ -46,69 +52,12 @@ struct Scene {
   GaussianTransfer tf;
 };
 
-struct Timed {
-  PartialImage image;
-  RenderStats stats;  // of one frame
-  double median = 0, min = 0;
-  int renders = 0;  // timed renders behind the median
-};
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// Renders `repeats` times, or fewer once `budget` seconds are spent (a slow
-// row's run-to-run noise is small against its time; this bounds the bench's
-// runtime). The transfer table is baked once, outside the clock (4096 entries:
-// microseconds, and a video job bakes it once per keyframe pair).
+// Renders through bench::timeRender with the table baked once, outside the
+// clock (4096 entries: microseconds, and a video job bakes it once per keyframe pair).
 Timed timeRender(const Scene& scene, const RenderSettings& s, int repeats,
                  double budget = std::numeric_limits<double>::infinity()) {
   const TransferTable table([&](float x) { return scene.tf(x); }, s.step);
-  const FrameVolume frame{scene.volume.get(), nullptr, 0};
-  Timed out;
-  std::vector<double> times;
-  double spent = 0;
-  for (int i = 0; i < repeats && spent < budget; ++i) {
-    RenderStats st;
-    const auto t0 = std::chrono::steady_clock::now();
-    PartialImage img = render(frame, scene.camera, table, s, st);
-    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    spent += times.back();
-    if (i == 0) {
-      out.image = std::move(img);
-      out.stats = st;
-    }
-  }
-  out.median = median(times);
-  out.min = *std::min_element(times.begin(), times.end());
-  out.renders = int(times.size());
-  return out;
-}
-
-// RMSE of the final RGB over black (= the premultiplied colour), in [0, 1]
-// units, over every pixel of the frame; float, before 8-bit quantisation.
-double rmse(const PartialImage& a, const PartialImage& b) {
-  double sum = 0;
-  for (int y = 0; y < a.height(); ++y)
-    for (int x = 0; x < a.width(); ++x) {
-      const RGBA p = a.get(x, y), q = b.get(x, y);
-      const double dr = p.r - q.r, dg = p.g - q.g, db = p.b - q.b;
-      sum += dr * dr + dg * dg + db * db;
-    }
-  return std::sqrt(sum / (3.0 * double(a.width()) * double(a.height())));
-}
-
-double psnr(double e) { return e > 0 ? 20.0 * std::log10(1.0 / e) : std::numeric_limits<double>::infinity(); }
-
-const char* name(Interpolation i) { return i == Interpolation::Trilinear ? "trilinear" : "nearest"; }
-
-std::string terminationName(float et) {
-  if (et >= 1.0f) return "off";
-  std::ostringstream s;
-  s << et;
-  return s.str();
+  return bench::timeRender({scene.volume.get(), nullptr, 0}, scene.camera, table, s, repeats, budget);
 }
 
 struct Row {

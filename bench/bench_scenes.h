@@ -10,9 +10,14 @@
 
 namespace bench {
 
+// The job of examples/NAME.xml.
+inline farm::JobSpec exampleJob(const std::string& name) {
+  return farm::parseJobFile(std::string(VOLFARM_SOURCE_DIR) + "/examples/" + name + ".xml");
+}
+
 // The Gaussian transfer function of the first keyframe of examples/NAME.xml.
 inline farm::GaussianTransfer exampleTransfer(const std::string& name) {
-  const farm::JobSpec job = farm::parseJobFile(std::string(VOLFARM_SOURCE_DIR) + "/examples/" + name + ".xml");
+  const farm::JobSpec job = exampleJob(name);
   const int n = job.transfer.curves;
   std::vector<farm::Color> colors(static_cast<size_t>(n));
   std::vector<float> alphas(static_cast<size_t>(n), 0.0f);

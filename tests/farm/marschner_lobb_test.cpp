@@ -4,53 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cmath>
 
+#include "farm/render/analytic_march.h"
 #include "farm/render/frame_setup.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
 
 using namespace farm;
-
-namespace {
-
-// Front-to-back emission-absorption of the continuous field, fine steps.
-PartialImage renderAnalytic(const VolumeInfo& info, const TransferTable& tf, const Camera& cam) {
-  PartialImage img = PartialImage::full(cam.width(), cam.height());
-  const Bounds3f w = info.worldBounds();
-  const Vec3f lo = info.voxelZeroWorld(), hi = lo + toFloat(info.dims - Vec3i{1, 1, 1}) * info.spacing;
-  const double dt = tf.step() * info.unitLength();
-  for (int y = 0; y < cam.height(); ++y)
-    for (int x = 0; x < cam.width(); ++x) {
-      const Ray r = cam.ray(x, y);
-      double t0 = 0, t1 = 1e30;
-      for (int a = 0; a < 3; ++a) {
-        double ta = (w.lo[a] - r.origin[a]) / r.direction[a], tb = (w.hi[a] - r.origin[a]) / r.direction[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-      }
-      double T = 1, cr = 0, cg = 0, cb = 0;
-      for (double t = t0; t <= t1; t += dt) {
-        const Vec3f p = r.origin + r.direction * float(t);
-        // The voxel centres span the field's [-1, 1]^3; the outer half voxel
-        // of the volume's extent takes the value of the face (clamped).
-        const auto field = [&](int a) {
-          const double c = (p[a] - lo[a]) / (hi[a] - lo[a]);
-          return std::clamp(2.0 * c - 1.0, -1.0, 1.0);
-        };
-        const StepSample smp = tf.lookup(float(MarschnerLobb::value(field(0), field(1), field(2))));
-        cr += T * smp.r;
-        cg += T * smp.g;
-        cb += T * smp.b;
-        T -= T * smp.alpha;
-      }
-      img.at(x, y) = {float(cr), float(cg), float(cb), float(1 - T)};
-    }
-  return img;
-}
-
-}  // namespace
 
 TEST(MarschnerLobb, AnalyticFormHasItsKnownRangeAndSymmetry) {
   double lo = 1e9, hi = -1e9;
@@ -79,7 +39,7 @@ TEST(MarschnerLobb, RenderConvergesToTheAnalyticFieldAsTheStepShrinks) {
   for (int n : {64, 160}) {
     auto vol = makeMarschnerLobb(n)->loadAll(0);
     const Camera cam = makeCamera({30, 60, 1}, vol->info(), size, size);
-    const PartialImage analytic = renderAnalytic(vol->info(), table(1.0 / 16), cam);
+    const PartialImage analytic = marchAnalytic(vol->info(), table(1.0 / 16), cam, MarschnerLobb::value);
     RenderSettings s;
     s.earlyTermination = 1.0f;
     double previous = 1e9;
