@@ -40,7 +40,7 @@
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/strip_packing.h"
 #include "farm/volume/generators.h"
-#include "worker/compositing/half_float.h"
+#include "worker/compositing/wire_format.h"
 
 using namespace farm;
 using bench::psnr;
@@ -83,7 +83,7 @@ class Report {
 
   // A table of the rows and a plot of error against cost, the Pareto front marked in both.
   void knob(const std::string& id, const std::string& plotTitle, const std::string& costLabel,
-            const std::vector<Measured>& rows, const std::string& extraHeader = "") {
+            const std::vector<Measured>& rows, const std::string& extraHeader = "", bool plotIt = true) {
     std::vector<double> cost, err;
     for (const Measured& r : rows) {
       cost.push_back(r.seconds);
@@ -91,14 +91,17 @@ class Report {
     }
     std::vector<bool> onFront(rows.size(), false);
     for (size_t i : bench::paretoFront(cost, err)) onFront[i] = true;
+    const std::string pareto = plotIt ? " Pareto |" : "", rule = plotIt ? " --- |" : "";
     md << "| series | setting | " << costLabel << " | RMSE | PSNR dB |" << (extraHeader.empty() ? "" : " " + extraHeader + " |")
-       << " Pareto |\n| --- | --- | --- | --- | --- |" << (extraHeader.empty() ? "" : " --- |") << " --- |\n";
+       << pareto << "\n| --- | --- | --- | --- | --- |" << (extraHeader.empty() ? "" : " --- |") << rule << "\n";
     for (size_t i = 0; i < rows.size(); ++i) {
       const Measured& r = rows[i];
-      md << "| " << r.series << " | " << r.setting << " | " << fmt("%.4f", r.seconds) << " | " << fmt("%.2e", r.error)
+      md << "| " << r.series << " | " << r.setting << " | " << fmt("%.3g", r.seconds) << " | " << fmt("%.2e", r.error)
          << " | " << psnrText(r.error) << " |" << (extraHeader.empty() ? "" : " " + r.extra + " |")
-         << (onFront[i] ? " ● |" : "  |") << '\n';
+         << (!plotIt ? "" : onFront[i] ? " ● |" : "  |") << '\n';
     }
+    md << '\n';
+    if (!plotIt) return;
     bench::SvgPlot plot;
     plot.title = plotTitle;
     plot.xLabel = costLabel + " (log scale)";
@@ -108,7 +111,7 @@ class Report {
       plot.series.back().points.push_back({r.seconds, psnr(r.error), r.setting});
     }
     plot.write(file(id + ".svg"));
-    md << "\n![" << plotTitle << "](accuracy/" << id << ".svg)\n\n";
+    md << "![" << plotTitle << "](accuracy/" << id << ".svg)\n\n";
     std::printf("  %s: %zu rows, plot accuracy/%s.svg\n", id.c_str(), rows.size(), id.c_str());
     std::fflush(stdout);
   }
@@ -188,7 +191,8 @@ struct JobScene {
 std::string stepText(float s) { return fmt("%g", s); }
 
 // --- step, interpolation, early termination, classification -------------------
-void marschnerLobbKnobs(Report& rep, const Options& o) {
+// Returns the frame at the default quality (for the wire section).
+PartialImage marschnerLobbKnobs(Report& rep, const Options& o) {
   const int res = o.quick ? 64 : 256, size = o.quick ? 128 : 512;
   const JobScene scene(bench::exampleJob("marschner-lobb"), res, size);
   const float refStep = 1.0f / 16;
@@ -232,6 +236,7 @@ void marschnerLobbKnobs(Report& rep, const Options& o) {
   std::vector<Measured> cls = point;
   cls.insert(cls.end(), pre.begin(), pre.end());
   rep.knob("ml-classification", "Marschner-Lobb: point against pre-integrated", "s/frame", cls);
+  return scene.time(scene.settings(0.5f, Classification::Point), o).image;
 }
 
 // --- pre-integration on sharp transfer functions -----------------------------
@@ -243,8 +248,9 @@ struct Matched {
   double preSeconds, preError;
 };
 
-void sharpScene(Report& rep, const Options& o, const std::string& example, const std::string& id, JobScene scene,
-                std::vector<Matched>& matched) {
+// Returns the point-sampled frame at step 0.5.
+PartialImage sharpScene(Report& rep, const Options& o, const std::string& example, const std::string& id,
+                        JobScene scene, std::vector<Matched>& matched) {
   std::printf("%s: reference at step 1/16...\n", id.c_str());
   const Timed ref = scene.reference(1.0f / 16);
   // Pre-integration converges to the same integral: how far apart the two
@@ -284,9 +290,11 @@ void sharpScene(Report& rep, const Options& o, const std::string& example, const
       rep.png(id + "-preintegrated-" + stepText(m.preStep) + ".png", preT[qi].image, bg);
     }
   }
+  return std::move(pointT[size_t(std::find(steps.begin(), steps.end(), 0.5f) - steps.begin())].image);
 }
 
-void preIntegration(Report& rep, const Options& o) {
+// Returns the shells frame at step 0.5 (for the wire section).
+PartialImage preIntegration(Report& rep, const Options& o) {
   const int size = o.quick ? 128 : 512;
   auto& md = rep.md;
   md << "## Pre-integration on sharp transfer functions\n\n"
@@ -295,7 +303,7 @@ void preIntegration(Report& rep, const Options& o) {
         "classifies the piece from its two end values through a 2-D table of the integral. Steps from 0.25 to 4 "
         "voxels, trilinear, early termination 0.998.\n\n";
   std::vector<Matched> matched;
-  sharpScene(rep, o, "sphere-shells", "shells", JobScene(bench::exampleJob("sphere-shells"), o.quick ? 64 : 192, size),
+  PartialImage shells = sharpScene(rep, o, "sphere-shells", "shells", JobScene(bench::exampleJob("sphere-shells"), o.quick ? 64 : 192, size),
              matched);
   JobSpec tg = bench::exampleJob("taylor-green-tour");
   tg.transfer.sigma = 0.05f;
@@ -333,6 +341,160 @@ void preIntegration(Report& rep, const Options& o) {
     for (size_t i = 0, n = size_t(std::count(cells.begin(), cells.end(), '|')) - 1; i < n; ++i) md << " --- |";
     md << "\n" << cells << "\n\n";
   }
+  return shells;
+}
+
+// --- float16 on the compositing wire ----------------------------------------
+// The frame through the wire format itself (worker/compositing/wire_format.h):
+// packed and unpacked in one process, as one piece travels between ranks.
+void float16Wire(Report& rep, const Options& o, const std::vector<std::pair<std::string, PartialImage>>& frames) {
+  auto& md = rep.md;
+  md << "## float16 on the compositing wire\n\n"
+     << "Each frame at the default quality packed into the compositing wire format and unpacked "
+        "(`worker/compositing/wire_format.h`, one piece, the occupied rectangle), in one process; the time is pack + "
+        "unpack of the whole frame, the fastest of " << std::max(o.repeats, 5) << ". Error against the float32 frame. "
+        "A piece crosses the wire once per compositing round (binary swap: log2 P rounds), each round rounding again. "
+        "For scale: 8-bit output rounding alone is an RMSE of about 1.1e-03 (1/255/sqrt(12)). "
+        "float32 is exact and, in one process, also the faster to pack (a copy): what float16 buys is half the bytes, "
+        "i.e. wire time, which bench_compositing measures between ranks. So this knob is a table, without a plot "
+        "or a Pareto front of its own.\n\n";
+  std::vector<Measured> rows;
+  for (const auto& [name, frame] : frames)
+    for (worker::PixelEncoding enc : {worker::PixelEncoding::Float32, worker::PixelEncoding::Float16}) {
+      std::vector<uint8_t> msg;
+      PartialImage back;
+      std::vector<double> times;
+      for (int i = 0; i < std::max(o.repeats, 5); ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        worker::packPiece(frame, frame.rect(), enc, msg);
+        back = worker::unpackPiece(msg.data(), msg.size(), frame.width(), frame.height(), frame.rect());
+        times.push_back(bench::secondsSince(t0));
+      }
+      const ImageRGB8 a = toRGB8(frame, {0, 0, 0}), b = toRGB8(back, {0, 0, 0});
+      size_t changed = 0;
+      for (size_t i = 0; i < a.rgb.size(); i += 3)
+        changed += a.rgb[i] != b.rgb[i] || a.rgb[i + 1] != b.rgb[i + 1] || a.rgb[i + 2] != b.rgb[i + 2];
+      rows.push_back({name, enc == worker::PixelEncoding::Float16 ? "float16" : "float32",
+                      *std::min_element(times.begin(), times.end()), rmse(back, frame),
+                      fmt("%.2f MB", double(msg.size()) / 1e6) + ", " +
+                          fmt("%.3f %%", 100.0 * double(changed) / double(a.rgb.size() / 3)) + ", " +
+                          fmt("%.1e", double(maxAbsDifference(back, frame)))});
+    }
+  rep.knob("wire-float16", "", "s pack + unpack", rows, "message; 8-bit pixels changed; max abs", false);
+}
+
+// --- JPEG quality of sample images ------------------------------------------
+void jpegQuality(Report& rep, const Options& o) {
+  const JobSpec job = bench::exampleJob("samples-taylor-green");
+  JobScene scene(job, o.quick ? 48 : job.dataset.resolution, o.quick ? 128 : job.samples.width);
+  const RenderSettings s = RenderSettings::fromJob(job);
+  std::vector<TransferTable> maps;
+  for (int c = 0; c < job.transfer.curves; ++c) maps.push_back(makeCurveTable(job, c));
+  RenderStats st;
+  const std::vector<PartialImage> images =
+      renderMaps({scene.volume.get(), nullptr, 0}, scene.camera, maps, s, {{0, 0, 0}, scene.volume->info().brickGrid()}, st);
+  PackedStrips packed(job.transfer.curves, 1, scene.camera.width(), scene.camera.height());
+  for (int c = 0; c < job.transfer.curves; ++c) packed.put(0, c, images[size_t(c)]);
+  auto& md = rep.md;
+  md << "## JPEG quality of sample images\n\n"
+     << "The " << job.transfer.curves << " opacity maps of one view of `examples/samples-taylor-green.xml` ("
+     << scene.source->info().dims.x << "^3, " << scene.camera.width() << "x" << scene.camera.height()
+     << ", the job's quality), packed three per RGB strip as a samples job writes them (farm/samples/strip_packing.h, "
+        "packed_jpeg.h: no colour transform, no subsampling). Cost: encoding the strips of one view, the fastest of "
+     << std::max(o.repeats, 5) << ". Error: the decoded strips against the 8-bit strips (what JPEG adds to the 8-bit "
+     << "quantisation). The job's default quality is " << job.samples.jpegQuality << ".\n\n";
+  std::vector<Measured> rows;
+  const std::string tmp = rep.file(".jpeg-probe.jpg");
+  for (int q : {30, 50, 60, 70, 80, 90, 95, 100}) {
+    std::vector<double> times;
+    size_t bytes = 0;
+    double sum = 0;
+    size_t count = 0;
+    for (int i = 0; i < std::max(o.repeats, 5); ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::vector<std::vector<unsigned char>> coded;
+      for (const ImageRGB8& strip : packed.strips()) coded.push_back(encodeStripJpeg(strip, q));
+      times.push_back(bench::secondsSince(t0));
+      if (i > 0) continue;
+      for (size_t k = 0; k < coded.size(); ++k) {
+        bytes += coded[k].size();
+        std::ofstream(tmp, std::ios::binary).write(reinterpret_cast<const char*>(coded[k].data()), std::streamsize(coded[k].size()));
+        const ImageRGB8 back = decodeJpeg(tmp);
+        const double e = rmse(back, packed.strips()[k]);
+        sum += e * e * double(back.rgb.size());
+        count += back.rgb.size();
+      }
+    }
+    std::filesystem::remove(tmp);
+    rows.push_back({"strip JPEG", "quality " + std::to_string(q), *std::min_element(times.begin(), times.end()),
+                    std::sqrt(sum / double(count)), fmt("%.1f kB", double(bytes) / 1e3)});
+  }
+  rep.knob("samples-jpeg", "Sample images: JPEG quality of the opacity strips", "s encode per view", rows,
+           "bytes per view");
+}
+
+// --- time blend against the nearest step ------------------------------------
+void timeBlend(Report& rep, const Options& o) {
+  const JobSpec job = bench::exampleJob("taylor-green-tour");
+  const JobScene scene(job, o.quick ? 48 : job.dataset.resolution, o.quick ? 128 : 512);
+  const VolumeInfo& info = scene.source->info();
+  const auto a = scene.source->loadAll(1), b = scene.source->loadAll(2);
+  const RenderSettings s = scene.settings(job.quality.step, Classification::Point);
+  const TransferTable table = scene.table(s);
+  auto& md = rep.md;
+  md << "## Time blend against the nearest step\n\n"
+     << "Frames between time steps 1 and 2 of " << scene.describe("taylor-green-tour") << ", step " << s.step
+     << ": blending the two steps' samples (the time-blend effect) against the nearest step alone. Reference: the "
+        "same generator's field evaluated at the frame's fractional time and rendered with the same settings, so "
+        "the error is the time interpolation's alone.\n\n";
+  std::vector<Measured> blend, nearest;
+  for (float t : {1.25f, 1.5f, 1.75f}) {
+    const int n = info.dims.x;
+    const auto coord = [n](int i) { return 2.0 * 3.14159265358979323846 * double(i) / double(n - 1); };
+    auto exact = std::make_shared<BrickVolume>(info, info.voxelBounds());
+    exact->fill([&](int i, int j, int k) {
+      return float(TaylorGreen::value(coord(i), coord(j), coord(k), double(t) * TaylorGreen::kStepTime));
+    });
+    exact->finalize();
+    RenderStats st;
+    const PartialImage ref = render({exact.get(), nullptr, 0}, scene.camera, table, s, st, scene.effects);
+    const float w = t - 1.0f;
+    const Timed tb = bench::timeRender({a.get(), b.get(), w}, scene.camera, table, s, o.repeats, o.rowBudget, scene.effects);
+    const Timed tn = bench::timeRender({w < 0.5f ? a.get() : b.get(), nullptr, 0}, scene.camera, table, s, o.repeats,
+                                       o.rowBudget, scene.effects);
+    blend.push_back({"time blend", fmt("t %g", t), tb.min, rmse(tb.image, ref), ""});
+    nearest.push_back({"nearest step", fmt("t %g", t), tn.min, rmse(tn.image, ref), ""});
+  }
+  blend.insert(blend.end(), nearest.begin(), nearest.end());
+  rep.knob("time-blend", "Taylor-Green between steps: time blend against nearest step", "s/frame", blend);
+}
+
+// --- Marschner-Lobb against its analytic field -------------------------------
+void analyticField(Report& rep, const Options& o) {
+  JobSpec job = bench::exampleJob("marschner-lobb");
+  job.effects.shading = Shading::None;  // the analytic march does not shade
+  const int size = o.quick ? 64 : 128;
+  const std::vector<int> resolutions = o.quick ? std::vector<int>{32, 64} : std::vector<int>{64, 128, 256};
+  auto& md = rep.md;
+  md << "## Marschner-Lobb against its analytic field\n\n"
+     << "The transfer function and view of `examples/marschner-lobb.xml` without shading, into " << size << "x" << size
+     << ", at several resolutions of the voxel grid. Reference, per resolution: a plain ray march of the analytic "
+        "field itself (farm/render/analytic_march.h, step 1/16 voxel, no voxels), as in "
+        "tests/farm/marschner_lobb_test.cpp. The error now includes the voxelisation: each resolution has a floor "
+        "that a smaller step cannot pass. The opacity is per voxel, so each resolution is its own picture.\n\n";
+  std::vector<Measured> rows;
+  for (int res : resolutions) {
+    const JobScene scene(job, res, size);
+    const RenderSettings fine = scene.settings(1.0f / 16, Classification::Point, Interpolation::Trilinear, 1.0f);
+    const auto t0 = std::chrono::steady_clock::now();
+    const PartialImage ref = marchAnalytic(scene.source->info(), scene.table(fine), scene.camera, MarschnerLobb::value);
+    std::printf("  analytic reference %d^3: %.1f s\n", res, bench::secondsSince(t0));
+    for (float st : {2.0f, 1.0f, 0.5f, 0.25f}) {
+      const Timed t = scene.time(scene.settings(st, Classification::Point), o);
+      rows.push_back({std::to_string(res) + "^3", "step " + stepText(st), t.min, rmse(t.image, ref), ""});
+    }
+  }
+  rep.knob("ml-analytic", "Marschner-Lobb against the analytic field", "s/frame", rows);
 }
 
 }  // namespace
@@ -370,8 +532,13 @@ int main(int argc, char** argv) {
            << "one least disturbed by it. Compare ratios within one run, not across runs. Error: RMSE of the final RGB over black, float, [0, 1] units, over all pixels; PSNR = 20 log10(1 / "
            << "RMSE). In every plot the grey band and the black rings mark the Pareto front: the settings that no "
            << "other setting of the same plot beats in both time and error (● in the tables).\n\n";
-    marschnerLobbKnobs(rep, o);
-    preIntegration(rep, o);
+    std::vector<std::pair<std::string, PartialImage>> frames;
+    frames.emplace_back("Marschner-Lobb", marschnerLobbKnobs(rep, o));
+    frames.emplace_back("shells", preIntegration(rep, o));
+    float16Wire(rep, o, frames);
+    jpegQuality(rep, o);
+    timeBlend(rep, o);
+    analyticField(rep, o);
     rep.md << "\nWhole run: " << fmt("%.0f", bench::secondsSince(t0)) << " s.\n";
     rep.write();
     std::printf("wrote %s/accuracy.md in %.0f s\n", o.out.c_str(), bench::secondsSince(t0));
