@@ -11,3 +11,12 @@ endforeach()
 # The front door's benchmark runs farm-scheduler and farm-render as processes.
 target_link_libraries(bench_scheduler PRIVATE SQLite::SQLite3)
 add_dependencies(bench_scheduler farm-scheduler farm-client farm-render farm-assemble)
+
+# The accuracy report's smoke run under CTest (small volumes, seconds): the
+# generator of docs/accuracy.md keeps working. The full run is by hand:
+#   build/release/bench/bench_accuracy --out docs
+if(VOLFARM_BUILD_TESTS)
+  enable_testing()
+  add_test(NAME bench_accuracy_quick COMMAND bench_accuracy --quick --out ${CMAKE_CURRENT_BINARY_DIR}/accuracy_quick)
+  set_tests_properties(bench_accuracy_quick PROPERTIES TIMEOUT 300)
+endif()

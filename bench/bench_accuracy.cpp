@@ -52,7 +52,7 @@ namespace {
 struct Options {
   bool quick = false;
   int repeats = 3;
-  double rowBudget = 3.0;  // seconds: stop repeating a row after this
+  double rowBudget = 2.0;  // seconds: stop repeating a row after this
   std::string out = ".";
 };
 
@@ -194,7 +194,11 @@ std::string stepText(float s) { return fmt("%g", s); }
 // Returns the frame at the default quality (for the wire section).
 PartialImage marschnerLobbKnobs(Report& rep, const Options& o) {
   const int res = o.quick ? 64 : 256, size = o.quick ? 128 : 512;
-  const JobScene scene(bench::exampleJob("marschner-lobb"), res, size);
+  // Without shading, as bench_renderer and issue 10's measurements: the knobs
+  // of the ray march alone (shading is an effect, docs/effects.md).
+  JobSpec job = bench::exampleJob("marschner-lobb");
+  job.effects.shading = Shading::None;
+  const JobScene scene(job, res, size);
   const float refStep = 1.0f / 16;
   std::printf("Marschner-Lobb %d^3 -> %d^2: reference at step 1/16...\n", res, size);
   const Timed ref = scene.reference(refStep);
@@ -510,6 +514,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quick", o.quick, "small volumes and images, 1 repeat (a smoke run)");
   CLI11_PARSE(app, argc, argv);
   if (o.quick) o.repeats = 1;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines show as they happen
 
   try {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
