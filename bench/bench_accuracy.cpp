@@ -116,8 +116,19 @@ class Report {
     std::fflush(stdout);
   }
 
+  // The frame, and beside it (name-zoom.png) a fifth of it around the upper
+  // middle magnified 3x without smoothing, where aliasing shows.
   void png(const std::string& name, const PartialImage& img, Color background) {
-    writePng(file(name), toRGB8(img, background));
+    const ImageRGB8 full = toRGB8(img, background);
+    writePng(file(name + ".png"), full);
+    const int side = full.width / 5, x0 = full.width * 36 / 100, y0 = full.height * 27 / 100, k = 3;
+    ImageRGB8 zoom{side * k, side * k, std::vector<uint8_t>(size_t(side * k) * size_t(side * k) * 3)};
+    for (int y = 0; y < side * k; ++y)
+      for (int x = 0; x < side * k; ++x)
+        for (int c = 0; c < 3; ++c)
+          zoom.rgb[(size_t(y) * size_t(side * k) + size_t(x)) * 3 + size_t(c)] =
+              full.rgb[(size_t(y0 + y / k) * size_t(full.width) + size_t(x0 + x / k)) * 3 + size_t(c)];
+    writePng(file(name + "-zoom.png"), zoom);
   }
 
   void write() {
@@ -173,8 +184,8 @@ struct JobScene {
   Timed time(const RenderSettings& s, const Options& o) const {
     return bench::timeRender({volume.get(), nullptr, 0}, camera, table(s), s, o.repeats, o.rowBudget, effects);
   }
-  Timed reference(float step) const {
-    const RenderSettings s = settings(step, Classification::Point, Interpolation::Trilinear, 1.0f);
+  Timed reference(float step, float termination = 1.0f) const {
+    const RenderSettings s = settings(step, Classification::Point, Interpolation::Trilinear, termination);
     return bench::timeRender({volume.get(), nullptr, 0}, camera, table(s), s, 1, 0, effects);
   }
   std::string describe(const std::string& example) const {
@@ -255,17 +266,21 @@ struct Matched {
 // Returns the point-sampled frame at step 0.5.
 PartialImage sharpScene(Report& rep, const Options& o, const std::string& example, const std::string& id,
                         JobScene scene, std::vector<Matched>& matched) {
+  // The reference terminates as the rows do (the job's threshold), so that
+  // the error is the step's and the classification's alone.
+  const float term = scene.job.quality.earlyTermination;
   std::printf("%s: reference at step 1/16...\n", id.c_str());
-  const Timed ref = scene.reference(1.0f / 16);
+  const Timed ref = scene.reference(1.0f / 16, term);
   // Pre-integration converges to the same integral: how far apart the two
   // classifications are at the reference step bounds the reference's own error.
-  const RenderSettings preRef = scene.settings(1.0f / 16, Classification::PreIntegrated, Interpolation::Trilinear, 1.0f);
+  const RenderSettings preRef = scene.settings(1.0f / 16, Classification::PreIntegrated, Interpolation::Trilinear, term);
   const Timed preRefT = bench::timeRender({scene.volume.get(), nullptr, 0}, scene.camera, scene.table(preRef), preRef,
                                           1, 0, scene.effects);
   const Color bg = scene.job.image.background;
   auto& md = rep.md;
   md << "### " << id << "\n\nScene: " << scene.describe(example)
-     << ". Reference: point classification at step 1/16 voxel, no early termination (" << fmt("%.2f", ref.median)
+     << ". Reference: point classification at step 1/16 voxel, early termination " << term << " as in the rows ("
+     << fmt("%.2f", ref.median)
      << " s); pre-integrated at 1/16 differs from it by RMSE " << fmt("%.1e", rmse(preRefT.image, ref.image))
      << " (the reference's own uncertainty).\n\n";
   const std::vector<float> steps = {0.25f, 0.375f, 0.5f, 0.75f, 1, 1.5f, 2, 3, 4};
@@ -278,7 +293,7 @@ PartialImage sharpScene(Report& rep, const Options& o, const std::string& exampl
       (c == Classification::Point ? pointT : preT).push_back(std::move(t));
     }
   rep.knob(id, id + ": point against pre-integrated", "s/frame", rows);
-  rep.png(id + "-reference.png", ref.image, bg);
+  rep.png(id + "-reference", ref.image, bg);
   for (float target : {0.5f, 0.25f}) {
     const size_t pi = size_t(std::find(steps.begin(), steps.end(), target) - steps.begin());
     const Measured& p = rows[pi];
@@ -288,10 +303,10 @@ PartialImage sharpScene(Report& rep, const Options& o, const std::string& exampl
       if (q.error <= p.error && steps[i] > m.preStep) m = {id, target, p.seconds, p.error, steps[i], q.seconds, q.error};
     }
     matched.push_back(m);
-    rep.png(id + "-point-" + stepText(target) + ".png", pointT[pi].image, bg);
+    rep.png(id + "-point-" + stepText(target), pointT[pi].image, bg);
     if (m.preStep > 0) {
       const size_t qi = size_t(std::find(steps.begin(), steps.end(), m.preStep) - steps.begin());
-      rep.png(id + "-preintegrated-" + stepText(m.preStep) + ".png", preT[qi].image, bg);
+      rep.png(id + "-preintegrated-" + stepText(m.preStep), preT[qi].image, bg);
     }
   }
   return std::move(pointT[size_t(std::find(steps.begin(), steps.end(), 0.5f) - steps.begin())].image);
@@ -305,13 +320,14 @@ PartialImage preIntegration(Report& rep, const Options& o) {
      << "Point sampling classifies each piece of a ray at its midpoint; a transfer function narrower than the value "
         "change over one step aliases (moiré, wood grain, speckle). Pre-integration (Engel, Kraus, Ertl 2001) "
         "classifies the piece from its two end values through a 2-D table of the integral. Steps from 0.25 to 4 "
-        "voxels, trilinear, early termination 0.998.\n\n";
+        "voxels, trilinear, the job's early termination (0.998). The Taylor-Green view is the tour's first keyframe "
+        "with sigma 0.05 at 64^3, where the vorticity changes by about 2 sigma per voxel.\n\n";
   std::vector<Matched> matched;
   PartialImage shells = sharpScene(rep, o, "sphere-shells", "shells", JobScene(bench::exampleJob("sphere-shells"), o.quick ? 64 : 192, size),
              matched);
   JobSpec tg = bench::exampleJob("taylor-green-tour");
   tg.transfer.sigma = 0.05f;
-  sharpScene(rep, o, "taylor-green-tour", "taylor-green-sigma-0.05", JobScene(tg, o.quick ? 48 : 128, size), matched);
+  sharpScene(rep, o, "taylor-green-tour", "taylor-green-sigma-0.05", JobScene(tg, o.quick ? 32 : 64, size), matched);
 
   md << "### The largest pre-integrated step at the error of point sampling\n\n"
      << "| scene | point step | point s/frame | point RMSE | largest preintegrated step with RMSE <= | its s/frame | "
@@ -325,25 +341,26 @@ PartialImage preIntegration(Report& rep, const Options& o) {
     else
       md << "none of the steps tried | | | |\n";
   }
-  md << "\nImages (reference, point at 0.5 and 0.25, pre-integrated at the matching steps):\n\n";
+  md << "\nImages: the reference, point at 0.5 and 0.25, pre-integrated at the matching steps; below each, a fifth "
+        "of it magnified 3x (nearest neighbour), where moiré and speckle show.\n\n";
   for (const std::string id : {"shells", "taylor-green-sigma-0.05"}) {
-    md << "| " << id << " reference | point 0.5 |";
-    std::string cells = "| ![](accuracy/" + id + "-reference.png) | ![](accuracy/" + id + "-point-0.5.png) |";
-    for (const Matched& m : matched)
-      if (m.scene == id && m.pointStep == 0.5f && m.preStep > 0) {
-        md << " preintegrated " << stepText(m.preStep) << " |";
-        cells += " ![](accuracy/" + id + "-preintegrated-" + stepText(m.preStep) + ".png) |";
-      }
-    md << " point 0.25 |";
-    cells += " ![](accuracy/" + id + "-point-0.25.png) |";
-    for (const Matched& m : matched)
-      if (m.scene == id && m.pointStep == 0.25f && m.preStep > 0) {
-        md << " preintegrated " << stepText(m.preStep) << " |";
-        cells += " ![](accuracy/" + id + "-preintegrated-" + stepText(m.preStep) + ".png) |";
-      }
-    md << "\n|";
-    for (size_t i = 0, n = size_t(std::count(cells.begin(), cells.end(), '|')) - 1; i < n; ++i) md << " --- |";
-    md << "\n" << cells << "\n\n";
+    std::vector<std::pair<std::string, std::string>> shown = {{"reference", id + "-reference"},
+                                                              {"point 0.5", id + "-point-0.5"}};
+    for (float target : {0.5f, 0.25f}) {
+      if (target == 0.25f) shown.push_back({"point 0.25", id + "-point-0.25"});
+      for (const Matched& m : matched)
+        if (m.scene == id && m.pointStep == target && m.preStep > 0 &&
+            shown.back().second != id + "-preintegrated-" + stepText(m.preStep))
+          shown.push_back({"preintegrated " + stepText(m.preStep), id + "-preintegrated-" + stepText(m.preStep)});
+    }
+    std::string head = "|", rule = "|", full = "|", zoom = "|";
+    for (const auto& [title, file] : shown) {
+      head += " " + id + ", " + title + " |";
+      rule += " --- |";
+      full += " ![](accuracy/" + file + ".png) |";
+      zoom += " ![](accuracy/" + file + "-zoom.png) |";
+    }
+    md << head << "\n" << rule << "\n" << full << "\n" << zoom << "\n\n";
   }
   return shells;
 }
