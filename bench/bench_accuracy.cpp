@@ -211,12 +211,17 @@ PartialImage marschnerLobbKnobs(Report& rep, const Options& o) {
   job.effects.shading = Shading::None;
   const JobScene scene(job, res, size);
   const float refStep = 1.0f / 16;
-  std::printf("Marschner-Lobb %d^3 -> %d^2: reference at step 1/16...\n", res, size);
-  const Timed ref = scene.reference(refStep);
+  std::printf("Marschner-Lobb %d^3 -> %d^2: references at step 1/16...\n", res, size);
+  // Two references: without early termination for the termination knob, and
+  // with the rows' threshold for the others, so that their error is the
+  // knob's alone and not the termination's floor (about 5e-4 here).
+  const float rowTerm = scene.job.quality.earlyTermination;
+  const Timed ref = scene.reference(refStep), refTerm = scene.reference(refStep, rowTerm);
   auto& md = rep.md;
   md << "## Step, interpolation, early termination, classification (Marschner-Lobb)\n\n"
      << "Scene: " << scene.describe("marschner-lobb") << ". Reference: the same voxels at step 1/16 voxel, trilinear, "
-     << "point classification, no early termination (" << fmt("%.2f", ref.median) << " s). "
+     << "point classification (" << fmt("%.2f", ref.median) << " s); for the termination knob without early "
+     << "termination, for the others with the rows' threshold " << rowTerm << ". "
      << "It measures the ray caster's own error, not the voxelisation's (that is the analytic section below). "
      << "Each knob is varied around the default (step 0.5, trilinear, termination 0.998, point).\n\n";
 
@@ -225,7 +230,7 @@ PartialImage marschnerLobbKnobs(Report& rep, const Options& o) {
     std::vector<Measured> rows;
     for (float st : steps) {
       const Timed t = scene.time(scene.settings(st, c, i), o);
-      rows.push_back({series, "step " + stepText(st), t.min, rmse(t.image, ref.image), ""});
+      rows.push_back({series, "step " + stepText(st), t.min, rmse(t.image, refTerm.image), ""});
     }
     return rows;
   };
