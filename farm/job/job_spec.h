@@ -128,6 +128,7 @@ struct JobSpec {
   bool float16Wire = false;
   uint64_t memoryPerRank = 0;        // bytes a rank may hold; 0: the node's MemAvailable over its ranks (farm-render --memory-per-rank)
   std::vector<std::string> warnings; // "file:line: message": accepted, but worth telling the user (a gap in a time series)
+  std::string balance = "view";      // worker: view|static (data-parallel boxes per view, or fixed)
 };
 
 const char* toString(JobKind k);

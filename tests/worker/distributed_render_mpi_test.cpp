@@ -1,8 +1,10 @@
 // The P-rank image equals the 1-rank image within 1/255, for every built-in
-// dataset, every compositing strategy, views along split planes and from the
-// poles, boxes that are empty or off screen, and more ranks than bricks.
-// Each rank holds only its own box: the 1-rank reference is rendered by world
-// rank 0 alone on MPI_COMM_SELF.
+// dataset, every compositing strategy, both balance modes (boxes split per
+// view, or fixed), views along split planes and from the poles, boxes that
+// are empty or off screen, and more ranks than bricks. With fixed boxes each
+// rank holds only its own box; per view, a rank holds what its memory budget
+// allows and every box it renders lies in it. The 1-rank reference is
+// rendered by world rank 0 alone on MPI_COMM_SELF.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -31,13 +33,23 @@ int worldSize() {
   return s;
 }
 
-JobSpec jobFor(const std::string& source, int resolution, const std::string& strategy, const std::string& effects) {
+JobSpec jobFor(const std::string& source, int resolution, const std::string& strategy, const std::string& effects,
+              const std::string& balance = "view") {
   JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"" + source + "\" resolution=\"" +
                                    std::to_string(resolution) + "\" timesteps=\"1\"/>" + effects +
-                                   "<compositing strategy=\"" + strategy +
-                                   "\" radix-k=\"3\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
+                                   "<compositing strategy=\"" + strategy + "\" radix-k=\"3\" balance=\"" + balance +
+                                   "\"/><image width=\"56\" height=\"48\"/><keyframe/></job>",
                                "test.xml", "/tmp");
   return job;
+}
+
+// The rank renders only what it holds: its box of the frame's split, with the ghost layer.
+void expectHoldsItsBox(const worker::FrameRenderer& r, const JobSpec& job) {
+  const farm::Bounds3i need =
+      worker::voxelRegion(r.split().box(r.groupRank()), r.info(), ghostVoxels(RenderSettings::fromJob(job)));
+  if (need.empty()) return;
+  EXPECT_EQ(need.intersect(r.loadRegion()), need) << "box " << r.split().box(r.groupRank()).toString() << " held "
+                                                   << r.loadRegion().toString();
 }
 
 // Max channel difference between the group's frame and rank 0's own render, on every rank.
@@ -73,6 +85,7 @@ Bounds3i expectEveryViewMatchesOneRank(const JobSpec& job, const std::string& wh
   for (const OrbitView& v : kViews) {
     SCOPED_TRACE(testing::Message() << what << " view az " << v.azimuth << " zen " << v.zenith << " zoom " << v.zoom);
     EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+    expectHoldsItsBox(group, job);
   }
   return group.loadRegion();
 }
@@ -86,14 +99,16 @@ TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
     for (const std::string effects :
          {"", "<effects shading=\"phong\"/>", "<quality classification=\"preintegrated\"/>",
           // A step of 3 voxels: the ends of a piece reach 1.5 voxels into the neighbour's box.
-          "<quality classification=\"preintegrated\" step=\"3\"/><effects shading=\"phong\"/>"}) {
-      const JobSpec job = jobFor(source, 40, GetParam(), effects);
-      const Bounds3i loaded = expectEveryViewMatchesOneRank(job, source + " " + effects + " strategy " + GetParam());
-      // Each rank loaded only its box (plus ghost layer), not the volume.
-      if (worldSize() > 1) {
-        EXPECT_LT(loaded.volume(), makeVolumeSource(job.dataset)->info().voxelBounds().volume());
+          "<quality classification=\"preintegrated\" step=\"3\"/><effects shading=\"phong\"/>"})
+      for (const std::string balance : {"view", "static"}) {
+        const JobSpec job = jobFor(source, 40, GetParam(), effects, balance);
+        const Bounds3i loaded =
+            expectEveryViewMatchesOneRank(job, source + " " + effects + " balance " + balance + " strategy " + GetParam());
+        // With fixed boxes each rank loaded only its box (plus ghost layer), not the volume.
+        if (worldSize() > 1 && balance == "static") {
+          EXPECT_LT(loaded.volume(), makeVolumeSource(job.dataset)->info().voxelBounds().volume());
+        }
       }
-    }
 }
 
 // One brick (8^3 voxels): with 2-4 ranks every rank but one has an empty box.
@@ -167,13 +182,59 @@ TEST_P(DistributedRender, SceneEffectsMatchOneRank) {
        {std::string("<scene><isosurface value=\"1.2\" color=\"#f08c33\"/><isosurface value=\"0.6\" opacity=\"0.4\"/><outline/></scene>"),
         "<scene><mesh path=\"" + mesh + "\" coordinates=\"unit\" opacity=\"0.5\"/><light type=\"scene\" direction=\"0.3 -0.5 -1\"/>"
         "<shadows step=\"1\"/><clip-plane origin=\"0.4 0.5 0.5\" normal=\"1 0.2 0\" coordinates=\"unit\"/>"
-        "<cut-away min=\"0.5 0.5 0.5\" max=\"1.2 1.2 1.2\" coordinates=\"unit\"/></scene>"}) {
-    const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"gen:taylor-green\" resolution=\"40\" timesteps=\"1\"/>"
-                                       "<effects shading=\"phong\"/>" + scene + "<compositing strategy=\"" + GetParam() +
-                                       "\"/><image width=\"56\" height=\"48\"/><keyframe><range index=\"1\" alpha=\"0.4\"/>"
-                                       "<range index=\"3\" alpha=\"0.6\"/></keyframe></job>",
-                                       "scene.xml", "/tmp");
-    expectEveryViewMatchesOneRank(job, "scene " + scene);
+        "<cut-away min=\"0.5 0.5 0.5\" max=\"1.2 1.2 1.2\" coordinates=\"unit\"/></scene>"})
+    for (const std::string balance : {"view", "static"}) {  // static: surfaces culled to the rank's box
+      const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"gen:taylor-green\" resolution=\"40\" timesteps=\"1\"/>"
+                                         "<effects shading=\"phong\"/>" + scene + "<compositing strategy=\"" + GetParam() +
+                                         "\" balance=\"" + balance + "\"/><image width=\"56\" height=\"48\"/><keyframe><range index=\"1\" alpha=\"0.4\"/>"
+                                         "<range index=\"3\" alpha=\"0.6\"/></keyframe></job>",
+                                         "scene.xml", "/tmp");
+      expectEveryViewMatchesOneRank(job, "scene " + scene + " balance " + balance);
+    }
+}
+
+// Per-view splits within a memory budget: holding the whole volume (every
+// node free), one box only (the fixed split), or, with 3-4 ranks, the box of
+// a node of two ranks. The split moves with the view where it may, never
+// leaves what the rank holds, and the image stays the 1-rank image.
+TEST_P(DistributedRender, ViewBalancedSplitsAtEveryMemoryBudget) {
+  const JobSpec job = jobFor("gen:taylor-green", 40, GetParam(), "");
+  auto src = makeVolumeSource(job.dataset);
+  std::unique_ptr<worker::FrameRenderer> alone;
+  if (worldRank() == 0) alone = std::make_unique<worker::FrameRenderer>(MPI_COMM_SELF, job, src);
+  const double voxels = double(src->info().voxelBounds().volume());
+  // 4 bytes a voxel, 1.5 for padding and ghost layers, 2 time steps cached.
+  for (const double share : {2.0, 0.9, 0.0}) {
+    const uint64_t budget = share > 0 ? uint64_t(voxels * 12 * share) : 1;
+    worker::FrameRenderer group(MPI_COMM_WORLD, job, src, budget);
+    const int P = worldSize();
+    if (share == 2.0) {
+      EXPECT_EQ(group.freeParts(), P);
+    } else if (share == 0.9) {
+      EXPECT_EQ(group.freeParts(), P >= 3 ? 2 : 1) << "a node of two ranks holds at most 4 of the 5 brick slabs";
+    } else {
+      EXPECT_EQ(group.freeParts(), 1);
+    }
+    bool moved = false;
+    for (const OrbitView& v : kViews) {
+      SCOPED_TRACE(testing::Message() << "budget share " << share << " strategy " << GetParam() << " view az "
+                                      << v.azimuth << " zen " << v.zenith);
+      EXPECT_LE(compare(job, v, group, alone.get()), 1.0f / 255);
+      expectHoldsItsBox(group, job);
+      for (int leaf = 0; leaf < P; ++leaf)
+        moved = moved || !(group.split().box(leaf) == worker::Decomposition::build(src->info().brickGrid(),
+                                                                                     src->brickWeights(), P)
+                                                               .box(leaf));
+    }
+    if (group.freeParts() > 1) {
+      EXPECT_TRUE(moved) << "per-view splits differ from the fixed one for some view";
+    } else {
+      EXPECT_FALSE(moved);
+    }
+    if (P > 1) {
+      EXPECT_EQ(group.stats().groupFrames, sizeof kViews / sizeof kViews[0]);
+      EXPECT_GE(group.stats().meanImbalance(), 1.0);
+    }
   }
 }
 

@@ -2,14 +2,16 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 #include "farm/animation/time_sample.h"
 #include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
+#include "worker/groups/job_groups.h"
+#include "worker/groups/render_groups.h"
 
 namespace worker {
 
@@ -27,24 +29,71 @@ farm::Bounds3f surfaceCellWorld(const farm::Bounds3i& bricks, const farm::Volume
   }
   return w;
 }
+
+// Bytes a rank needs per voxel it holds: float32 in padded bricks (9^3 / 8^3)
+// and the ghost layer, for the two time steps the cache keeps.
+constexpr double kHeldBytesPerVoxel = 4.0 * 1.5 * 2;
+
+// The ranks' view of one frame, exchanged before compositing.
+struct RankFrame {
+  double renderSeconds;
+  uint64_t splitHash;  // every rank must have split the volume alike
+};
+
+uint64_t hashOf(const Decomposition& d) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a over the planes
+  for (const Decomposition::Node& n : d.nodes())
+    for (int v : {n.axis, n.plane}) {
+      h ^= uint64_t(uint32_t(v));
+      h *= 1099511628211ull;
+    }
+  return h;
+}
+
+// The largest node size whose ranks can each hold their node's box within
+// `budget` (1 when none above a single box fits): the same on every rank.
+int chooseFreeParts(const Decomposition& split, const farm::VolumeInfo& info, int ghost, uint64_t budget,
+                    int stepsPerFrame) {
+  for (int parts = split.parts(); parts > 1; --parts) {
+    double largest = 0;
+    int nodeParts = 1;  // the largest node of at most `parts` ranks
+    for (int leaf = 0; leaf < split.parts(); ++leaf) {
+      const Decomposition::Node& node = split.ancestorWithin(leaf, parts);
+      const Bounds3i held = voxelRegion(node.box, info, ghost);
+      largest = std::max(largest, double(held.volume()) * kHeldBytesPerVoxel * stepsPerFrame);
+      nodeParts = std::max(nodeParts, node.parts);
+    }
+    if (largest <= double(budget)) return nodeParts;
+  }
+  return 1;
+}
+
 }  // namespace
 
-FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source)
+FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source,
+                             uint64_t budgetPerRank)
     : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
   MPI_Comm_rank(group_, &rank_);
   MPI_Comm_size(group_, &size_);
   const farm::VolumeInfo& info = source_->info();
   // Every rank computes the same split from the same weights: no communication.
-  decomposition_ = Decomposition::build(info.brickGrid(), source_->brickWeights(), size_);
-  ownedBricks_ = decomposition_.box(rank_);
+  const std::vector<float> weights = source_->brickWeights();
+  decomposition_ = Decomposition::build(info.brickGrid(), weights, size_);
   // Isosurfaces are extracted from the loaded region: they need a wider ghost layer.
   const int ghost = std::max(farm::ghostVoxels(settings_), job.scene.isosurfaces.empty() ? 0 : farm::kIsosurfaceGhostVoxels);
-  loadRegion_ = size_ == 1 ? info.voxelBounds() : voxelRegion(ownedBricks_, info, ghost);
+  if (size_ > 1 && job.balance == "view") {
+    const uint64_t budget = budgetPerRank > 0 ? budgetPerRank : memoryBudgetPerRank(job, group_);
+    freeParts_ = chooseFreeParts(decomposition_, info, ghost, budget, job.effects.timeBlend ? 2 : 1);
+    if (freeParts_ > 1) balancer_ = std::make_unique<ViewBalancer>(info, weights, decomposition_, freeParts_);
+  }
+  const Bounds3i held = decomposition_.ancestorWithin(rank_, freeParts_).box;
+  loadRegion_ = size_ == 1 || freeParts_ >= size_ ? info.voxelBounds() : voxelRegion(held, info, ghost);
   // Scene effects, only what the job declares (docs/effects.md).
   if (job.scene.hasClipping()) clip_ = farm::ClipRegion::fromScene(job.scene, info);
   if (job.scene.hasSurfaces()) {
+    // Culled to what any of this rank's boxes can be: with a balancer, every box of its free node.
     std::optional<farm::Bounds3f> cull;
-    if (size_ > 1) cull = surfaceCellWorld(ownedBricks_, info);
+    if (size_ > 1 && freeParts_ < size_) cull = surfaceCellWorld(held, info);
     surfaces_ = std::make_unique<farm::SceneSurfaces>(job.scene, info, cull);
   }
   composite_.strategy = job.compositing;
@@ -54,36 +103,46 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
     throw std::invalid_argument("unknown compositing strategy '" + composite_.strategy + "' (known: " +
                                 compositeStrategyNames() + ")");
   if (size_ > 1)
-    spdlog::debug("group rank {}/{}: bricks {}, voxels {}", rank_, size_, ownedBricks_.toString(), loadRegion_.toString());
+    spdlog::debug("group rank {}/{}: bricks {}, voxels {}, boxes {} per view below nodes of {} ranks", rank_, size_,
+                  decomposition_.box(rank_).toString(), loadRegion_.toString(), balancer_ ? "split" : "fixed",
+                  freeParts_);
 }
 
-std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
+const FrameRenderer::Step& FrameRenderer::cachedStep(int index) {
   for (auto it = cache_.begin(); it != cache_.end(); ++it)
-    if (it->first == index) {
+    if (it->index == index) {
       cache_.splice(cache_.begin(), cache_, it);
-      return cache_.front().second;
+      return cache_.front();
     }
   const auto start = std::chrono::steady_clock::now();
-  auto v = source_->load(index, loadRegion_);
+  Step s{index, source_->load(index, loadRegion_), nullptr};
   ++loads_;
   stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
-  cache_.emplace_front(index, v);
+  spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, s.volume->storedBricks(),
+                s.volume->memoryBytes() / 1e6);
+  if (balancer_) {
+    // Every rank knows the bricks it holds; together they know all of them.
+    BrickRanges r = brickRangesOf(*s.volume);
+    MPI_Allreduce(MPI_IN_PLACE, r.lo.data(), int(r.lo.size()), MPI_FLOAT, MPI_MIN, group_);
+    MPI_Allreduce(MPI_IN_PLACE, r.hi.data(), int(r.hi.size()), MPI_FLOAT, MPI_MAX, group_);
+    s.ranges = std::make_shared<const BrickRanges>(std::move(r));
+  }
+  cache_.push_front(std::move(s));
   // Two steps cover a blend; frames move forward in time, so older steps go.
   while (cache_.size() > 2) cache_.pop_back();
-  return v;
+  return cache_.front();
 }
 
 FrameRenderer::LoadedFrame FrameRenderer::loadFrame(float time) {
   const farm::TimeSample ts = farm::sampleTime(time, source_->timesteps(), job_.effects.timeBlend);
   LoadedFrame f;
-  f.hold[0] = step(ts.step0);
-  f.volume.a = f.hold[0].get();
+  f.hold[0] = cachedStep(ts.step0);  // a copy: the next lookup may evict
+  f.volume.a = f.hold[0].volume.get();
   f.nearestStep = ts.step0;
   f.nearestVolume = f.volume.a;
   if (ts.step1 != ts.step0) {
-    f.hold[1] = step(ts.step1);
-    f.volume.b = f.hold[1].get();
+    f.hold[1] = cachedStep(ts.step1);
+    f.volume.b = f.hold[1].volume.get();
     f.volume.blend = ts.weight;
     if (ts.weight >= 0.5f) f.nearestStep = ts.step1, f.nearestVolume = f.volume.b;
   }
@@ -131,13 +190,57 @@ const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::Transf
   return *light_;
 }
 
+const Decomposition& FrameRenderer::splitFor(const LoadedFrame& frame, const farm::Camera& cam,
+                                             const std::vector<const farm::TransferTable*>& tables) {
+  if (!balancer_) return *split_;
+  std::shared_ptr<const BrickRanges> ranges = frame.hold[0].ranges;
+  if (frame.hold[1].ranges) {  // a blend of two steps can take values of either
+    auto both = std::make_shared<BrickRanges>(*ranges);
+    for (size_t i = 0; i < both->lo.size(); ++i) {
+      both->lo[i] = std::min(both->lo[i], frame.hold[1].ranges->lo[i]);
+      both->hi[i] = std::max(both->hi[i], frame.hold[1].ranges->hi[i]);
+    }
+    ranges = both;
+  }
+  balancer_->setBrickRanges(ranges);
+  split_ = &balancer_->plan(cam, tables);
+  return *split_;
+}
+
+void FrameRenderer::exchangeRenderTimes(double renderSeconds) {
+  // Every rank's render time: the imbalance of this frame, and what the
+  // balancer learns for the next. Waiting here is waiting for the slowest.
+  const RankFrame mine{renderSeconds, hashOf(*split_)};
+  std::vector<RankFrame> all(static_cast<size_t>(size_));
+  const auto waitStart = std::chrono::steady_clock::now();
+  MPI_Allgather(&mine, sizeof mine, MPI_BYTE, all.data(), sizeof mine, MPI_BYTE, group_);
+  stats_.balanceWaitSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - waitStart).count();
+  std::vector<double> seconds;
+  for (const RankFrame& f : all) {
+    if (f.splitHash != mine.splitHash)
+      throw std::runtime_error("the ranks of a render group split the volume differently (rank " +
+                               std::to_string(rank_) + ")");
+    seconds.push_back(f.renderSeconds);
+  }
+  const double slowest = *std::max_element(seconds.begin(), seconds.end());
+  double mean = 0;
+  for (double s : seconds) mean += s / double(seconds.size());
+  const double imbalance = mean > 0 ? slowest / mean : 1.0;
+  ++stats_.groupFrames;
+  stats_.imbalanceSum += imbalance;
+  stats_.imbalanceMax = std::max(stats_.imbalanceMax, imbalance);
+  if (balancer_) balancer_->learn(seconds);
+}
+
 farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam) {
   if (size_ == 1) return local.cropped({0, 0, cam.width(), cam.height()});
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
-  const std::vector<int> order = decomposition_.visibilityOrder(worldToBrickCoords(cam.eye(), source_->info()));
+  const std::vector<int> order = split_->visibilityOrder(worldToBrickCoords(cam.eye(), source_->info()));
   CompositeStats cs;
   farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
   stats_.compositeSeconds += cs.seconds;
+  spdlog::debug("frame: composite {:.1f} ms (pack {:.1f}, wait {:.1f}, over {:.1f}), {} bytes out", 1e3 * cs.seconds,
+                1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.compositeSeconds, cs.bytesSent);
   return frame;
 }
 
@@ -155,7 +258,11 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   }
   const farm::TransferTable& tf = tableFor(req.ranges);
   if (job_.scene.shadows) fx.shadows = &lightVolume(frame.nearestStep, tf);
-  const farm::PartialImage local = farm::renderPartial(frame.volume, cam, tf, settings_, ownedBricks_, stats_, fx);
+  const Decomposition& split = splitFor(frame, cam, {&tf});
+  const double renderedBefore = stats_.renderSeconds;
+  const farm::PartialImage local =
+      farm::renderPartial(frame.volume, cam, tf, settings_, split.box(rank_), stats_, fx);
+  if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
   return compositeInGroup(local, cam);
 }
 
@@ -166,10 +273,15 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
     throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
   const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
+  std::vector<const farm::TransferTable*> tables;
+  for (const farm::TransferTable& m : maps) tables.push_back(&m);
+  const Decomposition& split = splitFor(frame, cam, tables);
   std::vector<std::vector<float>> rectDepth;
-  std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings_, ownedBricks_, stats_,
+  const double renderedBefore = stats_.renderSeconds;
+  std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings_, split.box(rank_), stats_,
                                                            req.halfOpacityDepth ? &rectDepth : nullptr,
                                                            clip_.empty() ? nullptr : &clip_);
+  if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
   if (req.halfOpacityDepth) {
     // From each map's rect to the whole frame.
     depth_.assign(maps.size(), std::vector<float>(size_t(req.width) * req.height, -1.0f));
