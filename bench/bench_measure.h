@@ -11,16 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_report.h"
 #include "farm/image/image.h"
 #include "farm/render/raycaster.h"
 
 namespace bench {
-
-inline double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 inline double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
