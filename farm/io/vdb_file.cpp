@@ -1,6 +1,8 @@
 // The only translation unit of farm/ that includes OpenVDB (see vdb_file.h).
 #include "farm/io/vdb_file.h"
 
+#include "farm/io/mapped_pages.h"
+
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
@@ -9,6 +11,9 @@
 #include <tbb/parallel_reduce.h>
 
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -89,6 +94,9 @@ OpenGrid openGrid(const std::string& path, const std::string& grid) {
   if (!std::filesystem::is_regular_file(path, ec)) fail(path, "no such file");
   OpenGrid g;
   g.file = std::make_unique<vdb::io::File>(path);
+  // No private copy of the file first (OpenVDB copies files under 500 MB to
+  // TMPDIR for delayed loading): a load reads what it needs before it returns.
+  g.file->setCopyMaxBytes(0);
   try {
     g.file->open();  // delayed loading: leaf buffers are read when first touched
   } catch (const vdb::Exception& e) {
@@ -326,6 +334,93 @@ VolumeInfo readVdbInfo(const std::string& path, const std::string& grid) {
   return readVdbGridInfo(path, grid).volume;
 }
 
+namespace {
+
+// Where the voxels of one 8^3 block of VDB index space (the place of a leaf)
+// come from: a leaf's values, or one value for all (a tile's, or the background).
+struct Block {
+  LeafT* leaf = nullptr;
+  float value = 0;
+};
+
+// The blocks under a box of VDB index space, x fastest.
+class BlockGrid {
+ public:
+  BlockGrid(vdb::Coord lo, vdb::Coord hi, float background)  // voxels [lo, hi)
+      : lo_(blockOf(lo)), dims_(blockOf(hi.offsetBy(-1)) - lo_ + Vec3i{1, 1, 1}) {
+    blocks_.assign(size_t(dims_.volume()), Block{nullptr, background});
+  }
+  static Vec3i blockOf(vdb::Coord c) { return {c.x() >> 3, c.y() >> 3, c.z() >> 3}; }
+  static Vec3i blockOf(Vec3i c) { return {c.x >> 3, c.y >> 3, c.z >> 3}; }
+  bool contains(Vec3i b) const { return Bounds3i{lo_, lo_ + dims_}.contains(b); }
+  Block& at(Vec3i b) { return blocks_[index(b)]; }
+  const Block& at(Vec3i b) const { return blocks_[index(b)]; }
+  Vec3i lo() const { return lo_; }
+  Vec3i dims() const { return dims_; }
+
+ private:
+  size_t index(Vec3i b) const {
+    return (size_t(b.z - lo_.z) * dims_.y + (b.y - lo_.y)) * dims_.x + (b.x - lo_.x);
+  }
+  Vec3i lo_, dims_;
+  std::vector<Block> blocks_;
+};
+
+// The leaves of one x layer of blocks (the file stores a node's leaves x-major,
+// so a layer is a few contiguous runs of the file).
+using Layer = std::vector<Block*>;
+
+// The common case: a brick that is exactly a leaf (the origin is a multiple
+// of 8) with leaves under all of its padding. The leaf's values are x-major
+// (offset x << 6 | y << 3 | z), the brick's x-fastest: for each y an 8 x 8
+// transpose, in 4 x 4 blocks of SSE2 registers.
+void copyAlignedBrick(const float* const leaf[2][2][2], float* d) {
+  constexpr int P = kPaddedSize;
+  const float* own = leaf[0][0][0];
+  for (int y = 0; y < 8; ++y)
+    for (int xb = 0; xb < 8; xb += 4)
+      for (int zb = 0; zb < 8; zb += 4) {
+#if defined(__SSE2__)
+        __m128 r0 = _mm_loadu_ps(own + ((xb + 0) << 6) + (y << 3) + zb);
+        __m128 r1 = _mm_loadu_ps(own + ((xb + 1) << 6) + (y << 3) + zb);
+        __m128 r2 = _mm_loadu_ps(own + ((xb + 2) << 6) + (y << 3) + zb);
+        __m128 r3 = _mm_loadu_ps(own + ((xb + 3) << 6) + (y << 3) + zb);
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        _mm_storeu_ps(d + ((zb + 0) * P + y) * P + xb, r0);
+        _mm_storeu_ps(d + ((zb + 1) * P + y) * P + xb, r1);
+        _mm_storeu_ps(d + ((zb + 2) * P + y) * P + xb, r2);
+        _mm_storeu_ps(d + ((zb + 3) * P + y) * P + xb, r3);
+#else
+        for (int x = xb; x < xb + 4; ++x)
+          for (int z = zb; z < zb + 4; ++z) d[(z * P + y) * P + x] = own[(x << 6) | (y << 3) | z];
+#endif
+      }
+  // The padding: the - faces of the 7 leaves on the + sides.
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y) d[(z * P + y) * P + 8] = leaf[0][0][1][(y << 3) | z];
+  for (int z = 0; z < 8; ++z)
+    for (int x = 0; x < 8; ++x) d[(z * P + 8) * P + x] = leaf[0][1][0][(x << 6) | z];
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) d[(8 * P + y) * P + x] = leaf[1][0][0][(x << 6) | (y << 3)];
+  for (int z = 0; z < 8; ++z) d[(z * P + 8) * P + 8] = leaf[0][1][1][z];
+  for (int y = 0; y < 8; ++y) d[(8 * P + y) * P + 8] = leaf[1][0][1][y << 3];
+  for (int x = 0; x < 8; ++x) d[(8 * P + 8) * P + x] = leaf[1][1][0][x << 6];
+  d[(8 * P + 8) * P + 8] = leaf[1][1][1][0];
+}
+
+// Deletes the layer's leaves from the tree (their values and their topology):
+// each layer is read once and dropped when the bricks that need it are
+// written, so a load holds its bricks and a few layers.
+void releaseLayer(Layer& layer, FloatTree& tree, float background) {
+  for (Block* b : layer) {
+    tree.addTile(1, b->leaf->origin(), background, false);  // replaces (and deletes) the leaf
+    b->leaf = nullptr;
+  }
+  layer.clear();
+}
+
+}  // namespace
+
 std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string& grid, const Bounds3i& region,
                                      const VolumeInfo& info) {
   OpenGrid g = openGrid(path, grid);
@@ -336,25 +431,28 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
     volume->finalize();
     return volume;
   }
-  const vdb::Coord lo = toCoord(place.origin + r.lo), hi = toCoord(place.origin + r.hi);
-  const vdb::BBoxd box = worldBoxOf(g.meta->transform(), lo, hi);
-  const vdb::FloatGrid::Ptr fg = readFloatGrid(g, path, &box);
-  const FloatTree& tree = fg->tree();
-  const float bg = fg->background();
+  const Vec3i o = place.origin;
+  const vdb::Coord lo = toCoord(o + r.lo), hi = toCoord(o + r.hi);
   const vdb::CoordBBox want(lo, hi.offsetBy(-1));
-
-  // Voxels of leaf nodes; inactive ones too when they differ from the
-  // background (e.g. a level set's interior), as an accessor would read them.
-  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-    if (!want.hasOverlap(leaf->getNodeBoundingBox())) continue;
-    for (vdb::Index n = 0; n < LeafT::SIZE; ++n) {
-      const float v = leaf->getValue(n);
-      if (v == bg) continue;
-      const Vec3i p = toVec(leaf->offsetToGlobalCoord(n)) - place.origin;
-      if (r.contains(p)) volume->setVoxel(p, v);
-    }
+  // The topology only: every leaf's values are read when first touched
+  // (delayed loading). No clip box: OpenVDB prunes a clipped tree, which
+  // reads and decompresses every leaf inside it, serially, up front.
+  const vdb::FloatGrid::Ptr fg = readFloatGrid(g, path, nullptr);
+  FloatTree& tree = fg->tree();
+  const float bg = fg->background();
+  {
+    std::vector<vdb::Coord> outside;  // leaves no voxel of the region lies in
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
+      if (!want.hasOverlap(leaf->getNodeBoundingBox())) outside.push_back(leaf->origin());
+    for (const vdb::Coord& c : outside) tree.addTile(1, c, bg, false);
   }
-  // Tiles: constant blocks above the leaf level.
+  dropMappedPages(path);
+
+  // Where every voxel of the region comes from: tiles (constant blocks above
+  // the leaf level, inactive ones too when they differ from the background),
+  // then leaves (all their values, as an accessor reads them: a level set's
+  // inactive interior too).
+  BlockGrid blocks(lo, hi, bg);
   auto tile = tree.cbeginValueAll();
   tile.setMaxDepth(FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
   for (; tile; ++tile) {
@@ -364,9 +462,91 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
     tile.getBoundingBox(b);
     b.intersect(want);
     if (b.empty()) continue;
-    for (int z = b.min().z(); z <= b.max().z(); ++z)
-      for (int y = b.min().y(); y <= b.max().y(); ++y)
-        for (int x = b.min().x(); x <= b.max().x(); ++x) volume->setVoxel(Vec3i{x, y, z} - place.origin, v);
+    const Vec3i b0 = BlockGrid::blockOf(b.min()), b1 = BlockGrid::blockOf(b.max());
+    for (int z = b0.z; z <= b1.z; ++z)
+      for (int y = b0.y; y <= b1.y; ++y)
+        for (int x = b0.x; x <= b1.x; ++x) blocks.at({x, y, z}).value = v;
+  }
+  std::vector<Layer> layers(size_t(blocks.dims().x));
+  for (auto leaf = tree.beginLeaf(); leaf; ++leaf) {
+    const Vec3i b = BlockGrid::blockOf(leaf->origin());
+    if (!blocks.contains(b)) continue;
+    Block& block = blocks.at(b);
+    block.leaf = leaf.getLeaf();
+    layers[size_t(b.x - blocks.lo().x)].push_back(&block);
+  }
+
+  // A brick's padded box from the (at most 2 x 2 x 2) blocks under it, row
+  // by row, transposed from the leaf's x-major order (offset x << 6 | y << 3 | z).
+  // A leaf is read from the file by the first brick that needs it, so its
+  // values are still in cache for the brick that owns them.
+  const bool aligned = (o.x & 7) == 0 && (o.y & 7) == 0 && (o.z & 7) == 0;
+  const BrickVolume::BrickWriter write = [&](Vec3i brick, const Bounds3i& bbox, float* d) {
+    const Vec3i v0 = o + bbox.lo, b0 = BlockGrid::blockOf(v0), b1 = BlockGrid::blockOf(o + bbox.hi - Vec3i{1, 1, 1});
+    const float* src[2][2][2] = {};
+    float value[2][2][2] = {};
+    for (int z = 0; z <= b1.z - b0.z; ++z)
+      for (int y = 0; y <= b1.y - b0.y; ++y)
+        for (int x = 0; x <= b1.x - b0.x; ++x) {
+          const Block& blk = blocks.at(b0 + Vec3i{x, y, z});
+          src[z][y][x] = blk.leaf ? blk.leaf->buffer().data() : nullptr;  // delayed loading reads it now
+          value[z][y][x] = blk.value;
+        }
+    if (aligned && bbox.extent() == Vec3i{kPaddedSize, kPaddedSize, kPaddedSize} && src[0][0][0] && src[0][0][1] &&
+        src[0][1][0] && src[0][1][1] && src[1][0][0] && src[1][0][1] && src[1][1][0] && src[1][1][1]) {
+      copyAlignedBrick(src, d);
+      return;
+    }
+    // The row's x runs: up to the end of block b0.x, then the next block.
+    const int split = std::min(bbox.hi.x, (b0.x + 1) * 8 - o.x);
+    const Vec3i base{brick.x * kBrickSize, brick.y * kBrickSize, brick.z * kBrickSize};
+    for (int z = bbox.lo.z; z < bbox.hi.z; ++z)
+      for (int y = bbox.lo.y; y < bbox.hi.y; ++y) {
+        float* row = d + ((z - base.z) * kPaddedSize + (y - base.y)) * kPaddedSize;  // local x
+        const int vy = o.y + y, vz = o.z + z, bz = (vz >> 3) - b0.z, by = (vy >> 3) - b0.y;
+        const int yz = ((vy & 7) << 3) | (vz & 7);
+        const int runs[3] = {bbox.lo.x, split, bbox.hi.x};
+        for (int r = 0; r < 2; ++r) {
+          if (const float* p = src[bz][by][r])
+            for (int x = runs[r]; x < runs[r + 1]; ++x) row[x - base.x] = p[(((o.x + x) & 7) << 6) | yz];
+          else
+            std::fill(row + (runs[r] - base.x), row + (runs[r + 1] - base.x), value[bz][by][r]);
+        }
+      }
+  };
+  // A brick is written when a leaf or a non-background tile lies under its padded box.
+  const auto needed = [&](const Bounds3i& bbox) {
+    const Vec3i b0 = BlockGrid::blockOf(toCoord(o + bbox.lo)), b1 = BlockGrid::blockOf(toCoord(o + bbox.hi - Vec3i{1, 1, 1}));
+    for (int z = b0.z; z <= b1.z; ++z)
+      for (int y = b0.y; y <= b1.y; ++y)
+        for (int x = b0.x; x <= b1.x; ++x) {
+          const Block& blk = blocks.at({x, y, z});
+          if (blk.leaf || !(blk.value == bg)) return true;  // NaN tiles too: they are counted
+        }
+    return false;
+  };
+
+  // Slabs of bricks along x (the file's major order), each written in
+  // parallel. Everything runs from high to low indices, so the first brick
+  // to need a leaf (which reads it from the file) is the brick that owns its
+  // voxels: the bricks below it only read a face of it, later. After a slab
+  // the leaf layers no later slab needs are freed and the file pages read
+  // are dropped.
+  const Bounds3i bricks = volume->bricksTouching(r);
+  std::vector<Vec3i> slab;
+  int freeFrom = int(layers.size());  // layers from here up are freed
+  for (int bx = bricks.hi.x - 1; bx >= bricks.lo.x; --bx) {
+    slab.clear();
+    for (int bz = bricks.hi.z - 1; bz >= bricks.lo.z; --bz)
+      for (int by = bricks.hi.y - 1; by >= bricks.lo.y; --by) {
+        const Bounds3i bbox = volume->paddedRegion({bx, by, bz});
+        if (!bbox.empty() && needed(bbox)) slab.push_back({bx, by, bz});
+      }
+    volume->writeBricks(slab, write);
+    // The next slab (bx - 1) reads voxels up to x = 8 bx: layers above it are done.
+    const int keep = ((o.x + bx * kBrickSize) >> 3) - blocks.lo().x;
+    for (; freeFrom > keep + 1; --freeFrom) releaseLayer(layers[size_t(freeFrom - 1)], tree, bg);
+    dropMappedPages(path);
   }
   volume->finalize();
   return volume;

@@ -1,10 +1,21 @@
 #include "farm/volume/brick_volume.h"
 
+#include "farm/volume/pool_memory.h"
+
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
+#include <atomic>
+#include <cfloat>
 #include <cmath>
-#include <mutex>
+#include <cstdlib>
+#include <limits>
+#include <new>
 
 namespace farm {
 
@@ -34,32 +45,131 @@ Normalisation VolumeInfo::normalisation() const {
   return {float(lo), float(1.0 / (hi - lo))};
 }
 
+namespace {
+
+int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// Replaces non-finite values (and -0 for a 0 background) by the background
+// and finds the range, over a brick's padded values; counts the non-finite
+// voxels the brick owns (local 0..7), so each voxel is counted once.
+struct BrickScan {
+  float lo, hi;
+  uint64_t nonFinite;
+};
+
+// The owned non-finite voxels, counted exactly (only when there are any).
+uint64_t ownedNonFinite(const float* d) {
+  uint64_t bad = 0;
+  for (int z = 0; z < kBrickSize; ++z)
+    for (int y = 0; y < kBrickSize; ++y)
+      for (int x = 0; x < kBrickSize; ++x) bad += !std::isfinite(d[(z * kPaddedSize + y) * kPaddedSize + x]);
+  return bad;
+}
+
+#if defined(__SSE2__)
+// Finite <=> |v| <= FLT_MAX: false for NaN and +-Inf.
+inline __m128 finiteMask(__m128 v) {
+  return _mm_cmple_ps(_mm_and_ps(v, _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff))), _mm_set1_ps(FLT_MAX));
+}
+#endif
+
+bool anyNonFinite(const float* d) {
+  int i = 0;
+  bool bad = false;
+#if defined(__SSE2__)
+  __m128 all = _mm_castsi128_ps(_mm_set1_epi32(-1));
+  for (; i + 4 <= kPaddedVoxels; i += 4) all = _mm_and_ps(all, finiteMask(_mm_loadu_ps(d + i)));
+  bad = _mm_movemask_ps(all) != 0xf;
+#endif
+  for (; i < kPaddedVoxels; ++i) bad |= !std::isfinite(d[i]);
+  return bad;
+}
+
+BrickScan sanitize(float* d, float background) {
+  const uint64_t owned = anyNonFinite(d) ? ownedNonFinite(d) : 0;
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  int i = 0;
+#if defined(__SSE2__)
+  const __m128 bg = _mm_set1_ps(background);
+  __m128 vlo = _mm_set1_ps(lo), vhi = _mm_set1_ps(hi);
+  for (; i + 4 <= kPaddedVoxels; i += 4) {
+    const __m128 v = _mm_loadu_ps(d + i);
+    const __m128 keep = _mm_and_ps(finiteMask(v), _mm_cmpneq_ps(v, bg));
+    const __m128 w = _mm_or_ps(_mm_and_ps(keep, v), _mm_andnot_ps(keep, bg));
+    _mm_storeu_ps(d + i, w);
+    vlo = _mm_min_ps(vlo, w);
+    vhi = _mm_max_ps(vhi, w);
+  }
+  float l4[4], h4[4];
+  _mm_storeu_ps(l4, vlo);
+  _mm_storeu_ps(h4, vhi);
+  for (int k = 0; k < 4; ++k) lo = std::min(lo, l4[k]), hi = std::max(hi, h4[k]);
+#endif
+  for (; i < kPaddedVoxels; ++i) {
+    const float v = d[i];
+    const float w = std::isfinite(v) && v != background ? v : background;
+    d[i] = w;
+    lo = std::min(lo, w);
+    hi = std::max(hi, w);
+  }
+  return {lo, hi, owned};
+}
+
+}  // namespace
+
 BrickVolume::BrickVolume(VolumeInfo info, Bounds3i loaded)
     : info_(std::move(info)), loaded_(loaded.intersect(info_.voxelBounds())), grid_(info_.brickGrid()) {
   index_.assign(size_t(grid_.volume()), -1);
-  // Room for every brick the region can touch (one more on each - side for the
-  // padding): the pool never reallocates, so loading never holds two copies.
-  // Only the bricks written are touched, so a sparse volume stays small in RAM.
-  if (!loaded_.empty()) {
-    const Vec3i lo{std::max(loaded_.lo.x / kBrickSize - 1, 0), std::max(loaded_.lo.y / kBrickSize - 1, 0),
-                   std::max(loaded_.lo.z / kBrickSize - 1, 0)};
-    const Vec3i hi{(loaded_.hi.x - 1) / kBrickSize + 1, (loaded_.hi.y - 1) / kBrickSize + 1,
-                   (loaded_.hi.z - 1) / kBrickSize + 1};
-    pool_.reserve(size_t((hi - lo).volume()) * kPaddedVoxels);
-  }
+  // Room for every brick the region can touch, allocated once: the pool never
+  // moves while loading, and since only the pages of bricks written are
+  // touched, a sparse volume stays small in RAM.
+  reserveBricks(size_t(bricksTouching(loaded_).volume()));
+}
+
+BrickVolume::~BrickVolume() { releasePoolMemory({pool_, capacity_ * kPaddedVoxels * sizeof(float)}); }
+
+void BrickVolume::reserveBricks(size_t bricks) {
+  if (bricks <= capacity_) return;
+  const size_t grown = std::max(bricks, capacity_ + capacity_ / 2);
+  const PoolBlock block = acquirePoolMemory(grown * kPaddedVoxels * sizeof(float));
+  if (count_ > 0) std::copy_n(pool_, count_ * kPaddedVoxels, static_cast<float*>(block.data));
+  releasePoolMemory({pool_, capacity_ * kPaddedVoxels * sizeof(float)});
+  pool_ = static_cast<float*>(block.data);
+  capacity_ = block.bytes / (kPaddedVoxels * sizeof(float));
+  gridIndexOf_.reserve(capacity_);
+  range_.reserve(2 * capacity_);
 }
 
 size_t BrickVolume::memoryBytes() const {
-  return index_.size() * sizeof(int32_t) + pool_.size() * sizeof(float) + range_.size() * sizeof(float);
+  return index_.size() * sizeof(int32_t) + count_ * kPaddedVoxels * sizeof(float) +
+         gridIndexOf_.size() * sizeof(uint32_t) + range_.size() * sizeof(float);
+}
+
+Bounds3i BrickVolume::bricksTouching(const Bounds3i& voxels) const {
+  const Bounds3i v = voxels.intersect(info_.voxelBounds());
+  if (v.empty()) return {};
+  const Vec3i lo{floorDiv(v.lo.x - 1, kBrickSize), floorDiv(v.lo.y - 1, kBrickSize), floorDiv(v.lo.z - 1, kBrickSize)};
+  const Vec3i hi{(v.hi.x - 1) / kBrickSize + 1, (v.hi.y - 1) / kBrickSize + 1, (v.hi.z - 1) / kBrickSize + 1};
+  return Bounds3i{lo, hi}.intersect({{0, 0, 0}, grid_});
+}
+
+Bounds3i BrickVolume::paddedRegion(Vec3i b) const {
+  const Vec3i lo{b.x * kBrickSize, b.y * kBrickSize, b.z * kBrickSize};
+  return Bounds3i{lo, lo + Vec3i{kPaddedSize, kPaddedSize, kPaddedSize}}.intersect(loaded_);
 }
 
 float* BrickVolume::writableBrick(Vec3i b) {
-  int32_t& id = index_[(size_t(b.z) * grid_.y + b.y) * grid_.x + b.x];
+  const size_t g = gridIndex(b);
+  int32_t& id = index_[g];
   if (id < 0) {
-    id = int32_t(pool_.size() / kPaddedVoxels);
-    pool_.resize(pool_.size() + kPaddedVoxels, info_.background);
+    reserveBricks(count_ + 1);
+    id = int32_t(count_++);
+    std::fill_n(pool_ + size_t(id) * kPaddedVoxels, kPaddedVoxels, info_.background);
+    gridIndexOf_.push_back(uint32_t(g));
+    range_.push_back(info_.background);
+    range_.push_back(info_.background);
   }
-  return &pool_[size_t(id) * kPaddedVoxels];
+  return pool_ + size_t(id) * kPaddedVoxels;
 }
 
 void BrickVolume::setVoxel(Vec3i p, float v) {
@@ -68,6 +178,7 @@ void BrickVolume::setVoxel(Vec3i p, float v) {
     return;
   }
   if (v == info_.background) return;  // pools start filled with background
+  rangesStale_ = true;
   // A voxel is the brick's own (local 0..7) and, where local == 0, the padding
   // (local 8) of the neighbour brick on the - side of that axis.
   const Vec3i b{p.x / kBrickSize, p.y / kBrickSize, p.z / kBrickSize};
@@ -82,14 +193,89 @@ void BrickVolume::setVoxel(Vec3i p, float v) {
 }
 
 void BrickVolume::finalize() {
-  const size_t n = storedBricks();
-  range_.resize(2 * n);
-  tbb::parallel_for(size_t(0), n, [&](size_t id) {
-    const float* d = &pool_[id * kPaddedVoxels];
+  if (!rangesStale_) return;
+  rangesStale_ = false;
+  tbb::parallel_for(size_t(0), count_, [&](size_t id) {
+    const float* d = pool_ + id * kPaddedVoxels;
     const auto [lo, hi] = std::minmax_element(d, d + kPaddedVoxels);
     range_[2 * id] = *lo;
     range_[2 * id + 1] = *hi;
   });
+}
+
+void BrickVolume::writeBricks(const std::vector<Vec3i>& bricks, const BrickWriter& write, const Bounds3i& region) {
+  const Bounds3i r = region.intersect(loaded_);
+  if (bricks.empty() || r.empty()) return;
+  // Bricks already stored keep their slots; new ones take the next ones.
+  const size_t before = count_;
+  std::vector<int32_t> ids(bricks.size());
+  size_t fresh = 0;
+  for (size_t i = 0; i < bricks.size(); ++i) {
+    const int32_t id = index_[gridIndex(bricks[i])];
+    ids[i] = id >= 0 ? id : int32_t(before + fresh++);
+  }
+  reserveBricks(before + fresh);
+  count_ = before + fresh;
+  gridIndexOf_.resize(count_);
+  range_.resize(2 * count_);
+  for (size_t i = 0; i < bricks.size(); ++i)
+    if (size_t(ids[i]) >= before) {
+      const size_t g = gridIndex(bricks[i]);
+      index_[g] = ids[i];
+      gridIndexOf_[size_t(ids[i])] = uint32_t(g);
+    }
+
+  const float bg = info_.background;
+  std::vector<uint8_t> empty(bricks.size(), 0);
+  std::atomic<uint64_t> nonFinite{0};
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, bricks.size(), 16), [&](const tbb::blocked_range<size_t>& range) {
+    uint64_t bad = 0;
+    for (size_t i = range.begin(); i < range.end(); ++i) {
+      const Vec3i b = bricks[i];
+      float* d = pool_ + size_t(ids[i]) * kPaddedVoxels;
+      const Bounds3i box = paddedRegion(b).intersect(r);
+      const bool isNew = size_t(ids[i]) >= before;
+      if (isNew && box.extent() != Vec3i{kPaddedSize, kPaddedSize, kPaddedSize}) std::fill_n(d, kPaddedVoxels, bg);
+      if (!box.empty()) write(b, box, d);
+      const BrickScan s = sanitize(d, bg);
+      range_[2 * size_t(ids[i])] = s.lo;
+      range_[2 * size_t(ids[i]) + 1] = s.hi;
+      empty[i] = s.lo == bg && s.hi == bg;
+      bad += s.nonFinite;
+    }
+    nonFinite += bad;
+  });
+  nonFinite_ += nonFinite.load();
+  std::vector<int32_t> drop;
+  for (size_t i = 0; i < bricks.size(); ++i)
+    if (empty[i]) drop.push_back(ids[i]);
+  removeBricks(std::move(drop));
+}
+
+// Drops stored bricks: the last brick of the pool moves into each hole, so
+// the pool stays dense and only the holes' bricks are copied.
+void BrickVolume::removeBricks(std::vector<int32_t> ids) {
+  if (ids.empty()) return;
+  std::sort(ids.begin(), ids.end());
+  for (const int32_t id : ids) index_[gridIndexOf_[size_t(id)]] = -1;
+  size_t next = 0, last = ids.size();  // holes still to fill: ids[next .. last)
+  while (next < last) {
+    // A hole at the end of the pool just shortens it.
+    if (size_t(ids[last - 1]) == count_ - 1) {
+      --count_;
+      --last;
+      continue;
+    }
+    const size_t hole = size_t(ids[next++]), from = count_ - 1;
+    std::copy_n(pool_ + from * kPaddedVoxels, kPaddedVoxels, pool_ + hole * kPaddedVoxels);
+    range_[2 * hole] = range_[2 * from];
+    range_[2 * hole + 1] = range_[2 * from + 1];
+    gridIndexOf_[hole] = gridIndexOf_[from];
+    index_[gridIndexOf_[hole]] = int32_t(hole);
+    --count_;
+  }
+  gridIndexOf_.resize(count_);
+  range_.resize(2 * count_);
 }
 
 float BrickVolume::voxel(Vec3i p) const {
@@ -112,25 +298,33 @@ std::vector<Vec3i> BrickVolume::occupiedBricks() const {
   return out;
 }
 
-void BrickVolume::fill(const std::function<float(int, int, int)>& value, Bounds3i region) {
+void BrickVolume::fillRows(const RowFunction& rows, Bounds3i region) {
   const Bounds3i r = region.intersect(loaded_);
   if (r.empty()) return;
-  // A slab of brick rows at a time: evaluated in parallel, then written
-  // serially (setVoxel allocates), so the dense copy is one slab, not the region.
-  const Vec3i e = r.extent();
-  for (int z0 = r.lo.z; z0 < r.hi.z; z0 += kBrickSize) {
-    const int z1 = std::min(z0 + kBrickSize, r.hi.z);
-    std::vector<float> slab(size_t(e.x) * e.y * (z1 - z0));
-    tbb::parallel_for(z0, z1, [&](int z) {
-      float* plane = &slab[size_t(z - z0) * e.x * e.y];
-      for (int y = r.lo.y; y < r.hi.y; ++y)
-        for (int x = r.lo.x; x < r.hi.x; ++x) plane[size_t(y - r.lo.y) * e.x + (x - r.lo.x)] = value(x, y, z);
-    });
-    size_t i = 0;
-    for (int z = z0; z < z1; ++z)
-      for (int y = r.lo.y; y < r.hi.y; ++y)
-        for (int x = r.lo.x; x < r.hi.x; ++x) setVoxel({x, y, z}, slab[i++]);
+  const BrickWriter write = [&](Vec3i b, const Bounds3i& box, float* d) {
+    const Vec3i o{b.x * kBrickSize, b.y * kBrickSize, b.z * kBrickSize};
+    for (int z = box.lo.z; z < box.hi.z; ++z)
+      for (int y = box.lo.y; y < box.hi.y; ++y)
+        rows(y, z, box.lo.x, box.hi.x, d + ((z - o.z) * kPaddedSize + (y - o.y)) * kPaddedSize + (box.lo.x - o.x));
+  };
+  // One z slab of bricks at a time: a sparse field's empty bricks are dropped
+  // before the next slab reuses their slots, so memory follows what is stored.
+  const Bounds3i bricks = bricksTouching(r);
+  std::vector<Vec3i> slab;
+  for (int bz = bricks.lo.z; bz < bricks.hi.z; ++bz) {
+    slab.clear();
+    for (int by = bricks.lo.y; by < bricks.hi.y; ++by)
+      for (int bx = bricks.lo.x; bx < bricks.hi.x; ++bx) slab.push_back({bx, by, bz});
+    writeBricks(slab, write, r);
   }
+}
+
+void BrickVolume::fill(const std::function<float(int, int, int)>& value, Bounds3i region) {
+  fillRows(
+      [&](int y, int z, int x0, int x1, float* out) {
+        for (int x = x0; x < x1; ++x) out[x - x0] = value(x, y, z);
+      },
+      region);
 }
 
 }  // namespace farm

@@ -84,6 +84,9 @@ struct VolumeInfo {
 class BrickVolume {
  public:
   BrickVolume(VolumeInfo info, Bounds3i loaded);
+  ~BrickVolume();
+  BrickVolume(const BrickVolume&) = delete;
+  BrickVolume& operator=(const BrickVolume&) = delete;
 
   const VolumeInfo& info() const { return info_; }
   const Bounds3i& loaded() const { return loaded_; }
@@ -94,11 +97,11 @@ class BrickVolume {
     return index_[(size_t(b.z) * grid_.y + b.y) * grid_.x + b.x];
   }
   int32_t brickId(int bx, int by, int bz) const { return brickId({bx, by, bz}); }
-  const float* brickData(int32_t id) const { return &pool_[size_t(id) * kPaddedVoxels]; }
+  const float* brickData(int32_t id) const { return pool_ + size_t(id) * kPaddedVoxels; }
   // Value range over the brick's padded region (what trilinear can produce in it).
   float brickMin(int32_t id) const { return range_[2 * size_t(id)]; }
   float brickMax(int32_t id) const { return range_[2 * size_t(id) + 1]; }
-  size_t storedBricks() const { return pool_.size() / kPaddedVoxels; }
+  size_t storedBricks() const { return count_; }
   size_t memoryBytes() const;
 
   // Voxel value at an integer index (background where not stored).
@@ -107,28 +110,60 @@ class BrickVolume {
   // Occupied bricks: stored and with a voxel that differs from background.
   std::vector<Vec3i> occupiedBricks() const;
 
+  // The bricks whose padded region meets the voxel box `voxels` (clipped to
+  // the grid): a voxel on a brick's - face is also the padding of the brick
+  // below it on that axis.
+  Bounds3i bricksTouching(const Bounds3i& voxels) const;
+  // The voxels of brick b's padded region that are loaded.
+  Bounds3i paddedRegion(Vec3i b) const;
+
   // --- building ---------------------------------------------------------
   // Writes voxel p (must lie in loaded()). Non-finite values are replaced by
   // the background and counted, so no NaN or Inf ever reaches a ray.
   void setVoxel(Vec3i p, float v);
-  // Computes brick ranges; call once after the last setVoxel.
+  // Computes brick ranges after setVoxel (bricks written by writeBricks have
+  // theirs already); call once after the last setVoxel.
   void finalize();
   uint64_t nonFiniteVoxels() const { return nonFinite_; }
 
+  // The fast way to build: whole bricks at once, in parallel. `write(b, box, dst)`
+  // writes the voxels of `box` (a part of b's padded region, in voxel indices)
+  // into dst[(lz * kPaddedSize + ly) * kPaddedSize + lx], l = voxel - kBrickSize * b;
+  // the rest of dst holds the brick's previous values (the background for a
+  // brick not stored yet). Each brick of `bricks` (distinct) is written once,
+  // by one thread, straight into the pool. As with setVoxel, non-finite values
+  // become the background (counted once per voxel, in the brick that owns it)
+  // and a brick that comes out all background is not stored. Its range is
+  // computed here.
+  using BrickWriter = std::function<void(Vec3i brick, const Bounds3i& box, float* dst)>;
+  void writeBricks(const std::vector<Vec3i>& bricks, const BrickWriter& write, const Bounds3i& region);
+  void writeBricks(const std::vector<Vec3i>& bricks, const BrickWriter& write) { writeBricks(bricks, write, loaded_); }
+
   // Fills the loaded region (intersected with `region`) from a function of the
-  // voxel index, in parallel over z slabs. Values equal to the background stay
-  // unstored, so empty space stays sparse.
+  // voxel index. Values equal to the background stay unstored, so empty space
+  // stays sparse. `rows(y, z, x0, x1, out)` writes the values of voxels x0..x1-1
+  // of row (y, z) to out[0 .. x1-x0): the fast form, one call per brick row.
+  using RowFunction = std::function<void(int y, int z, int x0, int x1, float* out)>;
+  void fillRows(const RowFunction& rows, Bounds3i region);
   void fill(const std::function<float(int, int, int)>& value, Bounds3i region);
   void fill(const std::function<float(int, int, int)>& value) { fill(value, loaded_); }
 
  private:
+  size_t gridIndex(Vec3i b) const { return (size_t(b.z) * grid_.y + b.y) * grid_.x + b.x; }
   float* writableBrick(Vec3i b);
+  void reserveBricks(size_t bricks);
+  void removeBricks(std::vector<int32_t> ids);
   VolumeInfo info_;
   Bounds3i loaded_;
   Vec3i grid_;
   std::vector<int32_t> index_;
-  std::vector<float> pool_;
+  // The pool: one allocation for every brick the region can touch, so loading
+  // never copies it; pages are only touched as bricks are written.
+  float* pool_ = nullptr;
+  size_t count_ = 0, capacity_ = 0;
+  std::vector<uint32_t> gridIndexOf_;  // per stored brick: its index_ slot
   std::vector<float> range_;
+  bool rangesStale_ = false;  // setVoxel wrote since the last finalize
   uint64_t nonFinite_ = 0;
 };
 

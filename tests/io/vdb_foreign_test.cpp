@@ -1,7 +1,8 @@
 // VDB files that farm-convert did not write: no volfarm metadata, an active
 // bounding box that does not start at a multiple of 8 (leaves and bricks do
 // not align), tiles, a non-zero background, other grid types. This is the one
-// test TU that includes OpenVDB (to make such files).
+// test TU that includes OpenVDB (to make such files), so it also holds the
+// per-voxel loader that whole-leaf loading must equal.
 #include <gtest/gtest.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
@@ -10,6 +11,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -254,4 +256,144 @@ TEST(ForeignVdb, FarmRenderWarnsOnceAndRendersTheMinusInfFile) {
   size_t count = 0;
   for (size_t at = text.find("NaN/Inf voxels"); at != std::string::npos; at = text.find("NaN/Inf voxels", at + 1)) ++count;
   EXPECT_EQ(count, 1u) << text;
+}
+
+// ---- whole-leaf loading against the per-voxel loading it replaced ------------
+
+namespace {
+
+// The loader before whole-leaf copies (kept here as the reference): every
+// voxel of every leaf and tile inside the region through setVoxel, as an
+// accessor reads it.
+std::shared_ptr<BrickVolume> loadPerVoxel(const std::string& path, const VdbGridInfo& gi, const Bounds3i& region) {
+  openvdb::io::File file(path);
+  file.open();
+  const auto fg = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(gi.grid));
+  const openvdb::FloatTree& tree = fg->tree();
+  const float bg = fg->background();
+  auto volume = std::make_shared<BrickVolume>(gi.volume, region);
+  const Bounds3i r = volume->loaded();
+  const Vec3i o = gi.origin;
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
+    for (openvdb::Index n = 0; n < openvdb::FloatTree::LeafNodeType::SIZE; ++n) {
+      const float v = leaf->getValue(n);
+      if (v == bg) continue;
+      const openvdb::Coord c = leaf->offsetToGlobalCoord(n);
+      const Vec3i p = Vec3i{c.x(), c.y(), c.z()} - o;
+      if (r.contains(p)) volume->setVoxel(p, v);
+    }
+  auto tile = tree.cbeginValueAll();
+  tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+  for (; tile; ++tile) {
+    if (*tile == bg) continue;
+    openvdb::CoordBBox b;
+    tile.getBoundingBox(b);
+    for (int z = b.min().z(); z <= b.max().z(); ++z)
+      for (int y = b.min().y(); y <= b.max().y(); ++y)
+        for (int x = b.min().x(); x <= b.max().x(); ++x) {
+          const Vec3i p = Vec3i{x, y, z} - o;
+          if (r.contains(p)) volume->setVoxel(p, *tile);
+        }
+  }
+  volume->finalize();
+  return volume;
+}
+
+// Brick for brick: the same bricks stored, each with the same 9^3 padded
+// values and range; the same non-finite count and occupied bricks.
+void expectSameBricks(const BrickVolume& got, const BrickVolume& want, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(got.storedBricks(), want.storedBricks());
+  EXPECT_EQ(got.nonFiniteVoxels(), want.nonFiniteVoxels());
+  const Vec3i g = got.brickGrid();
+  for (int z = 0; z < g.z; ++z)
+    for (int y = 0; y < g.y; ++y)
+      for (int x = 0; x < g.x; ++x) {
+        const int32_t a = got.brickId(x, y, z), b = want.brickId(x, y, z);
+        ASSERT_EQ(a >= 0, b >= 0) << "brick " << Vec3i(x, y, z).toString();
+        if (a < 0) continue;
+        ASSERT_EQ(got.brickMin(a), want.brickMin(b)) << Vec3i(x, y, z).toString();
+        ASSERT_EQ(got.brickMax(a), want.brickMax(b)) << Vec3i(x, y, z).toString();
+        const float* da = got.brickData(a);
+        const float* db = want.brickData(b);
+        for (int i = 0; i < kPaddedVoxels; ++i)
+          ASSERT_EQ(std::memcmp(&da[i], &db[i], sizeof(float)), 0)
+              << "brick " << Vec3i(x, y, z).toString() << " value " << i << ": " << da[i] << " vs " << db[i];
+      }
+  const std::vector<Vec3i> oa = got.occupiedBricks(), ob = want.occupiedBricks();
+  ASSERT_EQ(oa.size(), ob.size());
+  for (size_t i = 0; i < oa.size(); ++i) EXPECT_EQ(oa[i], ob[i]);
+}
+
+// A field with everything a loader meets: values of both signs, exact
+// background values among active voxels, NaN and +-Inf, inactive voxels that
+// differ from the background (a level set's interior), a leaf whose active
+// voxels all equal the background, tiles of one leaf (8^3) and an inactive
+// 128^3 tile that the volume cuts.
+openvdb::FloatGrid::Ptr everythingGrid(openvdb::Coord origin, Vec3i dims, float background) {
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(background);
+  grid->setName("density");
+  auto acc = grid->getAccessor();
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      for (int x = 0; x < dims.x; ++x) {
+        const int h = (x * 73856093) ^ (y * 19349663) ^ (z * 83492791);
+        const openvdb::Coord c = origin.offsetBy(x, y, z);
+        if (h % 5 == 0) continue;  // untouched: background
+        float v = std::sin(0.37f * x) * 3 + std::cos(0.21f * y) - 0.05f * z;
+        if (h % 11 == 0) v = background;
+        if (h % 97 == 0) v = std::numeric_limits<float>::quiet_NaN();
+        if (h % 101 == 0) v = (h & 1 ? 1 : -1) * std::numeric_limits<float>::infinity();
+        if (h % 7 == 0)
+          acc.setValueOff(c, v - 10);  // inactive, not background
+        else
+          acc.setValue(c, v);
+      }
+  // Leaf-aligned blocks inside the volume: one whose active voxels all hold
+  // the background, an active tile and an inactive NaN tile.
+  const auto aligned = [](int v) { return (v + 15) & ~7; };  // a multiple of 8, at least v + 8
+  const openvdb::Coord a(aligned(origin.x()), aligned(origin.y()), aligned(origin.z()));
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) acc.setValue(a.offsetBy(16 + x, 8 + y, z), background);
+  grid->tree().fill(openvdb::CoordBBox(a, a.offsetBy(7)), 9.0f, true);
+  grid->tree().fill(openvdb::CoordBBox(a.offsetBy(8, 8, 0), a.offsetBy(15, 15, 7)),
+                    std::numeric_limits<float>::quiet_NaN(), false);
+  grid->tree().addTile(2, openvdb::Coord(-128, 0, 0), -4.0f, false);  // x in [-128, 0), inactive
+  return grid;
+}
+
+}  // namespace
+
+TEST(WholeLeafLoading, EqualsPerVoxelLoadingOnAlignedMisalignedTiledAndClippedFiles) {
+  iotest::TempDir dir;
+  const Vec3i dims{45, 37, 29};  // not multiples of 8
+  for (const openvdb::Coord origin : {openvdb::Coord(0, 0, 0), openvdb::Coord(3, -5, 1), openvdb::Coord(-9, 7, -13)}) {
+    for (const float background : {0.0f, 0.5f}) {
+      const std::string path = dir.file("everything.vdb");
+      auto grid = everythingGrid(origin, dims, background);
+      // The volume is the active box: pin it with active corners at origin and origin + dims - 1.
+      grid->tree().setValueOn(origin, 1.25f);
+      grid->tree().setValueOn(origin.offsetBy(dims.x - 1, dims.y - 1, dims.z - 1), -1.25f);
+      write(path, {grid}, true);
+      const VdbGridInfo gi = readVdbGridInfo(path, "");
+      ASSERT_EQ(gi.volume.dims, dims);
+      ASSERT_EQ(gi.origin, Vec3i(origin.x(), origin.y(), origin.z()));
+      const VolumeInfo& info = gi.volume;
+      // Whole, clipped at odd places, and the regions of a 2- and 3-rank split.
+      std::vector<Bounds3i> regions{info.voxelBounds(), {{4, 2, 3}, {19, 17, 22}}, {{8, 8, 8}, {40, 33, 25}},
+                                    {{0, 0, 0}, {9, 37, 29}},     {{-3, -3, -3}, {1, 1, 1}}, {{44, 36, 28}, {60, 60, 60}}};
+      for (const Bounds3i& b : {Bounds3i{{0, 0, 0}, {3, 5, 4}}, Bounds3i{{3, 0, 0}, {6, 5, 4}}, Bounds3i{{2, 2, 0}, {4, 5, 4}}})
+        for (int ghost : {1, 2})  // as worker::voxelRegion makes them
+          regions.push_back(Bounds3i{{b.lo.x * 8 - ghost, b.lo.y * 8 - ghost, b.lo.z * 8 - ghost},
+                                     {b.hi.x * 8 + ghost, b.hi.y * 8 + ghost, b.hi.z * 8 + ghost}}
+                                .intersect(info.voxelBounds()));
+      for (const Bounds3i& region : regions) {
+        const std::string what = "origin " + Vec3i(origin.x(), origin.y(), origin.z()).toString() + ", background " +
+                                 std::to_string(background) + ", region " + region.toString();
+        expectSameBricks(*loadVdb(path, "", region, info), *loadPerVoxel(path, gi, region), what);
+      }
+    }
+  }
 }
