@@ -10,12 +10,17 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <unistd.h>
 #if defined(__SSE2__)
 #include <xmmintrin.h>
 #endif
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -23,7 +28,9 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
+#include <thread>
 
 namespace farm {
 namespace {
@@ -336,6 +343,248 @@ VolumeInfo readVdbInfo(const std::string& path, const std::string& grid) {
 
 namespace {
 
+using LeafMask = LeafT::NodeMaskType;
+
+// ---- reading leaf values ----------------------------------------------------
+
+// A streambuf over bytes in memory (the mapped file): seeking is free.
+class MemoryBuf final : public std::streambuf {
+ public:
+  MemoryBuf(const char* data, size_t size) {
+    char* p = const_cast<char*>(data);
+    setg(p, p, p + size);
+  }
+
+ protected:
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override {
+    if (!(which & std::ios_base::in)) return pos_type(off_type(-1));
+    char* base = dir == std::ios_base::beg ? eback() : dir == std::ios_base::cur ? gptr() : egptr();
+    if (off < eback() - base || off > egptr() - base) return pos_type(off_type(-1));
+    setg(eback(), base + off, egptr());
+    return pos_type(gptr() - eback());
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
+    return seekoff(off_type(pos), std::ios_base::beg, which);
+  }
+};
+
+// A file mapped read-only; its resident pages can be dropped (they stay in
+// the page cache), so a load's resident memory is its bricks, not the file.
+class MappedBytes {
+ public:
+  explicit MappedBytes(const std::string& path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) fail(path, "cannot open");
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0 || st.st_size <= 0) fail(path, "cannot read its size");
+    size_ = size_t(st.st_size);
+    void* p = ::mmap(nullptr, size_, PROT_READ, MAP_SHARED, fd_, 0);
+    if (p == MAP_FAILED) fail(path, "cannot map it");
+    data_ = static_cast<const char*>(p);
+  }
+  ~MappedBytes() {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+    if (fd_ >= 0) ::close(fd_);
+  }
+  MappedBytes(const MappedBytes&) = delete;
+  MappedBytes& operator=(const MappedBytes&) = delete;
+  const char* data() const { return data_; }
+  size_t size() const { return size_; }
+  void dropPages() const { ::madvise(const_cast<char*>(data_), size_, MADV_DONTNEED); }
+
+ private:
+  int fd_ = -1;
+  const char* data_ = nullptr;
+  size_t size_ = 0;
+};
+
+// Where a load gets the values of its leaves (x-major, LeafT's order), one
+// layer of blocks at a time: prepare, values (from any thread), release.
+class LeafReader {
+ public:
+  virtual ~LeafReader() = default;
+  virtual FloatTree& tree() = 0;
+  virtual void prepare(const std::vector<LeafT*>& leaves) { (void)leaves; }
+  virtual const float* values(LeafT* leaf) = 0;
+  virtual void release(const std::vector<LeafT*>& leaves) { (void)leaves; }
+  virtual void dropPages() = 0;
+};
+
+// OpenVDB's own delayed loading: the fallback for files the direct reader
+// does not take. Each leaf costs a stream, a stat of the file and a few
+// allocations (about 6 us on the test VM).
+class DelayedLeafReader final : public LeafReader {
+ public:
+  DelayedLeafReader(vdb::FloatGrid::Ptr grid, std::string path) : grid_(std::move(grid)), path_(std::move(path)) {}
+  FloatTree& tree() override { return grid_->tree(); }
+  const float* values(LeafT* leaf) override { return leaf->buffer().data(); }  // reads it now
+  void dropPages() override { dropMappedPages(path_); }
+
+ private:
+  vdb::FloatGrid::Ptr grid_;
+  std::string path_;
+};
+
+// Reads a float grid from the mapped file with OpenVDB's own decoder
+// (io::readCompressedValues), as io::File does, but without delayed
+// loading's per-leaf stream, stat and allocations: the header, the grid
+// descriptors and the topology are read once, one pass finds where every
+// leaf's values start, then any thread decodes any leaf from a stream of its
+// own. An io::Archive for the protected header and stream tagging.
+class DirectLeafReader final : public LeafReader, private vdb::io::Archive {
+ public:
+  // Null when the file is not one it takes (formats before 222, instanced
+  // grids, anything it does not expect): OpenVDB's reader does those.
+  static std::unique_ptr<DirectLeafReader> open(const std::string& path, const std::string& gridName) {
+    try {
+      std::unique_ptr<DirectLeafReader> r(new DirectLeafReader(path));
+      if (r->readGrid(gridName)) return r;
+    } catch (const std::exception&) {
+    }
+    return nullptr;
+  }
+
+  FloatTree& tree() override { return grid_->tree(); }
+
+  void prepare(const std::vector<LeafT*>& leaves) override {
+    for (LeafT* leaf : leaves) {
+      Slot& s = slots_[ordinal(leaf)];
+      if (s.values) continue;
+      if (free_.empty()) {
+        free_.push_back(std::make_unique<float[]>(LeafT::SIZE));
+      }
+      s.values = std::move(free_.back());
+      free_.pop_back();
+    }
+  }
+
+  const float* values(LeafT* leaf) override {
+    Slot& s = slots_[ordinal(leaf)];
+    uint8_t expected = 0;
+    if (s.state.compare_exchange_strong(expected, 1)) {
+      decode(s.offset, leaf->getValueMask(), s.values.get());
+      s.state.store(2, std::memory_order_release);
+    } else {
+      while (s.state.load(std::memory_order_acquire) != 2) std::this_thread::yield();
+    }
+    return s.values.get();
+  }
+
+  void release(const std::vector<LeafT*>& leaves) override {
+    for (LeafT* leaf : leaves) {
+      Slot& s = slots_[ordinal(leaf)];
+      if (s.values) free_.push_back(std::move(s.values));
+    }
+  }
+
+  void dropPages() override { bytes_.dropPages(); }
+
+ private:
+  struct Slot {
+    int64_t offset = 0;  // of the leaf's buffer in the file
+    std::atomic<uint8_t> state{0};  // 0 not read, 1 being read, 2 ready
+    std::unique_ptr<float[]> values;
+  };
+  // A stream over the mapping tagged like the grid's (versions, compression,
+  // grid class, background), one per thread.
+  struct ThreadStream {
+    MemoryBuf buf;
+    vdb::io::StreamMetadata::Ptr meta;  // the stream keeps a pointer to this pointer
+    std::istream is;
+    ThreadStream(const MappedBytes& bytes, const vdb::io::StreamMetadata& gridMeta)
+        : buf(bytes.data(), bytes.size()), meta(std::make_shared<vdb::io::StreamMetadata>(gridMeta)), is(&buf) {
+      vdb::io::setStreamMetadataPtr(is, meta, true);  // true: the stream's own tags from the metadata
+    }
+  };
+
+  explicit DirectLeafReader(const std::string& path)
+      : bytes_(path), buf_(bytes_.data(), bytes_.size()), is_(&buf_), streams_([this] {
+          return std::make_unique<ThreadStream>(bytes_, *gridMeta_);
+        }) {}
+
+  size_t ordinal(const LeafT* leaf) const { return leaf->transientData(); }
+
+  // As io::File::open and io::Archive::readGrid do, up to the topology.
+  bool readGrid(const std::string& name) {
+    readHeader(is_);
+    if (!inputHasGridOffsets()) return false;
+    fileMeta_ = std::make_shared<vdb::io::StreamMetadata>();
+    fileMeta_->setSeekable(true);
+    vdb::io::setStreamMetadataPtr(is_, fileMeta_, false);  // the stream keeps a pointer to fileMeta_
+    setFormatVersion(is_);
+    setLibraryVersion(is_);
+    setDataCompression(is_);
+    if (vdb::io::getFormatVersion(is_) < vdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION) return false;
+    vdb::MetaMap().readMeta(is_);
+    std::optional<vdb::io::GridDescriptor> found;
+    for (int32_t i = 0, n = readGridCount(is_); i < n; ++i) {
+      vdb::io::GridDescriptor gd;
+      gd.read(is_);
+      if (!found && gd.gridName() == name) found = gd;
+      gd.seekToEnd(is_);
+    }
+    if (!found || found->isInstance()) return false;
+    const vdb::io::GridDescriptor& gd = *found;
+    gd.seekToGrid(is_);
+    grid_ = vdb::gridPtrCast<vdb::FloatGrid>(vdb::GridBase::createGrid(gd.gridType()));
+    if (!grid_ || grid_->hasMultiPassIO()) return false;
+    grid_->setSaveFloatAsHalf(gd.saveFloatAsHalf());
+    readGridCompression(is_);
+    gridMeta_ = std::make_shared<vdb::io::StreamMetadata>(*fileMeta_);
+    gridMeta_->setHalfFloat(grid_->saveFloatAsHalf());
+    vdb::io::setStreamMetadataPtr(is_, gridMeta_, false);
+    vdb::io::setGridClass(is_, vdb::GRID_UNKNOWN);
+    vdb::io::setGridBackgroundValuePtr(is_, nullptr);
+    grid_->readMeta(is_);
+    const vdb::VersionId version = vdb::io::getLibraryVersion(is_);
+    if ((version.first < 6 || (version.first == 6 && version.second <= 1)) &&
+        (*grid_)[vdb::GridBase::META_FILE_DELAYED_LOAD])
+      grid_->removeMeta(vdb::GridBase::META_FILE_DELAYED_LOAD);  // possibly stale, as io::Archive does
+    gridMeta_->gridMetadata() = static_cast<vdb::MetaMap&>(*grid_);
+    vdb::io::setGridClass(is_, grid_->getGridClass());
+    gridMeta_->setLeaf(0);
+    grid_->readTransform(is_);
+    grid_->readTopology(is_);  // leaves without values; tags the stream with the background
+    if (int64_t(is_.tellg()) != gd.getBlockPos()) return false;
+    // Where each leaf's values start: the buffers follow in tree order.
+    // (Half floats as Grid::readBuffers has them: from the grid, not the stream.)
+    half_ = grid_->saveFloatAsHalf();
+    uint32_t n = 0;
+    for (auto leaf = grid_->tree().beginLeaf(); leaf; ++leaf) leaf->setTransientData(n++);
+    slots_ = std::make_unique<Slot[]>(n);
+    for (auto leaf = grid_->tree().beginLeaf(); leaf; ++leaf) {
+      slots_[leaf->transientData()].offset = int64_t(is_.tellg());
+      LeafMask mask = leaf->getValueMask();
+      mask.seek(is_);
+      vdb::io::readCompressedValues<float, LeafMask>(is_, nullptr, LeafT::SIZE, mask, half_);  // skips
+      gridMeta_->setLeaf(gridMeta_->leaf() + 1);
+      if (!is_) return false;
+    }
+    return int64_t(is_.tellg()) <= gd.getEndPos();
+  }
+
+  void decode(int64_t offset, const LeafMask& mask, float* out) {
+    std::istream& is = streams_.local()->is;
+    is.clear();
+    is.seekg(offset);
+    LeafMask(mask).seek(is);
+    vdb::io::readCompressedValues<float, LeafMask>(is, out, LeafT::SIZE, mask, half_);
+    if (!is) throw std::runtime_error("a leaf's values end past the file");
+  }
+
+  MappedBytes bytes_;
+  MemoryBuf buf_;
+  std::istream is_;
+  vdb::io::StreamMetadata::Ptr fileMeta_, gridMeta_;
+  vdb::FloatGrid::Ptr grid_;
+  bool half_ = false;
+  std::unique_ptr<Slot[]> slots_;
+  std::vector<std::unique_ptr<float[]>> free_;  // value buffers of released leaves, for reuse
+  tbb::enumerable_thread_specific<std::unique_ptr<ThreadStream>> streams_;
+};
+
+// ---- writing bricks -----------------------------------------------------------
+
 // Where the voxels of one 8^3 block of VDB index space (the place of a leaf)
 // come from: a leaf's values, or one value for all (a tile's, or the background).
 struct Block {
@@ -365,10 +614,6 @@ class BlockGrid {
   Vec3i lo_, dims_;
   std::vector<Block> blocks_;
 };
-
-// The leaves of one x layer of blocks (the file stores a node's leaves x-major,
-// so a layer is a few contiguous runs of the file).
-using Layer = std::vector<Block*>;
 
 // The common case: a brick that is exactly a leaf (the origin is a multiple
 // of 8) with leaves under all of its padding. The leaf's values are x-major
@@ -408,17 +653,6 @@ void copyAlignedBrick(const float* const leaf[2][2][2], float* d) {
   d[(8 * P + 8) * P + 8] = leaf[1][1][1][0];
 }
 
-// Deletes the layer's leaves from the tree (their values and their topology):
-// each layer is read once and dropped when the bricks that need it are
-// written, so a load holds its bricks and a few layers.
-void releaseLayer(Layer& layer, FloatTree& tree, float background) {
-  for (Block* b : layer) {
-    tree.addTile(1, b->leaf->origin(), background, false);  // replaces (and deletes) the leaf
-    b->leaf = nullptr;
-  }
-  layer.clear();
-}
-
 }  // namespace
 
 std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string& grid, const Bounds3i& region,
@@ -434,19 +668,21 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
   const Vec3i o = place.origin;
   const vdb::Coord lo = toCoord(o + r.lo), hi = toCoord(o + r.hi);
   const vdb::CoordBBox want(lo, hi.offsetBy(-1));
-  // The topology only: every leaf's values are read when first touched
-  // (delayed loading). No clip box: OpenVDB prunes a clipped tree, which
-  // reads and decompresses every leaf inside it, serially, up front.
-  const vdb::FloatGrid::Ptr fg = readFloatGrid(g, path, nullptr);
-  FloatTree& tree = fg->tree();
-  const float bg = fg->background();
+  // The topology only; leaf values are read when a brick first needs them.
+  // (No clip box: OpenVDB prunes a clipped tree, which reads and decompresses
+  // every leaf inside it, serially, up front.)
+  std::unique_ptr<LeafReader> reader = DirectLeafReader::open(path, g.name);
+  if (!reader) reader = std::make_unique<DelayedLeafReader>(readFloatGrid(g, path, nullptr), path);
+  g.file.reset();
+  FloatTree& tree = reader->tree();
+  const float bg = tree.background();
   {
     std::vector<vdb::Coord> outside;  // leaves no voxel of the region lies in
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf)
       if (!want.hasOverlap(leaf->getNodeBoundingBox())) outside.push_back(leaf->origin());
     for (const vdb::Coord& c : outside) tree.addTile(1, c, bg, false);
   }
-  dropMappedPages(path);
+  reader->dropPages();
 
   // Where every voxel of the region comes from: tiles (constant blocks above
   // the leaf level, inactive ones too when they differ from the background),
@@ -467,13 +703,14 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
       for (int y = b0.y; y <= b1.y; ++y)
         for (int x = b0.x; x <= b1.x; ++x) blocks.at({x, y, z}).value = v;
   }
-  std::vector<Layer> layers(size_t(blocks.dims().x));
+  // The leaves of each x layer of blocks (the file stores a node's leaves
+  // x-major, so a layer is a few contiguous runs of the file).
+  std::vector<std::vector<LeafT*>> layers(size_t(blocks.dims().x));
   for (auto leaf = tree.beginLeaf(); leaf; ++leaf) {
     const Vec3i b = BlockGrid::blockOf(leaf->origin());
     if (!blocks.contains(b)) continue;
-    Block& block = blocks.at(b);
-    block.leaf = leaf.getLeaf();
-    layers[size_t(b.x - blocks.lo().x)].push_back(&block);
+    blocks.at(b).leaf = leaf.getLeaf();
+    layers[size_t(b.x - blocks.lo().x)].push_back(leaf.getLeaf());
   }
 
   // A brick's padded box from the (at most 2 x 2 x 2) blocks under it, row
@@ -482,18 +719,23 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
   // values are still in cache for the brick that owns them.
   const bool aligned = (o.x & 7) == 0 && (o.y & 7) == 0 && (o.z & 7) == 0;
   const BrickVolume::BrickWriter write = [&](Vec3i brick, const Bounds3i& bbox, float* d) {
-    const Vec3i v0 = o + bbox.lo, b0 = BlockGrid::blockOf(v0), b1 = BlockGrid::blockOf(o + bbox.hi - Vec3i{1, 1, 1});
+    const Vec3i b0 = BlockGrid::blockOf(o + bbox.lo), b1 = BlockGrid::blockOf(o + bbox.hi - Vec3i{1, 1, 1});
     const float* src[2][2][2] = {};
     float value[2][2][2] = {};
-    for (int z = 0; z <= b1.z - b0.z; ++z)
-      for (int y = 0; y <= b1.y - b0.y; ++y)
-        for (int x = 0; x <= b1.x - b0.x; ++x) {
+    bool allLeaves = true;
+    for (int z = 0; z < 2; ++z)
+      for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 2; ++x) {
+          if (z > b1.z - b0.z || y > b1.y - b0.y || x > b1.x - b0.x) {
+            allLeaves = false;
+            continue;
+          }
           const Block& blk = blocks.at(b0 + Vec3i{x, y, z});
-          src[z][y][x] = blk.leaf ? blk.leaf->buffer().data() : nullptr;  // delayed loading reads it now
+          src[z][y][x] = blk.leaf ? reader->values(blk.leaf) : nullptr;
           value[z][y][x] = blk.value;
+          allLeaves = allLeaves && blk.leaf;
         }
-    if (aligned && bbox.extent() == Vec3i{kPaddedSize, kPaddedSize, kPaddedSize} && src[0][0][0] && src[0][0][1] &&
-        src[0][1][0] && src[0][1][1] && src[1][0][0] && src[1][0][1] && src[1][1][0] && src[1][1][1]) {
+    if (aligned && allLeaves && bbox.extent() == Vec3i{kPaddedSize, kPaddedSize, kPaddedSize}) {
       copyAlignedBrick(src, d);
       return;
     }
@@ -506,17 +748,17 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
         const int vy = o.y + y, vz = o.z + z, bz = (vz >> 3) - b0.z, by = (vy >> 3) - b0.y;
         const int yz = ((vy & 7) << 3) | (vz & 7);
         const int runs[3] = {bbox.lo.x, split, bbox.hi.x};
-        for (int r = 0; r < 2; ++r) {
-          if (const float* p = src[bz][by][r])
-            for (int x = runs[r]; x < runs[r + 1]; ++x) row[x - base.x] = p[(((o.x + x) & 7) << 6) | yz];
+        for (int run = 0; run < 2; ++run) {
+          if (const float* p = src[bz][by][run])
+            for (int x = runs[run]; x < runs[run + 1]; ++x) row[x - base.x] = p[(((o.x + x) & 7) << 6) | yz];
           else
-            std::fill(row + (runs[r] - base.x), row + (runs[r + 1] - base.x), value[bz][by][r]);
+            std::fill(row + (runs[run] - base.x), row + (runs[run + 1] - base.x), value[bz][by][run]);
         }
       }
   };
   // A brick is written when a leaf or a non-background tile lies under its padded box.
   const auto needed = [&](const Bounds3i& bbox) {
-    const Vec3i b0 = BlockGrid::blockOf(toCoord(o + bbox.lo)), b1 = BlockGrid::blockOf(toCoord(o + bbox.hi - Vec3i{1, 1, 1}));
+    const Vec3i b0 = BlockGrid::blockOf(o + bbox.lo), b1 = BlockGrid::blockOf(o + bbox.hi - Vec3i{1, 1, 1});
     for (int z = b0.z; z <= b1.z; ++z)
       for (int y = b0.y; y <= b1.y; ++y)
         for (int x = b0.x; x <= b1.x; ++x) {
@@ -530,8 +772,8 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
   // parallel. Everything runs from high to low indices, so the first brick
   // to need a leaf (which reads it from the file) is the brick that owns its
   // voxels: the bricks below it only read a face of it, later. After a slab
-  // the leaf layers no later slab needs are freed and the file pages read
-  // are dropped.
+  // the leaf layers no later slab needs are freed (values and topology) and
+  // the file pages read are dropped.
   const Bounds3i bricks = volume->bricksTouching(r);
   std::vector<Vec3i> slab;
   int freeFrom = int(layers.size());  // layers from here up are freed
@@ -542,14 +784,27 @@ std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string&
         const Bounds3i bbox = volume->paddedRegion({bx, by, bz});
         if (!bbox.empty() && needed(bbox)) slab.push_back({bx, by, bz});
       }
+    const int x0 = std::max(bx * kBrickSize, r.lo.x), x1 = std::min(bx * kBrickSize + kPaddedSize, r.hi.x);
+    for (int l = ((o.x + x0) >> 3) - blocks.lo().x; l <= ((o.x + x1 - 1) >> 3) - blocks.lo().x; ++l)
+      reader->prepare(layers[size_t(l)]);
     volume->writeBricks(slab, write);
     // The next slab (bx - 1) reads voxels up to x = 8 bx: layers above it are done.
     const int keep = ((o.x + bx * kBrickSize) >> 3) - blocks.lo().x;
-    for (; freeFrom > keep + 1; --freeFrom) releaseLayer(layers[size_t(freeFrom - 1)], tree, bg);
-    dropMappedPages(path);
+    for (; freeFrom > keep + 1; --freeFrom) {
+      std::vector<LeafT*>& layer = layers[size_t(freeFrom - 1)];
+      reader->release(layer);
+      for (LeafT* leaf : layer) tree.addTile(1, leaf->origin(), bg, false);  // deletes the leaf
+      layer.clear();
+    }
+    reader->dropPages();
   }
   volume->finalize();
   return volume;
+}
+
+VdbLeafReading vdbLeafReading(const std::string& path, const std::string& grid) {
+  const OpenGrid g = openGrid(path, grid);
+  return DirectLeafReader::open(path, g.name) ? VdbLeafReading::Direct : VdbLeafReading::OpenVdb;
 }
 
 std::vector<BrickWeight> vdbBrickOccupancy(const std::string& path, const std::string& grid,

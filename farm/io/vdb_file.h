@@ -56,6 +56,12 @@ VolumeInfo readVdbInfo(const std::string& path, const std::string& grid);
 std::shared_ptr<BrickVolume> loadVdb(const std::string& path, const std::string& grid, const Bounds3i& region,
                                      const VolumeInfo& info);
 
+// How loadVdb reads a grid's leaf values: straight from the mapped file, in
+// parallel (the common case), or through OpenVDB's delayed loading (file
+// formats before OpenVDB 3.0, instanced grids), about 4x slower per leaf.
+enum class VdbLeafReading { Direct, OpenVdb };
+VdbLeafReading vdbLeafReading(const std::string& path, const std::string& grid);
+
 // Occupied bricks (kBrickSize^3, relative to the origin) with their active
 // voxel counts, from the tree's topology (value masks) alone; sorted by brick
 // z, then y, then x. Correct when leaves and bricks do not align.

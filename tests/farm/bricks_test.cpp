@@ -2,12 +2,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <random>
 
 #include "farm/render/frame_setup.h"
 #include "farm/render/volume_sampler.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
+#include "tests/brick_compare.h"
 
 using namespace farm;
 
@@ -59,6 +62,82 @@ TEST(BrickVolume, RegionLoadHoldsOnlyThatRegion) {
   EXPECT_LT(part->memoryBytes(), all->memoryBytes() * 0.7);
   EXPECT_EQ(part->voxel({10, 20, 30}), all->voxel({10, 20, 30}));
   EXPECT_EQ(part->voxel({32, 5, 5}), all->voxel({32, 5, 5}));
+}
+
+namespace {
+
+// The per-voxel way, for reference: setVoxel for every voxel of the region.
+std::shared_ptr<BrickVolume> perVoxel(const VolumeInfo& info, const Bounds3i& region,
+                                      const std::function<float(int, int, int)>& f) {
+  auto v = std::make_shared<BrickVolume>(info, region);
+  const Bounds3i r = v->loaded();
+  for (int k = r.lo.z; k < r.hi.z; ++k)
+    for (int j = r.lo.y; j < r.hi.y; ++j)
+      for (int i = r.lo.x; i < r.hi.x; ++i) v->setVoxel({i, j, k}, f(i, j, k));
+  v->finalize();
+  return v;
+}
+
+double at(int i, int n, double lo, double hi) { return lo + (hi - lo) * double(i) / double(n - 1); }
+
+}  // namespace
+
+// fill() writes whole bricks in parallel; it must equal setVoxel one voxel at
+// a time, padding, ranges, sparsity and NaN counting included.
+TEST(BrickVolume, WholeBrickFillEqualsPerVoxelWrites) {
+  const int n = 37;
+  VolumeInfo info;
+  info.dims = {n, n - 6, n + 4};
+  for (const float bg : {0.0f, 0.25f}) {
+    info.background = bg;
+    // Sparse (a ball), exact background values, -0, NaN and Inf.
+    const auto f = [bg](int i, int j, int k) -> float {
+      const int r2 = (i - 18) * (i - 18) + (j - 15) * (j - 15) + (k - 20) * (k - 20);
+      if (r2 > 144) return bg;
+      if ((i * 7 + j * 3 + k) % 53 == 0) return std::numeric_limits<float>::quiet_NaN();
+      if ((i + j * 5 + k * 11) % 61 == 0) return -std::numeric_limits<float>::infinity();
+      if ((i + j + k) % 9 == 0) return bg;
+      if ((i + j + k) % 13 == 0) return -0.0f;
+      return field(i, j, k);
+    };
+    for (const Bounds3i region : {info.voxelBounds(), Bounds3i{{3, 5, 9}, {30, 22, 33}}, Bounds3i{{16, 0, 0}, {37, 31, 41}}}) {
+      auto fast = std::make_shared<BrickVolume>(info, region);
+      fast->fill(f);
+      fast->finalize();
+      farmtest::expectSameBricks(*fast, *perVoxel(info, region, f), "region " + region.toString());
+      EXPECT_GT(fast->nonFiniteVoxels(), 0u);
+    }
+  }
+}
+
+// The generators tabulate their terms; their voxels equal the closed forms bit for bit.
+TEST(Generators, TabulatedFieldsEqualTheClosedFormsVoxelForVoxel) {
+  const int n = 29;
+  const Bounds3i part{{5, 0, 11}, {29, 17, 29}};
+  {
+    const auto src = makeMarschnerLobb(n);
+    for (const Bounds3i region : {src->info().voxelBounds(), part})
+      farmtest::expectSameBricks(*src->load(0, region), *perVoxel(src->info(), region, [&](int i, int j, int k) {
+        return float(MarschnerLobb::value(at(i, n, -1, 1), at(j, n, -1, 1), at(k, n, -1, 1)));
+      }), "marschner-lobb " + region.toString());
+  }
+  {
+    const auto src = makeTaylorGreen(n, 3);
+    for (int step = 0; step < 3; ++step)
+      for (const Bounds3i region : {src->info().voxelBounds(), part})
+        farmtest::expectSameBricks(*src->load(step, region), *perVoxel(src->info(), region, [&](int i, int j, int k) {
+          const double p = 2 * 3.14159265358979323846;
+          return float(TaylorGreen::value(at(i, n, 0, p), at(j, n, 0, p), at(k, n, 0, p), step * TaylorGreen::kStepTime));
+        }), "taylor-green step " + std::to_string(step) + " " + region.toString());
+  }
+  {
+    const auto src = makeSphereShells(n, 4);
+    for (int step = 0; step < 4; ++step)
+      for (const Bounds3i region : {src->info().voxelBounds(), part})
+        farmtest::expectSameBricks(*src->load(step, region), *perVoxel(src->info(), region, [&](int i, int j, int k) {
+          return float(SphereShells::value(at(i, n, -1, 1), at(j, n, -1, 1), at(k, n, -1, 1), step, 4));
+        }), "sphere-shells step " + std::to_string(step) + " " + region.toString());
+  }
 }
 
 // Skipping changes the work, never the image.

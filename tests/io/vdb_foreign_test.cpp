@@ -11,7 +11,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -21,6 +20,7 @@
 #include "farm/render/frame_setup.h"
 #include "farm/transfer/transfer_function.h"
 #include "io_test_util.h"
+#include "tests/brick_compare.h"
 
 using namespace farm;
 
@@ -299,32 +299,6 @@ std::shared_ptr<BrickVolume> loadPerVoxel(const std::string& path, const VdbGrid
   return volume;
 }
 
-// Brick for brick: the same bricks stored, each with the same 9^3 padded
-// values and range; the same non-finite count and occupied bricks.
-void expectSameBricks(const BrickVolume& got, const BrickVolume& want, const std::string& what) {
-  SCOPED_TRACE(what);
-  ASSERT_EQ(got.storedBricks(), want.storedBricks());
-  EXPECT_EQ(got.nonFiniteVoxels(), want.nonFiniteVoxels());
-  const Vec3i g = got.brickGrid();
-  for (int z = 0; z < g.z; ++z)
-    for (int y = 0; y < g.y; ++y)
-      for (int x = 0; x < g.x; ++x) {
-        const int32_t a = got.brickId(x, y, z), b = want.brickId(x, y, z);
-        ASSERT_EQ(a >= 0, b >= 0) << "brick " << Vec3i(x, y, z).toString();
-        if (a < 0) continue;
-        ASSERT_EQ(got.brickMin(a), want.brickMin(b)) << Vec3i(x, y, z).toString();
-        ASSERT_EQ(got.brickMax(a), want.brickMax(b)) << Vec3i(x, y, z).toString();
-        const float* da = got.brickData(a);
-        const float* db = want.brickData(b);
-        for (int i = 0; i < kPaddedVoxels; ++i)
-          ASSERT_EQ(std::memcmp(&da[i], &db[i], sizeof(float)), 0)
-              << "brick " << Vec3i(x, y, z).toString() << " value " << i << ": " << da[i] << " vs " << db[i];
-      }
-  const std::vector<Vec3i> oa = got.occupiedBricks(), ob = want.occupiedBricks();
-  ASSERT_EQ(oa.size(), ob.size());
-  for (size_t i = 0; i < oa.size(); ++i) EXPECT_EQ(oa[i], ob[i]);
-}
-
 // A field with everything a loader meets: values of both signs, exact
 // background values among active voxels, NaN and +-Inf, inactive voxels that
 // differ from the background (a level set's interior), a leaf whose active
@@ -338,7 +312,7 @@ openvdb::FloatGrid::Ptr everythingGrid(openvdb::Coord origin, Vec3i dims, float 
   for (int z = 0; z < dims.z; ++z)
     for (int y = 0; y < dims.y; ++y)
       for (int x = 0; x < dims.x; ++x) {
-        const int h = (x * 73856093) ^ (y * 19349663) ^ (z * 83492791);
+        const int h = int(((unsigned(x) * 73856093u) ^ (unsigned(y) * 19349663u) ^ (unsigned(z) * 83492791u)) & 0x7fffffffu);
         const openvdb::Coord c = origin.offsetBy(x, y, z);
         if (h % 5 == 0) continue;  // untouched: background
         float v = std::sin(0.37f * x) * 3 + std::cos(0.21f * y) - 0.05f * z;
@@ -366,34 +340,81 @@ openvdb::FloatGrid::Ptr everythingGrid(openvdb::Coord origin, Vec3i dims, float 
 
 }  // namespace
 
+namespace {
+
+// Whole, clipped at odd places, and the regions of 2- and 3-rank splits.
+std::vector<Bounds3i> testRegions(const VolumeInfo& info) {
+  std::vector<Bounds3i> regions{info.voxelBounds(), {{4, 2, 3}, {19, 17, 22}}, {{8, 8, 8}, {40, 33, 25}},
+                                {{0, 0, 0}, {9, 37, 29}},     {{-3, -3, -3}, {1, 1, 1}}, {{44, 36, 28}, {60, 60, 60}}};
+  for (const Bounds3i& b : {Bounds3i{{0, 0, 0}, {3, 5, 4}}, Bounds3i{{3, 0, 0}, {6, 5, 4}}, Bounds3i{{2, 2, 0}, {4, 5, 4}}})
+    for (int ghost : {1, 2})  // as worker::voxelRegion makes them
+      regions.push_back(Bounds3i{{b.lo.x * 8 - ghost, b.lo.y * 8 - ghost, b.lo.z * 8 - ghost},
+                                 {b.hi.x * 8 + ghost, b.hi.y * 8 + ghost, b.hi.z * 8 + ghost}}
+                            .intersect(info.voxelBounds()));
+  return regions;
+}
+
+openvdb::FloatGrid::Ptr pinnedEverythingGrid(openvdb::Coord origin, Vec3i dims, float background) {
+  auto grid = everythingGrid(origin, dims, background);
+  // The volume is the active box: pin it with active corners at origin and origin + dims - 1.
+  grid->tree().setValueOn(origin, 1.25f);
+  grid->tree().setValueOn(origin.offsetBy(dims.x - 1, dims.y - 1, dims.z - 1), -1.25f);
+  return grid;
+}
+
+void expectLoadsLikePerVoxel(const std::string& path, const std::string& grid, const std::string& what) {
+  const VdbGridInfo gi = readVdbGridInfo(path, grid);
+  for (const Bounds3i& region : testRegions(gi.volume))
+    farmtest::expectSameBricks(*loadVdb(path, grid, region, gi.volume), *loadPerVoxel(path, gi, region),
+                               what + ", region " + region.toString());
+}
+
+}  // namespace
+
 TEST(WholeLeafLoading, EqualsPerVoxelLoadingOnAlignedMisalignedTiledAndClippedFiles) {
   iotest::TempDir dir;
   const Vec3i dims{45, 37, 29};  // not multiples of 8
-  for (const openvdb::Coord origin : {openvdb::Coord(0, 0, 0), openvdb::Coord(3, -5, 1), openvdb::Coord(-9, 7, -13)}) {
+  for (const openvdb::Coord origin : {openvdb::Coord(0, 0, 0), openvdb::Coord(3, -5, 1), openvdb::Coord(-9, 7, -13)})
     for (const float background : {0.0f, 0.5f}) {
       const std::string path = dir.file("everything.vdb");
-      auto grid = everythingGrid(origin, dims, background);
-      // The volume is the active box: pin it with active corners at origin and origin + dims - 1.
-      grid->tree().setValueOn(origin, 1.25f);
-      grid->tree().setValueOn(origin.offsetBy(dims.x - 1, dims.y - 1, dims.z - 1), -1.25f);
-      write(path, {grid}, true);
+      write(path, {pinnedEverythingGrid(origin, dims, background)}, true);
       const VdbGridInfo gi = readVdbGridInfo(path, "");
       ASSERT_EQ(gi.volume.dims, dims);
       ASSERT_EQ(gi.origin, Vec3i(origin.x(), origin.y(), origin.z()));
-      const VolumeInfo& info = gi.volume;
-      // Whole, clipped at odd places, and the regions of a 2- and 3-rank split.
-      std::vector<Bounds3i> regions{info.voxelBounds(), {{4, 2, 3}, {19, 17, 22}}, {{8, 8, 8}, {40, 33, 25}},
-                                    {{0, 0, 0}, {9, 37, 29}},     {{-3, -3, -3}, {1, 1, 1}}, {{44, 36, 28}, {60, 60, 60}}};
-      for (const Bounds3i& b : {Bounds3i{{0, 0, 0}, {3, 5, 4}}, Bounds3i{{3, 0, 0}, {6, 5, 4}}, Bounds3i{{2, 2, 0}, {4, 5, 4}}})
-        for (int ghost : {1, 2})  // as worker::voxelRegion makes them
-          regions.push_back(Bounds3i{{b.lo.x * 8 - ghost, b.lo.y * 8 - ghost, b.lo.z * 8 - ghost},
-                                     {b.hi.x * 8 + ghost, b.hi.y * 8 + ghost, b.hi.z * 8 + ghost}}
-                                .intersect(info.voxelBounds()));
-      for (const Bounds3i& region : regions) {
-        const std::string what = "origin " + Vec3i(origin.x(), origin.y(), origin.z()).toString() + ", background " +
-                                 std::to_string(background) + ", region " + region.toString();
-        expectSameBricks(*loadVdb(path, "", region, info), *loadPerVoxel(path, gi, region), what);
-      }
+      ASSERT_EQ(vdbLeafReading(path, ""), VdbLeafReading::Direct);
+      expectLoadsLikePerVoxel(path, "", "origin " + Vec3i(origin.x(), origin.y(), origin.z()).toString() +
+                                            ", background " + std::to_string(background));
     }
-  }
+}
+
+// The direct reader decodes with OpenVDB's own decoder whatever the file's
+// compression and precision; an instanced grid goes through OpenVDB's
+// delayed loading, which must load alike.
+TEST(WholeLeafLoading, EveryCompressionHalfFloatsAndInstancedGrids) {
+  iotest::TempDir dir;
+  const Vec3i dims{45, 37, 29};
+  const openvdb::Coord origin(3, -5, 1);
+  using openvdb::io::COMPRESS_ACTIVE_MASK, openvdb::io::COMPRESS_BLOSC, openvdb::io::COMPRESS_NONE, openvdb::io::COMPRESS_ZIP;
+  for (const uint32_t compression : {uint32_t(COMPRESS_BLOSC), uint32_t(COMPRESS_ZIP | COMPRESS_ACTIVE_MASK),
+                                     uint32_t(COMPRESS_NONE), uint32_t(COMPRESS_ACTIVE_MASK)})
+    for (const bool half : {false, true}) {
+      const std::string path = dir.file("c.vdb");
+      auto grid = pinnedEverythingGrid(origin, dims, 0.5f);
+      grid->setSaveFloatAsHalf(half);
+      openvdb::io::File f(path);
+      f.setCompression(compression);
+      f.write({grid});
+      f.close();
+      ASSERT_EQ(vdbLeafReading(path, ""), VdbLeafReading::Direct);
+      expectLoadsLikePerVoxel(path, "", "compression " + std::to_string(compression) + (half ? ", half floats" : ""));
+    }
+  // Two grids sharing one tree: the second is written as an instance of the first.
+  const std::string path = dir.file("instanced.vdb");
+  auto a = pinnedEverythingGrid(origin, dims, 0.5f);
+  auto b = a->copyGrid();  // shares the tree
+  b->setName("shared");
+  write(path, {a, b}, true);
+  EXPECT_EQ(vdbLeafReading(path, "density"), VdbLeafReading::Direct);
+  ASSERT_EQ(vdbLeafReading(path, "shared"), VdbLeafReading::OpenVdb);
+  expectLoadsLikePerVoxel(path, "shared", "instanced grid");
 }
