@@ -135,7 +135,7 @@ int64_t parseBitrate(const Reader& r, const pugi::xml_node& n) {
 
 void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& baseDir, const ParseOptions& opt,
                   DatasetSpec& d) {
-  r.allowOnly(n, {"source", "path", "grid", "resolution", "timesteps"});
+  r.allowOnly(n, {"source", "path", "grid", "resolution", "timesteps", "prefetch"});
   r.noChildren(n);
   const std::string source = n.attribute("source").value();
   static const std::map<std::string, DatasetSource> sources = {{"gen:marschner-lobb", DatasetSource::MarschnerLobb},
@@ -148,6 +148,7 @@ void parseDataset(const Reader& r, const pugi::xml_node& n, const std::string& b
   d.timesteps = r.integer(n, "timesteps", d.source == DatasetSource::TaylorGreen ? 4 : 1, 1, 100000);
   d.grid = n.attribute("grid").value();
   d.path = n.attribute("path").value();
+  d.prefetch = r.boolean(n, "prefetch", true);
   if (d.source == DatasetSource::Vdb) {
     if (d.path.empty()) r.fail(n, "dataset source=\"vdb\" needs path=\"file.vdb\" (a file, a glob, or a ';' list)");
     if (n.attribute("resolution")) r.fail(n, "dataset resolution applies to generators only");

@@ -29,6 +29,7 @@ struct DatasetSpec {
   std::string grid;                // vdb: grid name ("" = the first float grid)
   int resolution = 64;             // generators: voxels per axis
   int timesteps = 1;               // generators: number of time steps
+  bool prefetch = true;            // load the next time step while a frame renders (memory permitting)
 };
 
 struct QualitySpec {

@@ -16,6 +16,11 @@ struct RenderStats {
   uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity
   uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
   double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
+  // Time steps: loaded (on demand or ahead), of which prefetched (loaded on
+  // a background thread while frames rendered) and prefetched but never used;
+  // the seconds of loading that frames did not wait for.
+  uint64_t stepsLoaded = 0, stepsPrefetched = 0, prefetchesUnused = 0;
+  double loadHiddenSeconds = 0;
 
   RenderStats& operator+=(const RenderStats& o);
   std::string table() const;  // human-readable, one line per counter

@@ -11,7 +11,11 @@
 namespace worker {
 
 FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source)
-    : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
+    : group_(group),
+      job_(job),
+      source_(std::move(source)),
+      settings_(farm::RenderSettings::fromJob(job)),
+      cache_([src = source_](int step, const farm::Bounds3i& region) { return src->load(step, region); }, 2) {
   MPI_Comm_rank(group_, &rank_);
   MPI_Comm_size(group_, &size_);
   const farm::VolumeInfo& info = source_->info();
@@ -30,20 +34,37 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
 }
 
 std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
-  for (auto it = cache_.begin(); it != cache_.end(); ++it)
-    if (it->first == index) {
-      cache_.splice(cache_.begin(), cache_, it);
-      return cache_.front().second;
-    }
-  const auto start = std::chrono::steady_clock::now();
-  auto v = source_->load(index, loadRegion_);
-  ++loads_;
-  stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
-  cache_.emplace_front(index, v);
-  // Two steps cover a blend; frames move forward in time, so older steps go.
-  while (cache_.size() > 2) cache_.pop_back();
+  const uint64_t before = cache_.stats().loads;
+  auto v = cache_.get(index, loadRegion_);
+  if (cache_.stats().loads != before)
+    spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
+  syncLoadStats();
   return v;
+}
+
+void FrameRenderer::enablePrefetch(uint64_t memoryBudgetBytes) {
+  prefetch_ = true;
+  prefetchBudget_ = memoryBudgetBytes;
+}
+
+void FrameRenderer::prefetchAfter(const farm::TimeSample& ts, float time) {
+  if (!prefetch_) return;
+  if (!std::isnan(lastTime_) && time != lastTime_) direction_ = time > lastTime_ ? 1 : -1;
+  lastTime_ = time;
+  const int next = direction_ > 0 ? std::max(ts.step0, ts.step1) + 1 : std::min(ts.step0, ts.step1) - 1;
+  if (next < 0 || next >= source_->timesteps()) return;
+  const uint64_t held = ts.step1 != ts.step0 ? 2 : 1;
+  if ((held + 1) * cache_.largestStepBytes() > prefetchBudget_) return;  // memory first
+  cache_.prefetch(next, loadRegion_, {ts.step0, ts.step1});
+}
+
+void FrameRenderer::syncLoadStats() {
+  const StepLoadStats& c = cache_.stats();
+  stats_.loadSeconds = c.loadSeconds;
+  stats_.stepsLoaded = c.loads;
+  stats_.stepsPrefetched = c.prefetched;
+  stats_.prefetchesUnused = c.prefetchUnused;
+  stats_.loadHiddenSeconds = c.hiddenSeconds;
 }
 
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
@@ -58,6 +79,7 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
     fv.b = b.get();
     fv.blend = ts.weight;
   }
+  prefetchAfter(ts, req.time);  // loads while this frame renders
   const farm::TransferTable tf =
       req.curve >= 0 ? farm::makeCurveTable(job_, req.curve) : farm::makeTransferTable(job_, req.ranges);
   const farm::Camera cam = farm::makeCamera(req.view, info, req.width, req.height);

@@ -1,14 +1,16 @@
 // One render group's renderer: the ranks of `group` each hold their box of the
 // volume (plus ghost layer) and render one frame together; the composited
 // image arrives on the group's rank 0. Time steps are loaded once while they
-// are needed (a small cache), never once per frame.
+// are needed (a small cache), never once per frame; with prefetch on, the
+// next step loads on a background thread while a frame renders.
 #pragma once
 
 #include <mpi.h>
 
-#include <list>
+#include <cmath>
 #include <memory>
 
+#include "farm/animation/time_sample.h"
 #include "farm/image/image.h"
 #include "farm/job/job_spec.h"
 #include "farm/render/camera.h"
@@ -16,6 +18,7 @@
 #include "farm/volume/volume_source.h"
 #include "worker/compositing/compositor.h"
 #include "worker/decomposition/decomposition.h"
+#include "worker/groups/time_step_cache.h"
 
 namespace worker {
 
@@ -35,12 +38,18 @@ class FrameRenderer {
   // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
   farm::PartialImage render(const FrameRequest& request);
 
+  // Loads the next time step in the direction time moves while each frame
+  // renders, when this rank's memory budget holds the steps the frame uses
+  // plus one (the largest step loaded so far as the measure). The loading
+  // thread calls no MPI. Local to this rank: frames are the same either way.
+  void enablePrefetch(uint64_t memoryBudgetBytes);
+
   const farm::RenderStats& stats() const { return stats_; }
   // After a request with halfOpacityDepth: per pixel of the frame (row-major),
   // the ray distance from the eye where the opacity first reaches 0.5, or -1.
   const std::vector<float>& halfOpacityDepth() const { return depth_; }
-  // Time steps loaded so far (cache misses): the proof that steps are not reloaded per frame.
-  int loads() const { return loads_; }
+  // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
+  int loads() const { return int(cache_.stats().loads); }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
   int groupRank() const { return rank_; }
   const farm::VolumeInfo& info() const { return source_->info(); }
@@ -48,6 +57,8 @@ class FrameRenderer {
 
  private:
   std::shared_ptr<const farm::BrickVolume> step(int index);
+  void prefetchAfter(const farm::TimeSample& ts, float time);
+  void syncLoadStats();
 
   MPI_Comm group_;
   int rank_ = 0, size_ = 1;
@@ -58,9 +69,12 @@ class FrameRenderer {
   CompositeOptions composite_;
   farm::Bounds3i ownedBricks_;   // this rank's box
   farm::Bounds3i loadRegion_;    // its voxels plus the ghost layer
-  std::list<std::pair<int, std::shared_ptr<const farm::BrickVolume>>> cache_;  // most recent first
+  TimeStepCache cache_;          // two steps cover a blend
+  bool prefetch_ = false;
+  uint64_t prefetchBudget_ = 0;
+  float lastTime_ = NAN;
+  int direction_ = 1;            // +1: time moves forward
   farm::RenderStats stats_;
-  int loads_ = 0;
   std::vector<float> depth_;
 };
 

@@ -190,6 +190,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   // Depth layers need the whole ray in one rank: groups of one then.
   RenderGroups groups(MPI_COMM_WORLD, job.samples.depth ? 1 : resolveGroupSize(job, *source, MPI_COMM_WORLD));
   FrameRenderer renderer(groups.group(), job, source);
+  if (job.dataset.prefetch) renderer.enablePrefetch(defaultMemoryBudgetPerRank(MPI_COMM_WORLD));
   SampleTaskResult mine;
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
     const SampleTask& task = tasks[size_t(ctx.frame)];

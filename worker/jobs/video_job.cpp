@@ -43,6 +43,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   if (groupSize <= 0) groupSize = resolveGroupSize(job, *source, MPI_COMM_WORLD);
   RenderGroups groups(MPI_COMM_WORLD, groupSize);
   FrameRenderer renderer(groups.group(), job, source);
+  if (job.dataset.prefetch) renderer.enablePrefetch(defaultMemoryBudgetPerRank(MPI_COMM_WORLD));
   const bool root = groups.worldRank() == 0;
 
   // World rank 0 encodes; it opens the file before the first frame.

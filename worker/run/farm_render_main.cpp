@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
   std::string jobPath, output, logLevel = "info", compositing;
   int threads = 0, groupSize = -1, radixK = 0;
-  bool float16 = false;
+  bool float16 = false, noPrefetch = false;
   app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
   app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
+  app.add_flag("--no-prefetch", noPrefetch, "load each time step when a frame needs it, not ahead (overrides the job)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
   if (radixK > 0) job.radixK = radixK;
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
+  if (noPrefetch) job.dataset.prefetch = false;
 
   const int rc = worker::runJobOrAbort(job, output);
   MPI_Finalize();
