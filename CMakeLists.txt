@@ -11,6 +11,13 @@ endif()
 
 option(VOLFARM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(VOLFARM_BUILD_BENCH "Build the benchmarks under bench/" ON)
+option(VOLFARM_FUZZ "Build only the libFuzzer targets of fuzz/ (clang; the fuzz preset)" OFF)
+
+if(VOLFARM_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 include(cmake/Dependencies.cmake)
 
@@ -18,8 +25,11 @@ include(cmake/Dependencies.cmake)
 set(VOLFARM_WARNINGS -Wall -Wextra)
 
 add_subdirectory(farm)
+add_subdirectory(proto)
 add_subdirectory(worker)
 add_subdirectory(tools)
+add_subdirectory(scheduler)
+add_subdirectory(client)
 if(VOLFARM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

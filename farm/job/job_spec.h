@@ -6,17 +6,20 @@
 // render pipeline of a frame is built only from what is switched on here.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "farm/core/vec.h"
+#include "farm/job/scene_spec.h"
 
 namespace farm {
 
 enum class JobKind { Image, Video, Samples };
 enum class DatasetSource { MarschnerLobb, TaylorGreen, SphereShells, Vdb };
 enum class Interpolation { Trilinear, Nearest };
+enum class Classification { Point, PreIntegrated };
 enum class Shading { None, Phong };
 enum class ImageFormat { Png, Jpeg, Raw };
 enum class KeyframeEasing { Linear, Smooth, Spline };
@@ -39,6 +42,7 @@ struct QualitySpec {
   // below 1/255.
   float earlyTermination = 0.998f;
   Interpolation interpolation = Interpolation::Trilinear;
+  Classification classification = Classification::Point;
 };
 
 struct EffectsSpec {
@@ -62,6 +66,7 @@ struct TransferSpec {
 struct ImageSpec {
   int width = 512, height = 512;
   ImageFormat format = ImageFormat::Png;
+  int formatLine = 0;  // line of <image format="..."> in the job file, 0 when not given (then -o decides)
   int jpegQuality = 90;
   Color background{0, 0, 0};
 };
@@ -116,15 +121,20 @@ struct JobSpec {
   VideoSpec video;
   SamplesSpec samples;
   std::vector<Keyframe> keyframes;  // after <repeat> expansion
+  SceneSpec scene;                  // <scene>: surfaces, light, shadows, clipping (scene_spec.h)
+  OverlaySpec overlays;             // <overlays>: title, time label, legend burned into frames
   std::string compositing = "auto";  // worker: auto|binary-swap|radix-k|direct-send
   int radixK = 4;
   int groupSize = 0;                 // 0: chosen from data size and memory
   bool float16Wire = false;
+  uint64_t memoryPerRank = 0;        // bytes a rank may hold; 0: the node's MemAvailable over its ranks (farm-render --memory-per-rank)
+  std::vector<std::string> warnings; // "file:line: message": accepted, but worth telling the user (a gap in a time series)
 };
 
 const char* toString(JobKind k);
 const char* toString(DatasetSource s);
 const char* toString(Interpolation i);
+const char* toString(Classification c);
 const char* toString(Shading s);
 const char* toString(ImageFormat f);
 

@@ -1,5 +1,6 @@
 #include "farm/render/render_stats.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace farm {
@@ -12,6 +13,11 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   gradients += o.gradients;
   raysTerminatedEarly += o.raysTerminatedEarly;
   blendedSamples += o.blendedSamples;
+  surfaceCalls += o.surfaceCalls;
+  surfaceHits += o.surfaceHits;
+  clippedSamples += o.clippedSamples;
+  shadowSamples += o.shadowSamples;
+  overlayPixels += o.overlayPixels;
   loadSeconds += o.loadSeconds;
   renderSeconds += o.renderSeconds;
   compositeSeconds += o.compositeSeconds;
@@ -24,7 +30,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 }
 
 std::string RenderStats::table() const {
-  char b[1536];
+  char b[2048];
   std::snprintf(b, sizeof b,
                 "  rays                   %llu\n"
                 "  samples                %llu\n"
@@ -33,17 +39,26 @@ std::string RenderStats::table() const {
                 "  gradients evaluated    %llu\n"
                 "  rays terminated early  %llu\n"
                 "  time-blended samples   %llu\n"
+                "  surface calls          %llu\n"
+                "  surface hits           %llu\n"
+                "  clipped samples        %llu\n"
+                "  shadow samples         %llu\n"
+                "  overlay pixels         %llu\n"
                 "  load      %9.3f s\n"
-                "  load hidden %7.3f s  (%.0f%% of the load; %llu steps loaded, %llu ahead of time, %llu of those unused)\n"
+                "  load hidden %7.3f s  (%.0f%% of the load; exposed %.3f s; %llu steps loaded, %llu ahead of time, %llu of those unused)\n"
                 "  render    %9.3f s\n"
                 "  composite %9.3f s\n"
                 "  encode    %9.3f s",
                 (unsigned long long)rays, (unsigned long long)samples, (unsigned long long)bricksVisited,
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
-                (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples, loadSeconds,
+                (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
+                (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,
+                (unsigned long long)shadowSamples, (unsigned long long)overlayPixels, loadSeconds,
                 loadHiddenSeconds, loadSeconds > 0 ? 100.0 * loadHiddenSeconds / loadSeconds : 0.0,
+                std::max(0.0, loadSeconds - loadHiddenSeconds),
                 (unsigned long long)stepsLoaded, (unsigned long long)stepsPrefetched,
-                (unsigned long long)prefetchesUnused, renderSeconds, compositeSeconds, encodeSeconds);
+                (unsigned long long)prefetchesUnused,
+                renderSeconds, compositeSeconds, encodeSeconds);
   return b;
 }
 

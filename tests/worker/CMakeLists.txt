@@ -2,6 +2,7 @@
 # compositing and render groups under mpirun, and rank-failure handling.
 volfarm_test(worker_decomposition_test SOURCES decomposition_test.cpp LIBS volfarm_worker)
 volfarm_test(worker_compositing_plan_test SOURCES half_float_test.cpp composite_plan_test.cpp LIBS volfarm_worker)
+volfarm_test(worker_memory_estimate_test SOURCES memory_estimate_test.cpp LIBS volfarm_worker)
 
 volfarm_mpi_test(worker_compositing_mpi NP 1 SOURCES compositing_mpi_test.cpp mpi_test_main.cpp
                  LIBS volfarm_worker TIMEOUT 120)
@@ -30,9 +31,25 @@ volfarm_mpi_test(worker_distributed_render_mpi NP 1 SOURCES distributed_render_m
 foreach(np 2 3 4)
   volfarm_mpi_test(worker_distributed_render_mpi NP ${np} TARGET worker_distributed_render_mpi TIMEOUT 300)
 endforeach()
+# Five ranks (an odd k-d split) for the scene effects.
+volfarm_mpi_test(worker_distributed_render_mpi NP 5 TARGET worker_distributed_render_mpi TIMEOUT 300
+                 ARGS --gtest_filter=*SceneEffects*)
 
 # End to end: mpirun -np 3 farm-render on a video job; one rank is SIGKILLed,
 # or fails by an exception (a time step's file deleted mid-job).
 volfarm_test(worker_farm_render_kill_test SOURCES farm_render_kill_test.cpp TIMEOUT 120)
 add_dependencies(worker_farm_render_kill_test farm-render farm-convert)
 target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# Errors before work: the real farm-render refuses user errors before rendering,
+# with one line and exit code 2, alone and under mpirun -np 2.
+volfarm_test(worker_farm_render_errors_test SOURCES farm_render_errors_test.cpp TIMEOUT 300)
+add_dependencies(worker_farm_render_errors_test farm-render farm-convert)
+target_compile_definitions(worker_farm_render_errors_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# farm-render's task options (--frames, --segment, --timesteps, --data-root)
+# and farm-assemble, as farm-scheduler runs them.
+volfarm_test(worker_farm_render_task_test SOURCES farm_render_task_test.cpp LIBS farm TIMEOUT 180)
+add_dependencies(worker_farm_render_task_test farm-render farm-assemble)
+target_include_directories(worker_farm_render_task_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(worker_farm_render_task_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -83,7 +83,10 @@ class DistributedRender : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DistributedRender, EveryDatasetMatchesOneRank) {
   for (const std::string source : {"gen:marschner-lobb", "gen:taylor-green", "gen:sphere-shells"})
-    for (const std::string effects : {"", "<effects shading=\"phong\"/>"}) {
+    for (const std::string effects :
+         {"", "<effects shading=\"phong\"/>", "<quality classification=\"preintegrated\"/>",
+          // A step of 3 voxels: the ends of a piece reach 1.5 voxels into the neighbour's box.
+          "<quality classification=\"preintegrated\" step=\"3\"/><effects shading=\"phong\"/>"}) {
       const JobSpec job = jobFor(source, 40, GetParam(), effects);
       const Bounds3i loaded = expectEveryViewMatchesOneRank(job, source + " " + effects + " strategy " + GetParam());
       // Each rank loaded only its box (plus ghost layer), not the volume.
@@ -151,6 +154,26 @@ TEST_P(DistributedRender, ThinSlabsMatchOneRank) {
                                            "<range index=\"1\" alpha=\"1\"/><range index=\"4\" alpha=\"1\"/></keyframe></job>",
                                        "slab.xml", "/tmp");
     expectEveryViewMatchesOneRank(job, "slab " + dims.toString());
+  }
+}
+
+// Surfaces and volume together (an opaque and a translucent isosurface, a
+// translucent mesh crossing box faces, the outline outside the volume), clip
+// planes and a cut-away, a scene light and shadows: every rank composites only
+// its cell's hits and pieces, and the whole equals one rank.
+TEST_P(DistributedRender, SceneEffectsMatchOneRank) {
+  const std::string mesh = std::string(VOLFARM_TEST_DATA) + "/meshes/cube.obj";
+  for (const std::string scene :
+       {std::string("<scene><isosurface value=\"1.2\" color=\"#f08c33\"/><isosurface value=\"0.6\" opacity=\"0.4\"/><outline/></scene>"),
+        "<scene><mesh path=\"" + mesh + "\" coordinates=\"unit\" opacity=\"0.5\"/><light type=\"scene\" direction=\"0.3 -0.5 -1\"/>"
+        "<shadows step=\"1\"/><clip-plane origin=\"0.4 0.5 0.5\" normal=\"1 0.2 0\" coordinates=\"unit\"/>"
+        "<cut-away min=\"0.5 0.5 0.5\" max=\"1.2 1.2 1.2\" coordinates=\"unit\"/></scene>"}) {
+    const JobSpec job = parseJobString("<job kind=\"image\"><dataset source=\"gen:taylor-green\" resolution=\"40\" timesteps=\"1\"/>"
+                                       "<effects shading=\"phong\"/>" + scene + "<compositing strategy=\"" + GetParam() +
+                                       "\"/><image width=\"56\" height=\"48\"/><keyframe><range index=\"1\" alpha=\"0.4\"/>"
+                                       "<range index=\"3\" alpha=\"0.6\"/></keyframe></job>",
+                                       "scene.xml", "/tmp");
+    expectEveryViewMatchesOneRank(job, "scene " + scene);
   }
 }
 

@@ -8,13 +8,19 @@
 #include <mpi.h>
 
 #include <cmath>
+#include <list>
+#include <vector>
 #include <memory>
 
 #include "farm/animation/time_sample.h"
 #include "farm/image/image.h"
 #include "farm/job/job_spec.h"
 #include "farm/render/camera.h"
+#include "farm/isosurface/scene_surfaces.h"
 #include "farm/render/raycaster.h"
+#include "farm/scene/clip_region.h"
+#include "farm/shading/light.h"
+#include "farm/shading/light_volume.h"
 #include "farm/volume/volume_source.h"
 #include "worker/compositing/compositor.h"
 #include "worker/decomposition/decomposition.h"
@@ -37,6 +43,9 @@ class FrameRenderer {
 
   // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
   farm::PartialImage render(const FrameRequest& request);
+  // Every curve's opacity map in one pass (sample images; request.curve is
+  // ignored), composited like render(): on group rank 0, one per curve.
+  std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
   // Loads the next time step in the direction time moves while each frame
   // renders, when this rank's memory budget holds the steps the frame uses
@@ -46,8 +55,8 @@ class FrameRenderer {
 
   const farm::RenderStats& stats() const { return stats_; }
   // After a request with halfOpacityDepth: per pixel of the frame (row-major),
-  // the ray distance from the eye where the opacity first reaches 0.5, or -1.
-  const std::vector<float>& halfOpacityDepth() const { return depth_; }
+  // the ray distance from the eye where curve c's opacity first reaches 0.5, or -1.
+  const std::vector<float>& halfOpacityDepth(int curve = 0) const { return depth_.at(size_t(curve)); }
   // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
   int loads() const { return int(cache_.stats().loads); }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
@@ -59,6 +68,17 @@ class FrameRenderer {
   std::shared_ptr<const farm::BrickVolume> step(int index);
   void prefetchAfter(const farm::TimeSample& ts, float time);
   void syncLoadStats();
+  struct LoadedFrame {
+    farm::FrameVolume volume;
+    int nearestStep = 0;                               // of a blended frame: the nearer of its two
+    const farm::BrickVolume* nearestVolume = nullptr;
+    std::shared_ptr<const farm::BrickVolume> hold[2];  // keeps the steps while the frame renders
+  };
+  LoadedFrame loadFrame(float time);
+  const farm::TransferTable& tableFor(const std::vector<farm::RangeSpec>& ranges);
+  const std::vector<farm::TransferTable>& curveTables();
+  std::vector<farm::PartialImage> mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps);
+  farm::PartialImage compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam);
 
   MPI_Comm group_;
   int rank_ = 0, size_ = 1;
@@ -74,8 +94,25 @@ class FrameRenderer {
   uint64_t prefetchBudget_ = 0;
   float lastTime_ = NAN;
   int direction_ = 1;            // +1: time moves forward
+  bool prefetchRefused_ = false; // the budget said no once (logged once)
+  double lightLoadSeconds_ = 0;  // shadows' coarse copies and light volumes, counted as loading
   farm::RenderStats stats_;
-  std::vector<float> depth_;
+  std::vector<std::vector<float>> depth_;  // per curve, the whole frame
+  // The transfer function of the last frame (rebuilt only when its ranges change:
+  // pre-integration costs milliseconds) and the curves' opacity maps.
+  std::vector<farm::RangeSpec> tableRanges_;
+  std::unique_ptr<farm::TransferTable> table_;
+  std::vector<farm::TransferTable> curves_;
+  // Scene effects, only what the job declares.
+  farm::ClipRegion clip_;
+  std::unique_ptr<farm::SceneSurfaces> surfaces_;
+  // Shadows: the coarse copy of the whole step (every rank the same) and the
+  // light volume of the last frame's step and transfer function.
+  const farm::LightVolume& lightVolume(int step, const farm::TransferTable& tf);
+  std::list<std::pair<int, std::shared_ptr<const farm::CoarseVolume>>> coarse_;
+  std::unique_ptr<farm::LightVolume> light_;
+  int lightStep_ = -1;
+  const farm::TransferTable* lightTable_ = nullptr;
 };
 
 }  // namespace worker

@@ -5,7 +5,11 @@
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 namespace worker {
 
@@ -14,6 +18,15 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// A load's error names its step, wherever it is reported.
+TimeStepCache::Volume loadStep(const TimeStepCache::Load& load, int step, const farm::Bounds3i& region) {
+  try {
+    return load(step, region);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("loading time step " + std::to_string(step) + ": " + e.what());
+  }
+}
 
 }  // namespace
 
@@ -39,15 +52,21 @@ TimeStepCache::Volume TimeStepCache::get(int step, const farm::Bounds3i& region)
   }
   auto it = find(step, region);
   if (it == held_.end()) {
-    // One load at a time: an unrelated prefetch lands first (the frame waits for it too).
+    // One load at a time: an unrelated prefetch lands first (the frame waits
+    // for it too). Its error is not this step's: it is dropped here, and
+    // reported if a frame asks for its step (which then loads on demand).
     if (flight_) {
       const auto start = Clock::now();
       flight_->result.wait();
-      land(secondsSince(start));
+      try {
+        land(secondsSince(start));
+      } catch (const std::exception& e) {
+        spdlog::debug("{} (prefetched, not needed now)", e.what());
+      }
     }
     ++stats_.loads;
     const auto start = Clock::now();
-    Volume v = load_(step, region);
+    Volume v = loadStep(load_, step, region);
     const double s = secondsSince(start);
     stats_.loadSeconds += s;
     stats_.waitSeconds += s;
@@ -78,7 +97,7 @@ void TimeStepCache::prefetch(int step, const farm::Bounds3i& region, const std::
                      tbb::task_arena arena(tbb::task_arena::automatic, 1, tbb::task_arena::priority::low);
                      Loaded r;
                      const auto start = Clock::now();
-                     arena.execute([&] { r.volume = load(step, region); });
+                     arena.execute([&] { r.volume = loadStep(load, step, region); });
                      r.seconds = secondsSince(start);
                      return r;
                    })};

@@ -12,9 +12,12 @@
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/io/dataset_source.h"
+#include "farm/job/output_check.h"
+#include "farm/overlay/job_overlays.h"
 #include "worker/run/failure.h"
 #include "worker/groups/frame_renderer.h"
 #include "worker/groups/job_groups.h"
+#include "worker/jobs/job_preflight.h"
 #include "worker/jobs/samples_job.h"
 #include "worker/jobs/video_job.h"
 
@@ -22,18 +25,9 @@ namespace worker {
 
 namespace {
 
-// The -o extension wins when it names a known format; else the job's format.
-farm::ImageFormat outputFormat(const std::string& path, farm::ImageFormat jobFormat) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = char(std::tolower((unsigned char)c));
-  if (ext == ".png") return farm::ImageFormat::Png;
-  if (ext == ".jpg" || ext == ".jpeg") return farm::ImageFormat::Jpeg;
-  if (ext == ".raw" || ext == ".rgba") return farm::ImageFormat::Raw;
-  return jobFormat;
-}
-
+// The -o extension names the format (prepareJob refused any other extension).
 void writeImage(const farm::JobSpec& job, const farm::PartialImage& img, const std::string& output) {
-  switch (outputFormat(output, job.image.format)) {
+  switch (farm::imageFormatOfPath(output).value_or(job.image.format)) {
     case farm::ImageFormat::Png: farm::writePng(output, farm::toRGB8(img, job.image.background)); break;
     case farm::ImageFormat::Jpeg:
       farm::writeJpeg(output, farm::toRGB8(img, job.image.background), job.image.jpegQuality);
@@ -51,13 +45,14 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
-  const farm::PartialImage img = renderer.render(req);
+  farm::PartialImage img = renderer.render(req);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank == 0) {
+    farm::RenderStats s = renderer.stats();
+    s.overlayPixels += farm::JobOverlays(job, renderer.info()).paint(img, k.time, 0, k.ranges);
     const auto start = std::chrono::steady_clock::now();
     writeImage(job, img, output);
-    farm::RenderStats s = renderer.stats();
     s.encodeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::info("wrote {} ({}x{})", output, job.image.width, job.image.height);
     printStats("this rank", s);
@@ -85,26 +80,38 @@ void warnIfBoundToFewCores() {
                  mine, online, ranksOnNode, std::max<long>(1, online / ranksOnNode));
 }
 
+// The log's progress lines, and `extra` (a scheduler's reporter) when given.
+farm::ProgressCallback withLog(const farm::ProgressCallback& extra) {
+  farm::ProgressCallback log = farm::logProgress();
+  if (!extra) return log;
+  return [log, extra](const farm::Progress& p) {
+    log(p);
+    extra(p);
+  };
+}
+
 }  // namespace
 
-int runJobOrAbort(const farm::JobSpec& job, const std::string& output) {
+int runJobOrAbort(const farm::JobSpec& job, const std::string& output, const TaskOptions& task) {
   installTerminateHandler();
+  const auto prepared = prepareJob(job, output, MPI_COMM_WORLD);
+  if (!prepared) return kUserErrorExitCode;
+  const std::shared_ptr<const farm::VolumeSource> source = *prepared;
   warnIfBoundToFewCores();
   return runRankGuarded([&]() -> int {
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    const auto source = farm::makeVolumeSource(job.dataset);
     if (rank == 0)  // every rank reads the same files: say it once
       for (const std::string& w : source->warnings()) spdlog::warn("{}", w);
     switch (job.kind) {
       case farm::JobKind::Image: return runImage(job, output, source);
       case farm::JobKind::Video: {
-        const VideoJobResult r =
-            runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD), farm::logProgress());
+        const VideoJobResult r = runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD),
+                                             withLog(task.progress), task.frames);
         if (rank == 0) printStats("this rank", r.stats);
         return 0;
       }
-      case farm::JobKind::Samples: return runSamplesJob(job, output, source);
+      case farm::JobKind::Samples: return runSamplesJob(job, output, source, withLog(task.progress));
     }
     return 3;
   });

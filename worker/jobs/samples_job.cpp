@@ -8,11 +8,13 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <deque>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
 #include "farm/image/image_io.h"
+#include "farm/job/output_check.h"
 #include "farm/render/frame_setup.h"
 #include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
@@ -39,20 +41,16 @@ std::string broadcastString(std::string s, MPI_Comm comm) {
   return s;
 }
 
-// The staging folder beside `out`, or "" with `error` set when `out` is refused.
-std::string prepareStaging(const fs::path& out, std::string& error) {
-  std::error_code ec;
-  if (fs::exists(out, ec)) {
-    if (!fs::is_directory(out, ec)) {
-      error = out.string() + " exists and is not a folder";
-      return "";
-    }
-    if (!fs::is_empty(out, ec)) {
-      error = out.string() + " is not empty: a samples job never overwrites or mixes with earlier output; "
-              "choose a new folder or empty this one";
-      return "";
-    }
+// The staging folder beside `out`, or "" with `error` set when `out` is refused
+// (farm::checkOutput, again: the folder may have changed since prepareJob).
+std::string prepareStaging(const farm::JobSpec& job, const fs::path& out, std::string& error) {
+  try {
+    farm::checkOutput(job, out.string());
+  } catch (const std::runtime_error& e) {
+    error = e.what();
+    return "";
   }
+  std::error_code ec;
   const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
   fs::create_directories(parent, ec);
   if (ec) {
@@ -86,6 +84,53 @@ struct StagingGuard {
   }
 };
 
+// Views done, for the progress of world rank 0: other group roots send their
+// counts without blocking; rank 0 takes what has arrived after each of its
+// own tasks, and the rest at the end.
+class ViewsDone {
+ public:
+  ViewsDone(const RenderGroups& groups, int total, const farm::ProgressCallback& progress) : groups_(groups) {
+    if (groups.worldRank() == 0) meter_ = std::make_unique<farm::ProgressMeter>("sample views", total, progress);
+  }
+  void add(int views) {
+    if (meter_) {
+      meter_->advance(views);
+      drain(false);
+      return;
+    }
+    counts_.push_back(views);
+    MPI_Isend(&counts_.back(), 1, MPI_INT, 0, kTag, groups_.world(), &requests_.emplace_back());
+  }
+  // Collective end: rank 0 receives the counts of `tasksByOthers` tasks.
+  void finish(int tasksByOthers) {
+    for (MPI_Request& r : requests_) MPI_Wait(&r, MPI_STATUS_IGNORE);
+    if (!meter_) return;
+    while (received_ < tasksByOthers) drain(true);
+  }
+
+ private:
+  static constexpr int kTag = 0x7720;
+  void drain(bool block) {
+    for (;;) {
+      int flag = 0;
+      MPI_Status st;
+      if (block) MPI_Probe(MPI_ANY_SOURCE, kTag, groups_.world(), &st), flag = 1;
+      else MPI_Iprobe(MPI_ANY_SOURCE, kTag, groups_.world(), &flag, &st);
+      if (!flag) return;
+      int views = 0;
+      MPI_Recv(&views, 1, MPI_INT, st.MPI_SOURCE, kTag, groups_.world(), MPI_STATUS_IGNORE);
+      ++received_;
+      meter_->advance(views);
+      if (block) return;
+    }
+  }
+  const RenderGroups& groups_;
+  std::unique_ptr<farm::ProgressMeter> meter_;
+  std::deque<int> counts_;  // a deque: Isend buffers must not move
+  std::deque<MPI_Request> requests_;
+  int received_ = 0;
+};
+
 farm::OrbitView viewOf(const farm::SampleRing& ring, int v) { return {ring.azimuths[size_t(v)], ring.zenith, 1.0f}; }
 
 }  // namespace
@@ -115,15 +160,14 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     const auto start = Clock::now();
     const farm::DepthRange range =
         farm::depthRangeOf(farm::makeCamera(req.view, info, layout.width, layout.height), info.worldBounds());
+    // Every curve's map in one pass: one brick walk and one value per sample.
+    const std::vector<farm::PartialImage> maps = renderer.renderMaps(req);
     for (int c = 0; c < layout.curves; ++c) {
-      req.curve = c;
-      const farm::PartialImage map = renderer.render(req);
-      if (writer) packed.put(v, c, map);
-      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(), range);
+      if (writer) packed.put(v, c, maps[size_t(c)]);
+      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(c), range);
     }
     req.halfOpacityDepth = false;
     if (layout.colorStrips) {
-      req.curve = -1;
       req.ranges = job.keyframes.front().ranges;
       const farm::PartialImage img = renderer.render(req);
       if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));
@@ -151,7 +195,8 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   return res;
 }
 
-int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source) {
+int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
+                  const farm::ProgressCallback& progress) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -167,7 +212,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   }
   const fs::path out = fs::absolute(outDir);
   StagingGuard staging;
-  if (rank == 0 && error.empty()) staging.path = prepareStaging(out, error);
+  if (rank == 0 && error.empty()) staging.path = prepareStaging(job, out, error);
   error = broadcastString(error, MPI_COMM_WORLD);
   if (!error.empty()) {
     if (rank == 0) spdlog::error("samples job refused: {}", error);
@@ -190,13 +235,17 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   // Depth layers need the whole ray in one rank: groups of one then.
   RenderGroups groups(MPI_COMM_WORLD, job.samples.depth ? 1 : resolveGroupSize(job, *source, MPI_COMM_WORLD));
   FrameRenderer renderer(groups.group(), job, source);
-  if (job.dataset.prefetch) renderer.enablePrefetch(defaultMemoryBudgetPerRank(MPI_COMM_WORLD));
+  if (job.dataset.prefetch) renderer.enablePrefetch(memoryBudgetPerRank(job, MPI_COMM_WORLD));
   SampleTaskResult mine;
+  ViewsDone viewsDone(groups, layout.views() * int(layout.timesteps.size()), progress);
+  int myTasks = 0;
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
     const SampleTask& task = tasks[size_t(ctx.frame)];
     const SampleTaskResult r = renderSampleTask(renderer, job, layout, task, dir);
     if (ctx.poll) ctx.poll();
     if (!groups.isGroupRoot()) return;  // the group root wrote the files and counts them once
+    ++myTasks;
+    viewsDone.add(r.views);
     spdlog::debug("group {}: t={} ring {}: {} views, {:.1f} ms/view render, {:.1f} ms encode, {} bytes",
                   groups.groupIndex(), task.timestep, task.ring, r.views, 1e3 * r.renderSeconds / r.views,
                   1e3 * r.writeSeconds, r.bytes);
@@ -206,6 +255,8 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
     mine.renderSeconds += r.renderSeconds;
     mine.writeSeconds += r.writeSeconds;
   });
+
+  viewsDone.finish(int(tasks.size()) - myTasks);
 
   unsigned long long bytes = mine.bytes, totalBytes = 0;
   long long counts[2] = {mine.views, mine.files}, totalCounts[2] = {0, 0};

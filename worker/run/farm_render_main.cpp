@@ -7,8 +7,11 @@
 #include <cstdio>
 #include <tbb/global_control.h>
 
+#include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
+#include "farm/job/scene_check.h"
 #include "worker/jobs/job_runner.h"
+#include "worker/run/task_cli.h"
 
 int main(int argc, char** argv) {
   int provided = 0;
@@ -20,6 +23,7 @@ int main(int argc, char** argv) {
   std::string jobPath, output, logLevel = "info", compositing;
   int threads = 0, groupSize = -1, radixK = 0;
   bool float16 = false, noPrefetch = false;
+  uint64_t memoryPerRank = 0;
   app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
   app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
@@ -29,6 +33,11 @@ int main(int argc, char** argv) {
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
   app.add_flag("--no-prefetch", noPrefetch, "load each time step when a frame needs it, not ahead (overrides the job)");
+  app.add_option("--memory-per-rank", memoryPerRank,
+                 "memory a rank may use, e.g. 4G or 512M (default: the node's MemAvailable over its ranks)")
+      ->transform(CLI::AsSizeValue(false));
+  worker::TaskCli task;
+  worker::addTaskOptions(app, task);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -42,8 +51,17 @@ int main(int argc, char** argv) {
   if (threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   farm::JobSpec job;
+  worker::TaskOptions taskOptions;
   try {
-    job = farm::parseJobFile(jobPath);
+    job = farm::parseJobFile(jobPath, worker::parseOptionsOf(task));
+    taskOptions = worker::applyTaskOptions(task, job);
+    // What the parser cannot check of a scene without the dataset's value range and geometry.
+    if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
+      farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
+    // Shadows darken what is lit: shaded volume samples and surfaces. Say so when there is neither.
+    if (rank == 0 && job.scene.shadows && job.effects.shading == farm::Shading::None && !job.scene.hasSurfaces())
+      spdlog::warn("{}:{}: <shadows> have nothing to fall on: the volume is not shaded (<effects shading=\"phong\"/>) "
+                   "and the scene has no surfaces", job.sourceFile, job.scene.shadows->line);
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
@@ -55,8 +73,14 @@ int main(int argc, char** argv) {
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
   if (noPrefetch) job.dataset.prefetch = false;
+  if (memoryPerRank > 0) job.memoryPerRank = memoryPerRank;
+  if (rank == 0)
+    for (const std::string& w : job.warnings) spdlog::warn("{}", w);
 
-  const int rc = worker::runJobOrAbort(job, output);
+  const double start = MPI_Wtime();
+  auto reporter = rank == 0 ? worker::startReporting(task, taskOptions) : nullptr;
+  const int rc = worker::runJobOrAbort(job, output, taskOptions);
+  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start);
   MPI_Finalize();
   return rc;
 }
