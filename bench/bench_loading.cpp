@@ -393,7 +393,7 @@ int main(int argc, char** argv) {
     };
     std::vector<Variant> variants;
     if (!baselineRender.empty()) variants.push_back({"before (base commit)", baselineRender, ""});
-    variants.push_back({"after, --prefetch off", farmRender, " --prefetch off"});
+    variants.push_back({"after, --no-prefetch", farmRender, " --no-prefetch"});
     variants.push_back({"after, prefetch (default)", farmRender, ""});
     for (const int ranks : {1, 2}) {
       std::vector<VideoRow> rows(variants.size());

@@ -17,3 +17,13 @@ volfarm_mpi_test(video_frame_cache_mpi NP 1
   SOURCES frame_cache_mpi_test.cpp ${PROJECT_SOURCE_DIR}/tests/worker/mpi_test_main.cpp
   LIBS volfarm_worker TIMEOUT 120)
 volfarm_mpi_test(video_frame_cache_mpi NP 2 TARGET video_frame_cache_mpi TIMEOUT 120)
+
+# Prefetch of the next time step: the same frames, the memory budget, a failing step.
+volfarm_mpi_test(video_prefetch_mpi NP 1
+  SOURCES prefetch_mpi_test.cpp ${PROJECT_SOURCE_DIR}/tests/worker/mpi_test_main.cpp
+  LIBS volfarm_worker TIMEOUT 120)
+volfarm_mpi_test(video_prefetch_mpi NP 2 TARGET video_prefetch_mpi TIMEOUT 120)
+
+# Prefetch through farm-render: default on, --no-prefetch, prefetch="false", the budget.
+volfarm_test(video_prefetch_cli_test SOURCES prefetch_cli_test.cpp LIBS farm TIMEOUT 180)
+add_dependencies(video_prefetch_cli_test farm-render)
