@@ -12,17 +12,12 @@ volfarm_test(video_job_mpi_test
 add_dependencies(video_job_mpi_test farm-render)
 target_compile_definitions(video_job_mpi_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
 
-# Time steps load once per FrameRenderer while needed, never once per frame.
+# Time steps load once per FrameRenderer while needed, never once per frame;
+# prefetch gives the same frames, keeps to the memory budget, fails a broken step.
 volfarm_mpi_test(video_frame_cache_mpi NP 1
   SOURCES frame_cache_mpi_test.cpp ${PROJECT_SOURCE_DIR}/tests/worker/mpi_test_main.cpp
   LIBS volfarm_worker TIMEOUT 120)
 volfarm_mpi_test(video_frame_cache_mpi NP 2 TARGET video_frame_cache_mpi TIMEOUT 120)
-
-# Prefetch of the next time step: the same frames, the memory budget, a failing step.
-volfarm_mpi_test(video_prefetch_mpi NP 1
-  SOURCES prefetch_mpi_test.cpp ${PROJECT_SOURCE_DIR}/tests/worker/mpi_test_main.cpp
-  LIBS volfarm_worker TIMEOUT 120)
-volfarm_mpi_test(video_prefetch_mpi NP 2 TARGET video_prefetch_mpi TIMEOUT 120)
 
 # Prefetch through farm-render: default on, --no-prefetch, prefetch="false", the budget.
 volfarm_test(video_prefetch_cli_test SOURCES prefetch_cli_test.cpp LIBS farm TIMEOUT 180)

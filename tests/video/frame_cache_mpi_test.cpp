@@ -2,18 +2,34 @@
 // frame: a video's frames, in order, through one FrameRenderer load each step
 // exactly once, with and without time blending. The group is MPI_COMM_WORLD,
 // so under -np 2 every rank loads only its box, but each step still once.
+//
+// Prefetch: the next time step loads on a background thread while a frame
+// renders. The frames must be exactly those without prefetch; the memory
+// budget decides whether it happens; a next step that fails to load is an
+// error for that step's frame, not a hang. Under -np 2 each rank prefetches
+// its own box.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "farm/animation/keyframe_path.h"
 #include "farm/animation/time_sample.h"
 #include "farm/io/dataset_source.h"
+#include "farm/io/dense_volume.h"
+#include "farm/io/vdb_file.h"
 #include "farm/job/job_spec.h"
+#include "farm/volume/generators.h"
 #include "worker/groups/frame_renderer.h"
 
 using namespace farm;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -53,6 +69,43 @@ std::set<int> renderAll(const JobSpec& job, worker::FrameRenderer& renderer, int
   return needed;
 }
 
+constexpr uint64_t kPlenty = uint64_t(1) << 40;
+
+int worldRank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+// Every frame in order; the images (on rank 0, empty elsewhere).
+std::vector<PartialImage> framesOf(const JobSpec& job, worker::FrameRenderer& renderer) {
+  std::vector<PartialImage> out;
+  for (const FrameParams& fp : interpolateFrames(job))
+    out.push_back(renderer.render({fp.view, fp.time, fp.ranges, -1, job.video.width, job.video.height}));
+  return out;
+}
+
+void expectSameFrames(const std::vector<PartialImage>& a, const std::vector<PartialImage>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  if (worldRank() != 0) return;
+  for (size_t f = 0; f < a.size(); ++f) {
+    ASSERT_EQ(a[f].rect().width(), b[f].rect().width()) << "frame " << f;
+    ASSERT_EQ(a[f].pixels().size(), b[f].pixels().size()) << "frame " << f;
+    for (size_t i = 0; i < a[f].pixels().size(); ++i) {
+      const RGBA& p = a[f].pixels()[i];
+      const RGBA& q = b[f].pixels()[i];
+      ASSERT_TRUE(p.r == q.r && p.g == q.g && p.b == q.b && p.a == q.a) << "frame " << f << " pixel " << i;
+    }
+  }
+}
+
+// A per-rank scratch folder (ranks may share a file system).
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("volfarm_prefetch_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
 }  // namespace
 
 TEST(FrameRendererCache, EachTimeStepIsLoadedOnceNotOncePerFrame) {
@@ -78,4 +131,98 @@ TEST(FrameRendererCache, RepeatedFramesOfOneStepLoadNothingMore) {
   // Alternating between two steps stays inside the 2-entry cache.
   for (int i = 0; i < 4; ++i) renderer.render({frames[0].view, float(i % 2), frames[0].ranges, -1, 32, 24});
   EXPECT_EQ(renderer.loads(), 2);
+}
+
+TEST(Prefetch, GivesTheSameFramesAsLoadingOnDemand) {
+  for (bool blend : {false, true}) {
+    const JobSpec job = videoOverTime(blend);
+    const auto source = makeVolumeSource(job.dataset);
+    worker::FrameRenderer plain(MPI_COMM_WORLD, job, source);
+    const std::vector<PartialImage> expected = framesOf(job, plain);
+    worker::FrameRenderer ahead(MPI_COMM_WORLD, job, source);
+    ahead.enablePrefetch(kPlenty);
+    const std::vector<PartialImage> got = framesOf(job, ahead);
+    expectSameFrames(expected, got);
+    EXPECT_EQ(plain.stats().stepsPrefetched, 0u);
+    // Every step after the first is loaded ahead, each still once, none wasted.
+    EXPECT_EQ(ahead.loads(), kSteps) << (blend ? "with" : "without") << " time blending";
+    EXPECT_EQ(ahead.stats().stepsPrefetched, uint64_t(kSteps - 1));
+    EXPECT_EQ(ahead.stats().prefetchesUnused, 0u);
+    EXPECT_GE(ahead.stats().loadHiddenSeconds, 0.0);
+    EXPECT_LE(ahead.stats().loadHiddenSeconds, ahead.stats().loadSeconds);
+  }
+}
+
+TEST(Prefetch, FallsBackToLoadingOnDemandWhenTwoStepsDoNotFitTheBudget) {
+  const JobSpec job = videoOverTime(false);
+  const auto source = makeVolumeSource(job.dataset);
+  worker::FrameRenderer plain(MPI_COMM_WORLD, job, source);
+  const std::vector<PartialImage> expected = framesOf(job, plain);
+  const uint64_t stepBytes = source->load(0, plain.loadRegion())->memoryBytes();
+  // One step and a half: a frame's step fits, the next one beside it does not.
+  worker::FrameRenderer tight(MPI_COMM_WORLD, job, source);
+  tight.enablePrefetch(stepBytes * 3 / 2);
+  expectSameFrames(expected, framesOf(job, tight));
+  EXPECT_EQ(tight.stats().stepsPrefetched, 0u);
+  EXPECT_EQ(tight.loads(), kSteps);
+  // Two steps and a bit: prefetch is on.
+  worker::FrameRenderer roomy(MPI_COMM_WORLD, job, source);
+  roomy.enablePrefetch(stepBytes * 2 + stepBytes / 4);
+  expectSameFrames(expected, framesOf(job, roomy));
+  EXPECT_GT(roomy.stats().stepsPrefetched, 0u);
+}
+
+TEST(Prefetch, ANextStepThatFailsToLoadIsThatStepsErrorNotAHang) {
+  // A series of .vdb files; after the source has read their headers, step 2's
+  // file is overwritten with garbage, as a file broken on disk mid-job.
+  std::vector<std::string> files;
+  for (int s = 0; s < kSteps; ++s) {
+    const std::string path = scratch("step" + std::to_string(s) + ".vdb").string();
+    DatasetSpec d;
+    d.source = DatasetSource::TaylorGreen;
+    d.resolution = 24;
+    d.timesteps = kSteps;
+    const auto gen = makeGenerator(d);
+    const auto v = gen->loadAll(s);
+    DenseVolume dense{v->info().dims, v->info().spacing, {}};
+    dense.values.resize(size_t(dense.dims.volume()));
+    for (int z = 0; z < dense.dims.z; ++z)
+      for (int y = 0; y < dense.dims.y; ++y)
+        for (int x = 0; x < dense.dims.x; ++x) dense.values[dense.index(x, y, z)] = v->voxel({x, y, z});
+    writeVdb(path, dense, 0, "density");
+    files.push_back(path);
+  }
+  JobSpec job = videoOverTime(false);
+  job.dataset.source = DatasetSource::Vdb;
+  job.dataset.files = files;
+  job.dataset.timesteps = kSteps;
+  const auto source = makeVolumeSource(job.dataset);
+  std::ofstream(files[2], std::ios::trunc) << "not a vdb file";
+
+  worker::FrameRenderer renderer(MPI_COMM_WORLD, job, source);
+  renderer.enablePrefetch(kPlenty);
+  int rendered = 0;
+  std::string error;
+  for (const FrameParams& fp : interpolateFrames(job)) {
+    try {
+      renderer.render({fp.view, fp.time, fp.ranges, -1, job.video.width, job.video.height});
+      ++rendered;
+    } catch (const std::exception& e) {
+      error = e.what();
+      break;
+    }
+  }
+  // Frames of steps 0 and 1 render (step 2 was being prefetched meanwhile);
+  // the first frame of step 2 fails with the step and the file in its message.
+  const std::vector<FrameParams> frames = interpolateFrames(job);
+  int beforeStep2 = 0;
+  while (beforeStep2 < int(frames.size()) && sampleTime(frames[size_t(beforeStep2)].time, kSteps, false).step0 < 2)
+    ++beforeStep2;
+  ASSERT_GT(beforeStep2, 0);
+  ASSERT_LT(beforeStep2, int(frames.size()));
+  EXPECT_EQ(rendered, beforeStep2);
+  EXPECT_NE(error.find("time step 2"), std::string::npos) << error;
+  EXPECT_NE(error.find("step2.vdb"), std::string::npos) << error;
+  EXPECT_GT(renderer.stats().stepsPrefetched, 0u);
+  fs::remove_all(scratch("").parent_path());
 }
