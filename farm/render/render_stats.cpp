@@ -26,6 +26,10 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   stepsPrefetched += o.stepsPrefetched;
   prefetchesUnused += o.prefetchesUnused;
   loadHiddenSeconds += o.loadHiddenSeconds;
+  groupFrames += o.groupFrames;
+  imbalanceSum += o.imbalanceSum;
+  imbalanceMax = std::max(imbalanceMax, o.imbalanceMax);
+  balanceWaitSeconds += o.balanceWaitSeconds;
   return *this;
 }
 
@@ -59,7 +63,15 @@ std::string RenderStats::table() const {
                 (unsigned long long)stepsLoaded, (unsigned long long)stepsPrefetched,
                 (unsigned long long)prefetchesUnused,
                 renderSeconds, compositeSeconds, encodeSeconds);
-  return b;
+  std::string out = b;
+  if (groupFrames > 0) {
+    std::snprintf(b, sizeof b,
+                  "\n  imbalance mean %.3f, max %.3f over %llu data-parallel frames (slowest rank's render / mean)"
+                  "\n  balance wait %9.3f s (for the slowest rank, before compositing)",
+                  meanImbalance(), imbalanceMax, (unsigned long long)groupFrames, balanceWaitSeconds);
+    out += b;
+  }
+  return out;
 }
 
 }  // namespace farm

@@ -27,6 +27,13 @@ struct RenderStats {
   // the seconds of loading that frames did not wait for.
   uint64_t stepsLoaded = 0, stepsPrefetched = 0, prefetchesUnused = 0;
   double loadHiddenSeconds = 0;
+  // Data-parallel frames (render groups of more than one rank). A frame's
+  // render imbalance is its slowest rank's render time over the ranks' mean;
+  // balanceWaitSeconds is this rank's wait for the slowest before compositing.
+  uint64_t groupFrames = 0;
+  double imbalanceSum = 0, imbalanceMax = 0;
+  double balanceWaitSeconds = 0;
+  double meanImbalance() const { return groupFrames ? imbalanceSum / double(groupFrames) : 0.0; }
 
   RenderStats& operator+=(const RenderStats& o);
   std::string table() const;  // human-readable, one line per counter

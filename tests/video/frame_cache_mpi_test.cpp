@@ -77,7 +77,16 @@ int worldRank() {
   return r;
 }
 
-// Every frame in order; the images (on rank 0, empty elsewhere).
+// Every frame in order; the images (on rank 0, empty elsewhere). Prefetch
+// tests compare two renderers frame for frame, so their splits must not
+// depend on timing: balance="view" learns each split from measured render
+// times, so these use the static split (prefetch does not touch the split).
+JobSpec prefetchVideo(bool blend) {
+  JobSpec job = videoOverTime(blend);
+  job.balance = "static";
+  return job;
+}
+
 std::vector<PartialImage> framesOf(const JobSpec& job, worker::FrameRenderer& renderer) {
   std::vector<PartialImage> out;
   for (const FrameParams& fp : interpolateFrames(job))
@@ -135,7 +144,7 @@ TEST(FrameRendererCache, RepeatedFramesOfOneStepLoadNothingMore) {
 
 TEST(Prefetch, GivesTheSameFramesAsLoadingOnDemand) {
   for (bool blend : {false, true}) {
-    const JobSpec job = videoOverTime(blend);
+    const JobSpec job = prefetchVideo(blend);
     const auto source = makeVolumeSource(job.dataset);
     worker::FrameRenderer plain(MPI_COMM_WORLD, job, source);
     const std::vector<PartialImage> expected = framesOf(job, plain);
@@ -154,7 +163,7 @@ TEST(Prefetch, GivesTheSameFramesAsLoadingOnDemand) {
 }
 
 TEST(Prefetch, FallsBackToLoadingOnDemandWhenTwoStepsDoNotFitTheBudget) {
-  const JobSpec job = videoOverTime(false);
+  const JobSpec job = prefetchVideo(false);
   const auto source = makeVolumeSource(job.dataset);
   worker::FrameRenderer plain(MPI_COMM_WORLD, job, source);
   const std::vector<PartialImage> expected = framesOf(job, plain);
@@ -192,7 +201,7 @@ TEST(Prefetch, ANextStepThatFailsToLoadIsThatStepsErrorNotAHang) {
     writeVdb(path, dense, 0, "density");
     files.push_back(path);
   }
-  JobSpec job = videoOverTime(false);
+  JobSpec job = prefetchVideo(false);
   job.dataset.source = DatasetSource::Vdb;
   job.dataset.files = files;
   job.dataset.timesteps = kSteps;

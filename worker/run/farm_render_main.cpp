@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
 
   CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
-  std::string jobPath, output, logLevel = "info", compositing;
+  std::string jobPath, output, logLevel = "info", compositing, balance;
   int threads = 0, groupSize = -1, radixK = 0;
   bool float16 = false, noPrefetch = false;
   uint64_t memoryPerRank = 0;
@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
       ->transform(CLI::AsSizeValue(false));
   worker::TaskCli task;
   worker::addTaskOptions(app, task);
+  app.add_option("--balance", balance, "view|static: data-parallel boxes per view, or fixed (overrides the job)")
+      ->check(CLI::IsMember({"view", "static"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -76,6 +78,7 @@ int main(int argc, char** argv) {
   if (memoryPerRank > 0) job.memoryPerRank = memoryPerRank;
   if (rank == 0)
     for (const std::string& w : job.warnings) spdlog::warn("{}", w);
+  if (!balance.empty()) job.balance = balance;
 
   const double start = MPI_Wtime();
   auto reporter = rank == 0 ? worker::startReporting(task, taskOptions) : nullptr;
