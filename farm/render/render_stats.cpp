@@ -22,6 +22,10 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   renderSeconds += o.renderSeconds;
   compositeSeconds += o.compositeSeconds;
   encodeSeconds += o.encodeSeconds;
+  stepsLoaded += o.stepsLoaded;
+  stepsPrefetched += o.stepsPrefetched;
+  prefetchesUnused += o.prefetchesUnused;
+  loadHiddenSeconds += o.loadHiddenSeconds;
   groupFrames += o.groupFrames;
   imbalanceSum += o.imbalanceSum;
   imbalanceMax = std::max(imbalanceMax, o.imbalanceMax);
@@ -30,7 +34,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
 }
 
 std::string RenderStats::table() const {
-  char b[1536];
+  char b[2048];
   std::snprintf(b, sizeof b,
                 "  rays                   %llu\n"
                 "  samples                %llu\n"
@@ -45,6 +49,7 @@ std::string RenderStats::table() const {
                 "  shadow samples         %llu\n"
                 "  overlay pixels         %llu\n"
                 "  load      %9.3f s\n"
+                "  load hidden %7.3f s  (%.0f%% of the load; exposed %.3f s; %llu steps loaded, %llu ahead of time, %llu of those unused)\n"
                 "  render    %9.3f s\n"
                 "  composite %9.3f s\n"
                 "  encode    %9.3f s",
@@ -53,6 +58,10 @@ std::string RenderStats::table() const {
                 (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
                 (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,
                 (unsigned long long)shadowSamples, (unsigned long long)overlayPixels, loadSeconds,
+                loadHiddenSeconds, loadSeconds > 0 ? 100.0 * loadHiddenSeconds / loadSeconds : 0.0,
+                std::max(0.0, loadSeconds - loadHiddenSeconds),
+                (unsigned long long)stepsLoaded, (unsigned long long)stepsPrefetched,
+                (unsigned long long)prefetchesUnused,
                 renderSeconds, compositeSeconds, encodeSeconds);
   std::string out = b;
   if (groupFrames > 0) {

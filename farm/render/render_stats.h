@@ -22,6 +22,11 @@ struct RenderStats {
   uint64_t shadowSamples = 0;        // volume samples taken towards the light (shadows only)
   uint64_t overlayPixels = 0;        // frame pixels painted by overlays (title, time label, legend)
   double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
+  // Time steps: loaded (on demand or ahead), of which prefetched (loaded on
+  // a background thread while frames rendered) and prefetched but never used;
+  // the seconds of loading that frames did not wait for.
+  uint64_t stepsLoaded = 0, stepsPrefetched = 0, prefetchesUnused = 0;
+  double loadHiddenSeconds = 0;
   // Data-parallel frames (render groups of more than one rank). A frame's
   // render imbalance is its slowest rank's render time over the ranks' mean;
   // balanceWaitSeconds is this rank's wait for the slowest before compositing.

@@ -72,7 +72,11 @@ int chooseFreeParts(const Decomposition& split, const farm::VolumeInfo& info, in
 
 FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shared_ptr<const farm::VolumeSource> source,
                              uint64_t budgetPerRank)
-    : group_(group), job_(job), source_(std::move(source)), settings_(farm::RenderSettings::fromJob(job)) {
+    : group_(group),
+      job_(job),
+      source_(std::move(source)),
+      settings_(farm::RenderSettings::fromJob(job)),
+      cache_([src = source_](int step, const farm::Bounds3i& region) { return src->load(step, region); }, 2) {
   MPI_Comm_rank(group_, &rank_);
   MPI_Comm_size(group_, &size_);
   const farm::VolumeInfo& info = source_->info();
@@ -108,29 +112,65 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
                   freeParts_);
 }
 
-const FrameRenderer::Step& FrameRenderer::cachedStep(int index) {
-  for (auto it = cache_.begin(); it != cache_.end(); ++it)
-    if (it->index == index) {
-      cache_.splice(cache_.begin(), cache_, it);
-      return cache_.front();
+std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
+  const uint64_t before = cache_.stats().loads;
+  auto v = cache_.get(index, loadRegion_);
+  if (cache_.stats().loads != before)
+    spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, v->storedBricks(), v->memoryBytes() / 1e6);
+  syncLoadStats();
+  return v;
+}
+
+FrameRenderer::Step FrameRenderer::cachedStep(int index) {
+  Step s{index, step(index), nullptr};
+  if (!balancer_) return s;
+  for (auto it = ranges_.begin(); it != ranges_.end(); ++it)
+    if (it->first == index) {
+      ranges_.splice(ranges_.begin(), ranges_, it);
+      s.ranges = it->second;
+      return s;
     }
-  const auto start = std::chrono::steady_clock::now();
-  Step s{index, source_->load(index, loadRegion_), nullptr};
-  ++loads_;
-  stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  spdlog::debug("loaded time step {} ({} bricks, {:.1f} MB)", index, s.volume->storedBricks(),
-                s.volume->memoryBytes() / 1e6);
-  if (balancer_) {
-    // Every rank knows the bricks it holds; together they know all of them.
-    BrickRanges r = brickRangesOf(*s.volume);
-    MPI_Allreduce(MPI_IN_PLACE, r.lo.data(), int(r.lo.size()), MPI_FLOAT, MPI_MIN, group_);
-    MPI_Allreduce(MPI_IN_PLACE, r.hi.data(), int(r.hi.size()), MPI_FLOAT, MPI_MAX, group_);
-    s.ranges = std::make_shared<const BrickRanges>(std::move(r));
-  }
-  cache_.push_front(std::move(s));
+  // Every rank knows the bricks it holds; together they know all of them.
+  BrickRanges r = brickRangesOf(*s.volume);
+  MPI_Allreduce(MPI_IN_PLACE, r.lo.data(), int(r.lo.size()), MPI_FLOAT, MPI_MIN, group_);
+  MPI_Allreduce(MPI_IN_PLACE, r.hi.data(), int(r.hi.size()), MPI_FLOAT, MPI_MAX, group_);
+  s.ranges = std::make_shared<const BrickRanges>(std::move(r));
+  ranges_.emplace_front(index, s.ranges);
   // Two steps cover a blend; frames move forward in time, so older steps go.
-  while (cache_.size() > 2) cache_.pop_back();
-  return cache_.front();
+  while (ranges_.size() > 2) ranges_.pop_back();
+  return s;
+}
+
+void FrameRenderer::enablePrefetch(uint64_t memoryBudgetBytes) {
+  prefetch_ = true;
+  prefetchBudget_ = memoryBudgetBytes;
+}
+
+void FrameRenderer::prefetchAfter(const farm::TimeSample& ts, float time) {
+  if (!prefetch_) return;
+  if (!std::isnan(lastTime_) && time != lastTime_) direction_ = time > lastTime_ ? 1 : -1;
+  lastTime_ = time;
+  const int next = direction_ > 0 ? std::max(ts.step0, ts.step1) + 1 : std::min(ts.step0, ts.step1) - 1;
+  if (next < 0 || next >= source_->timesteps()) return;
+  const uint64_t held = ts.step1 != ts.step0 ? 2 : 1;
+  if ((held + 1) * cache_.largestStepBytes() > prefetchBudget_) {  // memory first
+    if (!prefetchRefused_)
+      spdlog::info("prefetch off: {} time steps of {:.1f} MB do not fit the memory budget of {:.1f} MB per rank; "
+                   "each step loads when a frame needs it",
+                   held + 1, cache_.largestStepBytes() / 1e6, prefetchBudget_ / 1e6);
+    prefetchRefused_ = true;
+    return;
+  }
+  cache_.prefetch(next, loadRegion_, {ts.step0, ts.step1});
+}
+
+void FrameRenderer::syncLoadStats() {
+  const StepLoadStats& c = cache_.stats();
+  stats_.loadSeconds = c.loadSeconds + lightLoadSeconds_;
+  stats_.stepsLoaded = c.loads;
+  stats_.stepsPrefetched = c.prefetched;
+  stats_.prefetchesUnused = c.prefetchUnused;
+  stats_.loadHiddenSeconds = c.hiddenSeconds;
 }
 
 FrameRenderer::LoadedFrame FrameRenderer::loadFrame(float time) {
@@ -146,6 +186,7 @@ FrameRenderer::LoadedFrame FrameRenderer::loadFrame(float time) {
     f.volume.blend = ts.weight;
     if (ts.weight >= 0.5f) f.nearestStep = ts.step1, f.nearestVolume = f.volume.b;
   }
+  prefetchAfter(ts, time);  // loads while this frame renders
   return f;
 }
 
@@ -186,7 +227,8 @@ const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::Transf
                                                farm::directionalLightOf(job_.scene.light).towards);
   lightStep_ = step;
   lightTable_ = &tf;
-  stats_.loadSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  lightLoadSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  syncLoadStats();
   return *light_;
 }
 

@@ -1,7 +1,8 @@
 // One render group's renderer: the ranks of `group` each hold a part of the
 // volume (plus ghost layer) and render one frame together; the composited
 // image arrives on the group's rank 0. Time steps are loaded once while they
-// are needed (a small cache), never once per frame.
+// are needed (a small cache), never once per frame; with prefetch on, the
+// next step loads on a background thread while a frame renders.
 //
 // With balance="view" (the default) the boxes are split anew for every frame
 // by a ViewBalancer (worker/decomposition/view_balancer.h), and turn with the
@@ -12,10 +13,12 @@
 
 #include <mpi.h>
 
+#include <cmath>
 #include <list>
 #include <vector>
 #include <memory>
 
+#include "farm/animation/time_sample.h"
 #include "farm/image/image.h"
 #include "farm/job/job_spec.h"
 #include "farm/render/camera.h"
@@ -28,7 +31,7 @@
 #include "worker/compositing/compositor.h"
 #include "worker/decomposition/decomposition.h"
 #include "worker/decomposition/view_balancer.h"
-#include "worker/decomposition/view_balancer.h"
+#include "worker/groups/time_step_cache.h"
 
 namespace worker {
 
@@ -56,12 +59,18 @@ class FrameRenderer {
   // ignored), composited like render(): on group rank 0, one per curve.
   std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
+  // Loads the next time step in the direction time moves while each frame
+  // renders, when this rank's memory budget holds the steps the frame uses
+  // plus one (the largest step loaded so far as the measure). The loading
+  // thread calls no MPI. Local to this rank: frames are the same either way.
+  void enablePrefetch(uint64_t memoryBudgetBytes);
+
   const farm::RenderStats& stats() const { return stats_; }
   // After a request with halfOpacityDepth: per pixel of the frame (row-major),
   // the ray distance from the eye where curve c's opacity first reaches 0.5, or -1.
   const std::vector<float>& halfOpacityDepth(int curve = 0) const { return depth_.at(size_t(curve)); }
-  // Time steps loaded so far (cache misses): the proof that steps are not reloaded per frame.
-  int loads() const { return loads_; }
+  // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
+  int loads() const { return int(cache_.stats().loads); }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
   // Nodes of the fixed split with at most this many ranks are split anew per
   // view (their ranks hold the node's box); 1: every box is fixed.
@@ -78,7 +87,12 @@ class FrameRenderer {
     std::shared_ptr<const farm::BrickVolume> volume;
     std::shared_ptr<const BrickRanges> ranges;  // every brick's, gathered over the group (balancer only)
   };
-  const Step& cachedStep(int index);
+  // The step's volume from the cache, and with a balancer its brick ranges
+  // over the group (collective: computed on this thread when a frame first uses the step).
+  Step cachedStep(int index);
+  std::shared_ptr<const farm::BrickVolume> step(int index);
+  void prefetchAfter(const farm::TimeSample& ts, float time);
+  void syncLoadStats();
   struct LoadedFrame {
     farm::FrameVolume volume;
     int nearestStep = 0;                               // of a blended frame: the nearer of its two
@@ -107,9 +121,15 @@ class FrameRenderer {
   int freeParts_ = 1;
   CompositeOptions composite_;
   farm::Bounds3i loadRegion_;    // what this rank holds: its box (or its free node's), plus the ghost layer
-  std::list<Step> cache_;  // most recent first
+  TimeStepCache cache_;          // two steps cover a blend
+  std::list<std::pair<int, std::shared_ptr<const BrickRanges>>> ranges_;  // per step, most recent first (balancer only)
+  bool prefetch_ = false;
+  uint64_t prefetchBudget_ = 0;
+  float lastTime_ = NAN;
+  int direction_ = 1;            // +1: time moves forward
+  bool prefetchRefused_ = false; // the budget said no once (logged once)
+  double lightLoadSeconds_ = 0;  // shadows' coarse copies and light volumes, counted as loading
   farm::RenderStats stats_;
-  int loads_ = 0;
   std::vector<std::vector<float>> depth_;  // per curve, the whole frame
   // The transfer function of the last frame (rebuilt only when its ranges change:
   // pre-integration costs milliseconds) and the curves' opacity maps.

@@ -235,6 +235,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   // Depth layers need the whole ray in one rank: groups of one then.
   RenderGroups groups(MPI_COMM_WORLD, job.samples.depth ? 1 : resolveGroupSize(job, *source, MPI_COMM_WORLD));
   FrameRenderer renderer(groups.group(), job, source);
+  if (job.dataset.prefetch) renderer.enablePrefetch(memoryBudgetPerRank(job, MPI_COMM_WORLD));
   SampleTaskResult mine;
   ViewsDone viewsDone(groups, layout.views() * int(layout.timesteps.size()), progress);
   int myTasks = 0;
