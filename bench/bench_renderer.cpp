@@ -11,6 +11,7 @@
 // represent the analytic field (that convergence is a test, not a benchmark).
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <time.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -31,6 +32,7 @@
 #include "farm/image/image_io.h"
 #include "farm/render/frame_setup.h"
 #include "farm/render/raycaster.h"
+#include "farm/render/raycaster_simd.h"
 #include "farm/transfer/transfer_function.h"
 #include "farm/transfer/transfer_table.h"
 #include "farm/volume/generators.h"
@@ -50,8 +52,16 @@ struct Timed {
   PartialImage image;
   RenderStats stats;  // of one frame
   double median = 0, min = 0;
+  double cpuMedian = 0;  // process CPU seconds per frame (all threads): less disturbed by a loaded machine
   int renders = 0;  // timed renders behind the median
 };
+
+// CPU time of the whole process (every thread), seconds.
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -65,15 +75,18 @@ double median(std::vector<double> v) {
 // microseconds, and a video job bakes it once per keyframe pair).
 Timed timeRender(const Scene& scene, const RenderSettings& s, int repeats,
                  double budget = std::numeric_limits<double>::infinity()) {
-  const TransferTable table([&](float x) { return scene.tf(x); }, s.step);
+  TransferTable table([&](float x) { return scene.tf(x); }, s.step);
+  if (s.classification == Classification::PreIntegrated) table.preIntegrate();
   const FrameVolume frame{scene.volume.get(), nullptr, 0};
   Timed out;
-  std::vector<double> times;
+  std::vector<double> times, cpu;
   double spent = 0;
   for (int i = 0; i < repeats && spent < budget; ++i) {
     RenderStats st;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpuSeconds();
     PartialImage img = render(frame, scene.camera, table, s, st);
+    cpu.push_back(cpuSeconds() - c0);
     times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     spent += times.back();
     if (i == 0) {
@@ -82,6 +95,7 @@ Timed timeRender(const Scene& scene, const RenderSettings& s, int repeats,
     }
   }
   out.median = median(times);
+  out.cpuMedian = median(cpu);
   out.min = *std::min_element(times.begin(), times.end());
   out.renders = int(times.size());
   return out;
@@ -188,7 +202,9 @@ int main(int argc, char** argv) {
   float azimuth = 30, zenith = 60, referenceStep = 1.0f / 32.0f;
   double rowBudget = 4.0;
   std::string csv = "bench_renderer.csv", plot = "bench_renderer.png", frameImage = "bench_renderer_frame.png";
-  bool quick = false;
+  bool quick = false, throughputOnly = false;
+  std::vector<std::string> onlyPaths;
+  std::vector<std::string> classifications{"point", "preintegrated"};
   app.add_option("--resolution", resolution, "voxels per axis")->check(CLI::Range(16, 1024));
   app.add_option("--width", width, "image width")->check(CLI::Range(16, 8192));
   app.add_option("--height", height, "image height")->check(CLI::Range(16, 8192));
@@ -203,6 +219,9 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot, "PSNR against time plot (PNG, through gnuplot)");
   app.add_option("--image", frameImage, "the default-quality frame as PNG (to look at)");
   app.add_flag("--quick", quick, "128^3 into 256x256, 1 repeat (a smoke run)");
+  app.add_flag("--throughput-only", throughputOnly, "only the scalar-against-SIMD throughput table");
+  app.add_option("--paths", onlyPaths, "throughput: only these paths (scalar, AVX3, AVX2, SSE4)");
+  app.add_option("--classifications", classifications, "throughput: point, preintegrated");
   CLI11_PARSE(app, argc, argv);
   if (quick) {
     resolution = 128;
@@ -222,28 +241,64 @@ int main(int argc, char** argv) {
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count(),
                 scene.volume->storedBricks(), double(scene.volume->memoryBytes()) / 1e6);
 
-    // --- throughput at the default quality --------------------------------
+    // --- throughput at the default quality: scalar reference against SIMD packets ---
     const RenderSettings defaults;  // what farm-render does unless the job says otherwise
-    std::printf("Default quality (step %g voxel, %s, early termination %g), median of %d:\n", defaults.step,
-                name(defaults.interpolation), defaults.earlyTermination, repeats);
-    std::printf("  %7s  %12s  %9s  %12s  %14s  %21s  %7s\n", "threads", "s/frame", "rays", "samples", "M samples/s",
-                "M samples/s/thread", "speedup");
+    std::vector<std::string> paths{"scalar"};
+    for (const std::string& t : simd::targets()) paths.push_back(t);
+    if (!onlyPaths.empty()) {
+      std::vector<std::string> kept;
+      for (const std::string& p : paths)
+        if (std::find(onlyPaths.begin(), onlyPaths.end(), p) != onlyPaths.end()) kept.push_back(p);
+      paths = kept;
+    }
+    std::printf("Default quality (step %g voxel, %s, early termination %g), median of %d. Paths: the scalar "
+                "reference, then SIMD packets on each instruction set this CPU runs (farm-render dispatches to "
+                "the first: %s):\n",
+                defaults.step, name(defaults.interpolation), defaults.earlyTermination, repeats,
+                simd::target().empty() ? "none, scalar" : simd::target().c_str());
+    std::printf("  %-15s  %-6s  %7s  %9s  %12s  %11s  %18s  %9s  %10s  %9s  %10s\n", "classification", "path",
+                "threads", "s/frame", "samples", "M samples/s", "M samples/s/thread", "vs scalar", "CPU s", "M/CPU-s",
+                "max |d|");
     double oneThread = 0, allThreads = 0;
     std::vector<int> threadCounts{1};
     if (threads > 1) threadCounts.push_back(threads);
-    for (int n : threadCounts) {
-      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(n));
-      const Timed t = timeRender(scene, defaults, repeats);
-      const double rate = double(t.stats.samples) / t.median / 1e6;
-      if (n == 1) {
-        oneThread = t.median;
-        writePng(frameImage, toRGB8(t.image, {0, 0, 0}));
+    for (const Classification cls : {Classification::Point, Classification::PreIntegrated}) {
+      if (std::find(classifications.begin(), classifications.end(),
+                    cls == Classification::Point ? "point" : "preintegrated") == classifications.end())
+        continue;
+      for (int n : threadCounts) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(n));
+        double scalarTime = 0, scalarCpu = 0;
+        PartialImage scalarImage;
+        for (const std::string& path : paths) {
+          RenderSettings s = defaults;
+          s.classification = cls;
+          s.simd = path != "scalar";
+          if (s.simd) simd::useTarget(path);
+          const Timed t = timeRender(scene, s, repeats);
+          simd::useTarget("");
+          if (!s.simd) scalarTime = t.median, scalarCpu = t.cpuMedian, scalarImage = t.image;
+          const double rate = double(t.stats.samples) / t.median / 1e6;
+          const bool dispatched = s.simd && path == simd::target();
+          if (cls == Classification::Point && (dispatched || (!s.simd && simd::target().empty()))) {
+            if (n == 1) {
+              oneThread = t.median;
+              writePng(frameImage, toRGB8(t.image, {0, 0, 0}));
+            }
+            allThreads = t.median;
+          }
+          std::printf("  %-15s  %-6s  %7d  %9.3f  %12llu  %11.1f  %18.1f  %9.2f  %10.3f  %9.1f  %10.2e\n",
+                      cls == Classification::Point ? "point" : "pre-integrated", path.c_str(), n, t.median,
+                      static_cast<unsigned long long>(t.stats.samples), rate, rate / n, scalarTime / t.median,
+                      t.cpuMedian, double(t.stats.samples) / t.cpuMedian / 1e6,
+                      double(maxAbsDifference(t.image, scalarImage)));
+          (void)scalarCpu;
+          std::fflush(stdout);
+        }
       }
-      allThreads = t.median;
-      std::printf("  %7d  %12.3f  %9llu  %12llu  %14.1f  %21.1f  %7.2f\n", n, t.median, static_cast<unsigned long long>(t.stats.rays),
-                  static_cast<unsigned long long>(t.stats.samples), rate, rate / n, oneThread / t.median);
     }
-    std::printf("  frame written to %s\n\n", frameImage.c_str());
+    std::printf("  frame written to %s (the dispatched path, 1 thread)\n\n", frameImage.c_str());
+    if (throughputOnly) return 0;
 
     // --- accuracy against time -------------------------------------------
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));

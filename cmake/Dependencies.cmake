@@ -11,6 +11,7 @@ find_package(ZLIB REQUIRED)  # gzip-encoded NRRD and .nii.gz (farm_io)
 find_package(embree 3 CONFIG REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(Freetype REQUIRED)  # overlay text (farm_overlay)
+find_package(hwy CONFIG REQUIRED)  # SIMD packets with run-time dispatch (farm/render/raycaster_simd.cpp)
 # The overlays' font: DejaVu Sans of fonts-dejavu-core, compiled into farm_overlay.
 find_file(VOLFARM_FONT_FILE DejaVuSans.ttf PATHS /usr/share/fonts/truetype/dejavu NO_DEFAULT_PATH REQUIRED)
 

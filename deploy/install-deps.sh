@@ -17,6 +17,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libpugixml-dev libcli11-dev libsqlite3-dev
   libfreetype-dev fonts-dejavu-core libxml2-utils
+  libhwy-dev
   ffmpeg
   gnuplot-nox
   insighttoolkit5-examples libvolpack1-dev

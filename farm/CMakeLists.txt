@@ -28,6 +28,11 @@ volfarm_library(farm_core
   DIRS core image volume transfer render job shading scene surfaces
   DEPS TBB::tbb spdlog::spdlog pugixml::pugixml libjpeg-turbo::turbojpeg PNG::PNG embree)
 
+# The packet marcher is compiled once per instruction set (Highway) and must
+# round as the scalar reference does: no fused multiply-adds the compiler chose.
+target_link_libraries(farm_core PRIVATE hwy::hwy)
+set_source_files_properties(render/raycaster_simd.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-g")
+
 # OpenVDB files and the importers of raw, NRRD and NIfTI scans.
 volfarm_library(farm_io DIRS io DEPS farm_core OpenVDB::openvdb ZLIB::ZLIB)
 

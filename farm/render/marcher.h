@@ -245,6 +245,16 @@ struct Marcher {
     return false;
   }
 
+  // True when every piece whose midpoint lies in the brick adds zero opacity
+  // (and skipping is on). The packet marcher's brick table says the same.
+  bool transparentBrick(const typename Access::Brick& ref) const {
+    float lo, hi;
+    // A pre-integrated piece reaches half a step into the neighbours.
+    if constexpr (Model::kPreIntegrated) vol.dilatedRange(ref, lo, hi);
+    else vol.range(ref, lo, hi);
+    return s.skipTransparent && model.transparent(s.norm(lo), s.norm(hi));
+  }
+
   // Pieces k..kEnd of the interval [a, b] (whose first and last segments are
   // ka and kb). Each piece is classified by the brick of its own clamped
   // midpoint, so ownership is exact whatever rounding does at brick and box
@@ -267,11 +277,7 @@ struct Marcher {
         if (!s.owned.contains(bc)) continue;  // another renderer's piece
         current = bc;
         ref = vol.brick(bc);
-        float lo, hi;
-        // A pre-integrated piece reaches half a step into the neighbours.
-        if constexpr (Model::kPreIntegrated) vol.dilatedRange(ref, lo, hi);
-        else vol.range(ref, lo, hi);
-        transparent = s.skipTransparent && model.transparent(s.norm(lo), s.norm(hi));
+        transparent = transparentBrick(ref);
         if (transparent) {
           ++skipped;  // exact: every piece in it adds zero opacity
           // Jump to the last piece before the brick's exit; it is re-examined.

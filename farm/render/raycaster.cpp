@@ -7,14 +7,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "farm/render/brick_intervals.h"
 #include "farm/render/marcher.h"
+#include "farm/render/raycaster_simd.h"
 #include "farm/render/volume_sampler.h"
 
 namespace farm {
@@ -84,16 +87,60 @@ std::unique_ptr<BrickIntervals> visibleBrickBvh(const Access& access, const Mode
   return std::make_unique<BrickIntervals>(std::move(boxes));
 }
 
-// Runs `pixel(x, y, stats)` for every pixel of `rect`, in parallel over tiles.
-template <class PerPixel>
-void forEachPixel(const Rect2i& rect, int tileSize, RenderStats& stats, PerPixel&& pixel) {
+// The larger pool of the frame's steps.
+template <class S>
+size_t storedBricks(const OneStep<S>& a) {
+  return a.s.v->storedBricks();
+}
+template <class S>
+size_t storedBricks(const TwoSteps<S>& a) {
+  return std::max(a.a.v->storedBricks(), a.b.v->storedBricks());
+}
+
+// VOLFARM_MARCHER=scalar: the scalar reference for a whole process (benchmarks, the multi-rank tests).
+bool scalarByEnvironment() {
+  static const bool scalar = [] {
+    const char* v = std::getenv("VOLFARM_MARCHER");
+    return v != nullptr && std::string(v) == "scalar";
+  }();
+  return scalar;
+}
+
+// Marches a ray through every pixel of `rect` and hands it to `write(x, y,
+// ray)`, in parallel over tiles: in SIMD packets where the settings, the CPU
+// and the volume allow (raycaster_simd.h), else one by one through the scalar
+// reference. Both give the same image within float rounding.
+template <class Access, class Model, class Write>
+void marchPixels(const Marcher<Access, Model>& m, const Camera& cam, Vec3f voxelZero, const Rect2i& rect,
+                 const RenderSettings& s, const typename Model::Ray& start, RenderStats& stats, Write&& write) {
+  std::optional<simd::Packets<Access, Model>> packets;
+  if (s.simd && !scalarByEnvironment() && m.intervals == nullptr &&
+      simd::fits(storedBricks(m.vol), m.vol.info(), m.s.dt))
+    packets.emplace(m);
+  const Vec3f spacing = m.vol.info().spacing;
   tbb::combinable<RenderStats> local;
-  const int ts = std::max(4, tileSize);
+  const int ts = std::max(4, s.tileSize);
   tbb::parallel_for(tbb::blocked_range2d<int>(rect.y0, rect.y1, ts, rect.x0, rect.x1, ts),
-                    [&](const tbb::blocked_range2d<int>& tile) {
+                    [&](const tbb::blocked_range2d<int>& range) {
                       RenderStats& st = local.local();
-                      for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
-                        for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) pixel(x, y, st);
+                      const Rect2i tile{range.cols().begin(), range.rows().begin(), range.cols().end(),
+                                        range.rows().end()};
+                      thread_local std::vector<typename Model::Ray> rays;
+                      rays.assign(size_t(tile.area()), start);
+                      if (packets) {
+                        packets->marchTile(cam, voxelZero, tile, rays.data(), st);
+                      } else {
+                        for (int y = tile.y0; y < tile.y1; ++y)
+                          for (int x = tile.x0; x < tile.x1; ++x) {
+                            const Ray ray = cam.ray(x, y);
+                            // To index space: p_index = (p_world - voxel 0's centre) / spacing, t stays world distance.
+                            m.march((ray.origin - voxelZero) / spacing, ray.direction / spacing, ray.direction,
+                                    rays[size_t(y - tile.y0) * tile.width() + (x - tile.x0)], st);
+                          }
+                      }
+                      for (int y = tile.y0; y < tile.y1; ++y)
+                        for (int x = tile.x0; x < tile.x1; ++x)
+                          write(x, y, rays[size_t(y - tile.y0) * tile.width() + (x - tile.x0)]);
                     });
   local.combine_each([&](const RenderStats& st) { stats += st; });
 }
@@ -108,12 +155,8 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
   PartialImage img(cam.width(), cam.height(), f.rect);
   if (img.rect().empty()) return img;
-  const Vec3f spacing = access.info().spacing;
-  forEachPixel(img.rect(), s.tileSize, stats, [&](int x, int y, RenderStats& st) {
-    const Ray ray = cam.ray(x, y);
-    // To index space: p_index = (p_world - voxel 0's centre) / spacing, t stays world distance.
-    typename Model::Ray res;
-    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray.direction, res, st);
+  marchPixels(m, cam, f.voxelZero, img.rect(), s, typename Model::Ray{}, stats,
+              [&](int x, int y, const typename Model::Ray& res) {
     // Rounding may leave colour a hair above alpha: clamp to the premultiplied invariant.
     RGBA& px = img.at(x, y);
     px.a = std::clamp(float(1.0 - res.T), 0.0f, 1.0f);
@@ -139,11 +182,7 @@ std::vector<PartialImage> renderMapsWith(const Access& access, const Model& mode
   const Rect2i r = maps.front().rect();
   if (depth) depth->assign(size_t(n), std::vector<float>(size_t(r.area()), -1.0f));
   if (r.empty()) return maps;
-  const Vec3f spacing = access.info().spacing;
-  forEachPixel(r, s.tileSize, stats, [&](int x, int y, RenderStats& st) {
-    const Ray ray = cam.ray(x, y);
-    typename Model::Ray res = model.start();
-    m.march((ray.origin - f.voxelZero) / spacing, ray.direction / spacing, ray.direction, res, st);
+  marchPixels(m, cam, f.voxelZero, r, s, model.start(), stats, [&](int x, int y, const typename Model::Ray& res) {
     for (int i = 0; i < n; ++i) {
       const float a = std::clamp(float(1.0 - res.T[i]), 0.0f, 1.0f);
       maps[size_t(i)].at(x, y) = {a, a, a, a};

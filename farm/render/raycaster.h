@@ -39,6 +39,10 @@ struct RenderSettings {
   Shading shading = Shading::None;
   SpaceSkipping skipping = SpaceSkipping::BrickDda;
   int tileSize = 16;
+  // March the rays of a tile in SIMD packets where the CPU and the frame allow
+  // (raycaster_simd.h); false: one by one through the scalar reference
+  // (marcher.h), as does the environment variable VOLFARM_MARCHER=scalar.
+  bool simd = true;
 
   static RenderSettings fromJob(const JobSpec& job);
 };

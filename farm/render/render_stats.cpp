@@ -12,6 +12,7 @@ RenderStats& RenderStats::operator+=(const RenderStats& o) {
   gradients += o.gradients;
   raysTerminatedEarly += o.raysTerminatedEarly;
   blendedSamples += o.blendedSamples;
+  packetRays += o.packetRays;
   surfaceCalls += o.surfaceCalls;
   surfaceHits += o.surfaceHits;
   clippedSamples += o.clippedSamples;
@@ -34,6 +35,7 @@ std::string RenderStats::table() const {
                 "  gradients evaluated    %llu\n"
                 "  rays terminated early  %llu\n"
                 "  time-blended samples   %llu\n"
+                "  rays in SIMD packets   %llu\n"
                 "  surface calls          %llu\n"
                 "  surface hits           %llu\n"
                 "  clipped samples        %llu\n"
@@ -46,6 +48,7 @@ std::string RenderStats::table() const {
                 (unsigned long long)rays, (unsigned long long)samples, (unsigned long long)bricksVisited,
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
                 (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
+                (unsigned long long)packetRays,
                 (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,
                 (unsigned long long)shadowSamples, (unsigned long long)overlayPixels, loadSeconds,
                 renderSeconds, compositeSeconds, encodeSeconds);

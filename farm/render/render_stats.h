@@ -15,6 +15,7 @@ struct RenderStats {
   uint64_t gradients = 0;            // gradients evaluated (shading only)
   uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity
   uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
+  uint64_t packetRays = 0;           // rays marched in SIMD packets (0: all by the scalar reference)
   // Scene effects (docs/effects.md): each stays 0 unless the job declares its effect.
   uint64_t surfaceCalls = 0;         // surface queries sent to Embree (one per ray segment with surfaces)
   uint64_t surfaceHits = 0;          // surface hits handed to the marcher (clipped and hidden ones not counted)

@@ -53,6 +53,8 @@ class TransferTable {
     const StepSample& b = table_[size_t(i) + 1];
     return {a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t, a.alpha + (b.alpha - a.alpha) * t};
   }
+  // The baked entries (kEntries; lookup interpolates between i and i + 1), for vector code.
+  const StepSample* entries() const { return table_.data(); }
   // Straight (not premultiplied) colour at x, for shading.
   Color color(float x) const;
 

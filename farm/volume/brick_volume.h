@@ -96,6 +96,10 @@ class BrickVolume {
   }
   int32_t brickId(int bx, int by, int bz) const { return brickId({bx, by, bz}); }
   const float* brickData(int32_t id) const { return &pool_[size_t(id) * kPaddedVoxels]; }
+  // For vector code: the pool (brick id i at i * kPaddedVoxels; null when
+  // nothing is stored) and the brick ids of the grid, x fastest.
+  const float* pool() const { return pool_.empty() ? nullptr : pool_.data(); }
+  const int32_t* brickIds() const { return index_.data(); }
   // Value range over the brick's padded region (what trilinear can produce in it).
   float brickMin(int32_t id) const { return range_[2 * size_t(id)]; }
   float brickMax(int32_t id) const { return range_[2 * size_t(id) + 1]; }

@@ -6,3 +6,6 @@ volfarm_test(farm_core_tests
 
 volfarm_test(farm_render_cli_tests SOURCES farm_render_cli_test.cpp LIBS farm_core TIMEOUT 300)
 add_dependencies(farm_render_cli_tests farm-render)
+
+# The SIMD packet marcher against the scalar reference (a .vdb import too: farm_io).
+volfarm_test(farm_packet_tests SOURCES packet_marcher_test.cpp test_scenes.cpp LIBS farm_core farm_io)

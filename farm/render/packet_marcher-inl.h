@@ -1,0 +1,1012 @@
+// The packet marcher: the scalar marcher's loop (marcher.h) for N rays at
+// once, one ray per SIMD lane (8 or 16 coherent rays of a tile). Compiled once
+// per instruction set: raycaster_simd.cpp includes it through
+// hwy/foreach_target.h (docs/rendering.md, "SIMD packets").
+//
+// Every lane follows the scalar loop step for step: the same pieces of the
+// global ray grid, positions and trilinear weights computed with the same
+// float operations in the same order (no FMA: the translation unit is built
+// with -ffp-contract=off), the same bricks entered through
+// Marcher::enterBrick (per lane in scalar code: a ray changes brick every few
+// pieces), the same table entries, compositing in double. Only two things
+// round differently: vector expm1 (pre-integration's opacity) and pow
+// (shading) replace libm's, and the pieces cut by an interval's ends are
+// classified by the scalar classification itself, so they are the reference's.
+//
+// A lane marches one interval [a, b] of its ray at a time; its accumulators
+// persist across intervals and calls, so a caller can march several intervals
+// per ray (clip planes) and composite between them (surface hits).
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "farm/render/camera.h"
+#include "farm/render/marcher.h"
+#include "farm/render/packet_tables.h"
+
+#if defined(FARM_RENDER_PACKET_MARCHER_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef FARM_RENDER_PACKET_MARCHER_INL_H_
+#undef FARM_RENDER_PACKET_MARCHER_INL_H_
+#else
+#define FARM_RENDER_PACKET_MARCHER_INL_H_
+#endif
+
+#include "hwy/contrib/math/math-inl.h"
+#include "hwy/highway.h"
+
+// Highway's scalar fallbacks get no packets: without SSE4 the scalar
+// reference renders (raycaster_simd.cpp).
+#if HWY_TARGET != HWY_SCALAR && HWY_TARGET != HWY_EMU128
+HWY_BEFORE_NAMESPACE();
+namespace farm {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// --- what the packet needs to know of the scalar types ---------------------
+
+// One time step's voxels as vector code reads them: one base pointer and
+// 32-bit offsets (raycaster_simd.cpp checks that the pool fits).
+struct StepVoxels {
+  const float* pool;   // brick id i at i * kPaddedVoxels (a background brick when nothing is stored)
+  const int32_t* ids;  // brick cell -> id, x fastest
+  float background;
+  static StepVoxels of(const BrickVolume& v) {
+    alignas(64) static const float kNothingStored[kPaddedVoxels] = {};
+    return {v.pool() ? v.pool() : kNothingStored, v.brickIds(), v.info().background};
+  }
+};
+
+template <class Access>
+struct AccessOf;
+template <class S>
+struct AccessOf<OneStep<S>> {
+  static constexpr int kSteps = 1;
+  static constexpr bool kNearest = std::is_same<S, NearestSampler>::value;
+  static void steps(const OneStep<S>& a, StepVoxels* out, float& w) {
+    out[0] = StepVoxels::of(*a.s.v);
+    w = 0;
+  }
+};
+template <class S>
+struct AccessOf<TwoSteps<S>> {
+  static constexpr int kSteps = 2;
+  static constexpr bool kNearest = std::is_same<S, NearestSampler>::value;
+  static void steps(const TwoSteps<S>& a, StepVoxels* out, float& w) {
+    out[0] = StepVoxels::of(*a.a.v);
+    out[1] = StepVoxels::of(*a.b.v);
+    w = a.w;
+  }
+};
+
+template <class Model>
+struct ModelOf;
+template <class C, bool kS>
+struct ModelOf<march::ColorModel<C, kS>> {
+  static constexpr bool kMaps = false, kShade = kS, kDepth = false, kPre = C::kPreIntegrated;
+};
+template <class C, bool kD>
+struct ModelOf<march::MapsModel<C, kD>> {
+  static constexpr bool kMaps = true, kShade = false, kDepth = kD, kPre = C::kPreIntegrated;
+};
+
+static_assert(sizeof(StepSample) == 24 && offsetof(StepSample, alpha) == 16, "entry layout: 6 floats, 3 doubles");
+
+// --- the packet ---------------------------------------------------------------
+
+template <class DF, class Access, class Model>
+class PacketMarcher {
+ public:
+  using Scalar = march::Marcher<Access, Model>;
+  using Traits = AccessOf<Access>;
+  using MT = ModelOf<Model>;
+  static constexpr size_t N = hn::MaxLanes(DF());
+  static constexpr size_t NH = N / 2;
+  static constexpr int kSteps = Traits::kSteps;
+  static constexpr int kMaps = MT::kMaps ? march::MapsModel<march::PointClassify, false>::kMaxMaps : 1;
+  static_assert(N >= 4 && N <= 16, "4 to 16 lanes");
+
+  PacketMarcher(const Scalar& m, const simd::PacketTables& tables) : m_(m), tables_(tables) {
+    Traits::steps(m.vol, steps_, w_);
+    const VolumeInfo& info = m.vol.info();
+    gx_ = info.brickGrid().x;
+    gy_ = info.brickGrid().y;
+    dims_ = info.dims;
+    if constexpr (MT::kMaps) maps_ = m.model.count;
+    for (size_t l = 0; l < N; ++l) resetAccumulators(l);
+  }
+
+  uint32_t active() const { return active_; }
+  uint32_t terminated() const { return terminated_; }
+
+  // Starts lane l on the interval [a, b] of its ray (index space o + t d, t
+  // world distance; [tg0, ..] the ray's span through the whole domain, which
+  // fixes the grid), taking the pieces whose midpoints may lie in [ta, tb]:
+  // Marcher::marchInterval for one lane. False when no piece is left.
+  bool startInterval(size_t l, Vec3f o, Vec3f d, Vec3f dirWorld, float tg0, float a, float b, float ta, float tb) {
+    const RayGrid grid(tg0, m_.s.dt);
+    const int64_t ka = grid.firstSegment(a), kb = grid.lastSegment(a, b);
+    const int64_t k0 = std::max(ka, grid.firstFrom(ta)), k1 = std::min(kb, grid.lastUpTo(tb));
+    const uint32_t bit = 1u << l;
+    active_ &= ~bit;
+    terminated_ &= ~bit;
+    if (k0 > k1) return false;
+    L_.ox[l] = o.x, L_.oy[l] = o.y, L_.oz[l] = o.z;
+    L_.dx[l] = d.x, L_.dy[l] = d.y, L_.dz[l] = d.z;
+    // clipRay's reciprocals (unused where d is 0).
+    L_.ix[l] = d.x != 0 ? 1.0f / d.x : 0.0f, L_.iy[l] = d.y != 0 ? 1.0f / d.y : 0.0f;
+    L_.iz[l] = d.z != 0 ? 1.0f / d.z : 0.0f;
+    L_.wx[l] = dirWorld.x, L_.wy[l] = dirWorld.y, L_.wz[l] = dirWorld.z;
+    L_.t0[l] = tg0, L_.a[l] = a, L_.b[l] = b;
+    L_.k[l] = int32_t(k0), L_.kEnd[l] = int32_t(k1), L_.ka[l] = int32_t(ka), L_.kb[l] = int32_t(kb);
+    // A fresh brick cursor, as at the start of Marcher::marchRange.
+    L_.bx[l] = L_.by[l] = L_.bz[l] = -1;
+    for (int s = 0; s < kSteps; ++s) L_.base[s][l] = -1;
+    transparent_ |= bit;
+    L_.lastEnd[l] = -std::numeric_limits<float>::infinity();
+    L_.lastValue[l] = 0;
+    active_ |= bit;
+    return true;
+  }
+
+  // Marches the active lanes until fewer than `minActive` are left (1: until
+  // every lane is done). A lane leaves when its interval is done or its ray
+  // has terminated (then its bit is in terminated()).
+  void march(size_t minActive, RenderStats& st);
+
+  // Accumulators of lane l as the scalar model's ray, and back.
+  typename Model::Ray ray(size_t l) const;
+  void setRay(size_t l, const typename Model::Ray& r);
+  void resetAccumulators(size_t l);
+
+ private:
+  using VF = hn::Vec<DF>;
+  using DI = hn::RebindToSigned<DF>;
+  using VI = hn::Vec<DI>;
+  using DH = hn::Half<DF>;
+  using DD = hn::Rebind<double, DH>;
+  using VD = hn::Vec<DD>;
+  using DL = hn::Rebind<int64_t, DH>;
+  using VL = hn::Vec<DL>;
+  using DIH = hn::Half<DI>;
+  using MF = hn::Mask<DF>;
+  using MD = hn::Mask<DD>;
+
+  static constexpr uint32_t kAll = N >= 32 ? ~0u : (1u << N) - 1;
+  static constexpr uint32_t kLowHalf = (1u << NH) - 1;
+
+  // Lane bits <-> vector masks, in registers (Highway's StoreMaskBits and
+  // LoadMaskBits go through memory, which stalls store forwarding here).
+  template <class D>
+  static HWY_INLINE uint32_t bitsOf(D d, hn::Mask<D> m) {
+    (void)d;
+#if HWY_TARGET <= HWY_AVX3
+    return uint32_t(m.raw) & ((1u << hn::MaxLanes(d)) - 1);
+#else
+    return uint32_t(hn::detail::BitsFromMask(m));
+#endif
+  }
+  template <class D>
+  static HWY_INLINE hn::Mask<D> maskOf(D d, uint32_t bits) {
+#if HWY_TARGET <= HWY_AVX3
+    (void)d;
+    return hn::Mask<D>{static_cast<decltype(hn::Mask<D>().raw)>(bits)};
+#elif HWY_TARGET == HWY_AVX2
+    if constexpr (hn::MaxLanes(D()) * sizeof(hn::TFromD<D>) == 32) return hn::detail::LoadMaskBits256(d, bits);
+    else return hn::detail::LoadMaskBits(d, bits);
+#else
+    return hn::detail::LoadMaskBits(d, bits);
+#endif
+  }
+  static HWY_INLINE MD lowMask(uint32_t bits) { return maskOf(DD(), bits & kLowHalf); }
+  static HWY_INLINE MD highMask(uint32_t bits) { return maskOf(DD(), (bits >> NH) & kLowHalf); }
+  static HWY_INLINE VD low(VF v) { return hn::PromoteTo(DD(), hn::LowerHalf(DH(), v)); }
+  static HWY_INLINE VD high(VF v) { return hn::PromoteTo(DD(), hn::UpperHalf(DH(), v)); }
+  static HWY_INLINE VF join(VD lo, VD hi) { return hn::Combine(DF(), hn::DemoteTo(DH(), hi), hn::DemoteTo(DH(), lo)); }
+  static HWY_INLINE VL lowIndex(VI i) { return hn::PromoteTo(DL(), hn::LowerHalf(DIH(), i)); }
+  static HWY_INLINE VL highIndex(VI i) { return hn::PromoteTo(DL(), hn::UpperHalf(DIH(), i)); }
+
+  // clampToVoxelCentres, one axis.
+  static HWY_INLINE VF clampAxis(VF p, float hi) { return hn::Min(hn::Max(p, hn::Zero(DF())), hn::Set(DF(), hi)); }
+
+  struct Cells {
+    VI cx, cy, cz;
+    VF fx, fy, fz;
+  };
+
+  // (p[i], p[i + 1]) for every lane: one 64-bit load per lane where the
+  // instruction set has 64-bit gathers with 32-bit indices (half the loads of
+  // two 32-bit gathers).
+  static HWY_INLINE void gatherPair(const float* p, VI i, VF& first, VF& second) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    if constexpr (N == 16) {
+      const __m512d a = _mm512_i32gather_pd(_mm512_castsi512_si256(i.raw), p, 4);
+      const __m512d b = _mm512_i32gather_pd(_mm512_extracti64x4_epi64(i.raw, 1), p, 4);
+      const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+      const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
+      first = VF{_mm512_permutex2var_ps(_mm512_castpd_ps(a), even, _mm512_castpd_ps(b))};
+      second = VF{_mm512_permutex2var_ps(_mm512_castpd_ps(a), odd, _mm512_castpd_ps(b))};
+      return;
+    }
+#elif HWY_TARGET == HWY_AVX2
+    if constexpr (N == 8) {
+      const double* q = reinterpret_cast<const double*>(p);
+      const __m256 a = _mm256_castpd_ps(_mm256_i32gather_pd(q, _mm256_castsi256_si128(i.raw), 4));
+      const __m256 b = _mm256_castpd_ps(_mm256_i32gather_pd(q, _mm256_extracti128_si256(i.raw, 1), 4));
+      // [f0 s0 f1 s1 | f2 s2 f3 s3], [f4 s4 f5 s5 | f6 s6 f7 s7] -> [f0 f1 f4 f5 | f2 f3 f6 f7] -> in order.
+      const __m256 e = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), o = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
+      first = VF{_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(e), _MM_SHUFFLE(3, 1, 2, 0)))};
+      second = VF{_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(o), _MM_SHUFFLE(3, 1, 2, 0)))};
+      return;
+    }
+#endif
+    const DF df;
+    first = hn::GatherIndex(df, p, i);
+    second = hn::GatherIndex(df, p + 1, i);
+  }
+
+  // A cell of the padded brick at `base` (-1: a background brick): its
+  // trilinear (or nearest) value. Every lane reads inside the pool whatever
+  // it is doing (its last brick, or offset 0), so no load waits for a mask.
+  HWY_INLINE VF cellValue(int step, VI base, const Cells& c) const {
+    const DI di;
+    const DF df;
+    const StepVoxels& sv = steps_[step];
+    const VF fx = c.fx, fy = c.fy, fz = c.fz;
+    const VI seven = hn::Set(di, 7), nine = hn::Set(di, kPaddedSize);
+    VI x = hn::And(c.cx, seven), y = hn::And(c.cy, seven), z = hn::And(c.cz, seven);
+    const hn::Mask<DI> background = base < hn::Zero(di);
+    const hn::Mask<DI> read = hn::Not(background);
+    if constexpr (Traits::kNearest) {
+      const VI one = hn::Set(di, 1);
+      const VF halfV = hn::Set(df, 0.5f);
+      x = hn::Add(x, hn::IfThenElseZero(hn::RebindMask(di, fx >= halfV), one));
+      y = hn::Add(y, hn::IfThenElseZero(hn::RebindMask(di, fy >= halfV), one));
+      z = hn::Add(z, hn::IfThenElseZero(hn::RebindMask(di, fz >= halfV), one));
+      const VI idx = hn::IfThenElseZero(read, hn::Add(base, hn::Add(hn::Mul(hn::Add(hn::Mul(z, nine), y), nine), x)));
+      return hn::IfThenElse(hn::RebindMask(df, background), hn::Set(df, sv.background), hn::GatherIndex(df, sv.pool, idx));
+    } else {
+      constexpr int sy = kPaddedSize, sz = kPaddedSize * kPaddedSize;
+      const VI idx = hn::IfThenElseZero(read, hn::Add(base, hn::Add(hn::Mul(hn::Add(hn::Mul(z, nine), y), nine), x)));
+      const float* p = sv.pool;
+      VF c000, c100, c010, c110, c001, c101, c011, c111;
+      gatherPair(p, idx, c000, c100);
+      gatherPair(p + sy, idx, c010, c110);
+      gatherPair(p + sz, idx, c001, c101);
+      gatherPair(p + sz + sy, idx, c011, c111);
+      // trilinearInBrick, operation for operation.
+      const VF c00 = hn::Add(c000, hn::Mul(hn::Sub(c100, c000), fx));
+      const VF c10 = hn::Add(c010, hn::Mul(hn::Sub(c110, c010), fx));
+      const VF c01 = hn::Add(c001, hn::Mul(hn::Sub(c101, c001), fx));
+      const VF c11 = hn::Add(c011, hn::Mul(hn::Sub(c111, c011), fx));
+      const VF c0 = hn::Add(c00, hn::Mul(hn::Sub(c10, c00), fy));
+      const VF c1 = hn::Add(c01, hn::Mul(hn::Sub(c11, c01), fy));
+      const VF v = hn::Add(c0, hn::Mul(hn::Sub(c1, c0), fz));
+      return hn::IfThenElse(hn::RebindMask(df, background), hn::Set(df, sv.background), v);
+    }
+  }
+
+  // A blend of the steps' values, as TwoSteps::sample and ::anywhere do.
+  HWY_INLINE VF blend(const VF* v) const {
+    if constexpr (kSteps == 1) {
+      return v[0];
+    } else {
+      const DF df;
+      return hn::Add(hn::Mul(v[0], hn::Set(df, 1 - w_)), hn::Mul(v[1], hn::Set(df, w_)));
+    }
+  }
+
+  // CellPoint::ofNonNegative of clamped positions.
+  static HWY_INLINE Cells cellsOf(VF px, VF py, VF pz) {
+    const DI di;
+    const DF df;
+    Cells c;
+    c.cx = hn::ConvertTo(di, px), c.cy = hn::ConvertTo(di, py), c.cz = hn::ConvertTo(di, pz);
+    c.fx = hn::Sub(px, hn::ConvertTo(df, c.cx));
+    c.fy = hn::Sub(py, hn::ConvertTo(df, c.cy));
+    c.fz = hn::Sub(pz, hn::ConvertTo(df, c.cz));
+    return c;
+  }
+
+  // The value at clamped positions in any brick (Access::anywhere): the brick is looked up per lane.
+  HWY_INLINE VF anywhere(VF px, VF py, VF pz) const {
+    const DI di;
+    const Vec3f hi = m_.s.centresHi;
+    px = clampAxis(px, hi.x), py = clampAxis(py, hi.y), pz = clampAxis(pz, hi.z);
+    const Cells c = cellsOf(px, py, pz);
+    const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(hn::ShiftRight<3>(c.cz), hn::Set(di, gy_)), hn::ShiftRight<3>(c.cy)),
+                              hn::Set(di, gx_)),
+                      hn::ShiftRight<3>(c.cx));
+    VF v[kSteps];
+    for (int s = 0; s < kSteps; ++s) {
+      const VI id = hn::GatherIndex(di, steps_[s].ids, cell);
+      const VI base = hn::IfThenElse(id < hn::Zero(di), hn::Set(di, -1), hn::Mul(id, hn::Set(di, kPaddedVoxels)));
+      v[s] = cellValue(s, base, c);
+    }
+    return blend(v);
+  }
+
+  HWY_INLINE VF normalise(VF v) const {
+    const DF df;
+    return hn::Mul(hn::Sub(v, hn::Set(df, m_.s.norm.lo)), hn::Set(df, m_.s.norm.invSpan));
+  }
+  // Marcher::valueAt: the normalised value at ray distance t.
+  HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t) const {
+    const Vec3f hi = m_.s.centresHi;
+    return normalise(anywhere(clampAxis(hn::Add(ox, hn::Mul(dx, t)), hi.x), clampAxis(hn::Add(oy, hn::Mul(dy, t)), hi.y),
+                              clampAxis(hn::Add(oz, hn::Mul(dz, t)), hi.z)));
+  }
+
+  // --- classification ---------------------------------------------------------
+
+  // A piece's colour and opacity: premultiplied colour (float, as StepSample)
+  // and opacity (double, in two halves).
+  struct Sample {
+    VF r, g, b;
+    VD alphaLo, alphaHi;
+  };
+
+  // Where a normalised value falls in a 4096-entry table (TransferTable::lookup's index and weight).
+  struct Entry {
+    VI i;   // entry, interpolated towards i + 1
+    VF t;   // weight of i + 1
+    MF ok;  // not empty space (and a lane asked for)
+  };
+  static HWY_INLINE Entry entryOf(VF x, MF mask) {
+    const DF df;
+    const DI di;
+    const MF inRange = hn::And(x >= hn::Set(df, -TransferTable::kRangeSlack), x <= hn::Set(df, 1 + TransferTable::kRangeSlack));
+    const VF one = hn::Set(df, 1.0f);
+    const VF c = hn::IfThenElseZero(x > hn::Zero(df), hn::IfThenElse(x < one, x, one));  // NaN -> 0
+    const VF f = hn::Mul(c, hn::Set(df, float(TransferTable::kEntries - 1)));
+    Entry e;
+    e.i = hn::Min(hn::ConvertTo(di, f), hn::Set(di, TransferTable::kEntries - 2));
+    e.t = hn::Sub(f, hn::ConvertTo(df, e.i));
+    e.ok = hn::And(mask, inRange);  // i is inside the table for every lane (NaN -> 0)
+    return e;
+  }
+
+  // TransferTable::lookup for the lanes of e.ok (others 0); colours from the frame's tables.
+  HWY_INLINE Sample lookup(const TransferTable& tf, const Entry& e) const {
+    Sample s;
+    const auto channel = [&](int c) {
+      VF a, b;
+      gatherPair(tables_.colour[c].data(), e.i, a, b);
+      return hn::IfThenElseZero(e.ok, hn::Add(a, hn::Mul(hn::Sub(b, a), e.t)));
+    };
+    s.r = channel(0), s.g = channel(1), s.b = channel(2);
+    lookupAlpha(tf, e, s.alphaLo, s.alphaHi);
+    return s;
+  }
+  static HWY_INLINE void lookupAlpha(const TransferTable& tf, const Entry& e, VD& lo, VD& hi) {
+    const DL dl;
+    const DD dd;
+    const double* a = reinterpret_cast<const double*>(tf.entries()) + 2;
+    const VI i3 = hn::Mul(e.i, hn::Set(DI(), 3));
+    const VL il = lowIndex(i3), ih = highIndex(i3);
+    const uint32_t ok = bitsOf(DF(), e.ok);
+    const VD a0 = hn::GatherIndex(dd, a, il), a1 = hn::GatherIndex(dd, a + 3, il);
+    const VD b0 = hn::GatherIndex(dd, a, ih), b1 = hn::GatherIndex(dd, a + 3, ih);
+    lo = hn::IfThenElseZero(lowMask(ok), hn::Add(a0, hn::Mul(hn::Sub(a1, a0), low(e.t))));
+    hi = hn::IfThenElseZero(highMask(ok), hn::Add(b0, hn::Mul(hn::Sub(b1, b0), high(e.t))));
+    (void)dl;
+  }
+
+  // TransferTable::color (straight, for shading).
+  HWY_INLINE void straightColor(VF x, MF mask, VF& r, VF& g, VF& b) const {
+    const DF df;
+    const DI di;
+    const VF one = hn::Set(df, 1.0f);
+    const VF c = hn::IfThenElseZero(x > hn::Zero(df), hn::IfThenElse(x < one, x, one));
+    const VF f = hn::Mul(c, hn::Set(df, float(TransferTable::kEntries - 1)));
+    const VI i = hn::Min(hn::ConvertTo(di, f), hn::Set(di, TransferTable::kEntries - 2));
+    const VF t = hn::Sub(f, hn::ConvertTo(df, i));
+    (void)mask;
+    const VF u = hn::Sub(one, t);
+    const auto channel = [&](int ch) {  // lerp(Color a, Color b, t) = a (1 - t) + b t
+      VF a, b;
+      gatherPair(tables_.straight[ch].data(), i, a, b);
+      return hn::Add(hn::Mul(a, u), hn::Mul(b, t));
+    };
+    r = channel(0), g = channel(1), b = channel(2);
+  }
+
+  // Pre-integration (PreIntegratedTable::segment) for one half of the lanes,
+  // in double: optical depth, and the mean colour when kColour.
+  struct Segment {
+    VD depth;
+    VD r, g, b;  // straight mean colour (float values, as Color)
+  };
+  template <bool kColour>
+  static HWY_INLINE Segment segmentHalf(const PreIntegratedTable& pre, VD xf, VD xb, VD xm, MD mask, double voxels) {
+    // `mask`: the lanes asked for; the others may hold anything.
+    const DD dd;
+    const DL dl;
+    const DIH dih;
+    constexpr int kE = PreIntegratedTable::kEntries;
+    const VD zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+    // at(x): the prefix integrals at x, interpolated between entries.
+    struct At {
+      VL i;
+      VD u;
+    };
+    const auto at = [&](VD x) {
+      // x is a float value: clamp in float terms (exact in double), then scale in double.
+      const VD c = hn::IfThenElseZero(x > zero, hn::IfThenElse(x < one, x, one));
+      const VD f = hn::Mul(c, hn::Set(dd, double(kE - 1)));
+      // In [0, kE - 2] whatever x is (NaN -> 0): every lane reads inside the table.
+      const hn::Vec<DIH> i = hn::Min(hn::DemoteTo(dih, f), hn::Set(dih, kE - 2));
+      At a;
+      a.i = hn::PromoteTo(dl, i);
+      a.u = hn::Sub(f, hn::PromoteTo(dd, i));
+      return a;
+    };
+    const auto lerp = [&](const double* t, const At& a) {
+      const VD t0 = hn::GatherIndex(dd, t, a.i), t1 = hn::GatherIndex(dd, t + 1, a.i);
+      return hn::Add(t0, hn::Mul(hn::Sub(t1, t0), a.u));
+    };
+    const At F = at(xf), B = at(xb);
+    const VD dx = hn::Sub(xb, xf);
+    const VD dp = hn::Sub(lerp(pre.p(), B), lerp(pre.p(), F));
+    const VD vox = hn::Set(dd, voxels);
+    Segment s;
+    s.depth = hn::Div(hn::Mul(vox, dp), dx);
+    const MD hasDepth = hn::Abs(dp) > zero;
+    s.depth = hn::IfThenElseZero(hasDepth, s.depth);
+    if constexpr (kColour) {
+      const VD safe = hn::IfThenElse(hasDepth, dp, one);
+      const auto colour = [&](int ch) {
+        const double* k = pre.k(ch);
+        return toFloatValues(hn::Div(hn::Sub(lerp(k, B), lerp(k, F)), safe));
+      };
+      s.r = colour(0), s.g = colour(1), s.b = colour(2);
+    }
+    // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at the float midpoint.
+    const MD degenerate = hn::And(mask, hn::Abs(dx) < hn::Set(dd, PreIntegratedTable::kDegenerate));
+    if (!hn::AllFalse(dd, degenerate)) {
+      const MD inRange = hn::And(degenerate, hn::And(xm >= zero, xm <= one));
+      // entryOf(x) = min(int(x * 4095f), 4094): the product in float.
+      const VD fm = toFloatValues(hn::Mul(xm, hn::Set(dd, double(kE - 1))));
+      hn::Vec<DIH> im = hn::Min(hn::DemoteTo(dih, hn::IfThenElseZero(inRange, fm)), hn::Set(dih, kE - 2));
+      const VL i = hn::IfThenElseZero(hn::RebindMask(dl, inRange), hn::PromoteTo(dl, im));
+      const double* p = pre.p();
+      const VD p0 = hn::GatherIndex(dd, p, i), p1 = hn::GatherIndex(dd, p + 1, i);
+      const VD dpp = hn::Sub(p1, p0);
+      const MD positive = hn::And(inRange, dpp > zero);
+      const VD depth = hn::Mul(hn::Mul(vox, dpp), hn::Set(dd, double(kE - 1)));
+      s.depth = hn::IfThenElse(degenerate, hn::IfThenElseZero(positive, depth), s.depth);
+      if constexpr (kColour) {
+        const VD safe = hn::IfThenElse(positive, dpp, one);
+        const auto colour = [&](int ch) {
+          const double* k = pre.k(ch);
+          return toFloatValues(hn::Div(hn::Sub(hn::GatherIndex(dd, k + 1, i), hn::GatherIndex(dd, k, i)), safe));
+        };
+        s.r = hn::IfThenElse(degenerate, colour(0), s.r);
+        s.g = hn::IfThenElse(degenerate, colour(1), s.g);
+        s.b = hn::IfThenElse(degenerate, colour(2), s.b);
+      }
+    }
+    return s;
+  }
+  // Rounds double lanes to float values (kept in double).
+  static HWY_INLINE VD toFloatValues(VD v) { return hn::PromoteTo(DD(), hn::DemoteTo(DH(), v)); }
+  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0.
+  static HWY_INLINE VD opacityOf(VD depth) {
+    const DD dd;
+    const MD positive = depth > hn::Zero(dd);
+    return hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(dd, hn::Neg(hn::IfThenElseZero(positive, depth)))));
+  }
+
+  // --- shading: milestone 1's headlight Phong (march::Phong), per lane ---------
+
+  // x^s for x in [0, ~1]: exact squarings for an integer exponent, else exp(s log x); in double.
+  static HWY_INLINE VD powHalf(VD x, float s) {
+    const DD dd;
+    const MD positive = x > hn::Zero(dd);
+    if (s == std::floor(s) && s >= 0 && s <= 64) {
+      VD result = hn::Set(dd, 1.0), base = x;
+      for (unsigned e = unsigned(s); e; e >>= 1) {
+        if (e & 1) result = hn::Mul(result, base);
+        base = hn::Mul(base, base);
+      }
+      return s == 0 ? result : hn::IfThenElseZero(positive, result);
+    }
+    const VD safe = hn::IfThenElse(positive, x, hn::Set(dd, 1.0));
+    return hn::IfThenElseZero(positive, hn::Exp(dd, hn::Mul(hn::Set(dd, double(s)), hn::Log(dd, safe))));
+  }
+  static HWY_INLINE VF clamp01(VF v) {
+    const DF df;
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+    return hn::IfThenElse(v < zero, zero, hn::IfThenElse(v > one, one, v));
+  }
+  // Phong::shade of colour c with the gradient g and the ray direction w.
+  static HWY_INLINE void shade(VF& r, VF& g, VF& b, VF gx, VF gy, VF gz, VF wx, VF wy, VF wz) {
+    const DF df;
+    using P = march::Phong;
+    const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(gx, gx), hn::Mul(gy, gy)), hn::Mul(gz, gz)));
+    const MF lit = len > hn::Set(df, 1e-12f);
+    const VF safe = hn::IfThenElse(lit, len, hn::Set(df, 1.0f));
+    const VF ndl = hn::Div(hn::Abs(hn::Add(hn::Add(hn::Mul(gx, wx), hn::Mul(gy, wy)), hn::Mul(gz, wz))), safe);
+    const VF pw = join(powHalf(low(ndl), P::shininess), powHalf(high(ndl), P::shininess));
+    const VF spec = hn::Mul(hn::Set(df, P::ks), pw);
+    const VF diffuse = hn::Add(hn::Set(df, P::ka), hn::Mul(hn::Set(df, P::kd), ndl));
+    r = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(r, diffuse), spec)), r);
+    g = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(g, diffuse), spec)), g);
+    b = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(b, diffuse), spec)), b);
+  }
+
+  // --- per-lane state -------------------------------------------------------------
+
+  struct Lanes {
+    HWY_ALIGN float ox[N], oy[N], oz[N], dx[N], dy[N], dz[N];
+    HWY_ALIGN float ix[N], iy[N], iz[N];  // 1 / d
+    HWY_ALIGN float wx[N], wy[N], wz[N];  // world direction (shading)
+    HWY_ALIGN float t0[N], a[N], b[N];    // grid origin, interval
+    HWY_ALIGN int32_t k[N], kEnd[N], ka[N], kb[N];
+    HWY_ALIGN int32_t bx[N], by[N], bz[N];   // the cursor's brick
+    HWY_ALIGN int32_t base[kSteps][N];       // its pool offsets (-1: background)
+    HWY_ALIGN float lastEnd[N], lastValue[N];  // pre-integration: the last piece's back end
+  };
+  struct ColorAcc {
+    HWY_ALIGN double r[N], g[N], b[N], T[N];
+  };
+  struct MapsAcc {
+    HWY_ALIGN double T[kMaps][N];
+    HWY_ALIGN float half[kMaps][N];
+    HWY_ALIGN int32_t live[N];
+  };
+  using Acc = std::conditional_t<MT::kMaps, MapsAcc, ColorAcc>;
+
+  // Per-iteration scratch: the pieces cut by an interval's end.
+  struct Ends {
+    HWY_ALIGN float start[N], length[N];
+    double fraction[N];
+  };
+
+  template <class C>
+  static HWY_INLINE StepSample scalarAt(const C& cls, float x, float xf, float xb, double fraction) {
+    march::PieceValues v;
+    v.x = x, v.xf = xf, v.xb = xb;
+    return cls.at(v, fraction);
+  }
+
+  struct Counters {
+    uint64_t samples = 0, skipped = 0, visited = 0, gradients = 0, early = 0;
+  };
+  // One piece for every active lane (kFull: every lane is). False when a lane is done.
+  template <bool kFull>
+  bool step(Counters& n);
+
+  // Marcher::marchRange's brick entry for the `changed` lanes, whose piece
+  // lies in brick (bx, by, bz), not the cursor's: another renderer's brick
+  // passes the piece over (the cursor stays); a transparent one passes it
+  // and jumps k to the last piece before the brick's exit (re-examined).
+  // Returns the lanes whose piece is passed over.
+  uint32_t enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t0,
+                       uint64_t& skipped, uint64_t& visited);
+
+  // The model's part of one iteration: adds the pieces of `sample` lanes;
+  // returns the lanes whose ray has terminated.
+  uint32_t addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py, VF pz, uint64_t& gradients);
+  uint32_t addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start, VF length);
+
+  const Scalar& m_;
+  const simd::PacketTables& tables_;
+  Vec3i dims_;
+  StepVoxels steps_[kSteps];
+  float w_ = 0;
+  int32_t gx_ = 1, gy_ = 1;
+  int maps_ = 1;
+  Lanes L_;
+  Ends E_;
+  Acc acc_;
+  uint32_t active_ = 0, transparent_ = 0, terminated_ = 0;
+};
+
+template <class DF, class Access, class Model>
+void PacketMarcher<DF, Access, Model>::resetAccumulators(size_t l) {
+  if constexpr (MT::kMaps) {
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = 1, acc_.half[i][l] = -1;
+    acc_.live[l] = maps_;
+  } else {
+    acc_.r[l] = acc_.g[l] = acc_.b[l] = 0;
+    acc_.T[l] = 1;
+  }
+}
+
+template <class DF, class Access, class Model>
+typename Model::Ray PacketMarcher<DF, Access, Model>::ray(size_t l) const {
+  typename Model::Ray r;
+  if constexpr (MT::kMaps) {
+    for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l], r.halfDepth[i] = acc_.half[i][l];
+    r.live = acc_.live[l];
+  } else {
+    r.r = acc_.r[l], r.g = acc_.g[l], r.b = acc_.b[l], r.T = acc_.T[l];
+  }
+  return r;
+}
+
+template <class DF, class Access, class Model>
+void PacketMarcher<DF, Access, Model>::setRay(size_t l, const typename Model::Ray& r) {
+  if constexpr (MT::kMaps) {
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = r.T[i], acc_.half[i][l] = r.halfDepth[i];
+    acc_.live[l] = r.live;
+  } else {
+    acc_.r[l] = r.r, acc_.g[l] = r.g, acc_.b[l] = r.b, acc_.T[l] = r.T;
+  }
+}
+
+template <class DF, class Access, class Model>
+void PacketMarcher<DF, Access, Model>::march(size_t minActive, RenderStats& st) {
+  Counters n;
+  minActive = std::max<size_t>(minActive, 1);
+  while (size_t(hwy::PopCount(active_)) >= minActive) {
+    if (active_ == kAll) {
+      // Every lane busy: the data path does not depend on which lanes are,
+      // so consecutive pieces overlap in the CPU (their gathers do not wait
+      // for the compositing before them). Stops when a lane is done.
+      while (step<true>(n)) {
+      }
+    } else {
+      step<false>(n);
+    }
+  }
+  st.samples += n.samples;
+  st.bricksSkipped += n.skipped;
+  st.bricksVisited += n.visited;
+  st.gradients += n.gradients;
+  st.raysTerminatedEarly += n.early;
+  if constexpr (Access::kBlend) st.blendedSamples += n.samples;
+}
+
+template <class DF, class Access, class Model>
+template <bool kFull>
+HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
+  const DF df;
+  const DI di;
+  const Vec3f hi = m_.s.centresHi;
+  const float dt = m_.s.dt;
+  const VF dtV = hn::Set(df, dt), halfV = hn::Set(df, 0.5f);
+  const uint32_t active = kFull ? kAll : active_;
+  const VI k = hn::Load(di, L_.k);
+  const VF t0 = hn::Load(df, L_.t0);
+  // The piece: a whole segment, or (at the interval's ends) cut by a or b.
+  VF start = hn::Add(t0, hn::Mul(hn::ConvertTo(df, k), dtV));
+  VF length = dtV;
+  const uint32_t ends = active & bitsOf(di, hn::Or(k == hn::Load(di, L_.ka), k == hn::Load(di, L_.kb)));
+  if (ends) {
+    for (uint32_t e = ends; e; e &= e - 1) {
+      const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
+      const RayPiece pc = RayGrid(L_.t0[l], dt).piece(L_.k[l], L_.a[l], L_.b[l]);
+      E_.start[l] = pc.start, E_.length[l] = pc.length, E_.fraction[l] = pc.fraction;
+    }
+    const MF em = maskOf(df, ends);
+    start = hn::IfThenElse(em, hn::Load(df, E_.start), start);
+    length = hn::IfThenElse(em, hn::Load(df, E_.length), length);
+  }
+  const uint32_t pieces = active & bitsOf(df, length > hn::Zero(df));
+
+  // The midpoint's cell and brick.
+  const VF ox = hn::Load(df, L_.ox), oy = hn::Load(df, L_.oy), oz = hn::Load(df, L_.oz);
+  const VF dx = hn::Load(df, L_.dx), dy = hn::Load(df, L_.dy), dz = hn::Load(df, L_.dz);
+  const VF mid = hn::Add(start, hn::Mul(halfV, length));
+  const VF px = clampAxis(hn::Add(ox, hn::Mul(dx, mid)), hi.x);
+  const VF py = clampAxis(hn::Add(oy, hn::Mul(dy, mid)), hi.y);
+  const VF pz = clampAxis(hn::Add(oz, hn::Mul(dz, mid)), hi.z);
+  const Cells c = cellsOf(px, py, pz);
+  const VI bx = hn::ShiftRight<3>(c.cx), by = hn::ShiftRight<3>(c.cy), bz = hn::ShiftRight<3>(c.cz);
+  const auto same = hn::And(hn::And(bx == hn::Load(di, L_.bx), by == hn::Load(di, L_.by)), bz == hn::Load(di, L_.bz));
+  const uint32_t changed = pieces & ~bitsOf(di, same);
+  const uint32_t passed = changed ? enterBricks(changed, bx, by, bz, ox, oy, oz, dx, dy, dz, t0, n.skipped, n.visited) : 0;
+  const uint32_t sample = pieces & ~passed & ~transparent_;
+
+  uint32_t done = 0;
+  if (sample) {
+    n.samples += uint64_t(hwy::PopCount(sample));
+    const MF sm = maskOf(df, sample);
+    VF x = hn::Zero(df), xf = x, xb = x;
+    if constexpr (MT::kPre) {
+      const VF end = hn::Add(start, length);
+      xb = valueAt(ox, oy, oz, dx, dy, dz, end);
+      const VF lastEnd = hn::Load(df, L_.lastEnd), lastValue = hn::Load(df, L_.lastValue);
+      const MF reuse = start == lastEnd;
+      xf = lastValue;
+      if (sample & ~bitsOf(df, reuse)) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start));
+      x = hn::Mul(halfV, hn::Add(xf, xb));
+      hn::Store(hn::IfThenElse(sm, end, lastEnd), df, L_.lastEnd);
+      hn::Store(hn::IfThenElse(sm, xb, lastValue), df, L_.lastValue);
+    } else {
+      VF v[kSteps];
+      for (int s = 0; s < kSteps; ++s) v[s] = cellValue(s, hn::Load(di, L_.base[s]), c);
+      x = normalise(blend(v));
+    }
+    if constexpr (MT::kMaps) done = addMaps(sample, ends & sample, x, xf, xb, start, length);
+    else done = addColor(sample, ends & sample, x, xf, xb, px, py, pz, n.gradients);
+    if (done) {
+      active_ &= ~done;
+      terminated_ |= done;
+      n.early += uint64_t(hwy::PopCount(done));
+    }
+  }
+
+  // Next piece; a lane past its last one is done.
+  const VI next = hn::Add(hn::Load(di, L_.k), hn::Set(di, 1));
+  hn::Store(next, di, L_.k);
+  const uint32_t past = ~bitsOf(di, hn::Add(hn::Load(di, L_.kEnd), hn::Set(di, 1)) > next) & kAll;  // next > kEnd
+  active_ &= ~past;
+  return ((done | past) & active) == 0;
+}
+
+template <class DF, class Access, class Model>
+uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz,
+                                                       VF dx, VF dy, VF dz, VF t0, uint64_t& skipped,
+                                                       uint64_t& visited) {
+  const DF df;
+  const DI di;
+  const Bounds3i& own = m_.s.owned;
+  const auto inside = [&](VI b, int lo, int hi) {
+    return hn::And(b > hn::Set(di, lo - 1), hn::Set(di, hi) > b);
+  };
+  const uint32_t entered =
+      changed & bitsOf(di, hn::And(hn::And(inside(bx, own.lo.x, own.hi.x), inside(by, own.lo.y, own.hi.y)),
+                                   inside(bz, own.lo.z, own.hi.z)));
+  uint32_t passed = changed & ~entered;  // another renderer's bricks
+  if (!entered) return passed;
+  const hn::Mask<DI> em = maskOf(di, entered);
+  const Vec3i n = own.hi - own.lo;
+  VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(hn::Sub(bz, hn::Set(di, own.lo.z)), hn::Set(di, n.y)),
+                                    hn::Sub(by, hn::Set(di, own.lo.y))),
+                            hn::Set(di, n.x)),
+                    hn::Sub(bx, hn::Set(di, own.lo.x)));
+  const VI state = hn::GatherIndex(di, tables_.bricks.data(), hn::IfThenElseZero(em, cell));
+  hn::Store(hn::IfThenElse(em, bx, hn::Load(di, L_.bx)), di, L_.bx);
+  hn::Store(hn::IfThenElse(em, by, hn::Load(di, L_.by)), di, L_.by);
+  hn::Store(hn::IfThenElse(em, bz, hn::Load(di, L_.bz)), di, L_.bz);
+  const uint32_t clear = entered & bitsOf(di, state > hn::Set(di, simd::PacketTables::kTransparent));
+  const uint32_t opaque = entered & ~clear;
+  transparent_ = (transparent_ & ~entered) | opaque;
+  visited += uint64_t(hwy::PopCount(clear));
+  skipped += uint64_t(hwy::PopCount(opaque));
+  passed |= opaque;
+  if (clear) {
+    const hn::Mask<DI> cm = maskOf(di, clear);
+    hn::Store(hn::IfThenElse(cm, state, hn::Load(di, L_.base[0])), di, L_.base[0]);
+    if constexpr (kSteps == 2) {
+      // The second step's brick: its own id at the same place.
+      const VI global = hn::Add(hn::Mul(hn::Add(hn::Mul(bz, hn::Set(di, gy_)), by), hn::Set(di, gx_)), bx);
+      const VI id = hn::GatherIndex(di, steps_[1].ids, hn::IfThenElseZero(cm, global));
+      const VI base = hn::IfThenElse(id < hn::Zero(di), hn::Set(di, -1), hn::Mul(id, hn::Set(di, kPaddedVoxels)));
+      hn::Store(hn::IfThenElse(cm, base, hn::Load(di, L_.base[1])), di, L_.base[1]);
+    }
+  }
+  if (opaque) {
+    // Transparent: clipRay against the brick's sample region (VolumeInfo::sampleRegion), then the jump.
+    const auto axis = [&](VI b, int dim, VF o, VF d, VF inv, VF& tin, VF& tout, hn::Mask<DF>& miss) {
+      const VI lo8 = hn::ShiftLeft<3>(b), hi8 = hn::ShiftLeft<3>(hn::Add(b, hn::Set(di, 1)));
+      const VF lo = hn::IfThenElse(hn::RebindMask(df, b > hn::Zero(di)), hn::ConvertTo(df, lo8), hn::Set(df, -0.5f));
+      const VF hi = hn::IfThenElse(hn::RebindMask(df, hi8 > hn::Set(di, dim - 1)), hn::Set(df, float(dim) - 0.5f),
+                                   hn::ConvertTo(df, hi8));
+      const hn::Mask<DF> flat = d == hn::Zero(df);
+      miss = hn::Or(miss, hn::And(flat, hn::Or(o < lo, o > hi)));
+      const VF ta = hn::Mul(hn::Sub(lo, o), inv), tb = hn::Mul(hn::Sub(hi, o), inv);
+      tin = hn::IfThenElse(flat, tin, hn::Max(tin, hn::Min(ta, tb)));
+      tout = hn::IfThenElse(flat, tout, hn::Min(tout, hn::Max(ta, tb)));
+    };
+    VF tin = hn::Zero(df), tout = hn::Set(df, std::numeric_limits<float>::max());
+    hn::Mask<DF> miss = hn::Lt(tin, tin);  // none
+    axis(bx, dims_.x, ox, dx, hn::Load(df, L_.ix), tin, tout, miss);
+    axis(by, dims_.y, oy, dy, hn::Load(df, L_.iy), tin, tout, miss);
+    axis(bz, dims_.z, oz, dz, hn::Load(df, L_.iz), tin, tout, miss);
+    const uint32_t jump = opaque & ~bitsOf(df, miss) & bitsOf(df, tin <= tout);
+    if (jump) {
+      const VF f = hn::Floor(hn::Sub(hn::Div(hn::Sub(tout, t0), hn::Set(df, m_.s.dt)), hn::Set(df, 0.5f)));
+      const VI target = hn::Sub(hn::ConvertTo(di, f), hn::Set(di, 1));
+      const VI k = hn::Load(di, L_.k);
+      hn::Store(hn::IfThenElse(maskOf(di, jump), hn::Max(k, target), k), di, L_.k);
+    }
+  }
+  return passed;
+}
+
+template <class DF, class Access, class Model>
+uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py,
+                                                    VF pz, uint64_t& gradients) {
+  const DF df;
+  const DD dd;
+  const auto& cls = m_.model.cls;
+  const MF sm = maskOf(df, sample);
+  Sample s;
+  VF cr = hn::Zero(df), cg = cr, cb = cr;  // straight colour (shading)
+  if constexpr (MT::kPre) {
+    const double voxels = cls.pre->step();
+    const VF mid = x;  // 0.5f * (xf + xb), as segment() takes it
+    const Segment lo = segmentHalf<true>(*cls.pre, low(xf), low(xb), low(mid), lowMask(sample), voxels);
+    const Segment hi = segmentHalf<true>(*cls.pre, high(xf), high(xb), high(mid), highMask(sample), voxels);
+    s.alphaLo = hn::IfThenElseZero(lowMask(sample), opacityOf(lo.depth));
+    s.alphaHi = hn::IfThenElseZero(highMask(sample), opacityOf(hi.depth));
+    cr = join(lo.r, hi.r), cg = join(lo.g, hi.g), cb = join(lo.b, hi.b);
+    // StepSample{float(colour * a)}
+    s.r = join(hn::Mul(low(cr), s.alphaLo), hn::Mul(high(cr), s.alphaHi));
+    s.g = join(hn::Mul(low(cg), s.alphaLo), hn::Mul(high(cg), s.alphaHi));
+    s.b = join(hn::Mul(low(cb), s.alphaLo), hn::Mul(high(cb), s.alphaHi));
+  } else {
+    s = lookup(*cls.tf, entryOf(x, sm));
+    if constexpr (MT::kShade) straightColor(x, sm, cr, cg, cb);
+  }
+  if (ends) {
+    // Pieces cut by the interval's ends: the scalar classification, exactly.
+    HWY_ALIGN float xs[N], xfs[N], xbs[N], r[N], g[N], b[N];
+    HWY_ALIGN double a[N];
+    hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
+    hn::Store(s.r, df, r), hn::Store(s.g, df, g), hn::Store(s.b, df, b);
+    hn::Store(s.alphaLo, dd, a), hn::Store(s.alphaHi, dd, a + NH);
+    for (uint32_t e = ends; e; e &= e - 1) {
+      const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
+      const StepSample q = scalarAt(cls, xs[l], xfs[l], xbs[l], E_.fraction[l]);
+      r[l] = q.r, g[l] = q.g, b[l] = q.b, a[l] = q.alpha;
+    }
+    s.r = hn::Load(df, r), s.g = hn::Load(df, g), s.b = hn::Load(df, b);
+    s.alphaLo = hn::Load(dd, a), s.alphaHi = hn::Load(dd, a + NH);
+  }
+  const VD zero = hn::Zero(dd);
+  const MD addLo = hn::And(lowMask(sample), s.alphaLo > zero), addHi = hn::And(highMask(sample), s.alphaHi > zero);
+  VD rLo = low(s.r), rHi = high(s.r), gLo = low(s.g), gHi = high(s.g), bLo = low(s.b), bHi = high(s.b);
+  if constexpr (MT::kShade) {
+    const uint32_t lit = bitsOf(dd, addLo) | (bitsOf(dd, addHi) << NH);
+    if (lit) {
+      gradients += uint64_t(hwy::PopCount(lit));
+      const Vec3f sp = m_.s.spacing;
+      const VF one = hn::Set(df, 1.0f);
+      const auto diff = [&](VF ax, VF ay, VF az, VF bx, VF by, VF bz, float h) {
+        return hn::Div(hn::Sub(anywhere(ax, ay, az), anywhere(bx, by, bz)), hn::Set(df, h));
+      };
+      const VF gx = diff(hn::Add(px, one), py, pz, hn::Sub(px, one), py, pz, sp.x);
+      const VF gy = diff(px, hn::Add(py, one), pz, px, hn::Sub(py, one), pz, sp.y);
+      const VF gz = diff(px, py, hn::Add(pz, one), px, py, hn::Sub(pz, one), sp.z);
+      shade(cr, cg, cb, gx, gy, gz, hn::Load(df, L_.wx), hn::Load(df, L_.wy), hn::Load(df, L_.wz));
+      // r = shaded * alpha, in double.
+      rLo = hn::Mul(low(cr), s.alphaLo), rHi = hn::Mul(high(cr), s.alphaHi);
+      gLo = hn::Mul(low(cg), s.alphaLo), gHi = hn::Mul(high(cg), s.alphaHi);
+      bLo = hn::Mul(low(cb), s.alphaLo), bHi = hn::Mul(high(cb), s.alphaHi);
+    }
+  }
+  (void)px, (void)py, (void)pz, (void)gradients;
+  const VD stop = hn::Set(dd, m_.model.stopT);
+  const auto composite = [&](size_t off, MD add, VD r, VD g, VD b, VD alpha) {
+    VD T = hn::Load(dd, acc_.T + off);
+    hn::Store(hn::Add(hn::Load(dd, acc_.r + off), hn::IfThenElseZero(add, hn::Mul(T, r))), dd, acc_.r + off);
+    hn::Store(hn::Add(hn::Load(dd, acc_.g + off), hn::IfThenElseZero(add, hn::Mul(T, g))), dd, acc_.g + off);
+    hn::Store(hn::Add(hn::Load(dd, acc_.b + off), hn::IfThenElseZero(add, hn::Mul(T, b))), dd, acc_.b + off);
+    T = hn::IfThenElse(add, hn::Sub(T, hn::Mul(T, alpha)), T);
+    hn::Store(T, dd, acc_.T + off);
+    return bitsOf(dd, hn::And(add, T <= stop));
+  };
+  return composite(0, addLo, rLo, gLo, bLo, s.alphaLo) | (composite(NH, addHi, rHi, gHi, bHi, s.alphaHi) << NH);
+}
+
+template <class DF, class Access, class Model>
+uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start,
+                                                   VF length) {
+  const DF df;
+  const DD dd;
+  const DI di;
+  const auto* maps = m_.model.maps;
+  const MF sm = maskOf(df, sample);
+  const VD stop = hn::Set(dd, m_.model.stopT), zero = hn::Zero(dd), halfD = hn::Set(dd, 0.5);
+  const MD inLo = lowMask(sample), inHi = highMask(sample);
+  Entry e;
+  VD xfLo, xfHi, xbLo, xbHi, xmLo, xmHi;
+  if constexpr (MT::kPre) {
+    xfLo = low(xf), xfHi = high(xf), xbLo = low(xb), xbHi = high(xb), xmLo = low(x), xmHi = high(x);
+  } else {
+    e = entryOf(x, sm);
+  }
+  HWY_ALIGN float xs[N], xfs[N], xbs[N];
+  if (ends) hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
+  VI live = hn::Load(di, acc_.live);
+  for (int i = 0; i < maps_; ++i) {
+    double* T = acc_.T[i];
+    const VD TLo = hn::Load(dd, T), THi = hn::Load(dd, T + NH);
+    const MD openLo = hn::And(inLo, TLo > stop), openHi = hn::And(inHi, THi > stop);  // this map goes on
+    if (hn::AllFalse(dd, openLo) && hn::AllFalse(dd, openHi)) continue;
+    VD aLo, aHi;
+    if constexpr (MT::kPre) {
+      const double voxels = maps[i].pre->step();
+      aLo = opacityOf(segmentHalf<false>(*maps[i].pre, xfLo, xbLo, xmLo, openLo, voxels).depth);
+      aHi = opacityOf(segmentHalf<false>(*maps[i].pre, xfHi, xbHi, xmHi, openHi, voxels).depth);
+    } else {
+      lookupAlpha(*maps[i].tf, e, aLo, aHi);
+    }
+    if (ends) {
+      HWY_ALIGN double a[N];
+      hn::Store(aLo, dd, a), hn::Store(aHi, dd, a + NH);
+      for (uint32_t b = ends; b; b &= b - 1) {
+        const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(b));
+        a[l] = scalarAt(maps[i], xs[l], xfs[l], xbs[l], E_.fraction[l]).alpha;
+      }
+      aLo = hn::Load(dd, a), aHi = hn::Load(dd, a + NH);
+    }
+    const MD addLo = hn::And(openLo, aLo > zero), addHi = hn::And(openHi, aHi > zero);
+    const VD nLo = hn::IfThenElse(addLo, hn::Sub(TLo, hn::Mul(TLo, aLo)), TLo);
+    const VD nHi = hn::IfThenElse(addHi, hn::Sub(THi, hn::Mul(THi, aHi)), THi);
+    hn::Store(nLo, dd, T), hn::Store(nHi, dd, T + NH);
+    if constexpr (MT::kDepth) {
+      // Linear in opacity within the piece that crosses one half.
+      const MD crossLo = hn::And(addLo, hn::And(TLo > halfD, nLo <= halfD));
+      const MD crossHi = hn::And(addHi, hn::And(THi > halfD, nHi <= halfD));
+      const uint32_t cross = bitsOf(dd, crossLo) | (bitsOf(dd, crossHi) << NH);
+      if (cross) {
+        const VD fLo = hn::Div(hn::Sub(TLo, halfD), hn::Sub(TLo, hn::IfThenElse(crossLo, nLo, zero)));
+        const VD fHi = hn::Div(hn::Sub(THi, halfD), hn::Sub(THi, hn::IfThenElse(crossHi, nHi, zero)));
+        const VF depth = hn::Add(start, hn::Mul(length, join(fLo, fHi)));
+        hn::Store(hn::IfThenElse(maskOf(df, cross), depth, hn::Load(df, acc_.half[i])), df, acc_.half[i]);
+      }
+    }
+    const uint32_t closed = bitsOf(dd, hn::And(addLo, nLo <= stop)) | (bitsOf(dd, hn::And(addHi, nHi <= stop)) << NH);
+    if (closed) live = hn::Sub(live, hn::IfThenElseZero(hn::RebindMask(di, maskOf(df, closed)), hn::Set(di, 1)));
+  }
+  hn::Store(live, di, acc_.live);
+  return sample & bitsOf(di, live == hn::Zero(di));
+}
+
+// --- a tile ---------------------------------------------------------------------
+
+// The rays of `tile` (pixels x0..x1, y0..y1), in packets of 4 x (N / 4)
+// pixels; a lane whose ray is done takes the next ray of the tile, so the
+// lanes stay busy. `rays` (row-major over the tile, initialised by the caller)
+// receives each ray's accumulators. As Marcher::march, for every pixel.
+template <class DF, class Access, class Model>
+void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTables& tables, const Camera& cam,
+                   Vec3f voxelZero, const Rect2i& tile, typename Model::Ray* rays, RenderStats& st) {
+  using Packet = PacketMarcher<DF, Access, Model>;
+  constexpr size_t N = Packet::N;
+  constexpr int bw = 4, bh = int(N) / 4;
+  // Pixels in block order, so that the lanes of a packet are neighbours.
+  thread_local std::vector<int> order;
+  order.clear();
+  const int w = tile.width(), h = tile.height();
+  for (int by = 0; by < h; by += bh)
+    for (int bx = 0; bx < w; bx += bw)
+      for (int y = by; y < std::min(h, by + bh); ++y)
+        for (int x = bx; x < std::min(w, bx + bw); ++x) order.push_back(y * w + x);
+
+  Packet packet(m, tables);
+  const Vec3f spacing = m.vol.info().spacing;
+  int lanePixel[N];
+  size_t next = 0;
+  // Lanes are refilled once fewer than half are busy (measured: bench_renderer).
+  const size_t refillBelow = std::max<size_t>(1, N);
+  for (;;) {
+    for (size_t l = 0; l < N && next < order.size(); ++l) {
+      if (packet.active() & (1u << l)) continue;
+      while (next < order.size()) {
+        const int pixel = order[next++];
+        const Ray ray = cam.ray(tile.x0 + pixel % w, tile.y0 + pixel / w);
+        const Vec3f o = (ray.origin - voxelZero) / spacing, d = ray.direction / spacing;
+        float tg0, tg1, tb0, tb1;
+        if (!march::clipRay(o, d, m.s.domain.lo, m.s.domain.hi, tg0, tg1)) continue;
+        if (!march::clipRay(o, d, m.s.ownedRegion.lo, m.s.ownedRegion.hi, tb0, tb1)) continue;
+        ++st.rays;
+        ++st.packetRays;
+        packet.setRay(l, rays[pixel]);
+        if (!packet.startInterval(l, o, d, ray.direction, tg0, tg0, tg1, std::max(tb0, tg0), std::min(tb1, tg1)))
+          continue;
+        lanePixel[l] = pixel;
+        break;
+      }
+    }
+    if (!packet.active()) break;
+    const uint32_t before = packet.active();
+    packet.march(next < order.size() ? refillBelow : 1, st);
+    for (uint32_t e = before & ~packet.active(); e; e &= e - 1) {
+      const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
+      rays[lanePixel[l]] = packet.ray(l);
+    }
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace farm
+HWY_AFTER_NAMESPACE();
+#endif  // vector targets
+
+#endif  // FARM_RENDER_PACKET_MARCHER_INL_H_

@@ -1,0 +1,61 @@
+// What the packet marcher reads besides the voxels, built once per frame and
+// renderer in scalar code: the brick table (which owned brick is transparent,
+// where the others' voxels are) and the point classification's colours laid
+// out for vector loads. Read-only while the tiles render, by every thread.
+#pragma once
+
+#include <tbb/parallel_for.h>
+
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "farm/render/marcher.h"
+
+namespace farm::simd {
+
+struct PacketTables {
+  // Per owned brick (x fastest over Setup::owned): kTransparent when
+  // Marcher::transparentBrick says so, else its pool offset in the first time
+  // step (id * kPaddedVoxels; -1: not stored, background).
+  static constexpr int32_t kTransparent = -2;
+  std::vector<int32_t> bricks;
+  // Point classification: premultiplied colour and straight colour (for
+  // shading) of the table's entries, one array per channel, so that entries
+  // i and i + 1 load as one 64-bit pair. Empty for pre-integration and maps.
+  std::vector<float> colour[3], straight[3];
+};
+
+template <class Access, class Model>
+PacketTables packetTables(const march::Marcher<Access, Model>& m) {
+  PacketTables t;
+  const Bounds3i& o = m.s.owned;
+  const Vec3i n = o.hi - o.lo;
+  t.bricks.resize(size_t(n.volume()));
+  tbb::parallel_for(o.lo.z, o.hi.z, [&](int z) {
+    for (int y = o.lo.y; y < o.hi.y; ++y)
+      for (int x = o.lo.x; x < o.hi.x; ++x) {
+        const Vec3i b{x, y, z};
+        const auto ref = m.vol.brick(b);
+        int32_t& cell = t.bricks[(size_t(z - o.lo.z) * n.y + (y - o.lo.y)) * n.x + (x - o.lo.x)];
+        int32_t id;
+        if constexpr (Access::kBlend) id = ref.ia;
+        else id = ref.id;
+        cell = m.transparentBrick(ref) ? PacketTables::kTransparent : (id < 0 ? -1 : id * kPaddedVoxels);
+      }
+  });
+  if constexpr (std::is_same_v<Model, march::ColorModel<march::PointClassify, false>> ||
+                std::is_same_v<Model, march::ColorModel<march::PointClassify, true>>) {
+    const TransferTable& tf = *m.model.cls.tf;
+    for (int c = 0; c < 3; ++c) t.colour[c].resize(TransferTable::kEntries), t.straight[c].resize(TransferTable::kEntries);
+    for (int i = 0; i < TransferTable::kEntries; ++i) {
+      const StepSample& e = tf.entries()[i];
+      const Color& s = tf.straight(i);
+      t.colour[0][size_t(i)] = e.r, t.colour[1][size_t(i)] = e.g, t.colour[2][size_t(i)] = e.b;
+      t.straight[0][size_t(i)] = s.r, t.straight[1][size_t(i)] = s.g, t.straight[2][size_t(i)] = s.b;
+    }
+  }
+  return t;
+}
+
+}  // namespace farm::simd
