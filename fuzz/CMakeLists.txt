@@ -44,10 +44,17 @@ function(volfarm_fuzzer name)
 endfunction()
 
 # What the targets reach: the job parser; the importers' header and size code.
-volfarm_fuzz_library(fuzz_job
-  SOURCES farm/job/job_parser.cpp farm/job/job_spec.cpp farm/core/time_series.cpp
-          farm/transfer/transfer_function.cpp farm/core/to_string.cpp
-  DEPS pugixml::pugixml)
+# The job parser and what it calls: its scene checks (built-in generators,
+# clip regions, mesh files, time labels) and the data-root confinement.
+set(VOLFARM_FUZZ_JOB_SOURCES
+  farm/job/job_parser.cpp farm/job/job_spec.cpp farm/job/scene_check.cpp farm/job/scene_spec.cpp
+  farm/core/time_series.cpp farm/core/path_confinement.cpp farm/core/to_string.cpp
+  farm/transfer/transfer_function.cpp farm/scene/time_label.cpp farm/scene/clip_region.cpp
+  farm/scene/scene_coordinates.cpp farm/surfaces/mesh_file.cpp farm/surfaces/obj_reader.cpp farm/surfaces/ply_reader.cpp
+  farm/surfaces/triangle_mesh.cpp
+  farm/volume/generators.cpp farm/volume/volume_source.cpp farm/volume/brick_volume.cpp)
+find_package(TBB CONFIG REQUIRED)
+volfarm_fuzz_library(fuzz_job SOURCES ${VOLFARM_FUZZ_JOB_SOURCES} DEPS pugixml::pugixml TBB::tbb)
 volfarm_fuzz_library(fuzz_importers
   SOURCES farm/io/nrrd_reader.cpp farm/io/nifti_reader.cpp farm/io/raw_reader.cpp farm/io/sample_type.cpp
           farm/io/file_bytes.cpp farm/core/to_string.cpp
@@ -58,3 +65,4 @@ volfarm_fuzzer(job_xml      LIBS fuzz_job       SEEDS tests/data/fuzz/job_xml te
 volfarm_fuzzer(nrrd_header  LIBS fuzz_importers SEEDS tests/data/fuzz/nrrd_header tests/data/import DICT dicts/nrrd.dict)
 volfarm_fuzzer(nifti_header LIBS fuzz_importers SEEDS tests/data/fuzz/nifti_header tests/data/import)
 volfarm_fuzzer(raw_size     LIBS fuzz_importers SEEDS tests/data/fuzz/raw_size)
+include(scheduler_messages.cmake)  # farm-scheduler message handling

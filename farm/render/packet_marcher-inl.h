@@ -80,8 +80,9 @@ struct AccessOf<TwoSteps<S>> {
 
 template <class Model>
 struct ModelOf;
+// Shadows are not vectorised: raycaster.cpp gives those frames to the scalar marcher.
 template <class C, bool kS>
-struct ModelOf<march::ColorModel<C, kS>> {
+struct ModelOf<march::ColorModel<C, kS, false>> {
   static constexpr bool kMaps = false, kShade = kS, kDepth = false, kPre = C::kPreIntegrated;
 };
 template <class C, bool kD>
@@ -112,7 +113,13 @@ class PacketMarcher {
     gy_ = info.brickGrid().y;
     dims_ = info.dims;
     if constexpr (MT::kMaps) maps_ = m.model.count;
-    for (size_t l = 0; l < N; ++l) resetAccumulators(l);
+    // Idle lanes still compute (their results are masked off): their state
+    // must address inside the pool and the tables.
+    for (size_t l = 0; l < N; ++l) {
+      L_.bx[l] = L_.by[l] = L_.bz[l] = -1;
+      for (int s = 0; s < kSteps; ++s) L_.base[s][l] = -1;
+      resetAccumulators(l);
+    }
   }
 
   uint32_t active() const { return active_; }
@@ -496,7 +503,7 @@ class PacketMarcher {
     return hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(dd, hn::Neg(hn::IfThenElseZero(positive, depth)))));
   }
 
-  // --- shading: milestone 1's headlight Phong (march::Phong), per lane ---------
+  // --- shading: Blinn-Phong with the frame's light (farm/shading/), per lane ------
 
   // x^s for x in [0, ~1]: exact squarings for an integer exponent, else exp(s log x); in double.
   static HWY_INLINE VD powHalf(VD x, float s) {
@@ -518,20 +525,54 @@ class PacketMarcher {
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
     return hn::IfThenElse(v < zero, zero, hn::IfThenElse(v > one, one, v));
   }
-  // Phong::shade of colour c with the gradient g and the ray direction w.
-  static HWY_INLINE void shade(VF& r, VF& g, VF& b, VF gx, VF gy, VF gz, VF wx, VF wy, VF wz) {
+  static HWY_INLINE VF dot3(VF ax, VF ay, VF az, VF bx, VF by, VF bz) {
+    return hn::Add(hn::Add(hn::Mul(ax, bx), hn::Mul(ay, by)), hn::Mul(az, bz));
+  }
+  // BlinnPhong::shade of straight colour c with the gradient g and the ray
+  // direction w, for the frame's light (march::Lighting), without shadows.
+  HWY_INLINE void shade(VF& r, VF& g, VF& b, VF gx, VF gy, VF gz, VF wx, VF wy, VF wz) const {
     const DF df;
-    using P = march::Phong;
-    const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(gx, gx), hn::Mul(gy, gy)), hn::Mul(gz, gz)));
+    const march::Lighting& light = m_.model.light;
+    const BlinnPhong& P = light.model;
+    const VF zero = hn::Zero(df);
+    const VF len = hn::Sqrt(dot3(gx, gy, gz, gx, gy, gz));
     const MF lit = len > hn::Set(df, 1e-12f);
     const VF safe = hn::IfThenElse(lit, len, hn::Set(df, 1.0f));
-    const VF ndl = hn::Div(hn::Abs(hn::Add(hn::Add(hn::Mul(gx, wx), hn::Mul(gy, wy)), hn::Mul(gz, wz))), safe);
-    const VF pw = join(powHalf(low(ndl), P::shininess), powHalf(high(ndl), P::shininess));
-    const VF spec = hn::Mul(hn::Set(df, P::ks), pw);
-    const VF diffuse = hn::Add(hn::Set(df, P::ka), hn::Mul(hn::Set(df, P::kd), ndl));
-    r = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(r, diffuse), spec)), r);
-    g = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(g, diffuse), spec)), g);
-    b = hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(b, diffuse), spec)), b);
+    VF ndl, ndh;
+    Color L;
+    if (!light.sceneLight) {
+      L = light.head.radiance;
+      ndl = hn::Div(hn::Abs(dot3(gx, gy, gz, wx, wy, wz)), safe);  // l = v = h = -w, two-sided
+      ndh = ndl;
+    } else {
+      const DirectionalLight& dl = light.scene;
+      L = dl.radiance;
+      const VF vx = hn::Neg(wx), vy = hn::Neg(wy), vz = hn::Neg(wz);
+      // The normal turned towards the viewer, normalised.
+      const MF flip = dot3(gx, gy, gz, vx, vy, vz) < zero;
+      const VF nx = hn::Div(hn::IfThenElse(flip, hn::Neg(gx), gx), safe);
+      const VF ny = hn::Div(hn::IfThenElse(flip, hn::Neg(gy), gy), safe);
+      const VF nz = hn::Div(hn::IfThenElse(flip, hn::Neg(gz), gz), safe);
+      const VF lx = hn::Set(df, dl.towards.x), ly = hn::Set(df, dl.towards.y), lz = hn::Set(df, dl.towards.z);
+      ndl = hn::Max(zero, dot3(nx, ny, nz, lx, ly, lz));
+      // normalize(l + v): zero where l + v is.
+      const VF hx = hn::Add(lx, vx), hy = hn::Add(ly, vy), hz = hn::Add(lz, vz);
+      const VF hl = hn::Sqrt(dot3(hx, hy, hz, hx, hy, hz));
+      const MF hok = hl > zero;
+      const VF hs = hn::IfThenElse(hok, hl, hn::Set(df, 1.0f));
+      const VF nh = hn::IfThenElseZero(
+          hok, dot3(nx, ny, nz, hn::Div(hx, hs), hn::Div(hy, hs), hn::Div(hz, hs)));
+      ndh = hn::IfThenElseZero(ndl > zero, hn::Max(zero, nh));
+    }
+    const VF pw = join(powHalf(low(ndh), P.shininess), powHalf(high(ndh), P.shininess));
+    const VF spec = hn::Mul(hn::Set(df, P.ks), pw);
+    const VF kdl = hn::Mul(hn::Set(df, P.kd), ndl);
+    const VF ka = hn::Set(df, P.ka);
+    const auto channel = [&](VF c, float radiance) {
+      const VF Lc = hn::Set(df, radiance);
+      return hn::IfThenElse(lit, clamp01(hn::Add(hn::Mul(c, hn::Add(ka, hn::Mul(kdl, Lc))), hn::Mul(spec, Lc))), c);
+    };
+    r = channel(r, L.r), g = channel(g, L.g), b = channel(b, L.b);
   }
 
   // --- per-lane state -------------------------------------------------------------
@@ -596,9 +637,9 @@ class PacketMarcher {
   float w_ = 0;
   int32_t gx_ = 1, gy_ = 1;
   int maps_ = 1;
-  Lanes L_;
-  Ends E_;
-  Acc acc_;
+  Lanes L_{};
+  Ends E_{};
+  Acc acc_{};
   uint32_t active_ = 0, transparent_ = 0, terminated_ = 0;
 };
 
@@ -953,7 +994,9 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
 // The rays of `tile` (pixels x0..x1, y0..y1), in packets of 4 x (N / 4)
 // pixels; a lane whose ray is done takes the next ray of the tile, so the
 // lanes stay busy. `rays` (row-major over the tile, initialised by the caller)
-// receives each ray's accumulators. As Marcher::march, for every pixel.
+// receives each ray's accumulators. As Marcher::march, for every pixel: with
+// clipping, a lane marches its ray's kept spans one after the other, its
+// accumulators carried from one to the next, until the ray terminates.
 template <class DF, class Access, class Model>
 void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTables& tables, const Camera& cam,
                    Vec3f voxelZero, const Rect2i& tile, typename Model::Ray* rays, RenderStats& st) {
@@ -969,38 +1012,73 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
       for (int y = by; y < std::min(h, by + bh); ++y)
         for (int x = bx; x < std::min(w, bx + bw); ++x) order.push_back(y * w + x);
 
+  // A lane's ray: its pixel (-1: none) and the spans of it still to march.
+  struct LaneRay {
+    int pixel = -1;
+    Vec3f o, d, dirWorld;
+    float tg0 = 0, ta = 0, tb = 0;
+    size_t span = 0;
+  };
+  thread_local std::vector<RaySpan> laneSpans[N];
+  LaneRay lane[N];
+  const ClipRegion* clip = m.fx.clip;
+  // Starts lane l on the next span of its ray that has pieces; false when none is left.
+  const auto nextSpan = [&](Packet& packet, size_t l) {
+    LaneRay& r = lane[l];
+    const std::vector<RaySpan>& spans = laneSpans[l];
+    while (r.span < spans.size()) {
+      const RaySpan sp = spans[r.span++];
+      if (!(sp.t1 > r.ta && sp.t0 < r.tb)) continue;
+      if (packet.startInterval(l, r.o, r.d, r.dirWorld, r.tg0, sp.t0, sp.t1, std::max(r.ta, sp.t0), std::min(r.tb, sp.t1)))
+        return true;
+    }
+    return false;
+  };
+
   Packet packet(m, tables);
   const Vec3f spacing = m.vol.info().spacing;
-  int lanePixel[N];
   size_t next = 0;
-  // Lanes are refilled once fewer than half are busy (measured: bench_renderer).
-  const size_t refillBelow = std::max<size_t>(1, N);
   for (;;) {
-    for (size_t l = 0; l < N && next < order.size(); ++l) {
+    for (size_t l = 0; l < N; ++l) {
       if (packet.active() & (1u << l)) continue;
+      LaneRay& r = lane[l];
+      if (r.pixel >= 0) {
+        // Its span is done: the next one, unless the ray has terminated.
+        if (!(packet.terminated() & (1u << l)) && nextSpan(packet, l)) continue;
+        rays[r.pixel] = packet.ray(l);
+        r.pixel = -1;
+      }
       while (next < order.size()) {
         const int pixel = order[next++];
         const Ray ray = cam.ray(tile.x0 + pixel % w, tile.y0 + pixel / w);
-        const Vec3f o = (ray.origin - voxelZero) / spacing, d = ray.direction / spacing;
+        r.o = (ray.origin - voxelZero) / spacing, r.d = ray.direction / spacing, r.dirWorld = ray.direction;
         float tg0, tg1, tb0, tb1;
-        if (!march::clipRay(o, d, m.s.domain.lo, m.s.domain.hi, tg0, tg1)) continue;
-        if (!march::clipRay(o, d, m.s.ownedRegion.lo, m.s.ownedRegion.hi, tb0, tb1)) continue;
+        if (!march::clipRay(r.o, r.d, m.s.domain.lo, m.s.domain.hi, tg0, tg1)) continue;
+        if (!march::clipRay(r.o, r.d, m.s.ownedRegion.lo, m.s.ownedRegion.hi, tb0, tb1)) continue;
         ++st.rays;
         ++st.packetRays;
+        r.tg0 = tg0, r.ta = std::max(tb0, tg0), r.tb = std::min(tb1, tg1), r.span = 0;
+        std::vector<RaySpan>& spans = laneSpans[l];
+        if (clip) {
+          // The kept spans of the whole ray, as Marcher::march counts them.
+          clip->keptSpans(r.o, r.d, tg0, tg1, spans);
+          float kept = 0;
+          for (const RaySpan& sp : spans) kept += std::max(0.0f, std::min(sp.t1, r.tb) - std::max(sp.t0, r.ta));
+          st.clippedSamples += uint64_t(std::max(0.0f, std::round((r.tb - r.ta - kept) / m.s.dt)));
+        } else {
+          spans.assign(1, RaySpan{tg0, tg1});
+        }
         packet.setRay(l, rays[pixel]);
-        if (!packet.startInterval(l, o, d, ray.direction, tg0, tg0, tg1, std::max(tb0, tg0), std::min(tb1, tg1)))
-          continue;
-        lanePixel[l] = pixel;
+        if (!nextSpan(packet, l)) continue;  // nothing to add: the ray keeps its start
+        r.pixel = pixel;
         break;
       }
     }
     if (!packet.active()) break;
-    const uint32_t before = packet.active();
-    packet.march(next < order.size() ? refillBelow : 1, st);
-    for (uint32_t e = before & ~packet.active(); e; e &= e - 1) {
-      const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
-      rays[lanePixel[l]] = packet.ray(l);
-    }
+    // Back to the refill once a lane is done while rays wait (measured against
+    // refilling below half: bench_renderer); else until every lane is (then
+    // the refill starts the next spans of clipped rays, if any).
+    packet.march(next < order.size() ? N : 1, st);
   }
 }
 

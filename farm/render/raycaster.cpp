@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "farm/render/brick_intervals.h"
@@ -110,13 +111,15 @@ bool scalarByEnvironment() {
 // ray)`, in parallel over tiles: in SIMD packets where the settings, the CPU
 // and the volume allow (raycaster_simd.h), else one by one through the scalar
 // reference. Both give the same image within float rounding.
-template <class Access, class Model, class Write>
-void marchPixels(const Marcher<Access, Model>& m, const Camera& cam, Vec3f voxelZero, const Rect2i& rect,
+template <class Access, class Model, bool kSurfaces, class Write>
+void marchPixels(const Marcher<Access, Model, kSurfaces>& m, const Camera& cam, Vec3f voxelZero, const Rect2i& rect,
                  const RenderSettings& s, const typename Model::Ray& start, RenderStats& stats, Write&& write) {
   std::optional<simd::Packets<Access, Model>> packets;
-  if (s.simd && !scalarByEnvironment() && m.intervals == nullptr &&
-      simd::fits(storedBricks(m.vol), m.vol.info(), m.s.dt))
-    packets.emplace(m);
+  if constexpr (!kSurfaces && simd::kPackets<Model>) {
+    if (s.simd && !scalarByEnvironment() && m.intervals == nullptr &&
+        simd::fits(storedBricks(m.vol), m.vol.info(), m.s.dt))
+      packets.emplace(m);
+  }
   const Vec3f spacing = m.vol.info().spacing;
   tbb::combinable<RenderStats> local;
   const int ts = std::max(4, s.tileSize);
@@ -128,13 +131,14 @@ void marchPixels(const Marcher<Access, Model>& m, const Camera& cam, Vec3f voxel
                       thread_local std::vector<typename Model::Ray> rays;
                       rays.assign(size_t(tile.area()), start);
                       if (packets) {
-                        packets->marchTile(cam, voxelZero, tile, rays.data(), st);
+                        if constexpr (!kSurfaces && simd::kPackets<Model>)
+                          packets->marchTile(cam, voxelZero, tile, rays.data(), st);
                       } else {
                         for (int y = tile.y0; y < tile.y1; ++y)
                           for (int x = tile.x0; x < tile.x1; ++x) {
                             const Ray ray = cam.ray(x, y);
                             // To index space: p_index = (p_world - voxel 0's centre) / spacing, t stays world distance.
-                            m.march((ray.origin - voxelZero) / spacing, ray.direction / spacing, ray.direction,
+                            m.march((ray.origin - voxelZero) / spacing, ray.direction / spacing, ray,
                                     rays[size_t(y - tile.y0) * tile.width() + (x - tile.x0)], st);
                           }
                       }
@@ -145,15 +149,33 @@ void marchPixels(const Marcher<Access, Model>& m, const Camera& cam, Vec3f voxel
   local.combine_each([&](const RenderStats& st) { stats += st; });
 }
 
-template <class Access, class Model>
+// The effects of a ray for this renderer: clipping when declared, and the
+// renderer's cell for surface hits (its bricks, extended to infinity at the
+// domain's faces: geometry beyond the volume belongs to the outer boxes).
+march::RayEffects rayEffectsOf(const FrameEffects& fx, const VolumeInfo& info, const Bounds3i& owned) {
+  march::RayEffects r;
+  if (fx.clip && !fx.clip->empty()) r.clip = fx.clip;
+  if (fx.surfaces && !fx.surfaces->empty()) r.surfaces = fx.surfaces;
+  const Vec3i grid = info.brickGrid();
+  constexpr float kFar = 1e30f;
+  for (int a = 0; a < 3; ++a) {
+    r.surfaceCell.lo[a] = owned.lo[a] <= 0 ? -kFar : float(owned.lo[a] * kBrickSize);
+    r.surfaceCell.hi[a] = owned.hi[a] >= grid[a] ? kFar : float(owned.hi[a] * kBrickSize);
+  }
+  return r;
+}
+
+template <class Access, class Model, bool kSurfaces>
 PartialImage renderColor(const Access& access, const Model& model, const Camera& cam, const RenderSettings& s,
-                         const Bounds3i& owned, RenderStats& stats) {
+                         const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
   Frame f;
+  // With surfaces, a renderer whose bricks are all empty still owns its cell's hits.
   if (!frameOf(access, cam, s, owned, f)) return PartialImage(cam.width(), cam.height(), {});
-  Marcher<Access, Model> m{access, model, f.setup};
+  Marcher<Access, Model, kSurfaces> m{access, model, f.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
-  PartialImage img(cam.width(), cam.height(), f.rect);
+  // Surfaces may lie anywhere in the renderer's cell: then every pixel may see one.
+  PartialImage img(cam.width(), cam.height(), kSurfaces ? Rect2i{0, 0, cam.width(), cam.height()} : f.rect);
   if (img.rect().empty()) return img;
   marchPixels(m, cam, f.voxelZero, img.rect(), s, typename Model::Ray{}, stats,
               [&](int x, int y, const typename Model::Ray& res) {
@@ -170,12 +192,12 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
 template <class Access, class Model>
 std::vector<PartialImage> renderMapsWith(const Access& access, const Model& model, const Camera& cam,
                                          const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                         std::vector<std::vector<float>>* depth) {
+                                         std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
   const int n = model.count;
   Frame f;
   if (!frameOf(access, cam, s, owned, f))
     return std::vector<PartialImage>(size_t(n), PartialImage(cam.width(), cam.height(), {}));
-  Marcher<Access, Model> m{access, model, f.setup};
+  Marcher<Access, Model> m{access, model, f.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
   std::vector<PartialImage> maps(size_t(n), PartialImage(cam.width(), cam.height(), f.rect));
@@ -197,47 +219,65 @@ const PreIntegratedTable& preIntegrationOf(const TransferTable& tf) {
   return *tf.preIntegrated();
 }
 
+template <class Access, class Model>
+PartialImage withSurfaces(const Access& acc, const Model& model, const Camera& cam, const RenderSettings& s,
+                          const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
+  if (fx.surfaces) return renderColor<Access, Model, true>(acc, model, cam, s, owned, stats, fx);
+  return renderColor<Access, Model, false>(acc, model, cam, s, owned, stats, fx);
+}
+
 template <class Access>
 PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const bool shade = s.shading == Shading::Phong;
-  using march::ColorModel;
-  if (s.classification == Classification::PreIntegrated) {
-    const march::PreIntegratedClassify c{&tf, &preIntegrationOf(tf)};
-    if (shade) return renderColor(acc, ColorModel<march::PreIntegratedClassify, true>{c, stopT}, cam, s, owned, stats);
-    return renderColor(acc, ColorModel<march::PreIntegratedClassify, false>{c, stopT}, cam, s, owned, stats);
-  }
-  const march::PointClassify c{&tf};
-  if (shade) return renderColor(acc, ColorModel<march::PointClassify, true>{c, stopT}, cam, s, owned, stats);
-  return renderColor(acc, ColorModel<march::PointClassify, false>{c, stopT}, cam, s, owned, stats);
+  const march::Lighting light = march::Lighting::of(effects.light);
+  const march::RayEffects fx = rayEffectsOf(effects, acc.info(), owned);
+  // Shadows matter where something is lit: shaded samples or surfaces.
+  const LightVolume* shadows = effects.shadows && (shade || fx.surfaces) ? effects.shadows : nullptr;
+  const auto withClassify = [&](const auto& c) {
+    using C = std::decay_t<decltype(c)>;
+    using march::ColorModel;
+    if (shadows) {
+      if (shade) return withSurfaces(acc, ColorModel<C, true, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
+      return withSurfaces(acc, ColorModel<C, false, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
+    }
+    if (shade) return withSurfaces(acc, ColorModel<C, true>{c, stopT, light}, cam, s, owned, stats, fx);
+    return withSurfaces(acc, ColorModel<C, false>{c, stopT, light}, cam, s, owned, stats, fx);
+  };
+  if (s.classification == Classification::PreIntegrated)
+    return withClassify(march::PreIntegratedClassify{&tf, &preIntegrationOf(tf)});
+  return withClassify(march::PointClassify{&tf});
 }
 
 template <class Access, class Classify>
 std::vector<PartialImage> dispatchMapsWith(const Access& acc, const std::vector<Classify>& c, const Camera& cam,
                                            const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                           std::vector<std::vector<float>>* depth) {
+                                           std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const int n = int(c.size());
-  if (depth) return renderMapsWith(acc, march::MapsModel<Classify, true>{c.data(), n, stopT}, cam, s, owned, stats, depth);
-  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, depth);
+  if (depth)
+    return renderMapsWith(acc, march::MapsModel<Classify, true>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
+  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
 }
 
 template <class Access>
 std::vector<PartialImage> dispatchMaps(const Access& acc, const Camera& cam, const std::vector<TransferTable>& tfs,
                                        const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                       std::vector<std::vector<float>>* depth) {
+                                       std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
+  march::RayEffects fx;
+  if (clip && !clip->empty()) fx.clip = clip;
   const int n = int(tfs.size());
   if (n < 1 || n > march::MapsModel<march::PointClassify, false>::kMaxMaps)
     throw std::invalid_argument("renderMaps: 1 to 64 maps, got " + std::to_string(n));
   if (s.classification == Classification::PreIntegrated) {
     std::vector<march::PreIntegratedClassify> c;
     for (const TransferTable& t : tfs) c.push_back({&t, &preIntegrationOf(t)});
-    return dispatchMapsWith(acc, c, cam, s, owned, stats, depth);
+    return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
   }
   std::vector<march::PointClassify> c;
   for (const TransferTable& t : tfs) c.push_back({&t});
-  return dispatchMapsWith(acc, c, cam, s, owned, stats, depth);
+  return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
 }
 
 // Calls f(access) with the frame's volume access: one step or two blended, trilinear or nearest.
@@ -258,25 +298,25 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 PartialImage renderPartial(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
   const auto start = std::chrono::steady_clock::now();
-  PartialImage img =
-      withAccess(v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats); });
+  PartialImage img = withAccess(
+      v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats, effects); });
   stats.renderSeconds += secondsSince(start);
   return img;
 }
 
 PartialImage render(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                    RenderStats& stats) {
-  return renderPartial(v, cam, tf, s, {{0, 0, 0}, v.a->brickGrid()}, stats);
+                    RenderStats& stats, const FrameEffects& effects) {
+  return renderPartial(v, cam, tf, s, {{0, 0, 0}, v.a->brickGrid()}, stats, effects);
 }
 
 std::vector<PartialImage> renderMaps(const FrameVolume& v, const Camera& cam, const std::vector<TransferTable>& maps,
                                      const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* depth) {
+                                     std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
   const auto start = std::chrono::steady_clock::now();
   auto out = withAccess(v, s.interpolation,
-                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, depth); });
+                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, depth, clip); });
   stats.renderSeconds += secondsSince(start);
   return out;
 }

@@ -31,6 +31,17 @@ void useTarget(const std::string& name);
 // ray's pieces are countable in 32 bits at this step.
 bool fits(size_t storedBricks, const VolumeInfo& info, float worldStep);
 
+// The models packets are compiled for: colour images (point or pre-integrated,
+// shaded or not) and opacity maps. Not shadows, and no marcher with surfaces
+// (Marcher<.., true>): those frames are rendered by the scalar marcher.
+// Clip planes and cut-aways are marched in packets (a lane per ray, span by span).
+template <class Model>
+inline constexpr bool kPackets = false;
+template <class C, bool kShade>
+inline constexpr bool kPackets<march::ColorModel<C, kShade, false>> = true;
+template <class C, bool kDepth>
+inline constexpr bool kPackets<march::MapsModel<C, kDepth>> = true;
+
 // One frame of one renderer in packets. For the BrickDda and None skipping
 // (m.intervals must be null) and a volume that fits().
 template <class Access, class Model>

@@ -14,6 +14,14 @@ using namespace farm;
 namespace fs = std::filesystem;
 
 namespace {
+ParseOptions noFileChecks() {
+  ParseOptions o;
+  o.checkFiles = false;
+  return o;
+}
+}  // namespace
+
+namespace {
 
 const char* kFullScene = R"(<job kind="video" name="vortex">
   <dataset source="gen:taylor-green" resolution="32" timesteps="3"/>
@@ -125,7 +133,7 @@ TEST(SceneJob, VdbScenesAreCheckedOnceTheVolumeIsKnown) {
         <isosurface value="40"/>
         <clip-plane origin="0 0 5" normal="0 0 -1"/>
       </scene>
-      <image width="8" height="8"/><keyframe/></job>)", "v.xml", "/tmp", ParseOptions{false});
+      <image width="8" height="8"/><keyframe/></job>)", "v.xml", "/tmp", noFileChecks());
   EXPECT_TRUE(sceneNeedsVolumeCheck(job));
   VolumeInfo info;
   info.dims = {10, 10, 10};
@@ -143,7 +151,7 @@ TEST(SceneJob, CheckSceneRefusesWithTheElementsLine) {
         <clip-plane origin="5 5 5" normal="0 0 1"/>
         <clip-plane origin="5 5 4" normal="0 0 -1"/>
       </scene>
-      <image width="8" height="8"/><keyframe/></job>)", "v.xml", "/tmp", ParseOptions{false});
+      <image width="8" height="8"/><keyframe/></job>)", "v.xml", "/tmp", noFileChecks());
   VolumeInfo info;
   info.dims = {10, 10, 10};
   info.valueMin = 0;

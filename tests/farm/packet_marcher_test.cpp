@@ -1,6 +1,7 @@
 // The SIMD packet marcher gives the scalar reference's images within float
 // rounding, with the same counters, on every instruction set this CPU runs:
-// every sampler, time blend, classification, shading and map model, both
+// every sampler, time blend, classification, shading (headlight and scene
+// light), clipping and map model, both
 // skipping modes, on the built-in datasets and a thresholded .vdb import, at
 // odd image sizes (packets that do not fill a tile), views along the axes
 // and from the poles, a tiny step, and for renderers owning part of the volume.
@@ -16,6 +17,7 @@
 #include "farm/io/vdb_file.h"
 #include "farm/render/frame_setup.h"
 #include "farm/render/raycaster_simd.h"
+#include "farm/scene/clip_region.h"
 #include "farm/transfer/transfer_function.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
@@ -63,17 +65,6 @@ TransferTable tableOf(const GaussianTransfer& tf, float step, bool pre) {
   return t;
 }
 
-struct Rendered {
-  PartialImage image;
-  RenderStats stats;
-};
-
-Rendered renderColour(const FrameVolume& v, const Camera& cam, const TransferTable& tf, RenderSettings s,
-                      const Bounds3i& owned) {
-  Rendered r;
-  r.image = renderPartial(v, cam, tf, s, owned, r.stats);
-  return r;
-}
 
 // The counters that say the same pieces were taken.
 void expectSameCounters(const RenderStats& ref, const RenderStats& got) {
@@ -212,7 +203,9 @@ TEST_F(PacketMarcher, OpacityMapsEqualTheScalarReference) {
                   return r;
                 });
                 EXPECT_LE(d, kRounding);
-                if (!pre) EXPECT_EQ(d, 0.0f) << "point classification is bit for bit the reference";
+                if (!pre) {
+                  EXPECT_EQ(d, 0.0f) << "point classification is bit for bit the reference";
+                }
                 worst = std::max(worst, d);
               }
     }
@@ -325,6 +318,76 @@ TEST_F(PacketMarcher, ThresholdedVdbImportEqualsTheScalarReference) {
         EXPECT_GT(skipped.bricksSkipped, 0u) << "the packets jump over empty bricks";
       }
   }
+}
+
+// The scene's light (a coloured directional light, other Blinn-Phong
+// parameters) and clipping (a plane and a cut-away: several kept spans per
+// ray, each marched in the ray's lane) in packets, for colour images and maps.
+TEST_F(PacketMarcher, SceneLightAndClippingEqualTheScalarReference) {
+  const auto tg = makeTaylorGreen(40, 2);
+  const BrickVolumePtr a = tg->loadAll(0), b = tg->loadAll(1);
+  SceneSpec scene;
+  scene.light.kind = LightKind::Scene;
+  scene.light.direction = normalize(Vec3f{-1, 0.5f, -2});
+  scene.light.color = {1, 0.8f, 0.6f};
+  scene.light.intensity = 1.3f;
+  scene.light.ambient = 0.1f, scene.light.diffuse = 0.8f, scene.light.specular = 0.5f, scene.light.shininess = 10.5f;
+  scene.clipPlanes.push_back({{0.5f, 0.5f, 0.5f}, {1, 0.2f, 0}, SceneCoordinates::Unit});
+  scene.cutAways.push_back({{0.2f, 0.3f, 0.1f}, {0.6f, 0.7f, 0.5f}, SceneCoordinates::Unit});
+  const ClipRegion clip = ClipRegion::fromScene(scene, a->info());
+  const GaussianTransfer gauss = GaussianTransfer::withDefaultColors(5, 0.05f, 0.6f);
+  float worst = 0;
+  for (const bool pre : {false, true}) {
+    const TransferTable tf = tableOf(gauss, 0.5f, pre);
+    std::vector<TransferTable> maps;
+    for (int i = 0; i < 3; ++i) maps.push_back(tableOf(GaussianTransfer::singleCurve(5, 0.05f, i), 0.5f, pre));
+    for (const OrbitView& view : kViews)
+      for (const bool blend : {false, true})
+        for (const bool clipped : {false, true})
+          for (const Shading shading : {Shading::None, Shading::Phong}) {
+            SCOPED_TRACE(testing::Message() << (pre ? "pre-integrated" : "point") << " view " << view.azimuth << ","
+                                            << view.zenith << (blend ? " blended" : "") << (clipped ? " clipped" : "")
+                                            << (shading == Shading::Phong ? " scene light" : ""));
+            const FrameVolume v{a.get(), blend ? b.get() : nullptr, 0.6f};
+            const Camera cam = makeCamera(view, a->info(), 39, 27);
+            RenderSettings s;
+            s.classification = pre ? Classification::PreIntegrated : Classification::Point;
+            s.shading = shading;
+            FrameEffects fx;
+            fx.light = scene.light;
+            if (clipped) fx.clip = &clip;
+            uint64_t clippedSamples = std::numeric_limits<uint64_t>::max();  // the reference's, once rendered
+            const float d = worstOverTargets(s, [&](const RenderSettings& rs) {
+              ColourRun r;
+              r.image = renderPartial(v, cam, tf, rs, {{0, 0, 0}, a->brickGrid()}, r.stats, fx);
+              if (clippedSamples != std::numeric_limits<uint64_t>::max()) {
+                EXPECT_EQ(r.stats.clippedSamples, clippedSamples) << "the same pieces clipped away";
+              }
+              clippedSamples = r.stats.clippedSamples;
+              return r;
+            });
+            EXPECT_LE(d, kRounding);
+            if (clipped) {
+              EXPECT_GT(clippedSamples, 0u);
+            }
+            if (!pre && shading == Shading::None) {
+              EXPECT_EQ(d, 0.0f) << "point unshaded is bit for bit";
+            }
+            worst = std::max(worst, d);
+            if (shading == Shading::Phong) continue;
+            const float dm = worstOverTargets(s, [&](const RenderSettings& rs) {
+              MapsRun r;
+              r.maps = renderMaps(v, cam, maps, rs, {{0, 0, 0}, a->brickGrid()}, r.stats, &r.depth,
+                                  clipped ? &clip : nullptr);
+              return r;
+            });
+            EXPECT_LE(dm, kRounding);
+            if (!pre) {
+              EXPECT_EQ(dm, 0.0f);
+            }
+          }
+  }
+  std::printf("  scene light and clipping: max |d| %g\n", worst);
 }
 
 // Which target runs, and that asking for a missing one is an error.

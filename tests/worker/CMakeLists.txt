@@ -31,6 +31,9 @@ volfarm_mpi_test(worker_distributed_render_mpi NP 1 SOURCES distributed_render_m
 foreach(np 2 3 4)
   volfarm_mpi_test(worker_distributed_render_mpi NP ${np} TARGET worker_distributed_render_mpi TIMEOUT 300)
 endforeach()
+# Five ranks (an odd k-d split) for the scene effects.
+volfarm_mpi_test(worker_distributed_render_mpi NP 5 TARGET worker_distributed_render_mpi TIMEOUT 300
+                 ARGS --gtest_filter=*SceneEffects*)
 
 # End to end: mpirun -np 3 farm-render on a video job; one rank is SIGKILLed,
 # or fails by an exception (a time step's file deleted mid-job).
@@ -43,3 +46,10 @@ target_compile_definitions(worker_farm_render_kill_test PRIVATE MPIEXEC="${MPIEX
 volfarm_test(worker_farm_render_errors_test SOURCES farm_render_errors_test.cpp TIMEOUT 300)
 add_dependencies(worker_farm_render_errors_test farm-render farm-convert)
 target_compile_definitions(worker_farm_render_errors_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# farm-render's task options (--frames, --segment, --timesteps, --data-root)
+# and farm-assemble, as farm-scheduler runs them.
+volfarm_test(worker_farm_render_task_test SOURCES farm_render_task_test.cpp LIBS farm TIMEOUT 180)
+add_dependencies(worker_farm_render_task_test farm-render farm-assemble)
+target_include_directories(worker_farm_render_task_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(worker_farm_render_task_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")

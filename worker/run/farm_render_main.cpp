@@ -11,6 +11,7 @@
 #include "farm/job/job_parser.h"
 #include "farm/job/scene_check.h"
 #include "worker/jobs/job_runner.h"
+#include "worker/run/task_cli.h"
 
 int main(int argc, char** argv) {
   int provided = 0;
@@ -34,6 +35,8 @@ int main(int argc, char** argv) {
   app.add_option("--memory-per-rank", memoryPerRank,
                  "memory a rank may use, e.g. 4G or 512M (default: the node's MemAvailable over its ranks)")
       ->transform(CLI::AsSizeValue(false));
+  worker::TaskCli task;
+  worker::addTaskOptions(app, task);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -47,15 +50,17 @@ int main(int argc, char** argv) {
   if (threads > 0) threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   farm::JobSpec job;
+  worker::TaskOptions taskOptions;
   try {
-    job = farm::parseJobFile(jobPath);
+    job = farm::parseJobFile(jobPath, worker::parseOptionsOf(task));
+    taskOptions = worker::applyTaskOptions(task, job);
     // What the parser cannot check of a scene without the dataset's value range and geometry.
     if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
       farm::checkScene(job, farm::makeVolumeSource(job.dataset)->info());
-    // Until the ray caster's loop takes them (issue 12), say so rather than render without them silently.
-    if (rank == 0 && (job.scene.hasSurfaces() || job.scene.hasClipping() || job.scene.shadows || job.scene.light.line))
-      spdlog::warn("{}:{}: <scene> is checked, but this build does not render its surfaces, light, shadows or "
-                   "clipping yet (docs/effects.md)", job.sourceFile, job.scene.line);
+    // Shadows darken what is lit: shaded volume samples and surfaces. Say so when there is neither.
+    if (rank == 0 && job.scene.shadows && job.effects.shading == farm::Shading::None && !job.scene.hasSurfaces())
+      spdlog::warn("{}:{}: <shadows> have nothing to fall on: the volume is not shaded (<effects shading=\"phong\"/>) "
+                   "and the scene has no surfaces", job.sourceFile, job.scene.shadows->line);
   } catch (const std::exception& e) {
     // Every rank parses the same file, so every rank refuses it alike: no abort needed.
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
@@ -70,7 +75,10 @@ int main(int argc, char** argv) {
   if (rank == 0)
     for (const std::string& w : job.warnings) spdlog::warn("{}", w);
 
-  const int rc = worker::runJobOrAbort(job, output);
+  const double start = MPI_Wtime();
+  auto reporter = rank == 0 ? worker::startReporting(task, taskOptions) : nullptr;
+  const int rc = worker::runJobOrAbort(job, output, taskOptions);
+  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start);
   MPI_Finalize();
   return rc;
 }
