@@ -18,6 +18,8 @@ PACKAGES=(
   libpugixml-dev libcli11-dev libsqlite3-dev
   libfreetype-dev fonts-dejavu-core libxml2-utils
   libhwy-dev
+  nlohmann-json3-dev libcpp-httplib-dev
+  chromium chromium-driver python3-selenium
   ffmpeg
   slurm-wlm munge
   gnuplot-nox
