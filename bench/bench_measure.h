@@ -3,6 +3,8 @@
 // renderer shows up here unchanged.
 #pragma once
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,8 +27,16 @@ struct Timed {
   farm::PartialImage image;
   farm::RenderStats stats;  // of one frame
   double median = 0, min = 0;
+  double cpuMedian = 0;  // process CPU seconds per render (all threads): less disturbed by a loaded machine
   int renders = 0;  // timed renders behind the median
 };
+
+// CPU time of the whole process (every thread), seconds.
+inline double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 // Renders `repeats` times, or fewer (but once) when `budget` seconds are spent (a slow
 // row's run-to-run noise is small against its time; this bounds a bench's
@@ -35,12 +45,14 @@ inline Timed timeRender(const farm::FrameVolume& frame, const farm::Camera& came
                         const farm::RenderSettings& s, int repeats,
                         double budget = std::numeric_limits<double>::infinity(), const farm::FrameEffects& fx = {}) {
   Timed out;
-  std::vector<double> times;
+  std::vector<double> times, cpu;
   double spent = 0;
   for (int i = 0; i < repeats && (i == 0 || spent < budget); ++i) {  // at least one
     farm::RenderStats st;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpuSeconds();
     farm::PartialImage img = farm::render(frame, camera, table, s, st, fx);
+    cpu.push_back(cpuSeconds() - c0);
     times.push_back(secondsSince(t0));
     spent += times.back();
     if (i == 0) {
@@ -49,6 +61,7 @@ inline Timed timeRender(const farm::FrameVolume& frame, const farm::Camera& came
     }
   }
   out.median = median(times);
+  out.cpuMedian = median(cpu);
   out.min = *std::min_element(times.begin(), times.end());
   out.renders = int(times.size());
   return out;

@@ -10,6 +10,7 @@
 #include "farm/isosurface/scene_surfaces.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
+#include "farm/render/raycaster_simd.h"
 #include "farm/shading/light.h"
 #include "farm/shading/light_volume.h"
 #include "farm/volume/generators.h"
@@ -34,7 +35,7 @@ struct Rendered {
 };
 
 // What FrameRenderer does for one rank holding the whole volume.
-Rendered renderJob(const JobSpec& job, OrbitView view = {35, 60, 1}) {
+Rendered renderJob(const JobSpec& job, OrbitView view = {35, 60, 1}, bool simd = true) {
   const auto source = makeGenerator(job.dataset);
   const auto vol = source->loadAll(0);
   const VolumeInfo& info = source->info();
@@ -55,7 +56,9 @@ Rendered renderJob(const JobSpec& job, OrbitView view = {35, 60, 1}) {
     fx.shadows = (light = std::make_unique<LightVolume>(coarse, info, tf, directionalLightOf(job.scene.light).towards)).get();
   }
   Rendered r{{}, {}, makeCamera(view, info, 64, 64)};
-  r.image = render({vol.get()}, r.camera, tf, RenderSettings::fromJob(job), r.stats, fx);
+  RenderSettings settings = RenderSettings::fromJob(job);
+  settings.simd = simd;
+  r.image = render({vol.get()}, r.camera, tf, settings, r.stats, fx);
   return r;
 }
 
@@ -172,6 +175,39 @@ TEST(EffectsInTheLoop, ShadowsOnlyDarken) {
       darker += b.r + b.g + b.b < a.r + a.g + a.b - 0.01f;
     }
   EXPECT_GT(darker, 200);
+}
+
+// SIMD packets (docs/rendering.md): clipping and the scene light are marched
+// in packets; frames with surfaces or shadows go to the scalar marcher whole.
+// Either way the image is the scalar reference's (within float rounding).
+TEST(EffectsInTheLoop, PacketsRenderWhatTheyCanAndHandTheRestToTheScalarMarcher) {
+  const std::string light = "<light type=\"scene\" direction=\"0.3 -0.5 -1\"/>";
+  const std::string clip = "<clip-plane origin=\"0.5 0.5 0.5\" normal=\"1 0 0\" coordinates=\"unit\"/>";
+  struct Case {
+    std::string scene;
+    bool packets;
+  };
+  const Case cases[] = {
+      {"<scene>" + light + clip + "</scene>", true},
+      {"<scene>" + light + "<shadows step=\"1\"/></scene>", false},
+      {"<scene>" + light + "<isosurface value=\"0.5\" normalized=\"true\" color=\"#f08c33\" opacity=\"0.6\"/></scene>", false},
+      {"<scene>" + clip + "<outline/></scene>", false},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.scene);
+    const JobSpec job = jobOf(c.scene);
+    const Rendered scalar = renderJob(job, {35, 60, 1}, false), simd = renderJob(job, {35, 60, 1}, true);
+    EXPECT_EQ(scalar.stats.packetRays, 0u);
+    if (c.packets) {
+      EXPECT_LE(maxAbsDifference(simd.image, scalar.image), 2e-6f);
+      EXPECT_EQ(simd.stats.samples, scalar.stats.samples);
+      EXPECT_EQ(simd.stats.clippedSamples, scalar.stats.clippedSamples);
+      if (!simd::targets().empty()) EXPECT_EQ(simd.stats.packetRays, simd.stats.rays);
+    } else {
+      EXPECT_EQ(simd.stats.packetRays, 0u) << "the scalar marcher renders surfaces and shadows";
+      EXPECT_EQ(maxAbsDifference(simd.image, scalar.image), 0.0f);
+    }
+  }
 }
 
 // The light volume of a homogeneous slab: transmittance (1 - a)^d at depth d
