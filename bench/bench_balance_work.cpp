@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "bench/bench_args.h"
+#include "bench/bench_scenes.h"
 #include "farm/animation/keyframe_path.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
@@ -38,28 +39,6 @@
 using namespace worker;
 
 namespace {
-
-// The orbit of bench_video and bench_data_parallel, one time step.
-std::string jobXml(const std::string& dataset, int w, int h, int frames, int resolution) {
-  char b[2048];
-  std::snprintf(b, sizeof b, R"(<job kind="video" name="balance-work">
-  <dataset source="gen:%s" resolution="%d" timesteps="1"/>
-  <quality step="0.75"/>
-  <transfer curves="6" sigma="0.04"/>
-  <video width="%d" height="%d" fps="25" duration="%.3f" bitrate="4M" codec="h264" container="mkv"/>
-  <keyframe azimuth="0" zenith="70" zoom="1.1">
-    <range index="2" color="#2a6fdb" alpha="0.1"/>
-    <range index="4" color="#f2c14e" alpha="0.6"/>
-    <range index="5" color="#e4572e" alpha="0.9"/>
-  </keyframe>
-  <keyframe azimuth="120" zenith="60" zoom="1.2"/>
-  <keyframe azimuth="240" zenith="80" zoom="1.2"/>
-  <keyframe azimuth="0" zenith="70" zoom="1.1"/>
-</job>
-)",
-                dataset.c_str(), resolution, w, h, frames / 25.0);
-  return b;
-}
 
 struct Tally {
   std::string name;
@@ -98,7 +77,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int w = sizes.front().w, h = sizes.front().h;
-  const farm::JobSpec job = farm::parseJobString(jobXml(dataset, w, h, frames, resolution), "bench.xml", ".");
+  const farm::JobSpec job = farm::parseJobString(bench::orbitJobXml("balance-work", dataset, w, h, frames, resolution), "bench.xml", ".");
   const auto source = farm::makeVolumeSource(job.dataset);
   const farm::VolumeInfo& info = source->info();
   const auto volume = source->loadAll(0);

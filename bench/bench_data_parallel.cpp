@@ -29,6 +29,7 @@
 
 #include "bench/bench_args.h"
 #include "bench/bench_report.h"
+#include "bench/bench_scenes.h"
 #include "farm/animation/keyframe_path.h"
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
@@ -38,29 +39,6 @@ namespace {
 
 using bench::loadAverage;
 using bench::median;
-
-std::string jobXml(const std::string& dataset, bench::FrameSize size, int frames, int resolution) {
-  char b[2048];
-  std::snprintf(b, sizeof b, R"(<job kind="video" name="bench-data-parallel">
-  <dataset source="gen:%s" resolution="%d" timesteps="1"/>
-  <quality step="0.75"/>
-  <transfer curves="6" sigma="0.04"/>
-  <video width="%d" height="%d" fps="25" duration="%.3f" bitrate="4M" codec="h264" container="mkv"/>
-  <keyframe azimuth="0" zenith="70" zoom="1.1">
-    <range index="2" color="#2a6fdb" alpha="0.1"/>
-    <range index="4" color="#f2c14e" alpha="0.6"/>
-    <range index="5" color="#e4572e" alpha="0.9"/>
-  </keyframe>
-  <keyframe azimuth="120" zenith="60" zoom="1.2"/>
-  <keyframe azimuth="240" zenith="80" zoom="1.2"/>
-  <keyframe azimuth="0" zenith="70" zoom="1.1"/>
-</job>
-)",
-                dataset.c_str(), resolution, size.w, size.h, frames / 25.0);
-  return b;
-}
-
-
 
 // A barrier that sleeps instead of spinning, so that a rank waiting for the
 // other does not take its core away.
@@ -120,7 +98,7 @@ int main(int argc, char** argv) {
   tbb::task_arena two(2), one(1);
   for (const std::string& dataset : split(datasetsText))
     for (const bench::FrameSize& size : bench::parseSizes(sizesText)) {
-      farm::JobSpec job = farm::parseJobString(jobXml(dataset, size, frames, resolution), "bench.xml", ".");
+      farm::JobSpec job = farm::parseJobString(bench::orbitJobXml("bench-data-parallel", dataset, size.w, size.h, frames, resolution), "bench.xml", ".");
       farm::JobSpec fixed = job;
       fixed.balance = "static";
       const auto source = farm::makeVolumeSource(job.dataset);

@@ -7,10 +7,13 @@
      through every value below the shell's own, so each tent also catches a
      thin film at the edges of the shells with higher values (the faint rims
      and the fine voxel-staircase pattern). Narrow tents keep those films thin.
+     Point sampling aliases on tents this narrow (moire, wood grain at step
+     0.5); pre-integrated classification at step 2 has the error of point
+     sampling at step 0.5 in about half the time (docs/accuracy.md).
      Render:  farm-render examples/sphere-shells.xml -o shells.png -->
 <job kind="image" name="sphere-shells">
   <dataset source="gen:sphere-shells" resolution="192"/>
-  <quality step="0.5" early-termination="0.998" interpolation="trilinear"/>
+  <quality step="2" early-termination="0.998" interpolation="trilinear" classification="preintegrated"/>
   <effects shading="phong"/>
   <transfer type="piecewise">
     <point value="0.21" color="#f2c14e" alpha="0"/>
