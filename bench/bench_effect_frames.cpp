@@ -18,8 +18,8 @@
 // Shadows: the light-attenuation volume is the measured choice. The shadow-ray
 // column estimates what a shadow ray per shaded sample would cost instead:
 // the shaded samples (gradients) times the samples each ray would take to the
-// volume's face towards the light (the mean over the shaded samples' cells,
-// at the job's shadow step), times the plain render's measured cost per
+// volume's face towards the light (the mean over a uniform 16^3 grid of
+// points in the volume, at the job's shadow step), times the plain render's measured cost per
 // sample.
 //
 //   mpirun --bind-to none -np 1 build/.../bench/bench_effect_frames [--resolution 128] [--size 512] [--views 8]
