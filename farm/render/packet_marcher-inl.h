@@ -90,7 +90,6 @@ struct ModelOf<march::MapsModel<C, kD>> {
   static constexpr bool kMaps = true, kShade = false, kDepth = kD, kPre = C::kPreIntegrated;
 };
 
-static_assert(sizeof(StepSample) == 24 && offsetof(StepSample, alpha) == 16, "entry layout: 6 floats, 3 doubles");
 
 // --- the packet ---------------------------------------------------------------
 
@@ -381,21 +380,19 @@ class PacketMarcher {
       return hn::IfThenElseZero(e.ok, hn::Add(a, hn::Mul(hn::Sub(b, a), e.t)));
     };
     s.r = channel(0), s.g = channel(1), s.b = channel(2);
-    lookupAlpha(tf, e, s.alphaLo, s.alphaHi);
+    lookupAlpha(tables_.alpha[0].data(), e, s.alphaLo, s.alphaHi);
+    (void)tf;
     return s;
   }
-  static HWY_INLINE void lookupAlpha(const TransferTable& tf, const Entry& e, VD& lo, VD& hi) {
-    const DL dl;
-    const DD dd;
-    const double* a = reinterpret_cast<const double*>(tf.entries()) + 2;
-    const VI i3 = hn::Mul(e.i, hn::Set(DI(), 3));
-    const VL il = lowIndex(i3), ih = highIndex(i3);
+  // The opacity of TransferTable::lookup in double, from the table's float
+  // values (`alpha`: PacketTables::alpha), loaded as pairs (i, i + 1).
+  static HWY_INLINE void lookupAlpha(const float* alpha, const Entry& e, VD& lo, VD& hi) {
+    VF a0, a1;
+    gatherPair(alpha, e.i, a0, a1);
     const uint32_t ok = bitsOf(DF(), e.ok);
-    const VD a0 = hn::GatherIndex(dd, a, il), a1 = hn::GatherIndex(dd, a + 3, il);
-    const VD b0 = hn::GatherIndex(dd, a, ih), b1 = hn::GatherIndex(dd, a + 3, ih);
-    lo = hn::IfThenElseZero(lowMask(ok), hn::Add(a0, hn::Mul(hn::Sub(a1, a0), low(e.t))));
-    hi = hn::IfThenElseZero(highMask(ok), hn::Add(b0, hn::Mul(hn::Sub(b1, b0), high(e.t))));
-    (void)dl;
+    const VD l0 = low(a0), h0 = high(a0);
+    lo = hn::IfThenElseZero(lowMask(ok), hn::Add(l0, hn::Mul(hn::Sub(low(a1), l0), low(e.t))));
+    hi = hn::IfThenElseZero(highMask(ok), hn::Add(h0, hn::Mul(hn::Sub(high(a1), h0), high(e.t))));
   }
 
   // TransferTable::color (straight, for shading).
@@ -955,7 +952,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
       aLo = opacityOf(segmentHalf<false>(*maps[i].pre, xfLo, xbLo, xmLo, openLo, voxels).depth);
       aHi = opacityOf(segmentHalf<false>(*maps[i].pre, xfHi, xbHi, xmHi, openHi, voxels).depth);
     } else {
-      lookupAlpha(*maps[i].tf, e, aLo, aHi);
+      lookupAlpha(tables_.alpha[size_t(i)].data(), e, aLo, aHi);
     }
     if (ends) {
       HWY_ALIGN double a[N];

@@ -24,6 +24,10 @@ struct PacketTables {
   // shading) of the table's entries, one array per channel, so that entries
   // i and i + 1 load as one 64-bit pair. Empty for pre-integration and maps.
   std::vector<float> colour[3], straight[3];
+  // Point classification's opacities (the table's float values, exactly), for
+  // the colour model (one array) or each map of a samples job: pairs of
+  // floats where the table's doubles would need two gathers.
+  std::vector<std::vector<float>> alpha;
 };
 
 template <class Access, class Model>
@@ -44,8 +48,18 @@ PacketTables packetTables(const march::Marcher<Access, Model>& m) {
         cell = m.transparentBrick(ref) ? PacketTables::kTransparent : (id < 0 ? -1 : id * kPaddedVoxels);
       }
   });
+  const auto alphasOf = [](const TransferTable& tf) {
+    std::vector<float> a(TransferTable::kEntries);
+    for (int i = 0; i < TransferTable::kEntries; ++i) a[size_t(i)] = float(tf.entries()[i].alpha);
+    return a;
+  };
+  if constexpr (std::is_same_v<Model, march::MapsModel<march::PointClassify, false>> ||
+                std::is_same_v<Model, march::MapsModel<march::PointClassify, true>>) {
+    for (int i = 0; i < m.model.count; ++i) t.alpha.push_back(alphasOf(*m.model.maps[i].tf));
+  }
   if constexpr (std::is_same_v<Model, march::ColorModel<march::PointClassify, false>> ||
                 std::is_same_v<Model, march::ColorModel<march::PointClassify, true>>) {
+    t.alpha.push_back(alphasOf(*m.model.cls.tf));
     const TransferTable& tf = *m.model.cls.tf;
     for (int c = 0; c < 3; ++c) t.colour[c].resize(TransferTable::kEntries), t.straight[c].resize(TransferTable::kEntries);
     for (int i = 0; i < TransferTable::kEntries; ++i) {

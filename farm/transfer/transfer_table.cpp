@@ -15,7 +15,10 @@ TransferTable::TransferTable(const std::function<ColorAlpha(float)>& tf, double 
     float a = ca.alpha >= kOpacityFloor ? std::min(ca.alpha, 1.0f) : 0.0f;
     if (!(a >= 0)) a = 0;  // NaN from a user function
     voxelAlpha_[size_t(i)] = a;
-    const double ad = correctOpacity(a, dt);
+    // Rounded to a float value: no accuracy lost that matters (relative 6e-8;
+    // the ray accumulates in double), and vector code loads entries i and
+    // i + 1 as one 64-bit pair of floats (packet_tables.h).
+    const double ad = double(float(correctOpacity(a, dt)));
     const Color c{clamp01(ca.color.r), clamp01(ca.color.g), clamp01(ca.color.b)};
     straight_[size_t(i)] = c;
     table_[size_t(i)] = {float(c.r * ad), float(c.g * ad), float(c.b * ad), ad};
