@@ -39,8 +39,11 @@ struct CompositeStats {
   int rounds = 0;                // exchange rounds + 1 for the gather
   double seconds = 0;            // wall time of the call on this rank
   double packSeconds = 0;        // of which: outgoing pieces (occupied rects, copies, float16)
-  double waitSeconds = 0;        //           inside MPI waits (transfers, and peers not there yet)
+  double waitSeconds = 0;        //           inside MPI calls: transfers (on one node the copy runs when a
+                                 //           receive meets its send, in MPI_Irecv as often as in a wait),
+                                 //           and peers not there yet
   double compositeSeconds = 0;   //           "over", float16 decoding, clearing uncovered pixels
+  double gatherSeconds = 0;      // the final gather to rank 0 (its pack, wait and composite are in the above too)
 };
 
 // Leaves the composited frame in `frame` on rank 0 of `comm` (see compositeInto).

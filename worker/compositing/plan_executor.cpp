@@ -24,6 +24,19 @@ void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
 }
 
+// Adds the wall time of its scope to `sum`.
+class Timed {
+ public:
+  explicit Timed(double& sum) : sum_(sum), start_(MPI_Wtime()) {}
+  ~Timed() { sum_ += MPI_Wtime() - start_; }
+  Timed(const Timed&) = delete;
+  Timed& operator=(const Timed&) = delete;
+
+ private:
+  double& sum_;
+  double start_;
+};
+
 // Memory that grows and is never cleared: compositing writes every byte before
 // it reads it, and a frame-sized clear costs as much as the over itself.
 class Scratch {
@@ -131,6 +144,7 @@ void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding
     }
   }
   stats.packSeconds += MPI_Wtime() - start;
+  const Timed sending(stats.waitSeconds);
   check(MPI_Isend(out.header, int(kPieceHeaderBytes), MPI_BYTE, dest, tag, comm, &out.requests[0]), "MPI_Isend");
   if (pixels)
     check(MPI_Isend(pixels, int(h.pixelBytes()), MPI_BYTE, dest, tag, comm, &out.requests[1]), "MPI_Isend");
@@ -205,6 +219,8 @@ void completeHeaders(std::vector<Incoming>& in, std::vector<MPI_Request>& header
     Incoming& c = in[size_t(i)];
     c.piece = readHeader(c.header, size_t(bytes), c.region);
     stats.bytesReceived += kPieceHeaderBytes + c.piece.pixelBytes();
+    // Posting a receive whose send has arrived may copy all of its pixels there and then.
+    const Timed posting(stats.waitSeconds);
     if (!c.piece.rect.empty()) postPixels(size_t(i));
   }
 }
@@ -323,6 +339,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
 
   // Gather: every rank that holds a final region sends it to rank 0, which
   // receives the pixels into their place in the frame.
+  const double gatherStart = MPI_Wtime();
   const farm::Rect2i mineFinal = plan.finalRegion(myPos);
   if (me != 0) {
     if (!mineFinal.empty()) {
@@ -391,7 +408,9 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     stats.compositeSeconds += MPI_Wtime() - decodeStart;
   }
   stats.rounds = plan.rounds() + 1;
-  stats.seconds = MPI_Wtime() - start;
+  const double end = MPI_Wtime();
+  stats.gatherSeconds = end - gatherStart;
+  stats.seconds = end - start;
 }
 
 }  // namespace worker
