@@ -4,6 +4,10 @@
 // 1, measured right after each frame, so both see the same machine load), and
 // the cost-model table for P = 2..4096 from the same plans.
 //
+// With more ranks than cores on a node the ranks' copies share the cores: the
+// third bound (pp cores) is a ping-pong of the busiest node's received bytes
+// divided by min(its ranks, its cores), at least the busiest receiver's.
+//
 //   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
@@ -14,6 +18,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bench/bench_args.h"
@@ -70,6 +75,23 @@ double pingPongSeconds(size_t bytes) {
   return t;
 }
 
+
+// Bytes that bound the transfers when ranks share cores: per node, the bytes
+// its ranks receive over min(ranks, cores) (the receiver copies on shared
+// memory), the most of any node, and at least `maxIn`. The same on every rank.
+unsigned long long coreBoundBytes(unsigned long long received, unsigned long long maxIn) {
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int nodeRanks = 1;
+  MPI_Comm_size(node, &nodeRanks);
+  unsigned long long nodeBytes = 0;
+  MPI_Allreduce(&received, &nodeBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, node);
+  MPI_Comm_free(&node);
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  unsigned long long share = nodeBytes / std::min<unsigned long long>(unsigned(nodeRanks), cores), most = 0;
+  MPI_Allreduce(&share, &most, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+  return std::max(most, maxIn);
+}
 
 void printCostModel(const std::vector<Size>& sizes, bool allP) {
   std::vector<int> ps;
@@ -132,11 +154,14 @@ int main(int argc, char** argv) {
     if (me == 0) {
       std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by ping-pongs\n"
                   "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
-                  "receiver's (pp in: the root receives most of the frame in the gather); medians of %d frames;\n"
+                  "receiver's (pp in: the root receives most of the frame in the gather), and of the busiest\n"
+                  "node's received bytes over min(ranks, cores) (pp cores: ranks that share a core share its\n"
+                  "copies; %u cores here); medians of %d frames;\n"
                   "load average %s\n",
-                  ranks, fullFrame ? "full-frame" : "overlapping column-band", repeat, loadAverage().c_str());
-      std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %5s %6s   %s\n", "size", "P", "strategy", "wire",
-                  "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "msgs", "rounds",
+                  ranks, fullFrame ? "full-frame" : "overlapping column-band", std::max(1u, std::thread::hardware_concurrency()),
+                  repeat, loadAverage().c_str());
+      std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
+                  "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "msgs", "rounds",
                   "slowest rank: pack / mpi / composite / rest ms, gather ms");
     }
     struct Variant {
@@ -172,8 +197,9 @@ int main(int argc, char** argv) {
         MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&in, &maxIn, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
-        pingPongSeconds(size_t(std::max(maxBytes, maxIn)));
-        std::vector<double> times, pps, ratios, ppIns, ratioIns, pack, wait, comp, rest, gather;
+        const unsigned long long coreBytes = coreBoundBytes(in, maxIn);
+        pingPongSeconds(size_t(std::max({maxBytes, maxIn, coreBytes})));
+        std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, comp, rest, gather;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
           const double t0 = MPI_Wtime();
@@ -188,11 +214,14 @@ int main(int argc, char** argv) {
           double split[4] = {stats.packSeconds, stats.waitSeconds, stats.compositeSeconds, stats.gatherSeconds};
           MPI_Bcast(split, 4, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
           const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
+          const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
           times.push_back(slowest.t);
           pps.push_back(pp);
           ratios.push_back(pp > 0 ? slowest.t / pp : 0);
           ppIns.push_back(ppIn);
           ratioIns.push_back(ppIn > 0 ? slowest.t / ppIn : 0);
+          ppCores.push_back(ppCore);
+          ratioCores.push_back(ppCore > 0 ? slowest.t / ppCore : 0);
           pack.push_back(split[0]);
           wait.push_back(split[1]);
           comp.push_back(split[2]);
@@ -200,10 +229,10 @@ int main(int argc, char** argv) {
           gather.push_back(split[3]);
         }
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f, %.2f\n",
+          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
                       v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
-                      maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), maxMsgs, stats.rounds,
+                      maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), median(ppCores) * 1e3, median(ratioCores), maxMsgs, stats.rounds,
                       median(pack) * 1e3, median(wait) * 1e3, median(comp) * 1e3, median(rest) * 1e3, median(gather) * 1e3);
       }
     }
