@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
                   repeat, loadAverage().c_str());
       std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "msgs", "rounds",
-                  "slowest rank: pack / mpi / composite / rest ms, gather ms");
+                  "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         const unsigned long long coreBytes = coreBoundBytes(in, maxIn);
         pingPongSeconds(size_t(std::max({maxBytes, maxIn, coreBytes})));
-        std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, comp, rest, gather;
+        std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, transfer, comp, rest, gather;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
           const double t0 = MPI_Wtime();
@@ -211,8 +211,9 @@ int main(int argc, char** argv) {
             int rank;
           } mine{t, me}, slowest{};
           MPI_Allreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD);
-          double split[4] = {stats.packSeconds, stats.waitSeconds, stats.compositeSeconds, stats.gatherSeconds};
-          MPI_Bcast(split, 4, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
+          double split[5] = {stats.packSeconds, stats.waitSeconds, stats.transferSeconds, stats.compositeSeconds,
+                             stats.gatherSeconds};
+          MPI_Bcast(split, 5, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
           const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
           const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
           times.push_back(slowest.t);
@@ -224,16 +225,17 @@ int main(int argc, char** argv) {
           ratioCores.push_back(ppCore > 0 ? slowest.t / ppCore : 0);
           pack.push_back(split[0]);
           wait.push_back(split[1]);
-          comp.push_back(split[2]);
-          rest.push_back(slowest.t - split[0] - split[1] - split[2]);
-          gather.push_back(split[3]);
+          transfer.push_back(split[2]);
+          comp.push_back(split[3]);
+          rest.push_back(slowest.t - split[0] - split[1] - split[2] - split[3]);
+          gather.push_back(split[4]);
         }
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f, %.2f\n",
+          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
                       v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
                       maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), median(ppCores) * 1e3, median(ratioCores), maxMsgs, stats.rounds,
-                      median(pack) * 1e3, median(wait) * 1e3, median(comp) * 1e3, median(rest) * 1e3, median(gather) * 1e3);
+                      median(pack) * 1e3, median(wait) * 1e3, median(transfer) * 1e3, median(comp) * 1e3, median(rest) * 1e3, median(gather) * 1e3);
       }
     }
     if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());

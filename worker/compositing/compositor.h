@@ -39,9 +39,9 @@ struct CompositeStats {
   int rounds = 0;                // exchange rounds + 1 for the gather
   double seconds = 0;            // wall time of the call on this rank
   double packSeconds = 0;        // of which: outgoing pieces (occupied rects, copies, float16)
-  double waitSeconds = 0;        //           inside MPI calls: transfers (on one node the copy runs when a
-                                 //           receive meets its send, in MPI_Irecv as often as in a wait),
-                                 //           and peers not there yet
+  double waitSeconds = 0;        //           in MPI waiting for peers: their headers, the end of our sends
+  double transferSeconds = 0;    //           in MPI receiving pixels (on one node the receiver copies them,
+                                 //           in MPI_Irecv when the send has arrived, else in the wait)
   double compositeSeconds = 0;   //           "over", float16 decoding, clearing uncovered pixels
   double gatherSeconds = 0;      // the final gather to rank 0 (its pack, wait and composite are in the above too)
 };

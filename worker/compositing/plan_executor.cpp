@@ -203,7 +203,7 @@ struct PixelReceives {
     std::vector<MPI_Status> statuses(requests.size());
     const double start = MPI_Wtime();
     check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
-    stats.waitSeconds += MPI_Wtime() - start;
+    stats.transferSeconds += MPI_Wtime() - start;
     for (size_t i = 0; i < statuses.size(); ++i) {
       int n = 0;
       MPI_Get_count(&statuses[i], types[i], &n);
@@ -245,7 +245,7 @@ void completeHeaders(std::vector<Incoming>& in, std::vector<MPI_Request>& header
     c.piece = readHeader(c.header, size_t(bytes), c.region);
     stats.bytesReceived += kPieceHeaderBytes + c.piece.pixelBytes();
     // Posting a receive whose send has arrived may copy all of its pixels there and then.
-    const Timed posting(stats.waitSeconds);
+    const Timed posting(stats.transferSeconds);
     if (!c.piece.rect.empty()) postPixels(size_t(i));
   }
 }

@@ -281,8 +281,9 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
   CompositeStats cs;
   farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
   stats_.compositeSeconds += cs.seconds;
-  spdlog::debug("frame: composite {:.1f} ms (pack {:.1f}, wait {:.1f}, over {:.1f}), {} bytes out", 1e3 * cs.seconds,
-                1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.compositeSeconds, cs.bytesSent);
+  spdlog::debug("frame: composite {:.1f} ms (pack {:.1f}, wait {:.1f}, transfer {:.1f}, over {:.1f}), {} bytes out",
+                1e3 * cs.seconds, 1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.transferSeconds,
+                1e3 * cs.compositeSeconds, cs.bytesSent);
   return frame;
 }
 
