@@ -1,8 +1,8 @@
 // The inner loops of compositing, one image row at a time: "over" into a row,
 // and float16 <-> float32 conversion of rows. The default build targets
 // baseline x86-64, so "over" uses SSE2 (every x86-64 has it: one RGBA pixel
-// per instruction; the loop is memory-bound) and the float16 rows pick F16C at
-// run time where the CPU has it. Results equal the scalar reference exactly:
+// per instruction) or AVX (two) and the float16 rows F16C, picked at run time
+// where the CPU has them. Results equal the scalar reference exactly:
 // the same operations in the same order (no FMA), and F16C rounds to nearest
 // even like floatToHalf (half_float.h).
 #pragma once
