@@ -12,9 +12,13 @@
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
 #include <mpi.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 #include <random>
 #include <sstream>
 #include <string>
@@ -54,21 +58,39 @@ PartialImage syntheticPartial(int w, int h, int rank, int ranks, bool fullFrame)
 }
 
 
+// Memory that grows, advised to huge pages from 2 MiB up.
+struct HugeBuffer {
+  char* data = nullptr;
+  size_t capacity = 0;
+  void reserve(size_t bytes) {
+    constexpr size_t kHugePage = size_t(2) << 20;
+    if (bytes <= capacity && data) return;
+    std::free(data);
+    capacity = std::max((bytes + kHugePage - 1) / kHugePage * kHugePage, kHugePage);
+    data = static_cast<char*>(std::aligned_alloc(kHugePage, capacity));
+    if (!data) throw std::bad_alloc();
+    ::madvise(data, capacity, MADV_HUGEPAGE);
+    std::memset(data, 0, capacity);
+  }
+  ~HugeBuffer() { std::free(data); }
+};
+
 // One-way time of a `bytes` message between ranks 0 and 1 (round trip / 2),
-// through a buffer kept from call to call.
+// through a buffer kept from call to call, in huge pages as the compositing
+// buffers are (a ping-pong between 4 KiB pages is up to 1.5x slower here).
 double pingPongSeconds(size_t bytes) {
-  static std::vector<char> buffer;
-  if (buffer.size() < std::max<size_t>(bytes, 1)) buffer.resize(std::max<size_t>(bytes, 1));
+  static HugeBuffer buffer;
+  buffer.reserve(bytes);
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
   MPI_Barrier(MPI_COMM_WORLD);
   const double t0 = MPI_Wtime();
   if (me == 0) {
-    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
-    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Send(buffer.data, int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
+    MPI_Recv(buffer.data, int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
   } else if (me == 1) {
-    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
+    MPI_Recv(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Send(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
   }
   double t = (MPI_Wtime() - t0) / 2;
   MPI_Bcast(&t, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);

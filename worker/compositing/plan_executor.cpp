@@ -1,6 +1,9 @@
 #include "worker/compositing/plan_executor.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -39,21 +42,33 @@ class Timed {
 
 // Memory that grows and is never cleared: compositing writes every byte before
 // it reads it, and a frame-sized clear costs as much as the over itself.
+// From 2 MiB up it asks for huge pages (transparent_hugepage=madvise): the
+// shared-memory transport pins every page it copies (process_vm_readv); a
+// 12 MB MPI ping-pong between 2 MiB pages takes 0.8 ms on the test VM, between
+// 4 KiB pages 1.1-1.5 ms (best of 200).
 class Scratch {
  public:
   template <class T>
   T* get(size_t count) {
     const size_t bytes = std::max<size_t>(count * sizeof(T), 1);
     if (bytes > capacity_) {
-      data_.reset(static_cast<std::byte*>(::operator new(bytes, std::align_val_t(64))));
-      capacity_ = bytes;
+      data_.reset();
+      const size_t align = bytes >= kHugePage ? kHugePage : 64;
+      capacity_ = (bytes + align - 1) / align * align;
+      data_.reset(static_cast<std::byte*>(std::aligned_alloc(align, capacity_)));
+      if (!data_) {
+        capacity_ = 0;
+        throw std::bad_alloc();
+      }
+      if (align == kHugePage) ::madvise(data_.get(), capacity_, MADV_HUGEPAGE);
     }
     return reinterpret_cast<T*>(data_.get());
   }
 
  private:
+  static constexpr size_t kHugePage = size_t(2) << 20;
   struct Free {
-    void operator()(std::byte* p) const { ::operator delete(p, std::align_val_t(64)); }
+    void operator()(std::byte* p) const { std::free(p); }
   };
   std::unique_ptr<std::byte, Free> data_;
   size_t capacity_ = 0;
