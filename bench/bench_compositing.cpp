@@ -163,6 +163,10 @@ int main(int argc, char** argv) {
   std::string only;
   app.add_option("--sizes", sizesText, "frame sizes, WxH[,WxH...]");
   app.add_option("--repeat", repeat, "timed frames per case (median reported)");
+  bool best = false;
+  app.add_flag("--best", best,
+               "report the fastest frame and the fastest ping-pongs instead of medians (on a loaded machine: "
+               "the cost without the other load's time slices)");
   app.add_flag("--cost-model-only", costOnly, "print the cost-model table only");
   app.add_flag("--no-cost-model", noCost, "skip the cost-model table");
   app.add_flag("--all-p", allP, "cost model for every P in 2..4096");
@@ -178,10 +182,10 @@ int main(int argc, char** argv) {
                   "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
                   "receiver's (pp in: the root receives most of the frame in the gather), and of the busiest\n"
                   "node's received bytes over min(ranks, cores) (pp cores: ranks that share a core share its\n"
-                  "copies; %u cores here); medians of %d frames;\n"
+                  "copies; %u cores here); %s of %d frames;\n"
                   "load average %s\n",
                   ranks, fullFrame ? "full-frame" : "overlapping column-band", std::max(1u, std::thread::hardware_concurrency()),
-                  repeat, loadAverage().c_str());
+                  best ? "the fastest (ratios of the fastest)" : "medians", repeat, loadAverage().c_str());
       std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "msgs", "rounds",
                   "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
@@ -252,12 +256,21 @@ int main(int argc, char** argv) {
           rest.push_back(slowest.t - split[0] - split[1] - split[2] - split[3]);
           gather.push_back(split[4]);
         }
+        // Medians, or (--best) the fastest frame with its split, ratios of the fastest.
+        const size_t fastest = size_t(std::min_element(times.begin(), times.end()) - times.begin());
+        const auto pick = [&](const std::vector<double>& v) { return best ? v[fastest] : median(v); };
+        const auto least = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+        const auto bound = [&](const std::vector<double>& v) { return best ? least(v) : median(v); };
+        const auto ratio = [&](const std::vector<double>& pp, const std::vector<double>& r) {
+          return best ? (least(pp) > 0 ? least(times) / least(pp) : 0) : median(r);
+        };
         if (me == 0)
           std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
-                      v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
-                      maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), median(ppCores) * 1e3, median(ratioCores), maxMsgs, stats.rounds,
-                      median(pack) * 1e3, median(wait) * 1e3, median(transfer) * 1e3, median(comp) * 1e3, median(rest) * 1e3, median(gather) * 1e3);
+                      v.f16 ? "float16" : "float32", pick(times) * 1e3, bound(pps) * 1e3, ratio(pps, ratios),
+                      maxBytes / 1e6, bound(ppIns) * 1e3, ratio(ppIns, ratioIns), bound(ppCores) * 1e3,
+                      ratio(ppCores, ratioCores), maxMsgs, stats.rounds, pick(pack) * 1e3, pick(wait) * 1e3,
+                      pick(transfer) * 1e3, pick(comp) * 1e3, pick(rest) * 1e3, pick(gather) * 1e3);
       }
     }
     if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());
