@@ -3,12 +3,14 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "worker/compositing/pixel_rows.h"
 #include "worker/compositing/pixel_view.h"
@@ -25,6 +27,51 @@ constexpr int kGatherTag = kCompositeTagBase + 63;
 
 void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
+}
+
+// MPI waits spin. Where the ranks of a node outnumber its cores, a rank that
+// spins keeps a core from the peer it waits for: there it spins for a while
+// (a wait on a running peer ends within it), then tests with short sleeps in
+// between. Where every rank has a core, it spins: a sleeping rank on a loaded
+// machine wakes a time slice late.
+constexpr double kSpinSeconds = 200e-6;
+
+// Whether the ranks of `comm` on this node outnumber its cores. Collective on
+// the first call for a communicator, cached on it (an MPI attribute) after.
+bool ranksOutnumberCores(MPI_Comm comm) {
+  static int keyval = [] {
+    int k = MPI_KEYVAL_INVALID;
+    MPI_Comm_create_keyval(MPI_COMM_NULL_COPY_FN, MPI_COMM_NULL_DELETE_FN, &k, nullptr);
+    return k;
+  }();
+  void* cached = nullptr;
+  int found = 0;
+  MPI_Comm_get_attr(comm, keyval, &cached, &found);
+  if (found) return cached != nullptr;
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int nodeRanks = 1;
+  MPI_Comm_size(node, &nodeRanks);
+  MPI_Comm_free(&node);
+  const bool outnumber = unsigned(nodeRanks) > std::max(1u, std::thread::hardware_concurrency());
+  static char flag;  // the attribute's value only says yes (non-null) or no
+  MPI_Comm_set_attr(comm, keyval, outnumber ? &flag : nullptr);
+  return outnumber;
+}
+
+template <class Done>
+void waitUntil(bool sleepy, Done done) {
+  const double start = MPI_Wtime();
+  while (!done())
+    if (sleepy && MPI_Wtime() - start > kSpinSeconds) std::this_thread::sleep_for(std::chrono::microseconds(20));
+}
+
+void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
+  waitUntil(sleepy, [&] {
+    int flag = 0;
+    check(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
+    return flag != 0;
+  });
 }
 
 // Adds the wall time of its scope to `sum`.
@@ -214,10 +261,10 @@ struct PixelReceives {
     counts.push_back(count);
     check(MPI_Irecv(buffer, count, type, source, tag, comm, &requests.back()), "MPI_Irecv");
   }
-  void wait(CompositeStats& stats) {
+  void wait(bool sleepy, CompositeStats& stats) {
     std::vector<MPI_Status> statuses(requests.size());
     const double start = MPI_Wtime();
-    check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
+    waitAllRequests(sleepy, requests, statuses.data());
     stats.transferSeconds += MPI_Wtime() - start;
     for (size_t i = 0; i < statuses.size(); ++i) {
       int n = 0;
@@ -229,9 +276,9 @@ struct PixelReceives {
   }
 };
 
-void waitAll(std::vector<MPI_Request>& requests, CompositeStats& stats) {
+void waitAll(bool sleepy, std::vector<MPI_Request>& requests, CompositeStats& stats) {
   const double start = MPI_Wtime();
-  check(MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+  waitAllRequests(sleepy, requests, MPI_STATUSES_IGNORE);
   stats.waitSeconds += MPI_Wtime() - start;
 }
 
@@ -246,13 +293,17 @@ std::vector<MPI_Request> postHeaders(std::vector<Incoming>& in, int tag, MPI_Com
 // Waits for the headers of `in` and, as each arrives, lets `postPixels(i)`
 // post the receive of its pixels; returns when every header has arrived.
 template <class PostPixels>
-void completeHeaders(std::vector<Incoming>& in, std::vector<MPI_Request>& headers, CompositeStats& stats,
+void completeHeaders(bool sleepy, std::vector<Incoming>& in, std::vector<MPI_Request>& headers, CompositeStats& stats,
                      PostPixels postPixels) {
   for (size_t done = 0; done < in.size(); ++done) {
     int i = MPI_UNDEFINED;
     MPI_Status status;
     const double start = MPI_Wtime();
-    check(MPI_Waitany(int(headers.size()), headers.data(), &i, &status), "MPI_Waitany");
+    waitUntil(sleepy, [&] {
+      int flag = 0;
+      check(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
+      return flag != 0;
+    });
     stats.waitSeconds += MPI_Wtime() - start;
     int bytes = 0;
     MPI_Get_count(&status, MPI_BYTE, &bytes);
@@ -299,6 +350,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
   stats = {};
   stats.strategy = plan.name();
   Workspace& ws = workspace();
+  const bool sleepy = ranksOutnumberCores(comm);
 
   // The root composites its own final region straight into the frame.
   const farm::Rect2i full{0, 0, width, height};
@@ -325,12 +377,12 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
       sendPiece(current, round.sends[i].region, encoding, order[size_t(round.sends[i].peer)], tag, comm, out[i],
                 ws.buffer(in.size() + i), stats);
     PixelReceives pixels;
-    completeHeaders(in, headers, stats, [&](size_t i) {
+    completeHeaders(sleepy, in, headers, stats, [&](size_t i) {
       const PieceHeader& piece = in[i].piece;
       pixels.post(ws.buffer(i).get<uint8_t>(piece.pixelBytes()), int(piece.pixelBytes()), MPI_BYTE, in[i].source,
                   tag, comm);
     });
-    pixels.wait(stats);
+    pixels.wait(sleepy, stats);
 
     const double compositeStart = MPI_Wtime();
     std::vector<Source> sources;
@@ -374,7 +426,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     // Outgoing pixels may live in the buffer the next round writes: finish the sends.
     std::vector<MPI_Request> sends;
     for (Outgoing& o : out) sends.insert(sends.end(), std::begin(o.requests), std::end(o.requests));
-    waitAll(sends, stats);
+    waitAll(sleepy, sends, stats);
   }
 
   // Gather: every rank that holds a final region sends it to rank 0, which
@@ -386,7 +438,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
       Outgoing o;
       sendPiece(current, mineFinal, encoding, 0, kGatherTag, comm, o, ws.buffer(0), stats);
       std::vector<MPI_Request> sends(std::begin(o.requests), std::end(o.requests));
-      waitAll(sends, stats);
+      waitAll(sleepy, sends, stats);
     }
   } else {
     if (lastRound < 0) {
@@ -402,7 +454,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     }
     std::vector<MPI_Request> headers = postHeaders(in, kGatherTag, comm);
     PixelReceives pixels;
-    completeHeaders(in, headers, stats, [&](size_t i) {
+    completeHeaders(sleepy, in, headers, stats, [&](size_t i) {
       const PieceHeader& piece = in[i].piece;
       const farm::Rect2i& rc = piece.rect;
       if (piece.encoding == PixelEncoding::Float16) {
@@ -436,7 +488,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
       }
     }
     stats.compositeSeconds += MPI_Wtime() - clearStart;
-    pixels.wait(stats);
+    pixels.wait(sleepy, stats);
     const double decodeStart = MPI_Wtime();
     for (size_t i = 0; i < in.size(); ++i) {
       const PieceHeader& p = in[i].piece;
