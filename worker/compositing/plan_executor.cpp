@@ -214,15 +214,18 @@ struct Outgoing {
   MPI_Request requests[2] = {MPI_REQUEST_NULL, MPI_REQUEST_NULL};
 };
 
-void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding encoding, int dest, int tag,
-               MPI_Comm comm, Outgoing& out, Scratch& scratch, CompositeStats& stats) {
+// `ours`: the image lives in the workspace (huge pages). Else it is the
+// caller's partial, in 4 KiB pages, and copying the piece into huge pages
+// here costs less than the peer's pinning of those pages page by page.
+void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding encoding, bool ours, int dest,
+               int tag, MPI_Comm comm, Outgoing& out, Scratch& scratch, CompositeStats& stats) {
   const double start = MPI_Wtime();
   const PieceHeader h{occupiedWithin(image, region), encoding};
   writeHeader(h, out.header);
   const void* pixels = nullptr;
   if (!h.rect.empty()) {
     const PixelView piece = image.sub(h.rect);
-    if (encoding == PixelEncoding::Float32 && piece.contiguous()) {
+    if (encoding == PixelEncoding::Float32 && piece.contiguous() && ours) {
       pixels = piece.data;
     } else {
       uint8_t* packed = scratch.get<uint8_t>(h.pixelBytes());
@@ -374,7 +377,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     // unexpected-message queue.
     std::vector<MPI_Request> headers = postHeaders(in, tag, comm);
     for (size_t i = 0; i < round.sends.size(); ++i)
-      sendPiece(current, round.sends[i].region, encoding, order[size_t(round.sends[i].peer)], tag, comm, out[i],
+      sendPiece(current, round.sends[i].region, encoding, currentBuffer >= 0, order[size_t(round.sends[i].peer)], tag, comm, out[i],
                 ws.buffer(in.size() + i), stats);
     PixelReceives pixels;
     completeHeaders(sleepy, in, headers, stats, [&](size_t i) {
@@ -436,7 +439,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
   if (me != 0) {
     if (!mineFinal.empty()) {
       Outgoing o;
-      sendPiece(current, mineFinal, encoding, 0, kGatherTag, comm, o, ws.buffer(0), stats);
+      sendPiece(current, mineFinal, encoding, currentBuffer >= 0, 0, kGatherTag, comm, o, ws.buffer(0), stats);
       std::vector<MPI_Request> sends(std::begin(o.requests), std::end(o.requests));
       waitAll(sleepy, sends, stats);
     }
