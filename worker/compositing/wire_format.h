@@ -14,7 +14,8 @@
 // for an empty piece): the receiver learns the rectangle first and receives
 // the pixels where they belong (the final frame, at the root) or into a
 // buffer of exactly their size, and a sender whose rectangle is one block of
-// its image sends it from there, unpacked.
+// an image it composited sends it from there, unpacked (a piece of the
+// caller's partial is copied into huge pages first: plan_executor.cpp).
 #pragma once
 
 #include <cstddef>
