@@ -159,7 +159,7 @@ void copyFrom(const Source& s, int x, int y, RGBA* dst, size_t n) {
 
 // Every pixel of `out`: the sources composited front to back (position order),
 // transparent where none covers it. Row by row, so a row stays in cache while
-// its sources are laid over it. Each row tracks the span [written, end) its
+// its sources are laid over it. Each row tracks the span [begin, end) its
 // sources have filled so far: "over" runs only where a source meets that span;
 // where it meets nothing it is copied (over a transparent pixel is the pixel
 // itself), and only pixels no source covers are cleared.
@@ -168,14 +168,15 @@ void compositeRows(std::vector<Source>& sources, const MutablePixelView& out, Sc
   const int x0 = out.rect.x0, x1 = out.rect.x1;
   RGBA* decoded = rowScratch.get<RGBA>(size_t(std::max(out.rect.width(), 1)));
   for (int y = out.rect.y0; y < out.rect.y1; ++y) {
-    RGBA* o = out.row(y) - x0;  // indexed by frame column
-    int begin = x1, end = x1;   // the written span; empty
+    RGBA* const row = out.row(y);
+    const auto o = [&](int x) { return row + (x - x0); };  // pixel of frame column x
+    int begin = x1, end = x1;                               // the written span; empty
     for (const Source& s : sources) {
       if (y < s.rect.y0 || y >= s.rect.y1) continue;
       const int a = std::max(s.rect.x0, x0), b = std::min(s.rect.x1, x1);
       if (a >= b) continue;
       if (begin >= end) {
-        copyFrom(s, a, y, o + a, size_t(b - a));
+        copyFrom(s, a, y, o(a), size_t(b - a));
         begin = a;
         end = b;
         continue;
@@ -186,24 +187,24 @@ void compositeRows(std::vector<Source>& sources, const MutablePixelView& out, Sc
         const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(m0 - s.rect.x0);
         const RGBA* src = s.f32 ? s.f32 + offset : decoded;
         if (!s.f32) halfRowToFloat(s.f16 + 4 * offset, decoded, size_t(m1 - m0));
-        overRow(o + m0, src, size_t(m1 - m0));
+        overRow(o(m0), src, size_t(m1 - m0));
       }
       // Beside it: copies, and cleared gaps between them and the written span.
       if (a < begin) {
         const int c = std::min(b, begin);
-        copyFrom(s, a, y, o + a, size_t(c - a));
-        clearRow(o + c, size_t(begin - c));
+        copyFrom(s, a, y, o(a), size_t(c - a));
+        clearRow(o(c), size_t(begin - c));
         begin = a;
       }
       if (b > end) {
         const int c = std::max(a, end);
-        clearRow(o + end, size_t(c - end));
-        copyFrom(s, c, y, o + c, size_t(b - c));
+        clearRow(o(end), size_t(c - end));
+        copyFrom(s, c, y, o(c), size_t(b - c));
         end = b;
       }
     }
-    clearRow(o + x0, size_t(begin - x0));
-    clearRow(o + end, size_t(x1 - end));
+    clearRow(o(x0), size_t(begin - x0));
+    clearRow(o(end), size_t(x1 - end));
   }
 }
 
