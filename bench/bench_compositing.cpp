@@ -4,16 +4,25 @@
 // 1, measured right after each frame, so both see the same machine load), and
 // the cost-model table for P = 2..4096 from the same plans.
 //
+// With more ranks than cores on a node the ranks' copies share the cores: the
+// third bound (pp cores) is a ping-pong of the busiest node's received bytes
+// divided by min(its ranks, its cores), at least the busiest receiver's.
+//
 //   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
 #include <mpi.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bench/bench_args.h"
@@ -49,27 +58,62 @@ PartialImage syntheticPartial(int w, int h, int rank, int ranks, bool fullFrame)
 }
 
 
+// Memory that grows, advised to huge pages from 2 MiB up.
+struct HugeBuffer {
+  char* data = nullptr;
+  size_t capacity = 0;
+  void reserve(size_t bytes) {
+    constexpr size_t kHugePage = size_t(2) << 20;
+    if (bytes <= capacity && data) return;
+    std::free(data);
+    capacity = std::max((bytes + kHugePage - 1) / kHugePage * kHugePage, kHugePage);
+    data = static_cast<char*>(std::aligned_alloc(kHugePage, capacity));
+    if (!data) throw std::bad_alloc();
+    ::madvise(data, capacity, MADV_HUGEPAGE);
+    std::memset(data, 0, capacity);
+  }
+  ~HugeBuffer() { std::free(data); }
+};
+
 // One-way time of a `bytes` message between ranks 0 and 1 (round trip / 2),
-// through a buffer kept from call to call.
+// through a buffer kept from call to call, in huge pages as the compositing
+// buffers are (a ping-pong between 4 KiB pages is up to 1.5x slower here).
 double pingPongSeconds(size_t bytes) {
-  static std::vector<char> buffer;
-  if (buffer.size() < std::max<size_t>(bytes, 1)) buffer.resize(std::max<size_t>(bytes, 1));
+  static HugeBuffer buffer;
+  buffer.reserve(bytes);
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
   MPI_Barrier(MPI_COMM_WORLD);
   const double t0 = MPI_Wtime();
   if (me == 0) {
-    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
-    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Send(buffer.data, int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD);
+    MPI_Recv(buffer.data, int(bytes), MPI_BYTE, 1, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
   } else if (me == 1) {
-    MPI_Recv(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    MPI_Send(buffer.data(), int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
+    MPI_Recv(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    MPI_Send(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
   }
   double t = (MPI_Wtime() - t0) / 2;
   MPI_Bcast(&t, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
   return t;
 }
 
+
+// Bytes that bound the transfers when ranks share cores: per node, the bytes
+// its ranks receive over min(ranks, cores) (the receiver copies on shared
+// memory), the most of any node, and at least `maxIn`. The same on every rank.
+unsigned long long coreBoundBytes(unsigned long long received, unsigned long long maxIn) {
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int nodeRanks = 1;
+  MPI_Comm_size(node, &nodeRanks);
+  unsigned long long nodeBytes = 0;
+  MPI_Allreduce(&received, &nodeBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, node);
+  MPI_Comm_free(&node);
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  unsigned long long share = nodeBytes / std::min<unsigned long long>(unsigned(nodeRanks), cores), most = 0;
+  MPI_Allreduce(&share, &most, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+  return std::max(most, maxIn);
+}
 
 void printCostModel(const std::vector<Size>& sizes, bool allP) {
   std::vector<int> ps;
@@ -119,6 +163,10 @@ int main(int argc, char** argv) {
   std::string only;
   app.add_option("--sizes", sizesText, "frame sizes, WxH[,WxH...]");
   app.add_option("--repeat", repeat, "timed frames per case (median reported)");
+  bool best = false;
+  app.add_flag("--best", best,
+               "report the fastest frame and the fastest ping-pongs instead of medians (on a loaded machine: "
+               "the cost without the other load's time slices)");
   app.add_flag("--cost-model-only", costOnly, "print the cost-model table only");
   app.add_flag("--no-cost-model", noCost, "skip the cost-model table");
   app.add_flag("--all-p", allP, "cost model for every P in 2..4096");
@@ -132,12 +180,15 @@ int main(int argc, char** argv) {
     if (me == 0) {
       std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by ping-pongs\n"
                   "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
-                  "receiver's (pp in: the root receives most of the frame in the gather); medians of %d frames;\n"
+                  "receiver's (pp in: the root receives most of the frame in the gather), and of the busiest\n"
+                  "node's received bytes over min(ranks, cores) (pp cores: ranks that share a core share its\n"
+                  "copies; %u cores here); %s of %d frames;\n"
                   "load average %s\n",
-                  ranks, fullFrame ? "full-frame" : "overlapping column-band", repeat, loadAverage().c_str());
-      std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %5s %6s   %s\n", "size", "P", "strategy", "wire",
-                  "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "msgs", "rounds",
-                  "slowest rank: pack / wait / composite / rest ms");
+                  ranks, fullFrame ? "full-frame" : "overlapping column-band", std::max(1u, std::thread::hardware_concurrency()),
+                  best ? "the fastest (ratios of the fastest)" : "medians", repeat, loadAverage().c_str());
+      std::printf("%-10s %3s  %-18s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
+                  "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "msgs", "rounds",
+                  "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -172,8 +223,9 @@ int main(int argc, char** argv) {
         MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&in, &maxIn, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
-        pingPongSeconds(size_t(std::max(maxBytes, maxIn)));
-        std::vector<double> times, pps, ratios, ppIns, ratioIns, pack, wait, comp, rest;
+        const unsigned long long coreBytes = coreBoundBytes(in, maxIn);
+        pingPongSeconds(size_t(std::max({maxBytes, maxIn, coreBytes})));
+        std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, transfer, comp, rest, gather;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
           const double t0 = MPI_Wtime();
@@ -185,25 +237,40 @@ int main(int argc, char** argv) {
             int rank;
           } mine{t, me}, slowest{};
           MPI_Allreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD);
-          double split[3] = {stats.packSeconds, stats.waitSeconds, stats.compositeSeconds};
-          MPI_Bcast(split, 3, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
+          double split[5] = {stats.packSeconds, stats.waitSeconds, stats.transferSeconds, stats.compositeSeconds,
+                             stats.gatherSeconds};
+          MPI_Bcast(split, 5, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
           const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
+          const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
           times.push_back(slowest.t);
           pps.push_back(pp);
           ratios.push_back(pp > 0 ? slowest.t / pp : 0);
           ppIns.push_back(ppIn);
           ratioIns.push_back(ppIn > 0 ? slowest.t / ppIn : 0);
+          ppCores.push_back(ppCore);
+          ratioCores.push_back(ppCore > 0 ? slowest.t / ppCore : 0);
           pack.push_back(split[0]);
           wait.push_back(split[1]);
-          comp.push_back(split[2]);
-          rest.push_back(slowest.t - split[0] - split[1] - split[2]);
+          transfer.push_back(split[2]);
+          comp.push_back(split[3]);
+          rest.push_back(slowest.t - split[0] - split[1] - split[2] - split[3]);
+          gather.push_back(split[4]);
         }
+        // Medians, or (--best) the fastest frame with its split, ratios of the fastest.
+        const size_t fastest = size_t(std::min_element(times.begin(), times.end()) - times.begin());
+        const auto pick = [&](const std::vector<double>& v) { return best ? v[fastest] : median(v); };
+        const auto least = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+        const auto bound = [&](const std::vector<double>& v) { return best ? least(v) : median(v); };
+        const auto ratio = [&](const std::vector<double>& pp, const std::vector<double>& r) {
+          return best ? (least(pp) > 0 ? least(times) / least(pp) : 0) : median(r);
+        };
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f\n",
+          std::printf("%4dx%-5d %3d  %-18s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, (v.label == "auto" ? "auto->" + stats.strategy : v.label).c_str(),
-                      v.f16 ? "float16" : "float32", median(times) * 1e3, median(pps) * 1e3, median(ratios),
-                      maxBytes / 1e6, median(ppIns) * 1e3, median(ratioIns), maxMsgs, stats.rounds,
-                      median(pack) * 1e3, median(wait) * 1e3, median(comp) * 1e3, median(rest) * 1e3);
+                      v.f16 ? "float16" : "float32", pick(times) * 1e3, bound(pps) * 1e3, ratio(pps, ratios),
+                      maxBytes / 1e6, bound(ppIns) * 1e3, ratio(ppIns, ratioIns), bound(ppCores) * 1e3,
+                      ratio(ppCores, ratioCores), maxMsgs, stats.rounds, pick(pack) * 1e3, pick(wait) * 1e3,
+                      pick(transfer) * 1e3, pick(comp) * 1e3, pick(rest) * 1e3, pick(gather) * 1e3);
       }
     }
     if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());

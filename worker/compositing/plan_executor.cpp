@@ -1,11 +1,16 @@
 #include "worker/compositing/plan_executor.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "worker/compositing/pixel_rows.h"
 #include "worker/compositing/pixel_view.h"
@@ -24,23 +29,93 @@ void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
 }
 
+// MPI waits spin. Where the ranks of a node outnumber its cores, a rank that
+// spins keeps a core from the peer it waits for: there it spins for a while
+// (a wait on a running peer ends within it), then tests with short sleeps in
+// between. Where every rank has a core, it spins: a sleeping rank on a loaded
+// machine wakes a time slice late.
+constexpr double kSpinSeconds = 200e-6;
+
+// Whether the ranks of `comm` on this node outnumber its cores. Collective on
+// the first call for a communicator, cached on it (an MPI attribute) after.
+bool ranksOutnumberCores(MPI_Comm comm) {
+  static int keyval = [] {
+    int k = MPI_KEYVAL_INVALID;
+    MPI_Comm_create_keyval(MPI_COMM_NULL_COPY_FN, MPI_COMM_NULL_DELETE_FN, &k, nullptr);
+    return k;
+  }();
+  void* cached = nullptr;
+  int found = 0;
+  MPI_Comm_get_attr(comm, keyval, &cached, &found);
+  if (found) return cached != nullptr;
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int nodeRanks = 1;
+  MPI_Comm_size(node, &nodeRanks);
+  MPI_Comm_free(&node);
+  const bool outnumber = unsigned(nodeRanks) > std::max(1u, std::thread::hardware_concurrency());
+  static char flag;  // the attribute's value only says yes (non-null) or no
+  MPI_Comm_set_attr(comm, keyval, outnumber ? &flag : nullptr);
+  return outnumber;
+}
+
+template <class Done>
+void waitUntil(bool sleepy, Done done) {
+  const double start = MPI_Wtime();
+  while (!done())
+    if (sleepy && MPI_Wtime() - start > kSpinSeconds) std::this_thread::sleep_for(std::chrono::microseconds(20));
+}
+
+void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
+  waitUntil(sleepy, [&] {
+    int flag = 0;
+    check(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
+    return flag != 0;
+  });
+}
+
+// Adds the wall time of its scope to `sum`.
+class Timed {
+ public:
+  explicit Timed(double& sum) : sum_(sum), start_(MPI_Wtime()) {}
+  ~Timed() { sum_ += MPI_Wtime() - start_; }
+  Timed(const Timed&) = delete;
+  Timed& operator=(const Timed&) = delete;
+
+ private:
+  double& sum_;
+  double start_;
+};
+
 // Memory that grows and is never cleared: compositing writes every byte before
 // it reads it, and a frame-sized clear costs as much as the over itself.
+// From 2 MiB up it asks for huge pages (transparent_hugepage=madvise): the
+// shared-memory transport pins every page it copies (process_vm_readv); a
+// 12 MB MPI ping-pong between 2 MiB pages takes 0.8 ms on the test VM, between
+// 4 KiB pages 1.1-1.5 ms (best of 200).
 class Scratch {
  public:
   template <class T>
   T* get(size_t count) {
     const size_t bytes = std::max<size_t>(count * sizeof(T), 1);
     if (bytes > capacity_) {
-      data_.reset(static_cast<std::byte*>(::operator new(bytes, std::align_val_t(64))));
-      capacity_ = bytes;
+      data_.reset();
+      const size_t align = bytes >= kHugePage ? kHugePage : 64;
+      capacity_ = (bytes + align - 1) / align * align;
+      data_.reset(static_cast<std::byte*>(std::aligned_alloc(align, capacity_)));
+      if (!data_) {
+        capacity_ = 0;
+        throw std::bad_alloc();
+      }
+      if (align == kHugePage) ::madvise(data_.get(), capacity_, MADV_HUGEPAGE);
     }
     return reinterpret_cast<T*>(data_.get());
   }
 
  private:
+  static constexpr size_t kHugePage = size_t(2) << 20;
   struct Free {
-    void operator()(std::byte* p) const { ::operator delete(p, std::align_val_t(64)); }
+    void operator()(std::byte* p) const { std::free(p); }
   };
   std::unique_ptr<std::byte, Free> data_;
   size_t capacity_ = 0;
@@ -73,37 +148,63 @@ struct Source {
   size_t stride = 0;  // pixels
 };
 
+// Copies n pixels of `s` from column x of row y to `dst`, decoding float16.
+void copyFrom(const Source& s, int x, int y, RGBA* dst, size_t n) {
+  const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(x - s.rect.x0);
+  if (s.f32)
+    std::memcpy(dst, s.f32 + offset, n * sizeof(RGBA));
+  else
+    halfRowToFloat(s.f16 + 4 * offset, dst, n);
+}
+
 // Every pixel of `out`: the sources composited front to back (position order),
 // transparent where none covers it. Row by row, so a row stays in cache while
-// its sources are laid over it; the front-most source of a row is copied.
+// its sources are laid over it. Each row tracks the span [begin, end) its
+// sources have filled so far: "over" runs only where a source meets that span;
+// where it meets nothing it is copied (over a transparent pixel is the pixel
+// itself), and only pixels no source covers are cleared.
 void compositeRows(std::vector<Source>& sources, const MutablePixelView& out, Scratch& rowScratch) {
   std::sort(sources.begin(), sources.end(), [](const Source& a, const Source& b) { return a.position < b.position; });
   const int x0 = out.rect.x0, x1 = out.rect.x1;
   RGBA* decoded = rowScratch.get<RGBA>(size_t(std::max(out.rect.width(), 1)));
   for (int y = out.rect.y0; y < out.rect.y1; ++y) {
-    RGBA* o = out.row(y);
-    bool written = false;
+    RGBA* const row = out.row(y);
+    const auto o = [&](int x) { return row + (x - x0); };  // pixel of frame column x
+    int begin = x1, end = x1;                               // the written span; empty
     for (const Source& s : sources) {
       if (y < s.rect.y0 || y >= s.rect.y1) continue;
       const int a = std::max(s.rect.x0, x0), b = std::min(s.rect.x1, x1);
       if (a >= b) continue;
-      const size_t n = size_t(b - a);
-      const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(a - s.rect.x0);
-      const RGBA* src = s.f32 ? s.f32 + offset : decoded;
-      if (!written) {
-        clearRow(o, size_t(a - x0));
-        clearRow(o + (b - x0), size_t(x1 - b));
-        if (s.f32)
-          std::memcpy(o + (a - x0), src, n * sizeof(RGBA));
-        else
-          halfRowToFloat(s.f16 + 4 * offset, o + (a - x0), n);
-        written = true;
+      if (begin >= end) {
+        copyFrom(s, a, y, o(a), size_t(b - a));
+        begin = a;
+        end = b;
         continue;
       }
-      if (!s.f32) halfRowToFloat(s.f16 + 4 * offset, decoded, n);
-      overRow(o + (a - x0), src, n);
+      // Behind what is written: "over" where they meet.
+      const int m0 = std::max(a, begin), m1 = std::min(b, end);
+      if (m0 < m1) {
+        const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(m0 - s.rect.x0);
+        const RGBA* src = s.f32 ? s.f32 + offset : decoded;
+        if (!s.f32) halfRowToFloat(s.f16 + 4 * offset, decoded, size_t(m1 - m0));
+        overRow(o(m0), src, size_t(m1 - m0));
+      }
+      // Beside it: copies, and cleared gaps between them and the written span.
+      if (a < begin) {
+        const int c = std::min(b, begin);
+        copyFrom(s, a, y, o(a), size_t(c - a));
+        clearRow(o(c), size_t(begin - c));
+        begin = a;
+      }
+      if (b > end) {
+        const int c = std::max(a, end);
+        clearRow(o(end), size_t(c - end));
+        copyFrom(s, c, y, o(c), size_t(b - c));
+        end = b;
+      }
     }
-    if (!written) clearRow(o, size_t(x1 - x0));
+    clearRow(o(x0), size_t(begin - x0));
+    clearRow(o(end), size_t(x1 - end));
   }
 }
 
@@ -114,15 +215,18 @@ struct Outgoing {
   MPI_Request requests[2] = {MPI_REQUEST_NULL, MPI_REQUEST_NULL};
 };
 
-void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding encoding, int dest, int tag,
-               MPI_Comm comm, Outgoing& out, Scratch& scratch, CompositeStats& stats) {
+// `ours`: the image lives in the workspace (huge pages). Else it is the
+// caller's partial, in 4 KiB pages, and copying the piece into huge pages
+// here costs less than the peer's pinning of those pages page by page.
+void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding encoding, bool ours, int dest,
+               int tag, MPI_Comm comm, Outgoing& out, Scratch& scratch, CompositeStats& stats) {
   const double start = MPI_Wtime();
   const PieceHeader h{occupiedWithin(image, region), encoding};
   writeHeader(h, out.header);
   const void* pixels = nullptr;
   if (!h.rect.empty()) {
     const PixelView piece = image.sub(h.rect);
-    if (encoding == PixelEncoding::Float32 && piece.contiguous()) {
+    if (encoding == PixelEncoding::Float32 && piece.contiguous() && ours) {
       pixels = piece.data;
     } else {
       uint8_t* packed = scratch.get<uint8_t>(h.pixelBytes());
@@ -131,6 +235,7 @@ void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding
     }
   }
   stats.packSeconds += MPI_Wtime() - start;
+  const Timed sending(stats.waitSeconds);
   check(MPI_Isend(out.header, int(kPieceHeaderBytes), MPI_BYTE, dest, tag, comm, &out.requests[0]), "MPI_Isend");
   if (pixels)
     check(MPI_Isend(pixels, int(h.pixelBytes()), MPI_BYTE, dest, tag, comm, &out.requests[1]), "MPI_Isend");
@@ -160,11 +265,11 @@ struct PixelReceives {
     counts.push_back(count);
     check(MPI_Irecv(buffer, count, type, source, tag, comm, &requests.back()), "MPI_Irecv");
   }
-  void wait(CompositeStats& stats) {
+  void wait(bool sleepy, CompositeStats& stats) {
     std::vector<MPI_Status> statuses(requests.size());
     const double start = MPI_Wtime();
-    check(MPI_Waitall(int(requests.size()), requests.data(), statuses.data()), "MPI_Waitall");
-    stats.waitSeconds += MPI_Wtime() - start;
+    waitAllRequests(sleepy, requests, statuses.data());
+    stats.transferSeconds += MPI_Wtime() - start;
     for (size_t i = 0; i < statuses.size(); ++i) {
       int n = 0;
       MPI_Get_count(&statuses[i], types[i], &n);
@@ -175,9 +280,9 @@ struct PixelReceives {
   }
 };
 
-void waitAll(std::vector<MPI_Request>& requests, CompositeStats& stats) {
+void waitAll(bool sleepy, std::vector<MPI_Request>& requests, CompositeStats& stats) {
   const double start = MPI_Wtime();
-  check(MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+  waitAllRequests(sleepy, requests, MPI_STATUSES_IGNORE);
   stats.waitSeconds += MPI_Wtime() - start;
 }
 
@@ -192,19 +297,25 @@ std::vector<MPI_Request> postHeaders(std::vector<Incoming>& in, int tag, MPI_Com
 // Waits for the headers of `in` and, as each arrives, lets `postPixels(i)`
 // post the receive of its pixels; returns when every header has arrived.
 template <class PostPixels>
-void completeHeaders(std::vector<Incoming>& in, std::vector<MPI_Request>& headers, CompositeStats& stats,
+void completeHeaders(bool sleepy, std::vector<Incoming>& in, std::vector<MPI_Request>& headers, CompositeStats& stats,
                      PostPixels postPixels) {
   for (size_t done = 0; done < in.size(); ++done) {
     int i = MPI_UNDEFINED;
     MPI_Status status;
     const double start = MPI_Wtime();
-    check(MPI_Waitany(int(headers.size()), headers.data(), &i, &status), "MPI_Waitany");
+    waitUntil(sleepy, [&] {
+      int flag = 0;
+      check(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
+      return flag != 0;
+    });
     stats.waitSeconds += MPI_Wtime() - start;
     int bytes = 0;
     MPI_Get_count(&status, MPI_BYTE, &bytes);
     Incoming& c = in[size_t(i)];
     c.piece = readHeader(c.header, size_t(bytes), c.region);
     stats.bytesReceived += kPieceHeaderBytes + c.piece.pixelBytes();
+    // Posting a receive whose send has arrived may copy all of its pixels there and then.
+    const Timed posting(stats.transferSeconds);
     if (!c.piece.rect.empty()) postPixels(size_t(i));
   }
 }
@@ -243,6 +354,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
   stats = {};
   stats.strategy = plan.name();
   Workspace& ws = workspace();
+  const bool sleepy = ranksOutnumberCores(comm);
 
   // The root composites its own final region straight into the frame.
   const farm::Rect2i full{0, 0, width, height};
@@ -266,15 +378,15 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     // unexpected-message queue.
     std::vector<MPI_Request> headers = postHeaders(in, tag, comm);
     for (size_t i = 0; i < round.sends.size(); ++i)
-      sendPiece(current, round.sends[i].region, encoding, order[size_t(round.sends[i].peer)], tag, comm, out[i],
+      sendPiece(current, round.sends[i].region, encoding, currentBuffer >= 0, order[size_t(round.sends[i].peer)], tag, comm, out[i],
                 ws.buffer(in.size() + i), stats);
     PixelReceives pixels;
-    completeHeaders(in, headers, stats, [&](size_t i) {
+    completeHeaders(sleepy, in, headers, stats, [&](size_t i) {
       const PieceHeader& piece = in[i].piece;
       pixels.post(ws.buffer(i).get<uint8_t>(piece.pixelBytes()), int(piece.pixelBytes()), MPI_BYTE, in[i].source,
                   tag, comm);
     });
-    pixels.wait(stats);
+    pixels.wait(sleepy, stats);
 
     const double compositeStart = MPI_Wtime();
     std::vector<Source> sources;
@@ -318,18 +430,19 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     // Outgoing pixels may live in the buffer the next round writes: finish the sends.
     std::vector<MPI_Request> sends;
     for (Outgoing& o : out) sends.insert(sends.end(), std::begin(o.requests), std::end(o.requests));
-    waitAll(sends, stats);
+    waitAll(sleepy, sends, stats);
   }
 
   // Gather: every rank that holds a final region sends it to rank 0, which
   // receives the pixels into their place in the frame.
+  const double gatherStart = MPI_Wtime();
   const farm::Rect2i mineFinal = plan.finalRegion(myPos);
   if (me != 0) {
     if (!mineFinal.empty()) {
       Outgoing o;
-      sendPiece(current, mineFinal, encoding, 0, kGatherTag, comm, o, ws.buffer(0), stats);
+      sendPiece(current, mineFinal, encoding, currentBuffer >= 0, 0, kGatherTag, comm, o, ws.buffer(0), stats);
       std::vector<MPI_Request> sends(std::begin(o.requests), std::end(o.requests));
-      waitAll(sends, stats);
+      waitAll(sleepy, sends, stats);
     }
   } else {
     if (lastRound < 0) {
@@ -345,7 +458,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     }
     std::vector<MPI_Request> headers = postHeaders(in, kGatherTag, comm);
     PixelReceives pixels;
-    completeHeaders(in, headers, stats, [&](size_t i) {
+    completeHeaders(sleepy, in, headers, stats, [&](size_t i) {
       const PieceHeader& piece = in[i].piece;
       const farm::Rect2i& rc = piece.rect;
       if (piece.encoding == PixelEncoding::Float16) {
@@ -379,7 +492,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
       }
     }
     stats.compositeSeconds += MPI_Wtime() - clearStart;
-    pixels.wait(stats);
+    pixels.wait(sleepy, stats);
     const double decodeStart = MPI_Wtime();
     for (size_t i = 0; i < in.size(); ++i) {
       const PieceHeader& p = in[i].piece;
@@ -391,7 +504,9 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
     stats.compositeSeconds += MPI_Wtime() - decodeStart;
   }
   stats.rounds = plan.rounds() + 1;
-  stats.seconds = MPI_Wtime() - start;
+  const double end = MPI_Wtime();
+  stats.gatherSeconds = end - gatherStart;
+  stats.seconds = end - start;
 }
 
 }  // namespace worker
