@@ -946,6 +946,15 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
     const VD TLo = hn::Load(dd, T), THi = hn::Load(dd, T + NH);
     const MD openLo = hn::And(inLo, TLo > stop), openHi = hn::And(inHi, THi > stop);  // this map goes on
     if (hn::AllFalse(dd, openLo) && hn::AllFalse(dd, openHi)) continue;
+    if constexpr (!MT::kPre) {
+      // No open lane's entries reach this map's non-zero opacities: every
+      // alpha would be 0 (the scalar classification of cut pieces too), T stays.
+      const simd::PacketTables::Support& sup = tables_.support[size_t(i)];
+      const uint32_t open = bitsOf(dd, openLo) | (bitsOf(dd, openHi) << NH);
+      const uint32_t reach = bitsOf(df, e.ok) & bitsOf(di, hn::And(e.i > hn::Set(di, sup.first - 1),
+                                                                    hn::Set(di, sup.last + 1) > e.i));
+      if (!(open & reach)) continue;
+    }
     VD aLo, aHi;
     if constexpr (MT::kPre) {
       const double voxels = maps[i].pre->step();

@@ -6,6 +6,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <type_traits>
 #include <vector>
@@ -28,6 +29,13 @@ struct PacketTables {
   // the colour model (one array) or each map of a samples job: pairs of
   // floats where the table's doubles would need two gathers.
   std::vector<std::vector<float>> alpha;
+  // Per array of `alpha`: the entries i whose lookup (i, i + 1) can give a
+  // non-zero opacity, [first, last] (empty when the map is transparent). A
+  // map none of a packet's lanes reaches adds nothing: its lookup is skipped.
+  struct Support {
+    int32_t first, last;
+  };
+  std::vector<Support> support;
 };
 
 template <class Access, class Model>
@@ -48,9 +56,14 @@ PacketTables packetTables(const march::Marcher<Access, Model>& m) {
         cell = m.transparentBrick(ref) ? PacketTables::kTransparent : (id < 0 ? -1 : id * kPaddedVoxels);
       }
   });
-  const auto alphasOf = [](const TransferTable& tf) {
+  const auto alphasOf = [&t](const TransferTable& tf) {
     std::vector<float> a(TransferTable::kEntries);
-    for (int i = 0; i < TransferTable::kEntries; ++i) a[size_t(i)] = float(tf.entries()[i].alpha);
+    PacketTables::Support s{TransferTable::kEntries, -1};
+    for (int i = 0; i < TransferTable::kEntries; ++i) {
+      a[size_t(i)] = float(tf.entries()[i].alpha);
+      if (a[size_t(i)] > 0) s.first = std::min(s.first, std::max(i - 1, 0)), s.last = i;
+    }
+    t.support.push_back(s);
     return a;
   };
   if constexpr (std::is_same_v<Model, march::MapsModel<march::PointClassify, false>> ||
