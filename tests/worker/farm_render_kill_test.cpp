@@ -282,9 +282,11 @@ void writeBlob(const fs::path& p) {
 
 // Two time steps; step 0 is held for the first 2.5 s (~60 frames), so step 1
 // is first loaded after the test has deleted its file, and well before the end.
+// Without prefetch: it would load step 1 beside the first frame, before the
+// test deletes it (a prefetch that fails: Prefetch.ANextStepThatFailsToLoad...).
 const char* const kVdbJob = R"(<?xml version="1.0" encoding="UTF-8"?>
 <job kind="video" name="missing-step">
-  <dataset source="vdb" path="step0.vdb;step1.vdb"/>
+  <dataset source="vdb" path="step0.vdb;step1.vdb" prefetch="false"/>
   <quality step="0.25" early-termination="0.999" interpolation="trilinear"/>
   <effects shading="phong" time-blend="false"/>
   <transfer curves="6" sigma="0.04"/>
