@@ -53,16 +53,16 @@ join() { python3 -c 'import json,sys; print(json.dumps(json.loads(sys.argv[1]) +
 vf_rows=()
 for step in 0.0625 0.5 0.75 1 1.5 2 3; do
   case $step in 0.0625|0.5|1|2)
-    pv_gpu=$(join "$pv_gpu" "$(pv frames --out "$out/pv" --mapper gpu --steps "$step")")
-    pv_cpu=$(join "$pv_cpu" "$(pv frames --out "$out/pv" --mapper cpu --steps "$step")") ;;
+    pv_gpu=$(join "$pv_gpu" "$(pv frames --out "$out/pv" --mapper gpu --steps "$step" --repeats 7)")
+    pv_cpu=$(join "$pv_cpu" "$(pv frames --out "$out/pv" --mapper cpu --steps "$step" --repeats 7)") ;;
   esac
   for cls in point preintegrated; do
     [ "$cls" = preintegrated ] && [ "$step" = 0.0625 ] && continue
     job image "$step" "$cls" "$out/still.xml"
     "$farm" "$out/still.xml" -o "$out/vf_${cls}_step_$step.png" >/dev/null 2>&1
     job video "$step" "$cls" "$out/twelve.xml"
-    # median of 3 runs of 12 frames (the machine is noisy)
-    r=$(for i in 1 2 3; do "$farm" "$out/twelve.xml" -o "$out/twelve.mkv" 2>&1 | awk '$1 == "render" && $3 == "s" { print $2 }'; done | sort -g | sed -n 2p)
+    # the fastest of 3 runs of 12 frames (the machine is noisy; ParaView's figure is its fastest too)
+    r=$(for i in 1 2 3; do "$farm" "$out/twelve.xml" -o "$out/twelve.mkv" 2>&1 | awk '$1 == "render" && $3 == "s" { print $2 }'; done | sort -g | head -1)
     vf_rows+=("$cls $step $r $out/vf_${cls}_step_$step.png")
   done
 done
@@ -97,7 +97,7 @@ for name, runs in (("ParaView OpenGL (llvmpipe)", pv_gpu), ("VTK CPU fixed-point
         rows.append((name, "point", r["step"], r["s_per_frame"], psnr.get(r["png"])))
 for cls, step, render, png in vf:
     rows.append(("volfarm", cls, float(step), float(render) / 12, psnr.get(png)))
-print("volfarm: 12 frames of the view, render time / 12, median of 3 runs; ParaView: median of 5 renders + read-backs after a first")
+print("Fastest of several for both: volfarm 12 frames of the view, render time / 12, fastest of 3 runs; ParaView the fastest of 7 renders + read-backs after a first")
 print("One view (azimuth 30, zenith 60, zoom 1.1), 512x512; PSNR of 8-bit RGB against the renderer's own step-1/16 frame")
 print("%-28s %-14s %6s %10s %9s" % ("renderer", "classification", "step", "s/frame", "PSNR dB"))
 for n, c, s, t, p in rows:

@@ -185,7 +185,7 @@ def orbit(args):
 
 
 def frames(args):
-    """One view of the orbit at each step: a PNG per step and the median time of a frame (render + read back)."""
+    """One view of the orbit at each step: a PNG per step and the fastest (and median) time of a frame (render + read back)."""
     out = []
     for step in [float(s) for s in args.steps.split(",")]:
         win, ren, _ = make_scene(args.mapper, step)
@@ -199,7 +199,8 @@ def frames(args):
             times.append(time.perf_counter() - t)
         path = os.path.join(args.out, "%s_step_%g.png" % (args.mapper, step))
         write_png(w2i, path)
-        out.append({"mapper": args.mapper, "step": step, "s_per_frame": statistics.median(times), "png": path})
+        out.append({"mapper": args.mapper, "step": step, "s_per_frame": min(times), "s_median": statistics.median(times),
+                    "png": path})
         win.Finalize()
     print(json.dumps(out))
 
