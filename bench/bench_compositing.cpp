@@ -12,13 +12,11 @@
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
 #include <mpi.h>
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <random>
 #include <sstream>
 #include <string>
@@ -27,6 +25,7 @@
 
 #include "bench/bench_args.h"
 #include "bench/bench_report.h"
+#include "farm/core/huge_page_memory.h"
 #include "worker/compositing/composite_plan.h"
 #include "worker/compositing/compositor.h"
 #include "worker/compositing/cost_model.h"
@@ -63,13 +62,12 @@ struct HugeBuffer {
   char* data = nullptr;
   size_t capacity = 0;
   void reserve(size_t bytes) {
-    constexpr size_t kHugePage = size_t(2) << 20;
     if (bytes <= capacity && data) return;
     std::free(data);
-    capacity = std::max((bytes + kHugePage - 1) / kHugePage * kHugePage, kHugePage);
-    data = static_cast<char*>(std::aligned_alloc(kHugePage, capacity));
-    if (!data) throw std::bad_alloc();
-    ::madvise(data, capacity, MADV_HUGEPAGE);
+    data = nullptr;
+    const farm::HugePageBlock b = farm::allocateHugePageMemory(std::max(bytes, farm::kHugePageBytes));
+    data = static_cast<char*>(b.data);
+    capacity = b.bytes;
     std::memset(data, 0, capacity);
   }
   ~HugeBuffer() { std::free(data); }

@@ -52,7 +52,7 @@ set(VOLFARM_FUZZ_JOB_SOURCES
   farm/transfer/transfer_function.cpp farm/scene/time_label.cpp farm/scene/clip_region.cpp
   farm/scene/scene_coordinates.cpp farm/surfaces/mesh_file.cpp farm/surfaces/obj_reader.cpp farm/surfaces/ply_reader.cpp
   farm/surfaces/triangle_mesh.cpp
-  farm/volume/generators.cpp farm/volume/volume_source.cpp farm/volume/brick_volume.cpp farm/volume/pool_memory.cpp)
+  farm/volume/generators.cpp farm/volume/volume_source.cpp farm/volume/brick_volume.cpp farm/volume/pool_memory.cpp farm/core/huge_page_memory.cpp)
 find_package(TBB CONFIG REQUIRED)
 volfarm_fuzz_library(fuzz_job SOURCES ${VOLFARM_FUZZ_JOB_SOURCES} DEPS pugixml::pugixml TBB::tbb)
 volfarm_fuzz_library(fuzz_importers

@@ -1,17 +1,13 @@
 #include "farm/volume/pool_memory.h"
 
-#include <sys/mman.h>
-
 #include <cstdlib>
 #include <deque>
 #include <mutex>
-#include <new>
 
 namespace farm {
 
 namespace {
 
-constexpr size_t kHugePage = size_t(2) << 20;
 constexpr size_t kKeptBlocks = 2;
 
 std::mutex& keptMutex() {
@@ -39,19 +35,7 @@ PoolBlock acquirePoolMemory(size_t bytes) {
       return b;
     }
   }
-  PoolBlock b;
-  if (bytes >= kHugePage) {
-    // Huge pages where the kernel offers them (transparent_hugepage=madvise):
-    // one fault per 2 MiB instead of 512.
-    b.bytes = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-    b.data = std::aligned_alloc(kHugePage, b.bytes);
-    if (b.data) ::madvise(b.data, b.bytes, MADV_HUGEPAGE);
-  } else {
-    b.bytes = bytes;
-    b.data = std::malloc(bytes);
-  }
-  if (!b.data) throw std::bad_alloc();
-  return b;
+  return allocateHugePageMemory(bytes);
 }
 
 void releasePoolMemory(PoolBlock block) {

@@ -11,12 +11,11 @@
 
 #include <cstddef>
 
+#include "farm/core/huge_page_memory.h"
+
 namespace farm {
 
-struct PoolBlock {
-  void* data = nullptr;
-  size_t bytes = 0;  // usable bytes (>= the request)
-};
+using PoolBlock = HugePageBlock;  // usable bytes >= the request
 
 // A block of at least `bytes`: a kept one that fits (the smallest of at most
 // twice the request), else a new one (huge pages advised from 2 MiB up).

@@ -1,17 +1,15 @@
 #include "worker/compositing/plan_executor.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
-#include <new>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
+#include "farm/core/huge_page_memory.h"
 #include "worker/compositing/pixel_rows.h"
 #include "worker/compositing/pixel_view.h"
 #include "worker/compositing/wire_format.h"
@@ -100,20 +98,15 @@ class Scratch {
     const size_t bytes = std::max<size_t>(count * sizeof(T), 1);
     if (bytes > capacity_) {
       data_.reset();
-      const size_t align = bytes >= kHugePage ? kHugePage : 64;
-      capacity_ = (bytes + align - 1) / align * align;
-      data_.reset(static_cast<std::byte*>(std::aligned_alloc(align, capacity_)));
-      if (!data_) {
-        capacity_ = 0;
-        throw std::bad_alloc();
-      }
-      if (align == kHugePage) ::madvise(data_.get(), capacity_, MADV_HUGEPAGE);
+      capacity_ = 0;
+      const farm::HugePageBlock b = farm::allocateHugePageMemory(bytes);
+      data_.reset(static_cast<std::byte*>(b.data));
+      capacity_ = b.bytes;
     }
     return reinterpret_cast<T*>(data_.get());
   }
 
  private:
-  static constexpr size_t kHugePage = size_t(2) << 20;
   struct Free {
     void operator()(std::byte* p) const { std::free(p); }
   };
