@@ -49,12 +49,12 @@ XML
 echo "load average at the start: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 echo "== 1. one frame per step (the renderers alternate step by step)" >&2
 pv_gpu='[]' pv_cpu='[]'
-join() { python3 -c 'import json,sys; print(json.dumps(json.loads(sys.argv[1]) + json.loads(sys.argv[2])))' "$1" "$2"; }
+concat_json() { python3 -c 'import json,sys; print(json.dumps(json.loads(sys.argv[1]) + json.loads(sys.argv[2])))' "$1" "$2"; }
 vf_rows=()
 for step in 0.0625 0.5 0.75 1 1.5 2 3; do
   case $step in 0.0625|0.5|1|2)
-    pv_gpu=$(join "$pv_gpu" "$(pv frames --out "$out/pv" --mapper gpu --steps "$step" --repeats 7)")
-    pv_cpu=$(join "$pv_cpu" "$(pv frames --out "$out/pv" --mapper cpu --steps "$step" --repeats 7)") ;;
+    pv_gpu=$(concat_json "$pv_gpu" "$(pv frames --out "$out/pv" --mapper gpu --steps "$step" --repeats 7)")
+    pv_cpu=$(concat_json "$pv_cpu" "$(pv frames --out "$out/pv" --mapper cpu --steps "$step" --repeats 7)") ;;
   esac
   for cls in point preintegrated; do
     [ "$cls" = preintegrated ] && [ "$step" = 0.0625 ] && continue

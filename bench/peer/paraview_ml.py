@@ -135,7 +135,7 @@ def make_scene(mapper_kind, step):
     win.SetSize(SIZE, SIZE)
     win.SetMultiSamples(0)
     win.AddRenderer(ren)
-    return win, ren, mapper
+    return win, ren
 
 
 def place_camera(ren, azimuth):
@@ -173,7 +173,7 @@ def write_png(w2i, path):
 def orbit(args):
     """The 36-frame orbit to PNG frames (ParaView writes no H.264 itself: the driver encodes them)."""
     t0 = time.perf_counter()
-    win, ren, _ = make_scene(args.mapper, 0.5)
+    win, ren = make_scene(args.mapper, 0.5)
     t1 = time.perf_counter()
     frames = 36
     for f in range(frames):
@@ -188,7 +188,7 @@ def frames(args):
     """One view of the orbit at each step: a PNG per step and the fastest (and median) time of a frame (render + read back)."""
     out = []
     for step in [float(s) for s in args.steps.split(",")]:
-        win, ren, _ = make_scene(args.mapper, step)
+        win, ren = make_scene(args.mapper, step)
         place_camera(ren, 30.0)
         win.Render()  # the first render uploads the volume
         times = []

@@ -90,7 +90,6 @@ struct ModelOf<march::MapsModel<C, kD>> {
   static constexpr bool kMaps = true, kShade = false, kDepth = kD, kPre = C::kPreIntegrated;
 };
 
-
 // --- the packet ---------------------------------------------------------------
 
 template <class DF, class Access, class Model>
@@ -372,7 +371,7 @@ class PacketMarcher {
   }
 
   // TransferTable::lookup for the lanes of e.ok (others 0); colours from the frame's tables.
-  HWY_INLINE Sample lookup(const TransferTable& tf, const Entry& e) const {
+  HWY_INLINE Sample lookup(const Entry& e) const {
     Sample s;
     const auto channel = [&](int c) {
       VF a, b;
@@ -381,7 +380,6 @@ class PacketMarcher {
     };
     s.r = channel(0), s.g = channel(1), s.b = channel(2);
     lookupAlpha(tables_.alpha[0].data(), e, s.alphaLo, s.alphaHi);
-    (void)tf;
     return s;
   }
   // The opacity of TransferTable::lookup in double, from the table's float
@@ -867,7 +865,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t en
     s.g = join(hn::Mul(low(cg), s.alphaLo), hn::Mul(high(cg), s.alphaHi));
     s.b = join(hn::Mul(low(cb), s.alphaLo), hn::Mul(high(cb), s.alphaHi));
   } else {
-    s = lookup(*cls.tf, entryOf(x, sm));
+    s = lookup(entryOf(x, sm));
     if constexpr (MT::kShade) straightColor(x, sm, cr, cg, cb);
   }
   if (ends) {

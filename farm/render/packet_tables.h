@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "farm/render/marcher.h"
@@ -56,23 +57,24 @@ PacketTables packetTables(const march::Marcher<Access, Model>& m) {
         cell = m.transparentBrick(ref) ? PacketTables::kTransparent : (id < 0 ? -1 : id * kPaddedVoxels);
       }
   });
-  const auto alphasOf = [&t](const TransferTable& tf) {
+  // One entry of `alpha` and of `support` per table.
+  const auto addOpacities = [&t](const TransferTable& tf) {
     std::vector<float> a(TransferTable::kEntries);
     PacketTables::Support s{TransferTable::kEntries, -1};
     for (int i = 0; i < TransferTable::kEntries; ++i) {
       a[size_t(i)] = float(tf.entries()[i].alpha);
       if (a[size_t(i)] > 0) s.first = std::min(s.first, std::max(i - 1, 0)), s.last = i;
     }
+    t.alpha.push_back(std::move(a));
     t.support.push_back(s);
-    return a;
   };
   if constexpr (std::is_same_v<Model, march::MapsModel<march::PointClassify, false>> ||
                 std::is_same_v<Model, march::MapsModel<march::PointClassify, true>>) {
-    for (int i = 0; i < m.model.count; ++i) t.alpha.push_back(alphasOf(*m.model.maps[i].tf));
+    for (int i = 0; i < m.model.count; ++i) addOpacities(*m.model.maps[i].tf);
   }
   if constexpr (std::is_same_v<Model, march::ColorModel<march::PointClassify, false>> ||
                 std::is_same_v<Model, march::ColorModel<march::PointClassify, true>>) {
-    t.alpha.push_back(alphasOf(*m.model.cls.tf));
+    addOpacities(*m.model.cls.tf);
     const TransferTable& tf = *m.model.cls.tf;
     for (int c = 0; c < 3; ++c) t.colour[c].resize(TransferTable::kEntries), t.straight[c].resize(TransferTable::kEntries);
     for (int i = 0; i < TransferTable::kEntries; ++i) {
