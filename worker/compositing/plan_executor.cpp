@@ -260,9 +260,10 @@ struct PixelReceives {
   }
   void wait(bool sleepy, CompositeStats& stats) {
     std::vector<MPI_Status> statuses(requests.size());
-    const double start = MPI_Wtime();
-    waitAllRequests(sleepy, requests, statuses.data());
-    stats.transferSeconds += MPI_Wtime() - start;
+    {
+      const Timed receiving(stats.transferSeconds);
+      waitAllRequests(sleepy, requests, statuses.data());
+    }
     for (size_t i = 0; i < statuses.size(); ++i) {
       int n = 0;
       MPI_Get_count(&statuses[i], types[i], &n);
@@ -274,9 +275,8 @@ struct PixelReceives {
 };
 
 void waitAll(bool sleepy, std::vector<MPI_Request>& requests, CompositeStats& stats) {
-  const double start = MPI_Wtime();
+  const Timed waiting(stats.waitSeconds);
   waitAllRequests(sleepy, requests, MPI_STATUSES_IGNORE);
-  stats.waitSeconds += MPI_Wtime() - start;
 }
 
 std::vector<MPI_Request> postHeaders(std::vector<Incoming>& in, int tag, MPI_Comm comm) {
@@ -295,13 +295,14 @@ void completeHeaders(bool sleepy, std::vector<Incoming>& in, std::vector<MPI_Req
   for (size_t done = 0; done < in.size(); ++done) {
     int i = MPI_UNDEFINED;
     MPI_Status status;
-    const double start = MPI_Wtime();
-    waitUntil(sleepy, [&] {
-      int flag = 0;
-      check(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
-      return flag != 0;
-    });
-    stats.waitSeconds += MPI_Wtime() - start;
+    {
+      const Timed waiting(stats.waitSeconds);
+      waitUntil(sleepy, [&] {
+        int flag = 0;
+        check(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
+        return flag != 0;
+      });
+    }
     int bytes = 0;
     MPI_Get_count(&status, MPI_BYTE, &bytes);
     Incoming& c = in[size_t(i)];
