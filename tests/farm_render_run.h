@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <string>
 
+#include "scratch_dir.h"
+
 namespace farmtest {
 
 struct CliRun {
@@ -25,11 +27,9 @@ inline CliRun runFarmRender(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : 128, out};
 }
 
-// `name` in the temporary folder `folder` (made when missing).
+// `name` in the folder `folder` of this test process's scratch folder.
 inline std::filesystem::path scratchFile(const std::string& folder, const std::string& name) {
-  const std::filesystem::path d = std::filesystem::temp_directory_path() / folder;
-  std::filesystem::create_directories(d);
-  return d / name;
+  return scratchFolder(folder) / name;
 }
 
 }  // namespace farmtest

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "farm/surfaces/mesh_file.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -56,9 +57,7 @@ std::string binaryPly(float firstX = 0, uint32_t faceIndex = 3, size_t cut = 0) 
 }
 
 fs::path scratch(const std::string& name, const std::string& bytes) {
-  const fs::path d = fs::temp_directory_path() / "volfarm_mesh_test";
-  fs::create_directories(d);
-  const fs::path p = d / name;
+  const fs::path p = farmtest::processScratchDir() / name;
   std::ofstream(p, std::ios::binary) << bytes;
   return p;
 }

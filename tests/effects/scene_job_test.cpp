@@ -9,6 +9,7 @@
 
 #include "farm/job/job_parser.h"
 #include "farm/job/scene_check.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -177,7 +178,7 @@ TEST(SceneJob, CheckSceneRefusesWithTheElementsLine) {
 TEST(JobSchema, ExamplesAndAFullSceneValidate) {
   if (std::system("xmllint --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "xmllint (libxml2-utils) is not installed";
   const std::string xsd = std::string(VOLFARM_SOURCE_DIR) + "/docs/job.xsd";
-  const fs::path full = fs::temp_directory_path() / "volfarm_full_scene.xml";
+  const fs::path full = farmtest::processScratchDir() / "full_scene.xml";
   std::ofstream(full) << withMeshDir(kFullScene);
   std::vector<std::string> files = {full.string()};
   for (const auto& e : fs::directory_iterator(std::string(VOLFARM_SOURCE_DIR) + "/examples"))

@@ -8,6 +8,7 @@
 #include "farm/render/frame_setup.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 
@@ -56,7 +57,7 @@ TEST(RawImageFile, RoundTripsEveryChannel) {
   PartialImage img = PartialImage::full(5, 3);
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 5; ++x) img.at(x, y) = {0.1f * x, 0.2f * y, 0.05f, 0.3f + 0.1f * x};
-  const std::string path = testing::TempDir() + "/volfarm_raw_roundtrip.raw";
+  const std::string path = (farmtest::processScratchDir() / "raw_roundtrip.raw").string();
   writeRawRGBA(path, img);
   const PartialImage back = readRawRGBA(path);
   ASSERT_EQ(back.width(), 5);

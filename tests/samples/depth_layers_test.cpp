@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "farm/samples/depth_layers.h"
+#include "tests/scratch_dir.h"
 
 namespace farm {
 namespace {
@@ -46,8 +47,7 @@ TEST(DepthLayers, StripsPlaceViewsSideBySideAndWritePngs) {
   EXPECT_EQ(s.strip(1)[4], encodeDepth(0.5f, r));   // view 1 starts at x = 4
   EXPECT_EQ(s.strip(1)[3], 0);                      // view 0 untouched
   EXPECT_EQ(s.strip(0)[4], 0);                      // curve 0 untouched
-  const std::string dir = testing::TempDir() + "/depth_strips";
-  std::filesystem::create_directories(dir);
+  const std::string dir = farmtest::freshScratchFolder("depth_strips").string();
   EXPECT_GT(writeDepthStrips(dir, 3, 1, s), 0u);
   EXPECT_TRUE(std::filesystem::exists(dir + "/t0003_ring1_depth_curve0.png"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/t0003_ring1_depth_curve1.png"));

@@ -13,6 +13,7 @@
 #include "farm/samples/recolor_view.h"
 #include "farm/samples/strip_packing.h"
 #include "farm/transfer/transfer_function.h"
+#include "tests/scratch_dir.h"
 
 namespace farm {
 namespace {
@@ -30,9 +31,7 @@ struct SampleSet {
 // is a ramp so that every view and curve differs.
 SampleSet writeSampleSet() {
   SampleSet s;
-  s.dir = fs::path(testing::TempDir()) / "recolor_cli_set";
-  fs::remove_all(s.dir);
-  fs::create_directories(s.dir);
+  s.dir = farmtest::freshScratchFolder("recolor_cli_set");
   JobSpec job;
   job.kind = JobKind::Samples;
   job.name = "cli";
@@ -65,7 +64,7 @@ struct ToolRun {
 };
 
 ToolRun runTool(const std::string& args) {
-  const std::string log = testing::TempDir() + "/farm_recolor.log";
+  const std::string log = (farmtest::processScratchDir() / "farm_recolor.log").string();
   const int rc = std::system((kTool + " " + args + " > " + log + " 2>&1").c_str());
   std::ifstream in(log);
   std::stringstream ss;
@@ -130,9 +129,8 @@ TEST(FarmRecolor, BadInputGetsAClearError) {
 TEST(FarmRecolor, ASetWrittenBeforeTheOneManifestRecoloursAsThen) {
   const std::string set = std::string(VOLFARM_TEST_DATA) + "/samples/set-before-one-manifest";
   const std::string settings = " --time 1 --ring 1 --view 1 --color 1=#ff8000 --alpha 1=1 --alpha 3=0.5 --alpha 0=0.25";
-  const std::string out = testing::TempDir() + "/old_set_weighted.png", depth = testing::TempDir() + "/old_set_depth.png";
-  fs::remove(out);
-  fs::remove(depth);
+  const fs::path dir = farmtest::freshScratchFolder("old_set");
+  const std::string out = (dir / "weighted.png").string(), depth = (dir / "depth.png").string();
   ToolRun r = runTool(set + settings + " --blend weighted -o " + out);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(readPng(out).rgb, readPng(set + "-recolor-t1-r1-v1.png").rgb);
@@ -161,9 +159,7 @@ TEST(FarmRecolor, ASetWrittenBeforeTheOneManifestRecoloursAsThen) {
 // shell's colour; the recolour in depth order shows the same colour where
 // the direct render does, the weighted one mixes them to grey.
 TEST(FarmRecolor, DepthOrderShowsTheFrontSubrangeAsADirectRenderDoes) {
-  const fs::path dir = fs::path(testing::TempDir()) / "recolor_depth_order";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = farmtest::freshScratchFolder("recolor_depth_order");
   const std::string render = VOLFARM_BINARY_DIR "/worker/farm-render";
   const std::string ranges =
       R"(<range index="0" color="#ff0000" alpha="1"/><range index="1" color="#00ff00" alpha="1"/>)"

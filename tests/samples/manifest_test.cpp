@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "farm/samples/manifest.h"
+#include "tests/scratch_dir.h"
 
 namespace farm {
 namespace {
@@ -53,12 +54,7 @@ SampleManifest richManifest() {
   return makeSampleManifest(job, someInfo(), makeSampleLayout(job, 4));
 }
 
-fs::path freshDir(const std::string& name) {
-  const fs::path d = fs::path(testing::TempDir()) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path freshDir(const std::string& name) { return farmtest::freshScratchFolder(name); }
 
 TEST(Manifest, RoundTrips) {
   const SampleManifest m = richManifest();

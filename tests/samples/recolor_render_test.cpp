@@ -25,6 +25,7 @@
 #include "farm/samples/recolor_view.h"
 #include "farm/samples/strip_packing.h"
 #include "farm/volume/generators.h"
+#include "tests/scratch_dir.h"
 
 namespace farm {
 namespace {
@@ -85,7 +86,7 @@ Error worstOverCurves(const Scene& s, const OrbitView& view, int w, int h, int q
   std::vector<ImageRGB8> strips = packed.strips();
   if (viaJpeg) {
     for (size_t g = 0; g < strips.size(); ++g) {
-      const std::string path = testing::TempDir() + "/recolor_strip_" + std::to_string(g) + ".jpg";
+      const std::string path = (farmtest::processScratchDir() / ("recolor_strip_" + std::to_string(g) + ".jpg")).string();
       writeStripJpeg(path, strips[g], quality);
       strips[g] = decodeJpeg(path);
     }

@@ -6,6 +6,7 @@
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/samples/strip_packing.h"
+#include "tests/scratch_dir.h"
 
 namespace farm {
 namespace {
@@ -88,7 +89,7 @@ TEST(StripPacking, StripJpegsKeepChannelsApartAt444) {
       p[1] = uint8_t(y * 8);
       p[2] = uint8_t((x / 8 + y / 8) % 2 ? 200 : 20);
     }
-  const std::string path = testing::TempDir() + "/packed_444.jpg";
+  const std::string path = (farmtest::processScratchDir() / "packed_444.jpg").string();
   writeStripJpeg(path, s, 95);
   const ImageRGB8 d = decodeJpeg(path);
   double err = 0;
