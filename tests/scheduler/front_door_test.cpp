@@ -255,18 +255,21 @@ TEST(FrontDoor, AKilledWorkerRetriesOnlyItsTask) {
   Farm farm("worker-kill");
   farm.start({"--chunk-frames", "10"});
   const std::string id = farm.submit(smallVideo(3, "tour", 128, 96));
-  // Task 1 renders frames 10-19: kill one of its ranks mid-task.
-  std::vector<pid_t> ranks;
+  // Task 1 renders frames 10-19: kill one of its ranks mid-task. Its ranks
+  // are stopped as they are found, so that a loaded machine cannot let the
+  // task finish before the kill (it did once).
+  std::set<pid_t> ranks;
   ASSERT_TRUE(eventually(
       [&] {
-        ranks.clear();
         for (pid_t p : processesMentioning("--frames 10-19"))
-          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
+          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0 && kill(p, SIGSTOP) == 0)
+            ranks.insert(p);
         return ranks.size() == 2;
       },
       120))
       << farm.status(id);
-  kill(ranks.back(), SIGKILL);
+  kill(*ranks.rbegin(), SIGKILL);
+  kill(*ranks.begin(), SIGCONT);
   const Outcome w = farm.client({"watch", id});
   ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
   const std::string status = farm.status(id);
