@@ -202,7 +202,9 @@ TEST(EffectsInTheLoop, PacketsRenderWhatTheyCanAndHandTheRestToTheScalarMarcher)
       EXPECT_LE(maxAbsDifference(simd.image, scalar.image), 2e-6f);
       EXPECT_EQ(simd.stats.samples, scalar.stats.samples);
       EXPECT_EQ(simd.stats.clippedSamples, scalar.stats.clippedSamples);
-      if (!simd::targets().empty()) EXPECT_EQ(simd.stats.packetRays, simd.stats.rays);
+      if (!simd::targets().empty()) {
+        EXPECT_EQ(simd.stats.packetRays, simd.stats.rays);
+      }
     } else {
       EXPECT_EQ(simd.stats.packetRays, 0u) << "the scalar marcher renders surfaces and shadows";
       EXPECT_EQ(maxAbsDifference(simd.image, scalar.image), 0.0f);

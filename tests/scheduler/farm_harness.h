@@ -169,8 +169,10 @@ bool eventually(F done, double seconds) {
   return done();
 }
 
-// Processes whose command line holds `text` (and is not a zombie).
-inline std::vector<pid_t> processesMentioning(const std::string& text) {
+// Processes whose command line holds `text` and every one of `andAlso`
+// (and is not a zombie). Tests run side by side: a test that signals
+// processes names its own farm's folder among the texts.
+inline std::vector<pid_t> processesMentioning(const std::string& text, const std::vector<std::string>& andAlso = {}) {
   std::vector<pid_t> found;
   DIR* proc = opendir("/proc");
   if (!proc) return found;
@@ -187,7 +189,9 @@ inline std::vector<pid_t> processesMentioning(const std::string& text) {
     std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
     for (char& c : cmd)
       if (c == 0) c = ' ';
-    if (cmd.find(text) != std::string::npos) found.push_back(pid_t(pid));
+    bool all = cmd.find(text) != std::string::npos;
+    for (const std::string& t : andAlso) all = all && cmd.find(t) != std::string::npos;
+    if (all) found.push_back(pid_t(pid));
   }
   closedir(proc);
   return found;

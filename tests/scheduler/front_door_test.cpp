@@ -213,7 +213,7 @@ TEST(FrontDoor, KillingTheSchedulerLosesNothing) {
   std::vector<pid_t> task;
   ASSERT_TRUE(eventually(
       [&] {
-        task = processesMentioning("--frames 0-29");
+        task = processesMentioning("--frames 0-29", {farm.jobFolder(id).string()});
         return !task.empty() && farm.schedulerLog().find("task 1/0 attempt 1: farm-render pid") != std::string::npos;
       },
       120))
@@ -256,12 +256,13 @@ TEST(FrontDoor, AKilledWorkerRetriesOnlyItsTask) {
   farm.start({"--chunk-frames", "10"});
   const std::string id = farm.submit(smallVideo(3, "tour", 128, 96));
   // Task 1 renders frames 10-19: kill one of its ranks mid-task. Its ranks
-  // are stopped as they are found, so that a loaded machine cannot let the
-  // task finish before the kill (it did once).
+  // (this farm's: tests beside this one run tasks of frames 10-19 too) are
+  // stopped as they are found, so that a loaded machine cannot let the task
+  // finish before the kill (it did once).
   std::set<pid_t> ranks;
   ASSERT_TRUE(eventually(
       [&] {
-        for (pid_t p : processesMentioning("--frames 10-19"))
+        for (pid_t p : processesMentioning("--frames 10-19", {farm.jobFolder(id).string()}))
           if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0 && kill(p, SIGSTOP) == 0)
             ranks.insert(p);
         return ranks.size() == 2;
@@ -299,7 +300,7 @@ TEST(FrontDoor, ASilentWorkerIsKilledAndRetried) {
   ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
   EXPECT_NE(farm.schedulerLog().find("no heartbeat for 3 s"), std::string::npos);
   for (pid_t p : ranks) EXPECT_NE(readFile("/proc/" + std::to_string(p) + "/stat").find(") T"), 0u);
-  EXPECT_TRUE(eventually([&] { return processesMentioning("--report-attempt 1 ").empty(); }, 10))
+  EXPECT_TRUE(eventually([&] { return processesMentioning("--report-attempt 1 ", {farm.jobFolder(id).string()}).empty(); }, 10))
       << "the stopped attempt's processes are gone";
   EXPECT_EQ(attempts(farm.dir / "queue.sqlite", std::stoi(id)).size(), 2u);
 }
