@@ -13,6 +13,14 @@
 // (shading) replace libm's, and the pieces cut by an interval's ends are
 // classified by the scalar classification itself, so they are the reference's.
 //
+// The loop is software-pipelined: each step samples its pieces, then
+// classifies and composites the pieces the step before sampled, so that the
+// gathers of the one overlap the arithmetic of the other (the CPU's window
+// does not reach across a whole step). A lane whose ray terminates drops the
+// piece it has just sampled, uncounted; one past its interval's last piece
+// stays until that piece is composited. Each lane still adds its pieces in
+// order, so the images are the same.
+//
 // A lane marches one interval [a, b] of its ray at a time; its accumulators
 // persist across intervals and calls, so a caller can march several intervals
 // per ray (clip planes) and composite between them (surface hits).
@@ -582,6 +590,13 @@ class PacketMarcher {
     HWY_ALIGN int32_t base[kSteps][N];       // its pool offsets (-1: background)
     HWY_ALIGN float lastEnd[N], lastValue[N];  // pre-integration: the last piece's back end
   };
+  // The pieces sampled by one step and classified by the next (step()).
+  struct Pending {
+    HWY_ALIGN float x[N], xf[N], xb[N];         // normalised values: midpoint, front, back
+    HWY_ALIGN float px[N], py[N], pz[N];        // the midpoint (shading's gradient)
+    HWY_ALIGN float start[N], length[N];        // the piece (maps' depth)
+    double fraction[N];                         // of a whole segment, for pieces cut by an interval's end
+  };
   struct ColorAcc {
     HWY_ALIGN double r[N], g[N], b[N], T[N];
   };
@@ -595,7 +610,6 @@ class PacketMarcher {
   // Per-iteration scratch: the pieces cut by an interval's end.
   struct Ends {
     HWY_ALIGN float start[N], length[N];
-    double fraction[N];
   };
 
   template <class C>
@@ -608,22 +622,33 @@ class PacketMarcher {
   struct Counters {
     uint64_t samples = 0, skipped = 0, visited = 0, gradients = 0, early = 0;
   };
-  // One piece for every active lane (kFull: every lane is). False when a lane is done.
+  // One piece for every active lane (kFull: every lane is and none is
+  // draining): samples it, then classifies and composites the pieces the
+  // last step sampled (the pipeline of the file's comment; measured in
+  // bench_renderer). False when a lane is done or draining.
   template <bool kFull>
   bool step(Counters& n);
+  // The classification half of step(), of the pieces in P: returns the lanes that terminated.
+  uint32_t classifyPending(const Pending& P, Counters& n);
 
   // Marcher::marchRange's brick entry for the `changed` lanes, whose piece
   // lies in brick (bx, by, bz), not the cursor's: another renderer's brick
   // passes the piece over (the cursor stays); a transparent one passes it
   // and jumps k to the last piece before the brick's exit (re-examined).
-  // Returns the lanes whose piece is passed over.
+  // Returns the lanes whose piece is passed over; `entered` says which
+  // lanes entered a brick to march (visited) or to skip.
+  struct Entered {
+    uint32_t visited, skipped;
+  };
   uint32_t enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t0,
-                       uint64_t& skipped, uint64_t& visited);
+                       Entered& entered);
 
   // The model's part of one iteration: adds the pieces of `sample` lanes;
   // returns the lanes whose ray has terminated.
-  uint32_t addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py, VF pz, uint64_t& gradients);
-  uint32_t addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start, VF length);
+  // `fraction`: of the pieces cut by an interval's end (lanes of `ends`).
+  uint32_t addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py, VF pz, const double* fraction,
+                    uint64_t& gradients);
+  uint32_t addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start, VF length, const double* fraction);
 
   const Scalar& m_;
   const simd::PacketTables& tables_;
@@ -634,8 +659,14 @@ class PacketMarcher {
   int maps_ = 1;
   Lanes L_{};
   Ends E_{};
+  Pending P_[2]{};  // this step's pieces and the last step's, by turns
+  int pp_ = 0;
   Acc acc_{};
   uint32_t active_ = 0, transparent_ = 0, terminated_ = 0;
+  // Lanes whose last step sampled a piece still to classify (those cut by
+  // an interval's end: pendingEnds_), and lanes past their interval's last
+  // piece that stay active until it is.
+  uint32_t pending_ = 0, pendingEnds_ = 0, draining_ = 0;
 };
 
 template <class DF, class Access, class Model>
@@ -676,10 +707,9 @@ void PacketMarcher<DF, Access, Model>::march(size_t minActive, RenderStats& st) 
   Counters n;
   minActive = std::max<size_t>(minActive, 1);
   while (size_t(hwy::PopCount(active_)) >= minActive) {
-    if (active_ == kAll) {
-      // Every lane busy: the data path does not depend on which lanes are,
-      // so consecutive pieces overlap in the CPU (their gathers do not wait
-      // for the compositing before them). Stops when a lane is done.
+    if (active_ == kAll && !draining_) {
+      // Every lane busy: the data path does not depend on which lanes are.
+      // Stops when a lane is done or draining.
       while (step<true>(n)) {
       }
     } else {
@@ -702,7 +732,11 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
   const Vec3f hi = m_.s.centresHi;
   const float dt = m_.s.dt;
   const VF dtV = hn::Set(df, dt), halfV = hn::Set(df, 0.5f);
-  const uint32_t active = kFull ? kAll : active_;
+  // Sampling does not wait for the last pieces' compositing: a lane that
+  // terminates there has its piece of this step dropped below (and the
+  // brick it entered uncounted), as if it had never been sampled.
+  const uint32_t active = kFull ? kAll : active_ & ~draining_;
+  Pending& P = P_[pp_];
   const VI k = hn::Load(di, L_.k);
   const VF t0 = hn::Load(df, L_.t0);
   // The piece: a whole segment, or (at the interval's ends) cut by a or b.
@@ -713,7 +747,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
     for (uint32_t e = ends; e; e &= e - 1) {
       const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
       const RayPiece pc = RayGrid(L_.t0[l], dt).piece(L_.k[l], L_.a[l], L_.b[l]);
-      E_.start[l] = pc.start, E_.length[l] = pc.length, E_.fraction[l] = pc.fraction;
+      E_.start[l] = pc.start, E_.length[l] = pc.length, P.fraction[l] = pc.fraction;
     }
     const MF em = maskOf(df, ends);
     start = hn::IfThenElse(em, hn::Load(df, E_.start), start);
@@ -732,50 +766,80 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
   const VI bx = hn::ShiftRight<3>(c.cx), by = hn::ShiftRight<3>(c.cy), bz = hn::ShiftRight<3>(c.cz);
   const auto same = hn::And(hn::And(bx == hn::Load(di, L_.bx), by == hn::Load(di, L_.by)), bz == hn::Load(di, L_.bz));
   const uint32_t changed = pieces & ~bitsOf(di, same);
-  const uint32_t passed = changed ? enterBricks(changed, bx, by, bz, ox, oy, oz, dx, dy, dz, t0, n.skipped, n.visited) : 0;
+  Entered entered{};
+  const uint32_t passed = changed ? enterBricks(changed, bx, by, bz, ox, oy, oz, dx, dy, dz, t0, entered) : 0;
   const uint32_t sample = pieces & ~passed & ~transparent_;
 
-  uint32_t done = 0;
   if (sample) {
-    n.samples += uint64_t(hwy::PopCount(sample));
-    const MF sm = maskOf(df, sample);
-    VF x = hn::Zero(df), xf = x, xb = x;
+    VF x = hn::Zero(df);
     if constexpr (MT::kPre) {
+      const MF sm = maskOf(df, sample);
       const VF end = hn::Add(start, length);
-      xb = valueAt(ox, oy, oz, dx, dy, dz, end);
+      const VF xb = valueAt(ox, oy, oz, dx, dy, dz, end);
       const VF lastEnd = hn::Load(df, L_.lastEnd), lastValue = hn::Load(df, L_.lastValue);
       const MF reuse = start == lastEnd;
-      xf = lastValue;
+      VF xf = lastValue;
       if (sample & ~bitsOf(df, reuse)) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start));
       x = hn::Mul(halfV, hn::Add(xf, xb));
       hn::Store(hn::IfThenElse(sm, end, lastEnd), df, L_.lastEnd);
       hn::Store(hn::IfThenElse(sm, xb, lastValue), df, L_.lastValue);
+      hn::Store(xf, df, P.xf), hn::Store(xb, df, P.xb);
     } else {
       VF v[kSteps];
       for (int s = 0; s < kSteps; ++s) v[s] = cellValue(s, hn::Load(di, L_.base[s]), c);
       x = normalise(blend(v));
     }
-    if constexpr (MT::kMaps) done = addMaps(sample, ends & sample, x, xf, xb, start, length);
-    else done = addColor(sample, ends & sample, x, xf, xb, px, py, pz, n.gradients);
-    if (done) {
-      active_ &= ~done;
-      terminated_ |= done;
-      n.early += uint64_t(hwy::PopCount(done));
-    }
+    hn::Store(x, df, P.x);
+    if constexpr (MT::kShade) hn::Store(px, df, P.px), hn::Store(py, df, P.py), hn::Store(pz, df, P.pz);
+    if constexpr (MT::kDepth) hn::Store(start, df, P.start), hn::Store(length, df, P.length);
   }
 
-  // Next piece; a lane past its last one is done.
+  // The last step's pieces, classified and composited while this step's gathers are on their way.
+  const uint32_t done = pending_ ? classifyPending(P_[pp_ ^ 1], n) : 0;
+  const uint32_t kept = sample & ~done;
+  n.visited += uint64_t(hwy::PopCount(entered.visited & ~done));
+  n.skipped += uint64_t(hwy::PopCount(entered.skipped & ~done));
+  pending_ = kept;
+  pendingEnds_ = ends & kept;
+  pp_ ^= 1;
+
+  // Next piece; a lane past its last one leaves once that piece is classified.
   const VI next = hn::Add(hn::Load(di, L_.k), hn::Set(di, 1));
   hn::Store(next, di, L_.k);
-  const uint32_t past = ~bitsOf(di, hn::Add(hn::Load(di, L_.kEnd), hn::Set(di, 1)) > next) & kAll;  // next > kEnd
-  active_ &= ~past;
-  return ((done | past) & active) == 0;
+  const uint32_t past = active & ~done & ~bitsOf(di, hn::Add(hn::Load(di, L_.kEnd), hn::Set(di, 1)) > next);  // next > kEnd
+  const uint32_t left = done | draining_ | (past & ~kept);
+  active_ &= ~left;
+  draining_ = past & kept;
+  return (left | draining_) == 0;
+}
+
+template <class DF, class Access, class Model>
+HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pending& P, Counters& n) {
+  const DF df;
+  const uint32_t sample = pending_, ends = pendingEnds_;
+  n.samples += uint64_t(hwy::PopCount(sample));
+  const VF x = hn::Load(df, P.x);
+  const VF xf = MT::kPre ? hn::Load(df, P.xf) : hn::Zero(df), xb = MT::kPre ? hn::Load(df, P.xb) : hn::Zero(df);
+  uint32_t done;
+  if constexpr (MT::kMaps) {
+    const VF start = MT::kDepth ? hn::Load(df, P.start) : hn::Zero(df);
+    const VF length = MT::kDepth ? hn::Load(df, P.length) : hn::Zero(df);
+    done = addMaps(sample, ends, x, xf, xb, start, length, P.fraction);
+  } else {
+    const VF px = MT::kShade ? hn::Load(df, P.px) : hn::Zero(df), py = MT::kShade ? hn::Load(df, P.py) : hn::Zero(df);
+    const VF pz = MT::kShade ? hn::Load(df, P.pz) : hn::Zero(df);
+    done = addColor(sample, ends, x, xf, xb, px, py, pz, P.fraction, n.gradients);
+  }
+  if (done) {
+    terminated_ |= done;
+    n.early += uint64_t(hwy::PopCount(done));
+  }
+  return done;
 }
 
 template <class DF, class Access, class Model>
 uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz,
-                                                       VF dx, VF dy, VF dz, VF t0, uint64_t& skipped,
-                                                       uint64_t& visited) {
+                                                       VF dx, VF dy, VF dz, VF t0, Entered& out) {
   const DF df;
   const DI di;
   const Bounds3i& own = m_.s.owned;
@@ -800,8 +864,7 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
   const uint32_t clear = entered & bitsOf(di, state > hn::Set(di, simd::PacketTables::kTransparent));
   const uint32_t opaque = entered & ~clear;
   transparent_ = (transparent_ & ~entered) | opaque;
-  visited += uint64_t(hwy::PopCount(clear));
-  skipped += uint64_t(hwy::PopCount(opaque));
+  out.visited = clear, out.skipped = opaque;
   passed |= opaque;
   if (clear) {
     const hn::Mask<DI> cm = maskOf(di, clear);
@@ -845,7 +908,7 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
 
 template <class DF, class Access, class Model>
 uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py,
-                                                    VF pz, uint64_t& gradients) {
+                                                    VF pz, const double* fraction, uint64_t& gradients) {
   const DF df;
   const DD dd;
   const auto& cls = m_.model.cls;
@@ -877,7 +940,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t en
     hn::Store(s.alphaLo, dd, a), hn::Store(s.alphaHi, dd, a + NH);
     for (uint32_t e = ends; e; e &= e - 1) {
       const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
-      const StepSample q = scalarAt(cls, xs[l], xfs[l], xbs[l], E_.fraction[l]);
+      const StepSample q = scalarAt(cls, xs[l], xfs[l], xbs[l], fraction[l]);
       r[l] = q.r, g[l] = q.g, b[l] = q.b, a[l] = q.alpha;
     }
     s.r = hn::Load(df, r), s.g = hn::Load(df, g), s.b = hn::Load(df, b);
@@ -921,7 +984,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t en
 
 template <class DF, class Access, class Model>
 uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start,
-                                                   VF length) {
+                                                   VF length, const double* fraction) {
   const DF df;
   const DD dd;
   const DI di;
@@ -966,7 +1029,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
       hn::Store(aLo, dd, a), hn::Store(aHi, dd, a + NH);
       for (uint32_t b = ends; b; b &= b - 1) {
         const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(b));
-        a[l] = scalarAt(maps[i], xs[l], xfs[l], xbs[l], E_.fraction[l]).alpha;
+        a[l] = scalarAt(maps[i], xs[l], xfs[l], xbs[l], fraction[l]).alpha;
       }
       aLo = hn::Load(dd, a), aHi = hn::Load(dd, a + NH);
     }
