@@ -169,6 +169,19 @@ bool eventually(F done, double seconds) {
   return done();
 }
 
+// /proc/<pid>/<entry>, or "" once the process is gone (an ifstream throws
+// from its read when the process exits under it).
+inline std::string readProcFile(long pid, const char* entry) {
+  const std::string path = "/proc/" + std::to_string(pid) + "/" + entry;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return {};
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) out.append(buf, size_t(n));
+  ::close(fd);
+  return out;
+}
+
 // Processes whose command line holds `text` and every one of `andAlso`
 // (and is not a zombie). Tests run side by side: a test that signals
 // processes names its own farm's folder among the texts.
@@ -180,13 +193,10 @@ inline std::vector<pid_t> processesMentioning(const std::string& text, const std
     char* end = nullptr;
     const long pid = std::strtol(e->d_name, &end, 10);
     if (pid <= 0 || *end || pid == getpid()) continue;
-    std::ifstream stat(std::string("/proc/") + e->d_name + "/stat");
-    std::string statLine;
-    std::getline(stat, statLine);
+    const std::string statLine = readProcFile(pid, "stat");
     const size_t close = statLine.rfind(')');
     if (close == std::string::npos || close + 2 >= statLine.size() || statLine[close + 2] == 'Z') continue;
-    std::ifstream f(std::string("/proc/") + e->d_name + "/cmdline", std::ios::binary);
-    std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    std::string cmd = readProcFile(pid, "cmdline");
     for (char& c : cmd)
       if (c == 0) c = ' ';
     bool all = cmd.find(text) != std::string::npos;

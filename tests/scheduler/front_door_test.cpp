@@ -263,7 +263,7 @@ TEST(FrontDoor, AKilledWorkerRetriesOnlyItsTask) {
   ASSERT_TRUE(eventually(
       [&] {
         for (pid_t p : processesMentioning("--frames 10-19", {farm.jobFolder(id).string()}))
-          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0 && kill(p, SIGSTOP) == 0)
+          if (readProcFile(p, "comm").rfind("farm-render", 0) == 0 && kill(p, SIGSTOP) == 0)
             ranks.insert(p);
         return ranks.size() == 2;
       },
@@ -291,7 +291,7 @@ TEST(FrontDoor, ASilentWorkerIsKilledAndRetried) {
       [&] {
         ranks.clear();
         for (pid_t p : processesMentioning(farm.jobFolder(id).string()))
-          if (readFile("/proc/" + std::to_string(p) + "/comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
+          if (readProcFile(p, "comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
         return ranks.size() == 2 && farm.schedulerLog().find("task 1/0 attempt 1: farm-render pid") != std::string::npos;
       },
       60));
@@ -299,7 +299,7 @@ TEST(FrontDoor, ASilentWorkerIsKilledAndRetried) {
   const Outcome w = farm.client({"watch", id});
   ASSERT_EQ(w.exitCode, 0) << w.err << farm.schedulerLog();
   EXPECT_NE(farm.schedulerLog().find("no heartbeat for 3 s"), std::string::npos);
-  for (pid_t p : ranks) EXPECT_NE(readFile("/proc/" + std::to_string(p) + "/stat").find(") T"), 0u);
+  for (pid_t p : ranks) EXPECT_NE(readProcFile(p, "stat").find(") T"), 0u);
   EXPECT_TRUE(eventually([&] { return processesMentioning("--report-attempt 1 ", {farm.jobFolder(id).string()}).empty(); }, 10))
       << "the stopped attempt's processes are gone";
   EXPECT_EQ(attempts(farm.dir / "queue.sqlite", std::stoi(id)).size(), 2u);
