@@ -286,7 +286,9 @@ int main(int argc, char** argv) {
     std::printf("\nPeer reference, QUOTED from /work/shared/STACK.md (\"The peer to beat\"), NOT measured now:\n"
                 "  ParaView 5.11 pvbatch, ML 256^3, 512x512, 0.5 voxel: 0.45 s/frame (1 rank, GPU ray caster on "
                 "llvmpipe, both cores)\n"
-                "  VTK CPU fixed-point ray caster, 2 threads: 0.48 s at 0.5 voxel, 0.40 at 1, 0.23 at 2\n");
+                "  VTK CPU fixed-point ray caster, 2 threads: 0.48 s at 0.5 voxel, 0.40 at 1, 0.23 at 2\n"
+                "  (both renderers measured side by side at equal error: bench/peer/compare_paraview.sh,\n"
+                "  docs/benchmarks.md \"Against ParaView 5.11\")\n");
     std::printf("  volfarm measured now (trilinear, %d threads, %d^3 -> %dx%d):\n", threads, resolution, width,
                 height);
     const struct { float step; double vtk; } peers[] = {{0.5f, 0.48}, {1.0f, 0.40}, {2.0f, 0.23}};
