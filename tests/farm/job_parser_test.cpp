@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "farm/job/job_parser.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -110,7 +111,7 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
 }
 
 TEST(JobParser, RelativeDatasetPathsResolveAgainstTheJobFolder) {
-  const fs::path dir = fs::temp_directory_path() / "volfarm_parser_test";
+  const fs::path dir = farmtest::freshScratchFolder("parser_test");
   fs::create_directories(dir / "data");
   for (const char* f : {"step10.vdb", "step2.vdb", "step1.vdb"}) std::ofstream(dir / "data" / f) << "x";
   std::ofstream(dir / "job.xml") << R"(<job kind="samples"><dataset source="vdb" path="data/step*.vdb"/><samples/></job>)";
@@ -124,9 +125,7 @@ TEST(JobParser, RelativeDatasetPathsResolveAgainstTheJobFolder) {
 }
 
 TEST(JobParser, AGapInTheTimeSeriesIsAWarningOrWithTimestepsAnError) {
-  const fs::path dir = fs::temp_directory_path() / "volfarm_parser_gap_test";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = farmtest::freshScratchFolder("parser_gap_test");
   for (const char* f : {"step_0.vdb", "step_1.vdb", "step_3.vdb"}) std::ofstream(dir / f) << "x";
   std::ofstream(dir / "job.xml") << "<job kind=\"samples\">\n<dataset source=\"vdb\" path=\"step_*.vdb\"/>\n<samples/></job>";
   const JobSpec j = parseJobFile((dir / "job.xml").string());

@@ -7,6 +7,7 @@
 
 #include "farm/job/job_parser.h"
 #include "farm/job/output_check.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -14,10 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path freshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / "volfarm_output_check" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return farmtest::freshScratchFolder("output_check_" + name);
 }
 
 JobSpec job(const std::string& kindAndBody) {

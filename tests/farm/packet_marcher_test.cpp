@@ -21,6 +21,7 @@
 #include "farm/transfer/transfer_function.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
+#include "tests/scratch_dir.h"
 
 using namespace farm;
 
@@ -274,7 +275,7 @@ TEST_F(PacketMarcher, TinyStepsStayExact) {
 // A thresholded scan imported from a .vdb: inactive space is background
 // outside the value range (empty), and its bricks are not stored.
 TEST_F(PacketMarcher, ThresholdedVdbImportEqualsTheScalarReference) {
-  const std::string path = (std::filesystem::temp_directory_path() / "volfarm-packet-ct.vdb").string();
+  const std::string path = (farmtest::processScratchDir() / "packet-ct.vdb").string();
   DenseVolume ct;
   ct.dims = {45, 38, 33};
   ct.spacing = {1, 1, 1.5f};
