@@ -215,8 +215,6 @@ class PacketMarcher {
   static HWY_INLINE VD low(VF v) { return hn::PromoteTo(DD(), hn::LowerHalf(DH(), v)); }
   static HWY_INLINE VD high(VF v) { return hn::PromoteTo(DD(), hn::UpperHalf(DH(), v)); }
   static HWY_INLINE VF join(VD lo, VD hi) { return hn::Combine(DF(), hn::DemoteTo(DH(), hi), hn::DemoteTo(DH(), lo)); }
-  static HWY_INLINE VL lowIndex(VI i) { return hn::PromoteTo(DL(), hn::LowerHalf(DIH(), i)); }
-  static HWY_INLINE VL highIndex(VI i) { return hn::PromoteTo(DL(), hn::UpperHalf(DIH(), i)); }
 
   // clampToVoxelCentres, one axis.
   static HWY_INLINE VF clampAxis(VF p, float hi) { return hn::Min(hn::Max(p, hn::Zero(DF())), hn::Set(DF(), hi)); }
