@@ -661,8 +661,8 @@ class PacketMarcher {
   int pp_ = 0;
   Acc acc_{};
   uint32_t active_ = 0, transparent_ = 0, terminated_ = 0;
-  // Lanes whose last step sampled a piece still to classify (those cut by
-  // an interval's end: pendingEnds_), and lanes past their interval's last
+  // Lanes whose last step sampled a piece still to classify (those cut
+  // short by an interval's end: pendingEnds_), and lanes past their interval's last
   // piece that stay active until it is.
   uint32_t pending_ = 0, pendingEnds_ = 0, draining_ = 0;
 };
@@ -741,11 +741,16 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
   VF start = hn::Add(t0, hn::Mul(hn::ConvertTo(df, k), dtV));
   VF length = dtV;
   const uint32_t ends = active & bitsOf(di, hn::Or(k == hn::Load(di, L_.ka), k == hn::Load(di, L_.kb)));
+  // Of those, the pieces shorter than a segment: a whole one classifies in
+  // the vectors (point classification: exactly as the scalar code, which
+  // leaves a fraction of 1 alone; pre-integration keeps the scalar segment).
+  uint32_t cut = MT::kPre ? ends : 0;
   if (ends) {
     for (uint32_t e = ends; e; e &= e - 1) {
       const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
       const RayPiece pc = RayGrid(L_.t0[l], dt).piece(L_.k[l], L_.a[l], L_.b[l]);
       E_.start[l] = pc.start, E_.length[l] = pc.length, P.fraction[l] = pc.fraction;
+      if (pc.fraction != 1.0) cut |= 1u << l;
     }
     const MF em = maskOf(df, ends);
     start = hn::IfThenElse(em, hn::Load(df, E_.start), start);
@@ -798,7 +803,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
   n.visited += uint64_t(hwy::PopCount(entered.visited & ~done));
   n.skipped += uint64_t(hwy::PopCount(entered.skipped & ~done));
   pending_ = kept;
-  pendingEnds_ = ends & kept;
+  pendingEnds_ = cut & kept;
   pp_ ^= 1;
 
   // Next piece; a lane past its last one leaves once that piece is classified.
