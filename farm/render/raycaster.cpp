@@ -200,7 +200,9 @@ std::vector<PartialImage> renderMapsWith(const Access& access, const Model& mode
   Marcher<Access, Model> m{access, model, f.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
-  std::vector<PartialImage> maps(size_t(n), PartialImage(cam.width(), cam.height(), f.rect));
+  std::vector<PartialImage> maps;  // each built in place: a copy of a blank one costs as much again
+  maps.reserve(size_t(n));
+  for (int i = 0; i < n; ++i) maps.emplace_back(cam.width(), cam.height(), f.rect);
   const Rect2i r = maps.front().rect();
   if (depth) depth->assign(size_t(n), std::vector<float>(size_t(r.area()), -1.0f));
   if (r.empty()) return maps;

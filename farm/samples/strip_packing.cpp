@@ -1,7 +1,10 @@
 #include "farm/samples/strip_packing.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
+
+#include <tbb/parallel_for.h>
 
 #include "farm/samples/sample_layout.h"
 
@@ -35,8 +38,24 @@ void PackedStrips::put(int view, int curve, const PartialImage& map) {
     throw std::invalid_argument("PackedStrips::put: opacity map is " + std::to_string(map.width()) + "x" +
                                 std::to_string(map.height()) + ", views are " + std::to_string(w_) + "x" +
                                 std::to_string(h_));
-  for (int y = 0; y < h_; ++y)
-    for (int x = 0; x < w_; ++x) at(view, curve, x, y) = quantiseOpacity(map.get(x, y).a);
+  // Row by row: the map's rect from its pixels, the rest of the view transparent.
+  const Rect2i& r = map.rect();
+  const int x0 = std::clamp(r.x0, 0, w_), x1 = std::clamp(r.x1, x0, w_);
+  for (int y = 0; y < h_; ++y) {
+    uint8_t* row = &at(view, curve, 0, y);
+    for (int x = 0; x < w_; ++x) row[size_t(x) * 3] = 0;
+    if (y < r.y0 || y >= r.y1 || x0 == x1) continue;
+    const RGBA* src = &map.at(x0, y);
+    for (int x = x0; x < x1; ++x) row[size_t(x) * 3] = quantiseOpacity((src++)->a);
+  }
+}
+
+void PackedStrips::put(int view, const std::vector<PartialImage>& maps) {
+  if (int(maps.size()) != curves_)
+    throw std::invalid_argument("PackedStrips::put: " + std::to_string(maps.size()) + " maps for " +
+                                std::to_string(curves_) + " curves");
+  // Curves write disjoint bytes of the strips.
+  tbb::parallel_for(0, curves_, [&](int c) { put(view, c, maps[size_t(c)]); });
 }
 
 void PackedStrips::put(int view, int curve, const std::vector<float>& opacity) {

@@ -22,6 +22,8 @@ class PackedStrips {
   // View v's opacity map of curve c from a rendered frame: its alpha channel
   // is the accumulated opacity.
   void put(int view, int curve, const PartialImage& opacityMap);
+  // Every curve's map of one view (maps[c] of curve c), the curves in parallel.
+  void put(int view, const std::vector<PartialImage>& opacityMaps);
   // The same from plain opacities, row-major viewWidth x viewHeight.
   void put(int view, int curve, const std::vector<float>& opacity);
 

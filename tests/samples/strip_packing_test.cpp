@@ -78,6 +78,35 @@ TEST(StripPacking, RenderedMapsUseTheirAlphaAsGrey) {
   EXPECT_THROW(p.put(1, 0, img), std::out_of_range);
 }
 
+TEST(StripPacking, AViewsMapsPutTogetherEqualEachPutAlone) {
+  // Rects as a one-rank render leaves them: part of the frame, one empty; a
+  // view put a second time keeps nothing of the first.
+  const int curves = 4, w = 7, h = 5;
+  const Rect2i rects[curves] = {{0, 0, 7, 5}, {2, 1, 6, 4}, {3, 3, 3, 3}, {6, 0, 7, 5}};
+  std::vector<PartialImage> maps;
+  for (int c = 0; c < curves; ++c) {
+    PartialImage m(w, h, rects[c]);
+    for (int y = rects[c].y0; y < rects[c].y1; ++y)
+      for (int x = rects[c].x0; x < rects[c].x1; ++x) {
+        const float a = float(1 + x + 7 * y + 50 * c) / 255.0f;
+        m.at(x, y) = {a, a, a, a};
+      }
+    maps.push_back(std::move(m));
+  }
+  PackedStrips together(curves, 2, w, h), alone(curves, 2, w, h);
+  for (int c = 0; c < curves; ++c) together.put(1, c, std::vector<float>(size_t(w * h), 1.0f));
+  together.put(1, maps);
+  for (int c = 0; c < curves; ++c) alone.put(1, c, maps[size_t(c)]);
+  ASSERT_EQ(together.strips().size(), alone.strips().size());
+  for (size_t g = 0; g < alone.strips().size(); ++g) EXPECT_EQ(together.strips()[g].rgb, alone.strips()[g].rgb);
+  // Inside a rect its pixel, outside transparent.
+  EXPECT_EQ(packedOpacity(together.strips(), 1, w + 2, 1), float(1 + 2 + 7 + 50) / 255.0f);
+  EXPECT_EQ(packedOpacity(together.strips(), 1, w + 1, 1), 0.0f);
+  EXPECT_EQ(packedOpacity(together.strips(), 2, w + 3, 3), 0.0f);
+  maps.pop_back();
+  EXPECT_THROW(together.put(0, maps), std::invalid_argument);
+}
+
 TEST(StripPacking, StripJpegsKeepChannelsApartAt444) {
   // Three different ramps in R, G, B: after JPEG each channel still holds its own.
   const int w = 64, h = 32;

@@ -288,7 +288,10 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
 }
 
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
-  if (req.curve >= 0) return mapsOf(req, {curveTables().at(size_t(req.curve))}).front();
+  if (req.curve >= 0) {
+    farm::PartialImage map = std::move(mapsOf(req, {curveTables().at(size_t(req.curve))}).front());
+    return size_ == 1 ? map.cropped({0, 0, req.width, req.height}) : map;  // the whole frame, as a colour image
+  }
   const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
   farm::FrameEffects fx;
@@ -334,6 +337,10 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
         for (int x = r.x0; x < r.x1; ++x)
           depth_[c][size_t(y) * req.width + x] = rectDepth[c][size_t(y - r.y0) * r.width() + (x - r.x0)];
   }
+  // One rank: the maps as rendered, each covering the volume's part of the
+  // frame (get() is transparent elsewhere); a crop to the whole frame would
+  // cost a copy per map and view (samples job: put() reads the rect).
+  if (size_ == 1) return local;
   std::vector<farm::PartialImage> out;
   for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam));
   return out;

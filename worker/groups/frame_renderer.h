@@ -56,7 +56,8 @@ class FrameRenderer {
   // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
   farm::PartialImage render(const FrameRequest& request);
   // Every curve's opacity map in one pass (sample images; request.curve is
-  // ignored), composited like render(): on group rank 0, one per curve.
+  // ignored), composited like render(): on group rank 0, one per curve. A
+  // map may cover only part of the frame (its rect): transparent elsewhere.
   std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
   // Loads the next time step in the direction time moves while each frame

@@ -162,10 +162,9 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
         farm::depthRangeOf(farm::makeCamera(req.view, info, layout.width, layout.height), info.worldBounds());
     // Every curve's map in one pass: one brick walk and one value per sample.
     const std::vector<farm::PartialImage> maps = renderer.renderMaps(req);
-    for (int c = 0; c < layout.curves; ++c) {
-      if (writer) packed.put(v, c, maps[size_t(c)]);
+    if (writer) packed.put(v, maps);
+    for (int c = 0; c < layout.curves; ++c)
       if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(c), range);
-    }
     req.halfOpacityDepth = false;
     if (layout.colorStrips) {
       req.ranges = job.keyframes.front().ranges;
