@@ -134,6 +134,7 @@ struct ColorModel {
   static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
   bool transparent(float x0, float x1) const { return cls.transparent(x0, x1); }
   bool done(const Ray& ray) const { return ray.T <= stopT; }
+  void assign(Ray& ray, const Ray& from) const { ray = from; }
 
   float visibility(Vec3f pIndex, RenderStats& st) const {
     if constexpr (kShadows) {
@@ -207,6 +208,12 @@ struct MapsModel {
     return true;
   }
   bool done(const Ray& ray) const { return ray.live == 0; }
+  // ray = from, the maps in use only: a whole Ray is kMaxMaps (772 bytes).
+  void assign(Ray& ray, const Ray& from) const {
+    std::copy_n(from.T, count, ray.T);
+    std::copy_n(from.halfDepth, count, ray.halfDepth);
+    ray.live = from.live;
+  }
 
   bool addSurface(Ray&, const SurfaceHit&, Vec3f, Vec3f, RenderStats&) const { return false; }  // maps are data
 

@@ -166,8 +166,9 @@ class PacketMarcher {
   // has terminated (then its bit is in terminated()).
   void march(size_t minActive, RenderStats& st);
 
-  // Accumulators of lane l as the scalar model's ray, and back.
-  typename Model::Ray ray(size_t l) const;
+  // Accumulators of lane l into the scalar model's ray (a map ray: its
+  // maps in use only, not all kMaxMaps), and back.
+  void storeRay(size_t l, typename Model::Ray& r) const;
   void setRay(size_t l, const typename Model::Ray& r);
   void resetAccumulators(size_t l);
 
@@ -679,15 +680,13 @@ void PacketMarcher<DF, Access, Model>::resetAccumulators(size_t l) {
 }
 
 template <class DF, class Access, class Model>
-typename Model::Ray PacketMarcher<DF, Access, Model>::ray(size_t l) const {
-  typename Model::Ray r;
+void PacketMarcher<DF, Access, Model>::storeRay(size_t l, typename Model::Ray& r) const {
   if constexpr (MT::kMaps) {
     for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l], r.halfDepth[i] = acc_.half[i][l];
     r.live = acc_.live[l];
   } else {
     r.r = acc_.r[l], r.g = acc_.g[l], r.b = acc_.b[l], r.T = acc_.T[l];
   }
-  return r;
 }
 
 template <class DF, class Access, class Model>
@@ -1115,7 +1114,7 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
       if (r.pixel >= 0) {
         // Its span is done: the next one, unless the ray has terminated.
         if (!(packet.terminated() & (1u << l)) && nextSpan(packet, l)) continue;
-        rays[r.pixel] = packet.ray(l);
+        packet.storeRay(l, rays[r.pixel]);
         r.pixel = -1;
       }
       while (next < order.size()) {

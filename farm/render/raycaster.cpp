@@ -128,11 +128,15 @@ void marchPixels(const Marcher<Access, Model, kSurfaces>& m, const Camera& cam, 
                       RenderStats& st = local.local();
                       const Rect2i tile{range.cols().begin(), range.rows().begin(), range.cols().end(),
                                         range.rows().end()};
-                      thread_local std::vector<typename Model::Ray> rays;
-                      rays.assign(size_t(tile.area()), start);
+                      // Not a vector: its fill would copy whole map rays (Model::assign copies what is used).
+                      thread_local std::unique_ptr<typename Model::Ray[]> rays;
+                      thread_local size_t capacity = 0;
+                      const size_t area = size_t(tile.area());
+                      if (capacity < area) rays.reset(new typename Model::Ray[area]), capacity = area;
+                      for (size_t i = 0; i < area; ++i) m.model.assign(rays[i], start);
                       if (packets) {
                         if constexpr (!kSurfaces && simd::kPackets<Model>)
-                          packets->marchTile(cam, voxelZero, tile, rays.data(), st);
+                          packets->marchTile(cam, voxelZero, tile, rays.get(), st);
                       } else {
                         for (int y = tile.y0; y < tile.y1; ++y)
                           for (int x = tile.x0; x < tile.x1; ++x) {
