@@ -605,6 +605,34 @@ class PacketMarcher {
     HWY_ALIGN int32_t live[N];
   };
   using Acc = std::conditional_t<MT::kMaps, MapsAcc, ColorAcc>;
+  // The colour accumulators in registers while march() steps (two halves of
+  // double lanes): in acc_ they were loaded and stored every step.
+  struct ColorRegs {
+    VD r[2], g[2], b[2], T[2];
+  };
+  struct NoRegs {};
+  using Regs = std::conditional_t<MT::kMaps, NoRegs, ColorRegs>;
+  Regs loadRegs() const {
+    Regs R{};
+    if constexpr (!MT::kMaps) {
+      const DD dd;
+      for (size_t h = 0; h < 2; ++h) {
+        R.r[h] = hn::Load(dd, acc_.r + h * NH), R.g[h] = hn::Load(dd, acc_.g + h * NH);
+        R.b[h] = hn::Load(dd, acc_.b + h * NH), R.T[h] = hn::Load(dd, acc_.T + h * NH);
+      }
+    }
+    return R;
+  }
+  void storeRegs(const Regs& R) {
+    if constexpr (!MT::kMaps) {
+      const DD dd;
+      for (size_t h = 0; h < 2; ++h) {
+        hn::Store(R.r[h], dd, acc_.r + h * NH), hn::Store(R.g[h], dd, acc_.g + h * NH);
+        hn::Store(R.b[h], dd, acc_.b + h * NH), hn::Store(R.T[h], dd, acc_.T + h * NH);
+      }
+    }
+    (void)R;
+  }
 
   // Per-iteration scratch: the pieces cut by an interval's end.
   struct Ends {
@@ -626,9 +654,9 @@ class PacketMarcher {
   // last step sampled (the pipeline of the file's comment; measured in
   // bench_renderer). False when a lane is done or draining.
   template <bool kFull>
-  bool step(Counters& n);
+  bool step(Counters& n, Regs& R);
   // The classification half of step(), of the pieces in P: returns the lanes that terminated.
-  uint32_t classifyPending(const Pending& P, Counters& n);
+  uint32_t classifyPending(const Pending& P, Counters& n, Regs& R);
 
   // Marcher::marchRange's brick entry for the `changed` lanes, whose piece
   // lies in brick (bx, by, bz), not the cursor's: another renderer's brick
@@ -646,7 +674,7 @@ class PacketMarcher {
   // returns the lanes whose ray has terminated.
   // `fraction`: of the pieces cut by an interval's end (lanes of `ends`).
   uint32_t addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py, VF pz, const double* fraction,
-                    uint64_t& gradients);
+                    uint64_t& gradients, Regs& R);
   uint32_t addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start, VF length, const double* fraction);
 
   const Scalar& m_;
@@ -707,10 +735,14 @@ void PacketMarcher<DF, Access, Model>::march(size_t minActive, RenderStats& st) 
     if (active_ == kAll && !draining_) {
       // Every lane busy: the data path does not depend on which lanes are.
       // Stops when a lane is done or draining.
-      while (step<true>(n)) {
+      Regs R = loadRegs();
+      while (step<true>(n, R)) {
       }
+      storeRegs(R);
     } else {
-      step<false>(n);
+      Regs R = loadRegs();
+      step<false>(n, R);
+      storeRegs(R);
     }
   }
   st.samples += n.samples;
@@ -723,7 +755,7 @@ void PacketMarcher<DF, Access, Model>::march(size_t minActive, RenderStats& st) 
 
 template <class DF, class Access, class Model>
 template <bool kFull>
-HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
+HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n, Regs& R) {
   const DF df;
   const DI di;
   const Vec3f hi = m_.s.centresHi;
@@ -797,7 +829,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
   }
 
   // The last step's pieces, classified and composited while this step's gathers are on their way.
-  const uint32_t done = pending_ ? classifyPending(P_[pp_ ^ 1], n) : 0;
+  const uint32_t done = pending_ ? classifyPending(P_[pp_ ^ 1], n, R) : 0;
   const uint32_t kept = sample & ~done;
   n.visited += uint64_t(hwy::PopCount(entered.visited & ~done));
   n.skipped += uint64_t(hwy::PopCount(entered.skipped & ~done));
@@ -816,7 +848,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n) {
 }
 
 template <class DF, class Access, class Model>
-HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pending& P, Counters& n) {
+HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pending& P, Counters& n, Regs& R) {
   const DF df;
   const uint32_t sample = pending_, ends = pendingEnds_;
   n.samples += uint64_t(hwy::PopCount(sample));
@@ -827,10 +859,11 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pend
     const VF start = MT::kDepth ? hn::Load(df, P.start) : hn::Zero(df);
     const VF length = MT::kDepth ? hn::Load(df, P.length) : hn::Zero(df);
     done = addMaps(sample, ends, x, xf, xb, start, length, P.fraction);
+    (void)R;
   } else {
     const VF px = MT::kShade ? hn::Load(df, P.px) : hn::Zero(df), py = MT::kShade ? hn::Load(df, P.py) : hn::Zero(df);
     const VF pz = MT::kShade ? hn::Load(df, P.pz) : hn::Zero(df);
-    done = addColor(sample, ends, x, xf, xb, px, py, pz, P.fraction, n.gradients);
+    done = addColor(sample, ends, x, xf, xb, px, py, pz, P.fraction, n.gradients, R);
   }
   if (done) {
     terminated_ |= done;
@@ -909,8 +942,9 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
 }
 
 template <class DF, class Access, class Model>
-uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py,
-                                                    VF pz, const double* fraction, uint64_t& gradients) {
+HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb,
+                                                               VF px, VF py, VF pz, const double* fraction,
+                                                               uint64_t& gradients, Regs& R) {
   const DF df;
   const DD dd;
   const auto& cls = m_.model.cls;
@@ -972,16 +1006,15 @@ uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, uint32_t en
   }
   (void)px, (void)py, (void)pz, (void)gradients;
   const VD stop = hn::Set(dd, m_.model.stopT);
-  const auto composite = [&](size_t off, MD add, VD r, VD g, VD b, VD alpha) {
-    VD T = hn::Load(dd, acc_.T + off);
-    hn::Store(hn::Add(hn::Load(dd, acc_.r + off), hn::IfThenElseZero(add, hn::Mul(T, r))), dd, acc_.r + off);
-    hn::Store(hn::Add(hn::Load(dd, acc_.g + off), hn::IfThenElseZero(add, hn::Mul(T, g))), dd, acc_.g + off);
-    hn::Store(hn::Add(hn::Load(dd, acc_.b + off), hn::IfThenElseZero(add, hn::Mul(T, b))), dd, acc_.b + off);
+  const auto composite = [&](size_t h, MD add, VD r, VD g, VD b, VD alpha) {
+    VD& T = R.T[h];
+    R.r[h] = hn::Add(R.r[h], hn::IfThenElseZero(add, hn::Mul(T, r)));
+    R.g[h] = hn::Add(R.g[h], hn::IfThenElseZero(add, hn::Mul(T, g)));
+    R.b[h] = hn::Add(R.b[h], hn::IfThenElseZero(add, hn::Mul(T, b)));
     T = hn::IfThenElse(add, hn::Sub(T, hn::Mul(T, alpha)), T);
-    hn::Store(T, dd, acc_.T + off);
     return bitsOf(dd, hn::And(add, T <= stop));
   };
-  return composite(0, addLo, rLo, gLo, bLo, s.alphaLo) | (composite(NH, addHi, rHi, gHi, bHi, s.alphaHi) << NH);
+  return composite(0, addLo, rLo, gLo, bLo, s.alphaLo) | (composite(1, addHi, rHi, gHi, bHi, s.alphaHi) << NH);
 }
 
 template <class DF, class Access, class Model>
