@@ -22,7 +22,7 @@ PackedStrips::PackedStrips(int curves, int views, int viewWidth, int viewHeight)
     : curves_(curves), views_(views), w_(viewWidth), h_(viewHeight) {
   if (curves < 1 || views < 1 || viewWidth < 1 || viewHeight < 1)
     throw std::invalid_argument("PackedStrips: curves, views and view size must be positive");
-  strips_.assign(size_t(channelGroups(curves)), makeStrip(views, viewWidth, viewHeight));
+  for (int g = 0; g < channelGroups(curves); ++g) strips_.push_back(makeStrip(views, viewWidth, viewHeight));  // no copies
 }
 
 uint8_t& PackedStrips::at(int view, int curve, int x, int y) {
