@@ -968,7 +968,9 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, 
     if constexpr (MT::kShade) straightColor(x, sm, cr, cg, cb);
   }
   if (ends) {
-    // Pieces cut by the interval's ends: the scalar classification, exactly.
+    // Pieces cut short by the interval's ends: the scalar classification,
+    // exactly. Point lookups are the vectors' already (bit for bit): only
+    // their shortening (libm) is left to do per lane.
     HWY_ALIGN float xs[N], xfs[N], xbs[N], r[N], g[N], b[N];
     HWY_ALIGN double a[N];
     hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
@@ -976,7 +978,9 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, 
     hn::Store(s.alphaLo, dd, a), hn::Store(s.alphaHi, dd, a + NH);
     for (uint32_t e = ends; e; e &= e - 1) {
       const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(e));
-      const StepSample q = scalarAt(cls, xs[l], xfs[l], xbs[l], fraction[l]);
+      StepSample q;
+      if constexpr (MT::kPre) q = scalarAt(cls, xs[l], xfs[l], xbs[l], fraction[l]);
+      else q = march::shortened({r[l], g[l], b[l], a[l]}, fraction[l]);
       r[l] = q.r, g[l] = q.g, b[l] = q.b, a[l] = q.alpha;
     }
     s.r = hn::Load(df, r), s.g = hn::Load(df, g), s.b = hn::Load(df, b);
@@ -1064,7 +1068,8 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
       hn::Store(aLo, dd, a), hn::Store(aHi, dd, a + NH);
       for (uint32_t b = ends; b; b &= b - 1) {
         const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(b));
-        a[l] = scalarAt(maps[i], xs[l], xfs[l], xbs[l], fraction[l]).alpha;
+        if constexpr (MT::kPre) a[l] = scalarAt(maps[i], xs[l], xfs[l], xbs[l], fraction[l]).alpha;
+        else a[l] = march::shortened({0, 0, 0, a[l]}, fraction[l]).alpha;  // the lookup is the vectors'
       }
       aLo = hn::Load(dd, a), aHi = hn::Load(dd, a + NH);
     }
