@@ -606,7 +606,7 @@ class PacketMarcher {
   };
   using Acc = std::conditional_t<MT::kMaps, MapsAcc, ColorAcc>;
   // The colour accumulators in registers while march() steps (two halves of
-  // double lanes): in acc_ they were loaded and stored every step.
+  // double lanes), in acc_ between calls: there they were loaded and stored every step.
   struct ColorRegs {
     VD r[2], g[2], b[2], T[2];
   };
@@ -731,20 +731,18 @@ template <class DF, class Access, class Model>
 void PacketMarcher<DF, Access, Model>::march(size_t minActive, RenderStats& st) {
   Counters n;
   minActive = std::max<size_t>(minActive, 1);
+  Regs R = loadRegs();  // lanes change rays only between calls
   while (size_t(hwy::PopCount(active_)) >= minActive) {
     if (active_ == kAll && !draining_) {
       // Every lane busy: the data path does not depend on which lanes are.
       // Stops when a lane is done or draining.
-      Regs R = loadRegs();
       while (step<true>(n, R)) {
       }
-      storeRegs(R);
     } else {
-      Regs R = loadRegs();
       step<false>(n, R);
-      storeRegs(R);
     }
   }
+  storeRegs(R);
   st.samples += n.samples;
   st.bricksSkipped += n.skipped;
   st.bricksVisited += n.visited;
@@ -973,7 +971,7 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, 
     // their shortening (libm) is left to do per lane.
     HWY_ALIGN float xs[N], xfs[N], xbs[N], r[N], g[N], b[N];
     HWY_ALIGN double a[N];
-    hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
+    if constexpr (MT::kPre) hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
     hn::Store(s.r, df, r), hn::Store(s.g, df, g), hn::Store(s.b, df, b);
     hn::Store(s.alphaLo, dd, a), hn::Store(s.alphaHi, dd, a + NH);
     for (uint32_t e = ends; e; e &= e - 1) {
@@ -1039,7 +1037,7 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
     e = entryOf(x, sm);
   }
   HWY_ALIGN float xs[N], xfs[N], xbs[N];
-  if (ends) hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);
+  if (MT::kPre && ends) hn::Store(x, df, xs), hn::Store(xf, df, xfs), hn::Store(xb, df, xbs);  // for scalarAt
   VI live = hn::Load(di, acc_.live);
   for (int i = 0; i < maps_; ++i) {
     double* T = acc_.T[i];

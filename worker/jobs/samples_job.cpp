@@ -163,8 +163,8 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     // Every curve's map in one pass: one brick walk and one value per sample.
     const std::vector<farm::PartialImage> maps = renderer.renderMaps(req);
     if (writer) packed.put(v, maps);
-    for (int c = 0; c < layout.curves; ++c)
-      if (writer && depth) depth->put(v, c, renderer.halfOpacityDepth(c), range);
+    if (writer && depth)
+      for (int c = 0; c < layout.curves; ++c) depth->put(v, c, renderer.halfOpacityDepth(c), range);
     req.halfOpacityDepth = false;
     if (layout.colorStrips) {
       req.ranges = job.keyframes.front().ranges;
