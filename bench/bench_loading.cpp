@@ -16,6 +16,10 @@
 //   build/.../bench/bench_loading [--sizes 256,512] [--repeats 3] [--threads 1,2]
 //       [--baseline OLD/bench_loading] [--baseline-farm-render OLD/farm-render]
 //       [--video-steps 20 --video-resolution 192 --video-frames 40] [--no-video]
+//       [--video-layouts 1x2,1x1,2x1]
+// A video layout RxT is R ranks of T render threads each. Where R x T leaves a
+// core free (1x1 on 2 cores), prefetch loads there, beside the render; where
+// the render takes every core, the loads share them.
 #include <CLI/CLI.hpp>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -254,9 +258,13 @@ std::string videoJob(const std::string& glob, int steps, int frames) {
   return x.str();
 }
 
+struct Layout {
+  int ranks = 1, threads = 2;  // render threads per rank
+};
+
 VideoRow measureVideo(const std::string& farmRender, const std::string& extra, const fs::path& job,
-                      const fs::path& out, int ranks, VideoRow row) {
-  const int threads = ranks == 1 ? 2 : 1;
+                      const fs::path& out, Layout layout, VideoRow row) {
+  const int ranks = layout.ranks, threads = layout.threads;
   fs::remove(out);
   int code = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -282,6 +290,21 @@ std::string besideMe(const std::string& relative) {
   return (fs::read_symlink("/proc/self/exe").parent_path() / relative).lexically_normal().string();
 }
 
+std::vector<Layout> parseLayouts(const std::string& text) {
+  std::vector<Layout> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    Layout l;
+    char x = 0;
+    std::istringstream in(item);
+    if (!(in >> l.ranks >> x >> l.threads) || x != 'x' || l.ranks < 1 || l.threads < 1)
+      throw std::invalid_argument("--video-layouts: '" + item + "' is not RANKSxTHREADS (e.g. 1x2)");
+    v.push_back(l);
+  }
+  return v;
+}
+
 std::vector<int> parseInts(const std::string& text) {
   std::vector<int> v;
   std::stringstream ss(text);
@@ -296,7 +319,7 @@ std::vector<int> parseInts(const std::string& text) {
 int main(int argc, char** argv) {
   CLI::App app{"loading benchmark: .vdb load throughput and peak memory; a time-series video with and without prefetch"};
   std::string loadOnceFile, region = "whole", sizesText = "256,512", threadsText = "1,2", genText = "512,1024";
-  std::string baseline, baselineRender;
+  std::string baseline, baselineRender, layoutsText = "1x2,1x1,2x1";
   std::string dirText = (fs::temp_directory_path() / "volfarm-bench-loading").string();
   std::string farmRender = besideMe("../worker/farm-render");
   int threads = 2, repeats = 3, videoSteps = 20, videoResolution = 192, videoFrames = 40;
@@ -316,6 +339,7 @@ int main(int argc, char** argv) {
   app.add_option("--video-steps", videoSteps, "time steps of the video's series");
   app.add_option("--video-resolution", videoResolution, "voxels per axis of each step");
   app.add_option("--video-frames", videoFrames, "frames of the video (25 fps)");
+  app.add_option("--video-layouts", layoutsText, "RANKSxTHREADS of the video table, comma-separated");
   app.add_flag("--no-video", noVideo, "skip the video table");
   app.add_flag("--no-load", noLoad, "skip the load table");
   CLI11_PARSE(app, argc, argv);
@@ -384,32 +408,38 @@ int main(int argc, char** argv) {
     const fs::path job = dir / "video.xml", out = dir / "video.mkv";
     std::ofstream(job) << videoJob(series.filename().string() + "/step*.vdb", videoSteps, videoFrames);
     std::printf("\nvideo: %d steps of Taylor-Green %d^3 as .vdb files, %d frames 640x360 (%.1f per step), step 1 voxel;\n"
-                "median of %d; wall includes mpirun start (~0.5 s); load/render/hidden are rank 0's statistics\n\n",
+                "median of %d; wall includes mpirun start (~0.5 s); load/render/hidden are rank 0's statistics;\n"
+                "load-free = the --no-prefetch wall less its load seconds (the wall if loading cost nothing);\n"
+                "wall / load-free near 1: render-bound\n\n",
                 videoSteps, videoResolution, videoFrames, double(videoFrames) / videoSteps, repeats);
-    std::printf("%-28s %5s %8s %8s %8s %9s %8s\n", "farm-render", "ranks", "wall s", "load s", "render s",
-                "hidden s", "hidden %");
+    std::printf("%-28s %6s %8s %8s %8s %9s %8s %10s %8s\n", "farm-render", "layout", "wall s", "load s", "render s",
+                "hidden s", "hidden %", "load-free", "/ free");
     struct Variant {
       std::string label, bin, extra;
     };
     std::vector<Variant> variants;
     if (!baselineRender.empty()) variants.push_back({"before (base commit)", baselineRender, ""});
+    const size_t noPrefetch = variants.size();
     variants.push_back({"after, --no-prefetch", farmRender, " --no-prefetch"});
     variants.push_back({"after, prefetch (default)", farmRender, ""});
-    for (const int ranks : {1, 2}) {
+    for (const Layout layout : parseLayouts(layoutsText)) {
       std::vector<VideoRow> rows(variants.size());
       for (int r = 0; r < repeats; ++r)
         for (size_t v = 0; v < variants.size(); ++v)
-          rows[v] = measureVideo(variants[v].bin, variants[v].extra, job, out, ranks, rows[v]);
+          rows[v] = measureVideo(variants[v].bin, variants[v].extra, job, out, layout, rows[v]);
+      const double loadFree = rows[noPrefetch].ok ? median(rows[noPrefetch].wall) - median(rows[noPrefetch].load) : 0;
+      const std::string name = std::to_string(layout.ranks) + "x" + std::to_string(layout.threads);
       for (size_t v = 0; v < variants.size(); ++v) {
         const VideoRow& row = rows[v];
         if (!row.ok) {
           ++failures;
-          std::printf("%-28s %5d failed:\n%s\n", variants[v].label.c_str(), ranks, row.error.c_str());
+          std::printf("%-28s %6s failed:\n%s\n", variants[v].label.c_str(), name.c_str(), row.error.c_str());
           continue;
         }
-        const double load = median(row.load), hidden = median(row.hidden);
-        std::printf("%-28s %5d %8.2f %8.2f %8.2f %9.2f %8.0f\n", variants[v].label.c_str(), ranks, median(row.wall),
-                    load, median(row.render), hidden, load > 0 ? 100.0 * hidden / load : 0.0);
+        const double load = median(row.load), hidden = median(row.hidden), wall = median(row.wall);
+        std::printf("%-28s %6s %8.2f %8.2f %8.2f %9.2f %8.0f %10.2f %8.2f\n", variants[v].label.c_str(),
+                    name.c_str(), wall, load, median(row.render), hidden, load > 0 ? 100.0 * hidden / load : 0.0,
+                    loadFree, loadFree > 0 ? wall / loadFree : 0.0);
       }
       std::fflush(stdout);
     }
