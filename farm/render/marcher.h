@@ -124,8 +124,12 @@ struct Lighting {
 // transmittance at the sample or hit (shadows.h); shadowSamples counts the lookups.
 template <class Classify, bool kShade, bool kShadows = false>
 struct ColorModel {
+  // Colour in float (what the image keeps; a float sum of a few thousand
+  // steps is within 1e-4 of the double one), transmittance in double: it
+  // decides early termination, and 1 - T of a thin medium is its opacity.
   struct Ray {
-    double r = 0, g = 0, b = 0, T = 1;
+    float r = 0, g = 0, b = 0;
+    double T = 1;
   };
   Classify cls;
   double stopT;  // 1 - early termination
@@ -151,17 +155,18 @@ struct ColorModel {
            RenderStats& st) const {
     const StepSample s = cls.at(v, pc.fraction);
     if (s.alpha <= 0) return false;
-    double r = s.r, g = s.g, b = s.b;
+    float r = s.r, g = s.g, b = s.b;
     if constexpr (kShade) {
       ++st.gradients;
       const Color sc = light.shade(cls.straight(v), gradient(), dirWorld, visibility(p, st));
-      r = sc.r * s.alpha;
-      g = sc.g * s.alpha;
-      b = sc.b * s.alpha;
+      r = float(sc.r * s.alpha);
+      g = float(sc.g * s.alpha);
+      b = float(sc.b * s.alpha);
     }
-    ray.r += ray.T * r;
-    ray.g += ray.T * g;
-    ray.b += ray.T * b;
+    const float T = float(ray.T);
+    ray.r += T * r;
+    ray.g += T * g;
+    ray.b += T * b;
     ray.T -= ray.T * s.alpha;
     return ray.T <= stopT;
   }
@@ -171,9 +176,9 @@ struct ColorModel {
   bool addSurface(Ray& ray, const SurfaceHit& hit, Vec3f dirWorld, Vec3f p, RenderStats& st) const {
     const Color c = light.shade(hit.color, hit.normal, dirWorld, visibility(p, st));
     const double a = hit.opacity;
-    ray.r += ray.T * double(c.r) * a;
-    ray.g += ray.T * double(c.g) * a;
-    ray.b += ray.T * double(c.b) * a;
+    ray.r += float(ray.T * double(c.r) * a);
+    ray.g += float(ray.T * double(c.g) * a);
+    ray.b += float(ray.T * double(c.b) * a);
     ray.T -= ray.T * a;
     return !(ray.T > stopT) || a >= 1.0;
   }

@@ -8,7 +8,8 @@
 // float operations in the same order (no FMA: the translation unit is built
 // with -ffp-contract=off), the same bricks entered through
 // Marcher::enterBrick (per lane in scalar code: a ray changes brick every few
-// pieces), the same table entries, compositing in double. Only two things
+// pieces), the same table entries, the same compositing (colour in float,
+// transmittance in double, as ColorModel::Ray). Only two things
 // round differently: vector expm1 (pre-integration's opacity) and pow
 // (shading) replace libm's, and the pieces cut by an interval's ends are
 // classified by the scalar classification itself, so they are the reference's.
@@ -389,15 +390,14 @@ class PacketMarcher {
     lookupAlpha(tables_.alpha[0].data(), e, s.alphaLo, s.alphaHi);
     return s;
   }
-  // The opacity of TransferTable::lookup in double, from the table's float
-  // values (`alpha`: PacketTables::alpha), loaded as pairs (i, i + 1).
+  // The opacity of TransferTable::lookup (interpolated in float, then in
+  // double), from the table's float values (`alpha`: PacketTables::alpha),
+  // loaded as pairs (i, i + 1).
   static HWY_INLINE void lookupAlpha(const float* alpha, const Entry& e, VD& lo, VD& hi) {
     VF a0, a1;
     gatherPair(alpha, e.i, a0, a1);
-    const uint32_t ok = bitsOf(DF(), e.ok);
-    const VD l0 = low(a0), h0 = high(a0);
-    lo = hn::IfThenElseZero(lowMask(ok), hn::Add(l0, hn::Mul(hn::Sub(low(a1), l0), low(e.t))));
-    hi = hn::IfThenElseZero(highMask(ok), hn::Add(h0, hn::Mul(hn::Sub(high(a1), h0), high(e.t))));
+    const VF a = hn::IfThenElseZero(e.ok, hn::Add(a0, hn::Mul(hn::Sub(a1, a0), e.t)));
+    lo = low(a), hi = high(a);
   }
 
   // TransferTable::color (straight, for shading).
@@ -597,7 +597,8 @@ class PacketMarcher {
     double fraction[N];                         // of a whole segment, for pieces cut by an interval's end
   };
   struct ColorAcc {
-    HWY_ALIGN double r[N], g[N], b[N], T[N];
+    HWY_ALIGN float r[N], g[N], b[N];  // as ColorModel::Ray: colour in float, transmittance in double
+    HWY_ALIGN double T[N];
   };
   struct MapsAcc {
     HWY_ALIGN double T[kMaps][N];
@@ -605,31 +606,30 @@ class PacketMarcher {
     HWY_ALIGN int32_t live[N];
   };
   using Acc = std::conditional_t<MT::kMaps, MapsAcc, ColorAcc>;
-  // The colour accumulators in registers while march() steps (two halves of
-  // double lanes), in acc_ between calls: there they were loaded and stored every step.
+  // The colour accumulators in registers while march() steps (T in two
+  // halves of double lanes), in acc_ between calls: there they were loaded and stored every step.
   struct ColorRegs {
-    VD r[2], g[2], b[2], T[2];
+    VF r, g, b;
+    VD T[2];
   };
   struct NoRegs {};
   using Regs = std::conditional_t<MT::kMaps, NoRegs, ColorRegs>;
   Regs loadRegs() const {
     Regs R{};
     if constexpr (!MT::kMaps) {
+      const DF df;
       const DD dd;
-      for (size_t h = 0; h < 2; ++h) {
-        R.r[h] = hn::Load(dd, acc_.r + h * NH), R.g[h] = hn::Load(dd, acc_.g + h * NH);
-        R.b[h] = hn::Load(dd, acc_.b + h * NH), R.T[h] = hn::Load(dd, acc_.T + h * NH);
-      }
+      R.r = hn::Load(df, acc_.r), R.g = hn::Load(df, acc_.g), R.b = hn::Load(df, acc_.b);
+      for (size_t h = 0; h < 2; ++h) R.T[h] = hn::Load(dd, acc_.T + h * NH);
     }
     return R;
   }
   void storeRegs(const Regs& R) {
     if constexpr (!MT::kMaps) {
+      const DF df;
       const DD dd;
-      for (size_t h = 0; h < 2; ++h) {
-        hn::Store(R.r[h], dd, acc_.r + h * NH), hn::Store(R.g[h], dd, acc_.g + h * NH);
-        hn::Store(R.b[h], dd, acc_.b + h * NH), hn::Store(R.T[h], dd, acc_.T + h * NH);
-      }
+      hn::Store(R.r, df, acc_.r), hn::Store(R.g, df, acc_.g), hn::Store(R.b, df, acc_.b);
+      for (size_t h = 0; h < 2; ++h) hn::Store(R.T[h], dd, acc_.T + h * NH);
     }
     (void)R;
   }
@@ -986,7 +986,7 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, 
   }
   const VD zero = hn::Zero(dd);
   const MD addLo = hn::And(lowMask(sample), s.alphaLo > zero), addHi = hn::And(highMask(sample), s.alphaHi > zero);
-  VD rLo = low(s.r), rHi = high(s.r), gLo = low(s.g), gHi = high(s.g), bLo = low(s.b), bHi = high(s.b);
+  VF r = s.r, g = s.g, b = s.b;  // premultiplied colour of the step
   if constexpr (MT::kShade) {
     const uint32_t lit = bitsOf(dd, addLo) | (bitsOf(dd, addHi) << NH);
     if (lit) {
@@ -1000,23 +1000,25 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::addColor(uint32_t sample, 
       const VF gy = diff(px, hn::Add(py, one), pz, px, hn::Sub(py, one), pz, sp.y);
       const VF gz = diff(px, py, hn::Add(pz, one), px, py, hn::Sub(pz, one), sp.z);
       shade(cr, cg, cb, gx, gy, gz, hn::Load(df, L_.wx), hn::Load(df, L_.wy), hn::Load(df, L_.wz));
-      // r = shaded * alpha, in double.
-      rLo = hn::Mul(low(cr), s.alphaLo), rHi = hn::Mul(high(cr), s.alphaHi);
-      gLo = hn::Mul(low(cg), s.alphaLo), gHi = hn::Mul(high(cg), s.alphaHi);
-      bLo = hn::Mul(low(cb), s.alphaLo), bHi = hn::Mul(high(cb), s.alphaHi);
+      // float(shaded * alpha), the product in double.
+      r = join(hn::Mul(low(cr), s.alphaLo), hn::Mul(high(cr), s.alphaHi));
+      g = join(hn::Mul(low(cg), s.alphaLo), hn::Mul(high(cg), s.alphaHi));
+      b = join(hn::Mul(low(cb), s.alphaLo), hn::Mul(high(cb), s.alphaHi));
     }
   }
   (void)px, (void)py, (void)pz, (void)gradients;
+  // ColorModel::add: colour += float(T) * colour of the step (T is 0 in the
+  // lanes that add nothing, which adds +0), then T -= T * alpha in double.
+  const VF Tf = join(hn::IfThenElseZero(addLo, R.T[0]), hn::IfThenElseZero(addHi, R.T[1]));
+  R.r = hn::Add(R.r, hn::Mul(Tf, r));
+  R.g = hn::Add(R.g, hn::Mul(Tf, g));
+  R.b = hn::Add(R.b, hn::Mul(Tf, b));
   const VD stop = hn::Set(dd, m_.model.stopT);
-  const auto composite = [&](size_t h, MD add, VD r, VD g, VD b, VD alpha) {
-    VD& T = R.T[h];
-    R.r[h] = hn::Add(R.r[h], hn::IfThenElseZero(add, hn::Mul(T, r)));
-    R.g[h] = hn::Add(R.g[h], hn::IfThenElseZero(add, hn::Mul(T, g)));
-    R.b[h] = hn::Add(R.b[h], hn::IfThenElseZero(add, hn::Mul(T, b)));
+  const auto transmit = [&](VD& T, MD add, VD alpha) {
     T = hn::IfThenElse(add, hn::Sub(T, hn::Mul(T, alpha)), T);
     return bitsOf(dd, hn::And(add, T <= stop));
   };
-  return composite(0, addLo, rLo, gLo, bLo, s.alphaLo) | (composite(1, addHi, rHi, gHi, bHi, s.alphaHi) << NH);
+  return transmit(R.T[0], addLo, s.alphaLo) | (transmit(R.T[1], addHi, s.alphaHi) << NH);
 }
 
 template <class DF, class Access, class Model>

@@ -16,7 +16,7 @@ TransferTable::TransferTable(const std::function<ColorAlpha(float)>& tf, double 
     if (!(a >= 0)) a = 0;  // NaN from a user function
     voxelAlpha_[size_t(i)] = a;
     // Rounded to a float value: no accuracy lost that matters (relative 6e-8;
-    // the ray accumulates in double), and vector code loads entries i and
+    // the ray's transmittance is in double), and vector code loads entries i and
     // i + 1 as one 64-bit pair of floats (packet_tables.h).
     const double ad = double(float(correctOpacity(a, dt)));
     const Color c{clamp01(ca.color.r), clamp01(ca.color.g), clamp01(ca.color.b)};

@@ -52,7 +52,10 @@ class TransferTable {
     const float t = f - float(i);
     const StepSample& a = table_[size_t(i)];
     const StepSample& b = table_[size_t(i) + 1];
-    return {a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t, a.alpha + (b.alpha - a.alpha) * t};
+    // Entries hold float values (transfer_table.cpp), so the opacity is
+    // interpolated in float too, as the vector code does (6e-8 relative).
+    const float alpha = float(a.alpha) + (float(b.alpha) - float(a.alpha)) * t;
+    return {a.r + (b.r - a.r) * t, a.g + (b.g - a.g) * t, a.b + (b.b - a.b) * t, double(alpha)};
   }
   // The baked entries (kEntries; lookup interpolates between i and i + 1), for vector code.
   const StepSample* entries() const { return table_.data(); }

@@ -63,6 +63,32 @@ TEST(OpacityCorrection, TinyStepMatchesTheAnalyticSlabTransmittance) {
   }
 }
 
+// The colour is summed in float (ColorModel::Ray), the transmittance in double:
+// over 16 513 steps of a thin coloured slab the colour stays the transfer
+// function's colour times the double opacity, on the scalar path and in packets.
+TEST(OpacityCorrection, ColourSummedInFloatKeepsItsRatioToOpacityOverManySteps) {
+  const int n = 129;  // the centre ray's path, voxels
+  auto vol = farmtest::volumeOf(n, [](int, int, int) { return 0.5f; });
+  const farm::Color colour{0.3f, 0.6f, 0.9f};
+  const double step = 1.0 / 128;
+  const TransferTable tf = farmtest::constantTable(colour, 0.01f, step);
+  for (bool simd : {false, true}) {
+    RenderSettings s;
+    s.earlyTermination = 1.0f;
+    s.simd = simd;
+    RenderStats st;
+    const PartialImage img = farmtest::renderView(*vol, tf, 0, 0, 9, s, &st);
+    ASSERT_TRUE(farmtest::premultipliedValid(img));
+    SCOPED_TRACE(testing::Message() << (simd ? "packets" : "scalar"));
+    EXPECT_GT(st.samples, uint64_t(n) * 128);  // the centre ray alone
+    const RGBA c = img.get(4, 4);
+    EXPECT_NEAR(c.a, 1.0 - std::pow(0.99, double(n)), 2e-4);
+    EXPECT_NEAR(c.r / c.a, colour.r, 2e-5);
+    EXPECT_NEAR(c.g / c.a, colour.g, 2e-5);
+    EXPECT_NEAR(c.b / c.a, colour.b, 2e-5);
+  }
+}
+
 // The depth effect: where the accumulated opacity of a homogeneous slab first
 // reaches one half, (1 - a)^L = 1/2, L = ln(1/2) / ln(1 - a) voxels past the entry.
 TEST(HalfOpacityDepth, MatchesTheAnalyticCrossingInAHomogeneousSlab) {
