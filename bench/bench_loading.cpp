@@ -290,11 +290,19 @@ std::string besideMe(const std::string& relative) {
   return (fs::read_symlink("/proc/self/exe").parent_path() / relative).lexically_normal().string();
 }
 
-std::vector<Layout> parseLayouts(const std::string& text) {
-  std::vector<Layout> v;
+// The non-empty items of a comma-separated list.
+std::vector<std::string> commaItems(const std::string& text) {
+  std::vector<std::string> v;
   std::stringstream ss(text);
   std::string item;
-  while (std::getline(ss, item, ',')) {
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) v.push_back(item);
+  return v;
+}
+
+std::vector<Layout> parseLayouts(const std::string& text) {
+  std::vector<Layout> v;
+  for (const std::string& item : commaItems(text)) {
     Layout l;
     char x = 0;
     std::istringstream in(item);
@@ -307,10 +315,7 @@ std::vector<Layout> parseLayouts(const std::string& text) {
 
 std::vector<int> parseInts(const std::string& text) {
   std::vector<int> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) v.push_back(std::atoi(item.c_str()));
+  for (const std::string& item : commaItems(text)) v.push_back(std::atoi(item.c_str()));
   return v;
 }
 
@@ -343,6 +348,13 @@ int main(int argc, char** argv) {
   app.add_flag("--no-video", noVideo, "skip the video table");
   app.add_flag("--no-load", noLoad, "skip the load table");
   CLI11_PARSE(app, argc, argv);
+  std::vector<Layout> layouts;
+  try {
+    layouts = parseLayouts(layoutsText);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "bench_loading: %s\n", e.what());
+    return 2;
+  }
   if (!loadOnceFile.empty()) return loadOnce(loadOnceFile, region, threads, warm);
 
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
@@ -422,7 +434,7 @@ int main(int argc, char** argv) {
     const size_t noPrefetch = variants.size();
     variants.push_back({"after, --no-prefetch", farmRender, " --no-prefetch"});
     variants.push_back({"after, prefetch (default)", farmRender, ""});
-    for (const Layout layout : parseLayouts(layoutsText)) {
+    for (const Layout layout : layouts) {
       std::vector<VideoRow> rows(variants.size());
       for (int r = 0; r < repeats; ++r)
         for (size_t v = 0; v < variants.size(); ++v)
