@@ -124,9 +124,9 @@ struct Lighting {
 // transmittance at the sample or hit (shadows.h); shadowSamples counts the lookups.
 template <class Classify, bool kShade, bool kShadows = false>
 struct ColorModel {
-  // Colour in float (what the image keeps; a float sum of a few thousand
-  // steps is within 1e-4 of the double one), transmittance in double: it
-  // decides early termination, and 1 - T of a thin medium is its opacity.
+  // Colour in float (what the image keeps; each addition rounds by at most
+  // 6e-8 of the sum), transmittance in double: it decides early
+  // termination, and 1 - T of a thin medium is its opacity (rendering.md).
   struct Ray {
     float r = 0, g = 0, b = 0;
     double T = 1;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "farm/render/frame_setup.h"
+#include "farm/render/raycaster_simd.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
 
@@ -81,6 +82,8 @@ TEST(OpacityCorrection, ColourSummedInFloatKeepsItsRatioToOpacityOverManySteps) 
     ASSERT_TRUE(farmtest::premultipliedValid(img));
     SCOPED_TRACE(testing::Message() << (simd ? "packets" : "scalar"));
     EXPECT_GT(st.samples, uint64_t(n) * 128);  // the centre ray alone
+    // The path asked for ran (packets need a SIMD target on this CPU).
+    EXPECT_EQ(st.packetRays, simd && !farm::simd::target().empty() ? st.rays : 0u);
     const RGBA c = img.get(4, 4);
     EXPECT_NEAR(c.a, 1.0 - std::pow(0.99, double(n)), 2e-4);
     EXPECT_NEAR(c.r / c.a, colour.r, 2e-5);
