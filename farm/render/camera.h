@@ -54,6 +54,7 @@ class Camera {
   const Vec3f& forward() const { return forward_; }
   const Vec3f& right() const { return right_; }
   const Vec3f& up() const { return up_; }
+  float tanHalf() const { return tanHalf_; }
 
   // Ray through the centre of pixel (x, y); y = 0 is the top row.
   Ray ray(int x, int y) const;

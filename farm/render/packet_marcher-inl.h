@@ -136,7 +136,9 @@ class PacketMarcher {
   // world distance; [tg0, ..] the ray's span through the whole domain, which
   // fixes the grid), taking the pieces whose midpoints may lie in [ta, tb]:
   // Marcher::marchInterval for one lane. False when no piece is left.
-  bool startInterval(size_t l, Vec3f o, Vec3f d, Vec3f dirWorld, float tg0, float a, float b, float ta, float tb) {
+  // `inv`: clipRay's reciprocals of d (0 where d is 0).
+  bool startInterval(size_t l, Vec3f o, Vec3f d, Vec3f inv, Vec3f dirWorld, float tg0, float a, float b, float ta,
+                     float tb) {
     const RayGrid grid(tg0, m_.s.dt);
     const int64_t ka = grid.firstSegment(a), kb = grid.lastSegment(a, b);
     const int64_t k0 = std::max(ka, grid.firstFrom(ta)), k1 = std::min(kb, grid.lastUpTo(tb));
@@ -146,9 +148,7 @@ class PacketMarcher {
     if (k0 > k1) return false;
     L_.ox[l] = o.x, L_.oy[l] = o.y, L_.oz[l] = o.z;
     L_.dx[l] = d.x, L_.dy[l] = d.y, L_.dz[l] = d.z;
-    // clipRay's reciprocals (unused where d is 0).
-    L_.ix[l] = d.x != 0 ? 1.0f / d.x : 0.0f, L_.iy[l] = d.y != 0 ? 1.0f / d.y : 0.0f;
-    L_.iz[l] = d.z != 0 ? 1.0f / d.z : 0.0f;
+    L_.ix[l] = inv.x, L_.iy[l] = inv.y, L_.iz[l] = inv.z;
     L_.wx[l] = dirWorld.x, L_.wy[l] = dirWorld.y, L_.wz[l] = dirWorld.z;
     L_.t0[l] = tg0, L_.a[l] = a, L_.b[l] = b;
     L_.k[l] = int32_t(k0), L_.kEnd[l] = int32_t(k1), L_.ka[l] = int32_t(ka), L_.kb[l] = int32_t(kb);
@@ -933,7 +933,21 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
       const VF f = hn::Floor(hn::Sub(hn::Div(hn::Sub(tout, t0), hn::Set(df, m_.s.dt)), hn::Set(df, 0.5f)));
       const VI target = hn::Sub(hn::ConvertTo(di, f), hn::Set(di, 1));
       const VI k = hn::Load(di, L_.k);
-      hn::Store(hn::IfThenElse(maskOf(di, jump), hn::Max(k, target), k), di, L_.k);
+      const VI to = hn::Max(k, target);
+      // Marcher::marchRange's check of the piece after the jump, computed as
+      // step() computes a midpoint: it passes the piece when it is a whole one
+      // still in this brick, so that no step is spent on it (8 % of a frame's
+      // lane steps in bench_renderer).
+      const VI n = hn::Add(to, hn::Set(di, 1));
+      const VF dtV = hn::Set(df, m_.s.dt);
+      const VF mid = hn::Add(hn::Add(t0, hn::Mul(hn::ConvertTo(df, n), dtV)), hn::Mul(hn::Set(df, 0.5f), dtV));
+      const Vec3f hi = m_.s.centresHi;
+      const Cells c = cellsOf(clampAxis(hn::Add(ox, hn::Mul(dx, mid)), hi.x), clampAxis(hn::Add(oy, hn::Mul(dy, mid)), hi.y),
+                              clampAxis(hn::Add(oz, hn::Mul(dz, mid)), hi.z));
+      const auto here =
+          hn::And(hn::And(hn::ShiftRight<3>(c.cx) == bx, hn::ShiftRight<3>(c.cy) == by), hn::ShiftRight<3>(c.cz) == bz);
+      const auto whole = hn::And(hn::And(n != hn::Load(di, L_.ka), n != hn::Load(di, L_.kb)), hn::Load(di, L_.kEnd) > to);
+      hn::Store(hn::IfThenElse(maskOf(di, jump), hn::IfThenElse(hn::And(here, whole), n, to), k), di, L_.k);
     }
   }
   return passed;
@@ -1098,6 +1112,75 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
 
 // --- a tile ---------------------------------------------------------------------
 
+// The rays of a tile's pixels, N at a time: Camera::ray, the index-space
+// direction and the two clipRay of Marcher::march (the whole domain, then
+// this renderer's region), operation for operation, so bit for bit (this
+// file has no FMA). One pass per tile in vectors costs less than one ray at a
+// time where a lane is refilled (bench_renderer).
+template <class DF>
+struct TileRays {
+  std::vector<float> d[3], inv[3], world[3], tg0, tg1, tb0, tb1;
+  std::vector<uint8_t> hit;  // both clips keep some of the ray
+
+  // `x`, `y`: the pixels, padded to a multiple of N.
+  void compute(const Camera& cam, Vec3f o, Vec3f spacing, const Bounds3f& domain, const Bounds3f& owned,
+               const std::vector<int32_t>& x, const std::vector<int32_t>& y) {
+    namespace hn = hwy::HWY_NAMESPACE;
+    using VF = hn::Vec<DF>;
+    const DF df;
+    const hn::RebindToSigned<DF> di;
+    constexpr size_t N = hn::MaxLanes(DF());
+    const size_t n = x.size();
+    for (auto* v : {&d[0], &d[1], &d[2], &inv[0], &inv[1], &inv[2], &world[0], &world[1], &world[2], &tg0, &tg1, &tb0, &tb1})
+      v->resize(n);
+    hit.resize(n);
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), two = hn::Set(df, 2.0f), half = hn::Set(df, 0.5f);
+    const VF side = hn::Set(df, float(std::min(cam.width(), cam.height()))), tanHalf = hn::Set(df, cam.tanHalf());
+    const VF width = hn::Set(df, float(cam.width())), height = hn::Set(df, float(cam.height()));
+    const Vec3f f = cam.forward(), r = cam.right(), u = cam.up();
+    // clipRay of one box: t0 = max(t0, ta), t1 = min(t1, tb) as std::max and std::min pick.
+    const auto clip = [&](const VF* dv, const VF* iv, const Bounds3f& box, VF& t0, VF& t1) {
+      t0 = zero, t1 = hn::Set(df, std::numeric_limits<float>::max());
+      auto miss = hn::Lt(zero, zero);  // none
+      for (int a = 0; a < 3; ++a) {
+        const auto flat = dv[a] == zero;
+        if (o[a] < box.lo[a] || o[a] > box.hi[a]) miss = hn::Or(miss, flat);
+        VF ta = hn::Mul(hn::Set(df, box.lo[a] - o[a]), iv[a]), tb = hn::Mul(hn::Set(df, box.hi[a] - o[a]), iv[a]);
+        const auto swap = ta > tb;
+        const VF lo = hn::IfThenElse(swap, tb, ta), hi = hn::IfThenElse(swap, ta, tb);
+        t0 = hn::IfThenElse(hn::AndNot(flat, t0 < lo), lo, t0);
+        t1 = hn::IfThenElse(hn::AndNot(flat, hi < t1), hi, t1);
+      }
+      return hn::AndNot(miss, t0 <= t1);
+    };
+    for (size_t i = 0; i < n; i += N) {
+      const VF px = hn::ConvertTo(df, hn::LoadU(di, x.data() + i)), py = hn::ConvertTo(df, hn::LoadU(di, y.data() + i));
+      const VF su = hn::Mul(hn::Div(hn::Sub(hn::Mul(two, hn::Add(px, half)), width), side), tanHalf);
+      const VF sv = hn::Mul(hn::Div(hn::Sub(height, hn::Mul(two, hn::Add(py, half))), side), tanHalf);
+      VF w[3], dv[3], iv[3];
+      for (int a = 0; a < 3; ++a) w[a] = hn::Add(hn::Add(hn::Set(df, f[a]), hn::Mul(hn::Set(df, r[a]), su)), hn::Mul(hn::Set(df, u[a]), sv));
+      const VF len = hn::Sqrt(hn::Add(hn::Add(hn::Mul(w[0], w[0]), hn::Mul(w[1], w[1])), hn::Mul(w[2], w[2])));
+      const auto positive = len > zero;
+      for (int a = 0; a < 3; ++a) {
+        w[a] = hn::IfThenElseZero(positive, hn::Div(w[a], len));
+        dv[a] = hn::Div(w[a], hn::Set(df, spacing[a]));
+        iv[a] = hn::IfThenElseZero(hn::Not(dv[a] == zero), hn::Div(one, dv[a]));
+        hn::StoreU(w[a], df, world[a].data() + i);
+        hn::StoreU(dv[a], df, d[a].data() + i);
+        hn::StoreU(iv[a], df, inv[a].data() + i);
+      }
+      VF a0, a1, b0, b1;
+      const auto kept = hn::And(clip(dv, iv, domain, a0, a1), clip(dv, iv, owned, b0, b1));
+      hn::StoreU(a0, df, tg0.data() + i), hn::StoreU(a1, df, tg1.data() + i);
+      hn::StoreU(b0, df, tb0.data() + i), hn::StoreU(b1, df, tb1.data() + i);
+      const auto bits = hn::RebindMask(di, kept);
+      HWY_ALIGN int32_t k[N];
+      hn::Store(hn::IfThenElseZero(bits, hn::Set(di, 1)), di, k);
+      for (size_t l = 0; l < N; ++l) hit[i + l] = uint8_t(k[l]);
+    }
+  }
+};
+
 // The rays of `tile` (pixels x0..x1, y0..y1), in packets of 4 x (N / 4)
 // pixels; a lane whose ray is done takes the next ray of the tile, so the
 // lanes stay busy. `rays` (row-major over the tile, initialised by the caller)
@@ -1112,17 +1195,26 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
   constexpr int bw = 4, bh = int(N) / 4;
   // Pixels in block order, so that the lanes of a packet are neighbours.
   thread_local std::vector<int> order;
-  order.clear();
+  thread_local std::vector<int32_t> orderX, orderY;  // their image coordinates, padded to N
+  thread_local TileRays<DF> tileRays;
+  order.clear(), orderX.clear(), orderY.clear();
   const int w = tile.width(), h = tile.height();
   for (int by = 0; by < h; by += bh)
     for (int bx = 0; bx < w; bx += bw)
       for (int y = by; y < std::min(h, by + bh); ++y)
-        for (int x = bx; x < std::min(w, bx + bw); ++x) order.push_back(y * w + x);
+        for (int x = bx; x < std::min(w, bx + bw); ++x) {
+          order.push_back(y * w + x);
+          orderX.push_back(tile.x0 + x), orderY.push_back(tile.y0 + y);
+        }
+  while (orderX.size() % N) orderX.push_back(tile.x0), orderY.push_back(tile.y0);
+  const Vec3f spacing = m.vol.info().spacing;
+  const Vec3f origin = (cam.eye() - voxelZero) / spacing;  // every ray's, in index space
+  tileRays.compute(cam, origin, spacing, m.s.domain, m.s.ownedRegion, orderX, orderY);
 
   // A lane's ray: its pixel (-1: none) and the spans of it still to march.
   struct LaneRay {
     int pixel = -1;
-    Vec3f o, d, dirWorld;
+    Vec3f o, d, inv, dirWorld;
     float tg0 = 0, ta = 0, tb = 0;
     size_t span = 0;
   };
@@ -1136,18 +1228,19 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
     while (r.span < spans.size()) {
       const RaySpan sp = spans[r.span++];
       if (!(sp.t1 > r.ta && sp.t0 < r.tb)) continue;
-      if (packet.startInterval(l, r.o, r.d, r.dirWorld, r.tg0, sp.t0, sp.t1, std::max(r.ta, sp.t0), std::min(r.tb, sp.t1)))
+      if (packet.startInterval(l, r.o, r.d, r.inv, r.dirWorld, r.tg0, sp.t0, sp.t1, std::max(r.ta, sp.t0),
+                               std::min(r.tb, sp.t1)))
         return true;
     }
     return false;
   };
 
   Packet packet(m, tables);
-  const Vec3f spacing = m.vol.info().spacing;
   size_t next = 0;
+  constexpr uint32_t kAll = N >= 32 ? ~0u : (1u << N) - 1;
   for (;;) {
-    for (size_t l = 0; l < N; ++l) {
-      if (packet.active() & (1u << l)) continue;
+    for (uint32_t idle = ~packet.active() & kAll; idle; idle &= idle - 1) {
+      const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(idle));
       LaneRay& r = lane[l];
       if (r.pixel >= 0) {
         // Its span is done: the next one, unless the ray has terminated.
@@ -1156,12 +1249,13 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
         r.pixel = -1;
       }
       while (next < order.size()) {
-        const int pixel = order[next++];
-        const Ray ray = cam.ray(tile.x0 + pixel % w, tile.y0 + pixel / w);
-        r.o = (ray.origin - voxelZero) / spacing, r.d = ray.direction / spacing, r.dirWorld = ray.direction;
-        float tg0, tg1, tb0, tb1;
-        if (!march::clipRay(r.o, r.d, m.s.domain.lo, m.s.domain.hi, tg0, tg1)) continue;
-        if (!march::clipRay(r.o, r.d, m.s.ownedRegion.lo, m.s.ownedRegion.hi, tb0, tb1)) continue;
+        const size_t i = next++;
+        if (!tileRays.hit[i]) continue;
+        const int pixel = order[i];
+        const TileRays<DF>& tr = tileRays;
+        r.o = origin, r.d = {tr.d[0][i], tr.d[1][i], tr.d[2][i]}, r.inv = {tr.inv[0][i], tr.inv[1][i], tr.inv[2][i]};
+        r.dirWorld = {tr.world[0][i], tr.world[1][i], tr.world[2][i]};
+        const float tg0 = tr.tg0[i], tg1 = tr.tg1[i], tb0 = tr.tb0[i], tb1 = tr.tb1[i];
         ++st.rays;
         ++st.packetRays;
         r.tg0 = tg0, r.ta = std::max(tb0, tg0), r.tb = std::min(tb1, tg1), r.span = 0;
