@@ -6,13 +6,15 @@
 // Every lane follows the scalar loop step for step: the same pieces of the
 // global ray grid, positions and trilinear weights computed with the same
 // float operations in the same order (no FMA: the translation unit is built
-// with -ffp-contract=off), the same bricks entered through
-// Marcher::enterBrick (per lane in scalar code: a ray changes brick every few
-// pieces), the same table entries, the same compositing (colour in float,
-// transmittance in double, as ColorModel::Ray). Only two things
-// round differently: vector expm1 (pre-integration's opacity) and pow
-// (shading) replace libm's, and the pieces cut by an interval's ends are
-// classified by the scalar classification itself, so they are the reference's.
+// with -ffp-contract=off), the same bricks entered and transparent ones
+// jumped over (enterBricks, from a per-frame brick table), the same table
+// entries, the same compositing (colour in float, transmittance in double, as
+// ColorModel::Ray). Only the piece after a jump, which the scalar loop
+// re-examines in a step of its own, is re-examined inside the jump (the same
+// pieces, one step fewer). Only two things round differently: vector expm1
+// (pre-integration's opacity) and pow (shading) replace libm's, and the
+// pieces cut by an interval's ends are classified by the scalar
+// classification itself, so they are the reference's.
 //
 // The loop is software-pipelined: each step samples its pieces, then
 // classifies and composites the pieces the step before sampled, so that the
@@ -1125,7 +1127,6 @@ struct TileRays {
   // `x`, `y`: the pixels, padded to a multiple of N.
   void compute(const Camera& cam, Vec3f o, Vec3f spacing, const Bounds3f& domain, const Bounds3f& owned,
                const std::vector<int32_t>& x, const std::vector<int32_t>& y) {
-    namespace hn = hwy::HWY_NAMESPACE;
     using VF = hn::Vec<DF>;
     const DF df;
     const hn::RebindToSigned<DF> di;
