@@ -451,13 +451,29 @@ class PacketMarcher {
       a.u = hn::Sub(f, hn::PromoteTo(dd, i));
       return a;
     };
-    const auto lerp = [&](const double* t, const At& a) {
-      const VD t0 = hn::GatherIndex(dd, t, a.i), t1 = hn::GatherIndex(dd, t + 1, a.i);
-      return hn::Add(t0, hn::Mul(hn::Sub(t1, t0), a.u));
+    // The prefix integrals at F and B: P alone for a map, (P, Kr, Kg, Kb)
+    // for colour, from both entries' rows.
+    const double* table = pre.prefix();
+    struct Prefix {
+      VD p, r, g, b;
+    };
+    const auto lerped = [&](const At& a) {
+      Prefix q;
+      const auto lerp = [&](VD t0, VD t1) { return hn::Add(t0, hn::Mul(hn::Sub(t1, t0), a.u)); };
+      if constexpr (kColour) {
+        VD e[8];
+        entryRows(table, a.i, e);
+        q.p = lerp(e[0], e[4]), q.r = lerp(e[1], e[5]), q.g = lerp(e[2], e[6]), q.b = lerp(e[3], e[7]);
+      } else {
+        const VL i4 = hn::ShiftLeft<2>(a.i);
+        q.p = lerp(hn::GatherIndex(dd, table, i4), hn::GatherIndex(dd, table + 4, i4));
+      }
+      return q;
     };
     const At F = at(xf), B = at(xb);
+    const Prefix front = lerped(F), back = lerped(B);
     const VD dx = hn::Sub(xb, xf);
-    const VD dp = hn::Sub(lerp(pre.p(), B), lerp(pre.p(), F));
+    const VD dp = hn::Sub(back.p, front.p);
     const VD vox = hn::Set(dd, voxels);
     Segment s;
     s.depth = hn::Div(hn::Mul(vox, dp), dx);
@@ -465,11 +481,8 @@ class PacketMarcher {
     s.depth = hn::IfThenElseZero(hasDepth, s.depth);
     if constexpr (kColour) {
       const VD safe = hn::IfThenElse(hasDepth, dp, one);
-      const auto colour = [&](int ch) {
-        const double* k = pre.k(ch);
-        return toFloatValues(hn::Div(hn::Sub(lerp(k, B), lerp(k, F)), safe));
-      };
-      s.r = colour(0), s.g = colour(1), s.b = colour(2);
+      const auto colour = [&](VD kb, VD kf) { return toFloatValues(hn::Div(hn::Sub(kb, kf), safe)); };
+      s.r = colour(back.r, front.r), s.g = colour(back.g, front.g), s.b = colour(back.b, front.b);
     }
     // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at the float midpoint.
     const MD degenerate = hn::And(mask, hn::Abs(dx) < hn::Set(dd, PreIntegratedTable::kDegenerate));
@@ -478,9 +491,8 @@ class PacketMarcher {
       // entryOf(x) = min(int(x * 4095f), 4094): the product in float.
       const VD fm = toFloatValues(hn::Mul(xm, hn::Set(dd, double(kE - 1))));
       hn::Vec<DIH> im = hn::Min(hn::DemoteTo(dih, hn::IfThenElseZero(inRange, fm)), hn::Set(dih, kE - 2));
-      const VL i = hn::IfThenElseZero(hn::RebindMask(dl, inRange), hn::PromoteTo(dl, im));
-      const double* p = pre.p();
-      const VD p0 = hn::GatherIndex(dd, p, i), p1 = hn::GatherIndex(dd, p + 1, i);
+      const VL i = hn::ShiftLeft<2>(hn::IfThenElseZero(hn::RebindMask(dl, inRange), hn::PromoteTo(dl, im)));
+      const VD p0 = hn::GatherIndex(dd, table, i), p1 = hn::GatherIndex(dd, table + 4, i);
       const VD dpp = hn::Sub(p1, p0);
       const MD positive = hn::And(inRange, dpp > zero);
       const VD depth = hn::Mul(hn::Mul(vox, dpp), hn::Set(dd, double(kE - 1)));
@@ -488,8 +500,8 @@ class PacketMarcher {
       if constexpr (kColour) {
         const VD safe = hn::IfThenElse(positive, dpp, one);
         const auto colour = [&](int ch) {
-          const double* k = pre.k(ch);
-          return toFloatValues(hn::Div(hn::Sub(hn::GatherIndex(dd, k + 1, i), hn::GatherIndex(dd, k, i)), safe));
+          const double* k = table + 1 + ch;
+          return toFloatValues(hn::Div(hn::Sub(hn::GatherIndex(dd, k + 4, i), hn::GatherIndex(dd, k, i)), safe));
         };
         s.r = hn::IfThenElse(degenerate, colour(0), s.r);
         s.g = hn::IfThenElse(degenerate, colour(1), s.g);
@@ -497,6 +509,59 @@ class PacketMarcher {
       }
     }
     return s;
+  }
+  // Entries i and i + 1 of the pre-integrated prefix table (P, Kr, Kg, Kb
+  // each) for every lane: e[0..3] of entry i, e[4..7] of entry i + 1. One
+  // 64-byte row per lane, transposed, where the instruction set has it
+  // (AVX-512: 8 loads and 24 shuffles for 8 gathers; AVX2 likewise), else
+  // gathered.
+  static HWY_INLINE void entryRows(const double* table, VL i, VD* e) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    if constexpr (NH == 8) {
+      HWY_ALIGN int64_t idx[8];
+      hn::Store(i, DL(), idx);
+      __m512d r[8], t[8], u[8];
+      for (int j = 0; j < 8; ++j) r[j] = _mm512_loadu_pd(table + 4 * idx[j]);
+      // r[j] = row of lane j; t: pairs of rows by even and odd fields.
+      for (int j = 0; j < 4; ++j) {
+        t[2 * j] = _mm512_unpacklo_pd(r[2 * j], r[2 * j + 1]);
+        t[2 * j + 1] = _mm512_unpackhi_pd(r[2 * j], r[2 * j + 1]);
+      }
+      // u: fields (0, 4), (2, 6), (1, 5), (3, 7) of rows 0-3, then of rows 4-7.
+      for (int h = 0; h < 2; ++h) {
+        const __m512d* q = t + 4 * h;
+        u[4 * h + 0] = _mm512_shuffle_f64x2(q[0], q[2], 0x88);
+        u[4 * h + 1] = _mm512_shuffle_f64x2(q[0], q[2], 0xDD);
+        u[4 * h + 2] = _mm512_shuffle_f64x2(q[1], q[3], 0x88);
+        u[4 * h + 3] = _mm512_shuffle_f64x2(q[1], q[3], 0xDD);
+      }
+      const int field[4][2] = {{0, 4}, {2, 6}, {1, 5}, {3, 7}};
+      for (int k = 0; k < 4; ++k) {
+        e[field[k][0]] = VD{_mm512_shuffle_f64x2(u[k], u[4 + k], 0x88)};
+        e[field[k][1]] = VD{_mm512_shuffle_f64x2(u[k], u[4 + k], 0xDD)};
+      }
+      return;
+    }
+#elif HWY_TARGET == HWY_AVX2
+    if constexpr (NH == 4) {
+      HWY_ALIGN int64_t idx[4];
+      hn::Store(i, DL(), idx);
+      for (int entry = 0; entry < 2; ++entry) {
+        __m256d r[4];
+        for (int j = 0; j < 4; ++j) r[j] = _mm256_loadu_pd(table + 4 * idx[j] + 4 * entry);
+        const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        e[4 * entry + 0] = VD{_mm256_permute2f128_pd(t0, t2, 0x20)};
+        e[4 * entry + 1] = VD{_mm256_permute2f128_pd(t1, t3, 0x20)};
+        e[4 * entry + 2] = VD{_mm256_permute2f128_pd(t0, t2, 0x31)};
+        e[4 * entry + 3] = VD{_mm256_permute2f128_pd(t1, t3, 0x31)};
+      }
+      return;
+    }
+#endif
+    const DD dd;
+    const VL i4 = hn::ShiftLeft<2>(i);
+    for (int k = 0; k < 8; ++k) e[k] = hn::GatherIndex(dd, table + k, i4);
   }
   // Rounds double lanes to float values (kept in double).
   static HWY_INLINE VD toFloatValues(VD v) { return hn::PromoteTo(DD(), hn::DemoteTo(DH(), v)); }
@@ -669,8 +734,7 @@ class PacketMarcher {
   struct Entered {
     uint32_t visited, skipped;
   };
-  uint32_t enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t0,
-                       Entered& entered);
+  uint32_t enterBricks(uint32_t changed, VI bx, VI by, VI bz, Entered& entered);
 
   // The model's part of one iteration: adds the pieces of `sample` lanes;
   // returns the lanes whose ray has terminated.
@@ -801,7 +865,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n, Regs& R) {
   const auto same = hn::And(hn::And(bx == hn::Load(di, L_.bx), by == hn::Load(di, L_.by)), bz == hn::Load(di, L_.bz));
   const uint32_t changed = pieces & ~bitsOf(di, same);
   Entered entered{};
-  const uint32_t passed = changed ? enterBricks(changed, bx, by, bz, ox, oy, oz, dx, dy, dz, t0, entered) : 0;
+  const uint32_t passed = changed ? enterBricks(changed, bx, by, bz, entered) : 0;
   const uint32_t sample = pieces & ~passed & ~transparent_;
 
   if (sample) {
@@ -873,8 +937,7 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pend
 }
 
 template <class DF, class Access, class Model>
-uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, VI by, VI bz, VF ox, VF oy, VF oz,
-                                                       VF dx, VF dy, VF dz, VF t0, Entered& out) {
+uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, VI by, VI bz, Entered& out) {
   const DF df;
   const DI di;
   const Bounds3i& own = m_.s.owned;
@@ -913,6 +976,11 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
     }
   }
   if (opaque) {
+    // The rays from the lanes' state (passing them as arguments costs the
+    // caller spills of its registers on every brick entry).
+    const VF ox = hn::Load(df, L_.ox), oy = hn::Load(df, L_.oy), oz = hn::Load(df, L_.oz);
+    const VF dx = hn::Load(df, L_.dx), dy = hn::Load(df, L_.dy), dz = hn::Load(df, L_.dz);
+    const VF t0 = hn::Load(df, L_.t0);
     // Transparent: clipRay against the brick's sample region (VolumeInfo::sampleRegion), then the jump.
     const auto axis = [&](VI b, int dim, VF o, VF d, VF inv, VF& tin, VF& tout, hn::Mask<DF>& miss) {
       const VI lo8 = hn::ShiftLeft<3>(b), hi8 = hn::ShiftLeft<3>(hn::Add(b, hn::Set(di, 1)));

@@ -12,10 +12,7 @@ double extinction(double alpha) { return -std::log1p(-std::min(alpha, kMaxVoxelA
 
 PreIntegratedTable::PreIntegratedTable(const TransferTable& tf) : dt_(tf.step()) {
   constexpr int n = kEntries;
-  p_.assign(n, 0.0);
-  kr_.assign(n, 0.0);
-  kg_.assign(n, 0.0);
-  kb_.assign(n, 0.0);
+  prefix_.assign(4 * size_t(n), 0.0);
   straight_.resize(n);
   for (int i = 0; i < n; ++i) straight_[size_t(i)] = tf.straight(i);
   // Entry i spans [x_i, x_i+1]: its mean extinction and colour-weighted
@@ -25,10 +22,12 @@ PreIntegratedTable::PreIntegratedTable(const TransferTable& tf) : dt_(tf.step())
     const double t0 = extinction(tf.voxelAlpha(i)), t1 = extinction(tf.voxelAlpha(i + 1));
     const Color& c0 = straight_[size_t(i)];
     const Color& c1 = straight_[size_t(i) + 1];
-    p_[size_t(i) + 1] = p_[size_t(i)] + 0.5 * (t0 + t1) * h;
-    kr_[size_t(i) + 1] = kr_[size_t(i)] + 0.5 * (t0 * c0.r + t1 * c1.r) * h;
-    kg_[size_t(i) + 1] = kg_[size_t(i)] + 0.5 * (t0 * c0.g + t1 * c1.g) * h;
-    kb_[size_t(i) + 1] = kb_[size_t(i)] + 0.5 * (t0 * c0.b + t1 * c1.b) * h;
+    const double* e = &prefix_[4 * size_t(i)];
+    double* next = &prefix_[4 * size_t(i) + 4];
+    next[0] = e[0] + 0.5 * (t0 + t1) * h;
+    next[1] = e[1] + 0.5 * (t0 * c0.r + t1 * c1.r) * h;
+    next[2] = e[2] + 0.5 * (t0 * c0.g + t1 * c1.g) * h;
+    next[3] = e[3] + 0.5 * (t0 * c0.b + t1 * c1.b) * h;
   }
 }
 

@@ -56,16 +56,16 @@ class PreIntegratedTable {
   // The limit x_b -> x_f: the entry's extinction and mean colour.
   Segment point(float x, double voxels) const {
     if (!(x >= 0.0f && x <= 1.0f)) return {0.0, {}};
-    const size_t i = entryOf(x);
-    const double dp = p_[i + 1] - p_[i];
+    const double* e = &prefix_[4 * entryOf(x)];
+    const double dp = e[4] - e[0];
     if (!(dp > 0)) return {0.0, colorAt(x)};
     return {voxels * dp * double(kEntries - 1),
-            {float((kr_[i + 1] - kr_[i]) / dp), float((kg_[i + 1] - kg_[i]) / dp), float((kb_[i + 1] - kb_[i]) / dp)}};
+            {float((e[5] - e[1]) / dp), float((e[6] - e[2]) / dp), float((e[7] - e[3]) / dp)}};
   }
 
-  // The prefix tables (kEntries each) for vector code.
-  const double* p() const { return p_.data(); }
-  const double* k(int channel) const { return channel == 0 ? kr_.data() : (channel == 1 ? kg_.data() : kb_.data()); }
+  // The prefix integrals for vector code: (P, Kr, Kg, Kb) of entry i at
+  // 4 i, so that entries i and i + 1 are one 64-byte load.
+  const double* prefix() const { return prefix_.data(); }
 
   // Below this |x_b - x_f| a segment counts as constant (far below one entry, 2.4e-4).
   static constexpr double kDegenerate = 1.0 / (1 << 22);
@@ -80,13 +80,14 @@ class PreIntegratedTable {
     const double f = double(c) * double(kEntries - 1);
     const size_t i = size_t(std::min(int(f), kEntries - 2));
     const double u = f - double(i);
-    const auto lerp = [&](const std::vector<double>& t) { return t[i] + (t[i + 1] - t[i]) * u; };
-    return {lerp(p_), lerp(kr_), lerp(kg_), lerp(kb_)};
+    const double* e = &prefix_[4 * i];
+    const auto lerp = [&](int k) { return e[k] + (e[4 + k] - e[k]) * u; };
+    return {lerp(0), lerp(1), lerp(2), lerp(3)};
   }
   Color colorAt(float x) const;
 
   double dt_;
-  std::vector<double> p_, kr_, kg_, kb_;
+  std::vector<double> prefix_;  // (P, Kr, Kg, Kb) per entry
   std::vector<Color> straight_;
 };
 
