@@ -555,8 +555,8 @@ int main(int argc, char** argv) {
            << fmt("%.1f", load[0]) << " at the start. Do not edit by hand: run `build/release/bench/bench_accuracy "
            << "--out docs` and commit the result.\n\n"
            << "Times are per frame, the fastest of up to " << o.repeats << " renders (fewer once a row has taken "
-           << o.rowBudget << " s): the machine was shared with other work and loaded, and the fastest render is the "
-           << "one least disturbed by it. Compare ratios within one run, not across runs. Error: RMSE of the final RGB over black, float, [0, 1] units, over all pixels; PSNR = 20 log10(1 / "
+           << o.rowBudget << " s): the fastest render is the one least disturbed by other work on the machine. "
+           << "Compare ratios within one run, not across runs. Error: RMSE of the final RGB over black, float, [0, 1] units, over all pixels; PSNR = 20 log10(1 / "
            << "RMSE). In every plot the grey band and the black rings mark the Pareto front: the settings that no "
            << "other setting of the same plot beats in both time and error (● in the tables).\n\n";
     std::vector<std::pair<std::string, PartialImage>> frames;
