@@ -224,11 +224,17 @@ int main(int argc, char** argv) {
             }
             allThreads = t.median;
           }
-          std::printf("  %-15s  %-6s  %7d  %9.3f  %12llu  %11.1f  %18.1f  %9.2f  %10.3f  %9.1f  %10.2e\n",
+          // Against the scalar row, when --paths ran it first.
+          const bool haveScalar = scalarTime > 0;
+          char ratio[32] = "-", diff[32] = "-";
+          if (haveScalar) {
+            std::snprintf(ratio, sizeof ratio, "%.2f", scalarTime / t.median);
+            std::snprintf(diff, sizeof diff, "%.2e", double(maxAbsDifference(t.image, scalarImage)));
+          }
+          std::printf("  %-15s  %-6s  %7d  %9.3f  %12llu  %11.1f  %18.1f  %9s  %10.3f  %9.1f  %10s\n",
                       cls == Classification::Point ? "point" : "pre-integrated", path.c_str(), n, t.median,
-                      static_cast<unsigned long long>(t.stats.samples), rate, rate / n, scalarTime / t.median,
-                      t.cpuMedian, double(t.stats.samples) / t.cpuMedian / 1e6,
-                      double(maxAbsDifference(t.image, scalarImage)));
+                      static_cast<unsigned long long>(t.stats.samples), rate, rate / n, ratio, t.cpuMedian,
+                      double(t.stats.samples) / t.cpuMedian / 1e6, diff);
           (void)scalarCpu;
           std::fflush(stdout);
         }
