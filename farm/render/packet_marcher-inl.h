@@ -67,6 +67,23 @@ struct StepVoxels {
   }
 };
 
+// One axis of march::clipRay in vectors, for lanes with their own origin o,
+// direction d (inv: 1 / d, 0 where d is 0) and slab [lo, hi]: t0 = max(t0,
+// ta), t1 = min(t1, tb) as std::max and std::min pick them; a lane parallel
+// to the slab and outside it misses.
+template <class DF>
+HWY_INLINE void clipAxis(hn::Vec<DF> o, hn::Vec<DF> d, hn::Vec<DF> inv, hn::Vec<DF> lo, hn::Vec<DF> hi,
+                         hn::Vec<DF>& t0, hn::Vec<DF>& t1, hn::Mask<DF>& miss) {
+  const DF df;
+  const hn::Mask<DF> flat = d == hn::Zero(df);
+  miss = hn::Or(miss, hn::And(flat, hn::Or(o < lo, o > hi)));
+  const hn::Vec<DF> ta = hn::Mul(hn::Sub(lo, o), inv), tb = hn::Mul(hn::Sub(hi, o), inv);
+  const hn::Mask<DF> swap = ta > tb;
+  const hn::Vec<DF> nearT = hn::IfThenElse(swap, tb, ta), farT = hn::IfThenElse(swap, ta, tb);
+  t0 = hn::IfThenElse(hn::AndNot(flat, t0 < nearT), nearT, t0);
+  t1 = hn::IfThenElse(hn::AndNot(flat, farT < t1), farT, t1);
+}
+
 template <class Access>
 struct AccessOf;
 template <class S>
@@ -346,9 +363,16 @@ class PacketMarcher {
   }
   // Marcher::valueAt: the normalised value at ray distance t.
   HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t) const {
+    VF px, py, pz;
+    clampedAt(ox, oy, oz, dx, dy, dz, t, px, py, pz);
+    return normalise(anywhere(px, py, pz));
+  }
+  // clampToVoxelCentres(o + d t): where a piece of the ray samples.
+  HWY_INLINE void clampedAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t, VF& px, VF& py, VF& pz) const {
     const Vec3f hi = m_.s.centresHi;
-    return normalise(anywhere(clampAxis(hn::Add(ox, hn::Mul(dx, t)), hi.x), clampAxis(hn::Add(oy, hn::Mul(dy, t)), hi.y),
-                              clampAxis(hn::Add(oz, hn::Mul(dz, t)), hi.z)));
+    px = clampAxis(hn::Add(ox, hn::Mul(dx, t)), hi.x);
+    py = clampAxis(hn::Add(oy, hn::Mul(dy, t)), hi.y);
+    pz = clampAxis(hn::Add(oz, hn::Mul(dz, t)), hi.z);
   }
 
   // --- classification ---------------------------------------------------------
@@ -822,7 +846,6 @@ template <bool kFull>
 HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n, Regs& R) {
   const DF df;
   const DI di;
-  const Vec3f hi = m_.s.centresHi;
   const float dt = m_.s.dt;
   const VF dtV = hn::Set(df, dt), halfV = hn::Set(df, 0.5f);
   // Sampling does not wait for the last pieces' compositing: a lane that
@@ -857,9 +880,8 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n, Regs& R) {
   const VF ox = hn::Load(df, L_.ox), oy = hn::Load(df, L_.oy), oz = hn::Load(df, L_.oz);
   const VF dx = hn::Load(df, L_.dx), dy = hn::Load(df, L_.dy), dz = hn::Load(df, L_.dz);
   const VF mid = hn::Add(start, hn::Mul(halfV, length));
-  const VF px = clampAxis(hn::Add(ox, hn::Mul(dx, mid)), hi.x);
-  const VF py = clampAxis(hn::Add(oy, hn::Mul(dy, mid)), hi.y);
-  const VF pz = clampAxis(hn::Add(oz, hn::Mul(dz, mid)), hi.z);
+  VF px, py, pz;
+  clampedAt(ox, oy, oz, dx, dy, dz, mid, px, py, pz);
   const Cells c = cellsOf(px, py, pz);
   const VI bx = hn::ShiftRight<3>(c.cx), by = hn::ShiftRight<3>(c.cy), bz = hn::ShiftRight<3>(c.cz);
   const auto same = hn::And(hn::And(bx == hn::Load(di, L_.bx), by == hn::Load(di, L_.by)), bz == hn::Load(di, L_.bz));
@@ -987,11 +1009,7 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
       const VF lo = hn::IfThenElse(hn::RebindMask(df, b > hn::Zero(di)), hn::ConvertTo(df, lo8), hn::Set(df, -0.5f));
       const VF hi = hn::IfThenElse(hn::RebindMask(df, hi8 > hn::Set(di, dim - 1)), hn::Set(df, float(dim) - 0.5f),
                                    hn::ConvertTo(df, hi8));
-      const hn::Mask<DF> flat = d == hn::Zero(df);
-      miss = hn::Or(miss, hn::And(flat, hn::Or(o < lo, o > hi)));
-      const VF ta = hn::Mul(hn::Sub(lo, o), inv), tb = hn::Mul(hn::Sub(hi, o), inv);
-      tin = hn::IfThenElse(flat, tin, hn::Max(tin, hn::Min(ta, tb)));
-      tout = hn::IfThenElse(flat, tout, hn::Min(tout, hn::Max(ta, tb)));
+      clipAxis<DF>(o, d, inv, lo, hi, tin, tout, miss);
     };
     VF tin = hn::Zero(df), tout = hn::Set(df, std::numeric_limits<float>::max());
     hn::Mask<DF> miss = hn::Lt(tin, tin);  // none
@@ -1011,9 +1029,9 @@ uint32_t PacketMarcher<DF, Access, Model>::enterBricks(uint32_t changed, VI bx, 
       const VI n = hn::Add(to, hn::Set(di, 1));
       const VF dtV = hn::Set(df, m_.s.dt);
       const VF mid = hn::Add(hn::Add(t0, hn::Mul(hn::ConvertTo(df, n), dtV)), hn::Mul(hn::Set(df, 0.5f), dtV));
-      const Vec3f hi = m_.s.centresHi;
-      const Cells c = cellsOf(clampAxis(hn::Add(ox, hn::Mul(dx, mid)), hi.x), clampAxis(hn::Add(oy, hn::Mul(dy, mid)), hi.y),
-                              clampAxis(hn::Add(oz, hn::Mul(dz, mid)), hi.z));
+      VF px, py, pz;
+      clampedAt(ox, oy, oz, dx, dy, dz, mid, px, py, pz);
+      const Cells c = cellsOf(px, py, pz);
       const auto here =
           hn::And(hn::And(hn::ShiftRight<3>(c.cx) == bx, hn::ShiftRight<3>(c.cy) == by), hn::ShiftRight<3>(c.cz) == bz);
       const auto whole = hn::And(hn::And(n != hn::Load(di, L_.ka), n != hn::Load(di, L_.kb)), hn::Load(di, L_.kEnd) > to);
@@ -1207,19 +1225,12 @@ struct TileRays {
     const VF side = hn::Set(df, float(std::min(cam.width(), cam.height()))), tanHalf = hn::Set(df, cam.tanHalf());
     const VF width = hn::Set(df, float(cam.width())), height = hn::Set(df, float(cam.height()));
     const Vec3f f = cam.forward(), r = cam.right(), u = cam.up();
-    // clipRay of one box: t0 = max(t0, ta), t1 = min(t1, tb) as std::max and std::min pick.
+    // clipRay of one box.
     const auto clip = [&](const VF* dv, const VF* iv, const Bounds3f& box, VF& t0, VF& t1) {
       t0 = zero, t1 = hn::Set(df, std::numeric_limits<float>::max());
       auto miss = hn::Lt(zero, zero);  // none
-      for (int a = 0; a < 3; ++a) {
-        const auto flat = dv[a] == zero;
-        if (o[a] < box.lo[a] || o[a] > box.hi[a]) miss = hn::Or(miss, flat);
-        VF ta = hn::Mul(hn::Set(df, box.lo[a] - o[a]), iv[a]), tb = hn::Mul(hn::Set(df, box.hi[a] - o[a]), iv[a]);
-        const auto swap = ta > tb;
-        const VF lo = hn::IfThenElse(swap, tb, ta), hi = hn::IfThenElse(swap, ta, tb);
-        t0 = hn::IfThenElse(hn::AndNot(flat, t0 < lo), lo, t0);
-        t1 = hn::IfThenElse(hn::AndNot(flat, hi < t1), hi, t1);
-      }
+      for (int a = 0; a < 3; ++a)
+        clipAxis<DF>(hn::Set(df, o[a]), dv[a], iv[a], hn::Set(df, box.lo[a]), hn::Set(df, box.hi[a]), t0, t1, miss);
       return hn::AndNot(miss, t0 <= t1);
     };
     for (size_t i = 0; i < n; i += N) {
@@ -1262,19 +1273,17 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
   using Packet = PacketMarcher<DF, Access, Model>;
   constexpr size_t N = Packet::N;
   constexpr int bw = 4, bh = int(N) / 4;
-  // Pixels in block order, so that the lanes of a packet are neighbours.
-  thread_local std::vector<int> order;
-  thread_local std::vector<int32_t> orderX, orderY;  // their image coordinates, padded to N
+  // The tile's pixels in block order, so that the lanes of a packet are
+  // neighbours: their image coordinates, padded to a multiple of N.
+  thread_local std::vector<int32_t> orderX, orderY;
   thread_local TileRays<DF> tileRays;
-  order.clear(), orderX.clear(), orderY.clear();
+  orderX.clear(), orderY.clear();
   const int w = tile.width(), h = tile.height();
+  const size_t pixels = size_t(w) * size_t(h);
   for (int by = 0; by < h; by += bh)
     for (int bx = 0; bx < w; bx += bw)
       for (int y = by; y < std::min(h, by + bh); ++y)
-        for (int x = bx; x < std::min(w, bx + bw); ++x) {
-          order.push_back(y * w + x);
-          orderX.push_back(tile.x0 + x), orderY.push_back(tile.y0 + y);
-        }
+        for (int x = bx; x < std::min(w, bx + bw); ++x) orderX.push_back(tile.x0 + x), orderY.push_back(tile.y0 + y);
   while (orderX.size() % N) orderX.push_back(tile.x0), orderY.push_back(tile.y0);
   const Vec3f spacing = m.vol.info().spacing;
   const Vec3f origin = (cam.eye() - voxelZero) / spacing;  // every ray's, in index space
@@ -1317,10 +1326,10 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
         packet.storeRay(l, rays[r.pixel]);
         r.pixel = -1;
       }
-      while (next < order.size()) {
+      while (next < pixels) {
         const size_t i = next++;
         if (!tileRays.hit[i]) continue;
-        const int pixel = order[i];
+        const int pixel = (orderY[i] - tile.y0) * w + (orderX[i] - tile.x0);  // row-major in the tile
         const TileRays<DF>& tr = tileRays;
         r.o = origin, r.d = {tr.d[0][i], tr.d[1][i], tr.d[2][i]}, r.inv = {tr.inv[0][i], tr.inv[1][i], tr.inv[2][i]};
         r.dirWorld = {tr.world[0][i], tr.world[1][i], tr.world[2][i]};
@@ -1348,7 +1357,7 @@ void marchTileWith(const march::Marcher<Access, Model>& m, const simd::PacketTab
     // Back to the refill once a lane is done while rays wait (measured against
     // refilling below half: bench_renderer); else until every lane is (then
     // the refill starts the next spans of clipped rays, if any).
-    packet.march(next < order.size() ? N : 1, st);
+    packet.march(next < pixels ? N : 1, st);
   }
 }
 
