@@ -8,6 +8,12 @@
 // third bound (pp cores) is a ping-pong of the busiest node's received bytes
 // divided by min(its ranks, its cores), at least the busiest receiver's.
 //
+// Where every rank is on one node, two rows more: "shared-memory", which
+// sends no bytes, from partials copied into the shared window first and into
+// a frame of the caller's own, and "shared in place", from partials rendered
+// there into a frame there (what farm-render does). Their bounds are those of
+// the bytes "auto" would send as messages.
+//
 //   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 #include <CLI/CLI.hpp>
@@ -29,6 +35,7 @@
 #include "worker/compositing/composite_plan.h"
 #include "worker/compositing/compositor.h"
 #include "worker/compositing/cost_model.h"
+#include "worker/compositing/shared_images.h"
 #include "worker/compositing/strategies.h"
 
 using namespace worker;
@@ -192,7 +199,9 @@ int main(int argc, char** argv) {
       std::string label, strategy;
       int k;
       bool f16;
+      bool inPlace = false;  // the partial lies in the shared window
     };
+    SharedImages space(MPI_COMM_WORLD);
     std::vector<Variant> variants;
     for (bool f16 : {false, true}) {
       if (f16 && noFloat16) continue;
@@ -201,8 +210,17 @@ int main(int argc, char** argv) {
                                Variant{"auto", "auto", 4, f16}})
         if (only.empty() || only == v.label) variants.push_back(v);
     }
+    if (space.usable())
+      for (const Variant& v : {Variant{"shared-memory", "shared-memory", 0, false, false},
+                               Variant{"shared in place", "shared-memory", 0, false, true}})
+        if (only.empty() || only == v.label) variants.push_back(v);
     for (const Size& s : sizes) {
       const PartialImage local = syntheticPartial(s.w, s.h, me, ranks, fullFrame);
+      PartialImage inPlace;  // the same pixels, as if rendered into the shared window
+      if (space.usable()) {
+        inPlace = PartialImage(s.w, s.h, local.rect(), space.partialMemory(s.w, s.h));
+        std::copy(local.pixels().begin(), local.pixels().end(), inPlace.pixels().begin());
+      }
       std::vector<int> order(static_cast<size_t>(ranks));
       for (int i = 0; i < ranks; ++i) order[size_t(i)] = i;
       std::mt19937 shuffle(5);  // a visibility order that is not rank order
@@ -214,8 +232,19 @@ int main(int argc, char** argv) {
         opt.float16 = v.f16;
         CompositeStats stats;
         PartialImage frame;  // kept from frame to frame, as a caller of compositeInto keeps it
-        // Warm-up frame: buffers grow to their size; its bytes size the ping-pong.
-        compositeInto(MPI_COMM_WORLD, local, order, opt, frame, &stats);
+        // Warm-up frame: buffers grow to their size; its bytes size the ping-pong
+        // (for shared memory, the bytes of auto's messages).
+        const bool shared = v.strategy == "shared-memory";
+        if (shared) compositeInto(MPI_COMM_WORLD, local, order, CompositeOptions{}, frame, &stats);
+        const CompositeStats messages = stats;
+        opt.shared = shared ? &space : nullptr;
+        const PartialImage& partial = v.inPlace ? inPlace : local;
+        if (v.inPlace && me == 0) frame = PartialImage::borrowing(s.w, s.h, {0, 0, s.w, s.h}, space.frameMemory(s.w, s.h));
+        compositeInto(MPI_COMM_WORLD, partial, order, opt, frame, &stats);
+        if (shared) {
+          stats.bytesSent = messages.bytesSent;
+          stats.bytesReceived = messages.bytesReceived;
+        }
         unsigned long long bytes = stats.bytesSent, maxBytes = 0, msgs = stats.messagesSent, maxMsgs = 0;
         unsigned long long in = stats.bytesReceived, maxIn = 0;
         MPI_Allreduce(&bytes, &maxBytes, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
@@ -227,7 +256,7 @@ int main(int argc, char** argv) {
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
           const double t0 = MPI_Wtime();
-          compositeInto(MPI_COMM_WORLD, local, order, opt, frame, &stats);
+          compositeInto(MPI_COMM_WORLD, partial, order, opt, frame, &stats);
           const double t = MPI_Wtime() - t0;
           // The slowest rank's time and its split.
           struct {

@@ -80,6 +80,9 @@ int main(int argc, char** argv) {
   app.add_option("--resolution", resolution, "voxels per axis of the generated volume")->capture_default_str();
   app.add_option("--sizes", sizesText, "frame sizes, WxH,WxH")->capture_default_str();
   app.add_option("--datasets", datasetsText, "built-in datasets")->capture_default_str();
+  std::string compositing = "auto";
+  app.add_option("--compositing", compositing, "the groups' compositing strategy (auto: shared memory on one node)")
+      ->capture_default_str();
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   if (ranks != 2) {
     if (me == 0) std::fprintf(stderr, "bench_data_parallel: run it on 2 ranks (mpirun --bind-to none -np 2)\n");
@@ -89,8 +92,8 @@ int main(int argc, char** argv) {
   cpu_set_t set;
   sched_getaffinity(0, sizeof set, &set);
   if (me == 0) {
-    std::printf("bench_data_parallel: %d frames of an orbit, 1 time step, step 0.75; rank 0 may use %d cores%s\n",
-                frames, CPU_COUNT(&set), CPU_COUNT(&set) < 2 ? " (run mpirun with --bind-to none)" : "");
+    std::printf("bench_data_parallel: %d frames of an orbit, 1 time step, step 0.75, compositing %s; rank 0 may use %d cores%s\n",
+                frames, compositing.c_str(), CPU_COUNT(&set), CPU_COUNT(&set) < 2 ? " (run mpirun with --bind-to none)" : "");
     std::printf("load average before: %s\n\n", loadAverage().c_str());
     std::printf("%-15s %-10s %9s %9s %9s %8s %8s %11s %11s %10s %10s\n", "dataset", "size", "1x2 ms", "2x1 ms",
                 "view ms", "2x1/1x2", "view/1x2", "imbal 2x1", "imbal view", "comp ms", "wait ms");
@@ -99,6 +102,7 @@ int main(int argc, char** argv) {
   for (const std::string& dataset : split(datasetsText))
     for (const bench::FrameSize& size : bench::parseSizes(sizesText)) {
       farm::JobSpec job = farm::parseJobString(bench::orbitJobXml("bench-data-parallel", dataset, size.w, size.h, frames, resolution), "bench.xml", ".");
+      job.compositing = compositing;
       farm::JobSpec fixed = job;
       fixed.balance = "static";
       const auto source = farm::makeVolumeSource(job.dataset);
@@ -113,14 +117,14 @@ int main(int argc, char** argv) {
       // Warm-up: every renderer loads its data and touches its buffers.
       if (me == 0) two.execute([&] { alone->render(request(0)); });
       sleepyBarrier();
-      one.execute([&] { staticGroup.render(request(0)); });
-      one.execute([&] { viewGroup.render(request(0)); });
+      one.execute([&] { staticGroup.renderInPlace(request(0)); });
+      one.execute([&] { viewGroup.renderInPlace(request(0)); });
       const farm::RenderStats s0 = staticGroup.stats(), v0 = viewGroup.stats();
       Series a, b, c;
       auto timeGroup = [&](worker::FrameRenderer& g, int f) {
         MPI_Barrier(MPI_COMM_WORLD);
         const double t0 = MPI_Wtime();
-        one.execute([&] { g.render(request(f)); });
+        one.execute([&] { g.renderInPlace(request(f)); });  // as the jobs do
         double t = MPI_Wtime() - t0, slowest = 0;
         MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
         return slowest * 1e3;

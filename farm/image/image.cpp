@@ -2,12 +2,67 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace farm {
 
-PartialImage::PartialImage(int width, int height, Rect2i rect)
-    : width_(width), height_(height), rect_(rect.intersect({0, 0, width, height})) {
-  pixels_.assign(size_t(rect_.area()), RGBA{});
+PartialImage::PartialImage(int width, int height, Rect2i rect) : PartialImage(width, height, rect, PixelMemory{}) {}
+
+PartialImage::PartialImage(int width, int height, Rect2i rect, PixelMemory memory)
+    : width_(width), height_(height), rect_(rect.intersect({0, 0, width, height})), size_(size_t(rect_.area())) {
+  if (size_ > 0 && size_ <= memory.capacity) {
+    data_ = memory.data;
+    std::fill_n(data_, size_, RGBA{});
+  } else {
+    own_.assign(size_, RGBA{});
+    data_ = own_.data();
+  }
+}
+
+PartialImage PartialImage::borrowing(int width, int height, Rect2i rect, PixelMemory memory) {
+  PartialImage img;
+  img.width_ = width;
+  img.height_ = height;
+  img.rect_ = rect.intersect({0, 0, width, height});
+  img.size_ = size_t(img.rect_.area());
+  if (img.size_ > memory.capacity || (img.size_ > 0 && !memory.data))
+    throw std::invalid_argument("PartialImage::borrowing: the memory holds fewer pixels than the rect");
+  img.data_ = memory.data;
+  return img;
+}
+
+PartialImage::PartialImage(const PartialImage& o)
+    : width_(o.width_), height_(o.height_), rect_(o.rect_), own_(o.data_, o.data_ + o.size_), data_(own_.data()),
+      size_(o.size_) {}
+
+PartialImage& PartialImage::operator=(const PartialImage& o) {
+  if (this != &o) *this = PartialImage(o);
+  return *this;
+}
+
+PartialImage::PartialImage(PartialImage&& o) noexcept
+    : width_(o.width_), height_(o.height_), rect_(o.rect_), own_(std::move(o.own_)), data_(o.data_), size_(o.size_) {
+  o.forget();
+}
+
+PartialImage& PartialImage::operator=(PartialImage&& o) noexcept {
+  if (this == &o) return *this;
+  width_ = o.width_;
+  height_ = o.height_;
+  rect_ = o.rect_;
+  own_ = std::move(o.own_);  // the buffer moves with its pointer
+  data_ = o.data_;
+  size_ = o.size_;
+  o.forget();
+  return *this;
+}
+
+void PartialImage::forget() {
+  width_ = height_ = 0;
+  rect_ = {};
+  own_.clear();
+  data_ = nullptr;
+  size_ = 0;
 }
 
 RGBA PartialImage::get(int x, int y) const {

@@ -645,7 +645,8 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     r.allowOnly(n, {"strategy", "radix-k", "group-size", "float16", "balance"});
     r.noChildren(n);
     job.compositing = r.choice<std::string>(n, "strategy", "auto",
-        {{"auto", "auto"}, {"binary-swap", "binary-swap"}, {"radix-k", "radix-k"}, {"direct-send", "direct-send"}});
+        {{"auto", "auto"}, {"binary-swap", "binary-swap"}, {"radix-k", "radix-k"}, {"direct-send", "direct-send"},
+         {"shared-memory", "shared-memory"}});
     job.radixK = r.integer(n, "radix-k", 4, 2, 64);
     job.groupSize = r.integer(n, "group-size", 0, 0, 1 << 20);
     job.float16Wire = r.boolean(n, "float16", false);

@@ -123,7 +123,7 @@ struct JobSpec {
   std::vector<Keyframe> keyframes;  // after <repeat> expansion
   SceneSpec scene;                  // <scene>: surfaces, light, shadows, clipping (scene_spec.h)
   OverlaySpec overlays;             // <overlays>: title, time label, legend burned into frames
-  std::string compositing = "auto";  // worker: auto|binary-swap|radix-k|direct-send
+  std::string compositing = "auto";  // worker: auto|binary-swap|radix-k|direct-send|shared-memory
   int radixK = 4;
   int groupSize = 0;                 // 0: chosen from data size and memory
   bool float16Wire = false;

@@ -171,7 +171,7 @@ march::RayEffects rayEffectsOf(const FrameEffects& fx, const VolumeInfo& info, c
 
 template <class Access, class Model, bool kSurfaces>
 PartialImage renderColor(const Access& access, const Model& model, const Camera& cam, const RenderSettings& s,
-                         const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
+                         const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx, PixelMemory into) {
   Frame f;
   // With surfaces, a renderer whose bricks are all empty still owns its cell's hits.
   if (!frameOf(access, cam, s, owned, f)) return PartialImage(cam.width(), cam.height(), {});
@@ -179,7 +179,7 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) m.intervals = (bvh = visibleBrickBvh(access, model, f.setup)).get();
   // Surfaces may lie anywhere in the renderer's cell: then every pixel may see one.
-  PartialImage img(cam.width(), cam.height(), kSurfaces ? Rect2i{0, 0, cam.width(), cam.height()} : f.rect);
+  PartialImage img(cam.width(), cam.height(), kSurfaces ? Rect2i{0, 0, cam.width(), cam.height()} : f.rect, into);
   if (img.rect().empty()) return img;
   marchPixels(m, cam, f.voxelZero, img.rect(), s, typename Model::Ray{}, stats,
               [&](int x, int y, const typename Model::Ray& res) {
@@ -227,14 +227,14 @@ const PreIntegratedTable& preIntegrationOf(const TransferTable& tf) {
 
 template <class Access, class Model>
 PartialImage withSurfaces(const Access& acc, const Model& model, const Camera& cam, const RenderSettings& s,
-                          const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx) {
-  if (fx.surfaces) return renderColor<Access, Model, true>(acc, model, cam, s, owned, stats, fx);
-  return renderColor<Access, Model, false>(acc, model, cam, s, owned, stats, fx);
+                          const Bounds3i& owned, RenderStats& stats, const march::RayEffects& fx, PixelMemory into) {
+  if (fx.surfaces) return renderColor<Access, Model, true>(acc, model, cam, s, owned, stats, fx, into);
+  return renderColor<Access, Model, false>(acc, model, cam, s, owned, stats, fx, into);
 }
 
 template <class Access>
 PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects, PixelMemory into) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const bool shade = s.shading == Shading::Phong;
   const march::Lighting light = march::Lighting::of(effects.light);
@@ -245,11 +245,11 @@ PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferT
     using C = std::decay_t<decltype(c)>;
     using march::ColorModel;
     if (shadows) {
-      if (shade) return withSurfaces(acc, ColorModel<C, true, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
-      return withSurfaces(acc, ColorModel<C, false, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx);
+      if (shade) return withSurfaces(acc, ColorModel<C, true, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx, into);
+      return withSurfaces(acc, ColorModel<C, false, true>{c, stopT, light, shadows}, cam, s, owned, stats, fx, into);
     }
-    if (shade) return withSurfaces(acc, ColorModel<C, true>{c, stopT, light}, cam, s, owned, stats, fx);
-    return withSurfaces(acc, ColorModel<C, false>{c, stopT, light}, cam, s, owned, stats, fx);
+    if (shade) return withSurfaces(acc, ColorModel<C, true>{c, stopT, light}, cam, s, owned, stats, fx, into);
+    return withSurfaces(acc, ColorModel<C, false>{c, stopT, light}, cam, s, owned, stats, fx, into);
   };
   if (s.classification == Classification::PreIntegrated)
     return withClassify(march::PreIntegratedClassify{&tf, &preIntegrationOf(tf)});
@@ -304,10 +304,10 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 PartialImage renderPartial(const FrameVolume& v, const Camera& cam, const TransferTable& tf, const RenderSettings& s,
-                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects) {
+                           const Bounds3i& owned, RenderStats& stats, const FrameEffects& effects, PixelMemory into) {
   const auto start = std::chrono::steady_clock::now();
   PartialImage img = withAccess(
-      v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats, effects); });
+      v, s.interpolation, [&](const auto& acc) { return dispatchColor(acc, cam, tf, s, owned, stats, effects, into); });
   stats.renderSeconds += secondsSince(start);
   return img;
 }

@@ -73,10 +73,11 @@ struct FrameEffects {
 int ghostVoxels(const RenderSettings& s);
 
 // Renders the bricks in `owned` (brick coordinates; default: all) into a
-// partial image covering their screen rectangle. Adds to `stats`.
+// partial image covering their screen rectangle. Adds to `stats`. The image
+// borrows `into` when its rect fits there (a compositor's shared memory).
 PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
                            const RenderSettings& settings, const Bounds3i& owned, RenderStats& stats,
-                           const FrameEffects& effects = {});
+                           const FrameEffects& effects = {}, PixelMemory into = {});
 
 // The whole volume: renderPartial over all bricks.
 PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,

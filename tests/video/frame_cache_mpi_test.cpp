@@ -8,6 +8,10 @@
 // budget decides whether it happens; a next step that fails to load is an
 // error for that step's frame, not a hang. Under -np 2 each rank prefetches
 // its own box.
+//
+// Frames: render() hands over a frame the caller owns, which later frames do
+// not touch; renderInPlace() gives the same pixels, in the group's shared
+// memory when it has one (under -np 2).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -140,6 +144,28 @@ TEST(FrameRendererCache, RepeatedFramesOfOneStepLoadNothingMore) {
   // Alternating between two steps stays inside the 2-entry cache.
   for (int i = 0; i < 4; ++i) renderer.render({frames[0].view, float(i % 2), frames[0].ranges, -1, 32, 24});
   EXPECT_EQ(renderer.loads(), 2);
+}
+
+TEST(FrameRendererFrames, RenderOwnsItsFrameAndInPlaceGivesTheSamePixels) {
+  const JobSpec job = videoOverTime(false);
+  const auto source = makeVolumeSource(job.dataset);
+  worker::FrameRenderer renderer(MPI_COMM_WORLD, job, source);
+  const std::vector<FrameParams> frames = interpolateFrames(job);
+  const auto request = [&](const FrameParams& fp) {
+    return worker::FrameRequest{fp.view, fp.time, fp.ranges, -1, job.video.width, job.video.height};
+  };
+  const PartialImage first = renderer.render(request(frames.front()));
+  const PartialImage firstAgain = renderer.render(request(frames.front()));
+  const PartialImage last = renderer.render(request(frames.back()));
+  const PartialImage& inPlace = renderer.renderInPlace(request(frames.front()));
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  if (worldRank() != 0) return;
+  EXPECT_FALSE(first.borrowsPixels());
+  EXPECT_EQ(inPlace.borrowsPixels(), ranks > 1);  // one node: composited in the shared window
+  expectSameFrames({first}, {firstAgain});  // the renders after it left it alone
+  expectSameFrames({first}, {inPlace});
+  EXPECT_GT(maxAbsDifference(first, last), 0.01f);  // frames that differ, so the checks above can fail
 }
 
 TEST(Prefetch, GivesTheSameFramesAsLoadingOnDemand) {

@@ -1,6 +1,7 @@
 // Every compositing strategy against the serial "over" of the gathered inputs:
 // random rects (some empty, some off screen), random content, random
-// visibility order; float32 within 1e-5, float16 within 1/255.
+// visibility order; float32 within 1e-5, float16 within 1/255, shared memory
+// exactly (the same "over"s in the same order).
 // Only EXPECT (never ASSERT) before collectives, so no rank leaves early.
 #include <gtest/gtest.h>
 #include <mpi.h>
@@ -10,6 +11,7 @@
 #include "worker/compositing/composite_plan.h"
 #include "worker/compositing/compositor.h"
 #include "worker/compositing/cost_model.h"
+#include "worker/compositing/shared_images.h"
 #include "worker/compositing/strategies.h"
 #include "worker/compositing/wire_format.h"
 
@@ -97,15 +99,32 @@ std::vector<Variant> variants() {
   return v;
 }
 
-void checkAllStrategies(int w, int h, const std::vector<int>& kinds, unsigned seed) {
-  const int P = sizeOf(), me = rankOf();
+// A random case: this rank's partial, the order (the same on every rank) and,
+// at rank 0, the serial reference.
+struct Case {
+  PartialImage mine;
+  std::vector<int> order;
+  PartialImage reference;
+};
+
+Case makeCase(int w, int h, const std::vector<int>& kinds, unsigned seed) {
+  const int me = rankOf();
   std::mt19937 shared(seed);  // same on every rank: the order
   std::mt19937 own(seed * 7919u + unsigned(me));
-  const PartialImage mine = makePartial(w, h, kinds[size_t(me) % kinds.size()], own);
-  const std::vector<int> order = randomOrder(P, shared);
-  const std::vector<PartialImage> all = gatherPartials(mine);
-  PartialImage reference;
-  if (me == 0) reference = compositeSerial(all, order, w, h);
+  Case c;
+  c.mine = makePartial(w, h, kinds[size_t(me) % kinds.size()], own);
+  c.order = randomOrder(sizeOf(), shared);
+  const std::vector<PartialImage> all = gatherPartials(c.mine);
+  if (me == 0) c.reference = compositeSerial(all, c.order, w, h);
+  return c;
+}
+
+void checkAllStrategies(int w, int h, const std::vector<int>& kinds, unsigned seed) {
+  const int P = sizeOf(), me = rankOf();
+  const Case c = makeCase(w, h, kinds, seed);
+  const PartialImage& mine = c.mine;
+  const std::vector<int>& order = c.order;
+  const PartialImage& reference = c.reference;
   for (const Variant& v : variants()) {
     CompositeOptions opt;
     opt.strategy = v.strategy;
@@ -143,6 +162,43 @@ void checkAllStrategies(int w, int h, const std::vector<int>& kinds, unsigned se
   }
 }
 
+// The shared-memory strategy on `space` (made for MPI_COMM_WORLD): a partial
+// rendered elsewhere (copied in) and one that borrows the shared memory, and
+// "auto", which must take it. Exact against the serial reference.
+void checkSharedMemory(SharedImages& space, int w, int h, const std::vector<int>& kinds, unsigned seed) {
+  const int P = sizeOf(), me = rankOf();
+  const Case c = makeCase(w, h, kinds, seed);
+  const PartialImage& mine = c.mine;
+  const std::vector<int>& order = c.order;
+  const PartialImage& reference = c.reference;
+  // Memory handed out by the space stays valid until it grows: take it after
+  // the space has room for this frame.
+  PartialImage inPlace(w, h, mine.rect(), space.partialMemory(w, h));
+  std::copy(mine.pixels().begin(), mine.pixels().end(), inPlace.pixels().begin());
+  EXPECT_EQ(inPlace.borrowsPixels(), !mine.rect().empty());
+  for (const char* strategy : {"shared-memory", "auto"})
+    for (const PartialImage* local : {&mine, static_cast<const PartialImage*>(&inPlace)}) {
+      CompositeOptions opt;
+      opt.strategy = strategy;
+      opt.shared = &space;
+      opt.float16 = true;  // no wire: ignored
+      CompositeStats stats;
+      PartialImage out;
+      compositeInto(MPI_COMM_WORLD, *local, order, opt, out, &stats);
+      const std::string what = std::string(strategy) + (local == &mine ? " copied in" : " in place") + " P=" +
+                               std::to_string(P) + " " + std::to_string(w) + "x" + std::to_string(h);
+      EXPECT_EQ(stats.strategy, "shared-memory") << what;
+      EXPECT_EQ(stats.bytesSent, 0u) << what;
+      EXPECT_EQ(stats.messagesSent, 0u) << what;
+      if (me == 0) {
+        EXPECT_EQ(out.rect(), (Rect2i{0, 0, w, h})) << what;
+        EXPECT_EQ(farm::maxAbsDifference(out, reference), 0.0f) << what;
+      } else {
+        EXPECT_TRUE(out.pixels().empty()) << what;
+      }
+    }
+}
+
 }  // namespace
 
 TEST(Compositing, RandomRectsAllStrategies) {
@@ -155,6 +211,69 @@ TEST(Compositing, EmptyAndOffScreenRanks) {
 }
 
 TEST(Compositing, LargerFrame) { checkAllStrategies(320, 200, {3, 0}, 31); }
+
+TEST(Compositing, SharedMemoryEqualsSerialExactly) {
+  SharedImages space(MPI_COMM_WORLD);
+  EXPECT_TRUE(space.usable());  // mpirun on one machine
+  if (!space.usable()) return;
+  for (unsigned seed = 1; seed <= 3; ++seed) checkSharedMemory(space, 61, 37, {0, 0, 0}, seed);
+  checkSharedMemory(space, 48, 48, {3, 1, 2, 0}, 21);
+  checkSharedMemory(space, 33, 20, {1, 2, 1, 2}, 22);  // nothing on screen at all
+  // The space grows for a larger frame (a new window), and a smaller one reuses it.
+  checkSharedMemory(space, 320, 200, {3, 0}, 31);
+  checkSharedMemory(space, 7, 3, {3, 0, 1}, 32);  // fewer rows than some ranks' tiles need
+  checkSharedMemory(space, 1, 1, {3}, 33);
+}
+
+TEST(Compositing, SharedMemoryNeedsItsSpace) {
+  std::vector<int> order(static_cast<size_t>(sizeOf()));
+  for (int i = 0; i < sizeOf(); ++i) order[size_t(i)] = i;
+  CompositeOptions opt;
+  opt.strategy = "shared-memory";
+  EXPECT_THROW(composite(MPI_COMM_WORLD, PartialImage::full(4, 4), order, opt), std::invalid_argument);
+  // A space made for another communicator is refused, not used.
+  MPI_Comm half;
+  MPI_Comm_split(MPI_COMM_WORLD, rankOf() % 2, rankOf(), &half);
+  {
+    SharedImages space(half);
+    opt.shared = &space;
+    if (sizeOf() > 1) {
+      EXPECT_THROW(composite(MPI_COMM_WORLD, PartialImage::full(4, 4), order, opt), std::invalid_argument);
+    }
+    // On its own communicator it composites.
+    std::vector<int> halfOrder(static_cast<size_t>(sizeOf(half)));
+    for (int i = 0; i < sizeOf(half); ++i) halfOrder[size_t(i)] = sizeOf(half) - 1 - i;
+    CompositeStats stats;
+    const PartialImage out = composite(half, PartialImage::full(4, 4), halfOrder, opt, &stats);
+    EXPECT_EQ(stats.strategy, "shared-memory");
+    EXPECT_EQ(out.pixels().empty(), rankOf(half) != 0);
+  }
+  MPI_Comm_free(&half);
+  // "auto" without a space keeps to the message strategies.
+  EXPECT_NE(chooseCompositeStrategy(sizeOf(), 64, 64, CompositeOptions{}), "shared-memory");
+}
+
+TEST(Compositing, SharedMemoryWithoutRoomSendsMessagesInstead) {
+  // What a full /dev/shm looks like to SharedImages: no free bytes.
+  setenv("OMPI_MCA_osc_sm_backing_directory", "/nonexistent/volfarm", 1);
+  SharedImages space(MPI_COMM_WORLD);
+  std::mt19937 own(7u + unsigned(rankOf()));
+  const PartialImage mine = makePartial(40, 30, 3, own);
+  std::vector<int> order(static_cast<size_t>(sizeOf()));
+  for (int i = 0; i < sizeOf(); ++i) order[size_t(i)] = sizeOf() - 1 - i;
+  const std::vector<PartialImage> all = gatherPartials(mine);
+  EXPECT_EQ(space.partialMemory(40, 30).capacity, 0u);
+  EXPECT_FALSE(space.usable());
+  CompositeOptions opt;
+  opt.shared = &space;
+  CompositeStats stats;
+  const PartialImage out = composite(MPI_COMM_WORLD, mine, order, opt, &stats);
+  EXPECT_NE(stats.strategy, "shared-memory");
+  if (rankOf() == 0) EXPECT_LE(farm::maxAbsDifference(out, compositeSerial(all, order, 40, 30)), 1e-5f);
+  opt.strategy = "shared-memory";
+  EXPECT_THROW(composite(MPI_COMM_WORLD, mine, order, opt), std::invalid_argument);
+  unsetenv("OMPI_MCA_osc_sm_backing_directory");
+}
 
 TEST(Compositing, EmptyPartialsCostOnlyHeaders) {
   const int w = 64, h = 64;

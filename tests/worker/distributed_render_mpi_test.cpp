@@ -239,7 +239,7 @@ TEST_P(DistributedRender, ViewBalancedSplitsAtEveryMemoryBudget) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, DistributedRender,
-                         ::testing::Values("auto", "binary-swap", "radix-k", "direct-send"),
+                         ::testing::Values("auto", "binary-swap", "radix-k", "direct-send", "shared-memory"),
                          [](const auto& info) {
                            std::string n = info.param;
                            for (char& c : n)

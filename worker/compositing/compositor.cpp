@@ -4,6 +4,7 @@
 
 #include "worker/compositing/cost_model.h"
 #include "worker/compositing/plan_executor.h"
+#include "worker/compositing/shared_images.h"
 #include "worker/compositing/strategies.h"
 
 namespace worker {
@@ -16,6 +17,8 @@ void compositeAuto(MPI_Comm comm, const PartialImage& local, const std::vector<i
                    const CompositeOptions& options, PartialImage& frame, CompositeStats& stats) {
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
+  // Collective: shared memory without room for this frame stops being usable on every rank.
+  if (options.shared && options.shared->usable()) options.shared->reserve(local.width(), local.height());
   const std::string chosen = chooseCompositeStrategy(ranks, local.width(), local.height(), options);
   findCompositeStrategy(chosen)->function(comm, local, order, options, frame, stats);
 }
@@ -28,6 +31,8 @@ const std::vector<CompositeStrategy>& compositeStrategies() {
       {"binary-swap", true, compositeBinarySwap, "log2 rounds of pairwise half exchanges; fold-in for non-powers of two"},
       {"radix-k", true, compositeRadixK, "rounds of groups of <= k ranks (P factored); --radix-k sets k"},
       {"direct-send", true, compositeDirectSend, "one round: each rank owns a tile and receives it from all"},
+      {"shared-memory", true, compositeSharedMemory,
+       "ranks on one node: partials read in place from memory they share, a tile of rows each; no messages"},
   };
   return table;
 }
@@ -45,10 +50,11 @@ std::string compositeStrategyNames() {
 }
 
 std::string chooseCompositeStrategy(int ranks, int width, int height, const CompositeOptions& options) {
+  if (sharedMemoryApplies(options)) return "shared-memory";
   std::string best;
   double bestSeconds = 0;
   for (const CompositeStrategy& s : compositeStrategies()) {
-    if (s.name == "auto") continue;
+    if (s.name == "auto" || s.name == "shared-memory") continue;
     const StrategyCost c = costOf(planFor(std::string(s.name), ranks, width, height, options), options.float16, {},
                                   /*allPositions=*/false);
     if (best.empty() || c.estimatedSeconds < bestSeconds * (1 - 1e-9)) {
@@ -64,6 +70,8 @@ CompositePlan planFor(const std::string& strategy, int ranks, int width, int hei
   if (strategy == "binary-swap") return binarySwapPlan(ranks, width, height);
   if (strategy == "radix-k") return radixKPlan(ranks, width, height, options.radixK);
   if (strategy == "direct-send") return directSendPlan(ranks, width, height);
+  if (strategy == "shared-memory")
+    throw std::invalid_argument("compositing strategy 'shared-memory' sends no messages: it has no plan");
   throw std::invalid_argument("unknown compositing strategy '" + strategy + "' (known: " + compositeStrategyNames() + ")");
 }
 

@@ -23,12 +23,17 @@
 
 namespace worker {
 
+class SharedImages;  // shared_images.h
+
 constexpr int kCompositeTagBase = 0x7600;
 
 struct CompositeOptions {
   std::string strategy = "auto";  // a name from compositeStrategies()
   int radixK = 4;                 // largest group size of radix-k
-  bool float16 = false;           // float16 pixels on the wire
+  bool float16 = false;           // float16 pixels on the wire (not used by shared-memory: no wire)
+  // Memory the ranks of the communicator share (one node), made by the caller
+  // for that communicator: "shared-memory" needs it, and "auto" then takes it.
+  SharedImages* shared = nullptr;
 };
 
 struct CompositeStats {
@@ -63,8 +68,10 @@ const CompositeStrategy* findCompositeStrategy(std::string_view name);
 // Names for help texts and errors: "auto, binary-swap, ...".
 std::string compositeStrategyNames();
 
-// What "auto" runs for `ranks` ranks and a width x height frame: the strategy
-// with the least estimated time in the cost model (same on every rank).
+// What "auto" runs for `ranks` ranks and a width x height frame:
+// "shared-memory" where options.shared is usable (its ranks are on one node),
+// else the message strategy with the least estimated time in the cost model
+// (the same on every rank).
 std::string chooseCompositeStrategy(int ranks, int width, int height, const CompositeOptions& options);
 
 // Runs options.strategy. Throws std::invalid_argument for an unknown strategy

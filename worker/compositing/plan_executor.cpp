@@ -1,17 +1,15 @@
 #include "worker/compositing/plan_executor.h"
 
 #include <algorithm>
-#include <chrono>
-#include <cstdlib>
 #include <cstring>
-#include <memory>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
-#include "farm/core/huge_page_memory.h"
+#include "worker/compositing/composite_rows.h"
+#include "worker/compositing/mpi_waiting.h"
 #include "worker/compositing/pixel_rows.h"
 #include "worker/compositing/pixel_view.h"
+#include "worker/compositing/scratch.h"
 #include "worker/compositing/wire_format.h"
 
 namespace worker {
@@ -22,97 +20,6 @@ using farm::RGBA;
 namespace {
 
 constexpr int kGatherTag = kCompositeTagBase + 63;
-
-void check(int rc, const char* what) {
-  if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
-}
-
-// MPI waits spin. Where the ranks of a node outnumber its cores, a rank that
-// spins keeps a core from the peer it waits for: there it spins for a while
-// (a wait on a running peer ends within it), then tests with short sleeps in
-// between. Where every rank has a core, it spins: a sleeping rank on a loaded
-// machine wakes a time slice late.
-constexpr double kSpinSeconds = 200e-6;
-
-// Whether the ranks of `comm` on this node outnumber its cores. Collective on
-// the first call for a communicator, cached on it (an MPI attribute) after.
-bool ranksOutnumberCores(MPI_Comm comm) {
-  static int keyval = [] {
-    int k = MPI_KEYVAL_INVALID;
-    MPI_Comm_create_keyval(MPI_COMM_NULL_COPY_FN, MPI_COMM_NULL_DELETE_FN, &k, nullptr);
-    return k;
-  }();
-  void* cached = nullptr;
-  int found = 0;
-  MPI_Comm_get_attr(comm, keyval, &cached, &found);
-  if (found) return cached != nullptr;
-  MPI_Comm node;
-  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
-  int nodeRanks = 1;
-  MPI_Comm_size(node, &nodeRanks);
-  MPI_Comm_free(&node);
-  const bool outnumber = unsigned(nodeRanks) > std::max(1u, std::thread::hardware_concurrency());
-  static char flag;  // the attribute's value only says yes (non-null) or no
-  MPI_Comm_set_attr(comm, keyval, outnumber ? &flag : nullptr);
-  return outnumber;
-}
-
-template <class Done>
-void waitUntil(bool sleepy, Done done) {
-  const double start = MPI_Wtime();
-  while (!done())
-    if (sleepy && MPI_Wtime() - start > kSpinSeconds) std::this_thread::sleep_for(std::chrono::microseconds(20));
-}
-
-void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
-  waitUntil(sleepy, [&] {
-    int flag = 0;
-    check(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
-    return flag != 0;
-  });
-}
-
-// Adds the wall time of its scope to `sum`.
-class Timed {
- public:
-  explicit Timed(double& sum) : sum_(sum), start_(MPI_Wtime()) {}
-  ~Timed() { sum_ += MPI_Wtime() - start_; }
-  Timed(const Timed&) = delete;
-  Timed& operator=(const Timed&) = delete;
-
- private:
-  double& sum_;
-  double start_;
-};
-
-// Memory that grows and is never cleared: compositing writes every byte before
-// it reads it, and a frame-sized clear costs as much as the over itself.
-// From 2 MiB up it asks for huge pages (transparent_hugepage=madvise): the
-// shared-memory transport pins every page it copies (process_vm_readv); a
-// 12 MB MPI ping-pong between 2 MiB pages takes 0.8 ms on the test VM, between
-// 4 KiB pages 1.1-1.5 ms (best of 200).
-class Scratch {
- public:
-  template <class T>
-  T* get(size_t count) {
-    const size_t bytes = std::max<size_t>(count * sizeof(T), 1);
-    if (bytes > capacity_) {
-      data_.reset();
-      capacity_ = 0;
-      const farm::HugePageBlock b = farm::allocateHugePageMemory(bytes);
-      data_.reset(static_cast<std::byte*>(b.data));
-      capacity_ = b.bytes;
-    }
-    return reinterpret_cast<T*>(data_.get());
-  }
-
- private:
-  struct Free {
-    void operator()(std::byte* p) const { std::free(p); }
-  };
-  std::unique_ptr<std::byte, Free> data_;
-  size_t capacity_ = 0;
-};
 
 // Buffers kept from one call to the next on the thread that does MPI, so a
 // frame costs no allocation and no page faults.
@@ -129,76 +36,6 @@ struct Workspace {
 Workspace& workspace() {
   thread_local Workspace w;
   return w;
-}
-
-// One piece of the region being composited, at its depth position: float32
-// pixels, or float16 pixels that are decoded one row at a time.
-struct Source {
-  int position = 0;
-  farm::Rect2i rect;
-  const RGBA* f32 = nullptr;
-  const uint16_t* f16 = nullptr;
-  size_t stride = 0;  // pixels
-};
-
-// Copies n pixels of `s` from column x of row y to `dst`, decoding float16.
-void copyFrom(const Source& s, int x, int y, RGBA* dst, size_t n) {
-  const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(x - s.rect.x0);
-  if (s.f32)
-    std::memcpy(dst, s.f32 + offset, n * sizeof(RGBA));
-  else
-    halfRowToFloat(s.f16 + 4 * offset, dst, n);
-}
-
-// Every pixel of `out`: the sources composited front to back (position order),
-// transparent where none covers it. Row by row, so a row stays in cache while
-// its sources are laid over it. Each row tracks the span [begin, end) its
-// sources have filled so far: "over" runs only where a source meets that span;
-// where it meets nothing it is copied (over a transparent pixel is the pixel
-// itself), and only pixels no source covers are cleared.
-void compositeRows(std::vector<Source>& sources, const MutablePixelView& out, Scratch& rowScratch) {
-  std::sort(sources.begin(), sources.end(), [](const Source& a, const Source& b) { return a.position < b.position; });
-  const int x0 = out.rect.x0, x1 = out.rect.x1;
-  RGBA* decoded = rowScratch.get<RGBA>(size_t(std::max(out.rect.width(), 1)));
-  for (int y = out.rect.y0; y < out.rect.y1; ++y) {
-    RGBA* const row = out.row(y);
-    const auto o = [&](int x) { return row + (x - x0); };  // pixel of frame column x
-    int begin = x1, end = x1;                               // the written span; empty
-    for (const Source& s : sources) {
-      if (y < s.rect.y0 || y >= s.rect.y1) continue;
-      const int a = std::max(s.rect.x0, x0), b = std::min(s.rect.x1, x1);
-      if (a >= b) continue;
-      if (begin >= end) {
-        copyFrom(s, a, y, o(a), size_t(b - a));
-        begin = a;
-        end = b;
-        continue;
-      }
-      // Behind what is written: "over" where they meet.
-      const int m0 = std::max(a, begin), m1 = std::min(b, end);
-      if (m0 < m1) {
-        const size_t offset = size_t(y - s.rect.y0) * s.stride + size_t(m0 - s.rect.x0);
-        const RGBA* src = s.f32 ? s.f32 + offset : decoded;
-        if (!s.f32) halfRowToFloat(s.f16 + 4 * offset, decoded, size_t(m1 - m0));
-        overRow(o(m0), src, size_t(m1 - m0));
-      }
-      // Beside it: copies, and cleared gaps between them and the written span.
-      if (a < begin) {
-        const int c = std::min(b, begin);
-        copyFrom(s, a, y, o(a), size_t(c - a));
-        clearRow(o(c), size_t(begin - c));
-        begin = a;
-      }
-      if (b > end) {
-        const int c = std::max(a, end);
-        clearRow(o(end), size_t(c - end));
-        copyFrom(s, c, y, o(c), size_t(b - c));
-        end = b;
-      }
-    }
-    clearRow(o(x0), size_t(begin - x0));
-    clearRow(o(end), size_t(x1 - end));
-  }
 }
 
 // An outgoing piece: header and (for a non-empty rect) pixels, straight from
@@ -229,9 +66,9 @@ void sendPiece(const PixelView& image, const farm::Rect2i& region, PixelEncoding
   }
   stats.packSeconds += MPI_Wtime() - start;
   const Timed sending(stats.waitSeconds);
-  check(MPI_Isend(out.header, int(kPieceHeaderBytes), MPI_BYTE, dest, tag, comm, &out.requests[0]), "MPI_Isend");
+  checkMpi(MPI_Isend(out.header, int(kPieceHeaderBytes), MPI_BYTE, dest, tag, comm, &out.requests[0]), "MPI_Isend");
   if (pixels)
-    check(MPI_Isend(pixels, int(h.pixelBytes()), MPI_BYTE, dest, tag, comm, &out.requests[1]), "MPI_Isend");
+    checkMpi(MPI_Isend(pixels, int(h.pixelBytes()), MPI_BYTE, dest, tag, comm, &out.requests[1]), "MPI_Isend");
   stats.bytesSent += kPieceHeaderBytes + h.pixelBytes();
   ++stats.messagesSent;
 }
@@ -256,7 +93,7 @@ struct PixelReceives {
     requests.push_back(MPI_REQUEST_NULL);
     types.push_back(type);
     counts.push_back(count);
-    check(MPI_Irecv(buffer, count, type, source, tag, comm, &requests.back()), "MPI_Irecv");
+    checkMpi(MPI_Irecv(buffer, count, type, source, tag, comm, &requests.back()), "MPI_Irecv");
   }
   void wait(bool sleepy, CompositeStats& stats) {
     std::vector<MPI_Status> statuses(requests.size());
@@ -282,7 +119,7 @@ void waitAll(bool sleepy, std::vector<MPI_Request>& requests, CompositeStats& st
 std::vector<MPI_Request> postHeaders(std::vector<Incoming>& in, int tag, MPI_Comm comm) {
   std::vector<MPI_Request> headers(in.size(), MPI_REQUEST_NULL);
   for (size_t i = 0; i < in.size(); ++i)
-    check(MPI_Irecv(in[i].header, int(kPieceHeaderBytes), MPI_BYTE, in[i].source, tag, comm, &headers[i]),
+    checkMpi(MPI_Irecv(in[i].header, int(kPieceHeaderBytes), MPI_BYTE, in[i].source, tag, comm, &headers[i]),
           "MPI_Irecv");
   return headers;
 }
@@ -299,7 +136,7 @@ void completeHeaders(bool sleepy, std::vector<Incoming>& in, std::vector<MPI_Req
       const Timed waiting(stats.waitSeconds);
       waitUntil(sleepy, [&] {
         int flag = 0;
-        check(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
+        checkMpi(MPI_Testany(int(headers.size()), headers.data(), &i, &flag, &status), "MPI_Testany");
         return flag != 0;
       });
     }

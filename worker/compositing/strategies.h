@@ -24,7 +24,15 @@ CompositePlan directSendPlan(int ranks, int width, int height);
 void compositeDirectSend(MPI_Comm, const farm::PartialImage&, const std::vector<int>&, const CompositeOptions&,
                          farm::PartialImage&, CompositeStats&);
 
-// The plan a named strategy would run ("auto" resolved); throws for unknown names.
+// One node, no messages: partials read in place from SharedImages
+// (options.shared); each rank composites a tile of rows, the root copies the
+// others' tiles. Throws std::invalid_argument without usable shared images.
+void compositeSharedMemory(MPI_Comm, const farm::PartialImage&, const std::vector<int>&, const CompositeOptions&,
+                           farm::PartialImage&, CompositeStats&);
+// Whether options.shared is there and usable (the same on every rank).
+bool sharedMemoryApplies(const CompositeOptions& options);
+
+// The plan a named message strategy would run ("auto" resolved); throws for unknown names.
 CompositePlan planFor(const std::string& strategy, int ranks, int width, int height, const CompositeOptions& options);
 
 }  // namespace worker

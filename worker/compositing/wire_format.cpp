@@ -97,7 +97,7 @@ PartialImage unpackPiece(const uint8_t* data, size_t bytes, int width, int heigh
   if (bytes != kPieceHeaderBytes + h.pixelBytes()) throw std::runtime_error("compositing: piece size mismatch");
   PartialImage img(width, height, h.rect);
   const uint8_t* src = data + kPieceHeaderBytes;
-  std::vector<RGBA>& px = img.pixels();
+  const farm::PixelSpan<RGBA> px = img.pixels();
   if (h.encoding == PixelEncoding::Float32)
     std::memcpy(px.data(), src, px.size() * sizeof(RGBA));
   else

@@ -106,6 +106,15 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
   if (!findCompositeStrategy(composite_.strategy))
     throw std::invalid_argument("unknown compositing strategy '" + composite_.strategy + "' (known: " +
                                 compositeStrategyNames() + ")");
+  if (size_ > 1 && (composite_.strategy == "auto" || composite_.strategy == "shared-memory")) {
+    shared_ = std::make_unique<SharedImages>(group_);  // collective
+    if (shared_->usable())
+      composite_.shared = shared_.get();
+    else if (composite_.strategy == "shared-memory")
+      throw std::invalid_argument("compositing strategy 'shared-memory' needs every rank of a render group on one node");
+    else
+      shared_.reset();  // collective too: every rank got the same answer
+  }
   if (size_ > 1)
     spdlog::debug("group rank {}/{}: bricks {}, voxels {}, boxes {} per view below nodes of {} ranks", rank_, size_,
                   decomposition_.box(rank_).toString(), loadRegion_.toString(), balancer_ ? "split" : "fixed",
@@ -274,23 +283,38 @@ void FrameRenderer::exchangeRenderTimes(double renderSeconds) {
   if (balancer_) balancer_->learn(seconds);
 }
 
-farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam) {
+farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam,
+                                                   bool frameInSharedMemory) {
   if (size_ == 1) return local.cropped({0, 0, cam.width(), cam.height()});
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
   const std::vector<int> order = split_->visibilityOrder(worldToBrickCoords(cam.eye(), source_->info()));
   CompositeStats cs;
-  farm::PartialImage frame = composite(group_, local, order, composite_, &cs);
+  // With shared memory the root's frame is in the window, where every rank
+  // composites its tile: nothing is copied (it is valid until the next frame).
+  farm::PartialImage frame;
+  if (frameInSharedMemory && composite_.shared && shared_->usable() && rank_ == 0)
+    frame = farm::PartialImage::borrowing(cam.width(), cam.height(), {0, 0, cam.width(), cam.height()},
+                                          shared_->frameMemory(cam.width(), cam.height()));
+  compositeInto(group_, local, order, composite_, frame, &cs);
   stats_.compositeSeconds += cs.seconds;
-  spdlog::debug("frame: composite {:.1f} ms (pack {:.1f}, wait {:.1f}, transfer {:.1f}, over {:.1f}), {} bytes out",
-                1e3 * cs.seconds, 1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.transferSeconds,
+  spdlog::debug("frame: composite ({}) {:.1f} ms (pack {:.1f}, wait {:.1f}, transfer {:.1f}, over {:.1f}), {} bytes out",
+                cs.strategy, 1e3 * cs.seconds, 1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.transferSeconds,
                 1e3 * cs.compositeSeconds, cs.bytesSent);
   return frame;
 }
 
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
+  renderInPlace(req);
+  // A frame in the shared window is copied (the next frame rewrites it); one of its own is handed over.
+  if (frame_.borrowsPixels()) return frame_;
+  return std::move(frame_);
+}
+
+farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
   if (req.curve >= 0) {
     farm::PartialImage map = std::move(mapsOf(req, {curveTables().at(size_t(req.curve))}).front());
-    return size_ == 1 ? map.cropped({0, 0, req.width, req.height}) : map;  // the whole frame, as a colour image
+    frame_ = size_ == 1 ? map.cropped({0, 0, req.width, req.height}) : std::move(map);  // the whole frame, as a colour image
+    return frame_;
   }
   const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
@@ -306,10 +330,13 @@ farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   if (job_.scene.shadows) fx.shadows = &lightVolume(frame.nearestStep, tf);
   const Decomposition& split = splitFor(frame, cam, {&tf});
   const double renderedBefore = stats_.renderSeconds;
+  // Collective (it may grow the shared memory): every rank renders the same request.
+  const farm::PixelMemory into = composite_.shared ? shared_->partialMemory(req.width, req.height) : farm::PixelMemory{};
   const farm::PartialImage local =
-      farm::renderPartial(frame.volume, cam, tf, settings_, split.box(rank_), stats_, fx);
+      farm::renderPartial(frame.volume, cam, tf, settings_, split.box(rank_), stats_, fx, into);
   if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
-  return compositeInGroup(local, cam);
+  frame_ = compositeInGroup(local, cam, /*frameInSharedMemory=*/true);
+  return frame_;
 }
 
 std::vector<farm::PartialImage> FrameRenderer::renderMaps(const FrameRequest& req) { return mapsOf(req, curveTables()); }
@@ -342,7 +369,7 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
   // cost a copy per map and view (samples job: put() reads the rect).
   if (size_ == 1) return local;
   std::vector<farm::PartialImage> out;
-  for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam));
+  for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam, /*frameInSharedMemory=*/false));
   return out;
 }
 

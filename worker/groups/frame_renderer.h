@@ -29,6 +29,7 @@
 #include "farm/shading/light_volume.h"
 #include "farm/volume/volume_source.h"
 #include "worker/compositing/compositor.h"
+#include "worker/compositing/shared_images.h"
 #include "worker/decomposition/decomposition.h"
 #include "worker/decomposition/view_balancer.h"
 #include "worker/groups/time_step_cache.h"
@@ -53,8 +54,13 @@ class FrameRenderer {
   FrameRenderer(const FrameRenderer&) = delete;
   FrameRenderer& operator=(const FrameRenderer&) = delete;
 
-  // Collective over the group. The premultiplied frame on group rank 0; an empty image elsewhere.
+  // Collective over the group. The premultiplied frame on group rank 0; an
+  // empty image elsewhere. The caller owns it.
   farm::PartialImage render(const FrameRequest& request);
+  // The same without a copy: on one node the frame lies in the group's shared
+  // memory, where the ranks composited it, and the next render rewrites it.
+  // For jobs that use each frame before they ask for the next.
+  farm::PartialImage& renderInPlace(const FrameRequest& request);
   // Every curve's opacity map in one pass (sample images; request.curve is
   // ignored), composited like render(): on group rank 0, one per curve. A
   // map may cover only part of the frame (its rect): transparent elsewhere.
@@ -109,7 +115,10 @@ class FrameRenderer {
   const Decomposition& splitFor(const LoadedFrame& frame, const farm::Camera& cam,
                                 const std::vector<const farm::TransferTable*>& tables);
   void exchangeRenderTimes(double renderSeconds);
-  farm::PartialImage compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam);
+  // `frameInSharedMemory`: the root's frame may borrow the shared window (one
+  // frame per render); maps, several per call, get frames of their own.
+  farm::PartialImage compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam,
+                                      bool frameInSharedMemory);
 
   MPI_Comm group_;
   int rank_ = 0, size_ = 1;
@@ -121,6 +130,9 @@ class FrameRenderer {
   const Decomposition* split_ = &decomposition_;
   int freeParts_ = 1;
   CompositeOptions composite_;
+  // Partials rendered into memory the group's ranks share, where they are
+  // composited in place (groups of one node, strategy auto or shared-memory).
+  std::unique_ptr<SharedImages> shared_;
   farm::Bounds3i loadRegion_;    // what this rank holds: its box (or its free node's), plus the ghost layer
   TimeStepCache cache_;          // two steps cover a blend
   std::list<std::pair<int, std::shared_ptr<const BrickRanges>>> ranges_;  // per step, most recent first (balancer only)
@@ -131,6 +143,7 @@ class FrameRenderer {
   bool prefetchRefused_ = false; // the budget said no once (logged once)
   double lightLoadSeconds_ = 0;  // shadows' coarse copies and light volumes, counted as loading
   farm::RenderStats stats_;
+  farm::PartialImage frame_;  // the last frame of renderInPlace (may borrow shared_)
   std::vector<std::vector<float>> depth_;  // per curve, the whole frame
   // The transfer function of the last frame (rebuilt only when its ranges change:
   // pre-integration costs milliseconds) and the curves' opacity maps.

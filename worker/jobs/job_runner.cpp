@@ -45,7 +45,7 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   FrameRequest req{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
-  farm::PartialImage img = renderer.render(req);
+  farm::PartialImage& img = renderer.renderInPlace(req);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank == 0) {

@@ -168,7 +168,7 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     req.halfOpacityDepth = false;
     if (layout.colorStrips) {
       req.ranges = job.keyframes.front().ranges;
-      const farm::PartialImage img = renderer.render(req);
+      const farm::PartialImage& img = renderer.renderInPlace(req);
       if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));
     }
     res.renderSeconds += secondsSince(start);

@@ -102,7 +102,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
     const farm::FrameParams& fp = frames[size_t(ctx.frame)];
     if (root) drain(false, receivedFromOthers);
     FrameRequest req{fp.view, fp.time, fp.ranges, -1, w, h};
-    farm::PartialImage img = renderer.render(req);
+    farm::PartialImage& img = renderer.renderInPlace(req);  // painted and converted before the next frame
     if (ctx.poll) ctx.poll();
     if (!groups.isGroupRoot()) return;
     if (!overlays) overlays = std::make_unique<farm::JobOverlays>(job, source->info());

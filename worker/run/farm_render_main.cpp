@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
   app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
-  app.add_option("--compositing", compositing, "auto|binary-swap|radix-k|direct-send (overrides the job)");
+  app.add_option("--compositing", compositing, "auto|binary-swap|radix-k|direct-send|shared-memory (overrides the job)");
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");

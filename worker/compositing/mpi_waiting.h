@@ -1,0 +1,64 @@
+// How a compositing rank waits for its peers, and times what it does. MPI
+// waits spin; where the ranks of a node outnumber its cores a spinning rank
+// keeps a core from the very peer it waits for, so there a wait spins a while
+// (a wait on a running peer ends within it), then tests with short sleeps.
+// Where every rank has a core it spins: a sleeping rank on a loaded machine
+// wakes a time slice late.
+#pragma once
+
+#include <mpi.h>
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace worker {
+
+inline void checkMpi(int rc, const char* what) {
+  if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
+}
+
+// Whether the ranks of `comm` on this node outnumber its cores. Collective on
+// the first call for a communicator, cached on it (an MPI attribute) after.
+bool ranksOutnumberCores(MPI_Comm comm);
+
+constexpr double kSpinSeconds = 200e-6;
+
+template <class Done>
+void waitUntil(bool sleepy, Done done) {
+  const double start = MPI_Wtime();
+  while (!done())
+    if (sleepy && MPI_Wtime() - start > kSpinSeconds) std::this_thread::sleep_for(std::chrono::microseconds(20));
+}
+
+inline void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
+  waitUntil(sleepy, [&] {
+    int flag = 0;
+    checkMpi(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
+    return flag != 0;
+  });
+}
+
+// MPI_Barrier, waiting as above.
+inline void barrier(bool sleepy, MPI_Comm comm) {
+  std::vector<MPI_Request> request(1, MPI_REQUEST_NULL);
+  checkMpi(MPI_Ibarrier(comm, &request[0]), "MPI_Ibarrier");
+  waitAllRequests(sleepy, request, MPI_STATUSES_IGNORE);
+}
+
+// Adds the wall time of its scope to `sum`.
+class Timed {
+ public:
+  explicit Timed(double& sum) : sum_(sum), start_(MPI_Wtime()) {}
+  ~Timed() { sum_ += MPI_Wtime() - start_; }
+  Timed(const Timed&) = delete;
+  Timed& operator=(const Timed&) = delete;
+
+ private:
+  double& sum_;
+  double start_;
+};
+
+}  // namespace worker
