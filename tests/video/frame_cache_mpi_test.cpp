@@ -147,7 +147,7 @@ TEST(FrameRendererCache, RepeatedFramesOfOneStepLoadNothingMore) {
 }
 
 TEST(FrameRendererFrames, RenderOwnsItsFrameAndInPlaceGivesTheSamePixels) {
-  const JobSpec job = videoOverTime(false);
+  const JobSpec job = prefetchVideo(false);  // static boxes: the same view gives the same pixels
   const auto source = makeVolumeSource(job.dataset);
   worker::FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const std::vector<FrameParams> frames = interpolateFrames(job);
