@@ -20,6 +20,9 @@ inline void checkMpi(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("compositing: ") + what + " failed");
 }
 
+// How many ranks of `comm` share this rank's node (MPI_COMM_TYPE_SHARED). Collective.
+int ranksOnThisNode(MPI_Comm comm);
+
 // Whether the ranks of `comm` on this node outnumber its cores. Collective on
 // the first call for a communicator, cached on it (an MPI attribute) after.
 bool ranksOutnumberCores(MPI_Comm comm);

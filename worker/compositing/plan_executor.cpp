@@ -153,6 +153,11 @@ void completeHeaders(bool sleepy, std::vector<Incoming>& in, std::vector<MPI_Req
 
 }  // namespace
 
+void reuseOrMakeFullFrame(PartialImage& frame, int width, int height) {
+  if (!(frame.width() == width && frame.height() == height && frame.rect() == farm::Rect2i{0, 0, width, height}))
+    frame = PartialImage::full(width, height);
+}
+
 std::vector<int> positionsOf(const std::vector<int>& order, int ranks) {
   if (int(order.size()) != ranks)
     throw std::invalid_argument("compositing: visibility order has " + std::to_string(order.size()) +
@@ -188,11 +193,9 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
   const bool sleepy = ranksOutnumberCores(comm);
 
   // The root composites its own final region straight into the frame.
-  const farm::Rect2i full{0, 0, width, height};
   MutablePixelView frameView;
   if (me == 0) {
-    if (!(frame.width() == width && frame.height() == height && frame.rect() == full))
-      frame = PartialImage::full(width, height);
+    reuseOrMakeFullFrame(frame, width, height);
     frameView = viewOf(frame);
   }
 

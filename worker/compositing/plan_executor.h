@@ -19,6 +19,10 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const farm::PartialIm
                  const std::vector<int>& order, const CompositeOptions& options, farm::PartialImage& frame,
                  CompositeStats& stats);
 
+// Makes `frame` the full width x height frame, keeping its pixels when it
+// already is one (a caller that keeps it pays no allocation per frame).
+void reuseOrMakeFullFrame(farm::PartialImage& frame, int width, int height);
+
 // Throws std::invalid_argument unless `order` is a permutation of 0..ranks-1.
 // Returns the inverse: position of each rank.
 std::vector<int> positionsOf(const std::vector<int>& order, int ranks);

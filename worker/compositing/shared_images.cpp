@@ -34,12 +34,7 @@ SharedImages::SharedImages(MPI_Comm comm) {
   checkMpi(MPI_Comm_dup(comm, &comm_), "MPI_Comm_dup");
   MPI_Comm_size(comm_, &ranks_);
   MPI_Comm_rank(comm_, &rank_);
-  MPI_Comm node;
-  checkMpi(MPI_Comm_split_type(comm_, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
-  int nodeRanks = 0;
-  MPI_Comm_size(node, &nodeRanks);
-  MPI_Comm_free(&node);
-  usable_ = nodeRanks == ranks_;
+  usable_ = ranksOnThisNode(comm_) == ranks_;
 }
 
 SharedImages::~SharedImages() {

@@ -29,7 +29,7 @@ Rect2i headerRect(const SharedImages::Part& part) {
 }
 
 SharedImages& sharedImagesFor(MPI_Comm comm, const CompositeOptions& options) {
-  if (!options.shared || !options.shared->usable())
+  if (!sharedMemoryApplies(options))
     throw std::invalid_argument(
         "compositing: the shared-memory strategy needs every rank on one node and their SharedImages "
         "(CompositeOptions::shared)");
@@ -85,8 +85,7 @@ void compositeSharedMemory(MPI_Comm comm, const PartialImage& local, const std::
   }
 
   const Rect2i full{0, 0, width, height};
-  if (me == 0 && !(frame.width() == width && frame.height() == height && frame.rect() == full))
-    frame = PartialImage::full(width, height);
+  if (me == 0) reuseOrMakeFullFrame(frame, width, height);
   const Rect2i tile = shared.tileOf(me, width, height);
   RGBA* const sharedFrame = shared.part(0).frame;  // where the other ranks write their tiles
   {

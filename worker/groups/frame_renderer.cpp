@@ -292,7 +292,7 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
   // With shared memory the root's frame is in the window, where every rank
   // composites its tile: nothing is copied (it is valid until the next frame).
   farm::PartialImage frame;
-  if (frameInSharedMemory && composite_.shared && shared_->usable() && rank_ == 0)
+  if (frameInSharedMemory && shared_ && shared_->usable() && rank_ == 0)
     frame = farm::PartialImage::borrowing(cam.width(), cam.height(), {0, 0, cam.width(), cam.height()},
                                           shared_->frameMemory(cam.width(), cam.height()));
   compositeInto(group_, local, order, composite_, frame, &cs);
@@ -331,7 +331,7 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
   const Decomposition& split = splitFor(frame, cam, {&tf});
   const double renderedBefore = stats_.renderSeconds;
   // Collective (it may grow the shared memory): every rank renders the same request.
-  const farm::PixelMemory into = composite_.shared ? shared_->partialMemory(req.width, req.height) : farm::PixelMemory{};
+  const farm::PixelMemory into = shared_ ? shared_->partialMemory(req.width, req.height) : farm::PixelMemory{};
   const farm::PartialImage local =
       farm::renderPartial(frame.volume, cam, tf, settings_, split.box(rank_), stats_, fx, into);
   if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
