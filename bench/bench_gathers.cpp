@@ -8,6 +8,8 @@
 // 130 ns per step: this shows how much of a step the gathers take alone.
 // (The interleaved table, tried in the marcher, changed nothing measurable:
 // docs/benchmarks/history/renderer.md, "Software pipelining".)
+#include "farm/render/quiet_intrinsics.h"  // first: GCC's own warnings in its AVX-512 headers (see there)
+
 #include <immintrin.h>
 
 #include <CLI/CLI.hpp>
