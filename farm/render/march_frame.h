@@ -21,7 +21,7 @@
 #include "farm/core/bounds.h"
 #include "farm/render/brick_intervals.h"
 #include "farm/render/ray_grid.h"
-#include "farm/render/render_stats.h"
+#include "farm/render/march_counters.h"
 #include "farm/render/volume_sampler.h"
 #include "farm/scene/clip_region.h"
 #include "farm/shading/blinn_phong.h"

@@ -5,22 +5,6 @@
 
 namespace farm {
 
-MarchCounters& MarchCounters::operator+=(const MarchCounters& o) {
-  rays += o.rays;
-  samples += o.samples;
-  bricksVisited += o.bricksVisited;
-  bricksSkipped += o.bricksSkipped;
-  gradients += o.gradients;
-  raysTerminatedEarly += o.raysTerminatedEarly;
-  blendedSamples += o.blendedSamples;
-  packetRays += o.packetRays;
-  surfaceCalls += o.surfaceCalls;
-  surfaceHits += o.surfaceHits;
-  clippedSamples += o.clippedSamples;
-  shadowSamples += o.shadowSamples;
-  return *this;
-}
-
 RenderStats& RenderStats::operator+=(const RenderStats& o) {
   MarchCounters::operator+=(o);
   overlayPixels += o.overlayPixels;

@@ -22,7 +22,7 @@
 #include "farm/core/bounds.h"
 #include "farm/core/vec.h"
 #include "farm/render/camera.h"
-#include "farm/render/render_stats.h"
+#include "farm/render/march_counters.h"
 #include "farm/scene/clip_region.h"
 #include "farm/scene/scene_coordinates.h"
 #include "farm/surfaces/triangle_mesh.h"
