@@ -189,7 +189,8 @@ inline std::string settingShort(const QualitySetting& q) {
 }
 
 // The job's flow in one process: the pilot chooses, the guard checks the output.
-inline TargetRow localRow(const Scene& s, float target, const std::vector<SweepRow>& rows) {
+// `diagnose`: print every candidate's estimate against the sweep's measurement.
+inline TargetRow localRow(const Scene& s, float target, const std::vector<SweepRow>& rows, bool diagnose = false) {
   TargetRow row;
   row.target = target;
   farm::JobSpec job = s.job;
@@ -201,7 +202,7 @@ inline TargetRow localRow(const Scene& s, float target, const std::vector<SweepR
   o.views = {0};
   const farm::AccuracyTable table = farm::estimateAccuracy(pilot, o);
   row.estimateSeconds = table.pilotCpuSeconds;
-  if (std::getenv("VOLFARM_ACCURACY_DIAG") && target == 35.0f) {  // every candidate: the estimate against the sweep
+  if (diagnose) {
     std::printf("%s", farm::estimateText(table).c_str());
     for (const farm::CandidateEstimate& e : table.rows)
       if (const SweepRow* r = sweepRowOf(rows, e.setting))

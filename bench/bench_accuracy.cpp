@@ -55,6 +55,7 @@ struct Options {
   bool quick = false;
   std::string only;          // run only this section ("request"), for a sitting of its own
   std::string scenes;        // "request": only these scenes (comma-separated ids)
+  float diagnose = 0;        // "request": at this target, every candidate's estimate against the sweep
   int repeats = 3;
   double rowBudget = 2.0;  // seconds: stop repeating a row after this
   std::string out = ".";
@@ -711,7 +712,7 @@ void accuracyOnRequest(Report& rep, const Options& o) {
     std::vector<rq::TargetRow> out;
     for (float target : {35.0f, 40.0f, 45.0f, 50.0f}) {
       out.push_back(scene.ranks > 1 ? rq::mpiRow(scene, target, rows, converged.image, dir)
-                                    : rq::localRow(scene, target, rows));
+                                    : rq::localRow(scene, target, rows, target == o.diagnose));
       rq::tally(goals, out.back());
       const rq::TargetRow& r = out.back();
       std::printf("  target %g: %s est %s measured %s\n", double(target),
@@ -750,6 +751,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quick", o.quick, "small volumes and images, 1 repeat (a smoke run)");
   app.add_option("--only", o.only, "run only this section: request (accuracy on request)");
   app.add_option("--scenes", o.scenes, "with --only request: these scenes only (comma-separated)");
+  app.add_option("--diagnose", o.diagnose, "with --only request: at this target (35, 40, 45 or 50 dB), print every candidate's estimate against the sweep");
   CLI11_PARSE(app, argc, argv);
   if (o.quick) o.repeats = 1;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines show as they happen

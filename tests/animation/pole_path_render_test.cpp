@@ -68,15 +68,22 @@ std::string seriesText(const std::vector<double>& d) {
 }
 
 // Renders every frame of the job's timeline; returns the mean absolute
-// difference (8-bit levels, over RGB) between each frame and the next.
+// difference (8-bit levels, over RGB) between each frame and the next. With
+// VOLFARM_KEEP_TEST_FARM set (the tests' one override: keep what they made),
+// the frames stay as PNGs in the temporary folder's volfarm-pole-frames/.
 std::vector<double> frameDifferences(const JobSpec& job, const BrickVolume& volume, const std::string& tag) {
   const std::vector<FrameParams> frames = interpolateFrames(job);
-  const char* dump = std::getenv("VOLFARM_POLE_FRAMES");
+  std::string dump;
+  if (std::getenv("VOLFARM_KEEP_TEST_FARM")) {
+    dump = (std::filesystem::temp_directory_path() / "volfarm-pole-frames").string();
+    std::filesystem::create_directories(dump);
+    std::printf("keeping the frames of %s in %s\n", tag.c_str(), dump.c_str());
+  }
   std::vector<double> diffs;
   ImageRGB8 previous;
   for (size_t i = 0; i < frames.size(); ++i) {
     const ImageRGB8 img = renderFrame(job, volume, frames[i].view, frames[i].ranges);
-    if (dump) {
+    if (!dump.empty()) {
       char name[64];
       std::snprintf(name, sizeof name, "%s_%03zu.png", tag.c_str(), i);
       writePng((std::filesystem::path(dump) / name).string(), img);
