@@ -115,8 +115,4 @@ pb::ServerReply Connection::call(pb::ClientRequest& request, int tries) {
                         " s (is farm-scheduler running there?)");
 }
 
-void throwIfError(const pb::ServerReply& reply) {
-  if (reply.has_error()) throw std::runtime_error(reply.error().message());
-}
-
 }  // namespace client

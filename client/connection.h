@@ -44,7 +44,4 @@ class Connection {
   std::unique_ptr<State> state_;
 };
 
-// "error: ..." for an Error reply; throws std::runtime_error with it.
-void throwIfError(const volfarm::wire::ServerReply& reply);
-
 }  // namespace client

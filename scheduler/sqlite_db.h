@@ -23,7 +23,6 @@ class Statement {
   Statement& bind(int i, int v) { return bind(i, int64_t(v)); }
   Statement& bind(int i, double v);
   Statement& bind(int i, const std::string& v);
-  Statement& bindNull(int i);
 
   bool step();  // true: a row is ready
   void run();   // steps to the end (for statements without rows)
@@ -32,7 +31,6 @@ class Statement {
   int64_t integer(int column) const;
   double real(int column) const;
   std::string text(int column) const;
-  bool isNull(int column) const;
 
  private:
   sqlite3* db_;

@@ -82,7 +82,6 @@ struct AccuracyTable {
 
   const CandidateEstimate* choice() const { return chosen >= 0 ? &rows[size_t(chosen)] : nullptr; }
   const CandidateEstimate* find(const QualitySetting& s) const;
-  const OrderCheck& orderOf(Classification c) const { return order[c == Classification::PreIntegrated ? 1 : 0]; }
 };
 
 // Collective where the renderer is: every rank calls it alike. The table is

@@ -112,8 +112,6 @@ double psnrOfMse(double mse) {
   return mse > 0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : std::numeric_limits<double>::infinity();
 }
 
-double mseOfPsnr(double psnr) { return std::isfinite(psnr) ? 255.0 * 255.0 * std::pow(10.0, -psnr / 10.0) : 0.0; }
-
 std::string psnrText(double psnr) {
   if (!std::isfinite(psnr)) return "inf";
   char b[32];

@@ -52,7 +52,6 @@ ImageError imageError(const ImageRGB8& image, const ImageRGB8& converged);
 ImageError expectedError(const ChannelImage& image, const ChannelImage& converged);
 
 double psnrOfMse(double mse);  // levels^2 -> dB (infinite for 0)
-double mseOfPsnr(double psnr);
 // "46.2" (one decimal) or "inf".
 std::string psnrText(double psnr);
 

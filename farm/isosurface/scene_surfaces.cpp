@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 
 #include "farm/isosurface/isosurface.h"
 #include "farm/scene/scene_coordinates.h"
@@ -57,10 +56,8 @@ std::shared_ptr<const SurfaceScene> SceneSurfaces::build(const BrickVolume* volu
 
 std::shared_ptr<const SurfaceScene> SceneSurfaces::forStep(int step, const BrickVolume& volume) {
   if (!declared_) return nullptr;
-  const auto start = std::chrono::steady_clock::now();
   auto done = [&](std::shared_ptr<const SurfaceScene> s) {
     ++built_;
-    seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::debug("surfaces of step {}: {} primitives, {:.1f} MB", step, s->primitives(), s->memoryBytes() / 1e6);
     return s;
   };

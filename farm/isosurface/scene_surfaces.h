@@ -34,9 +34,6 @@ class SceneSurfaces {
   std::shared_ptr<const SurfaceScene> forStep(int step, const BrickVolume& volume);
 
   int scenesBuilt() const { return built_; }   // the proof: once per step, not per frame
-  double buildSeconds() const { return seconds_; }
-  // The isovalues in data units, in the order of the job's <isosurface> elements.
-  const std::vector<float>& isoValues() const { return isoValues_; }
 
  private:
   std::shared_ptr<const SurfaceScene> build(const BrickVolume* volume) const;
@@ -46,11 +43,10 @@ class SceneSurfaces {
   SurfaceSceneOptions options_;
   bool declared_ = false;
   std::vector<Surface> fixed_;  // meshes and outline, shared by every step
-  std::vector<float> isoValues_;
+  std::vector<float> isoValues_;  // in data units, in the order of the job's <isosurface> elements
   std::shared_ptr<const SurfaceScene> fixedScene_;  // when no isosurface: the one scene of the job
   std::list<std::pair<int, std::shared_ptr<const SurfaceScene>>> cache_;
   int built_ = 0;
-  double seconds_ = 0;
 };
 
 // An isosurface's value in data units (normalised values scaled by the range).

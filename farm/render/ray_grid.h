@@ -22,8 +22,6 @@ namespace farm {
 struct RayPiece {
   float start = 0, length = 0;
   double fraction = 1;  // length / dt
-  float mid() const { return start + 0.5f * length; }
-  float end() const { return start + length; }
 };
 
 struct RayGrid {
@@ -32,9 +30,7 @@ struct RayGrid {
   RayGrid() = default;
   RayGrid(float tg0, float step) : t0(tg0), dt(step) {}
 
-  // Segment k is [t0 + k dt, t0 + (k + 1) dt].
-  float segmentStart(int64_t k) const { return t0 + float(k) * dt; }
-  // The segments that meet [a, b] (a <= b): first and last index.
+  // Segment k is [t0 + k dt, t0 + (k + 1) dt]. The segments that meet [a, b] (a <= b): first and last index.
   int64_t firstSegment(float a) const { return std::max<int64_t>(0, int64_t(std::floor((double(a) - t0) / dt))); }
   int64_t lastSegment(float a, float b) const {
     const int64_t k = int64_t(std::ceil((double(b) - t0) / dt)) - 1;

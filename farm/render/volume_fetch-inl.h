@@ -225,7 +225,7 @@ class VolumeFetch {
     return hn::Add(c0, hn::Mul(hn::Sub(c1, c0), fz));
   }
 
-  // A blend of the steps' values, as TwoSteps::sample does: (1 - w) a + w b.
+  // A blend of the steps' values, as TwoSteps::anywhere blends them: (1 - w) a + w b.
   HWY_INLINE VF blend(const VF* v) const {
     if constexpr (kSteps == 1) {
       return v[0];

@@ -98,7 +98,6 @@ struct OneStep {
     if (r.id < 0) lo = hi = s.v->info().background;
     else lo = s.v->brickMin(r.id), hi = s.v->brickMax(r.id);
   }
-  float sample(Brick r, const CellPoint& c) const { return s.inBrick(r.id, c); }
   float anywhere(Vec3f p) const { return s.anywhere(p); }
   const VolumeInfo& info() const { return s.v->info(); }
 };
@@ -129,7 +128,6 @@ struct TwoSteps {
     lo = std::fmin(la, lb);  // a blend stays within the hull of both ranges
     hi = std::fmax(ha, hb);
   }
-  float sample(Brick r, const CellPoint& c) const { return a.inBrick(r.ia, c) * (1 - w) + b.inBrick(r.ib, c) * w; }
   float anywhere(Vec3f p) const { return a.anywhere(p) * (1 - w) + b.anywhere(p) * w; }
   // Both steps share dims, spacing and the normalisation range (the series' range).
   const VolumeInfo& info() const { return a.v->info(); }

@@ -74,11 +74,4 @@ size_t trimPoolMemory() {
   return bytes;
 }
 
-size_t keptPoolMemory() {
-  std::lock_guard<std::mutex> lock(keptMutex());
-  size_t bytes = 0;
-  for (const PoolBlock& b : kept()) bytes += b.bytes;
-  return bytes;
-}
-
 }  // namespace farm

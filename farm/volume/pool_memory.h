@@ -25,7 +25,5 @@ PoolBlock acquirePoolMemory(size_t bytes);
 void releasePoolMemory(PoolBlock block);
 // Frees every kept block; returns their bytes.
 size_t trimPoolMemory();
-// Bytes kept now.
-size_t keptPoolMemory();
 
 }  // namespace farm

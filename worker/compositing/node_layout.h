@@ -29,7 +29,6 @@ class NodeLayout {
   int nodes() const { return int(names_.size()); }
   bool spansNodes() const { return nodes() > 1; }
   int nodeOf(int rank) const { return nodeOf_.at(size_t(rank)); }
-  const std::vector<int>& nodeOfRank() const { return nodeOf_; }
   int myNode() const { return nodeOf(rank_); }
   // The processor name of a node (its hostname), for messages.
   const std::string& nodeName(int node) const { return names_.at(size_t(node)); }

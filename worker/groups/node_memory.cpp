@@ -86,11 +86,6 @@ uint64_t cgroupRoomBytes() {
   return least;
 }
 
-uint64_t nodeMemoryBytes() {
-  const uint64_t available = memAvailableBytes(), room = cgroupRoomBytes();
-  return room > 0 && (available == 0 || room < available) ? room : available;
-}
-
 std::string bytesText(uint64_t b) {
   std::ostringstream os;
   os.precision(3);

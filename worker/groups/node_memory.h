@@ -18,8 +18,6 @@ uint64_t memAvailableBytes();
 // What this process's memory cgroup has left below its limit (v1 or v2);
 // 0 when there is no limit (or no cgroup file to read).
 uint64_t cgroupRoomBytes();
-// What a process here may still claim: MemAvailable, or the cgroup's room where that is less.
-uint64_t nodeMemoryBytes();
 
 struct MemoryBudget {
   uint64_t perRank = 0;      // the least share of any rank of the communicator
@@ -37,7 +35,6 @@ struct MemoryBudget {
 // whichever is more: so a render group's communicator gives the same answer
 // as the world's. The same on every rank.
 MemoryBudget measureMemoryBudget(MPI_Comm comm);
-inline uint64_t defaultMemoryBudgetPerRank(MPI_Comm comm) { return measureMemoryBudget(comm).perRank; }
 
 // 1.5 GiB, 512 MiB, 96 KiB.
 std::string bytesText(uint64_t bytes);

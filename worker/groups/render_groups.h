@@ -47,7 +47,6 @@ class RenderGroups {
   int worldRank() const { return worldRank_; }
   int groupIndex() const { return groupIndex_; }
   int groupCount() const { return groupCount_; }
-  int rankInGroup() const { return rankInGroup_; }
   int groupSize() const { return groupSize_; }
   bool isGroupRoot() const { return rankInGroup_ == 0; }
 
