@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -29,6 +30,7 @@
 #include <sys/utsname.h>
 #include <unistd.h>
 
+#include "bench/accuracy_request.h"
 #include "bench/bench_measure.h"
 #include "bench/bench_scenes.h"
 #include "bench/svg_plot.h"
@@ -51,6 +53,8 @@ namespace {
 
 struct Options {
   bool quick = false;
+  std::string only;          // run only this section ("request"), for a sitting of its own
+  std::string scenes;        // "request": only these scenes (comma-separated ids)
   int repeats = 3;
   double rowBudget = 2.0;  // seconds: stop repeating a row after this
   std::string out = ".";
@@ -131,11 +135,31 @@ class Report {
     writePng(file(name + "-zoom.png"), zoom);
   }
 
-  void write() {
-    AtomicFile f(dir_ + "/accuracy.md");
+  // `section` (its "## " heading): only that section is new; it replaces the
+  // same section of the existing page (or goes before its first section), the rest stays.
+  void write(const std::string& section = "") {
+    const std::string path = dir_ + "/accuracy.md";
+    std::string text = md.str();
+    if (!section.empty() && std::filesystem::exists(path)) {
+      std::ifstream in(path);
+      std::stringstream old;
+      old << in.rdbuf();
+      const std::string page = old.str(), mine = text.substr(text.find(section));
+      const size_t end = mine.find("\n## ", section.size());
+      const std::string body = end == std::string::npos ? mine : mine.substr(0, end + 1);
+      size_t from = page.find(section), to = std::string::npos;
+      if (from != std::string::npos) {
+        to = page.find("\n## ", from + section.size());
+        to = to == std::string::npos ? page.size() : to + 1;
+      } else {
+        from = to = page.find("\n## ") == std::string::npos ? page.size() : page.find("\n## ") + 1;
+      }
+      text = page.substr(0, from) + body + page.substr(to);
+    }
+    AtomicFile f(path);
     {
       std::ofstream o(f.tempPath());
-      o << md.str();
+      o << text;
       if (!o) throw std::runtime_error("cannot write " + f.tempPath());
     }
     f.commit();
@@ -523,6 +547,196 @@ void analyticField(Report& rep, const Options& o) {
   rep.knob("ml-analytic", "Marschner-Lobb against the analytic field", "s/frame", rows);
 }
 
+
+// --- accuracy on request -------------------------------------------------------
+// The estimate's cost as a user's video job pays it: examples/taylor-green-tour.xml
+// through farm-render on 2 ranks, its own step with the estimate (the default)
+// and without, alternated, and with a target.
+void estimateCostOnVideo(std::ostringstream& md, const Options& o, const std::string& dir) {
+  namespace rq = bench::request;
+  const std::string own = "<quality step=\"0.75\" early-termination=\"0.998\" interpolation=\"trilinear\"";
+  const int ranks = 2, rounds = o.quick ? 1 : 2;
+  std::printf("request video-cost: %d rounds...\n", rounds);
+  rq::VideoRun off, on;
+  off.seconds = on.seconds = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < rounds; ++i) {
+    rq::VideoRun a = rq::videoRun("taylor-green-tour", own + " estimate=\"false\"/>", ranks, dir, "tour-off");
+    rq::VideoRun b = rq::videoRun("taylor-green-tour", own + "/>", ranks, dir, "tour-on");
+    std::printf("  off %.1f s, on %.1f s\n", a.seconds, b.seconds);
+    if (a.seconds < off.seconds) off = a;
+    if (b.seconds < on.seconds) on = b;
+  }
+  const rq::VideoRun target =
+      rq::videoRun("taylor-green-tour", "<quality target-psnr=\"40\" interpolation=\"trilinear\"/>", ranks, dir, "tour-40");
+  std::printf("  target 40: %.1f s\n", target.seconds);
+  double load[3] = {0, 0, 0};
+  getloadavg(load, 3);
+  md << "### The estimate's cost on a video job\n\n"
+     << "`examples/taylor-green-tour.xml` (640x360, 200 frames, time blend) through `farm-render` on " << ranks
+     << " ranks, as a user runs it: the whole process's wall time, the fastest of " << rounds
+     << " alternated runs of each of the first two (load average " << fmt("%.1f", load[0])
+     << " at the end); the statistics' own accounting (pilot and checks against the render time) beside it.\n\n"
+     << "| quality | wall s | estimated psnr line | accuracy line |\n| --- | --- | --- | --- |\n";
+  for (const rq::VideoRun* r : std::initializer_list<const rq::VideoRun*>{&off, &on, &target})
+    md << "| `" << r->quality << "` | " << fmt("%.1f", r->seconds) << " | " << (r->accuracyLine.empty() ? "none" : r->accuracyLine)
+       << " | " << (r->costLine.empty() ? "none" : r->costLine) << " |\n";
+  md << "\nThe estimate with the job's own step costs " << fmt("%+.1f", 100.0 * (on.seconds - off.seconds) / off.seconds)
+     << " % of the whole job's wall time here.\n\n";
+}
+
+void accuracyOnRequest(Report& rep, const Options& o) {
+  namespace rq = bench::request;
+  const int size = o.quick ? 128 : 512;
+  const std::string dir = rep.file("request-data");
+  std::filesystem::create_directories(dir);
+  std::vector<std::function<rq::Scene()>> makers;
+  const auto want = [&](const std::string& id) {
+    return o.scenes.empty() || ("," + o.scenes + ",").find("," + id + ",") != std::string::npos;
+  };
+  const std::string t1 = rq::importScan(dir, "t1", rq::kT1, farm::VolumeFormat::Nifti, {}, -INFINITY, "t1");
+  farm::RawLayout brainRaw;
+  brainRaw.dims = {128, 128, 84};
+  brainRaw.headerBytes = 62;
+  brainRaw.spacing = {1, 1, 1.5f};
+  const std::string brain = rq::importScan(dir, "brain", rq::kBrainSmall, farm::VolumeFormat::Raw, brainRaw, 10, "density");
+  const std::string t1Cut = rq::importScan(dir, "t1-threshold-60", rq::kT1, farm::VolumeFormat::Nifti, {}, 60, "t1");
+  std::vector<std::pair<std::string, std::function<rq::Scene()>>> scenes = {
+      {"t1-head", [&] { return rq::scanScene("t1-head", "t1-head", t1, "t1", size, "the ITK T1 head (128x128x62, 2x2x3 mm)"); }},
+      {"brainsmall", [&] { return rq::scanScene("brainsmall", "brain", brain, "density", size, "VolPack's brainsmall MRI (threshold 10), a zenith-180 pole view"); }},
+      {"t1-thresholded", [&] { return rq::scanScene("t1-thresholded", "t1-head", t1Cut, "t1", size, "the T1 head imported with --threshold 60 (a sharp cut into the tissue)"); }},
+      {"shells", [&] { return rq::generatorScene("shells", "sphere-shells", o.quick ? 64 : 192, size); }},
+      {"ml-128", [&] { return rq::generatorScene("ml-128", "marschner-lobb", o.quick ? 48 : 128, size); }},
+      {"ml-256", [&] { return rq::generatorScene("ml-256", "marschner-lobb", o.quick ? 64 : 256, size); }},
+      {"tg-narrow", [&] {
+         rq::Scene s = rq::generatorScene("tg-narrow", "taylor-green-tour", o.quick ? 48 : 96, size, [](farm::JobSpec& j) {
+           j.kind = farm::JobKind::Image;
+           j.keyframes.resize(1);
+           j.transfer.sigma = 0.012f;
+           j.effects = {};
+         });
+         s.description += ", curves narrowed to sigma 0.012 (the tour has 0.04)";
+         return s;
+       }},
+      {"t1-pole", [&] {
+         return rq::scanScene("t1-pole", "t1-head", t1, "t1", size, "the T1 head seen from the north pole (zenith 0)",
+                              [](farm::JobSpec& j) { j.keyframes.front().zenith = 0; j.keyframes.front().azimuth = 0; });
+       }},
+      {"ml-128-3-ranks", [&] {
+         rq::Scene s = rq::generatorScene("ml-128-3-ranks", "marschner-lobb", o.quick ? 48 : 128, size);
+         s.ranks = 3;
+         std::ifstream in(std::string(VOLFARM_SOURCE_DIR) + "/examples/marschner-lobb.xml");
+         std::stringstream text;
+         text << in.rdbuf();
+         s.jobFile = std::regex_replace(text.str(), std::regex("resolution=\"[0-9]+\""),
+                                        "resolution=\"" + std::to_string(o.quick ? 48 : 128) + "\"");
+         s.jobFile = std::regex_replace(s.jobFile, std::regex("width=\"512\" height=\"512\" format=\"png\""),
+                                        "width=\"" + std::to_string(size) + "\" height=\"" + std::to_string(size) + "\" format=\"raw\"");
+         s.description = "`examples/marschner-lobb.xml` at " + std::to_string(o.quick ? 48 : 128) +
+                         "^3 through farm-render on 3 ranks in one render group (data-parallel: every rank holds a third; "
+                         "the pilot and the checks render through the group)";
+         return s;
+       }},
+  };
+  auto& md = rep.md;
+  {
+    double load[3] = {0, 0, 0};
+    getloadavg(load, 3);
+    char date[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+    md << "## Accuracy on request\n\n"
+       << "This section's sitting: `bench_accuracy" << (o.quick ? " --quick" : "") << (o.only.empty() ? "" : " --only request")
+       << "` on " << date << ", load average " << fmt("%.1f", load[0])
+       << " at its start (other engineers build on this 2-core machine; compare within the section).\n\n";
+  }
+  md << "### How to ask for accuracy\n\n"
+        "Name the error the job accepts instead of a step: `<quality target-psnr=\"45\"/>` (docs/job-format.md, "
+        "`<quality>`). The farm then chooses the step, the classification and the early-termination threshold: the "
+        "cheapest combination whose estimated error meets the target. An attribute the job sets itself stays as set "
+        "(`<quality target-psnr=\"45\" step=\"0.5\"/>` leaves the farm the classification and termination only). A "
+        "target no setting reaches is refused before any work, naming the best reachable PSNR (exit code 2, no "
+        "output). To see the choice before spending the job's time: `farm-render JOB.xml --estimate` (or "
+        "`farm-client estimate JOB.xml`, the same as a small task on the farm) prints every classification x step x "
+        "termination with its estimated PSNR and 99.9th percentile, the whole job's seconds on the given ranks and "
+        "the samples per frame, the Pareto front and the target's choice marked; `--json` prints the same as JSON.\n\n"
+     << "### What an output's estimate means\n\n"
+        "Every output says its error, with a target or without (unless `estimate=\"false\"`): the render statistics "
+        "end with `estimated psnr NN.N dB (target NN; step S, classification C, termination T)`, and the same figures "
+        "are in a sample set's manifest (per ring), in a video's Matroska tags (per chunk) and in `farm-client "
+        "status`. The figure is an estimate of the PSNR of the output's 8-bit RGB against the **converged render of "
+        "the same job**: the same camera, size, data and transfer function at step 1/16, pre-integrated, without early "
+        "termination. It is not the error against the true continuous field (that is the voxelisation's, section "
+        "\"Marschner-Lobb against its analytic field\" below). Beside it the statistics give the 99.9th percentile of a "
+        "pixel's largest channel error, in levels: a PSNR can hide a small region that is badly wrong. Of several "
+        "outputs (a video's frames, a sample set's views) the line gives the worst one's.\n\n"
+     << "### How the estimate works\n\n"
+        "A pilot renders a few views or frames (an image's one, 3 frames of a video, 4 views of a sample set) at an "
+        "eighth of the output's side, at steps 0.5, 1, 2 and 4 of both classifications and at each termination "
+        "threshold. Per classification the convergence order p comes from the 4h stream, "
+        "p = log2(|I_2h - I_4h| / |I_h - I_2h|), and where it lies outside [0.6, 3.5] the estimate falls back to "
+        "p = 1 (the largest Richardson error) and says so in the statistics. The converged render is estimated by "
+        "Richardson from the finest pre-integrated pair, I* = I_h + (I_h - I_2h) / (2^p - 1); a rendered step's error is "
+        "its image against I*, a step between two rendered ones interpolated in log h, termination's own difference "
+        "added. Features thinner than 2h can be missed at h and 2h alike and read as converged, so the step is also "
+        "bounded from the data: the transfer function's narrowest feature over the largest value change per voxel of "
+        "the bricks it does not make transparent (Bergner et al. 2006); a step below the pilot's finest is trusted only "
+        "where that bound says the finest resolves the data, and a target that needs a step below twice the pilot's "
+        "finest refines the pilot, down to 1/16, where its pre-integrated render is the converged render itself. Then every image, every view of a sample set and every 8th frame of a video is checked as it renders (two "
+        "or three renders of that view at the pilot's size, calibrated once against the pilot on a pilot view); one that misses the target by more than 1 dB renders a step finer, "
+        "and so do the outputs after it.\n\n"
+     << "### The proof\n\n"
+        "Per scene and target, that flow in one process "
+        "(LocalPilot: the same estimate and check a farm-render job runs through its render groups), against a "
+        "sweep of every uniform setting of the ladder ("
+     << farm::candidateSettings({}).size()
+     << " settings) rendered at the output's size. On scenes not tuned for the estimate: the real scans in Debian "
+        "packages, a thresholded scan, sharp shells, Marschner-Lobb at two resolutions, Taylor-Green with narrow "
+        "curves, a pole view and a 3-rank data-parallel run (through farm-render itself). p99.9: the 99.9th percentile "
+        "over pixels of a pixel's largest channel error, in 8-bit levels. "
+        "Time: the CPU seconds (every render thread) of one frame at the setting, the least of up to "
+     << (o.quick ? 1 : 2) << " renders in this sitting: the work, which other engineers' builds on this shared machine "
+        "disturb far less than the wall time; the estimate's seconds: the CPU seconds of the pilot and of the frame's "
+        "check (its share of the job is that over the frame's); the time ratio: the chosen setting's frame over the "
+        "sweep's cheapest that truly meets the target (measured PSNR >= target).\n\n";
+  rq::Goals goals;
+  for (auto& [id, make] : scenes) {
+    if (!want(id)) continue;
+    std::printf("request %s: building...\n", id.c_str());
+    rq::Scene scene = make();
+    const auto t0 = std::chrono::steady_clock::now();
+    const farm::PilotRender converged = farm::renderLocal(scene.job, *scene.volume, scene.view, farm::convergedSetting());
+    const double convergedSeconds = bench::secondsSince(t0);
+    std::printf("  converged %.2f s; sweep...\n", convergedSeconds);
+    const std::vector<rq::SweepRow> rows = rq::sweep(scene, converged.image, o.quick ? 1 : 2, o.rowBudget / 4);
+    std::vector<rq::TargetRow> out;
+    for (float target : {35.0f, 40.0f, 45.0f, 50.0f}) {
+      out.push_back(scene.ranks > 1 ? rq::mpiRow(scene, target, rows, converged.image, dir)
+                                    : rq::localRow(scene, target, rows));
+      rq::tally(goals, out.back());
+      const rq::TargetRow& r = out.back();
+      std::printf("  target %g: %s est %s measured %s\n", double(target),
+                  r.refused ? "refused" : rq::settingShort(r.setting).c_str(), farm::psnrText(r.estimate).c_str(),
+                  farm::psnrText(r.measured.psnr).c_str());
+    }
+    md << "#### " << id << "\n\n" << scene.description << ", " << scene.view.width << "x" << scene.view.height
+       << "; converged render " << fmt("%.2f", convergedSeconds) << " s.\n\n";
+    rq::table(md, out);
+  }
+  md << "#### Goals\n\n"
+     << "| goal | rows | share |\n| --- | --- | --- |\n"
+     << "| measured >= target - 1 dB (every row) | " << goals.met << " of " << goals.counted() << " | "
+     << fmt("%.0f %%", 100.0 * goals.met / std::max(1, goals.counted())) << " |\n"
+     << "| abs(estimate - measured) <= 2 dB (>= 90 % of rows) | " << goals.close << " of " << goals.counted() << " | "
+     << fmt("%.0f %%", 100.0 * goals.close / std::max(1, goals.counted())) << " |\n"
+     << "| time <= 1.3x the sweep's cheapest (>= 80 % of rows) | " << goals.cheap << " of " << goals.counted() << " | "
+     << fmt("%.0f %%", 100.0 * goals.cheap / std::max(1, goals.counted())) << " |\n\n"
+     << "Rows counted: " << goals.counted() << " of " << goals.rows << "; " << goals.refusedRight
+     << " refused a target no setting of the sweep meets (right), " << goals.refusedWrong
+     << " refused one the sweep meets (counted as failing every goal).\n\n";
+  std::printf("  goals: met %d, close %d, cheap %d of %d (refused right %d, wrong %d)\n", goals.met, goals.close,
+              goals.cheap, goals.counted(), goals.refusedRight, goals.refusedWrong);
+  if (want("video-cost")) estimateCostOnVideo(md, o, dir);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -534,6 +748,8 @@ int main(int argc, char** argv) {
   app.add_option("--row-budget", o.rowBudget, "stop repeating a row after this many seconds");
   app.add_option("--threads", threads, "render threads")->check(CLI::Range(1, 1024));
   app.add_flag("--quick", o.quick, "small volumes and images, 1 repeat (a smoke run)");
+  app.add_option("--only", o.only, "run only this section: request (accuracy on request)");
+  app.add_option("--scenes", o.scenes, "with --only request: these scenes only (comma-separated)");
   CLI11_PARSE(app, argc, argv);
   if (o.quick) o.repeats = 1;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines show as they happen
@@ -559,15 +775,18 @@ int main(int argc, char** argv) {
            << "Compare ratios within one run, not across runs. Error: RMSE of the final RGB over black, float, [0, 1] units, over all pixels; PSNR = 20 log10(1 / "
            << "RMSE). In every plot the grey band and the black rings mark the Pareto front: the settings that no "
            << "other setting of the same plot beats in both time and error (● in the tables).\n\n";
-    std::vector<std::pair<std::string, PartialImage>> frames;
-    frames.emplace_back("Marschner-Lobb", marschnerLobbKnobs(rep, o));
-    frames.emplace_back("shells", preIntegration(rep, o));
-    float16Wire(rep, o, frames);
-    jpegQuality(rep, o);
-    timeBlend(rep, o);
-    analyticField(rep, o);
-    rep.md << "\nWhole run: " << fmt("%.0f", bench::secondsSince(t0)) << " s.\n";
-    rep.write();
+    accuracyOnRequest(rep, o);
+    if (o.only.empty()) {
+      std::vector<std::pair<std::string, PartialImage>> frames;
+      frames.emplace_back("Marschner-Lobb", marschnerLobbKnobs(rep, o));
+      frames.emplace_back("shells", preIntegration(rep, o));
+      float16Wire(rep, o, frames);
+      jpegQuality(rep, o);
+      timeBlend(rep, o);
+      analyticField(rep, o);
+    }
+    if (o.only.empty()) rep.md << "\nWhole run: " << fmt("%.0f", bench::secondsSince(t0)) << " s.\n";
+    rep.write(o.only.empty() ? "" : "## Accuracy on request\n");
     std::printf("wrote %s/accuracy.md in %.0f s\n", o.out.c_str(), bench::secondsSince(t0));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_accuracy: %s\n", e.what());

@@ -42,13 +42,22 @@ add_custom_target(volfarm_git_description
 target_sources(farm_core PRIVATE ${git_description_cpp})
 add_dependencies(farm_core volfarm_git_description)
 
-# The packet marcher is compiled once per instruction set (Highway) and must
-# round as the scalar reference does: no fused multiply-adds the compiler chose.
-# Its debug information (-g, for profiles) names paths relative to the source
-# tree, so that an installed farm-render does not refer to the tree it was built in.
+# The inner loop is compiled once per instruction set (Highway), one file per
+# volume access, and every width must round as the others do: no fused
+# multiply-adds the compiler chose. Its debug information (-g, for profiles)
+# names paths relative to the source tree, so that an installed farm-render does
+# not refer to the tree it was built in. VOLFARM_SIMD_DISABLED (Highway target
+# bits, e.g. "HWY_SSE4|HWY_AVX2") leaves targets out of a build to build it
+# faster (development only: the tests compare every target this CPU runs).
 target_link_libraries(farm_core PRIVATE hwy::hwy)
-set_source_files_properties(render/raycaster_simd.cpp PROPERTIES COMPILE_OPTIONS
+set(VOLFARM_SIMD_DISABLED "" CACHE STRING "Highway targets left out of the inner loop (development builds)")
+file(GLOB volfarm_loop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/raycaster_simd_*.cpp)
+set_source_files_properties(${volfarm_loop_sources} PROPERTIES COMPILE_OPTIONS
   "-ffp-contract=off;-g;-ffile-prefix-map=${PROJECT_SOURCE_DIR}/=")
+if(VOLFARM_SIMD_DISABLED)
+  set_source_files_properties(${volfarm_loop_sources} PROPERTIES COMPILE_DEFINITIONS
+                              "HWY_DISABLED_TARGETS=(HWY_SSSE3|${VOLFARM_SIMD_DISABLED})")
+endif()
 
 # OpenVDB files and the importers of raw, NRRD and NIfTI scans.
 volfarm_library(farm_io DIRS io DEPS farm_core OpenVDB::openvdb ZLIB::ZLIB)
@@ -72,10 +81,14 @@ volfarm_library(farm_isosurface DIRS isosurface DEPS farm_core OpenVDB::openvdb)
 volfarm_library(farm_overlay DIRS overlay DEPS farm_core Freetype::Freetype)
 target_compile_definitions(farm_overlay PRIVATE VOLFARM_FONT_FILE="${VOLFARM_FONT_FILE}")
 
+# Accuracy on request: the error against the converged render, the pilot's
+# estimate of every setting, the choice of a target, the check of each frame.
+volfarm_library(farm_accuracy DIRS accuracy DEPS farm_core nlohmann_json::nlohmann_json)
+
 # The outputs of a job split into tasks joined into what one run writes: the
 # job's video file, video segments, sample sets (farm-assemble, the worker).
-volfarm_library(farm_assembly DIRS assembly DEPS farm_animation farm_video farm_samples)
+volfarm_library(farm_assembly DIRS assembly DEPS farm_animation farm_video farm_samples farm_accuracy)
 
 add_library(farm INTERFACE)
 target_link_libraries(farm INTERFACE farm_core farm_io farm_animation farm_video farm_samples
-                      farm_isosurface farm_overlay farm_assembly)
+                      farm_isosurface farm_overlay farm_assembly farm_accuracy)

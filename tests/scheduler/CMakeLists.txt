@@ -36,3 +36,8 @@ add_test(NAME front_door_tests_in_sessions
   COMMAND front_door_tests
     --gtest_filter=FrontDoor.AChunkedVideoIsTheSingleRunsVideo:FrontDoor.ASamplesJobIsTheSingleRunsFolder:FrontDoor.TwoClientsAtOnce:FrontDoor.AJobThatAlwaysFailsEndsWithTheReason)
 set_tests_properties(front_door_tests_in_sessions PROPERTIES TIMEOUT 300 ENVIRONMENT "VOLFARM_TEST_SESSIONS=1")
+
+# Accuracy on request through the front door: farm-client estimate, status.
+volfarm_test(front_door_accuracy_tests SOURCES front_door_accuracy_test.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
+add_dependencies(front_door_accuracy_tests farm-scheduler farm-client farm-render)
+target_include_directories(front_door_accuracy_tests PRIVATE ${PROJECT_SOURCE_DIR})

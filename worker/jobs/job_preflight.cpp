@@ -170,7 +170,7 @@ std::string memoryProblem(const farm::JobSpec& job, const farm::VolumeInfo& info
 }
 
 std::string compositingProblem(const farm::JobSpec& job, int groupSize, const NodeLayout& nodes) {
-  if (job.compositing != "shared-memory" || groupSize <= 1) return "";
+  if (job.compositing != farm::Compositing::SharedMemory || groupSize <= 1) return "";
   for (int g = 0; g < RenderGroups::groupCountOf(nodes.ranks(), groupSize); ++g) {
     std::vector<int> on;  // nodes of group g's ranks
     for (int r = 0; r < nodes.ranks(); ++r)
@@ -207,7 +207,7 @@ std::optional<std::shared_ptr<const farm::VolumeSource>> prepareJob(const farm::
   std::string error;
   std::shared_ptr<const farm::VolumeSource> source;
   try {
-    if (rank == 0 || job.kind == farm::JobKind::Samples) farm::checkOutput(job, output);
+    if (!output.empty() && (rank == 0 || job.kind == farm::JobKind::Samples)) farm::checkOutput(job, output);
     source = volumes ? volumes(job.dataset) : farm::makeVolumeSource(job.dataset);  // opens every time step's file and finds the grid
     if (job.kind == farm::JobKind::Samples) (void)farm::makeSampleLayout(job, source->timesteps());
   } catch (const std::exception& e) {

@@ -69,8 +69,9 @@ bool outputSeenByEveryNode(const farm::JobSpec& job, const std::string& output, 
                            MPI_Comm world);
 
 // Collective over `world`. The job's volume source when every check passed on
-// every rank; nullopt after the error line was printed. `volumes` makes the
-// source (a warm session's held one); empty: farm::makeVolumeSource.
+// every rank; nullopt after the error line was printed. An empty `output`
+// is not checked (farm-render --estimate writes no job output). `volumes`
+// makes the source (a warm session's held one); empty: farm::makeVolumeSource.
 std::optional<std::shared_ptr<const farm::VolumeSource>> prepareJob(const farm::JobSpec& job, const std::string& output,
                                                                     MPI_Comm world, const VolumeProvider& volumes = {});
 

@@ -13,7 +13,9 @@
 #include "farm/io/dataset_source.h"
 #include "farm/job/job_parser.h"
 #include "farm/job/scene_check.h"
+#include "farm/render/raycaster_simd.h"
 #include "worker/compositing/node_layout.h"
+#include "worker/jobs/job_estimate.h"
 #include "worker/jobs/job_runner.h"
 #include "worker/run/task_cli.h"
 
@@ -35,15 +37,22 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
   app.set_version_flag("--version", farm::versionLine("farm-render"));
-  std::string jobPath, output, logLevel = "info", compositing, balance;
+  std::string jobPath, output, logLevel = "info", compositing, balance, marcher;
   int threads = 0, groupSize = -1, radixK = 0;
-  bool float16 = false, noPrefetch = false;
+  bool float16 = false, noPrefetch = false, estimate = false, json = false;
   uint64_t memoryPerRank = 0;
   app.add_option("job", jobPath, "job XML (docs/job-format.md)")->required();
-  app.add_option("-o,--output", output, "output: image file, video file, or folder for sample images")->required();
+  app.add_option("-o,--output", output,
+                 "output: image file, video file, or folder for sample images (with --estimate: the table's file, "
+                 "default stdout)");
+  app.add_flag("--estimate", estimate,
+               "print the accuracy estimate of the job (classification x step x termination: estimated PSNR, "
+               "seconds, samples) instead of rendering it");
+  app.add_flag("--json", json, "with --estimate: the table as JSON");
   app.add_option("--threads", threads, "render threads per rank (default: all cores)");
   app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
-  app.add_option("--compositing", compositing, "auto|binary-swap|radix-k|direct-send|shared-memory (overrides the job)");
+  app.add_option("--compositing", compositing, "sort-last compositing strategy (overrides the job)")
+      ->check(CLI::IsMember(farm::compositingByName()));
   app.add_option("--radix-k", radixK, "k of radix-k (overrides the job)");
   app.add_option("--group-size", groupSize, "ranks per render group (0: automatic; overrides the job)");
   app.add_flag("--float16", float16, "send partial images as float16");
@@ -57,9 +66,21 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
   app.add_flag("--serve", serve,
                "run as a warm session of farm-scheduler: keep the ranks and loaded time steps, take task after task "
                "(--session-endpoint, --session-id, --session-server-key; docs/scheduler.md, \"Warm sessions\")");
-  app.add_option("--balance", balance, "view|static: data-parallel boxes per view, or fixed (overrides the job)")
-      ->check(CLI::IsMember({"view", "static"}));
+  app.add_option("--balance", balance, "data-parallel boxes split per view, or fixed (overrides the job)")
+      ->check(CLI::IsMember(farm::balanceByName()));
+  app.add_option("--marcher", marcher,
+                 "scalar|SSE4|AVX2|AVX3: the inner loop's width (default: the best this CPU runs; scalar is the "
+                 "reference, one ray at a time)")
+      ->check(CLI::IsMember({"scalar", "SSE4", "AVX2", "AVX3"}));
   if (const auto code = parseCommandLine(app, args, rank)) return *code;
+  if (output.empty() && !estimate) {
+    if (rank == 0) std::fprintf(stderr, "farm-render: error: -o OUT is required (or --estimate)\n");
+    return 2;
+  }
+  if (json && !estimate) {
+    if (rank == 0) std::fprintf(stderr, "farm-render: error: --json goes with --estimate\n");
+    return 2;
+  }
   spdlog::set_level(spdlog::level::from_str(logLevel));
   spdlog::set_pattern(rank == 0 ? "[%H:%M:%S.%e] [%^%l%$] %v" : "[%H:%M:%S.%e] [%^%l%$] [rank " + std::to_string(rank) + "] %v");
   std::unique_ptr<tbb::global_control> threadLimit;
@@ -70,6 +91,7 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
   try {
     job = farm::parseJobFile(jobPath, worker::parseOptionsOf(task));
     taskOptions = worker::applyTaskOptions(task, job);
+    if (!marcher.empty()) job.marcher = marcher, farm::simd::marcherOf(marcher);  // refused here when this CPU has not got it
     // What the parser cannot check of a scene without the dataset's value range and geometry.
     if (job.dataset.source == farm::DatasetSource::Vdb && farm::sceneNeedsVolumeCheck(job))
       farm::checkScene(job, (volumes ? volumes(job.dataset) : farm::makeVolumeSource(job.dataset))->info());
@@ -82,7 +104,7 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", farm::boundedText(e.what()).c_str());
     return 2;
   }
-  if (!compositing.empty()) job.compositing = compositing, job.compositingLine = 0;
+  if (!compositing.empty()) job.compositing = farm::compositingByName().at(compositing), job.compositingLine = 0;
   if (radixK > 0) job.radixK = radixK;
   if (groupSize >= 0) job.groupSize = groupSize;
   if (float16) job.float16Wire = true;
@@ -90,7 +112,7 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
   if (memoryPerRank > 0) job.memoryPerRank = memoryPerRank;
   if (rank == 0)
     for (const std::string& w : job.warnings) spdlog::warn("{}", w);
-  if (!balance.empty()) job.balance = balance;
+  if (!balance.empty()) job.balance = farm::balanceByName().at(balance);
 
   const double start = MPI_Wtime();
   // The scheduler learns which nodes the task's ranks are on (collective; every rank has --report or none).
@@ -103,8 +125,10 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
   }
   taskOptions.volumes = volumes;
   auto reporter = rank == 0 ? worker::startReporting(task, taskOptions, ranks, nodes) : nullptr;
-  const int rc = worker::runJobOrAbort(job, output, taskOptions);
-  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start);
+  std::string accuracy;  // the job's estimated error, for the scheduler
+  taskOptions.accuracy = [&accuracy](const std::string& tag) { accuracy = tag; };
+  const int rc = estimate ? worker::runEstimateOrAbort(job, output, json) : worker::runJobOrAbort(job, output, taskOptions);
+  if (reporter) worker::finishReporting(*reporter, rc, output, MPI_Wtime() - start, accuracy);
   return rc;
 }
 
