@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <memory>
@@ -17,6 +18,7 @@
 #include "scheduler/job_watches.h"
 #include "scheduler/local_launcher.h"
 #include "scheduler/server_sockets.h"
+#include "scheduler/sessions/session_launcher.h"
 #include "scheduler/slurm_launcher.h"
 
 namespace scheduler {
@@ -24,6 +26,8 @@ namespace scheduler {
 namespace {
 
 constexpr double kTickSeconds = 0.2;
+// With warm sessions a task starts and ends in milliseconds: the tick is what a tiny job waits for.
+constexpr double kSessionTickSeconds = 0.05;
 constexpr int kMessagesPerTurn = 100;  // per socket, so that neither starves the other
 
 double wallNow() {
@@ -54,29 +58,51 @@ LocalLauncherOptions localOptions(const ServerConfig& config) {
   return o;
 }
 
-// Renders go to Slurm where it is configured, else to mpirun here; the local
-// launcher also runs what stays on this machine (assembly).
+// Renders go to Slurm where it is configured, else to warm sessions where
+// they are on, else to mpirun here; the local launcher also runs what stays
+// on this machine (assembly).
 struct Launchers {
-  explicit Launchers(const ServerConfig& config) : local(localOptions(config)) {
+  Launchers(const ServerConfig& config, const ServerSockets& sockets)
+      : local(localOptions(config)), sessionMpirun(localOptions(config)) {
     if (config.launcher == "slurm") {
       SlurmLauncherOptions o;
       o.srun = words(config.srun);
       o.sbatchArgs = words(config.sbatchArgs);
       slurm = std::make_unique<SlurmLauncher>(o);
     }
+    // Warm sessions: the local launcher's render tasks go to farm-render --serve
+    // sessions (their own mpirun launches); Slurm allocations are not held (yet).
+    if (config.sessions && !slurm) {
+      SessionLauncherOptions o;
+      o.listen = "tcp://" + hostOf(sockets.workerBound) + ":*";  // beside the worker endpoint, which the nodes reach
+      if (!config.insecure) o.serverPublicKey = sockets.keys.publicKey, o.serverSecretKey = sockets.keys.secretKey;
+      o.farmRender = config.farmRender;
+      o.stateDir = config.outputRoot + "/sessions";
+      o.idleSeconds = config.sessionIdle;
+      o.orphanSeconds = std::max(10.0, 3 * config.heartbeatSeconds);
+      o.silentSeconds = config.heartbeatTimeout;  // an idle session is judged as a task is
+      o.maxRanks = config.ranks;
+      o.holdPerRank = config.sessionHold;
+      sessions = std::make_unique<SessionLauncher>(sessionMpirun, o);
+    }
   }
-  Launcher& render() { return slurm ? static_cast<Launcher&>(*slurm) : local; }
+  Launcher& render() {
+    return slurm ? static_cast<Launcher&>(*slurm) : sessions ? static_cast<Launcher&>(*sessions) : local;
+  }
 
   LocalLauncher local;
+  LocalLauncher sessionMpirun;  // the sessions' own launches
   std::unique_ptr<SlurmLauncher> slurm;
+  std::unique_ptr<SessionLauncher> sessions;
 };
 
 // What one turn of the event loop does with each socket, the dispatcher's
 // tick and the watches.
 class ServerLoop {
  public:
-  ServerLoop(const ServerConfig& config, ServerSockets& sockets, Dispatcher& dispatcher, ClientService& service)
-      : config_(config), sockets_(sockets), dispatcher_(dispatcher), service_(service) {}
+  ServerLoop(const ServerConfig& config, ServerSockets& sockets, Dispatcher& dispatcher, ClientService& service,
+             SessionLauncher* sessions)
+      : config_(config), sockets_(sockets), dispatcher_(dispatcher), service_(service), sessions_(sessions) {}
 
   // Clients: [routing id][one body frame].
   void serveClients(double now) {
@@ -124,15 +150,17 @@ class ServerLoop {
     }
   }
 
-  // The dispatcher every kTickSeconds; then the watchers of jobs that changed.
+  // The dispatcher every kTickSeconds (kSessionTickSeconds with warm
+  // sessions); then the watchers of jobs that changed.
   void tick(double now) {
     if (now >= nextTick_) {
       try {
         dispatcher_.tick(now);
+        if (sessions_) sessions_->housekeeping();  // idle ones end even when no task polls
       } catch (const std::exception& e) {
         spdlog::error("dispatcher: {}", e.what());
       }
-      nextTick_ = now + kTickSeconds;
+      nextTick_ = now + (sessions_ ? kSessionTickSeconds : kTickSeconds);
     }
     watches_.sendDue(dispatcher_.takeChangedJobs(), now, service_,
                      [this](const std::string& routing, const std::string& body) { return sendToClient(routing, body); });
@@ -166,6 +194,7 @@ class ServerLoop {
   ServerSockets& sockets_;
   Dispatcher& dispatcher_;
   ClientService& service_;
+  SessionLauncher* sessions_;  // null without warm sessions
   JobWatches watches_;
   double nextTick_ = 0;
 };
@@ -184,7 +213,7 @@ int runScheduler(const ServerConfig& config) {
   JobStore store(config.db);
   sockets.bind(config, store);
 
-  Launchers launchers(config);
+  Launchers launchers(config, sockets);
   Dispatcher dispatcher(config, store, launchers.render(), launchers.local);
   dispatcher.setWorkerEndpoint(sockets.workerEndpoint, config.insecure ? "" : sockets.keys.publicKey);
   ClientService service(config, store, dispatcher);
@@ -196,7 +225,7 @@ int runScheduler(const ServerConfig& config) {
                config.ranks, launchers.render().name(), config.hosts.empty() ? "" : " on " + config.hosts, config.db);
   warnIfWorkersCannotReach(sockets.workerEndpoint, config);
 
-  ServerLoop loop(config, sockets, dispatcher, service);
+  ServerLoop loop(config, sockets, dispatcher, service, launchers.sessions.get());
   while (!stopRequested()) {
     if (config.stopAfter > 0 && wallNow() - started > config.stopAfter) {
       spdlog::info("stopping after {} s (--stop-after)", config.stopAfter);

@@ -8,12 +8,12 @@
 
 namespace scheduler {
 
-namespace {
-
 std::string hostOf(const std::string& endpoint) {
   const size_t a = endpoint.find("://"), b = endpoint.rfind(':');
   return a == std::string::npos || b == std::string::npos || b < a + 3 ? "127.0.0.1" : endpoint.substr(a + 3, b - a - 3);
 }
+
+namespace {
 
 // The configured endpoint, else the one of the last run (so surviving tasks
 // find us again), else a new port on the client host.
@@ -68,8 +68,8 @@ ServerSockets::ServerSockets(zmq::context_t& context, const ServerConfig& config
 void ServerSockets::bind(const ServerConfig& config, JobStore& store) {
   clients.bind(config.listen);
   clientEndpoint = clients.get(zmq::sockopt::last_endpoint);
-  const std::string bound = bindWorkerSocket(workers, config, store, clientEndpoint);
-  workerEndpoint = config.workerEndpoint.empty() ? bound : config.workerEndpoint;
+  workerBound = bindWorkerSocket(workers, config, store, clientEndpoint);
+  workerEndpoint = config.workerEndpoint.empty() ? workerBound : config.workerEndpoint;
 }
 
 void warnIfWorkersCannotReach(const std::string& endpoint, const ServerConfig& config) {

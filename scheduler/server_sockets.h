@@ -26,8 +26,12 @@ struct ServerSockets {
   std::unique_ptr<ZapAuthenticator> zap;  // before the sockets: it answers their handshakes
   zmq::socket_t clients, workers;
   std::string clientEndpoint;
-  std::string workerEndpoint;  // what tasks dial (--worker-endpoint, else the bound one)
+  std::string workerBound;     // where the worker socket listens
+  std::string workerEndpoint;  // what tasks dial (--worker-endpoint, else workerBound)
 };
+
+// The host of a tcp:// endpoint (127.0.0.1 when it names none).
+std::string hostOf(const std::string& endpoint);
 
 // Tasks on other nodes (Slurm's, or --hosts) dial the worker endpoint from
 // there: a loopback address is this machine's alone. Warns when it is one.
