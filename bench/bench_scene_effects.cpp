@@ -51,16 +51,16 @@ double medianOf(int repeats, const std::function<void()>& f) {
 }
 
 // Every pixel's ray against the scene, whole ray, in parallel rows.
-uint64_t queryFrame(const SurfaceScene& scene, const Camera& cam, RenderStats& total) {
-  tbb::combinable<RenderStats> local;
+uint64_t queryFrame(const SurfaceScene& scene, const Camera& cam, MarchCounters& total) {
+  tbb::combinable<MarchCounters> local;
   tbb::parallel_for(tbb::blocked_range<int>(0, cam.height()), [&](const tbb::blocked_range<int>& rows) {
     std::vector<SurfaceHit> hits;
-    RenderStats& st = local.local();
+    MarchCounters& st = local.local();
     for (int y = rows.begin(); y < rows.end(); ++y)
       for (int x = 0; x < cam.width(); ++x) scene.intersect(cam.ray(x, y), 0, 1e30f, hits, st);
   });
-  RenderStats sum;
-  local.combine_each([&](const RenderStats& s) { sum += s; });
+  MarchCounters sum;
+  local.combine_each([&](const MarchCounters& s) { sum += s; });
   total = sum;
   return sum.surfaceHits;
 }
@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
                             spec.outline->color, spec.outline->opacity, false, "outline"});
       std::unique_ptr<SurfaceScene> scene;
       const double build = medianOf(repeats, [&] { scene = std::make_unique<SurfaceScene>(surfaces, SurfaceSceneOptions{}); });
-      RenderStats st;
+      MarchCounters st;
       uint64_t hits = 0;
       const double query = medianOf(repeats, [&] { hits = queryFrame(*scene, cam, st); });
       std::printf("| %s | %s | %zu | %.3f | %.3f | %.1f | %.1f | %.2f | %llu |\n", c.dataset, effect, triangles, extract,

@@ -116,7 +116,7 @@ int mismatchesOfSplitRenderers(int ghost, int axis) {
   const float cutWorld = w.point({float(cut), float(cut), float(cut)})[axis];
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(-1, 1);
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> all, front, back;
   int mismatches = 0, hits = 0;
   for (int r = 0; r < 3000; ++r) {

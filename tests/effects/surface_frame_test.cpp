@@ -23,7 +23,7 @@ namespace {
 // Front-to-back "over" of the hits in [t0, t1) of every pixel's ray, shaded.
 template <class Light>
 PartialImage renderSurfaces(const SurfaceScene& scene, const Camera& cam, const Light& light,
-                            const std::function<std::pair<float, float>(const Ray&)>& segment, RenderStats& st) {
+                            const std::function<std::pair<float, float>(const Ray&)>& segment, MarchCounters& st) {
   PartialImage img = PartialImage::full(cam.width(), cam.height());
   const BlinnPhong material;
   std::vector<SurfaceHit> hits;
@@ -75,7 +75,7 @@ TEST(SurfaceFrame, TwoRenderersWithTheirSegmentsEqualOne) {
   const SceneSpec spec = vortexScene();
   const Camera cam({30, 60, 1}, info.worldBounds(), 160, 120);
   const float inf = std::numeric_limits<float>::infinity();
-  RenderStats st;
+  MarchCounters st;
 
   SceneSurfaces whole(spec, info);
   const auto all = whole.forStep(0, *source->loadAll(0));
@@ -117,7 +117,7 @@ TEST(SurfaceFrame, WritesFramesToLookAt) {
   SceneSpec spec = vortexScene();
   const float inf = std::numeric_limits<float>::infinity();
   auto whole = [&](const Ray&) { return std::pair{0.0f, inf}; };
-  RenderStats st;
+  MarchCounters st;
   {
     SceneSurfaces s(spec, info);
     const auto scene = s.forStep(0, *source->loadAll(0));

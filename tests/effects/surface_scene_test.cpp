@@ -62,7 +62,7 @@ TEST(SurfaceScene, HitsComeFrontToBackWithTheirSurfaceNormalAndColour) {
   SurfaceScene scene(translucentScene(), {});
   EXPECT_GT(scene.primitives(), 4000u);
   EXPECT_GT(scene.memoryBytes(), 0u);
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> hits;
   // Along +x through the centre: outline? no (inside the box's faces); big sphere twice, small sphere twice.
   scene.intersect({{-60, 0.5f, 0.25f}, {1, 0, 0}}, 0, 1000, hits, st);
@@ -81,7 +81,7 @@ TEST(SurfaceScene, TubesAreHitAtTheirRadius) {
   std::vector<Surface> s;
   s.push_back({nullptr, std::make_shared<TubeSet>(boxOutline({{-5, -5, -5}, {5, 5, 5}}, 0.25f)), {1, 1, 1}, 1, false, "outline"});
   SurfaceScene scene(std::move(s), {});
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> hits;
   // Straight at the edge x = -5, y = -5, running along z, from the -x side.
   scene.intersect({{-50, -5, 0}, {1, 0, 0}}, 0, 100, hits, st);
@@ -93,7 +93,7 @@ TEST(SurfaceScene, TubesAreHitAtTheirRadius) {
 TEST(SurfaceScene, AdjacentSegmentsReportEveryHitExactlyOnce) {
   SurfaceScene scene(translucentScene(), {});
   std::mt19937 rng(7);
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> whole, part;
   int hitsChecked = 0, splitsOnAHit = 0;
   for (int r = 0; r < 2000; ++r) {
@@ -142,7 +142,7 @@ TEST(SurfaceScene, ScenesCulledToEachSideOfAPlaneTogetherEqualTheWhole) {
   EXPECT_LT(a.primitives(), whole.primitives());
   EXPECT_LT(b.primitives(), whole.primitives());
   std::mt19937 rng(11);
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> all, front, back;
   int compared = 0;
   for (int r = 0; r < 400; ++r) {
@@ -167,7 +167,7 @@ TEST(SurfaceScene, TheFirstOpaqueHitEndsTheListAndHidesWhatIsBehind) {
   std::vector<Surface> s = translucentScene();
   s[1].opacity = 1;  // the small sphere, inside the big one
   SurfaceScene scene(std::move(s), {});
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> hits;
   scene.intersect({{-60, 1, -2}, {1, 0, 0}}, 0, 200, hits, st);
   ASSERT_EQ(hits.size(), 2u);  // into the big sphere, onto the small one; nothing behind
@@ -186,7 +186,7 @@ TEST(SurfaceScene, ClipSpansRemoveHitsOfClippedSurfacesOnly) {
   opt.clip = ClipRegion({{{1, 0, 0}, 0}}, {});
   opt.frame = {{0, 0, 0}, {1, 1, 1}};
   SurfaceScene clipped(translucentScene(), opt), plain(translucentScene(), {});
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> a, b;
   const Ray ray{{-60, 0.5f, 0.25f}, {1, 0, 0}};
   plain.intersect(ray, 0, 200, a, st);
@@ -204,7 +204,7 @@ TEST(SurfaceScene, ClipSpansRemoveHitsOfClippedSurfacesOnly) {
 TEST(SurfaceScene, NoSurfacesNoEmbreeCall) {
   SurfaceScene scene({}, {});
   EXPECT_TRUE(scene.empty());
-  RenderStats st;
+  MarchCounters st;
   std::vector<SurfaceHit> hits;
   scene.intersect({{0, 0, -10}, {0, 0, 1}}, 0, 100, hits, st);
   EXPECT_TRUE(hits.empty());
