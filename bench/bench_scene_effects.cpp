@@ -65,6 +65,29 @@ uint64_t queryFrame(const SurfaceScene& scene, const Camera& cam, RenderStats& t
   return sum.surfaceHits;
 }
 
+// The same queries in Embree packets (SurfaceScene::intersectPacket): 4x4
+// blocks of pixels, 16 rays per rtcIntersect16.
+uint64_t queryFramePackets(const SurfaceScene& scene, const Camera& cam, RenderStats& total) {
+  tbb::combinable<RenderStats> local;
+  tbb::parallel_for(tbb::blocked_range<int>(0, (cam.height() + 3) / 4), [&](const tbb::blocked_range<int>& rows) {
+    std::vector<SurfaceHit> hits[SurfaceScene::kPacket];
+    Ray rays[SurfaceScene::kPacket];
+    float t0[SurfaceScene::kPacket], t1[SurfaceScene::kPacket];
+    RenderStats& st = local.local();
+    for (int by = rows.begin(); by < rows.end(); ++by)
+      for (int bx = 0; bx < cam.width(); bx += 4) {
+        int n = 0;
+        for (int y = 4 * by; y < std::min(4 * by + 4, cam.height()); ++y)
+          for (int x = bx; x < std::min(bx + 4, cam.width()); ++x) rays[n] = cam.ray(x, y), t0[n] = 0, t1[n] = 1e30f, ++n;
+        scene.intersectPacket(rays, t0, t1, n, hits, st);
+      }
+  });
+  RenderStats sum;
+  local.combine_each([&](const RenderStats& s) { sum += s; });
+  total = sum;
+  return sum.surfaceHits;
+}
+
 struct Case {
   const char* dataset;
   std::unique_ptr<VolumeSource> (*make)(int);
@@ -91,8 +114,8 @@ int main(int argc, char** argv) {
       {"taylor-green", [](int n) { return makeTaylorGreen(n, 1); }, 1.0f},
       {"sphere-shells", [](int n) { return makeSphereShells(n, 1); }, 0.6f},
   };
-  std::printf("| dataset | effect | triangles | extract s/step | Embree build s | Embree + normals MB | query ms/frame | hits/ray | calls |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::printf("| dataset | effect | triangles | extract s/step | Embree build s | Embree + normals MB | query ms/frame | packets of 16 ms/frame | hits/ray | calls |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   for (const Case& c : cases) {
     const auto source = c.make(resolution);
     const VolumeInfo& info = source->info();
@@ -120,9 +143,21 @@ int main(int argc, char** argv) {
       const double build = medianOf(repeats, [&] { scene = std::make_unique<SurfaceScene>(surfaces, SurfaceSceneOptions{}); });
       RenderStats st;
       uint64_t hits = 0;
-      const double query = medianOf(repeats, [&] { hits = queryFrame(*scene, cam, st); });
-      std::printf("| %s | %s | %zu | %.3f | %.3f | %.1f | %.1f | %.2f | %llu |\n", c.dataset, effect, triangles, extract,
-                  build, scene->memoryBytes() / 1e6, query * 1e3, double(hits) / rays, (unsigned long long)st.surfaceCalls);
+      // Single rays and packets in turns, so that the machine's load hits both alike.
+      std::vector<double> single, packets;
+      uint64_t packetHits = 0;
+      RenderStats pst;
+      for (int i = 0; i < repeats; ++i) {
+        single.push_back(seconds([&] { hits = queryFrame(*scene, cam, st); }));
+        packets.push_back(seconds([&] { packetHits = queryFramePackets(*scene, cam, pst); }));
+      }
+      if (packetHits != hits || pst.surfaceCalls != st.surfaceCalls)
+        std::fprintf(stderr, "bench_scene_effects: packets found %llu hits in %llu calls, single rays %llu in %llu\n",
+                     (unsigned long long)packetHits, (unsigned long long)pst.surfaceCalls, (unsigned long long)hits,
+                     (unsigned long long)st.surfaceCalls);
+      std::printf("| %s | %s | %zu | %.3f | %.3f | %.1f | %.1f | %.1f | %.2f | %llu |\n", c.dataset, effect, triangles,
+                  extract, build, scene->memoryBytes() / 1e6, median(single) * 1e3, median(packets) * 1e3,
+                  double(hits) / rays, (unsigned long long)st.surfaceCalls);
       std::fflush(stdout);
     };
     SceneSpec iso;

@@ -11,6 +11,27 @@
 
 namespace farm {
 
+// One hit the filter recorded.
+struct RawHit {
+  float t;
+  uint32_t geom, prim;
+  float u, v;
+  Vec3f ng;
+};
+
+// The intersect context carries the queries of a ray or a packet, by ray id:
+// every hit inside a ray's segment (and the clip spans) is recorded; only
+// opaque ones are committed, which shrinks tfar so that Embree skips what lies
+// behind them.
+struct QueryContext {
+  static constexpr int kRays = SurfaceScene::kPacket;
+  RTCIntersectContext base;
+  float t0[kRays], t1[kRays];  // the segments: hits in them are returned, opaque ones committed
+  float recordFrom[kRays];     // hits from here to t0 are recorded only to find duplicates (see intersect)
+  const std::vector<RaySpan>* spans[kRays];  // null: no clipping
+  std::vector<RawHit>* hits[kRays];
+};
+
 namespace {
 
 // What the filter needs of a geometry, found through its user pointer.
@@ -21,25 +42,6 @@ struct GeometryData {
   bool tubes = false;
   std::vector<Vec3f> normals;  // per vertex of the built triangles, or empty (face normals)
   std::vector<std::array<uint32_t, 3>> triangles;  // built triangles (to interpolate normals)
-};
-
-struct RawHit {
-  float t;
-  uint32_t geom, prim;
-  float u, v;
-  Vec3f ng;
-};
-
-// The intersect context carries the query: every hit inside the segment (and
-// the clip spans) is recorded; only opaque ones are committed, which shrinks
-// tfar so that Embree skips what lies behind them.
-struct QueryContext {
-  RTCIntersectContext base;
-  float t0, t1;      // the segment: hits in it are returned, opaque ones committed
-  float recordFrom;  // hits from here to t0 are recorded only to find duplicates (see intersect)
-  const std::vector<RaySpan>* spans;  // null: no clipping
-  const std::vector<const GeometryData*>* geometries;
-  std::vector<RawHit>* hits;
 };
 
 // Two hits of one surface closer than this are one crossing: a ray through the
@@ -57,14 +59,17 @@ void filter(const RTCFilterFunctionNArguments* args) {
   const auto* g = static_cast<const GeometryData*>(args->geometryUserPtr);
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
+    // Embree may call a packet's filter with fewer lanes than the packet: the ray's id names its query.
+    const unsigned r = RTCRayN_id(args->ray, args->N, i);
     const float t = RTCRayN_tfar(args->ray, args->N, i);
-    const bool recorded = t >= ctx->recordFrom && t < ctx->t1 && !(g->clipped && ctx->spans && !inSpans(*ctx->spans, t));
+    const bool recorded =
+        t >= ctx->recordFrom[r] && t < ctx->t1[r] && !(g->clipped && ctx->spans[r] && !inSpans(*ctx->spans[r], t));
     if (recorded)
-      ctx->hits->push_back({t, RTCHitN_geomID(args->hit, args->N, i), RTCHitN_primID(args->hit, args->N, i),
+      ctx->hits[r]->push_back({t, RTCHitN_geomID(args->hit, args->N, i), RTCHitN_primID(args->hit, args->N, i),
                             RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i),
                             {RTCHitN_Ng_x(args->hit, args->N, i), RTCHitN_Ng_y(args->hit, args->N, i),
                              RTCHitN_Ng_z(args->hit, args->N, i)}});
-    if (!recorded || !g->opaque || t < ctx->t0) args->valid[i] = 0;  // keep looking beyond it
+    if (!recorded || !g->opaque || t < ctx->t0[r]) args->valid[i] = 0;  // keep looking beyond it
   }
 }
 
@@ -209,37 +214,44 @@ size_t SurfaceScene::memoryBytes() const {
   return n;
 }
 
-void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<SurfaceHit>& hits, MarchCounters& stats) const {
-  hits.clear();
-  if (primitives_ == 0 || !(t0 < t1)) return;
-  thread_local std::vector<RawHit> raw;
-  thread_local std::vector<RaySpan> spans;
+// One ray's query in the context: its segment, where it records from, its clip spans.
+void SurfaceScene::prepare(QueryContext& ctx, int r, const Ray& ray, float t0, float t1, RawHits& raw,
+                           std::vector<RaySpan>& spans) const {
   raw.clear();
-  const SurfaceSceneOptions& opt = impl_->options;
-  QueryContext ctx;
-  rtcInitIntersectContext(&ctx.base);
-  ctx.t0 = t0;
-  ctx.t1 = t1;
+  ctx.t0[r] = t0;
+  ctx.t1[r] = t1;
   // A hit is a duplicate when an earlier hit of its surface lies within
   // duplicateGap: look that far before t0 too, so that the decision depends on
   // the ray alone and not on where the segments are cut.
-  ctx.recordFrom = t0 - duplicateGap(t0);
-  ctx.spans = nullptr;
+  ctx.recordFrom[r] = t0 - duplicateGap(t0);
+  ctx.spans[r] = nullptr;
+  const SurfaceSceneOptions& opt = impl_->options;
   if (!opt.clip.empty()) {
     // The spans the volume is clipped by: the same index-space ray, the same t.
-    opt.clip.keptSpans(opt.frame.toIndex(ray.origin), ray.direction / opt.frame.spacing, ctx.recordFrom, t1, spans);
-    ctx.spans = &spans;
+    opt.clip.keptSpans(opt.frame.toIndex(ray.origin), ray.direction / opt.frame.spacing, ctx.recordFrom[r], t1, spans);
+    ctx.spans[r] = &spans;
   }
-  ctx.geometries = &impl_->byGeomId;
-  ctx.hits = &raw;
-  // Embree compares t with tnear and tfar before its final division: widen the
-  // interval a little and let the filter decide on the t it reports.
-  const float margin = 1e-5f * (1 + std::max(std::fabs(t0), std::fabs(t1)));
+  ctx.hits[r] = &raw;
+}
+
+// Embree compares t with tnear and tfar before its final division: widen the
+// interval a little and let the filter decide on the t it reports.
+static float queryMargin(float t0, float t1) { return 1e-5f * (1 + std::max(std::fabs(t0), std::fabs(t1))); }
+
+void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<SurfaceHit>& hits, MarchCounters& stats) const {
+  hits.clear();
+  if (primitives_ == 0 || !(t0 < t1)) return;
+  thread_local RawHits raw;
+  thread_local std::vector<RaySpan> spans;
+  QueryContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  prepare(ctx, 0, ray, t0, t1, raw, spans);
+  const float margin = queryMargin(t0, t1);
   RTCRayHit rh;
   rh.ray.org_x = ray.origin.x;
   rh.ray.org_y = ray.origin.y;
   rh.ray.org_z = ray.origin.z;
-  rh.ray.tnear = std::max(0.0f, ctx.recordFrom - margin);
+  rh.ray.tnear = std::max(0.0f, ctx.recordFrom[0] - margin);
   rh.ray.dir_x = ray.direction.x;
   rh.ray.dir_y = ray.direction.y;
   rh.ray.dir_z = ray.direction.z;
@@ -252,15 +264,59 @@ void SurfaceScene::intersect(const Ray& ray, float t0, float t1, std::vector<Sur
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &ctx.base, &rh);
   ++stats.surfaceCalls;
-  if (raw.empty()) return;
+  collect(raw, rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar : t1, t0, hits, stats);
+}
 
+void SurfaceScene::intersectPacket(const Ray* rays, const float* t0, const float* t1, int n,
+                                   std::vector<SurfaceHit>* hits, MarchCounters& stats) const {
+  for (int r = 0; r < n; ++r) hits[r].clear();
+  if (primitives_ == 0 || n <= 0) return;
+  thread_local std::vector<RawHits> raw(kPacket);
+  thread_local std::vector<std::vector<RaySpan>> spans(kPacket);
+  QueryContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  ctx.base.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // a tile's rays, neighbours in the image
+  alignas(64) int valid[kPacket];
+  alignas(64) RTCRayHit16 rh;
+  for (int r = 0; r < kPacket; ++r) {
+    const bool on = r < n && t0[r] < t1[r];
+    valid[r] = on ? -1 : 0;
+    const Ray& ray = rays[on ? r : 0];
+    if (on) prepare(ctx, r, ray, t0[r], t1[r], raw[r], spans[r]);
+    const float margin = on ? queryMargin(t0[r], t1[r]) : 0;
+    rh.ray.org_x[r] = ray.origin.x;
+    rh.ray.org_y[r] = ray.origin.y;
+    rh.ray.org_z[r] = ray.origin.z;
+    rh.ray.tnear[r] = on ? std::max(0.0f, ctx.recordFrom[r] - margin) : 0;
+    rh.ray.dir_x[r] = ray.direction.x;
+    rh.ray.dir_y[r] = ray.direction.y;
+    rh.ray.dir_z[r] = ray.direction.z;
+    rh.ray.time[r] = 0;
+    rh.ray.tfar[r] = on ? t1[r] + margin : 0;
+    rh.ray.mask[r] = 0xffffffffu;
+    rh.ray.id[r] = unsigned(r);
+    rh.ray.flags[r] = 0;
+    rh.hit.geomID[r] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][r] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(valid, impl_->scene, &ctx.base, &rh);
+  for (int r = 0; r < n; ++r) {
+    if (!valid[r]) continue;
+    ++stats.surfaceCalls;
+    collect(raw[r], rh.hit.geomID[r] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[r] : t1[r], t0[r], hits[r], stats);
+  }
+}
+
+// A query's recorded hits, as intersect returns them: sorted, duplicates and
+// what lies behind the first opaque one (at opaqueT) dropped.
+void SurfaceScene::collect(RawHits& raw, float opaqueT, float t0, std::vector<SurfaceHit>& hits, MarchCounters& stats) const {
+  if (raw.empty()) return;
   // Front to back; ties in a fixed order so that every renderer sorts alike.
   std::sort(raw.begin(), raw.end(), [](const RawHit& a, const RawHit& b) {
     if (a.t != b.t) return a.t < b.t;
     if (a.geom != b.geom) return a.geom < b.geom;
     return a.prim < b.prim;
   });
-  const float opaqueT = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar : t1;
   thread_local std::vector<float> lastT;  // per geometry, the t of its previous hit
   lastT.assign(impl_->byGeomId.size(), -std::numeric_limits<float>::infinity());
   for (const RawHit& h : raw) {

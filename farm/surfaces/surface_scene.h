@@ -53,6 +53,9 @@ struct SurfaceSceneOptions {
   std::optional<Bounds3f> cull;  // world: build only primitives whose bounds meet this box
 };
 
+struct RawHit;        // surface_scene.cpp
+struct QueryContext;
+
 class SurfaceScene {
  public:
   SurfaceScene(std::vector<Surface> surfaces, SurfaceSceneOptions options);
@@ -71,8 +74,17 @@ class SurfaceScene {
   // be seen. Replaces `hits`. Thread-safe; counts surfaceCalls (one per call
   // on a non-empty scene) and surfaceHits (hits returned).
   void intersect(const Ray& ray, float t0, float t1, std::vector<SurfaceHit>& hits, MarchCounters& stats) const;
+  // The same query for n <= kPacket rays at once (Embree's rtcIntersect16),
+  // ray r's hits into hits[r]; a ray with !(t0 < t1) gets none and is not counted.
+  static constexpr int kPacket = 16;
+  void intersectPacket(const Ray* rays, const float* t0, const float* t1, int n, std::vector<SurfaceHit>* hits,
+                       MarchCounters& stats) const;
 
  private:
+  using RawHits = std::vector<RawHit>;
+  void prepare(QueryContext& ctx, int r, const Ray& ray, float t0, float t1, RawHits& raw,
+               std::vector<RaySpan>& spans) const;
+  void collect(RawHits& raw, float opaqueT, float t0, std::vector<SurfaceHit>& hits, MarchCounters& stats) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<Surface> surfaces_;

@@ -215,3 +215,42 @@ TEST(SurfaceScene, NoSurfacesNoEmbreeCall) {
   far.cull = Bounds3f{{100, 100, 100}, {101, 101, 101}};
   EXPECT_TRUE(SurfaceScene(translucentScene(), far).empty());
 }
+
+// Embree's packet query (rtcIntersect16) returns what one query per ray does,
+// hit for hit: random rays and segments, a clipped scene with an opaque
+// surface, packets of every size, rays with empty segments left out.
+TEST(SurfaceScene, PacketQueriesEqualOneQueryPerRay) {
+  SurfaceSceneOptions opt;
+  opt.clip = ClipRegion({{{1, 0.2f, 0}, 0.5f}}, {});
+  opt.frame = {{0, 0, 0}, {1, 1, 1}};
+  std::vector<Surface> s = translucentScene();
+  s[1].opacity = 1;
+  SurfaceScene scene(std::move(s), opt);
+  std::mt19937 rng(24);
+  std::uniform_real_distribution<float> u(0, 1);
+  constexpr int K = SurfaceScene::kPacket;
+  int compared = 0, packets = 0;
+  for (int round = 0; round < 200; ++round) {
+    const int n = 1 + round % K;
+    Ray rays[K];
+    float t0[K], t1[K];
+    for (int r = 0; r < n; ++r) {
+      rays[r] = rayFrom(rng);
+      t0[r] = u(rng) < 0.3f ? 0 : 30 + 40 * u(rng);
+      t1[r] = u(rng) < 0.1f ? t0[r] : t0[r] + 100 * u(rng);  // some empty segments
+    }
+    RenderStats single, packed;
+    std::vector<SurfaceHit> one, many[K];
+    scene.intersectPacket(rays, t0, t1, n, many, packed);
+    for (int r = 0; r < n; ++r) {
+      scene.intersect(rays[r], t0[r], t1[r], one, single);
+      ASSERT_EQ(many[r].size(), one.size()) << "round " << round << " ray " << r;
+      for (size_t i = 0; i < one.size(); ++i) EXPECT_TRUE(sameHit(many[r][i], one[i])) << "round " << round << " ray " << r;
+      compared += int(one.size());
+    }
+    EXPECT_EQ(packed.surfaceCalls, single.surfaceCalls);
+    EXPECT_EQ(packed.surfaceHits, single.surfaceHits);
+    ++packets;
+  }
+  EXPECT_GT(compared, 500);
+}
