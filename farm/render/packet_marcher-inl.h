@@ -620,6 +620,28 @@ void marchTileWith(const march::Frame<Access, Model>& f, const simd::PacketTable
   const Vec3f spacing = f.vol.info().spacing;
   const Vec3f origin = (cam.eye() - voxelZero) / spacing;  // every ray's, in index space
   tileRays.compute(cam, origin, spacing, f.s.domain, f.s.ownedRegion, orderX, orderY);
+  // The tile's surface hits before it marches, in Embree packets of
+  // neighbouring rays (bench_scene_effects: 0.57-0.75x the time of one query
+  // per ray, the same hits): each ray's query is this renderer's cell of the
+  // ray, its bricks extended to infinity at the domain's faces, so that
+  // geometry beyond the volume has one owner.
+  thread_local std::vector<std::vector<SurfaceHit>> tileHits;
+  if constexpr (Model::kHits) {
+    constexpr int K = SurfaceScene::kPacket;
+    if (tileHits.size() < pixels) tileHits.resize(pixels);
+    Ray query[K];
+    float q0[K], q1[K];
+    for (size_t i0 = 0; i0 < pixels; i0 += K) {
+      const int n = int(std::min<size_t>(K, pixels - i0));
+      for (int q = 0; q < n; ++q) {
+        const size_t i = i0 + size_t(q);
+        const Vec3f d{tileRays.d[0][i], tileRays.d[1][i], tileRays.d[2][i]};
+        query[q] = Ray{cam.eye(), {tileRays.world[0][i], tileRays.world[1][i], tileRays.world[2][i]}};
+        if (!march::clipRay(origin, d, f.fx.surfaceCell.lo, f.fx.surfaceCell.hi, q0[q], q1[q])) q0[q] = q1[q] = 0;
+      }
+      f.fx.surfaces->intersectPacket(query, q0, q1, n, &tileHits[i0], st);
+    }
+  }
 
   // A lane's ray: its pixel (-1: none), its runs and its hits.
   struct Lane {
@@ -627,7 +649,6 @@ void marchTileWith(const march::Frame<Access, Model>& f, const simd::PacketTable
     size_t run = 0;
   };
   thread_local std::vector<Run> laneRuns[N];
-  thread_local std::vector<SurfaceHit> laneHits[N];
   thread_local std::vector<RaySpan> spans;
   Lane lane[N];
   const ClipRegion* clip = f.fx.clip;
@@ -689,16 +710,7 @@ void marchTileWith(const march::Frame<Access, Model>& f, const simd::PacketTable
         }
         const SurfaceHit* hits = nullptr;
         uint32_t hitCount = 0;
-        if constexpr (Model::kHits) {
-          // This renderer's cell of the ray: its bricks, extended to infinity
-          // at the domain's faces, so that geometry beyond the volume has one owner.
-          std::vector<SurfaceHit>& found = laneHits[l];
-          found.clear();
-          float c0, c1;
-          if (march::clipRay(ray.o, ray.d, f.fx.surfaceCell.lo, f.fx.surfaceCell.hi, c0, c1))
-            f.fx.surfaces->intersect(Ray{cam.eye(), ray.world}, c0, c1, found, st);
-          hits = found.data(), hitCount = uint32_t(found.size());
-        }
+        if constexpr (Model::kHits) hits = tileHits[i].data(), hitCount = uint32_t(tileHits[i].size());
         packet.takeRay(l, ray, rays[pixel], hits, hitCount);
         r.run = 0;
         if (!nextRun(packet, l)) continue;  // nothing to add: the ray keeps its start
