@@ -8,6 +8,7 @@
 
 #include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
+#include "worker/jobs/job_preflight.h"
 #include "worker/jobs/video_job.h"
 
 namespace worker {
@@ -17,6 +18,7 @@ namespace worker {
 struct TaskOptions {
   FrameSpan frames;               // video jobs; the default is the whole video
   farm::ProgressCallback progress;  // on world rank 0, besides the log
+  VolumeProvider volumes;         // empty: farm::makeVolumeSource
   // On world rank 0 when the job is done: its estimated error
   // (farm::accuracyTag), for a scheduler's reporter.
   std::function<void(const std::string&)> accuracy;
