@@ -236,6 +236,7 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     ++table.pilotRenders;
   };
 
+  std::vector<std::string> refinements;  // one note per refinement of the pilot
   for (int round = 0;; ++round) {
     for (ViewPilot& p : pilots) {
       std::set<Classification> rendered = classes;
@@ -251,7 +252,6 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
 
     // The table, from the images (the root's).
     table.rows.clear();
-    table.notes.clear();
     if (renderer.root()) {
       std::vector<std::vector<ImageError>> errors(candidates.size());
       std::vector<double> samples(candidates.size(), 0.0);
@@ -357,10 +357,9 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     if (renderer.agree(refine ? 1.0 : 0.0) == 0.0) break;
     table.chosen = table.best = -1;
     steps.insert(steps.begin(), steps.front() / 2);
-    table.notes.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
+    refinements.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
                           stepText(kReferenceMargin * steps[1]));
   }
-  const std::vector<std::string> refinements = table.notes;
   table.notes.clear();
   for (int k = 0; k < 2; ++k) {
     const OrderCheck& oc = table.order[k];

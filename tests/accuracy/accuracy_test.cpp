@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "farm/accuracy/accuracy_estimate.h"
 #include "farm/accuracy/accuracy_guard.h"
@@ -120,22 +121,35 @@ const SmallScene& scene() {
   return s;
 }
 
+// The small scene's job with a target, its pilot and the pilot's table.
+struct Estimated {
+  std::unique_ptr<JobSpec> job;  // where the pilot sees it
+  std::unique_ptr<LocalPilot> pilot;
+  AccuracyTable table;
+};
+Estimated estimateWithTarget(float target) {
+  Estimated e;
+  e.job = std::make_unique<JobSpec>(scene().job);
+  e.job->quality.targetPsnr = target;
+  e.pilot = std::make_unique<LocalPilot>(*e.job, *scene().volume, std::vector<LocalView>{scene().view});
+  EstimateOptions o;
+  o.target = target;
+  o.quality = e.job->quality;
+  o.views = {0};
+  e.table = estimateAccuracy(*e.pilot, o);
+  return e;
+}
+
 TEST(AccuracyEstimate, TargetIsMetByTheChoiceAndTheEstimateIsClose) {
   for (float target : {35.0f, 45.0f}) {
-    JobSpec job = scene().job;
-    job.quality.targetPsnr = target;
-    LocalPilot pilot(job, *scene().volume, {scene().view});
-    EstimateOptions o;
-    o.target = target;
-    o.quality = job.quality;
-    o.views = {0};
-    const AccuracyTable t = estimateAccuracy(pilot, o);
+    const Estimated e = estimateWithTarget(target);
+    const AccuracyTable& t = e.table;
     ASSERT_TRUE(t.choice()) << "target " << target << "\n" << estimateText(t);
     EXPECT_GE(t.choice()->psnr, target);
     PilotSummary summary = summaryOf(t, t.choice()->setting);
-    summary.calibration = calibrateChecks(pilot, summary, 0);
-    AccuracyGuard guard(job.quality, summary);
-    const OutputAccuracy out = guard.check(pilot, 0);
+    summary.calibration = calibrateChecks(*e.pilot, summary, 0);
+    AccuracyGuard guard(e.job->quality, summary);
+    const OutputAccuracy out = guard.check(*e.pilot, 0);
     const ImageError m = scene().measured(guard.setting());
     EXPECT_GE(m.psnr, target - 1) << settingText(guard.setting());
     EXPECT_NEAR(out.psnr, m.psnr, 3.0) << settingText(guard.setting());
@@ -147,18 +161,29 @@ TEST(AccuracyEstimate, TargetIsMetByTheChoiceAndTheEstimateIsClose) {
 }
 
 TEST(AccuracyEstimate, UnreachableTargetHasNoChoiceButABest) {
-  JobSpec job = scene().job;
-  job.quality.targetPsnr = 99;
-  LocalPilot pilot(job, *scene().volume, {scene().view});
-  EstimateOptions o;
-  o.target = 99;
-  o.quality = job.quality;
-  o.views = {0};
-  const AccuracyTable t = estimateAccuracy(pilot, o);
+  const AccuracyTable t = estimateWithTarget(99).table;
   EXPECT_FALSE(t.choice());
   ASSERT_GE(t.best, 0);
   EXPECT_LT(t.rows[size_t(t.best)].psnr, 99);
   EXPECT_EQ(t.pilotSteps.front(), kConvergedStep);  // it looked as fine as it goes (the converged step) before it gave up
+}
+
+// The refine margin: a choice never lies within twice the pilot's finest step
+// (there the Richardson limit of the finest pair is as far from the converged
+// render as the choice itself), unless the pilot reached the converged step,
+// whose render is the reference. A target that needs a fine step makes the
+// pilot refine, and says so in the notes.
+TEST(AccuracyEstimate, ChoiceStaysTwiceThePilotsFinestStepAbove) {
+  for (float target : {35.0f, 45.0f, 50.0f}) {
+    const AccuracyTable t = estimateWithTarget(target).table;
+    ASSERT_TRUE(t.choice()) << "target " << target << "\n" << estimateText(t);
+    const float finest = t.pilotSteps.front(), chosen = t.choice()->setting.step;
+    if (finest > kConvergedStep) EXPECT_GE(chosen, 2.0f * finest) << "target " << target << "\n" << estimateText(t);
+    bool refined = false;
+    for (const std::string& n : t.notes) refined |= n.rfind("pilot refined to step", 0) == 0;
+    EXPECT_EQ(refined, finest < 0.5f) << "target " << target;  // the pilot starts at 0.5
+    if (target >= 45) EXPECT_TRUE(refined) << "target " << target << "\n" << estimateText(t);
+  }
 }
 
 TEST(AccuracyEstimate, OrderFallsBackOutsideItsRange) {

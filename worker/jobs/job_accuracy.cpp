@@ -96,6 +96,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   }
   out.seconds = MPI_Wtime() - start;
   double cpu = farm::processCpuSeconds() - cpuStart;
+  cpu_ += cpu;
   MPI_Allreduce(MPI_IN_PLACE, &cpu, 1, MPI_DOUBLE, MPI_MAX, renderer_.group());  // the busiest rank bounds the group
   out.cpuSeconds = cpu;
   unsigned long long mine = stats_.samples - before, all = 0;
@@ -108,6 +109,7 @@ farm::StepBound GroupPilot::stepBound(int view) {
   const FrameRequest req = request_(view);
   const farm::TimeSample ts = farm::sampleTime(req.time, renderer_.timesteps(), job_.effects.timeBlend);
   const int step = ts.weight >= 0.5f ? ts.step1 : ts.step0;
+  const double cpuStart = farm::processCpuSeconds();
   if (step != gradientStep_) {
     gradientVolume_ = renderer_.heldStep(step);
     gradients_ = farm::brickGradients(*gradientVolume_);
@@ -126,6 +128,7 @@ farm::StepBound GroupPilot::stepBound(int view) {
     b.transferWidth = farm::transferWidth(t);
     b.gradient = farm::largestGradient(*gradientVolume_, gradients_, t);
   }
+  cpu_ += farm::processCpuSeconds() - cpuStart;
   MPI_Allreduce(MPI_IN_PLACE, &b.gradient, 1, MPI_DOUBLE, MPI_MAX, renderer_.group());
   return b;
 }
@@ -199,8 +202,13 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   return q;
 }
 
-AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& quality) {
+AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& quality, const GroupPilot& checker,
+                        double jobCpuSeconds, uint64_t jobSamples) {
   AccuracyReport r;
+  r.estimateCpuSeconds = checker.cpuSeconds();
+  r.jobCpuSeconds = jobCpuSeconds;
+  r.estimateSamples = double(checker.stats().samples);
+  r.jobSamples = double(jobSamples);
   r.total = guard.total();
   r.pilotSeconds = quality.pilotSeconds;
   r.checkSeconds = guard.checkSeconds();
@@ -215,7 +223,7 @@ AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& qual
 
 AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Comm world) {
   const farm::OutputAccuracy& a = mine.total;
-  constexpr int kFields = 16;
+  constexpr int kFields = 17;
   const double row[kFields] = {groupRoot && a.outputs > 0 ? 1.0 : 0.0,
                                a.estimated() ? a.psnr : NAN,
                                a.p999,
@@ -229,9 +237,10 @@ AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Co
                                mine.calibration ? 1.0 : 0.0,
                                mine.calibration.value_or(0),
                                a.target ? double(*a.target) : NAN,
-                               0,
-                               0,
-                               0};
+                               mine.estimateCpuSeconds,
+                               mine.jobCpuSeconds,
+                               mine.estimateSamples,
+                               mine.jobSamples};
   int rank = 0, size = 1;
   MPI_Comm_rank(world, &rank);
   MPI_Comm_size(world, &size);
@@ -243,8 +252,13 @@ AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Co
   out.checkSeconds = 0;
   out.finerSteps = 0;
   out.calibration.reset();
+  out.estimateCpuSeconds = out.jobCpuSeconds = out.estimateSamples = out.jobSamples = 0;
   for (int r = 0; r < size; ++r) {
     const double* x = &all[size_t(r) * kFields];
+    out.estimateCpuSeconds += x[13];  // every rank works, group root or not
+    out.jobCpuSeconds += x[14];
+    out.estimateSamples += x[15];
+    out.jobSamples += x[16];
     if (x[0] == 0) continue;
     farm::OutputAccuracy o;
     o.psnr = x[1];
@@ -270,6 +284,13 @@ std::string accuracyStatistics(const AccuracyReport& r, double renderSeconds) {
   if (renderSeconds > 0)
     s += " (" + fmt::format("{:.1f}", 100.0 * (r.pilotSeconds + r.checkSeconds) / renderSeconds) +
          " % of the render time, " + fmt::format("{:.2f}", renderSeconds) + " s)";
+  if (r.jobCpuSeconds > 0)
+    s += "; its work " + fmt::format("{:.2f}", r.estimateCpuSeconds) + " CPU s of the job's " +
+         fmt::format("{:.2f}", r.jobCpuSeconds) + " (" +
+         fmt::format("{:.1f}", 100.0 * r.estimateCpuSeconds / r.jobCpuSeconds) + " %), " +
+         fmt::format("{:.3g}", r.estimateSamples / 1e6) + " M samples beside the outputs' " +
+         fmt::format("{:.4g}", r.jobSamples / 1e6) + " M (" +
+         fmt::format("{:.1f}", r.jobSamples > 0 ? 100.0 * r.estimateSamples / r.jobSamples : 0.0) + " %)";
   s += "; p99.9 " + fmt::format("{:g}", r.total.p999) + " levels; order p " + fmt::format("{:.2f}", r.order[0].used) +
        " (point), " + fmt::format("{:.2f}", r.order[1].used) + " (preintegrated)";
   for (int k = 0; k < 2; ++k)

@@ -40,6 +40,9 @@ class GroupPilot : public farm::PilotRenderer {
   // The request of an output rendered with `setting`.
   FrameRequest request(int view, const farm::QualitySetting& setting) const;
   const farm::RenderStats& stats() const { return stats_; }  // the estimate's renders on this rank
+  // This rank's own CPU seconds in the estimate's renders and step bounds (its
+  // share of the work, where a render's cpuSeconds is the group's busiest rank's).
+  double cpuSeconds() const { return cpu_; }
 
  private:
   FrameRenderer& renderer_;
@@ -48,6 +51,7 @@ class GroupPilot : public farm::PilotRenderer {
   int views_;
   bool maps_;
   farm::RenderStats stats_;
+  double cpu_ = 0;
   int gradientStep_ = -1;  // the time step of gradients_
   std::vector<float> gradients_;
   std::shared_ptr<const farm::BrickVolume> gradientVolume_;
@@ -95,9 +99,18 @@ struct AccuracyReport {
   int finerSteps = 0;
   std::optional<double> calibration;  // dB added to the checks (the pilot's against the check's)
   farm::OrderCheck order[2];
+  // The estimate's work against the job's, summed over the ranks: CPU seconds
+  // (the estimate's within the job's whole process time, loading and encoding
+  // included) and samples (the job's own renders apart from the estimate's).
+  // Unlike wall seconds, other work on the machine hardly moves these.
+  double estimateCpuSeconds = 0, jobCpuSeconds = 0;
+  double estimateSamples = 0, jobSamples = 0;
 };
-// This rank's report: its guard's outputs and checks, the pilot's cost and order.
-AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& quality);
+// This rank's report: its guard's outputs and checks, the pilot's cost and
+// order, and the work (its estimate's against the job's: `jobCpuSeconds` of
+// this rank's process since the job started, `jobSamples` of its renders).
+AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& quality, const GroupPilot& checker,
+                        double jobCpuSeconds, uint64_t jobSamples);
 AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Comm world);
 
 // The statistics lines: "estimated psnr ..." and how the estimate went (its

@@ -52,6 +52,7 @@ void printAccuracy(const AccuracyReport& r, double renderSeconds) {
 
 int runImage(const farm::JobSpec& job, const std::string& output, std::shared_ptr<const farm::VolumeSource> source,
              const TaskOptions& task) {
+  const double cpuStart = farm::processCpuSeconds();
   FrameRenderer renderer(MPI_COMM_WORLD, job, source);
   const farm::Keyframe& k = job.keyframes.front();
   const FrameRequest image{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
@@ -63,6 +64,11 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
   farm::PartialImage& img = renderer.renderInPlace(pilot.request(0, guard.setting()));
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  AccuracyReport accuracy;
+  if (job.quality.estimate)
+    accuracy = gatherAccuracy(
+        reportOf(guard, quality, pilot, farm::processCpuSeconds() - cpuStart, renderer.stats().samples), rank == 0,
+        MPI_COMM_WORLD);
   if (rank == 0) {
     farm::RenderStats s = renderer.stats();
     s.overlayPixels += farm::JobOverlays(job, renderer.info()).paint(img, k.time, 0, k.ranges);
@@ -72,9 +78,8 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
     spdlog::info("wrote {} ({}x{})", output, job.image.width, job.image.height);
     printStats("this rank", s);
     if (job.quality.estimate) {
-      const AccuracyReport r = reportOf(guard, quality);
-      printAccuracy(r, s.renderSeconds);
-      if (task.accuracy) task.accuracy(farm::accuracyTag(r.total));
+      printAccuracy(accuracy, s.renderSeconds);
+      if (task.accuracy) task.accuracy(farm::accuracyTag(accuracy.total));
     }
   }
   return 0;

@@ -264,6 +264,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   const auto wallStart = Clock::now();
+  const double cpuStart = farm::processCpuSeconds();
 
   // Refusals come before any rendering, decided by rank 0, the same on every rank.
   std::string error;
@@ -358,7 +359,9 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   MPI_Reduce(counts, totalCounts, 2, MPI_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
   MPI_Reduce(seconds, totalSeconds, 2, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);  // also the barrier before publishing
   const std::vector<std::pair<int, farm::OutputAccuracy>> strips = gatherTaskAccuracy(taskAccuracy, MPI_COMM_WORLD);
-  const AccuracyReport accuracy = gatherAccuracy(reportOf(guard, *quality), groups.isGroupRoot(), MPI_COMM_WORLD);
+  const AccuracyReport accuracy = gatherAccuracy(
+      reportOf(guard, *quality, checker, farm::processCpuSeconds() - cpuStart, renderer.stats().samples),
+      groups.isGroupRoot(), MPI_COMM_WORLD);
   if (rank == 0) {
     farm::SampleManifest manifest = farm::makeSampleManifest(job, source->info(), layout);
     for (const auto& [t, a] : strips) {  // each strip set's estimated error

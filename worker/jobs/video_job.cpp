@@ -126,6 +126,7 @@ void logWritten(const farm::JobSpec& job, const std::string& output, const SpanF
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
                            const farm::ProgressCallback& progress, const FrameSpan& span) {
+  const double cpuStart = farm::processCpuSeconds();
   const SpanFrames s = framesOf(job, span);
   const int total = int(s.frames.size());
   // Callers other than farm-render may leave the choice to us (job_groups.h).
@@ -155,7 +156,12 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
     const farm::FrameParams& fp = s.frames[size_t(ctx.frame)];
     if (sink) sink->takeArrived();
     const int index = s.first + ctx.frame;  // in the whole video
-    if (job.quality.estimate && (index % kCheckEvery == 0 || ctx.frame == 0)) guard.check(checker, index);
+    if (job.quality.estimate && (index % kCheckEvery == 0 || ctx.frame == 0)) {
+      const farm::OutputAccuracy a = guard.check(checker, index);
+      if (groups.isGroupRoot())
+        spdlog::debug("frame {}: estimated psnr {:.2f} dB, p99.9 {:g} levels ({})", index, a.psnr, a.p999,
+                      farm::settingText(a.setting));
+    }
     // Painted and converted before the next frame.
     farm::PartialImage& img = renderer.renderInPlace(checker.request(index, guard.setting()));
     if (ctx.poll) ctx.poll();
@@ -177,7 +183,9 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   result.stats = renderer.stats();
   result.stats.overlayPixels += overlayPixels;
   if (sink) sink->takeRest(total - int(done.myFrames.size()));
-  result.accuracy = gatherAccuracy(reportOf(guard, quality), groups.isGroupRoot(), MPI_COMM_WORLD);
+  result.accuracy = gatherAccuracy(
+      reportOf(guard, quality, checker, farm::processCpuSeconds() - cpuStart, renderer.stats().samples),
+      groups.isGroupRoot(), MPI_COMM_WORLD);
   if (sink) {
     sink->close(job, result.accuracy);
     logWritten(job, output, s, *sink, groups, done);
