@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <regex>
+#include <sys/resource.h>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -298,7 +299,15 @@ inline TargetRow mpiRow(const Scene& s, float target, const std::vector<SweepRow
 struct VideoRun {
   std::string quality, accuracyLine, costLine;
   double seconds = 0;
+  double cpuSeconds = 0;  // every rank's (mpirun's children): the work, which others' load hardly moves
 };
+
+// CPU seconds of the waited-for children so far (user + system).
+inline double childrenCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 inline VideoRun videoRun(const std::string& example, const std::string& quality, int ranks, const std::string& dir,
                          const std::string& name) {
@@ -317,8 +326,10 @@ inline VideoRun videoRun(const std::string& example, const std::string& quality,
                           std::to_string(ranks) + " " + VOLFARM_BINARY_DIR + "/worker/farm-render " + job + " -o " +
                           out + " > " + log + " 2>&1";
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = childrenCpuSeconds();
   const int rc = std::system(cmd.c_str());
   run.seconds = secondsSince(t0);
+  run.cpuSeconds = childrenCpuSeconds() - cpu0;
   std::ifstream l(log);
   std::stringstream lines;
   lines << l.rdbuf();

@@ -558,30 +558,35 @@ void estimateCostOnVideo(std::ostringstream& md, const Options& o, const std::st
   const int ranks = 2, rounds = o.quick ? 1 : 2;
   std::printf("request video-cost: %d rounds...\n", rounds);
   rq::VideoRun off, on;
-  off.seconds = on.seconds = std::numeric_limits<double>::infinity();
+  off.cpuSeconds = on.cpuSeconds = std::numeric_limits<double>::infinity();
   for (int i = 0; i < rounds; ++i) {
     rq::VideoRun a = rq::videoRun("taylor-green-tour", own + " estimate=\"false\"/>", ranks, dir, "tour-off");
     rq::VideoRun b = rq::videoRun("taylor-green-tour", own + "/>", ranks, dir, "tour-on");
-    std::printf("  off %.1f s, on %.1f s\n", a.seconds, b.seconds);
-    if (a.seconds < off.seconds) off = a;
-    if (b.seconds < on.seconds) on = b;
+    std::printf("  off %.1f CPU s, on %.1f CPU s\n", a.cpuSeconds, b.cpuSeconds);
+    if (a.cpuSeconds < off.cpuSeconds) off = a;
+    if (b.cpuSeconds < on.cpuSeconds) on = b;
   }
   const rq::VideoRun target =
       rq::videoRun("taylor-green-tour", "<quality target-psnr=\"40\" interpolation=\"trilinear\"/>", ranks, dir, "tour-40");
-  std::printf("  target 40: %.1f s\n", target.seconds);
+  std::printf("  target 40: %.1f CPU s\n", target.cpuSeconds);
   double load[3] = {0, 0, 0};
   getloadavg(load, 3);
   md << "### The estimate's cost on a video job\n\n"
      << "`examples/taylor-green-tour.xml` (640x360, 200 frames, time blend) through `farm-render` on " << ranks
-     << " ranks, as a user runs it: the whole process's wall time, the fastest of " << rounds
-     << " alternated runs of each of the first two (load average " << fmt("%.1f", load[0])
-     << " at the end); the statistics' own accounting (pilot and checks against the render time) beside it.\n\n"
-     << "| quality | wall s | estimated psnr line | accuracy line |\n| --- | --- | --- | --- |\n";
+     << " ranks, as a user runs it: the CPU seconds of every rank (the work; on this shared machine the wall time "
+        "mostly measures waiting), the least of "
+     << rounds << " alternated runs of each of the first two, the wall seconds beside them (load average "
+     << fmt("%.1f", load[0])
+     << " at the end); the statistics' own accounting (the estimate's CPU seconds and samples against the job's) "
+        "beside it.\n\n"
+     << "| quality | CPU s | wall s | estimated psnr line | accuracy line |\n| --- | --- | --- | --- | --- |\n";
   for (const rq::VideoRun* r : std::initializer_list<const rq::VideoRun*>{&off, &on, &target})
-    md << "| `" << r->quality << "` | " << fmt("%.1f", r->seconds) << " | " << (r->accuracyLine.empty() ? "none" : r->accuracyLine)
-       << " | " << (r->costLine.empty() ? "none" : r->costLine) << " |\n";
-  md << "\nThe estimate with the job's own step costs " << fmt("%+.1f", 100.0 * (on.seconds - off.seconds) / off.seconds)
-     << " % of the whole job's wall time here.\n\n";
+    md << "| `" << r->quality << "` | " << fmt("%.1f", r->cpuSeconds) << " | " << fmt("%.1f", r->seconds) << " | "
+       << (r->accuracyLine.empty() ? "none" : r->accuracyLine) << " | " << (r->costLine.empty() ? "none" : r->costLine)
+       << " |\n";
+  md << "\nThe estimate with the job's own step costs "
+     << fmt("%+.1f", 100.0 * (on.cpuSeconds - off.cpuSeconds) / off.cpuSeconds)
+     << " % of the whole job's CPU time here.\n\n";
 }
 
 void accuracyOnRequest(Report& rep, const Options& o) {
@@ -670,7 +675,7 @@ void accuracyOnRequest(Report& rep, const Options& o) {
         "pixel's largest channel error, in levels: a PSNR can hide a small region that is badly wrong. Of several "
         "outputs (a video's frames, a sample set's views) the line gives the worst one's.\n\n"
      << "### How the estimate works\n\n"
-        "A pilot renders a few views or frames (an image's one, 3 frames of a video, 4 views of a sample set) at an "
+        "A pilot renders a few views or frames (where a target chooses: an image's one, 3 frames of a video, 4 views of a sample set; one where the job sets its own step) at an "
         "eighth of the output's side, at steps 0.5, 1, 2 and 4 of both classifications and at each termination "
         "threshold. Per classification the convergence order p comes from the 4h stream, "
         "p = log2(|I_2h - I_4h| / |I_h - I_2h|), and where it lies outside [0.6, 3.5] the estimate falls back to "
@@ -681,8 +686,8 @@ void accuracyOnRequest(Report& rep, const Options& o) {
         "bounded from the data: the transfer function's narrowest feature over the largest value change per voxel of "
         "the bricks it does not make transparent (Bergner et al. 2006); a step below the pilot's finest is trusted only "
         "where that bound says the finest resolves the data, and a target that needs a step below twice the pilot's "
-        "finest refines the pilot, down to 1/16, where its pre-integrated render is the converged render itself. Then every image, every view of a sample set and every 8th frame of a video is checked as it renders (two "
-        "or three renders of that view at the pilot's size, calibrated once against the pilot on a pilot view); one that misses the target by more than 1 dB renders a step finer, "
+        "finest refines the pilot, down to 1/16, where its pre-integrated render is the converged render itself. Then every image, every view of a sample set, and of a video every 8th frame of the whole video and each chunk's first, is checked as it renders (two "
+        "or three renders of that view at a 16th of its side, at least 32 pixels on the shorter, calibrated once against the pilot on a pilot view at that size; the frames between keep the last check's setting, since checking every frame costs 8 times the checks' share of the job); one that misses the target by more than 1 dB renders a step finer, "
         "and so do the outputs after it.\n\n"
      << "### The proof\n\n"
         "Per scene and target, that flow in one process "

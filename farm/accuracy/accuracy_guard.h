@@ -26,6 +26,13 @@
 
 namespace farm {
 
+// The checks render at a 16th of the output's side (at least 32 pixels on the
+// shorter one), the pilot at an eighth (EstimateOptions): a check is two or
+// three small renders per checked output, the bulk of the estimate's work on
+// a long video, and the calibration on a pilot view (at the checks' own size)
+// takes out what the smaller size shifts (bench/video_checks.sh).
+constexpr int kCheckReduction = 16;
+
 // What the guards of a job need of its pilot (the same on every rank).
 struct PilotSummary {
   QualitySetting setting;  // the choice, or the job's own setting
@@ -45,12 +52,12 @@ PilotSummary summaryOf(const AccuracyTable& table, const QualitySetting& setting
 // summary's setting, the pilot's estimate minus the check's (0 when either is
 // not finite). Renders like the checks (collective where the renderer is:
 // every rank passes the same view and setting); the value is the root's.
-double calibrateChecks(PilotRenderer& checker, const PilotSummary& pilot, int view, int reduction = 8,
+double calibrateChecks(PilotRenderer& checker, const PilotSummary& pilot, int view, int reduction = kCheckReduction,
                        int minSide = 32);
 
 class AccuracyGuard {
  public:
-  AccuracyGuard(const QualitySpec& job, const PilotSummary& pilot, int reduction = 8, int minSide = 32);
+  AccuracyGuard(const QualitySpec& job, const PilotSummary& pilot, int reduction = kCheckReduction, int minSide = 32);
 
   const QualitySetting& setting() const { return setting_; }
   // Checks output `view` at the current setting, finer while it misses the

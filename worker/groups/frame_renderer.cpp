@@ -252,27 +252,33 @@ const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::Range
     return a.index == b.index && a.alpha == b.alpha && a.color.r == b.color.r && a.color.g == b.color.g &&
            a.color.b == b.color.b;
   };
-  if (!table_ || ranges.size() != tableRanges_.size() || !bakesAlike(quality, tableQuality_) ||
-      !std::equal(ranges.begin(), ranges.end(), tableRanges_.begin(), same)) {
-    farm::JobSpec j = job_;
-    j.quality = quality;
-    table_ = std::make_unique<farm::TransferTable>(farm::makeTransferTable(j, ranges));
-    tableRanges_ = ranges;
-    tableQuality_ = quality;
-    lightTable_ = nullptr;  // a new table may take the old one's address: the light volume is its own
-  }
-  return *table_;
+  for (auto it = tables_.begin(); it != tables_.end(); ++it)
+    if (it->ranges.size() == ranges.size() && bakesAlike(quality, it->quality) &&
+        std::equal(ranges.begin(), ranges.end(), it->ranges.begin(), same)) {
+      tables_.splice(tables_.begin(), tables_, it);
+      return *tables_.front().table;
+    }
+  farm::JobSpec j = job_;
+  j.quality = quality;
+  tables_.push_front({ranges, quality, std::make_unique<farm::TransferTable>(farm::makeTransferTable(j, ranges))});
+  if (tables_.size() > kBakedTables) tables_.pop_back();
+  lightTable_ = nullptr;  // a new table may take an old one's address: the light volume is its own
+  return *tables_.front().table;
 }
 
 const std::vector<farm::TransferTable>& FrameRenderer::curveTables(const farm::QualitySpec& quality) {
-  if (!curves_.empty() && !bakesAlike(quality, curvesQuality_)) curves_.clear();
-  if (curves_.empty()) {
-    farm::JobSpec j = job_;
-    j.quality = quality;
-    for (int c = 0; c < job_.transfer.curves; ++c) curves_.push_back(farm::makeCurveTable(j, c));
-    curvesQuality_ = quality;
-  }
-  return curves_;
+  for (auto it = curves_.begin(); it != curves_.end(); ++it)
+    if (bakesAlike(quality, it->first)) {
+      curves_.splice(curves_.begin(), curves_, it);
+      return curves_.front().second;
+    }
+  farm::JobSpec j = job_;
+  j.quality = quality;
+  std::vector<farm::TransferTable> maps;
+  for (int c = 0; c < job_.transfer.curves; ++c) maps.push_back(farm::makeCurveTable(j, c));
+  curves_.emplace_front(quality, std::move(maps));
+  if (curves_.size() > kBakedTables) curves_.pop_back();
+  return curves_.front().second;
 }
 
 const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::TransferTable& tf) {

@@ -173,12 +173,18 @@ class FrameRenderer {
   farm::RenderStats stats_;
   farm::PartialImage frame_;  // the last frame of renderInPlace (may borrow shared_)
   std::vector<std::vector<float>> depth_;  // per curve, the whole frame
-  // The transfer function of the last frame (rebuilt only when its ranges change:
-  // pre-integration costs milliseconds) and the curves' opacity maps.
-  std::vector<farm::RangeSpec> tableRanges_;
-  farm::QualitySpec tableQuality_, curvesQuality_;  // what table_ and curves_ were baked for
-  std::unique_ptr<farm::TransferTable> table_;
-  std::vector<farm::TransferTable> curves_;
+  // The transfer functions of the last few renders (rebuilt only when the
+  // ranges or the step change: pre-integration costs milliseconds, and the
+  // accuracy checks' renders at other steps come between a job's frames) and
+  // the curves' opacity maps, the most recent first.
+  static constexpr size_t kBakedTables = 3;
+  struct BakedTable {
+    std::vector<farm::RangeSpec> ranges;
+    farm::QualitySpec quality;
+    std::unique_ptr<farm::TransferTable> table;
+  };
+  std::list<BakedTable> tables_;
+  std::list<std::pair<farm::QualitySpec, std::vector<farm::TransferTable>>> curves_;
   // Scene effects, only what the job declares.
   farm::ClipRegion clip_;
   std::unique_ptr<farm::SceneSurfaces> surfaces_;

@@ -109,6 +109,15 @@ farm::StepBound GroupPilot::stepBound(int view) {
   const FrameRequest req = request_(view);
   const farm::TimeSample ts = farm::sampleTime(req.time, renderer_.timesteps(), job_.effects.timeBlend);
   const int step = ts.weight >= 0.5f ? ts.step1 : ts.step0;
+  // The same step and transfer function as the last view (a sample set's views of one time step, a
+  // video's hold): the same bound, without its tables again.
+  const auto sameRange = [](const farm::RangeSpec& a, const farm::RangeSpec& b) {
+    return a.index == b.index && a.alpha == b.alpha;
+  };
+  if (step == gradientStep_ && boundKnown_ &&
+      (maps_ || (req.ranges.size() == boundRanges_.size() &&
+                 std::equal(req.ranges.begin(), req.ranges.end(), boundRanges_.begin(), sameRange))))
+    return bound_;
   const double cpuStart = farm::processCpuSeconds();
   if (step != gradientStep_) {
     gradientVolume_ = renderer_.heldStep(step);
@@ -130,6 +139,9 @@ farm::StepBound GroupPilot::stepBound(int view) {
   }
   cpu_ += farm::processCpuSeconds() - cpuStart;
   MPI_Allreduce(MPI_IN_PLACE, &b.gradient, 1, MPI_DOUBLE, MPI_MAX, renderer_.group());
+  bound_ = b;
+  boundRanges_ = req.ranges;
+  boundKnown_ = true;
   return b;
 }
 
@@ -137,6 +149,8 @@ double GroupPilot::agree(double rootValue) {
   MPI_Bcast(&rootValue, 1, MPI_DOUBLE, 0, renderer_.group());
   return rootValue;
 }
+
+int pilotViewCount(const farm::JobSpec& job, int withTarget) { return job.quality.targetPsnr ? withTarget : 1; }
 
 std::vector<int> spreadViews(int outputs, int count) {
   std::vector<int> v;

@@ -52,7 +52,10 @@ class GroupPilot : public farm::PilotRenderer {
   bool maps_;
   farm::RenderStats stats_;
   double cpu_ = 0;
-  int gradientStep_ = -1;  // the time step of gradients_
+  int gradientStep_ = -1;  // the time step of gradients_ (and of bound_)
+  bool boundKnown_ = false;
+  farm::StepBound bound_;  // the last view's, for its ranges
+  std::vector<farm::RangeSpec> boundRanges_;
   std::vector<float> gradients_;
   std::shared_ptr<const farm::BrickVolume> gradientVolume_;
 };
@@ -70,6 +73,11 @@ struct JobQuality {
   double pilotSeconds = 0;
 };
 
+// How many views the pilot renders: `withTarget` where a target chooses the
+// setting (the choice takes the worst of them); one where the job sets its
+// own, since the pilot then only measures the order and calibrates the checks,
+// and the checks estimate the outputs.
+int pilotViewCount(const farm::JobSpec& job, int withTarget);
 // The pilot views of `outputs` outputs: up to `count` spread evenly (their middles).
 std::vector<int> spreadViews(int outputs, int count);
 // A video's pilot frames: up to `count` spread over the frames that sample

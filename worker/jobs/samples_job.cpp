@@ -133,7 +133,7 @@ class ViewsDone {
 
 farm::OrbitView viewOf(const farm::SampleRing& ring, int v) { return {ring.azimuths[size_t(v)], ring.zenith, 1.0f}; }
 
-constexpr int kPilotViews = 4;  // the accuracy pilot's views, spread over rings and time steps
+constexpr int kPilotViews = 4;  // the accuracy pilot's views with a target, spread over rings and time steps
 
 // Every group root's (task, accuracy) pairs on world rank 0 (collective).
 std::vector<std::pair<int, farm::OutputAccuracy>> gatherTaskAccuracy(
@@ -315,7 +315,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
     // Its views spread over the rings of the whole job's first time step: a
     // task loads at most one step more for it (the checks see every step).
     quality = decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
-                            spreadViews(wholeLayout.views(), kPilotViews), int(views.size()), groups.groupCount());
+                            spreadViews(wholeLayout.views(), pilotViewCount(job, kPilotViews)), int(views.size()), groups.groupCount());
   } catch (const TargetUnreachable& e) {  // on every rank alike: nothing was written
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
     return 2;

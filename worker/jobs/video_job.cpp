@@ -24,7 +24,7 @@ namespace worker {
 
 namespace {
 
-constexpr int kPilotFrames = 3;    // the accuracy pilot's views, spread over the video
+constexpr int kPilotFrames = 3;    // the accuracy pilot's views with a target, spread over the video
 // Every 8th frame of the whole video is checked, and a chunk's first frame (so
 // that every chunk reports its error): a check is two or three renders at an eighth of the side, and
 // checking all 200 frames of examples/taylor-green-tour.xml cost 17 % of its
@@ -143,7 +143,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   GroupPilot checker(renderer, job, [&](int i) { return requests[size_t(i)]; }, s.all, false);
   const JobQuality quality =
       decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
-                    videoPilotFrames(requests, source->timesteps(), job.effects.timeBlend, kPilotFrames), s.all,
+                    videoPilotFrames(requests, source->timesteps(), job.effects.timeBlend, pilotViewCount(job, kPilotFrames)), s.all,
                     groups.groupCount());
   farm::AccuracyGuard guard(job.quality, quality.pilot);
 
