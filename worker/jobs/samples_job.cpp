@@ -133,7 +133,7 @@ class ViewsDone {
 
 farm::OrbitView viewOf(const farm::SampleRing& ring, int v) { return {ring.azimuths[size_t(v)], ring.zenith, 1.0f}; }
 
-constexpr int kPilotViews = 4;  // the accuracy pilot's views, spread over rings and time steps
+constexpr int kPilotViews = 4;  // the accuracy pilot's views with a target, spread over rings and time steps
 
 // Every group root's (task, accuracy) pairs on world rank 0 (collective).
 std::vector<std::pair<int, farm::OutputAccuracy>> gatherTaskAccuracy(
@@ -264,6 +264,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   const auto wallStart = Clock::now();
+  const double cpuStart = farm::processCpuSeconds();
 
   // Refusals come before any rendering, decided by rank 0, the same on every rank.
   std::string error;
@@ -314,7 +315,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
     // Its views spread over the rings of the whole job's first time step: a
     // task loads at most one step more for it (the checks see every step).
     quality = decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
-                            spreadViews(wholeLayout.views(), kPilotViews), int(views.size()), groups.groupCount());
+                            spreadViews(wholeLayout.views(), pilotViewCount(job, kPilotViews)), int(views.size()), groups.groupCount());
   } catch (const TargetUnreachable& e) {  // on every rank alike: nothing was written
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
     return 2;
@@ -358,7 +359,9 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   MPI_Reduce(counts, totalCounts, 2, MPI_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
   MPI_Reduce(seconds, totalSeconds, 2, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);  // also the barrier before publishing
   const std::vector<std::pair<int, farm::OutputAccuracy>> strips = gatherTaskAccuracy(taskAccuracy, MPI_COMM_WORLD);
-  const AccuracyReport accuracy = gatherAccuracy(reportOf(guard, *quality), groups.isGroupRoot(), MPI_COMM_WORLD);
+  const AccuracyReport accuracy = gatherAccuracy(
+      reportOf(guard, *quality, checker, farm::processCpuSeconds() - cpuStart, renderer.stats().samples),
+      groups.isGroupRoot(), MPI_COMM_WORLD);
   if (rank == 0) {
     farm::SampleManifest manifest = farm::makeSampleManifest(job, source->info(), layout);
     for (const auto& [t, a] : strips) {  // each strip set's estimated error
