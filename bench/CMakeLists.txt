@@ -20,3 +20,20 @@ if(VOLFARM_BUILD_TESTS)
   add_test(NAME bench_accuracy_quick COMMAND bench_accuracy --quick --out ${CMAKE_CURRENT_BINARY_DIR}/accuracy_quick)
   set_tests_properties(bench_accuracy_quick PROPERTIES TIMEOUT 300)
 endif()
+
+# The IceT peer (bench/peer/bench_icet_compositing.cpp, docs/scaling.md): built
+# only where ParaView's IceT headers and libraries are (Debian's paraview-dev,
+# which bench/peer/compare_icet.sh installs; not a dependency of volfarm, so
+# deploy/install-deps.sh does not). Nothing installs it.
+find_path(ICET_INCLUDE_DIR IceT.h PATH_SUFFIXES paraview-5.11/vtkicet/src/include)
+find_library(ICET_CORE_LIBRARY NAMES vtkIceTCore-pv5.11 IceTCore)
+find_library(ICET_MPI_LIBRARY NAMES vtkIceTMPI-pv5.11 IceTMPI)
+if(ICET_INCLUDE_DIR AND ICET_CORE_LIBRARY AND ICET_MPI_LIBRARY)
+  add_executable(bench_icet_compositing ${CMAKE_CURRENT_SOURCE_DIR}/peer/bench_icet_compositing.cpp)
+  target_compile_options(bench_icet_compositing PRIVATE ${VOLFARM_WARNINGS})
+  target_include_directories(bench_icet_compositing SYSTEM PRIVATE ${ICET_INCLUDE_DIR})
+  target_link_libraries(bench_icet_compositing PRIVATE farm volfarm_worker CLI11::CLI11 ${ICET_MPI_LIBRARY} ${ICET_CORE_LIBRARY})
+  message(STATUS "IceT found (${ICET_INCLUDE_DIR}): building bench_icet_compositing")
+else()
+  message(STATUS "IceT not found (Debian's paraview-dev): no bench_icet_compositing")
+endif()

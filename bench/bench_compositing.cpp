@@ -32,7 +32,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -40,6 +39,7 @@
 
 #include "bench/bench_args.h"
 #include "bench/bench_report.h"
+#include "bench/compositing_scene.h"
 #include "bench/scaling_model.h"
 #include "bench/svg_plot.h"
 #include "farm/core/huge_page_memory.h"
@@ -60,22 +60,8 @@ using Size = bench::FrameSize;
 using bench::loadAverage;
 using bench::median;
 using bench::parseSizes;
-
-// What a slab decomposition seen from the front gives: P overlapping column
-// bands (each ~1/P of the width plus 20% overlap, 90% of the height), dense.
-PartialImage syntheticPartial(int w, int h, int rank, int ranks, bool fullFrame) {
-  const int x0 = fullFrame ? 0 : int(0.8 * w * rank / ranks), x1 = fullFrame ? w : int(0.8 * w * (rank + 1) / ranks + 0.2 * w);
-  const int y0 = fullFrame ? 0 : h / 20, y1 = fullFrame ? h : h - h / 20;
-  PartialImage img(w, h, {x0, y0, x1, y1});
-  std::mt19937 rng(unsigned(rank) + 1);
-  std::uniform_real_distribution<float> u(0.05f, 0.6f);
-  for (auto& p : img.pixels()) {
-    const float a = u(rng);
-    p = {a * 0.5f, a * 0.7f, a * 0.9f, a};
-  }
-  return img;
-}
-
+using bench::benchOrder;
+using bench::syntheticPartial;
 
 // Memory that grows, advised to huge pages from 2 MiB up.
 struct HugeBuffer {
@@ -215,27 +201,6 @@ bench::ScalingInputs measureInputs(int coresPerNode) {
   in.overSecondsPerPixel = local[0];
   in.copyBytesPerSecond = local[1];
   return in;
-}
-
-// A visibility order that is not rank order and, across nodes, keeps each
-// node's ranks together (what FrameRenderer's split gives).
-std::vector<int> benchOrder(const NodeLayout& layout, int ranks) {
-  std::mt19937 shuffle(5);
-  std::vector<int> order;
-  if (!layout.spansNodes()) {
-    for (int i = 0; i < ranks; ++i) order.push_back(i);
-    std::shuffle(order.begin(), order.end(), shuffle);
-    return order;
-  }
-  std::vector<int> nodes;
-  for (int n = 0; n < layout.nodes(); ++n) nodes.push_back(n);
-  std::shuffle(nodes.begin(), nodes.end(), shuffle);
-  for (int n : nodes) {
-    std::vector<int> r = layout.ranksOn(n);
-    std::shuffle(r.begin(), r.end(), shuffle);
-    order.insert(order.end(), r.begin(), r.end());
-  }
-  return order;
 }
 
 // Compositing and frame times on 16-1024 nodes of a real cluster, on paper:
