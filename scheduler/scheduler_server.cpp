@@ -15,6 +15,7 @@
 #include "proto/curve_keys.h"
 #include "scheduler/client_service.h"
 #include "scheduler/dispatcher.h"
+#include "scheduler/sessions/session_launcher.h"
 #include "scheduler/host_pool.h"
 #include "scheduler/job_store.h"
 #include "scheduler/local_launcher.h"
@@ -26,6 +27,8 @@ namespace scheduler {
 namespace {
 
 constexpr double kTickSeconds = 0.2;
+// With warm sessions a task starts and ends in milliseconds: the tick is what a tiny job waits for.
+constexpr double kSessionTickSeconds = 0.05;
 constexpr double kWatchKeepAlive = 2;    // a watcher hears at least this often
 constexpr double kWatchMinGap = 0.2;     // and at most this often
 
@@ -154,7 +157,24 @@ int runScheduler(const ServerConfig& config) {
     o.sbatchArgs = words(config.sbatchArgs);
     slurm = std::make_unique<SlurmLauncher>(o);
   }
-  Launcher& render = slurm ? static_cast<Launcher&>(*slurm) : local;
+  // Warm sessions: the local launcher's render tasks go to farm-render --serve
+  // sessions (their own mpirun launches); Slurm allocations are not held (yet).
+  LocalLauncher sessionMpirun(localOptions);
+  std::unique_ptr<SessionLauncher> sessions;
+  if (config.sessions && !slurm) {
+    SessionLauncherOptions o;
+    o.listen = "tcp://" + hostOf(workerBound) + ":*";  // beside the worker endpoint, which the nodes reach
+    if (!config.insecure) o.serverPublicKey = keys.publicKey, o.serverSecretKey = keys.secretKey;
+    o.farmRender = config.farmRender;
+    o.stateDir = config.outputRoot + "/sessions";
+    o.idleSeconds = config.sessionIdle;
+    o.orphanSeconds = std::max(10.0, 3 * config.heartbeatSeconds);
+    o.silentSeconds = config.heartbeatTimeout;  // an idle session is judged as a task is
+    o.maxRanks = config.ranks;
+    o.holdPerRank = config.sessionHold;
+    sessions = std::make_unique<SessionLauncher>(sessionMpirun, o);
+  }
+  Launcher& render = slurm ? static_cast<Launcher&>(*slurm) : sessions ? static_cast<Launcher&>(*sessions) : local;
   Dispatcher dispatcher(config, store, render, local);
   dispatcher.setWorkerEndpoint(workerEndpoint, config.insecure ? "" : keys.publicKey);
   ClientService service(config, store, dispatcher);
@@ -241,10 +261,11 @@ int runScheduler(const ServerConfig& config) {
     if (now >= nextTick) {
       try {
         dispatcher.tick(now);
+        if (sessions) sessions->housekeeping();  // idle ones end even when no task polls
       } catch (const std::exception& e) {
         spdlog::error("dispatcher: {}", e.what());
       }
-      nextTick = now + kTickSeconds;
+      nextTick = now + (sessions ? kSessionTickSeconds : kTickSeconds);
     }
     // Watchers.
     const std::set<int64_t> changed = dispatcher.takeChangedJobs();
