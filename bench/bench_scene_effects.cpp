@@ -67,13 +67,13 @@ uint64_t queryFrame(const SurfaceScene& scene, const Camera& cam, MarchCounters&
 
 // The same queries in Embree packets (SurfaceScene::intersectPacket): 4x4
 // blocks of pixels, 16 rays per rtcIntersect16.
-uint64_t queryFramePackets(const SurfaceScene& scene, const Camera& cam, RenderStats& total) {
-  tbb::combinable<RenderStats> local;
+uint64_t queryFramePackets(const SurfaceScene& scene, const Camera& cam, MarchCounters& total) {
+  tbb::combinable<MarchCounters> local;
   tbb::parallel_for(tbb::blocked_range<int>(0, (cam.height() + 3) / 4), [&](const tbb::blocked_range<int>& rows) {
     std::vector<SurfaceHit> hits[SurfaceScene::kPacket];
     Ray rays[SurfaceScene::kPacket];
     float t0[SurfaceScene::kPacket], t1[SurfaceScene::kPacket];
-    RenderStats& st = local.local();
+    MarchCounters& st = local.local();
     for (int by = rows.begin(); by < rows.end(); ++by)
       for (int bx = 0; bx < cam.width(); bx += 4) {
         int n = 0;
@@ -82,8 +82,8 @@ uint64_t queryFramePackets(const SurfaceScene& scene, const Camera& cam, RenderS
         scene.intersectPacket(rays, t0, t1, n, hits, st);
       }
   });
-  RenderStats sum;
-  local.combine_each([&](const RenderStats& s) { sum += s; });
+  MarchCounters sum;
+  local.combine_each([&](const MarchCounters& s) { sum += s; });
   total = sum;
   return sum.surfaceHits;
 }
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
       // Single rays and packets in turns, so that the machine's load hits both alike.
       std::vector<double> single, packets;
       uint64_t packetHits = 0;
-      RenderStats pst;
+      MarchCounters pst;
       for (int i = 0; i < repeats; ++i) {
         single.push_back(seconds([&] { hits = queryFrame(*scene, cam, st); }));
         packets.push_back(seconds([&] { packetHits = queryFramePackets(*scene, cam, pst); }));

@@ -178,11 +178,15 @@ TEST(AccuracyEstimate, ChoiceStaysTwiceThePilotsFinestStepAbove) {
     const AccuracyTable t = estimateWithTarget(target).table;
     ASSERT_TRUE(t.choice()) << "target " << target << "\n" << estimateText(t);
     const float finest = t.pilotSteps.front(), chosen = t.choice()->setting.step;
-    if (finest > kConvergedStep) EXPECT_GE(chosen, 2.0f * finest) << "target " << target << "\n" << estimateText(t);
+    if (finest > kConvergedStep) {
+      EXPECT_GE(chosen, 2.0f * finest) << "target " << target << "\n" << estimateText(t);
+    }
     bool refined = false;
     for (const std::string& n : t.notes) refined |= n.rfind("pilot refined to step", 0) == 0;
     EXPECT_EQ(refined, finest < 0.5f) << "target " << target;  // the pilot starts at 0.5
-    if (target >= 45) EXPECT_TRUE(refined) << "target " << target << "\n" << estimateText(t);
+    if (target >= 45) {
+      EXPECT_TRUE(refined) << "target " << target << "\n" << estimateText(t);
+    }
   }
 }
 

@@ -239,7 +239,7 @@ TEST(SurfaceScene, PacketQueriesEqualOneQueryPerRay) {
       t0[r] = u(rng) < 0.3f ? 0 : 30 + 40 * u(rng);
       t1[r] = u(rng) < 0.1f ? t0[r] : t0[r] + 100 * u(rng);  // some empty segments
     }
-    RenderStats single, packed;
+    MarchCounters single, packed;
     std::vector<SurfaceHit> one, many[K];
     scene.intersectPacket(rays, t0, t1, n, many, packed);
     for (int r = 0; r < n; ++r) {
