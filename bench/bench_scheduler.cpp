@@ -6,6 +6,9 @@
 //   2. throughput of tiny jobs through the queue (N one-task image jobs);
 //   3. what chunking costs: one video as one task against chunks of --chunk
 //      frames, on 2 ranks, with each assembly (final encode, concatenation);
+//   5. the memory budget of warm sessions: 3 datasets cycling through 2
+//      session slots under --session-memory, the sessions' summed resident
+//      set sampled every 20 ms, evictions counted from the scheduler's log;
 //   4. the seams: every frame of each assembled video against the rendered
 //      frames (the lossless segments), the frames just after a chunk boundary
 //      apart.
@@ -20,6 +23,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <zmq.hpp>
 
@@ -117,6 +121,22 @@ std::string videoJob(int frames, int w, int h, int resolution) {
   return xml;
 }
 
+// One image job of a generated dataset at `resolution`^3 (the memory section's three datasets).
+std::string datasetImage(const std::string& source, int resolution, int i) {
+  return R"(<job kind="image" name="memory-)" + std::to_string(i) + R"(">
+  <dataset source="gen:)" + source + R"(" resolution=")" + std::to_string(resolution) + R"("/>
+  <image width="256" height="256"/>
+  <keyframe azimuth=")" + std::to_string(i * 23 % 360) + R"("/>
+</job>
+)";
+}
+
+size_t countOf(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 std::string tinyImage(int i) {
   return R"(<job kind="image" name="tiny-)" + std::to_string(i) + R"(">
   <dataset source="gen:marschner-lobb" resolution="16"/>
@@ -206,14 +226,21 @@ VideoRun videoRun(const std::string& label, const std::vector<std::string>& args
 
 int main(int argc, char** argv) {
   CLI::App app{"farm-scheduler benchmark: latency, tiny-job throughput, the cost of chunking"};
-  int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5, repeat = 2;
-  std::string size = "640x360";
+  int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5, repeat = 2, memoryJobs = 12,
+      memoryResolution = 192;
+  std::string size = "640x360", memoryBudgets = "256M,640M", memoryHold = "64M";
   app.add_option("--frames", frames, "video length in frames");
   app.add_option("--chunk", chunk, "frames per chunk");
   app.add_option("--size", size, "video frame size");
   app.add_option("--resolution", resolution, "Taylor-Green voxels per axis");
   app.add_option("--tiny-jobs", tinyJobs, "one-task image jobs for the throughput");
   app.add_option("--latency-runs", latencyRuns, "jobs for the latency");
+  bool memoryOnly = false;
+  app.add_flag("--memory-only", memoryOnly, "only the memory budget's section");
+  app.add_option("--memory-jobs", memoryJobs, "image jobs cycling through 3 datasets for the memory budget (0: none)");
+  app.add_option("--memory-resolution", memoryResolution, "voxels per axis of those datasets");
+  app.add_option("--memory-budget", memoryBudgets, "--session-memory of that farm, one run each (comma-separated)");
+  app.add_option("--memory-hold", memoryHold, "--session-hold of that farm");
   app.add_option("--repeat", repeat, "rounds of the four video runs (interleaved: a shared machine drifts; 0: none)");
   CLI11_PARSE(app, argc, argv);
   const std::vector<bench::FrameSize> sizes = bench::parseSizes(size);
@@ -221,6 +248,41 @@ int main(int argc, char** argv) {
   const int w = sizes[0].w, h = sizes[0].h;
   std::printf("bench_scheduler: %d-frame video %dx%d (Taylor-Green %d^3), chunks of %d, %d tiny jobs, on %u cores\n\n",
               frames, w, h, resolution, chunk, tinyJobs, std::thread::hardware_concurrency());
+
+  // 5. The memory budget (first, so that --memory-only is quick).
+  std::printf("Memory budget of warm sessions (%d one-task 256x256 image jobs, one at a time, cycling through 3 "
+              "generated %d^3 datasets; 2 session slots of 1 rank; --session-hold %s; the sessions' processes, mpirun "
+              "included, sampled every 20 ms):\n\n", memoryJobs, memoryResolution, memoryHold.c_str());
+  std::printf("| --session-memory | jobs done | s | sessions started | evicted for memory | evicted for ranks | ran cold (no room) | "
+              "peak of the sessions MiB |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (size_t from = 0; memoryJobs > 0 && from < memoryBudgets.size();) {
+    const size_t comma = std::min(memoryBudgets.find(',', from), memoryBudgets.size());
+    const std::string memoryBudget = memoryBudgets.substr(from, comma - from);
+    from = comma + 1;
+    Farm farm("bench-memory", {"--ranks", "2", "--ranks-per-task", "1", "--sessions", "--session-memory", memoryBudget,
+                               "--session-hold", memoryHold});
+    farm.start();
+    Client c(farm);
+    // The session endpoint (kept beside the sessions' records) is in every session's command line.
+    std::string endpoint;
+    std::ifstream(farm.dir / "out" / "sessions" / "endpoint") >> endpoint;
+    MemoryProbe probe(endpoint);
+    const std::vector<std::string> sources = {"marschner-lobb", "taylor-green", "sphere-shells"};
+    const double t0 = wall();
+    int done = 0;
+    for (int i = 0; i < memoryJobs; ++i) {
+      const pb::JobStatus s = c.watch(c.submit(datasetImage(sources[size_t(i) % 3], memoryResolution, i), 0));
+      done += s.state() == pb::DONE;
+    }
+    const double seconds = wall() - t0;
+    const std::string log = farm.schedulerLog();
+    std::printf("| %s | %d/%d | %.1f | %zu | %zu | %zu | %zu | %.0f |\n", memoryBudget.c_str(), done, memoryJobs, seconds,
+                countOf(log, ": started for "), countOf(log, "evicted for a session of") + countOf(log, "evicted as "),
+                countOf(log, "the sessions hold all"), countOf(log, "no room in the session memory budget"),
+                double(probe.peakBytes()) / 1048576);
+  }
+  std::printf("\n");
+  if (memoryOnly) return 0;
 
   // 1. Latency, cold and warm.
   auto row = [](const std::string& what, const std::vector<double>& v) {

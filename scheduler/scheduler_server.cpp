@@ -15,6 +15,7 @@
 #include "proto/curve_keys.h"
 #include "scheduler/client_service.h"
 #include "scheduler/dispatcher.h"
+#include "scheduler/sessions/session_budget.h"
 #include "scheduler/sessions/session_launcher.h"
 #include "scheduler/host_pool.h"
 #include "scheduler/job_store.h"
@@ -172,6 +173,8 @@ int runScheduler(const ServerConfig& config) {
     o.silentSeconds = config.heartbeatTimeout;  // an idle session is judged as a task is
     o.maxRanks = config.ranks;
     o.holdPerRank = config.sessionHold;
+    o.memoryPerNode = config.sessionMemory.empty() ? machineMemoryBytes() / 4 * 3 : sizeBytes(config.sessionMemory);
+    if (o.memoryPerNode) spdlog::info("warm sessions: {} MiB of memory per node", o.memoryPerNode >> 20);
     sessions = std::make_unique<SessionLauncher>(sessionMpirun, o);
   }
   Launcher& render = slurm ? static_cast<Launcher&>(*slurm) : sessions ? static_cast<Launcher&>(*sessions) : local;

@@ -8,6 +8,7 @@
 
 #include "scheduler/host_pool.h"
 #include "scheduler/process_session.h"
+#include "scheduler/sessions/session_budget.h"
 
 namespace scheduler {
 
@@ -62,7 +63,20 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_flag("--sessions,!--no-sessions", c.sessions,
                "run render tasks in warm farm-render --serve sessions (the default), or each as its own launch");
   app.add_option("--session-idle", c.sessionIdle, "seconds an idle warm session keeps its ranks and data");
-  app.add_option("--session-hold", c.sessionHold, "volume bytes a session's rank keeps between tasks, e.g. 1G");
+  const auto isSize = [](const std::string& s) {
+    try {
+      (void)sizeBytes(s);
+      return std::string();
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+  };
+  app.add_option("--session-hold", c.sessionHold, "volume bytes a session's rank keeps between tasks, e.g. 1G")
+      ->check(isSize);
+  app.add_option("--session-memory", c.sessionMemory,
+                 "memory all sessions on one node may use, e.g. 16G (default: 3/4 of this machine's; 0: no limit); "
+                 "idle sessions are evicted to make room")
+      ->check(isSize);
   app.set_config("--config", "", "TOML file of these options (key = value, long names)");
 }
 

@@ -53,6 +53,7 @@ struct ServerConfig {
   bool sessions = true;        // --no-sessions: every task its own launch
   double sessionIdle = 60;     // an idle session ends after this many seconds
   std::string sessionHold = "1G";  // volume bytes a session's rank keeps between tasks
+  std::string sessionMemory;       // what the sessions on one node may use; "": 3/4 of this machine's; "0": no limit
 };
 
 void addServerOptions(CLI::App& app, ServerConfig& config);

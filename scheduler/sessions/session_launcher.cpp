@@ -9,6 +9,7 @@
 #include <fstream>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 #include <zmq.hpp>
 
@@ -17,6 +18,7 @@
 #include "proto/curve_keys.h"
 #include "proto/file_digest.h"
 #include "proto/wire.h"
+#include "scheduler/sessions/session_budget.h"
 #include "scheduler/zap_authenticator.h"
 
 namespace scheduler {
@@ -62,7 +64,8 @@ struct SessionLauncher::State {
     int64_t id = 0;
     std::string token, key, launchId, hosts, routing;
     int ranks = 0, tasksDone = 0;
-    uint64_t heldBytes = 0;
+    uint64_t heldBytes = 0, nodePeakBytes = 0;
+    std::map<std::string, int> nodes;  // its ranks on each node
     std::string state = "starting";  // starting, idle, busy, ending, dead
     double idleSince = 0, lastSent = 0, endSent = 0, lastHeard = 0, endingSince = 0;
     std::optional<pb::SessionTask> pending;  // given, not yet taken
@@ -83,7 +86,8 @@ struct SessionLauncher::State {
   std::map<int64_t, Session> sessions;
   std::map<std::string, Task> tasks;  // by launch id
   uint64_t nextTask = 1;
-  int started = 0;
+  int started = 0, evicted = 0;
+  std::optional<SessionBudget> budget;  // with options.memoryPerNode
   std::atomic<bool> stopping{false};
   std::thread thread;
 
@@ -115,6 +119,8 @@ struct SessionLauncher::State {
     if (m.has_beat()) {
       s.heldBytes = m.beat().held_bytes();
       s.tasksDone = m.beat().tasks_done();
+      s.nodePeakBytes = std::max(s.nodePeakBytes, m.beat().node_peak_bytes());
+      if (budget) budget->learn(s.key, mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
       if (s.pending && m.beat().running_task() == s.pending->task()) {
         s.pending.reset();  // taken
         s.state = "busy";
@@ -184,6 +190,36 @@ struct SessionLauncher::State {
     }
   }
 
+  static int mostRanksOnANode(const Session& s) {
+    int most = 1;
+    for (const auto& [node, n] : s.nodes) most = std::max(most, n);
+    return most;
+  }
+  // What the sessions on `node` are charged; those told to end count until they have (`ending`).
+  uint64_t usedOn(const std::string& node, bool ending) const {
+    uint64_t used = 0;
+    for (const auto& [id, s] : sessions) {
+      const auto n = s.nodes.find(node);
+      if (n != s.nodes.end() && (ending || s.state != "ending")) used += budget->charge(s.key, n->second, s.nodePeakBytes);
+    }
+    return used;
+  }
+  // The least recently used idle session on one of `nodes`, or null.
+  Session* idleOn(const std::map<std::string, int>& nodes) {
+    Session* lru = nullptr;
+    for (auto& [id, s] : sessions) {
+      const bool there = std::any_of(nodes.begin(), nodes.end(), [&](const auto& n) { return s.nodes.count(n.first) > 0; });
+      if (there && s.state == "idle" && !s.pending && s.current.empty() && (!lru || s.idleSince < lru->idleSince)) lru = &s;
+    }
+    return lru;
+  }
+  void evict(Session& s, const std::string& why) {
+    spdlog::info("session {} ({} ranks, {} tasks, {} MiB held on rank 0, {} MiB at its peak on a node): evicted {}",
+                 s.id, s.ranks, s.tasksDone, s.heldBytes >> 20, s.nodePeakBytes >> 20, why);
+    s.state = "ending";
+    ++evicted;
+  }
+
   std::string recordPath(int64_t id) const { return options.stateDir + "/session-" + std::to_string(id) + ".launch"; }
   // What a successor needs to follow the session again: one field a line.
   void writeRecord(const Session& s) const {
@@ -202,6 +238,7 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
     : inner_(inner), state_(std::make_unique<State>()) {
   State& st = *state_;
   st.options = std::move(options);
+  if (st.options.memoryPerNode > 0) st.budget.emplace(st.options.memoryPerNode, sizeBytes(st.options.holdPerRank));
   fs::create_directories(st.options.stateDir);
   st.socket.set(zmq::sockopt::linger, 0);
   if (!st.options.serverSecretKey.empty())
@@ -244,6 +281,7 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
       State::Session s;
       s.id = std::stoll(f[1]);
       s.token = f[2], s.key = f[3], s.ranks = std::atoi(f[4].c_str()), s.hosts = f[5], s.launchId = launchId;
+      s.nodes = ranksOnNodes(s.hosts, s.ranks);
       s.current = f[6];
       s.state = s.current.empty() ? "idle" : "busy";
       s.idleSince = s.lastHeard = wallNow();
@@ -347,10 +385,13 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
       for (auto& [id, s] : st.sessions)
         if (s.state == "idle" && !s.pending && (!lru || s.idleSince < lru->idleSince)) lru = &s;
       if (!lru) break;
-      spdlog::info("session {} ({} ranks, {} tasks, {} MiB held on rank 0): evicted for a task of another dataset",
-                   lru->id, lru->ranks, lru->tasksDone, lru->heldBytes >> 20);
-      lru->state = "ending";
+      st.evict(*lru, "for a task of another dataset: the sessions hold all " + std::to_string(st.options.maxRanks) +
+                         " ranks");
       held -= lru->ranks;
+    }
+    if (st.budget && !makeRoom(lock, key, spec.hosts, spec.ranks, spec.argv[1])) {
+      lock.unlock();
+      return inner_.launch(spec);  // no room for a session: the task runs, cold
     }
     State::Session s;
     s.id = std::stoll(wire::randomHex(6), nullptr, 16);  // 48 random bits: unique across schedulers side by side
@@ -359,6 +400,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     s.key = key;
     s.ranks = spec.ranks;
     s.hosts = spec.hosts;
+    s.nodes = ranksOnNodes(s.hosts, s.ranks);
     s.lastHeard = now;
     LaunchSpec ls;
     ls.name = "volfarm-session-" + std::to_string(s.id);
@@ -390,6 +432,44 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   return id;
 }
 
+bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& key, const std::string& hosts,
+                               int ranks, const std::string& job) {
+  State& st = *state_;
+  const std::map<std::string, int> nodes = ranksOnNodes(hosts, ranks);
+  const double until = wallNow() + 10;  // for evicted sessions to end (the idle reaper kills them after 5 s)
+  for (;;) {
+    std::string full;  // a node without room for the new session, even once the ending ones have ended
+    bool waitForEnding = false;
+    uint64_t used = 0, need = 0;
+    for (const auto& [node, n] : nodes) {
+      used = st.usedOn(node, false), need = st.budget->charge(key, n, 0);
+      if (used + need > st.budget->perNode()) {
+        full = node;
+        break;
+      }
+      waitForEnding = waitForEnding || st.usedOn(node, true) + need > st.budget->perNode();
+    }
+    if (full.empty() && !waitForEnding) return true;
+    const std::string why = "for a session of " + job + ": " + full + " would hold " +
+                            std::to_string((used + need) >> 20) + " MiB of its budget of " +
+                            std::to_string(st.budget->perNode() >> 20) + " MiB";
+    State::Session* lru = full.empty() ? nullptr : st.idleOn(nodes);
+    if (lru) {
+      st.evict(*lru, why);
+      continue;
+    }
+    if (!full.empty() || wallNow() > until) {
+      spdlog::warn("no room in the session memory budget {} (the sessions there are busy): the task runs as a launch "
+                   "of its own", why);
+      return false;
+    }
+    lock.unlock();  // the session thread tells them to end; housekeeping reaps them
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    housekeeping();
+    lock.lock();
+  }
+}
+
 void SessionLauncher::housekeeping() {
   State& st = *state_;
   std::vector<std::string> ids;
@@ -415,6 +495,17 @@ void SessionLauncher::housekeeping() {
         s.killed = true;
       }
     }
+    // A session that grew (a later task used more) may push its nodes past the budget: idle ones make room.
+    std::set<std::string> nodes;
+    for (const auto& [id, s] : st.sessions)
+      for (const auto& [node, n] : s.nodes) nodes.insert(node);
+    for (const std::string& node : st.budget ? nodes : std::set<std::string>{})
+      while (st.usedOn(node, false) > st.budget->perNode()) {
+        State::Session* lru = st.idleOn({{node, 1}});
+        if (!lru) break;
+        st.evict(*lru, "as " + node + "'s sessions use " + std::to_string(st.usedOn(node, false) >> 20) +
+                           " MiB of its budget of " + std::to_string(st.budget->perNode() >> 20) + " MiB");
+      }
   }
   for (const std::string& id : kill) inner_.kill(id);
   const auto polls = inner_.poll(ids);
@@ -502,8 +593,13 @@ std::vector<SessionLauncher::SessionInfo> SessionLauncher::sessions() const {
   std::lock_guard<std::mutex> lock(state_->mutex);
   std::vector<SessionInfo> out;
   for (const auto& [id, s] : state_->sessions)
-    out.push_back({id, s.key, s.launchId, s.state, s.ranks, s.tasksDone, s.heldBytes});
+    out.push_back({id, s.key, s.launchId, s.state, s.ranks, s.tasksDone, s.heldBytes, s.nodePeakBytes});
   return out;
+}
+
+int SessionLauncher::sessionsEvicted() const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  return state_->evicted;
 }
 
 int SessionLauncher::sessionsStarted() const {

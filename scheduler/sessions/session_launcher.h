@@ -12,6 +12,10 @@
 // session dies (a rank killed, MPI_Abort, the scheduler's Stop) ends with it:
 // its poll says Exited with the session's code, the dispatcher retries it,
 // and the retry starts a fresh session. Stop and kill end the whole session.
+// With a memory budget per node (session_budget.h), a session starts only when
+// the sessions on its nodes leave room for it: idle ones are evicted first,
+// least recently used first, and the new one starts once they have ended; a
+// task with no room even then runs as a launch of its own (the log says so).
 //
 // Every running session has a record (its launch id) in `stateDir`; a new
 // launcher kills the sessions recorded by its predecessor before anything
@@ -21,6 +25,7 @@
 
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,6 +45,7 @@ struct SessionLauncherOptions {
   double silentSeconds = 10;                 // an idle session that does not beat this long is killed
   int maxRanks = 0;                          // ranks all sessions hold at once (0: no limit)
   std::string holdPerRank = "1G";            // farm-render --hold-per-rank
+  uint64_t memoryPerNode = 0;                // what all sessions on one node may use (0: no limit)
 };
 
 // What a task's session must share with it: the dataset the job names, its
@@ -74,12 +80,19 @@ class SessionLauncher : public Launcher {
     std::string key, launchId, state;  // starting, idle, busy, ending
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0;
+    uint64_t nodePeakBytes = 0;  // the most its ranks on one node used
   };
   std::vector<SessionInfo> sessions() const;
   int sessionsStarted() const;
+  int sessionsEvicted() const;  // for the memory budget or for ranks
 
  private:
   std::string sessionLaunchOf(const std::string& taskId) const;  // "" when the task ended
+  // Makes room on the nodes of a new session (locked; unlocks while evicted
+  // sessions end). False when the budget has no room even without idle sessions.
+  // `job` names the task's job file in the log.
+  bool makeRoom(std::unique_lock<std::mutex>& lock, const std::string& key, const std::string& hosts, int ranks,
+                const std::string& job);
   struct State;
   Launcher& inner_;
   std::unique_ptr<State> state_;

@@ -41,3 +41,7 @@ set_tests_properties(front_door_tests_in_sessions PROPERTIES TIMEOUT 300 ENVIRON
 volfarm_test(front_door_accuracy_tests SOURCES front_door_accuracy_test.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
 add_dependencies(front_door_accuracy_tests farm-scheduler farm-client farm-render)
 target_include_directories(front_door_accuracy_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The memory budget of warm sessions: its arithmetic (the real sessions: WarmSession.AMemoryBudget*).
+volfarm_test(session_budget_tests SOURCES session_budget_test.cpp LIBS volfarm_scheduler TIMEOUT 30)
+target_include_directories(session_budget_tests PRIVATE ${PROJECT_SOURCE_DIR})

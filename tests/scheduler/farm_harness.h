@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -206,6 +207,38 @@ inline std::vector<pid_t> processesMentioning(const std::string& text, const std
   closedir(proc);
   return found;
 }
+
+// The summed resident set of the processes whose command line holds `text`
+// (warm sessions: their endpoint), sampled every 20 ms on a thread: the node's
+// memory that the session budget governs, at its peak.
+class MemoryProbe {
+ public:
+  explicit MemoryProbe(std::string text) : text_(std::move(text)), thread_([this] { run(); }) {}
+  ~MemoryProbe() {
+    stop_ = true;
+    thread_.join();
+  }
+  uint64_t peakBytes() const { return peak_; }
+  static uint64_t residentBytes(pid_t pid) {
+    const std::string status = readProcFile(pid, "status");
+    const size_t at = status.find("VmRSS:");
+    return at == std::string::npos ? 0 : std::strtoull(status.c_str() + at + 6, nullptr, 10) << 10;
+  }
+
+ private:
+  void run() {
+    while (!stop_) {
+      uint64_t sum = 0;
+      for (const pid_t p : processesMentioning(text_)) sum += residentBytes(p);
+      peak_ = std::max<uint64_t>(peak_, sum);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  std::string text_;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> peak_{0};
+  std::thread thread_;
+};
 
 inline std::string readFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -9,12 +9,14 @@
 #include <algorithm>
 #include <cmath>
 #include <regex>
+#include <optional>
 #include <thread>
 
 #include "farm/image/image_io.h"
 #include "farm/io/vdb_file.h"
 #include "proto/curve_keys.h"
 #include "scheduler/local_launcher.h"
+#include "scheduler/sessions/session_budget.h"
 #include "scheduler/sessions/session_launcher.h"
 #include "tests/scheduler/front_door_jobs.h"
 #include "tests/scheduler/reference_run.h"
@@ -83,6 +85,11 @@ class WarmSession : public ::testing::Test {
     writeFile(root_ / "image.xml", imageJob(1.5));
     writeFile(root_ / "video.xml", videoJob());
     writeFile(root_ / "samples.xml", samplesJob());
+    start({});
+  }
+  // (Re)starts the session launcher; `memory`: its budget per node.
+  void start(const std::optional<std::pair<uint64_t, std::string>>& memory) {
+    sessions_.reset();
     const wire::CurveKeyPair keys = wire::generateCurveKeyPair();
     scheduler::SessionLauncherOptions o;
     o.serverPublicKey = keys.publicKey;
@@ -90,7 +97,8 @@ class WarmSession : public ::testing::Test {
     o.farmRender = program("worker/farm-render");
     o.stateDir = (root_ / "sessions").string();
     o.idleSeconds = 60;
-    inner_ = std::make_unique<scheduler::LocalLauncher>();
+    if (memory) o.memoryPerNode = memory->first, o.holdPerRank = memory->second;
+    if (!inner_) inner_ = std::make_unique<scheduler::LocalLauncher>();
     sessions_ = std::make_unique<scheduler::SessionLauncher>(*inner_, o);
   }
   void TearDown() override { sessions_.reset(); }
@@ -103,7 +111,9 @@ class WarmSession : public ::testing::Test {
     return a;
   }
   // The task in a session, to its end: its exit code.
-  int warm(const std::vector<std::string>& a, const std::string& name) {
+  int warm(const std::vector<std::string>& a, const std::string& name) { return waitFor(give(a, name), name); }
+  // The task given to a session (started for it, if need be): its launch id.
+  std::string give(const std::vector<std::string>& a, const std::string& name) {
     LaunchSpec s;
     s.name = name;
     s.argv = {program("worker/farm-render")};
@@ -115,6 +125,9 @@ class WarmSession : public ::testing::Test {
     s.logPath = (root_ / (file + ".log")).string();
     const std::string id = sessions_->launch(s);
     EXPECT_EQ(id.rfind("session:", 0), 0u) << id;
+    return id;
+  }
+  int waitFor(const std::string& id, const std::string& name) {
     const auto start = Clock::now();
     while (since(start) < 120) {
       const LaunchPoll p = sessions_->poll({id})[id];
@@ -228,6 +241,51 @@ TEST_F(WarmSession, AnotherDatasetGetsASessionOfItsOwnAndARefusedTaskEndsAlone) 
   EXPECT_EQ(warm(args("image.xml", root_ / "missing" / "c.png"), "3/0"), 2);
   EXPECT_EQ(warm(args("image.xml", root_ / "c.png"), "4/0"), 0);
   EXPECT_EQ(sessions_->sessionsStarted(), 2);
+}
+
+// The sessions on a node never hold more than its budget: a session of
+// another dataset starts only after the idle one that leaves it no room has
+// ended (evicted, least recently used first, and logged), and the sessions'
+// processes, sampled all along, stay within the budget.
+TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
+  writeFile(root_ / "gen.xml", smallImage("gen", 32));
+  // What a session uses here, learnt with no budget: at its start, and after a task of each dataset.
+  ASSERT_EQ(warm(args("image.xml", root_ / "a0.png"), "1/0"), 0);
+  ASSERT_EQ(warm(args("gen.xml", root_ / "b0.png"), "2/0"), 0);
+  uint64_t taskPeak = 0;
+  for (const auto& s : sessions_->sessions()) taskPeak = std::max(taskPeak, s.nodePeakBytes);
+  ASSERT_GT(taskPeak, 0u) << "the sessions did not report their memory";
+  // A budget with room for one session (its estimate before its first task,
+  // 2 ranks x (16 MiB held + a rank's start), or its peak), not for two.
+  const uint64_t MiB = 1 << 20, launcher = scheduler::SessionBudget::kLauncherBytes;
+  const uint64_t firstEstimate = 2 * (16 + 128) * MiB + launcher;  // before any session has said what a rank costs
+  const uint64_t budget = std::max(firstEstimate, taskPeak + launcher) + 8 * MiB;
+  start({{budget, "16M"}});
+  MemoryProbe probe(sessions_->endpoint());
+  ASSERT_EQ(warm(args("image.xml", root_ / "a1.png"), "3/0"), 0);
+  ASSERT_EQ(sessions_->sessions().size(), 1u);
+  const int64_t first = sessions_->sessions()[0].id;
+  // Another dataset: the idle session is evicted, and has ended before the new one starts.
+  const std::string b1 = give(args("gen.xml", root_ / "b1.png"), "4/0");
+  EXPECT_TRUE(processesMentioning("--session-id " + std::to_string(first) + " ").empty())
+      << "the evicted session still runs beside the new one";
+  ASSERT_EQ(waitFor(b1, "4/0"), 0);
+  ASSERT_EQ(sessions_->sessions().size(), 1u);
+  EXPECT_NE(sessions_->sessions()[0].id, first);
+  ASSERT_EQ(warm(args("image.xml", root_ / "a2.png"), "5/0"), 0);  // and back
+  EXPECT_EQ(sessions_->sessionsStarted(), 3);
+  EXPECT_EQ(sessions_->sessionsEvicted(), 2);
+  EXPECT_EQ(sessions_->sessions().size(), 1u);
+  EXPECT_GT(probe.peakBytes(), 0u);
+  EXPECT_LE(probe.peakBytes(), budget) << "the sessions' processes used more than the budget";
+  EXPECT_TRUE(readFile(root_ / "a0.png") == readFile(root_ / "a2.png"));
+  EXPECT_TRUE(readFile(root_ / "b0.png") == readFile(root_ / "b1.png"));
+  // With room for both, nothing is evicted.
+  start({{2 * budget + 64 * MiB, "16M"}});
+  ASSERT_EQ(warm(args("image.xml", root_ / "a3.png"), "6/0"), 0);
+  ASSERT_EQ(warm(args("gen.xml", root_ / "b3.png"), "7/0"), 0);
+  EXPECT_EQ(sessions_->sessions().size(), 2u);
+  EXPECT_EQ(sessions_->sessionsEvicted(), 0);
 }
 
 }  // namespace

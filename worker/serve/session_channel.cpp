@@ -50,7 +50,8 @@ void SessionChannel::send(const pb::SessionMessage& m) {
   (void)socket_.send(zmq::buffer(bytes), zmq::send_flags::dontwait);
 }
 
-void SessionChannel::beat(const std::string& runningTask, int tasksDone, uint64_t heldBytes) {
+void SessionChannel::beat(const std::string& runningTask, int tasksDone, uint64_t heldBytes,
+                          uint64_t nodePeakBytes) {
   pb::SessionMessage m = message();
   pb::SessionBeat& b = *m.mutable_beat();
   b.set_pid(int(::getpid()));
@@ -59,6 +60,7 @@ void SessionChannel::beat(const std::string& runningTask, int tasksDone, uint64_
   b.set_running_task(runningTask);
   b.set_tasks_done(tasksDone);
   b.set_held_bytes(heldBytes);
+  b.set_node_peak_bytes(nodePeakBytes);
   send(m);
 }
 

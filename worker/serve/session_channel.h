@@ -24,7 +24,7 @@ class SessionChannel {
  public:
   explicit SessionChannel(SessionTarget target);
   // State now; "" when idle. Never blocks on the network.
-  void beat(const std::string& runningTask, int tasksDone, uint64_t heldBytes);
+  void beat(const std::string& runningTask, int tasksDone, uint64_t heldBytes, uint64_t nodePeakBytes);
   // The next control message within `seconds`, if any (acks are taken here too).
   std::optional<volfarm::wire::SessionControl> receive(double seconds);
   // Sends the end of a task and waits (resending) for the answer; false after `seconds`.

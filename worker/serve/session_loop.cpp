@@ -18,6 +18,7 @@
 #include "worker/run/render_command.h"
 #include "worker/serve/held_volumes.h"
 #include "worker/serve/session_channel.h"
+#include "worker/serve/session_memory.h"
 
 namespace worker {
 
@@ -119,6 +120,7 @@ int serveSession(const std::vector<std::string>& args) {
   if (rank == 0) channel = std::make_unique<SessionChannel>(target);
   int tasksDone = 0;
   int rc = 0;
+  uint64_t nodePeak = nodePeakMemoryBytes(control);  // started, before any task
   std::string lastTask;  // a task resent before its taking was heard runs once
   for (;;) {
     std::string mine;
@@ -127,7 +129,7 @@ int serveSession(const std::vector<std::string>& args) {
       for (;;) {
         const double now = wallSeconds();
         if (now >= nextBeat) {
-          channel->beat("", tasksDone, held.heldBytes());
+          channel->beat("", tasksDone, held.heldBytes(), nodePeak);
           nextBeat = now + beatSeconds;
         }
         if (channel->silentSeconds() > orphanSeconds) {
@@ -141,7 +143,7 @@ int serveSession(const std::vector<std::string>& args) {
         }
         if (auto c = channel->receive(std::max(0.0, std::min(0.2, nextBeat - wallSeconds())))) {
           if (c->has_task() && c->task().task() == lastTask) continue;
-          if (c->has_task()) channel->beat(c->task().task(), tasksDone, held.heldBytes());  // taken
+          if (c->has_task()) channel->beat(c->task().task(), tasksDone, held.heldBytes(), nodePeak);  // taken
           mine = c->SerializeAsString();
           break;
         }
@@ -166,6 +168,7 @@ int serveSession(const std::vector<std::string>& args) {
     const double start = wallSeconds();
     const HeldStats before = held.stats();
     int code = 0;
+    resetPeakMemory();
     {
       LogRedirect log(task.log_path());
       if (rank == 0) spdlog::info("session {}: task {} (task {} of this session)", target.sessionId, task.task(), tasksDone + 1);
@@ -179,6 +182,7 @@ int serveSession(const std::vector<std::string>& args) {
                    after.stepHits - before.stepHits, after.stepLoads - before.stepLoads, held.heldBytes() / 1048576.0);
     }
     ++tasksDone;
+    nodePeak = nodePeakMemoryBytes(control);  // the task's peak, its kept steps included
     if (rank == 0 && !channel->taskEnd(task.task(), code, wallSeconds() - start, 10))
       spdlog::warn("session {}: the scheduler did not answer the end of task {}", target.sessionId, task.task());
   }
