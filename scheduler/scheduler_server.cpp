@@ -14,10 +14,12 @@
 #include "farm/core/atomic_file.h"
 #include "scheduler/client_service.h"
 #include "scheduler/dispatcher.h"
+#include "scheduler/host_pool.h"
 #include "scheduler/job_store.h"
 #include "scheduler/job_watches.h"
 #include "scheduler/local_launcher.h"
 #include "scheduler/server_sockets.h"
+#include "scheduler/sessions/session_budget.h"
 #include "scheduler/sessions/session_launcher.h"
 #include "scheduler/slurm_launcher.h"
 
@@ -83,6 +85,8 @@ struct Launchers {
       o.silentSeconds = config.heartbeatTimeout;  // an idle session is judged as a task is
       o.maxRanks = config.ranks;
       o.holdPerRank = config.sessionHold;
+      o.memoryPerNode = config.sessionMemory.empty() ? machineMemoryBytes() / 4 * 3 : sizeBytes(config.sessionMemory);
+      if (o.memoryPerNode) spdlog::info("warm sessions: {} MiB of memory per node", o.memoryPerNode >> 20);
       sessions = std::make_unique<SessionLauncher>(sessionMpirun, o);
     }
   }
