@@ -11,6 +11,9 @@ endforeach()
 # The front door's benchmark runs farm-scheduler and farm-render as processes.
 target_link_libraries(bench_scheduler PRIVATE SQLite::SQLite3)
 add_dependencies(bench_scheduler farm-scheduler farm-client farm-render farm-assemble)
+# So does the live preview's.
+target_link_libraries(bench_preview PRIVATE SQLite::SQLite3)
+add_dependencies(bench_preview farm-scheduler farm-client farm-render)
 
 # The accuracy report's smoke run under CTest (small volumes, seconds): the
 # generator of docs/accuracy.md keeps working. The full run is by hand:

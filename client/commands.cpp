@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "farm/core/bounded_text.h"
+#include "client/preview_file.h"
 #include "farm/job/job_parser.h"
 #include "proto/file_digest.h"
 #include "proto/wire.h"
@@ -166,9 +168,12 @@ int showStatus(Connection& c, const std::string& jobId) {
   return j.state() == pb::FAILED ? kExitJobFailed : kExitOk;
 }
 
-int watchJob(Connection& c, const std::string& jobId) {
+int watchJob(Connection& c, const std::string& jobId, const std::string& previewFile) {
   pb::ClientRequest r;
   r.mutable_watch()->set_job_id(jobId);
+  r.mutable_watch()->set_preview(!previewFile.empty());
+  std::optional<PreviewFile> preview;
+  if (!previewFile.empty()) preview.emplace(previewFile);
   const uint64_t id = c.send(r);
   const bool tty = ::isatty(2);
   auto lastEvent = Clock::now(), lastAsk = Clock::now(), lastPrint = Clock::now() - std::chrono::hours(1);
@@ -181,6 +186,18 @@ int watchJob(Connection& c, const std::string& jobId) {
       if (!reply.has_progress()) continue;
       const pb::ProgressEvent& e = reply.progress();
       if (!e.has_job()) return refused("job " + jobId + " is gone from the server");
+      if (preview) {
+        preview->offer(e.job());
+        if (e.final()) {
+          preview->flush();
+          if (preview->written() > 0)
+            std::fprintf(stderr, "preview %s: %s %d, %dx%d (%d updates)\n", preview->path().c_str(),
+                         e.job().unit() == "views" ? "view" : "frame", preview->last().index(), preview->last().width(),
+                         preview->last().height(), preview->written());
+          else
+            std::fprintf(stderr, "preview %s: none came (an image job, or no frame finished)\n", preview->path().c_str());
+        }
+      }
       const std::string line = progressLine(e.job());
       if (tty) {
         std::fprintf(stderr, "\r%s\033[K", line.c_str());

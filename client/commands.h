@@ -34,7 +34,9 @@ int submitJob(Connection& c, const SubmitOptions& options, std::string& jobId);
 int listJobs(Connection& c, bool all);
 int showStatus(Connection& c, const std::string& jobId);
 // Draws a progress bar until the job ends; the exit code says how it ended.
-int watchJob(Connection& c, const std::string& jobId);
+// With `previewFile`, keeps that PNG file updated with the job's live preview
+// (client/preview_file.h).
+int watchJob(Connection& c, const std::string& jobId, const std::string& previewFile = "");
 // Writes the result to `out` (a file, or a folder for sample sets), through
 // OUT.partial so that a second run resumes where the first stopped; every
 // file's SHA-256 is checked.

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
 
   client::SubmitOptions submit;
   bool watchAfter = false, all = false;
-  std::string fetchTo, jobId, out, keyDir;
+  std::string fetchTo, jobId, out, keyDir, previewFile;
   CLI::App* submitCmd = app.add_subcommand("submit", "check a job XML here, send it, print its id");
   submitCmd->add_option("job", submit.jobFile, "the job XML (docs/job-format.md)")->required();
   submitCmd->add_option("--priority", submit.priority, "higher runs first (default 0)");
@@ -33,6 +33,8 @@ int main(int argc, char** argv) {
   submitCmd->add_option("--ranks", submit.ranks, "MPI ranks per task; default: the server's choice");
   submitCmd->add_flag("--watch", watchAfter, "then watch it until it ends");
   submitCmd->add_option("--fetch", fetchTo, "then watch it and fetch its result to this path");
+  submitCmd->add_option("--preview", previewFile,
+                        "while watching, keep this PNG file updated with the latest finished frame (at most once a second)");
   client::SubmitOptions estimate;
   CLI::App* estimateCmd = app.add_subcommand(
       "estimate", "the job's accuracy estimate, run on the farm: every classification x step x termination with its "
@@ -48,6 +50,9 @@ int main(int argc, char** argv) {
   CLI::App* fetchCmd = app.add_subcommand("fetch", "download a done job's result (resumable, checksummed)");
   CLI::App* cancelCmd = app.add_subcommand("cancel", "stop a job: its ranks stop and its outputs go");
   for (CLI::App* c : {statusCmd, watchCmd, fetchCmd, cancelCmd}) c->add_option("id", jobId, "the job id")->required();
+  watchCmd->add_option("--preview", previewFile,
+                       "keep this PNG file updated with the latest finished frame of a video (or view of a samples "
+                       "job), at most once a second; replaced atomically, never half written");
   fetchCmd->add_option("-o,--output", out, "where to write it (a file, or a folder for sample sets)")->required();
   CLI::App* keygen = app.add_subcommand("keygen", "write this client's key pair (client.key, client.pub)");
   keygen->add_option("dir", keyDir, "the folder")->required();
@@ -76,15 +81,15 @@ int main(int argc, char** argv) {
     client::Connection connection(config);
     if (*submitCmd) {
       const int rc = client::submitJob(connection, submit, jobId);
-      if (rc != client::kExitOk || (!watchAfter && fetchTo.empty())) return rc;
-      const int ended = client::watchJob(connection, jobId);
+      if (rc != client::kExitOk || (!watchAfter && fetchTo.empty() && previewFile.empty())) return rc;
+      const int ended = client::watchJob(connection, jobId, previewFile);
       if (ended != client::kExitOk || fetchTo.empty()) return ended;
       return client::fetchResult(connection, jobId, fetchTo);
     }
     if (*estimateCmd) return client::estimateJob(connection, estimate);
     if (*listCmd) return client::listJobs(connection, all);
     if (*statusCmd) return client::showStatus(connection, jobId);
-    if (*watchCmd) return client::watchJob(connection, jobId);
+    if (*watchCmd) return client::watchJob(connection, jobId, previewFile);
     if (*fetchCmd) return client::fetchResult(connection, jobId, out);
     if (*cancelCmd) return client::cancelJob(connection, jobId);
   } catch (const client::ConnectionError& e) {

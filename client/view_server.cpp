@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -86,8 +87,36 @@ void replyJson(httplib::Response& res, const Json& j, int status = 200) {
 Json progressJson(const pb::JobStatus& j) {
   const bool final = j.state() == pb::DONE || j.state() == pb::FAILED || j.state() == pb::CANCELLED;
   return {{"state", wire::stateName(j.state())}, {"done", j.done()}, {"total", j.total()}, {"unit", j.unit()},
-          {"eta", j.eta_seconds()}, {"stage", j.stage()}, {"error", j.error()}, {"final", final}};
+          {"eta", j.eta_seconds()}, {"stage", j.stage()}, {"error", j.error()}, {"final", final},
+          {"preview", j.preview_seq()}};
 }
+
+// The latest live preview of each job the page watches, as the scheduler
+// sent it (GET /api/jobs/ID/preview.png serves it).
+class PagePreviews {
+ public:
+  uint64_t seq(const std::string& job) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = kept_.find(job);
+    return it == kept_.end() ? 0 : it->second.first;
+  }
+  void keep(const std::string& job, const pb::JobStatus& j) {
+    if (!j.has_preview()) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    kept_[job] = {j.preview_seq(), j.preview().png()};
+  }
+  bool png(const std::string& job, std::string& out) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = kept_.find(job);
+    if (it == kept_.end()) return false;
+    out = it->second.second;
+    return true;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, std::pair<uint64_t, std::string>> kept_;
+};
 
 // The one line to the scheduler, shared by the server's threads.
 class Farm {
@@ -127,11 +156,17 @@ class Farm {
   std::mutex mutex_;
 };
 
-bool jobStatus(Farm& farm, const std::string& id, pb::JobStatus& out, std::string& error) {
+// With `previews`: also the job's live preview when it is newer than the one kept there.
+bool jobStatus(Farm& farm, const std::string& id, pb::JobStatus& out, std::string& error,
+               PagePreviews* previews = nullptr) {
   pb::ServerReply reply;
   if (!farm.with([&](Connection& c) {
         pb::ClientRequest r;
         r.mutable_status()->set_job_id(id);
+        if (previews) {
+          r.mutable_status()->set_preview(true);
+          r.mutable_status()->set_preview_after(previews->seq(id));
+        }
         reply = c.call(r, 2);
       }, error))
     return false;
@@ -140,10 +175,11 @@ bool jobStatus(Farm& farm, const std::string& id, pb::JobStatus& out, std::strin
     return false;
   }
   out = reply.status();
+  if (previews) previews->keep(id, out);
   return true;
 }
 
-void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir) {
+void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePreviews& previews) {
   // The set's folder and the key's: the page's notice on how to connect names them.
   server.Get("/api/farm", [&](const httplib::Request&, httplib::Response& res) {
     Json j = {{"configured", farm.configured()}, {"reachable", false}, {"server", farm.config().server},
@@ -176,14 +212,14 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir) {
   server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/events)", [&](const httplib::Request& req, httplib::Response& res) {
     const std::string id = req.matches[1];
     res.set_header("Cache-Control", "no-cache");
-    res.set_chunked_content_provider("text/event-stream", [&farm, id](size_t, httplib::DataSink& sink) {
+    res.set_chunked_content_provider("text/event-stream", [&farm, &previews, id](size_t, httplib::DataSink& sink) {
       std::string last;
       while (!stopRequested) {
         pb::JobStatus j;
         std::string error;
         std::string event;
         bool final = false;
-        if (jobStatus(farm, id, j, error)) {
+        if (jobStatus(farm, id, j, error, &previews)) {
           const Json p = progressJson(j);
           final = p["final"];
           event = "event: progress\ndata: " + p.dump() + "\n\n";
@@ -200,6 +236,13 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir) {
       sink.done();
       return true;
     });
+  });
+  // The live preview of a job the page watches (its progress events say its number).
+  server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/preview.png)", [&](const httplib::Request& req, httplib::Response& res) {
+    std::string png;
+    if (!previews.png(req.matches[1], png)) return replyJson(res, {{"error", "no preview of this job yet"}}, 404);
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(png, "image/png");
   });
   // Fetches a done job's result into the set's results/ folder and says where it is served.
   server.Post(R"(/api/jobs/([A-Za-z0-9_-]+)/fetch)", [&](const httplib::Request& req, httplib::Response& res) {
@@ -288,7 +331,8 @@ int viewSampleSet(const ClientConfig& config, const ViewOptions& o) {
     const int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
-  addApi(server, farm, setDir);
+  PagePreviews previews;
+  addApi(server, farm, setDir, previews);
   server.Get("/set/(.*)", [&](const httplib::Request& req, httplib::Response& res) { serveFile(setDir, req.matches[1], res); });
   server.Get("/(.*)", [&](const httplib::Request& req, httplib::Response& res) {
     const std::string path = req.matches[1];

@@ -66,6 +66,8 @@ ClientReplies ClientService::handle(const std::string& owner, const void* data, 
         }
         pb::ServerReply r = reply(id);
         *r.mutable_status() = status(*job, true, now);
+        dispatcher_.previews().describe(job->id, *r.mutable_status(), request.status().preview(),
+                                        request.status().preview_after());
         out.replies.push_back(wire::encode(r));
         break;
       }
@@ -83,8 +85,10 @@ ClientReplies ClientService::handle(const std::string& owner, const void* data, 
           break;
         }
         bool final = false;
-        out.replies.push_back(progressEvent(job->id, id, now, final));
-        if (!final) out.watch = WatchStart{job->id, id};
+        uint64_t previewSent = 0;
+        const bool preview = request.watch().preview();
+        out.replies.push_back(progressEvent(job->id, id, now, final, preview ? &previewSent : nullptr));
+        if (!final) out.watch = WatchStart{job->id, id, preview, previewSent};
         break;
       }
       case pb::ClientRequest::kFetch: out.replies.push_back(fetch(owner, id, request.fetch())); break;
@@ -195,7 +199,8 @@ std::string ClientService::fetch(const std::string& owner, uint64_t id, const pb
   return wire::encode(rep);
 }
 
-std::string ClientService::progressEvent(int64_t job, uint64_t requestId, double now, bool& final) {
+std::string ClientService::progressEvent(int64_t job, uint64_t requestId, double now, bool& final,
+                                         uint64_t* previewSent) {
   const std::optional<JobRow> row = store_.job(job);
   pb::ServerReply r = reply(requestId);
   pb::ProgressEvent& e = *r.mutable_progress();
@@ -205,6 +210,8 @@ std::string ClientService::progressEvent(int64_t job, uint64_t requestId, double
     return wire::encode(r);
   }
   *e.mutable_job() = status(*row, false, now);
+  dispatcher_.previews().describe(job, *e.mutable_job(), previewSent != nullptr, previewSent ? *previewSent : 0);
+  if (previewSent && e.job().has_preview()) *previewSent = e.job().preview_seq();
   final = isFinal(row->state);
   e.set_final(final);
   return wire::encode(r);

@@ -23,6 +23,8 @@ namespace scheduler {
 struct WatchStart {
   int64_t job = 0;
   uint64_t requestId = 0;
+  bool preview = false;  // the watcher wants live previews
+  uint64_t previewSent = 0;  // the preview_seq it has
 };
 
 struct ClientReplies {
@@ -36,8 +38,9 @@ class ClientService {
 
   ClientReplies handle(const std::string& owner, const void* data, size_t size, double now);
   // The current ProgressEvent of a watched job; `final` when it has ended
-  // (or is gone).
-  std::string progressEvent(int64_t job, uint64_t requestId, double now, bool& final);
+  // (or is gone). With `previewSent` (a watch that wants previews), the job's
+  // latest preview when it is newer than *previewSent, which then says it.
+  std::string progressEvent(int64_t job, uint64_t requestId, double now, bool& final, uint64_t* previewSent = nullptr);
 
  private:
   volfarm::wire::ServerReply reply(uint64_t requestId) const;

@@ -396,6 +396,7 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
                                          std::to_string(l.attempt), "--report-interval",
                                          std::to_string(config_.heartbeatSeconds)});
       if (!serverPublicKey_.empty()) spec.argv.insert(spec.argv.end(), {"--report-server-key", serverPublicKey_});
+      if (!config_.previews) spec.argv.push_back("--no-preview");
       spec.env = {{"VOLFARM_REPORT_TOKEN", token}};
     } else {
       spec.mpi = false;
@@ -469,6 +470,13 @@ std::string Dispatcher::handleWorker(const void* data, size_t size, double now) 
       const pb::TaskProgress& p = m.progress();
       l.done = std::clamp(p.done(), 0, l.task.total);
       changed_.insert(l.task.job);
+      if (p.has_preview()) {
+        pb::FramePreview preview = p.preview();
+        preview.set_task_id(m.task_id());
+        if (!previews_.put(l.task.job, preview))
+          spdlog::warn("task {}: a live preview that is not a PNG of at most 320 pixels wide ({} bytes) was dropped",
+                       m.task_id(), p.preview().png().size());
+      }
       if (now - l.lastProgressWrite >= kProgressWriteEvery) {
         store_.recordProgress(l.task.job, l.task.index, l.done, 0);
         l.lastProgressWrite = now;

@@ -26,6 +26,7 @@
 #include <set>
 #include <string>
 
+#include "scheduler/job_previews.h"
 #include "scheduler/host_pool.h"
 #include "scheduler/job_store.h"
 #include "scheduler/launcher.h"
@@ -57,6 +58,7 @@ class Dispatcher {
   int freeRanks() const;
   size_t liveTasks() const { return live_.size(); }
   std::string jobFolder(int64_t job) const;
+  const JobPreviews& previews() const { return previews_; }
 
  private:
   struct Live {
@@ -101,6 +103,7 @@ class Dispatcher {
   std::string workerEndpoint_, serverPublicKey_;
   std::map<std::string, Live> live_;  // by task id "JOB/INDEX"
   std::set<int64_t> changed_;
+  JobPreviews previews_;              // the latest live preview of each job
   std::set<int64_t> cancelledJobs_;   // folders to remove once their tasks are gone
   std::map<const Launcher*, double> lastPoll_;
   HostPool hosts_;                    // --hosts slots, and lost nodes in quarantine

@@ -102,6 +102,8 @@ struct Watch {
   int64_t job = 0;
   double lastSent = 0;
   bool due = false;
+  bool preview = false;
+  uint64_t previewSent = 0;
 };
 
 }  // namespace
@@ -217,7 +219,8 @@ int runScheduler(const ServerConfig& config) {
         out = service.handle(owner, body.front().data(), body.front().size(), now);
       const std::string id = routing.to_string();
       for (const std::string& r : out.replies) sendTo(id, r);
-      if (out.watch) watches[{id, out.watch->requestId}] = {out.watch->job, now, false};
+      if (out.watch)
+        watches[{id, out.watch->requestId}] = {out.watch->job, now, false, out.watch->preview, out.watch->previewSent};
     }
     // Workers: [routing id][one body frame]; every message is answered.
     for (int n = 0; n < 100 && (items[1].revents & ZMQ_POLLIN); ++n) {
@@ -254,7 +257,7 @@ int runScheduler(const ServerConfig& config) {
       if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive) {
         bool final = false, delivered = true;
         try {
-          delivered = sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
+          delivered = sendTo(it->first.first, service.progressEvent(w.job, it->first.second, now, final, w.preview ? &w.previewSent : nullptr));
         } catch (const std::exception& e) {
           spdlog::error("watch of job {}: {}", w.job, e.what());
         }

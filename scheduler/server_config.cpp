@@ -42,6 +42,8 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_option("--clients", c.clients, "folder of allowed client public keys NAME.pub (default KEYS/clients)");
   app.add_flag("--insecure", c.insecure, "no CURVE: plain text, any client (a loopback demo only)");
   app.add_option("--heartbeat", c.heartbeatSeconds, "seconds between farm-render's heartbeats");
+  app.add_flag("!--no-previews", c.previews,
+               "farm-render sends no live previews (small PNGs of the latest finished frame, at most one a second)");
   app.add_option("--heartbeat-timeout", c.heartbeatTimeout, "a task silent this long is killed and retried");
   app.add_option("--start-timeout", c.startTimeout, "seconds from launch to farm-render's first word");
   app.add_option("--max-attempts", c.maxAttempts, "attempts per task before its job fails");

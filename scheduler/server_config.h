@@ -33,6 +33,7 @@ struct ServerConfig {
   std::string clients;         // folder of allowed client keys ("": KEYS/clients)
   bool insecure = false;
   double heartbeatSeconds = 2;
+  bool previews = true;        // --no-previews: farm-render sends no live previews
   double heartbeatTimeout = 30;
   double startTimeout = 120;   // launch to first word from farm-render (not counting Slurm's queue)
   int maxAttempts = 3;

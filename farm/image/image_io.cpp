@@ -69,6 +69,23 @@ void writePng(const std::string& path, const ImageRGB8& img) {
   writePngRows(path, img.width, img.height, PNG_COLOR_TYPE_RGB, 8, rows);
 }
 
+std::vector<unsigned char> encodePng(const ImageRGB8& img) {
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  image.width = png_uint_32(img.width);
+  image.height = png_uint_32(img.height);
+  image.format = PNG_FORMAT_RGB;
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&image, nullptr, &size, 0, img.rgb.data(), 0, nullptr))
+    throw std::runtime_error(std::string("libpng: cannot encode a PNG: ") + image.message);
+  std::vector<unsigned char> out(size);
+  if (!png_image_write_to_memory(&image, out.data(), &size, 0, img.rgb.data(), 0, nullptr))
+    throw std::runtime_error(std::string("libpng: cannot encode a PNG: ") + image.message);
+  out.resize(size);
+  return out;
+}
+
 void writePngGray16(const std::string& path, int w, int h, const std::vector<uint16_t>& gray) {
   std::vector<png_bytep> rows(static_cast<size_t>(h));
   for (int y = 0; y < h; ++y) rows[size_t(y)] = (png_bytep)(&gray[size_t(y) * w]);

@@ -10,6 +10,8 @@
 namespace farm {
 
 void writePng(const std::string& path, const ImageRGB8& img);
+// The same PNG in memory (a live preview on the wire).
+std::vector<unsigned char> encodePng(const ImageRGB8& img);
 // 16-bit greyscale PNG (depth layers).
 void writePngGray16(const std::string& path, int width, int height, const std::vector<uint16_t>& gray);
 // quality 1..100; 4:2:0 subsampling below 90, 4:4:4 from 90 up.

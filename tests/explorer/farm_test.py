@@ -105,10 +105,35 @@ class WithAFarm(PageTest):
         print('the video element reports', size)
         self.assertEqual(size[:2], [64, 48])
         self.assertAlmostEqual(size[2], 2.0, delta=0.3)
+        self.check_the_live_preview_is_the_last_frame()
         self.js("document.getElementById('result-video').play()")
         wait_for(lambda: self.js("return document.getElementById('result-video').currentTime") > 0.2, 20, 'playback')
         screenshot = os.path.join(os.environ.get('VOLFARM_BINARY_DIR', self.dir), 'explorer-farm.png')
         self.driver.save_screenshot(screenshot)
+
+    def check_the_live_preview_is_the_last_frame(self):
+        # The progress view shows the job's live preview: by the end, its last finished frame, as the video has it.
+        wait_for(lambda: self.js("const i = document.getElementById('job-preview'); return !i.hidden && i.complete && i.naturalWidth") == 64,
+                 30, 'the live preview in the progress view')
+        self.assertEqual(self.js("return document.getElementById('job-preview').naturalHeight"), 48)
+        self.assertGreater(int(self.js("return document.getElementById('job-preview').dataset.seq")), 0)
+
+        def difference_at(time):  # mean |preview - video frame at `time`| per channel, 0..255
+            self.js("const v = document.getElementById('result-video'); v.pause(); window.seeked = false;"
+                    "v.addEventListener('seeked', () => { window.seeked = true; }, { once: true }); v.currentTime = arguments[0]", time)
+            wait_for(lambda: self.js('return window.seeked'), 20, f'the video to seek to {time} s')
+            return self.js("""
+                const pixels = (el) => { const c = document.createElement('canvas'); c.width = 64; c.height = 48;
+                  const g = c.getContext('2d'); g.drawImage(el, 0, 0, 64, 48); return g.getImageData(0, 0, 64, 48).data; };
+                const a = pixels(document.getElementById('job-preview')), b = pixels(document.getElementById('result-video'));
+                let s = 0;
+                for (let i = 0; i < a.length; i += 4) s += Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]);
+                return s / (a.length / 4 * 3);""")
+        duration = self.js("return document.getElementById('result-video').duration")
+        last, first = difference_at(duration - 0.05), difference_at(0)
+        print(f'live preview against the video: last frame {last:.2f}, first frame {first:.2f} (mean per channel)')
+        self.assertLess(last, 6, 'the preview is the last frame, but for H.264 and colour conversion')
+        self.assertGreater(first, last + 2, 'and not the first')
 
     def test_the_exported_command_sends_it(self):
         # farm-client's settings where the export's command finds them, the config file.

@@ -5,6 +5,10 @@ volfarm_test(scheduler_unit_tests
   SOURCES job_store_test.cpp job_intake_test.cpp wire_test.cpp process_session_test.cpp host_pool_test.cpp
   LIBS volfarm_scheduler TIMEOUT 120)
 
+# The live preview's parts: the shrunk frame, the throttle, the scheduler's store, farm-client's file.
+volfarm_test(live_preview_unit_tests SOURCES live_preview_unit_test.cpp
+  LIBS volfarm_worker volfarm_scheduler volfarm_client TIMEOUT 60)
+
 # End to end: real farm-scheduler, farm-client, mpirun farm-render and
 # farm-assemble processes on loopback; every test bounded, every server
 # stopped by the test (and by --stop-after).
@@ -21,3 +25,9 @@ target_include_directories(front_door_refusal_tests PRIVATE ${PROJECT_SOURCE_DIR
 volfarm_test(front_door_accuracy_tests SOURCES front_door_accuracy_test.cpp LIBS nlohmann_json::nlohmann_json TIMEOUT 300)
 add_dependencies(front_door_accuracy_tests farm-scheduler farm-client farm-render)
 target_include_directories(front_door_accuracy_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The live preview end to end: farm-render's rank 0 -> farm-scheduler -> farm-client watch --preview.
+volfarm_test(live_preview_tests SOURCES live_preview_test.cpp LIBS farm TIMEOUT 240)
+add_dependencies(live_preview_tests farm-scheduler farm-client farm-render)
+target_compile_definitions(live_preview_tests PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+target_include_directories(live_preview_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -9,6 +9,7 @@
 #include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
 #include "worker/jobs/video_job.h"
+#include "worker/report/frame_preview.h"
 
 namespace worker {
 
@@ -17,6 +18,9 @@ namespace worker {
 struct TaskOptions {
   FrameSpan frames;               // video jobs; the default is the whole video
   farm::ProgressCallback progress;  // on world rank 0, besides the log
+  // On world rank 0: each finished video frame or samples view (a scheduler's
+  // live preview, worker/report/frame_preview.h); image jobs have none.
+  FrameDoneCallback frameDone;
   // On world rank 0 when the job is done: its estimated error
   // (farm::accuracyTag), for a scheduler's reporter.
   std::function<void(const std::string&)> accuracy;

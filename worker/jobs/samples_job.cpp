@@ -19,6 +19,8 @@
 #include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
 #include "farm/samples/packed_jpeg.h"
+#include "farm/samples/recolor_view.h"
+#include "farm/transfer/transfer_function.h"
 #include "farm/samples/strip_packing.h"
 
 namespace worker {
@@ -202,7 +204,8 @@ std::vector<FrameRequest> sampleViews(const farm::SampleLayout& layout) {
 }
 
 SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
-                                  const SampleTask& task, const std::string& dir, const SampleChecks* checks) {
+                                  const SampleTask& task, const std::string& dir, const SampleChecks* checks,
+                                  bool keepLastView) {
   const farm::SampleRing& ring = layout.rings.at(size_t(task.ring));
   const bool writer = renderer.groupRank() == 0;
   SampleTaskResult res;
@@ -232,11 +235,23 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     if (layout.colorStrips) {
       req.ranges = job.keyframes.front().ranges;
       const farm::PartialImage& img = renderer.renderInPlace(req);
-      if (writer) farm::blitView(colorStrip, layout.viewRect(task.ring, v), farm::toRGB8(img, {0, 0, 0}));
+      if (writer) {
+        farm::ImageRGB8 rgb = farm::toRGB8(img, {0, 0, 0});
+        farm::blitView(colorStrip, layout.viewRect(task.ring, v), rgb);
+        if (keepLastView && v == ring.views() - 1) res.lastView = std::move(rgb);
+      }
     }
     res.renderSeconds += secondsSince(start);
   }
   if (!writer) return res;
+  if (keepLastView && ring.views() > 0) {
+    const farm::Rect2i rect = layout.viewRect(task.ring, ring.views() - 1);
+    if (!layout.colorStrips) {  // else it is the colour view, kept as it was rendered
+      std::vector<farm::Color> colors;
+      for (int c = 0; c < layout.curves; ++c) colors.push_back(farm::defaultCurveColor(c, layout.curves));
+      res.lastView = farm::recolorView(packed.strips(), rect, colors, std::vector<float>(size_t(layout.curves), 1.0f));
+    }
+  }
   const auto start = Clock::now();
   const int quality = job.samples.jpegQuality;
   for (int g = 0; g < int(packed.strips().size()); ++g) {
@@ -259,7 +274,7 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
 
 int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
                   const farm::ProgressCallback& progress, const std::function<void(const std::string&)>& accuracyHeard,
-                  std::pair<int, int> jobTimesteps) {
+                  std::pair<int, int> jobTimesteps, const FrameDoneCallback& frameDone) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -333,12 +348,16 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
     const SampleTask& task = tasks[size_t(ctx.frame)];
     const SampleChecks checks{guard, checker, firstView[size_t(ctx.frame)]};
-    const SampleTaskResult r = renderSampleTask(renderer, job, layout, task, dir, job.quality.estimate ? &checks : nullptr);
+    const bool previewed = frameDone && rank == 0;  // world rank 0 sees its own group's views only
+    const SampleTaskResult r =
+        renderSampleTask(renderer, job, layout, task, dir, job.quality.estimate ? &checks : nullptr, previewed);
     if (ctx.poll) ctx.poll();
     if (!groups.isGroupRoot()) return;  // the group root wrote the files and counts them once
     if (job.quality.estimate) taskAccuracy.push_back({ctx.frame, r.accuracy});
     ++myTasks;
     viewsDone.add(r.views);
+    if (previewed && !r.lastView.rgb.empty())
+      frameDone(firstView[size_t(ctx.frame)] + r.views - 1, r.lastView, ctx.frame == int(tasks.size()) - 1);
     spdlog::debug("group {}: t={} ring {}: {} views, {:.1f} ms/view render, {:.1f} ms encode, {} bytes",
                   groups.groupIndex(), task.timestep, task.ring, r.views, 1e3 * r.renderSeconds / r.views,
                   1e3 * r.writeSeconds, r.bytes);

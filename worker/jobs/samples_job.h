@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "farm/core/progress.h"
+#include "worker/report/frame_preview.h"
 #include "farm/job/job_spec.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/volume/volume_source.h"
@@ -49,6 +50,10 @@ struct SampleTaskResult {
   double renderSeconds = 0;  // all renders of the task's views
   double writeSeconds = 0;   // packing and encoding
   farm::OutputAccuracy accuracy;  // the task's views, checked (jobs with the estimate)
+  // With keepLastView, on the writer: the task's last view as the explorer
+  // first shows it (its colour view, or the curves recoloured in their default
+  // colours at full opacity), for a live preview.
+  farm::ImageRGB8 lastView;
 };
 
 // A samples job's accuracy checks: every view goes through the group's
@@ -66,7 +71,8 @@ std::vector<FrameRequest> sampleViews(const farm::SampleLayout& layout);
 // the colour view when the layout has colour strips), packs and writes the
 // strips into `dir`. Collective over the renderer's group; its rank 0 writes.
 SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& job, const farm::SampleLayout& layout,
-                                  const SampleTask& task, const std::string& dir, const SampleChecks* checks = nullptr);
+                                  const SampleTask& task, const std::string& dir, const SampleChecks* checks = nullptr,
+                                  bool keepLastView = false);
 
 // Collective over MPI_COMM_WORLD. Returns 0 on success, 2 when the job or the
 // output folder is refused (the same on every rank; the reason is logged by
@@ -79,6 +85,6 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
 int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
                   const farm::ProgressCallback& progress = {},
                   const std::function<void(const std::string&)>& accuracy = {},
-                  std::pair<int, int> jobTimesteps = {-1, -1});
+                  std::pair<int, int> jobTimesteps = {-1, -1}, const FrameDoneCallback& frameDone = {});
 
 }  // namespace worker

@@ -63,9 +63,12 @@ SpanFrames framesOf(const farm::JobSpec& job, const FrameSpan& span) {
 class VideoSink {
  public:
   VideoSink(const farm::JobSpec& job, const std::string& output, farm::VideoFileKind kind, int frames,
-            const farm::ProgressCallback& progress)
+            const farm::ProgressCallback& progress, int firstFrame, FrameDoneCallback frameDone)
       : meter_("video frames", frames, progress),
-        ordered_([this](int, const farm::ImageRGB8& f) { encode(f); }),
+        ordered_([this](int i, const farm::ImageRGB8& f) { encode(i, f); }),
+        frames_(frames),
+        firstFrame_(firstFrame),
+        frameDone_(std::move(frameDone)),
         inbox_(MPI_COMM_WORLD, job.video.width, job.video.height, frames) {
     farm::openJobVideo(encoder_, job, output, kind);
   }
@@ -91,15 +94,18 @@ class VideoSink {
   double encodeSeconds() const { return encodeSeconds_; }
 
  private:
-  void encode(const farm::ImageRGB8& f) {
+  void encode(int i, const farm::ImageRGB8& f) {
     const auto start = std::chrono::steady_clock::now();
     encoder_.addFrame(f);
     encodeSeconds_ += seconds(start);
+    if (frameDone_) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
     meter_.advance();
   }
   farm::VideoEncoder encoder_;
   farm::ProgressMeter meter_;
   OrderedFrames ordered_;
+  int frames_, firstFrame_;
+  FrameDoneCallback frameDone_;
   FrameInbox inbox_;
   double encodeSeconds_ = 0;
 };
@@ -125,7 +131,8 @@ void logWritten(const farm::JobSpec& job, const std::string& output, const SpanF
 
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
-                           const farm::ProgressCallback& progress, const FrameSpan& span) {
+                           const farm::ProgressCallback& progress, const FrameSpan& span,
+                           const FrameDoneCallback& frameDone) {
   const SpanFrames s = framesOf(job, span);
   const int total = int(s.frames.size());
   // Callers other than farm-render may leave the choice to us (job_groups.h).
@@ -147,7 +154,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   farm::AccuracyGuard guard(job.quality, quality.pilot);
 
   std::unique_ptr<VideoSink> sink;  // on world rank 0
-  if (groups.worldRank() == 0) sink = std::make_unique<VideoSink>(job, output, fileKind(s, span), total, progress);
+  if (groups.worldRank() == 0) sink = std::make_unique<VideoSink>(job, output, fileKind(s, span), total, progress, s.first, frameDone);
   FrameOutbox outbox(MPI_COMM_WORLD, 0);  // on the other group roots
   std::unique_ptr<farm::JobOverlays> overlays;  // on group roots, which finish frames
   uint64_t overlayPixels = 0;

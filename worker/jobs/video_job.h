@@ -11,6 +11,7 @@
 #include "farm/render/render_stats.h"
 #include "farm/volume/volume_source.h"
 #include "worker/jobs/job_accuracy.h"
+#include "worker/report/frame_preview.h"
 
 namespace worker {
 
@@ -34,8 +35,10 @@ struct VideoJobResult {
 // Before the file is opened, render group 0 runs the accuracy pilot over the
 // whole video's frames (job_accuracy.h; TargetUnreachable on every rank when
 // no setting meets the target); each group checks each frame before it renders.
+// `frameDone` hears each frame on world rank 0 as it is encoded, in order.
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
-                           const farm::ProgressCallback& progress, const FrameSpan& span = {});
+                           const farm::ProgressCallback& progress, const FrameSpan& span = {},
+                           const FrameDoneCallback& frameDone = {});
 
 }  // namespace worker

@@ -13,6 +13,7 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "farm/image/image_io.h"
 #include "proto/curve_keys.h"
 #include "proto/wire.h"
 
@@ -42,6 +43,8 @@ struct TaskReporter::State {
   bool stopping = false;
   uint64_t nextSeq = 1;
   std::optional<farm::Progress> progress;  // not sent yet
+  farm::Progress lastProgress_;            // what a preview's message repeats
+  std::optional<std::pair<int, farm::ImageRGB8>> preview;  // not sent yet
   std::optional<pb::WorkerMessage> final;  // the result or the failure, until answered
   bool finalAnswered = false;
 
@@ -108,19 +111,18 @@ struct TaskReporter::State {
       zmq::poll(&item, 1, std::chrono::milliseconds(50));
       zmq::message_t reply;
       while (socket.recv(reply, zmq::recv_flags::dontwait)) handle(reply);
-      std::lock_guard<std::mutex> lock(mutex);
+      std::unique_lock<std::mutex> lock(mutex);
       if (stopping) return;
       const auto now = Clock::now();
-      if (progress && now - lastProgress >= kProgressInterval) {
-        pb::WorkerMessage m = message();
-        pb::TaskProgress& p = *m.mutable_progress();
-        p.set_stage(progress->stage);
-        p.set_done(progress->done);
-        p.set_total(progress->total);
-        p.set_elapsed_seconds(progress->elapsedSeconds);
-        p.set_eta_seconds(progress->etaSeconds);
-        send(socket, m);
-        progress.reset();
+      if (preview || (progress && now - lastProgress >= kProgressInterval)) {
+        if (progress) lastProgress_ = *progress, progress.reset();
+        if (preview) {
+          sendPreview(socket, lock);
+        } else {
+          pb::WorkerMessage m = message();
+          setProgress(*m.mutable_progress(), lastProgress_);
+          send(socket, m);
+        }
         lastProgress = now;
       }
       if (final && !finalAnswered && now >= nextFinal) {
@@ -134,6 +136,39 @@ struct TaskReporter::State {
         nextBeat = now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(target.heartbeatSeconds));
       }
     }
+  }
+
+  static void setProgress(pb::TaskProgress& p, const farm::Progress& from) {
+    p.set_stage(from.stage);
+    p.set_done(from.done);
+    p.set_total(from.total);
+    p.set_elapsed_seconds(from.elapsedSeconds);
+    p.set_eta_seconds(from.etaSeconds);
+  }
+
+  // The PNG is encoded without the lock: the render thread may hand on the next one meanwhile.
+  void sendPreview(zmq::socket_t& socket, std::unique_lock<std::mutex>& lock) {
+    auto [index, image] = std::move(*preview);
+    preview.reset();
+    const farm::Progress with = lastProgress_;
+    lock.unlock();
+    std::vector<unsigned char> png;
+    try {
+      png = farm::encodePng(image);
+    } catch (const std::exception& e) {
+      spdlog::warn("report: no preview of frame {}: {}", index, e.what());
+    }
+    lock.lock();
+    if (png.empty()) return;
+    pb::WorkerMessage m = message();
+    pb::TaskProgress& p = *m.mutable_progress();
+    setProgress(p, with);
+    pb::FramePreview& f = *p.mutable_preview();
+    f.set_index(index);
+    f.set_width(image.width);
+    f.set_height(image.height);
+    f.set_png(png.data(), png.size());
+    send(socket, m);
   }
 
   bool sendFinal(pb::WorkerMessage m, double waitSeconds) {
@@ -167,6 +202,11 @@ TaskReporter::~TaskReporter() {
 void TaskReporter::progress(const farm::Progress& p) {
   std::lock_guard<std::mutex> lock(state_->mutex);
   state_->progress = p;
+}
+
+void TaskReporter::preview(int index, farm::ImageRGB8 small) {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  state_->preview.emplace(index, std::move(small));
 }
 
 bool TaskReporter::result(const std::string& output, int done, double seconds, const std::string& accuracy) {

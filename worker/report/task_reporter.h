@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "farm/core/progress.h"
+#include "farm/image/image.h"
 
 namespace worker {
 
@@ -43,6 +44,10 @@ class TaskReporter {
   TaskReporter& operator=(const TaskReporter&) = delete;
 
   void progress(const farm::Progress& p);  // the latest is sent; never blocks on the network
+  // A live preview (already small: worker/report/frame_preview.h): encoded as
+  // PNG on the reporter's thread and sent with the latest progress, before
+  // any result; a newer one replaces one not sent yet.
+  void preview(int index, farm::ImageRGB8 small);
   // Both block until the scheduler answers, or resultWaitSeconds pass (false).
   // `accuracy`: the run's estimated error (farm::accuracyTag), "" without.
   bool result(const std::string& output, int done, double seconds, const std::string& accuracy = "");

@@ -20,6 +20,8 @@ void addTaskOptions(CLI::App& app, TaskCli& cli) {
   app.add_option("--report-attempt", cli.reportAttempt, "with --report: the attempt number");
   app.add_option("--report-server-key", cli.reportServerKey, "with --report: the scheduler's CURVE public key (Z85)");
   app.add_option("--report-interval", cli.reportInterval, "with --report: seconds between heartbeats");
+  app.add_flag("!--no-preview", cli.preview,
+               "with --report: send no live preview (a small PNG of the latest finished frame, at most once a second)");
 }
 
 farm::ParseOptions parseOptionsOf(const TaskCli& cli) {
@@ -85,6 +87,10 @@ std::unique_ptr<TaskReporter> startReporting(const TaskCli& cli, TaskOptions& op
   auto reporter = std::make_unique<TaskReporter>(t);
   TaskReporter* r = reporter.get();
   options.progress = [r](const farm::Progress& p) { r->progress(p); };
+  if (cli.preview) {
+    auto throttle = std::make_shared<PreviewThrottle>([r](int index, farm::ImageRGB8 small) { r->preview(index, std::move(small)); });
+    options.frameDone = [throttle](int index, const farm::ImageRGB8& frame, bool last) { throttle->frameDone(index, frame, last); };
+  }
   setFailureObserver([r](const std::string& what) { r->failure(what); });
   return reporter;
 }

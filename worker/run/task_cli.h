@@ -18,6 +18,7 @@ struct TaskCli {
   std::string report, reportTask, reportServerKey;
   int reportAttempt = 0;
   double reportInterval = 2;
+  bool preview = true;  // --no-preview: no live preview with the reports
 };
 
 void addTaskOptions(CLI::App& app, TaskCli& cli);

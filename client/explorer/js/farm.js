@@ -3,7 +3,8 @@
 // speaks ZeroMQ; farm-client does, with its own keys.
 //   GET  /api/farm                  {configured, reachable, server, message}
 //   POST /api/submit  (job XML)     {jobId, tasks} | {error}
-//   GET  /api/jobs/ID/events        Server-Sent Events: "progress" {state, done, total, unit, eta, stage, error, final}
+//   GET  /api/jobs/ID/events        Server-Sent Events: "progress" {state, done, total, unit, eta, stage, error, final, preview}
+//   GET  /api/jobs/ID/preview.png   the job's live preview (the latest finished frame; `preview` numbers it, 0: none)
 //   POST /api/jobs/ID/fetch         {url, bytes, file} | {error}
 
 async function json(response) {
@@ -57,6 +58,11 @@ export function watchJob(jobId, onProgress) {
       if (source.readyState === EventSource.CLOSED) reject(new Error(last ? 'the progress stream ended early' : 'no progress stream from the page\'s server'));
     };
   });
+}
+
+// The address of a job's live preview number `seq` (a new address for each, so the browser loads each one).
+export function previewUrl(jobId, seq) {
+  return `/api/jobs/${encodeURIComponent(jobId)}/preview.png?seq=${seq}`;
 }
 
 export async function fetchResult(jobId) {

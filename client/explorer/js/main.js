@@ -549,11 +549,20 @@ async function start() {
     $('job-progress').hidden = false;
     $('result').hidden = true;
     $('job-id').textContent = `job ${r.jobId}`;
+    $('job-preview').hidden = true;
+    $('job-preview').removeAttribute('src');
+    let previewSeq = 0;
     try {
       const last = await farm.watchJob(r.jobId, (p) => {
         $('job-stage').textContent = `${p.state}${p.stage ? ' · ' + p.stage : ''}`;
         $('job-bar').value = p.total > 0 ? p.done / p.total : 0;
         $('job-progress-text').textContent = `${p.done}/${p.total} ${p.unit || ''}${p.eta > 0 ? ', ETA ' + Math.round(p.eta) + ' s' : ''}`;
+        if (p.preview > previewSeq) {  // the latest finished frame, shown once it has loaded
+          const seq = previewSeq = p.preview;
+          const img = $('job-preview');
+          img.onload = () => { img.hidden = false; img.dataset.seq = String(seq); };
+          img.src = farm.previewUrl(r.jobId, p.preview);
+        }
       });
       if (last.state !== 'done') return problems.set('job', `job ${r.jobId} ${last.state}${last.error ? ': ' + last.error : ''}`);
       $('job-stage').textContent = 'done · fetching the video';
