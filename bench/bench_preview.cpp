@@ -13,6 +13,7 @@
 #include <sqlite3.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <regex>
 
@@ -121,8 +122,9 @@ int main(int argc, char** argv) {
     withPreview.push_back(a), without.push_back(b), ratios.push_back(a / b);
   }
   const double medOn = bench::median(withPreview), medOff = bench::median(without), medRatio = bench::median(ratios);
-  std::printf("\nmedian task: %.3f s with previews, %.3f s without; median ratio of the pairs %.4f (%+.2f %%)\n", medOn,
-              medOff, medRatio, 100 * (medRatio - 1));
+  std::printf("\nmedian task: %.3f s with previews, %.3f s without; median ratio of the pairs %.4f (%+.2f %%), pairs %.3f..%.3f\n",
+              medOn, medOff, medRatio, 100 * (medRatio - 1), *std::min_element(ratios.begin(), ratios.end()),
+              *std::max_element(ratios.begin(), ratios.end()));
 
   // The preview's own work on the job's real frames (its video, decoded).
   std::vector<farm::ImageRGB8> real;
