@@ -8,6 +8,7 @@
 
 #include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
+#include "worker/jobs/job_preflight.h"
 #include "worker/jobs/video_job.h"
 #include "worker/report/frame_preview.h"
 
@@ -21,6 +22,7 @@ struct TaskOptions {
   // On world rank 0: each finished video frame or samples view (a scheduler's
   // live preview, worker/report/frame_preview.h); image jobs have none.
   FrameDoneCallback frameDone;
+  VolumeProvider volumes;         // empty: farm::makeVolumeSource
   // On world rank 0 when the job is done: its estimated error
   // (farm::accuracyTag), for a scheduler's reporter.
   std::function<void(const std::string&)> accuracy;
