@@ -94,9 +94,10 @@ std::map<std::string, int> previewLine(const std::string& err) {
 
 }  // namespace
 
-TEST(LivePreview, WatchKeepsAPngOfTheLatestFrameAtMostOnceASecond) {
-  Farm farm("preview-video");
-  farm.start();
+// `schedulerArgs`: "" for warm sessions (the default), or --no-sessions for a launch per task.
+static void watchAVideo(const std::string& name, const std::vector<std::string>& schedulerArgs) {
+  Farm farm(name);
+  farm.start(schedulerArgs);
   // 640x360 (shrunk to 320x180), 80 frames: a few seconds of rendering on 2 ranks.
   const std::string xml = smallVideo(8, "preview-tour", 640, 360);
   const std::string id = farm.submit(xml, {"--chunk", "1000"});  // one task: its last frame is the video's
@@ -146,6 +147,10 @@ TEST(LivePreview, WatchKeepsAPngOfTheLatestFrameAtMostOnceASecond) {
   EXPECT_GT(meanAbs(preview, shrink(decodedFrames(first).at(0), 320, 180)), 4 * meanAbs(preview, expected) + 0.5);
   EXPECT_NE(r.err.find("job " + id + " done"), std::string::npos) << r.err;
 }
+
+TEST(LivePreview, WatchKeepsAPngOfTheLatestFrameAtMostOnceASecond) { watchAVideo("preview-video", {}); }
+
+TEST(LivePreview, TheSameFromAOneShotLaunch) { watchAVideo("preview-cold", {"--no-sessions"}); }
 
 TEST(LivePreview, ASamplesJobShowsItsLatestViewAsTheExplorerFirstShowsIt) {
   Farm farm("preview-samples");
