@@ -12,7 +12,7 @@ constexpr double kWatchMinGap = 0.2;   // and at most this often
 }  // namespace
 
 void JobWatches::add(const std::string& routing, const WatchStart& watch, double now) {
-  watches_[{routing, watch.requestId}] = {watch.job, now, false};
+  watches_[{routing, watch.requestId}] = {watch.job, now, false, watch.preview, watch.previewSent};
 }
 
 void JobWatches::sendDue(const std::set<int64_t>& changed, double now, ClientService& service, const Send& send) {
@@ -22,7 +22,7 @@ void JobWatches::sendDue(const std::set<int64_t>& changed, double now, ClientSer
     if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive) {
       bool final = false, delivered = true;
       try {
-        delivered = send(it->first.first, service.progressEvent(w.job, it->first.second, now, final));
+        delivered = send(it->first.first, service.progressEvent(w.job, it->first.second, now, final, w.preview ? &w.previewSent : nullptr));
       } catch (const std::exception& e) {
         spdlog::error("watch of job {}: {}", w.job, e.what());
       }

@@ -29,6 +29,8 @@ class JobWatches {
     int64_t job = 0;
     double lastSent = 0;
     bool due = false;
+    bool preview = false;      // the watcher wants live previews
+    uint64_t previewSent = 0;  // the preview_seq it has
   };
   std::map<std::pair<std::string, uint64_t>, Watch> watches_;  // (client routing id, request id)
 };
