@@ -3,7 +3,7 @@
 //   Access   the frame's volume (one time step or two blended) and its sampler,
 //   Model    what a piece of the ray adds: a colour image (point or
 //            pre-integrated classification, with or without shading) or N
-//            opacity maps at once (sample images, with or without depth),
+//            opacity maps at once (sample images, with or without depth layers),
 // so an effect that is off has no code in the loop.
 //
 // The loop walks the pieces of the global ray grid (ray_grid.h) inside one
@@ -15,7 +15,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -186,24 +188,51 @@ struct ColorModel {
 
 // N opacity maps at once (sample images): one brick walk and one set of
 // values per piece, an accumulator per map; a map stops at its own early
-// termination, the ray when every map has. With kDepth also the ray distance
-// where each map's opacity first reaches one half.
-template <class Classify, bool kDepth>
+// termination, the ray when every map has. With kLayers also, per map, what a
+// viewer needs to composite the maps in depth order (docs/explorer.md,
+// "Layers"): the pieces whose opacity exceeds `runOpacity` (a piece cut short:
+// the same share of it) from the first one
+// up to the next piece at or below it form the map's first run, and the run
+// and the other pieces each keep their opacity and opacity-weighted depth
+// (the piece's midpoint); every piece adds what it adds to the map's opacity
+// (T alpha) times the hat weights of the neighbouring colour nodes, u = (x -
+// node) * nodeScale clamped to [0, 1] (up) and -u clamped (down): the colour
+// the map's material shows between the nodes, as the farm's render weighs it.
+// Only pieces of non-zero opacity count, so a map skipped where it has none
+// changes nothing.
+template <class Classify, bool kLayers>
 struct MapsModel {
   static constexpr int kMaxMaps = 64;
+  struct Layers {
+    double runT[kMaxMaps];  // transmittance where the first run ends (1 before it)
+    double runW[kMaxMaps], runS[kMaxMaps];    // sum of opacity, of opacity * depth, in the first run
+    double restW[kMaxMaps], restS[kMaxMaps];  // the same over the other pieces
+    double up[kMaxMaps], down[kMaxMaps];      // sum of T * opacity * hat weight of the next, the previous node
+    int32_t state[kMaxMaps];                  // 0 before the first run, 1 in it, 2 after
+  };
+  struct NoLayers {};
   struct Ray {
     double T[kMaxMaps];
-    float halfDepth[kMaxMaps];
     int live;
+    std::conditional_t<kLayers, Layers, NoLayers> layers;
   };
   const Classify* maps;  // one per map
   int count;
   double stopT;
+  const float* nodes = nullptr;  // kLayers: one per map, normalised value
+  float nodeScale = 1;
+  double runOpacity = 0;  // of a piece
   static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
+  static constexpr bool kWithLayers = kLayers;
 
   Ray start() const {
     Ray ray;
-    for (int i = 0; i < count; ++i) ray.T[i] = 1, ray.halfDepth[i] = -1;
+    for (int i = 0; i < count; ++i) ray.T[i] = 1;
+    if constexpr (kLayers) {
+      Layers& l = ray.layers;
+      for (int i = 0; i < count; ++i)
+        l.runT[i] = 1, l.runW[i] = l.runS[i] = l.restW[i] = l.restS[i] = l.up[i] = l.down[i] = 0, l.state[i] = 0;
+    }
     ray.live = count;
     return ray;
   }
@@ -213,10 +242,16 @@ struct MapsModel {
     return true;
   }
   bool done(const Ray& ray) const { return ray.live == 0; }
-  // ray = from, the maps in use only: a whole Ray is kMaxMaps (772 bytes).
+  // ray = from, the maps in use only: a whole Ray is kMaxMaps.
   void assign(Ray& ray, const Ray& from) const {
     std::copy_n(from.T, count, ray.T);
-    std::copy_n(from.halfDepth, count, ray.halfDepth);
+    if constexpr (kLayers) {
+      Layers& l = ray.layers;
+      const Layers& f = from.layers;
+      std::copy_n(f.runT, count, l.runT), std::copy_n(f.runW, count, l.runW), std::copy_n(f.runS, count, l.runS);
+      std::copy_n(f.restW, count, l.restW), std::copy_n(f.restS, count, l.restS);
+      std::copy_n(f.up, count, l.up), std::copy_n(f.down, count, l.down), std::copy_n(f.state, count, l.state);
+    }
     ray.live = from.live;
   }
 
@@ -229,11 +264,26 @@ struct MapsModel {
       if (T <= stopT) continue;  // this map has terminated
       const StepSample s = maps[i].at(v, pc.fraction);
       if (s.alpha <= 0) continue;
-      const double before = T;
-      T -= T * s.alpha;
-      if constexpr (kDepth) {
-        // Linear in opacity within the piece that crosses one half.
-        if (before > 0.5 && T <= 0.5) ray.halfDepth[i] = pc.start + pc.length * float((before - 0.5) / (before - T));
+      const double seen = T * s.alpha;  // what the piece adds to the map's opacity
+      T -= seen;
+      if constexpr (kLayers) {
+        Layers& l = ray.layers;
+        // A piece cut short by an interval's end is judged by its length's share of the threshold.
+        const bool above = s.alpha > (pc.fraction == 1.0 ? runOpacity : runOpacity * pc.fraction);
+        if (l.state[i] == 0 && above) l.state[i] = 1;
+        else if (l.state[i] == 1 && !above) l.state[i] = 2;
+        const double depth = double(pc.mid());
+        if (l.state[i] == 1) {
+          l.runT[i] = T;
+          l.runW[i] += s.alpha;
+          l.runS[i] += s.alpha * depth;
+        } else {
+          l.restW[i] += s.alpha;
+          l.restS[i] += s.alpha * depth;
+        }
+        const float u = (v.x - nodes[i]) * nodeScale;
+        l.up[i] += seen * double(std::min(std::max(u, 0.0f), 1.0f));
+        l.down[i] += seen * double(std::min(std::max(-u, 0.0f), 1.0f));
       }
       if (T <= stopT) --ray.live;
     }

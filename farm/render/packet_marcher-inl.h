@@ -111,11 +111,11 @@ struct ModelOf;
 // Shadows are not vectorised: raycaster.cpp gives those frames to the scalar marcher.
 template <class C, bool kS>
 struct ModelOf<march::ColorModel<C, kS, false>> {
-  static constexpr bool kMaps = false, kShade = kS, kDepth = false, kPre = C::kPreIntegrated;
+  static constexpr bool kMaps = false, kShade = kS, kLayers = false, kPre = C::kPreIntegrated;
 };
-template <class C, bool kD>
-struct ModelOf<march::MapsModel<C, kD>> {
-  static constexpr bool kMaps = true, kShade = false, kDepth = kD, kPre = C::kPreIntegrated;
+template <class C, bool kL>
+struct ModelOf<march::MapsModel<C, kL>> {
+  static constexpr bool kMaps = true, kShade = false, kLayers = kL, kPre = C::kPreIntegrated;
 };
 
 // --- the packet ---------------------------------------------------------------
@@ -684,7 +684,7 @@ class PacketMarcher {
   struct Pending {
     HWY_ALIGN float x[N], xf[N], xb[N];         // normalised values: midpoint, front, back
     HWY_ALIGN float px[N], py[N], pz[N];        // the midpoint (shading's gradient)
-    HWY_ALIGN float start[N], length[N];        // the piece (maps' depth)
+    HWY_ALIGN float start[N], length[N];        // the piece (maps' layers)
     double fraction[N];                         // of a whole segment, for pieces cut by an interval's end
   };
   struct ColorAcc {
@@ -693,9 +693,15 @@ class PacketMarcher {
   };
   struct MapsAcc {
     HWY_ALIGN double T[kMaps][N];
-    HWY_ALIGN float half[kMaps][N];
     HWY_ALIGN int32_t live[N];
   };
+  // MapsModel::Layers, a lane per ray.
+  struct LayersAcc {
+    HWY_ALIGN double runT[kMaps][N], runW[kMaps][N], runS[kMaps][N], restW[kMaps][N], restS[kMaps][N];
+    HWY_ALIGN double up[kMaps][N], down[kMaps][N];
+    HWY_ALIGN int32_t state[kMaps][N];
+  };
+  struct NoLayersAcc {};
   using Acc = std::conditional_t<MT::kMaps, MapsAcc, ColorAcc>;
   // The colour accumulators in registers while march() steps (T in two
   // halves of double lanes), in acc_ between calls: there they were loaded and stored every step.
@@ -766,6 +772,11 @@ class PacketMarcher {
   uint32_t addColor(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF px, VF py, VF pz, const double* fraction,
                     uint64_t& gradients, Regs& R);
   uint32_t addMaps(uint32_t sample, uint32_t ends, VF x, VF xf, VF xb, VF start, VF length, const double* fraction);
+  // MapsModel::add's layers of map i for the lanes of addLo/addHi (opacity
+  // a, what it adds to the opacity `seen`, transmittance after the piece n),
+  // in the same operations.
+  void addLayers(int i, MD addLo, MD addHi, VD aLo, VD aHi, VD seenLo, VD seenHi, VD nLo, VD nHi, VF x, VF start,
+                 VF length, uint32_t ends, const double* fraction);
 
   const Scalar& m_;
   const simd::PacketTables& tables_;
@@ -779,6 +790,7 @@ class PacketMarcher {
   Pending P_[2]{};  // this step's pieces and the last step's, by turns
   int pp_ = 0;
   Acc acc_{};
+  std::conditional_t<MT::kLayers, LayersAcc, NoLayersAcc> layers_{};
   uint32_t active_ = 0, transparent_ = 0, terminated_ = 0;
   // Lanes whose last step sampled a piece still to classify (those cut
   // short by an interval's end: pendingEnds_), and lanes past their interval's last
@@ -789,7 +801,13 @@ class PacketMarcher {
 template <class DF, class Access, class Model>
 void PacketMarcher<DF, Access, Model>::resetAccumulators(size_t l) {
   if constexpr (MT::kMaps) {
-    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = 1, acc_.half[i][l] = -1;
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = 1;
+    if constexpr (MT::kLayers)
+      for (int i = 0; i < maps_; ++i) {
+        LayersAcc& a = layers_;
+        a.runT[i][l] = 1, a.runW[i][l] = a.runS[i][l] = a.restW[i][l] = a.restS[i][l] = a.up[i][l] = a.down[i][l] = 0;
+        a.state[i][l] = 0;
+      }
     acc_.live[l] = maps_;
   } else {
     acc_.r[l] = acc_.g[l] = acc_.b[l] = 0;
@@ -800,7 +818,15 @@ void PacketMarcher<DF, Access, Model>::resetAccumulators(size_t l) {
 template <class DF, class Access, class Model>
 void PacketMarcher<DF, Access, Model>::storeRay(size_t l, typename Model::Ray& r) const {
   if constexpr (MT::kMaps) {
-    for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l], r.halfDepth[i] = acc_.half[i][l];
+    for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l];
+    if constexpr (MT::kLayers)
+      for (int i = 0; i < maps_; ++i) {
+        const LayersAcc& a = layers_;
+        auto& o = r.layers;
+        o.runT[i] = a.runT[i][l], o.runW[i] = a.runW[i][l], o.runS[i] = a.runS[i][l];
+        o.restW[i] = a.restW[i][l], o.restS[i] = a.restS[i][l], o.up[i] = a.up[i][l], o.down[i] = a.down[i][l];
+        o.state[i] = a.state[i][l];
+      }
     r.live = acc_.live[l];
   } else {
     r.r = acc_.r[l], r.g = acc_.g[l], r.b = acc_.b[l], r.T = acc_.T[l];
@@ -810,7 +836,15 @@ void PacketMarcher<DF, Access, Model>::storeRay(size_t l, typename Model::Ray& r
 template <class DF, class Access, class Model>
 void PacketMarcher<DF, Access, Model>::setRay(size_t l, const typename Model::Ray& r) {
   if constexpr (MT::kMaps) {
-    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = r.T[i], acc_.half[i][l] = r.halfDepth[i];
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = r.T[i];
+    if constexpr (MT::kLayers)
+      for (int i = 0; i < maps_; ++i) {
+        LayersAcc& a = layers_;
+        const auto& o = r.layers;
+        a.runT[i][l] = o.runT[i], a.runW[i][l] = o.runW[i], a.runS[i][l] = o.runS[i];
+        a.restW[i][l] = o.restW[i], a.restS[i][l] = o.restS[i], a.up[i][l] = o.up[i], a.down[i][l] = o.down[i];
+        a.state[i][l] = o.state[i];
+      }
     acc_.live[l] = r.live;
   } else {
     acc_.r[l] = r.r, acc_.g[l] = r.g, acc_.b[l] = r.b, acc_.T[l] = r.T;
@@ -911,7 +945,7 @@ HWY_INLINE bool PacketMarcher<DF, Access, Model>::step(Counters& n, Regs& R) {
     }
     hn::Store(x, df, P.x);
     if constexpr (MT::kShade) hn::Store(px, df, P.px), hn::Store(py, df, P.py), hn::Store(pz, df, P.pz);
-    if constexpr (MT::kDepth) hn::Store(start, df, P.start), hn::Store(length, df, P.length);
+    if constexpr (MT::kLayers) hn::Store(start, df, P.start), hn::Store(length, df, P.length);
   }
 
   // The last step's pieces, classified and composited while this step's gathers are on their way.
@@ -942,8 +976,8 @@ HWY_INLINE uint32_t PacketMarcher<DF, Access, Model>::classifyPending(const Pend
   const VF xf = MT::kPre ? hn::Load(df, P.xf) : hn::Zero(df), xb = MT::kPre ? hn::Load(df, P.xb) : hn::Zero(df);
   uint32_t done;
   if constexpr (MT::kMaps) {
-    const VF start = MT::kDepth ? hn::Load(df, P.start) : hn::Zero(df);
-    const VF length = MT::kDepth ? hn::Load(df, P.length) : hn::Zero(df);
+    const VF start = MT::kLayers ? hn::Load(df, P.start) : hn::Zero(df);
+    const VF length = MT::kLayers ? hn::Load(df, P.length) : hn::Zero(df);
     done = addMaps(sample, ends, x, xf, xb, start, length, P.fraction);
     (void)R;
   } else {
@@ -1176,26 +1210,76 @@ uint32_t PacketMarcher<DF, Access, Model>::addMaps(uint32_t sample, uint32_t end
       aLo = hn::Load(dd, a), aHi = hn::Load(dd, a + NH);
     }
     const MD addLo = hn::And(openLo, aLo > zero), addHi = hn::And(openHi, aHi > zero);
-    const VD nLo = hn::IfThenElse(addLo, hn::Sub(TLo, hn::Mul(TLo, aLo)), TLo);
-    const VD nHi = hn::IfThenElse(addHi, hn::Sub(THi, hn::Mul(THi, aHi)), THi);
+    const VD seenLo = hn::Mul(TLo, aLo), seenHi = hn::Mul(THi, aHi);  // what the piece adds to the opacity
+    const VD nLo = hn::IfThenElse(addLo, hn::Sub(TLo, seenLo), TLo);
+    const VD nHi = hn::IfThenElse(addHi, hn::Sub(THi, seenHi), THi);
     hn::Store(nLo, dd, T), hn::Store(nHi, dd, T + NH);
-    if constexpr (MT::kDepth) {
-      // Linear in opacity within the piece that crosses one half.
-      const MD crossLo = hn::And(addLo, hn::And(TLo > halfD, nLo <= halfD));
-      const MD crossHi = hn::And(addHi, hn::And(THi > halfD, nHi <= halfD));
-      const uint32_t cross = bitsOf(dd, crossLo) | (bitsOf(dd, crossHi) << NH);
-      if (cross) {
-        const VD fLo = hn::Div(hn::Sub(TLo, halfD), hn::Sub(TLo, hn::IfThenElse(crossLo, nLo, zero)));
-        const VD fHi = hn::Div(hn::Sub(THi, halfD), hn::Sub(THi, hn::IfThenElse(crossHi, nHi, zero)));
-        const VF depth = hn::Add(start, hn::Mul(length, join(fLo, fHi)));
-        hn::Store(hn::IfThenElse(maskOf(df, cross), depth, hn::Load(df, acc_.half[i])), df, acc_.half[i]);
-      }
-    }
+    if constexpr (MT::kLayers)
+      addLayers(i, addLo, addHi, aLo, aHi, seenLo, seenHi, nLo, nHi, x, start, length, ends, fraction);
     const uint32_t closed = bitsOf(dd, hn::And(addLo, nLo <= stop)) | (bitsOf(dd, hn::And(addHi, nHi <= stop)) << NH);
     if (closed) live = hn::Sub(live, hn::IfThenElseZero(hn::RebindMask(di, maskOf(df, closed)), hn::Set(di, 1)));
   }
   hn::Store(live, di, acc_.live);
   return sample & bitsOf(di, live == hn::Zero(di));
+}
+
+template <class DF, class Access, class Model>
+void PacketMarcher<DF, Access, Model>::addLayers(int i, MD addLo, MD addHi, VD aLo, VD aHi, VD seenLo, VD seenHi,
+                                                 VD nLo, VD nHi, VF x, VF start, VF length, uint32_t ends,
+                                                 const double* fraction) {
+  if constexpr (MT::kLayers) {
+    const DF df;
+    const DD dd;
+    const DI di;
+    LayersAcc& a = layers_;
+    // The run's state, as int lanes: 0 before, 1 in, 2 after.
+    const uint32_t add = bitsOf(dd, addLo) | (bitsOf(dd, addHi) << NH);
+    const VD run = hn::Set(dd, m_.model.runOpacity);
+    uint32_t above = bitsOf(dd, aLo > run) | (bitsOf(dd, aHi > run) << NH);
+    if (ends) {  // pieces cut short: the threshold's share of their length, as the scalar model
+      HWY_ALIGN double av[N];
+      hn::Store(aLo, dd, av), hn::Store(aHi, dd, av + NH);
+      for (uint32_t b = ends; b; b &= b - 1) {
+        const size_t l = size_t(hwy::Num0BitsBelowLS1Bit_Nonzero32(b));
+        const bool over = av[l] > m_.model.runOpacity * fraction[l];
+        above = over ? above | (1u << l) : above & ~(1u << l);
+      }
+    }
+    VI state = hn::Load(di, a.state[i]);
+    const uint32_t before = bitsOf(di, state == hn::Zero(di)), in = bitsOf(di, state == hn::Set(di, 1));
+    const uint32_t starts = add & before & above, stops = add & in & ~above;
+    state = hn::IfThenElse(hn::RebindMask(di, maskOf(df, starts)), hn::Set(di, 1), state);
+    state = hn::IfThenElse(hn::RebindMask(di, maskOf(df, stops)), hn::Set(di, 2), state);
+    hn::Store(state, di, a.state[i]);
+    const uint32_t inRun = add & bitsOf(di, state == hn::Set(di, 1)), rest = add & ~inRun;
+    const VF mid = hn::Add(start, hn::Mul(hn::Set(df, 0.5f), length));
+    const VD dLo = low(mid), dHi = high(mid);
+    // Adds v (two halves) into p[lanes] for the lanes of `lanes`.
+    const auto addInto = [&](double* p, uint32_t lanes, VD vLo, VD vHi) {
+      const MD mLo = lowMask(lanes), mHi = highMask(lanes);
+      const VD pLo = hn::Load(dd, p), pHi = hn::Load(dd, p + NH);
+      hn::Store(hn::IfThenElse(mLo, hn::Add(pLo, vLo), pLo), dd, p);
+      hn::Store(hn::IfThenElse(mHi, hn::Add(pHi, vHi), pHi), dd, p + NH);
+    };
+    if (inRun) {
+      const MD mLo = lowMask(inRun), mHi = highMask(inRun);
+      hn::Store(hn::IfThenElse(mLo, nLo, hn::Load(dd, a.runT[i])), dd, a.runT[i]);
+      hn::Store(hn::IfThenElse(mHi, nHi, hn::Load(dd, a.runT[i] + NH)), dd, a.runT[i] + NH);
+      addInto(a.runW[i], inRun, aLo, aHi);
+      addInto(a.runS[i], inRun, hn::Mul(aLo, dLo), hn::Mul(aHi, dHi));
+    }
+    if (rest) {
+      addInto(a.restW[i], rest, aLo, aHi);
+      addInto(a.restS[i], rest, hn::Mul(aLo, dLo), hn::Mul(aHi, dHi));
+    }
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+    const VF u = hn::Mul(hn::Sub(x, hn::Set(df, m_.model.nodes[i])), hn::Set(df, m_.model.nodeScale));
+    const VF up = hn::Min(hn::Max(u, zero), one), down = hn::Min(hn::Max(hn::Neg(u), zero), one);
+    addInto(a.up[i], add, hn::Mul(seenLo, low(up)), hn::Mul(seenHi, high(up)));
+    addInto(a.down[i], add, hn::Mul(seenLo, low(down)), hn::Mul(seenHi, high(down)));
+  }
+  (void)i, (void)addLo, (void)addHi, (void)aLo, (void)aHi, (void)seenLo, (void)seenHi, (void)nLo, (void)nHi, (void)x,
+      (void)start, (void)length, (void)ends, (void)fraction;
 }
 
 // --- a tile ---------------------------------------------------------------------

@@ -193,10 +193,24 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
   return img;
 }
 
+// A map's layers from the model's sums.
+template <class Layers>
+MapLayer layerOf(const Layers& l, int i, double T) {
+  MapLayer m;
+  constexpr double kMax = 1e30;  // T = 0: an opaque map
+  m.tau = float(T > 0 ? std::min(kMax, -std::log(T)) : kMax);
+  m.runTau = float(l.runT[i] > 0 ? std::min(kMax, -std::log(l.runT[i])) : kMax);
+  if (l.runW[i] > 0) m.runDepth = float(l.runS[i] / l.runW[i]);
+  if (l.restW[i] > 0) m.restDepth = float(l.restS[i] / l.restW[i]);
+  const double opacity = 1 - T;  // the sum of what every piece added
+  if (opacity > 0) m.up = float(std::min(1.0, l.up[i] / opacity)), m.down = float(std::min(1.0, l.down[i] / opacity));
+  return m;
+}
+
 template <class Access, class Model>
 std::vector<PartialImage> renderMapsWith(const Access& access, const Model& model, const Camera& cam,
                                          const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                         std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
+                                         MapLayers* layers, const march::RayEffects& fx) {
   const int n = model.count;
   Frame f;
   if (!frameOf(access, cam, s, owned, f))
@@ -208,13 +222,14 @@ std::vector<PartialImage> renderMapsWith(const Access& access, const Model& mode
   maps.reserve(size_t(n));
   for (int i = 0; i < n; ++i) maps.emplace_back(cam.width(), cam.height(), f.rect);
   const Rect2i r = maps.front().rect();
-  if (depth) depth->assign(size_t(n), std::vector<float>(size_t(r.area()), -1.0f));
+  if (layers) layers->pixels.assign(size_t(n), std::vector<MapLayer>(size_t(r.area())));
   if (r.empty()) return maps;
   marchPixels(m, cam, f.voxelZero, r, s, model.start(), stats, [&](int x, int y, const typename Model::Ray& res) {
     for (int i = 0; i < n; ++i) {
       const float a = std::clamp(float(1.0 - res.T[i]), 0.0f, 1.0f);
       maps[size_t(i)].at(x, y) = {a, a, a, a};
-      if (depth) (*depth)[size_t(i)][size_t(y - r.y0) * r.width() + (x - r.x0)] = res.halfDepth[i];
+      if constexpr (Model::kWithLayers)
+        layers->pixels[size_t(i)][size_t(y - r.y0) * r.width() + (x - r.x0)] = layerOf(res.layers, i, res.T[i]);
     }
   });
   return maps;
@@ -259,18 +274,23 @@ PartialImage dispatchColor(const Access& acc, const Camera& cam, const TransferT
 template <class Access, class Classify>
 std::vector<PartialImage> dispatchMapsWith(const Access& acc, const std::vector<Classify>& c, const Camera& cam,
                                            const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                           std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
+                                           MapLayers* layers, const march::RayEffects& fx) {
   const double stopT = 1.0 - double(s.earlyTermination);
   const int n = int(c.size());
-  if (depth)
-    return renderMapsWith(acc, march::MapsModel<Classify, true>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
-  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, depth, fx);
+  if (layers) {
+    if (int(layers->nodes.size()) != n)
+      throw std::invalid_argument("renderMaps: layers need one node per map, got " + std::to_string(layers->nodes.size()));
+    const march::MapsModel<Classify, true> model{c.data(), n, stopT, layers->nodes.data(), layers->nodeScale,
+                                                 layers->runOpacity};
+    return renderMapsWith(acc, model, cam, s, owned, stats, layers, fx);
+  }
+  return renderMapsWith(acc, march::MapsModel<Classify, false>{c.data(), n, stopT}, cam, s, owned, stats, nullptr, fx);
 }
 
 template <class Access>
 std::vector<PartialImage> dispatchMaps(const Access& acc, const Camera& cam, const std::vector<TransferTable>& tfs,
                                        const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                       std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
+                                       MapLayers* layers, const ClipRegion* clip) {
   march::RayEffects fx;
   if (clip && !clip->empty()) fx.clip = clip;
   const int n = int(tfs.size());
@@ -279,11 +299,11 @@ std::vector<PartialImage> dispatchMaps(const Access& acc, const Camera& cam, con
   if (s.classification == Classification::PreIntegrated) {
     std::vector<march::PreIntegratedClassify> c;
     for (const TransferTable& t : tfs) c.push_back({&t, &preIntegrationOf(t)});
-    return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
+    return dispatchMapsWith(acc, c, cam, s, owned, stats, layers, fx);
   }
   std::vector<march::PointClassify> c;
   for (const TransferTable& t : tfs) c.push_back({&t});
-  return dispatchMapsWith(acc, c, cam, s, owned, stats, depth, fx);
+  return dispatchMapsWith(acc, c, cam, s, owned, stats, layers, fx);
 }
 
 // Calls f(access) with the frame's volume access: one step or two blended, trilinear or nearest.
@@ -319,10 +339,10 @@ PartialImage render(const FrameVolume& v, const Camera& cam, const TransferTable
 
 std::vector<PartialImage> renderMaps(const FrameVolume& v, const Camera& cam, const std::vector<TransferTable>& maps,
                                      const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
+                                     MapLayers* layers, const ClipRegion* clip) {
   const auto start = std::chrono::steady_clock::now();
   auto out = withAccess(v, s.interpolation,
-                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, depth, clip); });
+                        [&](const auto& acc) { return dispatchMaps(acc, cam, maps, s, owned, stats, layers, clip); });
   stats.renderSeconds += secondsSince(start);
   return out;
 }

@@ -83,20 +83,42 @@ PartialImage renderPartial(const FrameVolume& volume, const Camera& camera, cons
 PartialImage render(const FrameVolume& volume, const Camera& camera, const TransferTable& tf,
                     const RenderSettings& settings, RenderStats& stats, const FrameEffects& effects = {});
 
+// What a viewer needs of one map at one pixel to composite the maps in depth
+// order (the samples job's depth layers, docs/explorer.md "Layers"): the
+// map's optical depth, how much of it lies in its first run (the pieces of
+// opacity above MapLayers::runOpacity, from the first such piece to the
+// next one below it), the opacity-weighted mean ray distance of that run and
+// of the rest, and the mean hat weights of the map's colour node's
+// neighbours, weighted by what each piece adds to the map's opacity (where
+// the material the map shows sits between the nodes).
+struct MapLayer {
+  float tau = 0;          // -ln T over the whole ray (from double; +inf where T is 0)
+  float runTau = 0;       // -ln T where the first run ends (0: no run)
+  float runDepth = -1;    // ray distance from the eye; -1: no piece
+  float restDepth = -1;
+  float up = 0, down = 0;  // weights of the next and the previous node, in [0, 1]
+};
+struct MapLayers {
+  // In: each map's colour node (normalised value), the inverse of the nodes'
+  // spacing, and the per-piece opacity above which a piece belongs to a run.
+  std::vector<float> nodes;
+  float nodeScale = 1;
+  double runOpacity = 0;
+  // Out: per map, per pixel of the maps' rect (row-major).
+  std::vector<std::vector<MapLayer>> pixels;
+};
+
 // N opacity maps in one pass (sample images): map i is the accumulated
 // opacity under maps[i] (colour = alpha, white), equal to renderPartial with
 // maps[i] alone. One brick walk and one set of values per piece; a ray ends
 // when every map has terminated. Shading does not apply (opacity only).
-// With `halfOpacityDepth` also, per map and pixel of the map's rect
-// (row-major), the ray distance from the eye at which that map's opacity
-// first reaches 0.5, or -1. Exact for a whole volume only: a box behind
-// others cannot know the opacity in front of it.
+// With `layers` also their depth layers (MapLayer). Exact for a whole volume
+// only: a box behind others cannot know what lies in front of it.
 // Clip planes and cut-aways (`clip`) apply to the maps as to the volume; surfaces
 // and lights do not (a map is data of its curve alone).
 std::vector<PartialImage> renderMaps(const FrameVolume& volume, const Camera& camera,
                                      const std::vector<TransferTable>& maps, const RenderSettings& settings,
-                                     const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* halfOpacityDepth = nullptr,
+                                     const Bounds3i& owned, RenderStats& stats, MapLayers* layers = nullptr,
                                      const ClipRegion* clip = nullptr);
 
 }  // namespace farm

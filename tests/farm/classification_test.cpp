@@ -154,20 +154,30 @@ TEST(OnePassMaps, EqualOneRenderPerCurve) {
         const Camera cam = makeCamera({40, 70, 1}, a->info(), 40, 36);
         const Bounds3i all{{0, 0, 0}, a->brickGrid()};
         RenderStats st;
-        std::vector<std::vector<float>> depth;
-        const std::vector<PartialImage> maps = renderMaps(fv, cam, curves, s, all, st, &depth);
+        MapLayers layers;
+        for (int i = 0; i < 6; ++i) layers.nodes.push_back(GaussianTransfer::center(i, 6));
+        layers.nodeScale = 7;
+        layers.runOpacity = 0.002;
+        const std::vector<PartialImage> maps = renderMaps(fv, cam, curves, s, all, st, &layers);
         ASSERT_EQ(maps.size(), 6u);
         for (int i = 0; i < 6; ++i) {
           RenderStats one;
-          std::vector<std::vector<float>> oneDepth;
-          const PartialImage single = renderMaps(fv, cam, {curves[size_t(i)]}, s, all, one, &oneDepth).front();
+          MapLayers oneLayers = layers;
+          oneLayers.nodes = {layers.nodes[size_t(i)]};
+          const PartialImage single = renderMaps(fv, cam, {curves[size_t(i)]}, s, all, one, &oneLayers).front();
           const PartialImage colour = renderPartial(fv, cam, curves[size_t(i)], s, all, one);
           EXPECT_EQ(maxAbsDifference(maps[size_t(i)], single), 0.0f) << "curve " << i;
           float alphaDiff = 0;  // the colour render's alpha is the map (its colour is white, rounded in float)
           for (int y = 0; y < 36; ++y)
             for (int x = 0; x < 40; ++x) alphaDiff = std::max(alphaDiff, std::fabs(maps[size_t(i)].get(x, y).a - colour.get(x, y).a));
           EXPECT_EQ(alphaDiff, 0.0f) << "curve " << i << " against the colour render";
-          EXPECT_EQ(depth[size_t(i)], oneDepth[0]) << "curve " << i;
+          const std::vector<MapLayer>&l = layers.pixels[size_t(i)], &o = oneLayers.pixels[0];
+          ASSERT_EQ(l.size(), o.size());
+          size_t differ = 0;
+          for (size_t p = 0; p < l.size(); ++p)
+            differ += l[p].tau != o[p].tau || l[p].runTau != o[p].runTau || l[p].runDepth != o[p].runDepth ||
+                      l[p].restDepth != o[p].restDepth || l[p].up != o[p].up || l[p].down != o[p].down;
+          EXPECT_EQ(differ, 0u) << "curve " << i << ": its layers alone and among six";
         }
         EXPECT_GT(farmtest::meanAlpha(maps[2]), 0.005);
       }

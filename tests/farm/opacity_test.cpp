@@ -92,27 +92,39 @@ TEST(OpacityCorrection, ColourSummedInFloatKeepsItsRatioToOpacityOverManySteps) 
   }
 }
 
-// The depth effect: where the accumulated opacity of a homogeneous slab first
-// reaches one half, (1 - a)^L = 1/2, L = ln(1/2) / ln(1 - a) voxels past the entry.
-TEST(HalfOpacityDepth, MatchesTheAnalyticCrossingInAHomogeneousSlab) {
+// The depth layers of a homogeneous slab, against what it is: one run from
+// the entry to the exit (every piece above the run's opacity), at its middle;
+// optical depth n * -ln(1 - a); nothing else. A transparent volume has none.
+TEST(MapLayers, OfAHomogeneousSlabAreItsMiddleAndItsOpticalDepth) {
   const int n = 33;
   auto vol = farmtest::volumeOf(n, [](int, int, int) { return 0.5f; });
   const double alpha = 0.1, step = 0.01;
   const TransferTable tf = farmtest::constantTable({1, 1, 1}, float(alpha), step);
   RenderSettings s;
   s.step = float(step);
+  s.earlyTermination = 1;  // the whole ray
   RenderStats st;
   const Camera cam = makeCamera({0, 0, 1}, vol->info(), 9, 9);  // centre ray straight down -z
-  std::vector<std::vector<float>> depth;
-  const PartialImage img = renderMaps({vol.get()}, cam, {tf}, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth).front();
+  MapLayers layers;
+  layers.nodes = {0.5f};
+  layers.nodeScale = 2;
+  layers.runOpacity = TransferTable::correctOpacity(1.0 / 255, step);
+  const PartialImage img = renderMaps({vol.get()}, cam, {tf}, s, {{0, 0, 0}, vol->brickGrid()}, st, &layers).front();
   const Rect2i r = img.rect();
   ASSERT_TRUE(r.x0 <= 4 && r.x1 > 4 && r.y0 <= 4 && r.y1 > 4);
-  const float d = depth[0][size_t(4 - r.y0) * r.width() + (4 - r.x0)];
+  const MapLayer& l = layers.pixels[0][size_t(4 - r.y0) * r.width() + (4 - r.x0)];
   const float entry = length(cam.eye()) - float(n) / 2;  // the top face, unit spacing
-  const double expected = entry + std::log(0.5) / std::log(1.0 - alpha);
-  EXPECT_NEAR(d, expected, 0.02);
-  // A transparent volume never crosses one half.
+  EXPECT_NEAR(l.tau, -double(n) * std::log(1.0 - alpha), 1e-3 * l.tau);
+  EXPECT_EQ(l.runTau, l.tau) << "one run through the whole slab";
+  EXPECT_NEAR(l.runDepth, entry + float(n) / 2, 0.02);
+  EXPECT_EQ(l.restDepth, -1.0f) << "no piece outside the run";
+  EXPECT_EQ(l.up, 0.0f) << "every value at the node";
+  EXPECT_EQ(l.down, 0.0f);
+  // A transparent volume has no layers.
   const TransferTable clear = farmtest::constantTable({1, 1, 1}, 0.0f, step);
-  renderMaps({vol.get()}, cam, {clear}, s, {{0, 0, 0}, vol->brickGrid()}, st, &depth);
-  for (float v : depth[0]) EXPECT_EQ(v, -1.0f);
+  renderMaps({vol.get()}, cam, {clear}, s, {{0, 0, 0}, vol->brickGrid()}, st, &layers);
+  for (const MapLayer& m : layers.pixels[0]) {
+    EXPECT_EQ(m.tau, 0.0f);
+    EXPECT_EQ(m.runDepth, -1.0f);
+  }
 }

@@ -107,16 +107,27 @@ struct ColourRun {
 
 struct MapsRun {
   std::vector<PartialImage> maps;
-  std::vector<std::vector<float>> depth;
+  MapLayers layers;
   RenderStats stats;
+  // The depth layers of n Gaussian curves (nodes at their centres).
+  static MapLayers spec(int n) {
+    MapLayers l;
+    for (int i = 0; i < n; ++i) l.nodes.push_back(GaussianTransfer::center(i, n));
+    l.nodeScale = float(n + 1);
+    l.runOpacity = 0.002;
+    return l;
+  }
   float difference(const MapsRun& o) const {
     float d = 0;
     for (size_t i = 0; i < maps.size(); ++i) d = std::max(d, maxAbsDifference(maps[i], o.maps[i]));
-    for (size_t i = 0; i < depth.size(); ++i)
-      for (size_t p = 0; p < depth[i].size(); ++p) {
-        // Depths in voxels of world distance; a map that never reaches 1/2 is -1 in both.
-        const float a = depth[i][p], b = o.depth[i][p];
-        d = std::max(d, std::fabs(a - b) / std::max(1.0f, std::fabs(b)));
+    const auto rel = [](float a, float b) { return a == b ? 0.0f : std::fabs(a - b) / std::max(1.0f, std::fabs(b)); };
+    for (size_t i = 0; i < layers.pixels.size(); ++i)
+      for (size_t p = 0; p < layers.pixels[i].size(); ++p) {
+        // Depths in world distance, optical depths, weights: relative to at least 1.
+        const MapLayer &a = layers.pixels[i][p], &b = o.layers.pixels[i][p];
+        for (const auto& [x, y] : {std::pair{a.tau, b.tau}, {a.runTau, b.runTau}, {a.runDepth, b.runDepth},
+                                   {a.restDepth, b.restDepth}, {a.up, b.up}, {a.down, b.down}})
+          d = std::max(d, rel(x, y));
       }
     return d;
   }
@@ -183,13 +194,13 @@ TEST_F(PacketMarcher, OpacityMapsEqualTheScalarReference) {
       for (const OrbitView& view : kViews)
         for (const Interpolation interp : {Interpolation::Trilinear, Interpolation::Nearest})
           for (const bool blend : {false, true})
-            for (const bool depth : {false, true})
+            for (const bool layers : {false, true})
               for (const SpaceSkipping skip : {SpaceSkipping::BrickDda, SpaceSkipping::None}) {
                 if (blend && !sc.b) continue;
                 SCOPED_TRACE(testing::Message() << sc.name << (pre ? " pre-integrated" : " point") << " view "
                                                 << view.azimuth << "," << view.zenith
                                                 << (interp == Interpolation::Nearest ? " nearest" : " trilinear")
-                                                << (blend ? " blended" : "") << (depth ? " depth" : "")
+                                                << (blend ? " blended" : "") << (layers ? " layers" : "")
                                                 << (skip == SpaceSkipping::None ? " no skipping" : ""));
                 const FrameVolume v{sc.a.get(), blend ? sc.b.get() : nullptr, 0.3f};
                 const Camera cam = makeCamera(view, sc.a->info(), 29, 31);
@@ -199,8 +210,12 @@ TEST_F(PacketMarcher, OpacityMapsEqualTheScalarReference) {
                 s.skipping = skip;
                 const float d = worstOverTargets(s, [&](const RenderSettings& rs) {
                   MapsRun r;
+                  r.layers = MapsRun::spec(6);
                   r.maps = renderMaps(v, cam, maps, rs, {{0, 0, 0}, sc.a->brickGrid()}, r.stats,
-                                      depth ? &r.depth : nullptr);
+                                      layers ? &r.layers : nullptr);
+                  if (layers) {
+                    EXPECT_FALSE(r.layers.pixels.empty());
+                  }
                   return r;
                 });
                 EXPECT_LE(d, kRounding);
@@ -378,7 +393,9 @@ TEST_F(PacketMarcher, SceneLightAndClippingEqualTheScalarReference) {
             if (shading == Shading::Phong) continue;
             const float dm = worstOverTargets(s, [&](const RenderSettings& rs) {
               MapsRun r;
-              r.maps = renderMaps(v, cam, maps, rs, {{0, 0, 0}, a->brickGrid()}, r.stats, &r.depth,
+              r.layers = MapsRun::spec(5);
+              r.layers.nodes.resize(3);  // the first 3 of the 5 curves are mapped
+              r.maps = renderMaps(v, cam, maps, rs, {{0, 0, 0}, a->brickGrid()}, r.stats, &r.layers,
                                   clipped ? &clip : nullptr);
               return r;
             });
