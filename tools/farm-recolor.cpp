@@ -1,11 +1,12 @@
 // farm-recolor: recolours one view of a sample-image set offline, as a viewer
-// does, with the recolour formula (farm/samples/recolor.h):
+// does, with the recolour formulas (farm/samples/recolor.h):
 //   farm-recolor OUT/manifest.json --time 0 --ring 2 --view 5
 //       --color 1=#3060c0 --alpha 1=0.5 --color 4=#f0a030 --alpha 4=1 -o view.png
 // A curve without --color takes the default palette colour; a curve without
 // --alpha has opacity 0 once any --alpha is given, else 1 (all curves on).
-// --blend: weighted (the thesis formula), depth (the subranges in depth
-// order, for sets with depth layers), auto (depth when the set has them).
+// --blend: depth (the subranges in depth order, for sets with depth layers),
+// weighted (the subranges mixed evenly, whatever their depth), auto (depth
+// when the set has layers).
 // The explorer page recolours the same way (docs/explorer.md).
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
   app.add_option("--quality", quality, "JPEG quality when -o ends in .jpg")->check(CLI::Range(1, 100));
   app.add_option("-o,--output", output, "output image (.png or .jpg)")->required();
   std::string blend = "auto";
-  app.add_option("--blend", blend, "weighted | depth | auto (depth when the set has depth layers)")
+  app.add_option("--blend", blend, "depth | weighted (mixed evenly) | auto (depth when the set has depth layers)")
       ->check(CLI::IsMember({"auto", "weighted", "depth"}));
   std::string logLevel = "info";
   app.add_option("--log-level", logLevel, "trace|debug|info|warn|error|off");
@@ -65,7 +66,7 @@ int main(int argc, char** argv) {
   try {
     const farm::SampleManifest m = farm::readManifest(manifestPath);
     if (blend == "depth" && !m.depthLayers)
-      throw std::runtime_error("--blend depth: this set has no depth layers (render it with <samples depth=\"true\">)");
+      throw std::runtime_error("--blend depth: this set has no depth layers (render it with <samples depth=\"true\">, the default)");
     const std::filesystem::path folder = std::filesystem::path(
         std::filesystem::is_directory(manifestPath) ? manifestPath + "/x" : manifestPath).parent_path();
     if (time < 0) time = m.timesteps.front();
@@ -91,29 +92,10 @@ int main(int argc, char** argv) {
       alphas[size_t(i)] = v;
     }
 
-    std::vector<farm::ImageRGB8> strips;
-    for (const std::string& name : ring.files[size_t(slot)].curveGroups) {
-      const std::string path = (folder / name).string();
-      farm::ImageRGB8 s = farm::decodeJpeg(path);
-      if (s.width != ring.stripWidth || s.height != ring.stripHeight)
-        throw std::runtime_error(path + ": strip is " + std::to_string(s.width) + "x" + std::to_string(s.height) +
-                                 ", the manifest says " + std::to_string(ring.stripWidth) + "x" +
-                                 std::to_string(ring.stripHeight));
-      strips.push_back(std::move(s));
-    }
     const bool depthOrder = blend == "depth" || (blend == "auto" && m.depthLayers);
-    farm::ImageRGB8 img;
-    if (depthOrder) {
-      std::vector<farm::DepthStripImage> depth;
-      for (const std::string& name : ring.files[size_t(slot)].depth) {
-        farm::DepthStripImage d;
-        d.codes = farm::readPngGray16((folder / name).string(), d.width, d.height);
-        depth.push_back(std::move(d));
-      }
-      img = farm::recolorViewInDepthOrder(strips, depth, ring.views[size_t(viewIndex)], colors, alphas);
-    } else {
-      img = farm::recolorView(strips, ring.views[size_t(viewIndex)], colors, alphas);
-    }
+    const farm::RingStrips strips = farm::readRingStrips(m, folder.string(), ring, slot);
+    const farm::ImageRGB8 img = farm::recolorView(m, strips, ring.views[size_t(viewIndex)], colors, alphas,
+                                                  depthOrder ? farm::RecolorBlend::DepthOrder : farm::RecolorBlend::Mix);
     std::string ext = std::filesystem::path(output).extension().string();
     for (char& ch : ext) ch = char(std::tolower((unsigned char)ch));
     if (ext == ".jpg" || ext == ".jpeg") farm::writeJpeg(output, img, quality);
@@ -121,7 +103,7 @@ int main(int argc, char** argv) {
     else throw std::runtime_error("-o " + output + ": the output must end in .png or .jpg");
     spdlog::info("wrote {} ({}x{}): time step {}, ring {} (zenith {}), view {} (azimuth {}), {}", output, img.width,
                  img.height, time, ringIndex, ring.zenith, viewIndex, ring.azimuths[size_t(viewIndex)],
-                 depthOrder ? "subranges in depth order" : "weighted (thesis formula)");
+                 depthOrder ? "subranges in depth order" : "subranges mixed evenly");
   } catch (const std::exception& e) {
     spdlog::error("farm-recolor: {}", e.what());
     return 1;

@@ -28,13 +28,6 @@ void linkOrCopy(const fs::path& from, const fs::path& to) {
   if (ec) fs::copy_file(from, to);
 }
 
-std::vector<std::string> filesOf(const ManifestFiles& f) {
-  std::vector<std::string> names = f.curveGroups;
-  if (!f.color.empty()) names.push_back(f.color);
-  names.insert(names.end(), f.depth.begin(), f.depth.end());
-  return names;
-}
-
 }  // namespace
 
 SampleMergeResult mergeSampleSets(const std::vector<std::string>& parts, const std::string& output) {
@@ -73,7 +66,7 @@ SampleMergeResult mergeSampleSets(const std::vector<std::string>& parts, const s
       merged.timesteps.push_back(t);
       for (size_t r = 0; r < merged.rings.size(); ++r) {
         const ManifestFiles& files = manifests[part].rings[r].files.at(size_t(slot));
-        for (const std::string& name : filesOf(files)) {
+        for (const std::string& name : files.allFiles()) {
           linkOrCopy(fs::path(parts[part]) / name, staging / name);
           ++result.files;
         }

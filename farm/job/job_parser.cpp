@@ -621,7 +621,7 @@ JobSpec parse(const std::string& text, const std::string& file, const std::strin
     s.height = r.integer(n, "height", 256, 8, 4096);
     s.jpegQuality = r.integer(n, "jpeg-quality", 60, 1, 100);
     s.poleAware = r.boolean(n, "pole-aware", false);
-    s.depth = r.boolean(n, "depth", false);
+    s.depth = r.boolean(n, "depth", true);
     const std::string ts = n.attribute("timesteps") ? n.attribute("timesteps").value() : "all";
     const int last = job.dataset.timesteps - 1;
     if (ts == "all") {

@@ -87,7 +87,7 @@ struct SamplesSpec {
   int jpegQuality = 60;
   int firstTimestep = 0, lastTimestep = -1;  // -1: the last one ("all")
   bool poleAware = false;
-  bool depth = false;
+  bool depth = true;  // depth layers (farm/samples/depth_layers.h)
 };
 
 // One subrange of the Gaussian transfer function, per keyframe.

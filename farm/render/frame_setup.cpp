@@ -33,8 +33,8 @@ TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>
   return bakedFor(job, makeTransferFunction(job, ranges));
 }
 
-TransferTable makeCurveTable(const JobSpec& job, int curve) {
-  const GaussianTransfer tf = GaussianTransfer::singleCurve(job.transfer.curves, job.transfer.sigma, curve);
+TransferTable makeCurveTable(const JobSpec& job, int curve, float peakOpacity) {
+  const GaussianTransfer tf = GaussianTransfer::singleCurve(job.transfer.curves, job.transfer.sigma, curve, peakOpacity);
   return bakedFor(job, [&](float x) { return tf(x); });
 }
 

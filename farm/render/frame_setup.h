@@ -18,8 +18,8 @@ namespace farm {
 std::function<ColorAlpha(float)> makeTransferFunction(const JobSpec& job, const std::vector<RangeSpec>& ranges);
 // The same, baked for the job's step.
 TransferTable makeTransferTable(const JobSpec& job, const std::vector<RangeSpec>& ranges);
-// The opacity map of one Gaussian curve alone (sample images).
-TransferTable makeCurveTable(const JobSpec& job, int curve);
+// The opacity map of one Gaussian curve alone (sample images), white, at its peak opacity.
+TransferTable makeCurveTable(const JobSpec& job, int curve, float peakOpacity = 1);
 
 Camera makeCamera(const OrbitView& view, const VolumeInfo& info, int width, int height);
 // A keyframe's own view: its angles, zoom and roll. Image jobs, video frames

@@ -1,15 +1,24 @@
-// Depth layers (beyond the thesis, its 6.4.7): per curve and pixel, the depth
-// at which that curve's accumulated opacity first reaches one half, so that a
-// viewer can order the subranges front to back.
+// Depth layers (beyond the thesis, its 6.4.7; docs/explorer.md "What a
+// sample set stores"): per curve and pixel, what a viewer needs to composite
+// the curves in depth order and to colour them between their nodes as the
+// farm does (farm/render/raycaster.h, MapLayer):
+//   run-share    the share of the curve's optical depth in its first run
+//   run-depth    the first run's mean depth, normalised over DepthRange
+//   rest-depth   the rest's mean depth
+//   colour-up    the mean hat weight of the next colour node (where the
+//   colour-down  material lies between nodes), and of the previous one
+// each in 8 bits, three curves per RGB JPEG as the maps are packed
+// (t0003_ring2_run-depth_curves0-2.jpg). Where a curve has no material its
+// depths are no one's concern: they are filled from the nearest pixels that
+// have some, so that JPEG sees no edge there.
 //
-// Input is the ray distance t (world units from the eye along the unit ray
-// direction) per pixel, negative or NaN where the opacity never reaches 0.5.
-// The ray caster does not report it yet (see the report of issue 5); everything
-// after it is here. Stored as a 16-bit greyscale PNG per curve and ring strip:
-//   0            the opacity never reaches 0.5 (no crossing)
-//   1 + round(d * 65534), d = (t - near) / (far - near) clamped to [0, 1],
-// where near and far = |eye - centre| -/+ radius of the volume's bounding
-// sphere: every point of the volume lies between them, for every view alike.
+// Depths are normalised by the view's DepthRange: near and far = |eye -
+// centre| -/+ the radius of the volume's bounding sphere, so every point of
+// the volume lies between them, for every view alike.
+//
+// Sets of manifest version 1 stored instead one 16-bit PNG per curve: the
+// depth where the curve's opacity at peak 1 first reaches one half (0 = never,
+// else 1 + round(d * 65534)); decodeDepth16 reads them.
 #pragma once
 
 #include <cstdint>
@@ -18,35 +27,49 @@
 
 #include "farm/core/bounds.h"
 #include "farm/render/camera.h"
+#include "farm/render/raycaster.h"
+#include "farm/samples/strip_packing.h"
 
 namespace farm {
 
+enum class LayerKind { RunShare, RunDepth, RestDepth, ColourUp, ColourDown };
+constexpr int kLayerKinds = 5;
+const char* layerKindName(LayerKind kind);  // "run-share", ...
+inline LayerKind layerKind(int k) { return LayerKind(k); }
+
 struct DepthRange {
   float near = 0, far = 1;
+  // A ray distance as a depth in [0, 1]; -1 stays -1 (no depth).
+  float normalised(float t) const;
 };
 DepthRange depthRangeOf(const Camera& camera, const Bounds3f& world);
 
-uint16_t encodeDepth(float t, const DepthRange& range);
-// Normalised depth in [0, 1], or -1 for "no crossing".
-float decodeDepth(uint16_t code);
+// Version 1's 16-bit codes: normalised depth in [0, 1], or -1 for "no crossing".
+float decodeDepth16(uint16_t code);
 
-// The depth strips of one ring: one 16-bit image per curve, views side by side.
-class DepthStrips {
+// The layer strips of one ring: one set of packed strips per kind.
+class LayerStrips {
  public:
-  DepthStrips(int curves, int views, int viewWidth, int viewHeight);
-  // View v's half-opacity ray distances of curve c, row-major viewWidth x viewHeight.
-  void put(int view, int curve, const std::vector<float>& halfOpacityDistance, const DepthRange& range);
-  const std::vector<uint16_t>& strip(int curve) const { return strips_[size_t(curve)]; }
-  int width() const { return views_ * w_; }
-  int height() const { return h_; }
-  int curves() const { return int(strips_.size()); }
+  LayerStrips(int curves, int views, int viewWidth, int viewHeight);
+  // View v's layers: layers[c] is curve c's MapLayer for every pixel of the
+  // view (row-major), as FrameRenderer::mapLayers gives them.
+  void put(int view, const std::vector<std::vector<MapLayer>>& layers, const DepthRange& range);
+  const PackedStrips& strips(LayerKind kind) const { return kinds_[size_t(kind)]; }
+  int curves() const { return curves_; }
 
  private:
-  int views_, w_, h_;
-  std::vector<std::vector<uint16_t>> strips_;
+  int curves_, w_, h_;
+  std::vector<PackedStrips> kinds_;
 };
 
-// Writes one PNG per curve into `dir` (depthStripName); returns the bytes written.
-uint64_t writeDepthStrips(const std::string& dir, int timestep, int ring, const DepthStrips& strips);
+// Writes every kind's strips of one ring and time step into `dir` as JPEG
+// (layerStripName); returns the bytes written and adds the files to `files`.
+uint64_t writeLayerStrips(const std::string& dir, int timestep, int ring, const LayerStrips& strips, int quality,
+                          int& files);
+
+// Fills the pixels of `values` that are negative (no value) from the nearest
+// pixel of their row that has one, rows without any from the nearest row that
+// has; all negative: 0.5. Row-major w x h.
+void fillHoles(std::vector<float>& values, int w, int h);
 
 }  // namespace farm

@@ -1,10 +1,20 @@
 #include "farm/samples/manifest.h"
 
 #include "farm/render/camera.h"
+#include "farm/samples/depth_layers.h"
+#include "farm/samples/map_coding.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/transfer/transfer_function.h"
 
 namespace farm {
+
+std::vector<std::string> ManifestFiles::allFiles() const {
+  std::vector<std::string> names = curveGroups;
+  if (!color.empty()) names.push_back(color);
+  names.insert(names.end(), depth.begin(), depth.end());
+  for (const std::vector<std::string>& kind : layers) names.insert(names.end(), kind.begin(), kind.end());
+  return names;
+}
 
 const ManifestRing& SampleManifest::ring(int index) const {
   for (const ManifestRing& r : rings)
@@ -47,6 +57,10 @@ SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, co
   m.fullLayoutPixels = l.fullLayoutPixels();
   m.curves = l.curves;
   m.sigma = job.transfer.sigma;
+  m.peakOpacity = kMapPeakOpacity;
+  m.opticalDepthMaps = true;
+  m.tau0 = kOpticalDepthCode.tau0;
+  m.tauMax = kOpticalDepthCode.tauMax;
   for (int i = 0; i < l.curves; ++i) m.centres.push_back(GaussianTransfer::center(i, l.curves));
   m.timesteps = l.timesteps;
   m.colorStrips = l.colorStrips;
@@ -56,6 +70,7 @@ SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, co
       if (r.index >= 0 && r.index < l.curves) m.colorRanges[size_t(r.index)] = r;
   }
   m.depthLayers = l.depthLayers;
+  m.runOpacity = kRunVoxelOpacity;
   for (size_t ri = 0; ri < l.rings.size(); ++ri) {
     const SampleRing& sr = l.rings[ri];
     ManifestRing r;
@@ -71,7 +86,11 @@ SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, co
       for (int g = 0; g < channelGroups(l.curves); ++g) f.curveGroups.push_back(curveStripName(t, sr.index, g, l.curves));
       if (l.colorStrips) f.color = colorStripName(t, sr.index);
       if (l.depthLayers)
-        for (int c = 0; c < l.curves; ++c) f.depth.push_back(depthStripName(t, sr.index, c));
+        for (int k = 0; k < kLayerKinds; ++k) {
+          std::vector<std::string>& names = f.layers.emplace_back();
+          for (int g = 0; g < channelGroups(l.curves); ++g)
+            names.push_back(layerStripName(t, sr.index, layerKindName(layerKind(k)), g, l.curves));
+        }
       r.files.push_back(std::move(f));
     }
     m.rings.push_back(std::move(r));

@@ -3,9 +3,14 @@
 //
 // One file, manifest.json, written and read with nlohmann-json
 // (manifest_json.cpp): the explorer page, farm-recolor and the assembly of a
-// chunked samples job all read this one. Sets written before it (which also
-// had a manifest.xml twin) have the same manifest.json, format version 1, and
-// read the same way; their manifest.xml is ignored.
+// chunked samples job all read this one.
+//
+// Version 2 (today's): the maps store each curve's optical depth at peak
+// opacity 0.5 (map_coding.h) and depth layers are five kinds of JPEG strips
+// (depth_layers.h). Version 1 (sets written before): the maps store opacity
+// at peak 1 and depth layers are one 16-bit PNG per curve; such sets still
+// read, and viewers recolour them from what they hold (their manifest.xml
+// twin, if any, is ignored).
 #pragma once
 
 #include <cstdint>
@@ -24,7 +29,9 @@ struct ManifestFiles {     // the files of one ring at one time step
   int timestep = 0;
   std::vector<std::string> curveGroups;  // one per channel group
   std::string color;                     // "" without colour strips
-  std::vector<std::string> depth;        // one per curve, empty without depth layers
+  std::vector<std::string> depth;        // version 1: one per curve, empty without depth layers
+  std::vector<std::vector<std::string>> layers;  // version 2: per layer kind, one per channel group; empty without
+  std::vector<std::string> allFiles() const;
 };
 
 struct ManifestRing {
@@ -37,7 +44,8 @@ struct ManifestRing {
 };
 
 struct SampleManifest {
-  static constexpr int kVersion = 1;
+  static constexpr int kVersion = 2;
+  int version = kVersion;  // of the set as read (1 or 2)
   std::string job;
   // dataset
   std::string datasetName, datasetSource, datasetPath, datasetGrid;
@@ -59,12 +67,16 @@ struct SampleManifest {
   // curves
   int curves = 0;
   float sigma = 0;
+  float peakOpacity = 0.5f;  // of each curve alone in its map (version 1: 1)
+  bool opticalDepthMaps = true;  // maps hold OpticalDepthCode (version 1: opacity, byte / 255)
+  double tau0 = 0.02, tauMax = 300;
   std::vector<float> centres;
   std::vector<int> timesteps;
   std::vector<ManifestRing> rings;
   bool colorStrips = false;
   std::vector<RangeSpec> colorRanges;  // one per curve when colorStrips
-  bool depthLayers = false;
+  bool depthLayers = false;  // version 1: files.depth; version 2: files.layers
+  double runOpacity = 0;     // version 2's layers: a run's per-voxel opacity
 
   const ManifestRing& ring(int index) const;
   // Position of a dataset time step in `timesteps` (throws when absent).
@@ -73,7 +85,7 @@ struct SampleManifest {
 
 SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, const SampleLayout& layout);
 
-// The manifest as JSON text (format "volfarm-samples", version 1; docs/explorer.md).
+// The manifest as JSON text (format "volfarm-samples", version 2; docs/explorer.md).
 std::string manifestJson(const SampleManifest& m);
 // Writes manifest.json into `dir` atomically; returns its bytes.
 uint64_t writeManifest(const std::string& dir, const SampleManifest& m);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "farm/core/atomic_file.h"
+#include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
 #include "farm/transfer/transfer_function.h"  // defaultCurveColor
 
@@ -26,12 +27,30 @@ const char* const kChannelNames[] = {"r", "g", "b"};
 const char* const kZenithRule = "zenith_r = 180 * (r + 0.5) / zenithSteps degrees (polar angle from +z)";
 const char* const kAzimuthRule = "azimuth_k = 360 * k / n_r degrees about +z from +x, k = 0..n_r-1";
 const char* const kPoleAwareRule = "n_r = max(1, round(azimuthSteps * sin(zenith_r))) when poleAware, else azimuthSteps";
-const char* const kIntensityRule = "channel byte / 255 = accumulated opacity of the curve alone (peak opacity 1, white)";
-const char* const kRecolorRule =
+// Version 1's maps and depth layers, written again only when a version 1 set is (sample_merge.cpp).
+const char* const kOpacityRule = "channel byte / 255 = accumulated opacity of the curve alone (peak opacity 1, white)";
+const char* const kThesisRecolorRule =
     "C_out = sum_i I_i * (alpha_i / alpha_T) * C_i, alpha_T = sum_i alpha_i; alpha_T = 0 gives black";
-const char* const kDepthEncoding =
+const char* const kDepth16Encoding =
     "uint16 per pixel: 0 = opacity never reaches 0.5; else 1 + round(d * 65534), d = (t - near) / (far - near), "
     "t = ray distance from the eye, near/far = eye distance to the volume centre -/+ bounding-sphere radius";
+// Version 2 (farm/samples/map_coding.h, depth_layers.h, docs/explorer.md).
+const char* const kOpticalDepthRule =
+    "channel byte c: the optical depth of the curve alone at its peak opacity (white, whole ray), "
+    "tau = tau0 * (exp(c / 255 * ln(1 + tauMax / tau0)) - 1)";
+const char* const kLayersRecolorRule =
+    "curve i at opacity alpha_i: x_i = tau_i * Li_1.5(alpha_i) / Li_1.5(peakOpacity); with depth layers its two "
+    "layers (run: x_i * share at runDepth, rest: x_i * (1 - share) at restDepth) composited front to back, colour "
+    "C_i (1 - up - down) + C_(i+1) up + C_(i-1) down; without, the curves mixed evenly: C = (1 - exp(-X)) * "
+    "sum_i x_i C_i' / X, X = sum_i x_i";
+const char* const kLayerRules[] = {
+    "byte / 255: the share of the curve's optical depth in its first run (pieces of per-voxel opacity above "
+    "runOpacity at the peak opacity, up to the next piece at or below it)",
+    "byte / 255: the first run's opacity-weighted mean depth d = (t - near) / (far - near), t = ray distance from the "
+    "eye, near/far = eye distance to the volume centre -/+ bounding-sphere radius; filled where the curve has none",
+    "byte / 255: the same of the curve's other pieces",
+    "byte / 255: the opacity-weighted mean hat weight of the next colour node, clamp((x - centre_i) * (N + 1), 0, 1)",
+    "byte / 255: the same of the previous colour node, clamp((centre_i - x) * (N + 1), 0, 1)"};
 const char* const kCameraNote =
     "eye on a sphere around the volume centre at the distance where the bounding sphere fills the field of view of "
     "the shorter image side; zenith = polar angle from +z, azimuth about +z from +x";
@@ -113,6 +132,59 @@ class Reader {
   std::string file_;
 };
 
+// The maps' code: version 2 names it; version 1's maps are opacity at peak 1.
+void readMapCode(const Reader& r, const Json& cs, SampleManifest& m) {
+  m.peakOpacity = r.has(cs, "peakOpacity") ? float(r.number(cs, "peakOpacity", "curves")) : 1.0f;
+  if (!(m.peakOpacity > 0 && m.peakOpacity <= 1)) r.fail("curves.peakOpacity", "must lie in (0, 1]");
+  m.opticalDepthMaps = m.version >= 2;
+  if (!m.opticalDepthMaps) return;
+  const Json& code = r.field(cs, "opticalDepthCode", "curves");
+  m.tau0 = r.number(code, "tau0", "curves.opticalDepthCode");
+  m.tauMax = r.number(code, "tauMax", "curves.opticalDepthCode");
+  if (!(m.tau0 > 0 && m.tauMax > m.tau0)) r.fail("curves.opticalDepthCode", "needs 0 < tau0 < tauMax");
+}
+
+void readDepthLayers(const Reader& r, const Json& d, SampleManifest& m) {
+  const Json& kinds = r.array(d, "kinds", "depthLayers");
+  if (int(kinds.size()) != kLayerKinds) r.fail("depthLayers.kinds", "must list " + std::to_string(kLayerKinds) + " kinds");
+  for (int k = 0; k < kLayerKinds; ++k)
+    if (!kinds[size_t(k)].is_string() || kinds[size_t(k)].get<std::string>() != layerKindName(layerKind(k)))
+      r.fail(Reader::at("depthLayers.kinds", size_t(k)), std::string("must be \"") + layerKindName(layerKind(k)) + "\"");
+  m.runOpacity = r.number(d, "runOpacity", "depthLayers");
+}
+
+// Version 1: one 16-bit PNG per curve.
+void readDepthFiles(const Reader& r, const Json& files, const std::string& fw, const SampleManifest& m, ManifestFiles& f) {
+  if (r.has(files, "depth")) {
+    const Json& depth = r.array(files, "depth", fw);
+    for (size_t k = 0; k < depth.size(); ++k) {
+      if (!depth[k].is_string()) r.fail(Reader::at(fw + ".depth", k), "must be a file name");
+      f.depth.push_back(depth[k].get<std::string>());
+    }
+  }
+  if (m.depthLayers && int(f.depth.size()) != m.curves)
+    r.fail(fw + ".depth", "lists " + std::to_string(f.depth.size()) + " depth files for " + std::to_string(m.curves) + " curves");
+}
+
+// Version 2: per layer kind, one JPEG per channel group.
+void readLayerFiles(const Reader& r, const Json& files, const std::string& fw, const SampleManifest& m, ManifestFiles& f) {
+  if (!m.depthLayers) return;
+  const Json& layers = r.field(files, "layers", fw);
+  for (int k = 0; k < kLayerKinds; ++k) {
+    const char* kind = layerKindName(layerKind(k));
+    const std::string where = Reader::at(fw + ".layers", kind);
+    const Json& names = r.array(layers, kind, fw + ".layers");
+    if (int(names.size()) != channelGroups(m.curves))
+      r.fail(where, "lists " + std::to_string(names.size()) + " files, " + std::to_string(m.curves) + " curves need " +
+                        std::to_string(channelGroups(m.curves)));
+    std::vector<std::string>& out = f.layers.emplace_back();
+    for (size_t g = 0; g < names.size(); ++g) {
+      if (!names[g].is_string()) r.fail(Reader::at(where, g), "must be a file name");
+      out.push_back(names[g].get<std::string>());
+    }
+  }
+}
+
 std::string manifestFileOf(const std::string& path) {
   namespace fs = std::filesystem;
   fs::path p(path);
@@ -121,12 +193,31 @@ std::string manifestFileOf(const std::string& path) {
   return path;
 }
 
+// The depth layers' description (null without them).
+Json depthLayersJson(const SampleManifest& m) {
+  if (!m.depthLayers) return nullptr;
+  if (m.version < 2) return {{"threshold", 0.5}, {"format", "png16-gray"}, {"encoding", kDepth16Encoding}};
+  Json kinds = Json::array(), rules = Json::object();
+  for (int k = 0; k < kLayerKinds; ++k) {
+    kinds.push_back(layerKindName(layerKind(k)));
+    rules[layerKindName(layerKind(k))] = kLayerRules[k];
+  }
+  return {{"format", "jpeg-rgb"}, {"kinds", kinds}, {"runOpacity", m.runOpacity}, {"encoding", rules}};
+}
+
+Json layerFilesJson(const SampleManifest& m, const ManifestFiles& f) {
+  if (!m.depthLayers) return nullptr;
+  Json out = Json::object();
+  for (int k = 0; k < kLayerKinds && k < int(f.layers.size()); ++k) out[layerKindName(layerKind(k))] = f.layers[size_t(k)];
+  return out;
+}
+
 }  // namespace
 
 std::string manifestJson(const SampleManifest& m) {
   Json j;
   j["format"] = kFormat;
-  j["version"] = SampleManifest::kVersion;
+  j["version"] = m.version;
   j["job"] = m.job;
   j["dataset"] = {{"name", m.datasetName},
                   {"source", m.datasetSource},
@@ -173,11 +264,12 @@ std::string manifestJson(const SampleManifest& m) {
   }
   j["curves"] = {{"count", m.curves},
                  {"sigma", decimal(m.sigma)},
-                 {"peakOpacity", 1},
-                 {"intensity", kIntensityRule},
-                 {"recolor", kRecolorRule},
-                 {"list", list},
-                 {"groups", groups}};
+                 {"peakOpacity", decimal(m.peakOpacity)},
+                 {"intensity", m.opticalDepthMaps ? kOpticalDepthRule : kOpacityRule}};
+  if (m.opticalDepthMaps) j["curves"]["opticalDepthCode"] = {{"tau0", m.tau0}, {"tauMax", m.tauMax}};
+  j["curves"]["recolor"] = m.version >= 2 ? kLayersRecolorRule : kThesisRecolorRule;
+  j["curves"]["list"] = list;
+  j["curves"]["groups"] = groups;
   j["timesteps"] = m.timesteps;
   if (m.colorStrips) {
     Json ranges = Json::array();
@@ -187,10 +279,7 @@ std::string manifestJson(const SampleManifest& m) {
   } else {
     j["colorStrips"] = nullptr;
   }
-  if (m.depthLayers)
-    j["depthLayers"] = {{"threshold", 0.5}, {"format", "png16-gray"}, {"encoding", kDepthEncoding}};
-  else
-    j["depthLayers"] = nullptr;
+  j["depthLayers"] = depthLayersJson(m);
   Json rings = Json::array();
   for (const ManifestRing& r : m.rings) {
     Json views = Json::array(), files = Json::array();
@@ -203,11 +292,14 @@ std::string manifestJson(const SampleManifest& m) {
                        {"width", rc.width()},
                        {"height", rc.height()}});
     }
-    for (const ManifestFiles& f : r.files)
-      files.push_back({{"timestep", f.timestep},
-                       {"curveGroups", f.curveGroups},
-                       {"color", f.color.empty() ? Json(nullptr) : Json(f.color)},
-                       {"depth", f.depth}});
+    for (const ManifestFiles& f : r.files) {
+      Json entry = {{"timestep", f.timestep},
+                    {"curveGroups", f.curveGroups},
+                    {"color", f.color.empty() ? Json(nullptr) : Json(f.color)}};
+      if (m.version < 2) entry["depth"] = f.depth;
+      else entry["layers"] = layerFilesJson(m, f);
+      files.push_back(entry);
+    }
     rings.push_back({{"index", r.index},
                      {"zenith", decimal(r.zenith)},
                      {"stripWidth", r.stripWidth},
@@ -243,10 +335,10 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
   }
   if (!j.is_object()) r.fail("", "not a sample manifest (not a JSON object)");
   if (!r.has(j, "format") || r.text(j, "format", "") != kFormat) r.fail("format", std::string("must be \"") + kFormat + "\"");
-  if (r.integer(j, "version", "") != SampleManifest::kVersion)
-    r.fail("version", std::to_string(r.integer(j, "version", "")) + ", this reader knows " +
-                          std::to_string(SampleManifest::kVersion));
   SampleManifest m;
+  m.version = r.integer(j, "version", "");
+  if (m.version < 1 || m.version > SampleManifest::kVersion)
+    r.fail("version", std::to_string(m.version) + ", this reader knows 1 to " + std::to_string(SampleManifest::kVersion));
   m.job = r.text(j, "job", "");
   const Json& d = r.field(j, "dataset", "");
   m.datasetName = r.text(d, "name", "dataset");
@@ -281,6 +373,7 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
   const Json& cs = r.field(j, "curves", "");
   m.curves = r.integer(cs, "count", "curves", 1);
   m.sigma = float(r.number(cs, "sigma", "curves"));
+  readMapCode(r, cs, m);
   const Json& list = r.array(cs, "list", "curves");
   if (int(list.size()) != m.curves)
     r.fail("curves.list", "lists " + std::to_string(list.size()) + " of " + std::to_string(m.curves) + " curves");
@@ -308,6 +401,7 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
     }
   }
   m.depthLayers = r.has(j, "depthLayers");
+  if (m.depthLayers && m.version >= 2) readDepthLayers(r, r.field(j, "depthLayers", ""), m);
   const Json& rings = r.array(j, "rings", "");
   if (rings.empty()) r.fail("rings", "must list at least one ring");
   for (size_t ri = 0; ri < rings.size(); ++ri) {
@@ -348,18 +442,9 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
         f.curveGroups.push_back(groups[g].get<std::string>());
       }
       if (r.has(files[t], "color")) f.color = r.text(files[t], "color", fw);
-      if (r.has(files[t], "depth")) {
-        const Json& depth = r.array(files[t], "depth", fw);
-        for (size_t k = 0; k < depth.size(); ++k) {
-          if (!depth[k].is_string()) r.fail(Reader::at(fw + ".depth", k), "must be a file name");
-          f.depth.push_back(depth[k].get<std::string>());
-        }
-      }
-      if (m.depthLayers && int(f.depth.size()) != m.curves)
-        r.fail(fw + ".depth", "lists " + std::to_string(f.depth.size()) + " depth files for " + std::to_string(m.curves) + " curves");
-      std::vector<std::string> names = f.curveGroups;
-      names.insert(names.end(), f.depth.begin(), f.depth.end());
-      if (!f.color.empty()) names.push_back(f.color);
+      if (m.version < 2) readDepthFiles(r, files[t], fw, m, f);
+      else readLayerFiles(r, files[t], fw, m, f);
+      const std::vector<std::string> names = f.allFiles();
       for (const std::string& name : names)  // a viewer opens them beside the manifest, never elsewhere
         if (name.empty() || name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos)
           r.fail(fw, "file name '" + name + "' must be a plain name inside the set's folder");

@@ -2,38 +2,72 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <stdexcept>
+
+#include "farm/samples/map_coding.h"
 
 namespace farm {
 
-Color recolorPixel(const float* intensity, const std::vector<Color>& colors, const std::vector<float>& alphas) {
-  float total = 0;
-  for (float a : alphas) total += a > 0 ? a : 0;
-  if (!(total > 0)) return {0, 0, 0};
-  Color out;
-  for (size_t i = 0; i < alphas.size() && i < colors.size(); ++i) {
-    const float w = clamp01(intensity[i]) * (alphas[i] > 0 ? alphas[i] : 0) / total;
-    out = out + colors[i] * w;
-  }
-  return {clamp01(out.r), clamp01(out.g), clamp01(out.b)};
+float evenCrossingMoment(float sigma, int curves) {
+  return float(double(sigma) * double(curves + 1) / std::sqrt(2 * M_PI));
 }
 
-Color recolorPixelInDepthOrder(const float* intensity, const float* depth, const std::vector<Color>& colors,
-                               const std::vector<float>& alphas) {
-  const size_t n = std::min(colors.size(), alphas.size());
-  std::vector<size_t> order(n);
-  std::iota(order.begin(), order.end(), size_t(0));
-  auto key = [&](size_t i) { return depth[i] < 0 ? 2.0f : depth[i]; };  // no crossing: behind all crossings
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
-  Color out;
-  float transmittance = 1;
-  for (size_t i : order) {
-    const float a = alphas[i] > 0 ? alphas[i] : 0, I = clamp01(intensity[i]);
-    const float o = a > 0 ? (I >= 1 ? 1.0f : 1.0f - std::pow(1.0f - I, a)) : 0.0f;
-    out = out + colors[i] * (transmittance * o);
-    transmittance *= 1 - o;
+Recoloring::Recoloring(std::vector<Color> c, const std::vector<float>& alphas, double peak) : colors(std::move(c)) {
+  if (colors.size() != alphas.size() || colors.empty())
+    throw std::invalid_argument("Recoloring: need one colour and one opacity per curve");
+  for (float a : alphas) scales.push_back(opacityScale(a, peak));
+}
+
+namespace {
+
+Color curveColor(const CurveSample& s, const std::vector<Color>& c, int i) {
+  const int n = int(c.size());
+  const Color& up = c[size_t(std::min(i + 1, n - 1))];
+  const Color& down = c[size_t(std::max(i - 1, 0))];
+  return c[size_t(i)] * (1 - s.up - s.down) + up * s.up + down * s.down;
+}
+
+Color clamped(Color c) { return {clamp01(c.r), clamp01(c.g), clamp01(c.b)}; }
+
+}  // namespace
+
+Color recolorPixel(const CurveSample* s, const Recoloring& r, RecolorBlend blend) {
+  const int n = int(r.colors.size());
+  if (blend == RecolorBlend::Mix) {
+    double X = 0;
+    Color sum;
+    for (int i = 0; i < n; ++i) {
+      const double x = s[i].tau * r.scales[size_t(i)];
+      if (!(x > 0)) continue;
+      X += x;
+      sum = sum + curveColor(s[i], r.colors, i) * float(x);
+    }
+    return X > 0 ? clamped(sum * float(-std::expm1(-X) / X)) : Color{};
   }
-  return {clamp01(out.r), clamp01(out.g), clamp01(out.b)};
+  struct Layer {
+    float depth;
+    double x;
+    Color color;
+  };
+  Layer layers[2 * 64];
+  int count = 0;
+  for (int i = 0; i < n && i < 64; ++i) {
+    const double x = s[i].tau * r.scales[size_t(i)];
+    if (!(x > 0)) continue;
+    const Color c = curveColor(s[i], r.colors, i);
+    const double share = std::clamp(s[i].runShare, 0.0, 1.0);
+    layers[count++] = {s[i].runDepth, x * share, c};
+    layers[count++] = {s[i].restDepth, x * (1 - share), c};
+  }
+  std::stable_sort(layers, layers + count, [](const Layer& a, const Layer& b) { return a.depth < b.depth; });
+  Color out;
+  double T = 1;
+  for (int j = 0; j < count; ++j) {
+    const double o = -std::expm1(-layers[j].x);
+    out = out + layers[j].color * float(T * o);
+    T *= 1 - o;
+  }
+  return clamped(out);
 }
 
 }  // namespace farm

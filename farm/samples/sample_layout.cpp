@@ -25,7 +25,7 @@ int SampleLayout::views() const {
 }
 
 int SampleLayout::filesPerTimestep() const {
-  return zenithSteps * (channelGroups(curves) + (colorStrips ? 1 : 0) + (depthLayers ? curves : 0));
+  return zenithSteps * (channelGroups(curves) * (1 + (depthLayers ? kDepthLayerKinds : 0)) + (colorStrips ? 1 : 0));
 }
 
 SampleLayout makeSampleLayout(const JobSpec& job, int availableTimesteps) {
@@ -72,9 +72,10 @@ std::string colorStripName(int timestep, int ring) {
   return buf;
 }
 
-std::string depthStripName(int timestep, int ring, int curve) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "t%04d_ring%d_depth_curve%d.png", timestep, ring, curve);
+std::string layerStripName(int timestep, int ring, const std::string& kind, int group, int curves) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "t%04d_ring%d_%s_curves%d-%d.jpg", timestep, ring, kind.c_str(), firstCurveOfGroup(group),
+                lastCurveOfGroup(group, curves));
   return buf;
 }
 

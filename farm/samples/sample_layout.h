@@ -11,9 +11,10 @@
 // shrinks with sin(zenith)).
 // Strips: one per (time step, ring, file kind); views side by side in azimuth
 // order, view k at pixel x = k * width, y = 0.
-// Files per time step: zenithSteps * ceil(N / 3) opacity-map JPEGs, plus
+// Files per time step: zenithSteps * ceil(N / 3) map JPEGs, plus
 // zenithSteps colour JPEGs when the job has a colour transfer function, plus
-// zenithSteps * N depth PNGs when it asks for depth layers.
+// zenithSteps * ceil(N / 3) JPEGs of each of the 5 kinds of depth layer when
+// it asks for them (depth_layers.h).
 #pragma once
 
 #include <cstdint>
@@ -75,11 +76,14 @@ SampleLayout makeSampleLayout(const JobSpec& job, int availableTimesteps);
 int poleAwareViews(int azimuthSteps, float zenithDegrees);
 float ringZenith(int ring, int zenithSteps);
 
+// Kinds of depth layer (depth_layers.h).
+constexpr int kDepthLayerKinds = 5;
+
 // File names, e.g. t0003_ring2_curves0-2.jpg, t0003_ring2_color.jpg,
-// t0003_ring2_depth_curve4.png.
+// t0003_ring2_run-depth_curves3-5.jpg.
 std::string curveStripName(int timestep, int ring, int group, int curves);
 std::string colorStripName(int timestep, int ring);
-std::string depthStripName(int timestep, int ring, int curve);
+std::string layerStripName(int timestep, int ring, const std::string& kind, int group, int curves);
 
 // The colour transfer function of the colour strips: the first keyframe's
 // ranges (a samples job with a keyframe asks for colour strips).

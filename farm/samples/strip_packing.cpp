@@ -66,6 +66,14 @@ void PackedStrips::put(int view, int curve, const std::vector<float>& opacity) {
     for (int x = 0; x < w_; ++x) at(view, curve, x, y) = quantiseOpacity(opacity[size_t(y) * w_ + x]);
 }
 
+void PackedStrips::putCodes(int view, int curve, const std::vector<uint8_t>& codes) {
+  if (view < 0 || view >= views_ || curve < 0 || curve >= curves_)
+    throw std::out_of_range("PackedStrips::putCodes: view " + std::to_string(view) + " curve " + std::to_string(curve));
+  if (codes.size() != size_t(w_) * size_t(h_)) throw std::invalid_argument("PackedStrips::putCodes: wrong map size");
+  for (int y = 0; y < h_; ++y)
+    for (int x = 0; x < w_; ++x) at(view, curve, x, y) = codes[size_t(y) * w_ + x];
+}
+
 float packedOpacity(const std::vector<ImageRGB8>& strips, int curve, int x, int y) {
   const CurveChannel c = channelOfCurve(curve);
   const ImageRGB8& s = strips.at(size_t(c.group));

@@ -1,8 +1,9 @@
-// Packing opacity maps into RGB strips (thesis 6.4.3): the N greyscale maps of
+// Packing per-curve maps into RGB strips (thesis 6.4.3): the N greyscale maps of
 // a ring's views go three per RGB image (curve 3g -> R, 3g+1 -> G, 3g+2 -> B of
 // group g; a missing channel stays 0), and the views of the ring sit side by
-// side in azimuth order (SampleLayout::viewRect). Grey = accumulated opacity,
-// quantised to 8 bits with rounding.
+// side in azimuth order (SampleLayout::viewRect). The bytes are codes
+// (map_coding.h): today's sets store each curve's optical depth; put() of an
+// opacity map stores the opacity itself, quantised to 8 bits with rounding.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +27,8 @@ class PackedStrips {
   void put(int view, const std::vector<PartialImage>& opacityMaps);
   // The same from plain opacities, row-major viewWidth x viewHeight.
   void put(int view, int curve, const std::vector<float>& opacity);
+  // Codes as they are, row-major viewWidth x viewHeight.
+  void putCodes(int view, int curve, const std::vector<uint8_t>& codes);
 
   // One RGB strip per channel group (channelGroups(curves) of them).
   const std::vector<ImageRGB8>& strips() const { return strips_; }

@@ -13,9 +13,9 @@ GaussianTransfer::GaussianTransfer(int curves, float sigma, std::vector<Color> c
   if (!(sigma > 0)) throw std::invalid_argument("GaussianTransfer: sigma must be positive");
 }
 
-GaussianTransfer GaussianTransfer::singleCurve(int curves, float sigma, int i) {
+GaussianTransfer GaussianTransfer::singleCurve(int curves, float sigma, int i, float peak) {
   std::vector<float> alphas(size_t(curves), 0.0f);
-  alphas[size_t(i)] = 1.0f;
+  alphas[size_t(i)] = peak;
   return {curves, sigma, std::vector<Color>(size_t(curves), Color{1, 1, 1}), alphas};
 }
 

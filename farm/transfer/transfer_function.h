@@ -24,8 +24,8 @@ struct ColorAlpha {
 class GaussianTransfer {
  public:
   GaussianTransfer(int curves, float sigma, std::vector<Color> colors, std::vector<float> alphas);
-  // The opacity map of curve i alone (sample images): peak 1, white.
-  static GaussianTransfer singleCurve(int curves, float sigma, int i);
+  // The opacity map of curve i alone (sample images): white, peak `peak`.
+  static GaussianTransfer singleCurve(int curves, float sigma, int i, float peak = 1);
   // Curves coloured from a default palette, each with opacity `alpha`.
   static GaussianTransfer withDefaultColors(int curves, float sigma, float alpha);
 

@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "farm/samples/recolor.h"
 #include "farm/transfer/transfer_function.h"
 #include "farm/transfer/transfer_table.h"
 
@@ -71,17 +70,4 @@ TEST(TransferTable, TransparentRangesAreExactlyThoseOfZeroOpacity) {
   // Within the rounding slack a value is clamped, not dropped.
   EXPECT_EQ(t.lookup(1.0f + TransferTable::kRangeSlack / 2).alpha, t.lookup(1.0f).alpha);
   EXPECT_GT(t.lookup(1.0f).alpha, 0.0);
-}
-
-TEST(Recolor, ZeroTotalOpacityGivesBlackNotNan) {
-  const float I[3] = {1.0f, 0.5f, 0.25f};
-  const std::vector<Color> colors = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  const Color c = recolorPixel(I, colors, {0, 0, 0});
-  EXPECT_EQ(c.r, 0.0f);
-  EXPECT_EQ(c.g, 0.0f);
-  EXPECT_EQ(c.b, 0.0f);
-  const Color d = recolorPixel(I, colors, {1, 1, 0});
-  EXPECT_NEAR(d.r, 0.5f, 1e-6);   // 1.0 * 1/2
-  EXPECT_NEAR(d.g, 0.25f, 1e-6);  // 0.5 * 1/2
-  EXPECT_EQ(d.b, 0.0f);
 }

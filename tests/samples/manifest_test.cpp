@@ -111,9 +111,20 @@ TEST(Manifest, RoundTrips) {
         EXPECT_EQ(b.files[t].curveGroups, a.files[t].curveGroups);
         EXPECT_EQ(b.files[t].color, a.files[t].color);
         EXPECT_EQ(b.files[t].depth, a.files[t].depth);
+        EXPECT_EQ(b.files[t].layers, a.files[t].layers);
       }
     }
     EXPECT_EQ(r.ring(2).files[1].curveGroups[1], "t0002_ring2_curves3-4.jpg");
+    // Version 2: optical-depth maps at peak 0.5, five kinds of layer per channel group.
+    EXPECT_EQ(r.version, 2);
+    EXPECT_TRUE(r.opticalDepthMaps);
+    EXPECT_EQ(r.peakOpacity, 0.5f);
+    EXPECT_EQ(r.tau0, m.tau0);
+    EXPECT_EQ(r.tauMax, m.tauMax);
+    EXPECT_EQ(r.runOpacity, m.runOpacity);
+    ASSERT_EQ(r.ring(2).files[1].layers.size(), 5u);
+    EXPECT_EQ(r.ring(2).files[1].layers[2][1], "t0002_ring2_rest-depth_curves3-4.jpg");
+    EXPECT_TRUE(r.ring(2).files[1].depth.empty());
     EXPECT_EQ(r.timestepSlot(3), 2);
     EXPECT_THROW(r.timestepSlot(0), std::out_of_range);
   }
@@ -153,6 +164,16 @@ TEST(Manifest, ASetWrittenBeforeTheOneManifestStillReads) {
     EXPECT_EQ(r.rings[1].azimuths, (std::vector<float>{0, 180}));
     EXPECT_EQ(r.rings[1].files[1].depth[3], "t0001_ring1_depth_curve3.png");
     EXPECT_EQ(r.colorRanges[3].color.toHex(), "#e4572e");
+    // Version 1: opacity maps at peak 1, one 16-bit depth per curve.
+    EXPECT_EQ(r.version, 1);
+    EXPECT_FALSE(r.opticalDepthMaps);
+    EXPECT_EQ(r.peakOpacity, 1.0f);
+    EXPECT_TRUE(r.rings[1].files[1].layers.empty());
+    // Written again (a merge of such sets), it stays version 1 and reads the same.
+    const SampleManifest again = parseManifestJson(manifestJson(r), "again.json");
+    EXPECT_EQ(again.version, 1);
+    EXPECT_EQ(again.rings[1].files[1].depth, r.rings[1].files[1].depth);
+    EXPECT_EQ(manifestJson(again), manifestJson(r));
   }
 }
 
@@ -170,7 +191,8 @@ TEST(Manifest, JsonIsValidForAnotherReader) {
       "assert m['rings'][0]['views'][1]['x'] == 40; "
       "assert m['layout']['poleAware'] is True and m['timesteps'] == [1,2,3]; "
       "assert m['colorStrips']['ranges'][3]['color'] == '#0080ff'; "
-      "assert len(m['rings'][1]['files'][0]['depth']) == 5; "
+      "assert len(m['rings'][1]['files'][0]['layers']['run-depth']) == 2; "
+      "assert m['depthLayers']['kinds'][4] == 'colour-down' and m['curves']['peakOpacity'] == 0.5; "
       "assert m['curves']['list'][0]['defaultColor'].startswith('#')\" " +
       (dir / "manifest.json").string();
   EXPECT_EQ(std::system(check.c_str()), 0) << check;
@@ -204,7 +226,11 @@ TEST(Manifest, BadManifestsNameTheFileAndTheField) {
     EXPECT_NE(at, std::string::npos) << from;
     return error(t.replace(at, from.size(), to));
   };
-  EXPECT_NE(edited("\"version\": 1", "\"version\": 7").find("version: 7, this reader knows 1"), std::string::npos);
+  EXPECT_NE(edited("\"version\": 2", "\"version\": 7").find("version: 7, this reader knows 1 to 2"), std::string::npos);
+  std::string l = edited("\"t0002_ring2_run-share_curves0-2.jpg\",", "");
+  EXPECT_NE(l.find("rings[2].files[1].layers.run-share: lists 1 files, 5 curves need 2"), std::string::npos) << l;
+  l = edited("\"tau0\": 0.02", "\"tau0\": 0");
+  EXPECT_NE(l.find("curves.opticalDepthCode: needs 0 < tau0 < tauMax"), std::string::npos) << l;
   std::string e = edited("\"azimuth\": 0.0,", "");
   EXPECT_NE(e.find("rings[0].views[0].azimuth: missing"), std::string::npos) << e;
   e = edited("\"x\": 40,\n          \"y\": 0,\n          \"width\": 40", "\"x\": 40,\n          \"y\": 0,\n          \"width\": 40.5");

@@ -17,6 +17,7 @@ JobSpec samplesJob(int zenith, int azimuth, int curves, int timesteps, bool pole
   job.samples.width = 256;
   job.samples.height = 256;
   job.samples.poleAware = poleAware;
+  job.samples.depth = false;
   job.transfer.curves = curves;
   return job;
 }
@@ -30,8 +31,8 @@ TEST(SampleLayout, FileCountIsTimestepsTimesRingsTimesChannelGroups) {
   EXPECT_EQ(makeSampleLayout(samplesJob(5, 18, 6, 1), 1).fileCount(), 10);  // the thesis: two JPEGs per ring
   JobSpec withExtras = samplesJob(3, 6, 4, 2);
   withExtras.keyframes.emplace_back();  // a colour transfer function: one colour strip per ring
-  withExtras.samples.depth = true;      // one depth PNG per ring and curve
-  EXPECT_EQ(makeSampleLayout(withExtras, 2).fileCount(), 2 * 3 * (2 + 1 + 4));
+  withExtras.samples.depth = true;      // five kinds of layer strip per ring and channel group
+  EXPECT_EQ(makeSampleLayout(withExtras, 2).fileCount(), 2 * 3 * (2 * (1 + 5) + 1));
 }
 
 TEST(SampleLayout, RingsStrictlyInsideThePolesAndAzimuthsInOrder) {
@@ -96,7 +97,7 @@ TEST(SampleLayout, NamesSayTimeRingAndCurves) {
   EXPECT_EQ(curveStripName(3, 2, 1, 6), "t0003_ring2_curves3-5.jpg");
   EXPECT_EQ(curveStripName(0, 0, 1, 4), "t0000_ring0_curves3-3.jpg");
   EXPECT_EQ(colorStripName(12, 4), "t0012_ring4_color.jpg");
-  EXPECT_EQ(depthStripName(1, 0, 5), "t0001_ring0_depth_curve5.png");
+  EXPECT_EQ(layerStripName(1, 0, "run-depth", 1, 5), "t0001_ring0_run-depth_curves3-4.jpg");
   std::set<std::string> names;
   for (int t = 0; t < 3; ++t)
     for (int r = 0; r < 5; ++r)

@@ -57,7 +57,7 @@ std::set<std::string> filesIn(const fs::path& dir) {
 }
 
 TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
-  const Ran r = runJob(jobXml("", true), "full");
+  const Ran r = runJob(jobXml(R"(depth="false")", true), "full");
   ASSERT_EQ(r.status, 0);
   const farm::SampleManifest m = farm::readManifest(r.out.string());
   // 2 time steps x 3 rings x (2 curve groups + 1 colour strip) + the manifest.
@@ -110,7 +110,7 @@ TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
 }
 
 TEST(SamplesJob, PoleAwareWritesFewerViews) {
-  const Ran r = runJob(jobXml(R"(pole-aware="true")", false), "pole");
+  const Ran r = runJob(jobXml(R"(pole-aware="true" depth="false")", false), "pole");
   ASSERT_EQ(r.status, 0);
   const farm::SampleManifest m = farm::readManifest(r.out.string());
   // round(6 sin 30) = 3, 6, 3.
@@ -134,17 +134,33 @@ TEST(SamplesJob, RefusesANonEmptyFolderAndLeavesItAlone) {
   EXPECT_EQ(filesIn(second.out), before);
 }
 
-TEST(SamplesJob, WritesOneDepthLayerPerCurveAndRing) {
-  const Ran r = runJob(jobXml(R"(depth="true")", false), "depth");
+// Depth layers are on by default: five kinds of strip per channel group.
+TEST(SamplesJob, WritesTheDepthLayersByDefault) {
+  const Ran r = runJob(jobXml("", false), "depth");
   ASSERT_EQ(r.status, 0);
   std::set<std::string> expected = {"manifest.json"};
   for (int t = 0; t < 2; ++t)
-    for (int ring = 0; ring < 3; ++ring) {
-      expected.insert(farm::curveStripName(t, ring, 0, 4));
-      expected.insert(farm::curveStripName(t, ring, 1, 4));
-      for (int c = 0; c < 4; ++c) expected.insert(farm::depthStripName(t, ring, c));
-    }
+    for (int ring = 0; ring < 3; ++ring)
+      for (int g = 0; g < 2; ++g) {
+        expected.insert(farm::curveStripName(t, ring, g, 4));
+        for (const char* kind : {"run-share", "run-depth", "rest-depth", "colour-up", "colour-down"})
+          expected.insert(farm::layerStripName(t, ring, kind, g, 4));
+      }
   EXPECT_EQ(filesIn(r.out), expected);
+  const farm::SampleManifest m = farm::readManifest(r.out.string());
+  EXPECT_TRUE(m.depthLayers);
+  std::set<std::string> listed = {"manifest.json"};
+  for (const farm::ManifestRing& ring : m.rings)
+    for (const farm::ManifestFiles& f : ring.files)
+      for (const std::string& name : f.allFiles()) listed.insert(name);
+  EXPECT_EQ(listed, expected);
+  // The middle ring's layers see the volume: depths inside (0, 1), some material in a run.
+  const farm::ImageRGB8 depth = farm::decodeJpeg((r.out / m.rings[1].files[0].layers[1][0]).string());
+  const farm::ImageRGB8 share = farm::decodeJpeg((r.out / m.rings[1].files[0].layers[0][0]).string());
+  size_t inside = 0, inRun = 0;
+  for (size_t i = 0; i < depth.rgb.size(); ++i) inside += depth.rgb[i] > 20 && depth.rgb[i] < 235, inRun += share.rgb[i] > 128;
+  EXPECT_GT(inside, depth.rgb.size() / 2);
+  EXPECT_GT(inRun, 0u);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "farm/animation/time_sample.h"
 #include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
+#include "farm/samples/map_coding.h"
 #include "worker/groups/job_groups.h"
 #include "worker/groups/render_groups.h"
 
@@ -214,7 +215,7 @@ const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::Range
 
 const std::vector<farm::TransferTable>& FrameRenderer::curveTables() {
   if (curves_.empty())
-    for (int c = 0; c < job_.transfer.curves; ++c) curves_.push_back(farm::makeCurveTable(job_, c));
+    for (int c = 0; c < job_.transfer.curves; ++c) curves_.push_back(farm::makeCurveTable(job_, c, farm::kMapPeakOpacity));
   return curves_;
 }
 
@@ -342,27 +343,35 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
 std::vector<farm::PartialImage> FrameRenderer::renderMaps(const FrameRequest& req) { return mapsOf(req, curveTables()); }
 
 std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, const std::vector<farm::TransferTable>& maps) {
-  if (req.halfOpacityDepth && size_ > 1)
-    throw std::invalid_argument("half-opacity depth needs render groups of one rank (a box cannot know the opacity in front of it)");
+  if (req.layers && size_ > 1)
+    throw std::invalid_argument("depth layers need render groups of one rank (a box cannot know what lies in front of it)");
   const LoadedFrame frame = loadFrame(req.time);
   const farm::Camera cam = farm::makeCamera(req.view, source_->info(), req.width, req.height);
   std::vector<const farm::TransferTable*> tables;
   for (const farm::TransferTable& m : maps) tables.push_back(&m);
   const Decomposition& split = splitFor(frame, cam, tables);
-  std::vector<std::vector<float>> rectDepth;
   const double renderedBefore = stats_.renderSeconds;
-  std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings_, split.box(rank_), stats_,
-                                                           req.halfOpacityDepth ? &rectDepth : nullptr,
+  // The maps keep the optical depth of the whole ray: no early termination.
+  farm::RenderSettings settings = settings_;
+  settings.earlyTermination = 1.0f;
+  farm::MapLayers layers;
+  if (req.layers) {
+    const int n = job_.transfer.curves;
+    for (size_t c = 0; c < maps.size(); ++c) layers.nodes.push_back(farm::GaussianTransfer::center(int(c), n));
+    layers.nodeScale = float(n + 1);
+    layers.runOpacity = farm::TransferTable::correctOpacity(farm::kRunVoxelOpacity, settings.step);
+  }
+  std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings, split.box(rank_), stats_,
+                                                           req.layers ? &layers : nullptr,
                                                            clip_.empty() ? nullptr : &clip_);
   if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
-  if (req.halfOpacityDepth) {
-    // From each map's rect to the whole frame.
-    depth_.assign(maps.size(), std::vector<float>(size_t(req.width) * req.height, -1.0f));
+  if (req.layers) {
+    // From the maps' rect to the whole frame.
+    layers_.assign(maps.size(), std::vector<farm::MapLayer>(size_t(req.width) * req.height));
     const farm::Rect2i r = local.front().rect();
     for (size_t c = 0; c < maps.size(); ++c)
       for (int y = r.y0; y < r.y1; ++y)
-        for (int x = r.x0; x < r.x1; ++x)
-          depth_[c][size_t(y) * req.width + x] = rectDepth[c][size_t(y - r.y0) * r.width() + (x - r.x0)];
+        std::copy_n(&layers.pixels[c][size_t(y - r.y0) * r.width()], size_t(r.width()), &layers_[c][size_t(y) * req.width + r.x0]);
   }
   // One rank: the maps as rendered, each covering the volume's part of the
   // frame (get() is transparent elsewhere); a crop to the whole frame would

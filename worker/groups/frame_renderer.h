@@ -42,7 +42,7 @@ struct FrameRequest {
   std::vector<farm::RangeSpec> ranges;     // Gaussian subranges (ignored by piecewise)
   int curve = -1;                          // >= 0: the opacity map of this curve alone
   int width = 0, height = 0;
-  bool halfOpacityDepth = false;           // also the depth where opacity reaches 0.5 (groups of one rank)
+  bool layers = false;                     // maps: also their depth layers (groups of one rank)
 };
 
 class FrameRenderer {
@@ -64,6 +64,8 @@ class FrameRenderer {
   // Every curve's opacity map in one pass (sample images; request.curve is
   // ignored), composited like render(): on group rank 0, one per curve. A
   // map may cover only part of the frame (its rect): transparent elsewhere.
+  // Each curve alone at peak opacity farm::kMapPeakOpacity, without early
+  // termination (the maps store optical depth, farm/samples/map_coding.h).
   std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
   // Loads the next time step in the direction time moves while each frame
@@ -73,9 +75,9 @@ class FrameRenderer {
   void enablePrefetch(uint64_t memoryBudgetBytes);
 
   const farm::RenderStats& stats() const { return stats_; }
-  // After a request with halfOpacityDepth: per pixel of the frame (row-major),
-  // the ray distance from the eye where curve c's opacity first reaches 0.5, or -1.
-  const std::vector<float>& halfOpacityDepth(int curve = 0) const { return depth_.at(size_t(curve)); }
+  // After renderMaps with request.layers: per curve, per pixel of the frame
+  // (row-major), its depth layers (farm::MapLayer; nothing outside the maps' rect).
+  const std::vector<std::vector<farm::MapLayer>>& mapLayers() const { return layers_; }
   // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
   int loads() const { return int(cache_.stats().loads); }
   const farm::Bounds3i& loadRegion() const { return loadRegion_; }
@@ -144,7 +146,7 @@ class FrameRenderer {
   double lightLoadSeconds_ = 0;  // shadows' coarse copies and light volumes, counted as loading
   farm::RenderStats stats_;
   farm::PartialImage frame_;  // the last frame of renderInPlace (may borrow shared_)
-  std::vector<std::vector<float>> depth_;  // per curve, the whole frame
+  std::vector<std::vector<farm::MapLayer>> layers_;  // per curve, the whole frame
   // The transfer function of the last frame (rebuilt only when its ranges change:
   // pre-integration costs milliseconds) and the curves' opacity maps.
   std::vector<farm::RangeSpec> tableRanges_;

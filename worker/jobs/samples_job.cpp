@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "farm/render/frame_setup.h"
 #include "farm/samples/depth_layers.h"
 #include "farm/samples/manifest.h"
+#include "farm/samples/map_coding.h"
 #include "farm/samples/packed_jpeg.h"
 #include "farm/samples/strip_packing.h"
 
@@ -151,10 +153,12 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   farm::PackedStrips packed(layout.curves, ring.views(), layout.width, layout.height);
   farm::ImageRGB8 colorStrip;
   const farm::VolumeInfo& info = renderer.info();
-  std::unique_ptr<farm::DepthStrips> depth;
+  std::unique_ptr<farm::LayerStrips> layers;
   if (layout.depthLayers && writer)
-    depth = std::make_unique<farm::DepthStrips>(layout.curves, ring.views(), layout.width, layout.height);
+    layers = std::make_unique<farm::LayerStrips>(layout.curves, ring.views(), layout.width, layout.height);
   if (layout.colorStrips && writer) colorStrip = farm::makeStrip(ring.views(), layout.width, layout.height);
+  const size_t pixels = size_t(layout.width) * size_t(layout.height);
+  std::vector<uint8_t> codes(pixels);
   for (int v = 0; v < ring.views(); ++v) {
     FrameRequest req{viewOf(ring, v), float(task.timestep), {}, -1, layout.width, layout.height, layout.depthLayers};
     const auto start = Clock::now();
@@ -162,10 +166,22 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
         farm::depthRangeOf(farm::makeCamera(req.view, info, layout.width, layout.height), info.worldBounds());
     // Every curve's map in one pass: one brick walk and one value per sample.
     const std::vector<farm::PartialImage> maps = renderer.renderMaps(req);
-    if (writer) packed.put(v, maps);
-    if (writer && depth)
-      for (int c = 0; c < layout.curves; ++c) depth->put(v, c, renderer.halfOpacityDepth(c), range);
-    req.halfOpacityDepth = false;
+    if (writer)
+      for (int c = 0; c < layout.curves; ++c) {
+        // The optical depth: from the layers' double where there are (exact), else from the map's opacity.
+        if (layers) {
+          const std::vector<farm::MapLayer>& l = renderer.mapLayers()[size_t(c)];
+          for (size_t p = 0; p < pixels; ++p) codes[p] = farm::kOpticalDepthCode.encode(l[p].tau);
+        } else {
+          const farm::PartialImage& m = maps[size_t(c)];
+          for (int y = 0; y < layout.height; ++y)
+            for (int x = 0; x < layout.width; ++x)
+              codes[size_t(y) * layout.width + x] = farm::kOpticalDepthCode.encode(-std::log1p(-double(m.get(x, y).a)));
+        }
+        packed.putCodes(v, c, codes);
+      }
+    if (writer && layers) layers->put(v, renderer.mapLayers(), range);
+    req.layers = false;
     if (layout.colorStrips) {
       req.ranges = job.keyframes.front().ranges;
       const farm::PartialImage& img = renderer.renderInPlace(req);
@@ -186,10 +202,7 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     res.bytes += farm::writeStripJpeg(inDir(dir, farm::colorStripName(task.timestep, ring.index)), colorStrip, quality);
     ++res.files;
   }
-  if (depth) {
-    res.bytes += farm::writeDepthStrips(dir, task.timestep, ring.index, *depth);
-    res.files += layout.curves;
-  }
+  if (layers) res.bytes += farm::writeLayerStrips(dir, task.timestep, ring.index, *layers, quality, res.files);
   res.writeSeconds = secondsSince(start);
   return res;
 }
