@@ -6,7 +6,8 @@ set(VOLFARM_EXPLORER_TESTS
   explore_test.Explore             300
   keyframes_test.Keyframes         420
   farm_test.WithAFarm              600
-  farm_test.WithoutAFarm           240)
+  farm_test.WithoutAFarm           240
+  fidelity_test.Fidelity           900)
 list(LENGTH VOLFARM_EXPLORER_TESTS n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

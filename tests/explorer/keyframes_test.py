@@ -40,7 +40,7 @@ class Keyframes(PageTest):
         return self.driver.find_elements(By.CSS_SELECTOR, '#keyframes li.keyframe')
 
     def test_three_keyframes_annotated_reordered_exported_and_rendered(self):
-        made = [(0, 90, 0), (90, 30, 1), (225, 150, 2)]
+        made = [(0, 90, 0), (90, 30, 1), (270, 150, 2)]
         for az, zen, slot in made:
             self.add_keyframe(az, zen, slot)
         self.assertEqual(self.driver.find_element(By.ID, 'keyframe-count').text, '3 keyframes')
@@ -60,7 +60,7 @@ class Keyframes(PageTest):
         ActionChains(self.driver).click_and_hold(handle).move_to_element_with_offset(top, 0, -top.size['height'] // 2 + 2) \
             .move_by_offset(0, -1).release().perform()
         order = self.js('return window.explorer.keyframes.keyframes.map((k) => k.azimuth)')
-        self.assertEqual(order, [225, 0, 90])
+        self.assertEqual(order, [270, 0, 90])
         # Delete and edit: a fourth keyframe, then gone.
         self.add_keyframe(45, 90, 0)
         self.items()[3].find_element(By.CLASS_NAME, 'delete').click()
@@ -89,7 +89,7 @@ class Keyframes(PageTest):
         job = ET.fromstring(text.encode('utf-8'))
         kfs = job.findall('keyframe')
         self.assertEqual([(float(k.get('azimuth')), float(k.get('zenith')), float(k.get('time'))) for k in kfs],
-                         [(225, 150, 2), (0, 90, 0), (90, 30, 1)])
+                         [(270, 150, 2), (0, 90, 0), (90, 30, 1)])
         annotated = kfs[2]
         self.assertEqual(annotated.findtext('annotation'), ANNOTATION)
         self.assertEqual((annotated.get('hold'), annotated.get('transition'), annotated.get('interpolation')),

@@ -71,7 +71,7 @@ export class StripLoader extends EventTarget {
   async fetchSlot(slot) {
     const rings = filesOfSlot(this.manifest, slot);
     const names = [];
-    for (const r of rings) names.push(...r.groups, ...r.depth);
+    for (const r of rings) names.push(...r.groups, ...r.depth, ...r.layers.flat());
     const got = new Map();
     let cursor = 0;
     const worker = async () => {
@@ -88,25 +88,29 @@ export class StripLoader extends EventTarget {
       }
     };
     await Promise.all(Array.from({ length: Math.min(this.concurrency, names.length) }, worker));
-    return rings.map((r) => ({ ring: r.ring, groups: r.groups.map((n) => ({ name: n, blob: got.get(n) })),
-                               depth: r.depth.map((n) => ({ name: n, blob: got.get(n) })) }));
+    const file = (n) => ({ name: n, blob: got.get(n) });
+    return rings.map((r) => ({ ring: r.ring, groups: r.groups.map(file), depth: r.depth.map(file),
+                               layers: r.layers.map((kind) => kind.map(file)) }));
   }
 
   // The pixels of a loaded step: per ring, an ImageBitmap per curve group
-  // (no colour conversion: the channels are opacities, not colours) and a
-  // 16-bit image per curve's depth layer.
+  // (no colour conversion: the channels are codes, not colours), version 2's
+  // layer strips the same way (per kind, per group), and version 1's 16-bit
+  // image per curve's depth.
   async decode(slot) {
     if (!this.ready(slot)) throw new Error(`time step ${this.manifest.timesteps[slot]} is not loaded`);
     const options = { colorSpaceConversion: 'none', premultiplyAlpha: 'none', imageOrientation: 'none' };
+    const bitmap = async (f) => {
+      try {
+        return await createImageBitmap(f.blob, options);
+      } catch (e) {
+        throw new Error(`${f.name}: cannot be decoded as an image (${e.message})`);
+      }
+    };
     return Promise.all(this.files[slot].map(async (r) => ({
       ring: r.ring,
-      groups: await Promise.all(r.groups.map(async (f) => {
-        try {
-          return await createImageBitmap(f.blob, options);
-        } catch (e) {
-          throw new Error(`${f.name}: cannot be decoded as an image (${e.message})`);
-        }
-      })),
+      groups: await Promise.all(r.groups.map(bitmap)),
+      layers: await Promise.all(r.layers.map((kind) => Promise.all(kind.map(bitmap)))),
       depth: await Promise.all(r.depth.map(async (f) => decodePngGray16(await f.blob.arrayBuffer(), f.name))),
     })));
   }

@@ -9,7 +9,7 @@
 import { loadManifest } from './manifest.js';
 import { StripLoader } from './loader.js';
 import { Renderer } from './renderer.js';
-import { dragCamera, nearestView, blendedViews, clampZenith, wrap360 } from './sphere.js';
+import { dragCamera, nearestView, blendedViews, clampZenith, wrap360, angularDistance } from './sphere.js';
 import { TransferWidget } from './transfer.js';
 import { KeyframeList } from './keyframes.js';
 import { jobXml, parseJobXml, checkVideo, timingSeconds, num } from './job-xml.js';
@@ -56,6 +56,7 @@ async function start() {
   const camera = { azimuth: middle.azimuths[0], zenith: middle.zenith, zoom: 1, roll: 0, slot: 0 };
   let extra = { effects: {}, extra: [] };  // what an imported job had that the page does not edit
   if (!manifest.depth) $('depth-order-label').hidden = true;
+  $('no-depth-note').hidden = manifest.depth;
   $('depth-order').checked = manifest.depth;
 
   // --- time steps -------------------------------------------------------
@@ -101,11 +102,26 @@ async function start() {
       window.explorer.frames++;
     });
   }
+  // The camera of the picture on screen (what a keyframe stores): the sampled
+  // view shown, or with blending the blend's (the free camera, its zenith
+  // within the rings'); zoom and roll act on the picture as on the farm's camera.
+  function shownCamera() {
+    if (!$('blend-views').checked) {
+      const ring = manifest.rings[current.ring];
+      return { azimuth: ring.azimuths[current.view], zenith: ring.zenith };
+    }
+    const z = manifest.rings.map((r) => r.zenith);
+    return { azimuth: camera.azimuth, zenith: Math.min(Math.max(...z), Math.max(Math.min(...z), camera.zenith)) };
+  }
   function updateStatus() {
     const ring = manifest.rings[current.ring];
+    const s = shownCamera();
+    const off = angularDistance(s.azimuth, camera.azimuth) > 0.05 || Math.abs(s.zenith - camera.zenith) > 0.05;
+    $('view-status').dataset.offView = off ? 'true' : 'false';
     $('view-status').textContent =
       `view: ring ${ring.index} (zenith ${num(ring.zenith, 1)}°), view ${current.view} (azimuth ${num(ring.azimuths[current.view], 1)}°)\n` +
       `camera: azimuth ${num(camera.azimuth, 1)}°, zenith ${num(camera.zenith, 1)}°, zoom ×${camera.zoom.toFixed(2)}, roll ${num(camera.roll, 0)}°\n` +
+      (off ? `shown: azimuth ${num(s.azimuth, 1)}°, zenith ${num(s.zenith, 1)}° (a keyframe takes the shown view)\n` : '') +
       `time step ${manifest.timesteps[camera.slot]} (${camera.slot + 1} of ${manifest.timesteps.length}; ${loader.readyCount()} loaded)`;
     $('time-label').textContent = `time step ${manifest.timesteps[camera.slot]}`;
     cells.forEach((c, i) => (i === camera.slot ? (c.dataset.current = '') : delete c.dataset.current));
@@ -217,8 +233,8 @@ async function start() {
     return t.toDataURL('image/jpeg', 0.8);
   }
   function keyframeOfView() {
-    return { azimuth: camera.azimuth, zenith: camera.zenith, zoom: camera.zoom, roll: camera.roll,
-             time: manifest.timesteps[camera.slot], ranges: transfer.values() };
+    return { ...shownCamera(), zoom: camera.zoom, roll: camera.roll, time: manifest.timesteps[camera.slot],
+             ranges: transfer.values() };
   }
   function showKeyframe(k) {
     Object.assign(camera, { azimuth: wrap360(k.azimuth), zenith: clampZenith(k.zenith), roll: k.roll });
@@ -354,7 +370,7 @@ async function start() {
     }
   });
 
-  window.explorer = { manifest, camera, keyframes, transfer, loader, renderer, frames: 0, current: () => current,
+  window.explorer = { manifest, camera, keyframes, transfer, loader, renderer, frames: 0, current: () => current, shownCamera,
                       setSlot, setZoom, draw, jobXml: currentJobXml, showKeyframe, checkFarm };
   setSlot(0);
   loader.start(0);

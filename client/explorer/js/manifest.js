@@ -1,7 +1,11 @@
 // The sample set's manifest.json (farm/samples/manifest.h, docs/explorer.md):
 // read, checked for what this page relies on, and given the page's shape:
 // every view numbered across the rings (the layer of a view in the GPU's
-// texture arrays).
+// texture arrays). Versions 1 (opacity maps at peak 1, a 16-bit depth PNG per
+// curve) and 2 (optical-depth maps at peak 0.5, five kinds of layer strip).
+
+// The kinds of depth layer of version 2, in their order (farm/samples/depth_layers.h).
+export const LAYER_KINDS = ['run-share', 'run-depth', 'rest-depth', 'colour-up', 'colour-down'];
 
 export class ManifestError extends Error {}
 
@@ -39,7 +43,7 @@ export async function loadManifest(url) {
 
 export function shapeManifest(m) {
   need(m && m.format === 'volfarm-samples', 'format must be "volfarm-samples"');
-  need(m.version === 1, `version ${m.version}; this page knows version 1`);
+  need(m.version === 1 || m.version === 2, `version ${m.version}; this page knows versions 1 and 2`);
   const width = m.image?.width, height = m.image?.height;
   need(Number.isInteger(width) && Number.isInteger(height) && width > 0 && height > 0, 'image width and height');
   const curves = m.curves?.count;
@@ -49,6 +53,17 @@ export function shapeManifest(m) {
   need(Array.isArray(m.rings) && m.rings.length > 0, 'rings');
   const groups = Math.ceil(curves / 3);
   const depth = !!m.depthLayers;
+  const layers = depth && m.version >= 2;  // version 2's five kinds; version 1: one depth per curve
+  const peakOpacity = m.curves.peakOpacity ?? 1;
+  need(peakOpacity > 0 && peakOpacity <= 1, 'curves.peakOpacity in (0, 1]');
+  let opticalDepth = null;  // version 1: the maps are opacity
+  if (m.version >= 2) {
+    const c = m.curves.opticalDepthCode;
+    need(c && c.tau0 > 0 && c.tauMax > c.tau0, 'curves.opticalDepthCode {tau0, tauMax}');
+    opticalDepth = { tau0: c.tau0, tauMax: c.tauMax };
+  }
+  if (layers) need(Array.isArray(m.depthLayers.kinds) && LAYER_KINDS.every((k, i) => m.depthLayers.kinds[i] === k),
+                   `depthLayers.kinds must be ${LAYER_KINDS.join(', ')}`);
   const rings = [];
   const views = [];
   for (const [ri, r] of m.rings.entries()) {
@@ -63,7 +78,10 @@ export function shapeManifest(m) {
     }
     for (const [ti, f] of r.files.entries()) {
       need(Array.isArray(f.curveGroups) && f.curveGroups.length === groups, `rings[${ri}].files[${ti}].curveGroups`);
-      if (depth) need(Array.isArray(f.depth) && f.depth.length === curves, `rings[${ri}].files[${ti}].depth`);
+      if (depth && !layers) need(Array.isArray(f.depth) && f.depth.length === curves, `rings[${ri}].files[${ti}].depth`);
+      if (layers)
+        for (const k of LAYER_KINDS)
+          need(Array.isArray(f.layers?.[k]) && f.layers[k].length === groups, `rings[${ri}].files[${ti}].layers.${k}`);
     }
     rings.push(ring);
   }
@@ -88,17 +106,24 @@ export function shapeManifest(m) {
     initial,
     timesteps: m.timesteps,
     datasetTimesteps: m.dataset?.timesteps ?? m.timesteps.length,
-    depth,
+    version: m.version,
+    peakOpacity,
+    opticalDepth,
+    depth,   // depth layers of either version: depth order is possible
+    layers,  // version 2's
     rings,
     views,
   };
 }
 
-// The files of one time step (its slot in manifest.timesteps), ring by ring.
+// The files of one time step (its slot in manifest.timesteps), ring by ring:
+// the maps' groups, version 1's depth PNGs (one per curve), version 2's layer
+// strips (per kind, one per group).
 export function filesOfSlot(manifest, slot) {
   return manifest.rings.map((ring) => ({
     ring,
     groups: ring.files[slot].curveGroups,
-    depth: manifest.depth ? ring.files[slot].depth : [],
+    depth: manifest.depth && !manifest.layers ? ring.files[slot].depth : [],
+    layers: manifest.layers ? LAYER_KINDS.map((k) => ring.files[slot].layers[k]) : [],
   }));
 }
