@@ -23,8 +23,9 @@ PACKAGES=(
   ffmpeg
   slurm-wlm munge
   gnuplot-nox
+  help2man
   insighttoolkit5-examples libvolpack1-dev
-  clang-15 libfuzzer-15-dev
+  clang-15 libfuzzer-15-dev llvm-15
 )
 
 missing=()

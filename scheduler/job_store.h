@@ -47,6 +47,7 @@ struct JobRow {
   int priority = 0, total = 0;
   State state = State::Queued;
   double submittedAt = 0, startedAt = 0, finishedAt = 0;
+  std::string volfarmVersion;  // of the farm-scheduler that accepted the job ("" before versions were kept)
 };
 
 struct TaskRow {
@@ -80,8 +81,9 @@ class JobStore {
   std::vector<TaskRow> runningTasks();
   int activeJobsOf(const std::string& owner);  // queued or running
 
-  // The next task that fits in `freeRanks`, in the queue's order.
-  std::optional<TaskRow> nextRunnable(int freeRanks);
+  // The next task that fits in `freeRanks`, in the queue's order; a task of
+  // more ranks than `capacity` (what the nodes left hold) runs on that many.
+  std::optional<TaskRow> nextRunnable(int freeRanks, int capacity = 1 << 30);
 
   // A new attempt: running, attempts + 1, with its secret token; the job runs.
   // Returns the attempt number.

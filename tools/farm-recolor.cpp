@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "farm/core/bounded_text.h"
+#include "farm/core/version.h"
 #include "farm/image/image_io.h"
 #include "farm/samples/manifest.h"
 #include "farm/samples/recolor_view.h"
@@ -44,6 +46,7 @@ std::pair<int, std::string> indexed(const std::string& arg, const char* option, 
 
 int main(int argc, char** argv) {
   CLI::App app{"Recolour one view of a sample-image set (volfarm samples job output)"};
+  app.set_version_flag("--version", farm::versionLine("farm-recolor"));
   std::string manifestPath, output;
   int time = -1, ringIndex = 0, viewIndex = 0, quality = 90;
   std::vector<std::string> colorArgs, alphaArgs;
@@ -105,7 +108,7 @@ int main(int argc, char** argv) {
                  img.height, time, ringIndex, ring.zenith, viewIndex, ring.azimuths[size_t(viewIndex)],
                  depthOrder ? "subranges in depth order" : "subranges mixed evenly");
   } catch (const std::exception& e) {
-    spdlog::error("farm-recolor: {}", e.what());
+    spdlog::error("farm-recolor: {}", farm::boundedText(e.what()));
     return 1;
   }
   return 0;

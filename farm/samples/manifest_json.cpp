@@ -13,6 +13,7 @@
 
 #include "farm/core/atomic_file.h"
 #include "farm/samples/depth_layers.h"
+#include "farm/core/version.h"
 #include "farm/samples/manifest.h"
 #include "farm/transfer/transfer_function.h"  // defaultCurveColor
 
@@ -51,6 +52,10 @@ const char* const kLayerRules[] = {
     "byte / 255: the same of the curve's other pieces",
     "byte / 255: the opacity-weighted mean hat weight of the next colour node, clamp((x - centre_i) * (N + 1), 0, 1)",
     "byte / 255: the same of the previous colour node, clamp((centre_i - x) * (N + 1), 0, 1)"};
+const char* const kTransferAxisNote =
+    "data values at the transfer function's x = 0 and x = 1: value = x0 + x * (x1 - x0); curve i is centred at "
+    "x = centre";
+const char* const kTimeRule = "physical time of dataset step t = start + perStep * t";
 const char* const kCameraNote =
     "eye on a sphere around the volume centre at the distance where the bounding sphere fills the field of view of "
     "the shorter image side; zenith = polar angle from +z, azimuth about +z from +x";
@@ -210,6 +215,47 @@ Json layerFilesJson(const SampleManifest& m, const ManifestFiles& f) {
   Json out = Json::object();
   for (int k = 0; k < kLayerKinds && k < int(f.layers.size()); ++k) out[layerKindName(layerKind(k))] = f.layers[size_t(k)];
   return out;
+// What the values mean: the variable, its units (null when not given) and
+// the data values at the transfer function's x = 0 and 1 (its axis).
+Json variableJson(const SampleManifest& m) {
+  return {{"name", m.variable},
+          {"units", m.units.empty() ? Json(nullptr) : Json(m.units)},
+          {"transferAxis", {decimal(m.axisMin), decimal(m.axisMax)}},
+          {"note", kTransferAxisNote}};
+}
+
+// The steps' physical time, null when the job gave none.
+Json timeJson(const SampleManifest& m) {
+  if (!m.hasTime) return nullptr;
+  return {{"start", m.timeStart},
+          {"perStep", m.timePerStep},
+          {"units", m.timeUnits.empty() ? Json(nullptr) : Json(m.timeUnits)},
+          {"rule", kTimeRule}};
+}
+
+// Both optional: sets written before them read with the variable unnamed and
+// the axis from the dataset's value range.
+void readVariable(const Reader& r, const Json& j, SampleManifest& m) {
+  m.axisMin = m.valueMin;
+  m.axisMax = m.valueMax;
+  if (!r.has(j, "variable")) return;
+  const Json& v = r.field(j, "variable", "");
+  m.variable = r.text(v, "name", "variable");
+  if (r.has(v, "units")) m.units = r.text(v, "units", "variable");
+  const auto axis = r.numbers(v, "transferAxis", "variable", 2);
+  if (!(axis[1] > axis[0])) r.fail("variable.transferAxis", "must rise");
+  m.axisMin = float(axis[0]);
+  m.axisMax = float(axis[1]);
+}
+
+void readTime(const Reader& r, const Json& j, SampleManifest& m) {
+  if (!r.has(j, "time")) return;
+  const Json& t = r.field(j, "time", "");
+  m.hasTime = true;
+  m.timeStart = r.number(t, "start", "time");
+  m.timePerStep = r.number(t, "perStep", "time");
+  if (!(m.timePerStep > 0)) r.fail("time.perStep", "must be positive");
+  if (r.has(t, "units")) m.timeUnits = r.text(t, "units", "time");
 }
 
 }  // namespace
@@ -218,6 +264,7 @@ std::string manifestJson(const SampleManifest& m) {
   Json j;
   j["format"] = kFormat;
   j["version"] = m.version;
+  j["generator"] = "volfarm " + versionString();  // the build that wrote the set (readers ignore it)
   j["job"] = m.job;
   j["dataset"] = {{"name", m.datasetName},
                   {"source", m.datasetSource},
@@ -227,6 +274,8 @@ std::string manifestJson(const SampleManifest& m) {
                   {"spacing", vec3(m.spacing.x, m.spacing.y, m.spacing.z)},
                   {"valueRange", {decimal(m.valueMin), decimal(m.valueMax)}},
                   {"timesteps", m.datasetTimesteps}};
+  j["variable"] = variableJson(m);
+  j["time"] = timeJson(m);
   j["camera"] = {{"model", "orbit"},
                  {"projection", "perspective"},
                  {"fovDegrees", decimal(m.fovDegrees)},
@@ -354,6 +403,8 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
   m.valueMin = float(range[0]);
   m.valueMax = float(range[1]);
   m.datasetTimesteps = r.integer(d, "timesteps", "dataset", 1);
+  readVariable(r, j, m);
+  readTime(r, j, m);
   const Json& c = r.field(j, "camera", "");
   m.fovDegrees = float(r.number(c, "fovDegrees", "camera"));
   m.zoom = float(r.number(c, "zoom", "camera"));

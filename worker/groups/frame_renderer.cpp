@@ -12,6 +12,7 @@
 #include "farm/render/frame_setup.h"
 #include "farm/samples/map_coding.h"
 #include "worker/groups/job_groups.h"
+#include "worker/groups/memory_model.h"
 #include "worker/groups/render_groups.h"
 
 namespace worker {
@@ -30,10 +31,6 @@ farm::Bounds3f surfaceCellWorld(const farm::Bounds3i& bricks, const farm::Volume
   }
   return w;
 }
-
-// Bytes a rank needs per voxel it holds: float32 in padded bricks (9^3 / 8^3)
-// and the ghost layer, for the two time steps the cache keeps.
-constexpr double kHeldBytesPerVoxel = 4.0 * 1.5 * 2;
 
 // The ranks' view of one frame, exchanged before compositing.
 struct RankFrame {
@@ -54,14 +51,14 @@ uint64_t hashOf(const Decomposition& d) {
 // The largest node size whose ranks can each hold their node's box within
 // `budget` (1 when none above a single box fits): the same on every rank.
 int chooseFreeParts(const Decomposition& split, const farm::VolumeInfo& info, int ghost, uint64_t budget,
-                    int stepsPerFrame) {
+                    int steps) {
   for (int parts = split.parts(); parts > 1; --parts) {
     double largest = 0;
     int nodeParts = 1;  // the largest node of at most `parts` ranks
     for (int leaf = 0; leaf < split.parts(); ++leaf) {
       const Decomposition::Node& node = split.ancestorWithin(leaf, parts);
       const Bounds3i held = voxelRegion(node.box, info, ghost);
-      largest = std::max(largest, double(held.volume()) * kHeldBytesPerVoxel * stepsPerFrame);
+      largest = std::max(largest, double(heldVolumeBytes(held, steps)));
       nodeParts = std::max(nodeParts, node.parts);
     }
     if (largest <= double(budget)) return nodeParts;
@@ -77,22 +74,32 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
       job_(job),
       source_(std::move(source)),
       settings_(farm::RenderSettings::fromJob(job)),
-      cache_([src = source_](int step, const farm::Bounds3i& region) { return src->load(step, region); }, 2) {
-  MPI_Comm_rank(group_, &rank_);
+      cache_([src = source_](int step, const farm::Bounds3i& region) { return src->load(step, region); }, 1) {
   MPI_Comm_size(group_, &size_);
+  setUpCompositing();  // first: across nodes it renumbers the group's ranks node by node
+  MPI_Comm_rank(group_, &rank_);
   const farm::VolumeInfo& info = source_->info();
   // Every rank computes the same split from the same weights: no communication.
+  // Across nodes, each node's ranks hold a subtree of it: one layer of depth
+  // that the node composites first.
   const std::vector<float> weights = source_->brickWeights();
-  decomposition_ = Decomposition::build(info.brickGrid(), weights, size_);
+  SplitOptions byNode;
+  if (nodes_) byNode.leafBlocks = nodes_->nodeSizes();
+  decomposition_ = Decomposition::build(info.brickGrid(), weights, size_, byNode);
   // Isosurfaces are extracted from the loaded region: they need a wider ghost layer.
   const int ghost = std::max(farm::ghostVoxels(settings_), job.scene.isosurfaces.empty() ? 0 : farm::kIsosurfaceGhostVoxels);
+  const int steps = stepsHeld(job.effects.timeBlend, source_->timesteps());
+  const uint64_t budget = budgetPerRank > 0 ? budgetPerRank : memoryBudgetPerRank(job, group_);  // collective
   if (size_ > 1 && job.balance == "view") {
-    const uint64_t budget = budgetPerRank > 0 ? budgetPerRank : memoryBudgetPerRank(job, group_);
-    freeParts_ = chooseFreeParts(decomposition_, info, ghost, budget, job.effects.timeBlend ? 2 : 1);
+    freeParts_ = chooseFreeParts(decomposition_, info, ghost, budget, steps);
     if (freeParts_ > 1) balancer_ = std::make_unique<ViewBalancer>(info, weights, decomposition_, freeParts_);
   }
   const Bounds3i held = decomposition_.ancestorWithin(rank_, freeParts_).box;
   loadRegion_ = size_ == 1 || freeParts_ >= size_ ? info.voxelBounds() : voxelRegion(held, info, ghost);
+  // The steps of one frame (memory_model.h), and a step more where the
+  // budget has room for it: frames that go back a step load nothing.
+  const bool spare = source_->timesteps() > steps && heldVolumeBytes(loadRegion_, steps + 1) <= budget;
+  cache_.setKeep(size_t(spare ? steps + 1 : steps));
   // Scene effects, only what the job declares (docs/effects.md).
   if (job.scene.hasClipping()) clip_ = farm::ClipRegion::fromScene(job.scene, info);
   if (job.scene.hasSurfaces()) {
@@ -101,26 +108,49 @@ FrameRenderer::FrameRenderer(MPI_Comm group, const farm::JobSpec& job, std::shar
     if (size_ > 1 && freeParts_ < size_) cull = surfaceCellWorld(held, info);
     surfaces_ = std::make_unique<farm::SceneSurfaces>(job.scene, info, cull);
   }
-  composite_.strategy = job.compositing;
-  composite_.radixK = job.radixK;
-  composite_.float16 = job.float16Wire;
-  if (!findCompositeStrategy(composite_.strategy))
-    throw std::invalid_argument("unknown compositing strategy '" + composite_.strategy + "' (known: " +
-                                compositeStrategyNames() + ")");
-  if (size_ > 1 && (composite_.strategy == "auto" || composite_.strategy == "shared-memory")) {
-    shared_ = std::make_unique<SharedImages>(group_);  // collective
-    if (shared_->usable())
-      composite_.shared = shared_.get();
-    else if (composite_.strategy == "shared-memory")
-      throw std::invalid_argument("compositing strategy 'shared-memory' needs every rank of a render group on one node");
-    else
-      shared_.reset();  // collective too: every rank got the same answer
-  }
   if (size_ > 1)
     spdlog::debug("group rank {}/{}: bricks {}, voxels {}, boxes {} per view below nodes of {} ranks", rank_, size_,
                   decomposition_.box(rank_).toString(), loadRegion_.toString(), balancer_ ? "split" : "fixed",
                   freeParts_);
 }
+
+void FrameRenderer::setUpCompositing() {
+  composite_.strategy = job_.compositing;
+  composite_.radixK = job_.radixK;
+  composite_.float16 = job_.float16Wire;
+  if (!findCompositeStrategy(composite_.strategy))
+    throw std::invalid_argument("unknown compositing strategy '" + composite_.strategy + "' (known: " +
+                                compositeStrategyNames() + ")");
+  if (size_ == 1 || (composite_.strategy != "auto" && composite_.strategy != "shared-memory")) return;
+  shared_ = std::make_unique<SharedImages>(group_);  // collective
+  if (shared_->usable()) {
+    composite_.shared = shared_.get();
+    return;
+  }
+  shared_.reset();  // collective too: every rank got the same answer
+  if (composite_.strategy == "shared-memory")  // the preflight refuses this before any frame
+    throw std::invalid_argument("compositing strategy 'shared-memory' needs every rank of a render group on one node");
+  // Across nodes: each node's ranks consecutive (so that a subtree of the
+  // split can be theirs), then their layout for two-level compositing.
+  nodes_ = std::make_unique<NodeLayout>(group_);
+  if (!nodes_->nodesAreBlocks()) {  // rare: mpirun --map-by node, for one
+    nodes_.reset();
+    group_ = ownGroup_ = NodeLayout::groupedByNode(group_);
+    nodes_ = std::make_unique<NodeLayout>(group_);
+  }
+  composite_.nodes = nodes_.get();
+}
+
+FrameRenderer::~FrameRenderer() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (finalized) return;
+  nodes_.reset();
+  shared_.reset();
+  if (ownGroup_ != MPI_COMM_NULL) MPI_Comm_free(&ownGroup_);
+}
+
+SharedImages* FrameRenderer::partialsMemory() const { return shared_ ? shared_.get() : nodes_ ? nodes_->shared() : nullptr; }
 
 std::shared_ptr<const farm::BrickVolume> FrameRenderer::step(int index) {
   const uint64_t before = cache_.stats().loads;
@@ -332,7 +362,8 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
   const Decomposition& split = splitFor(frame, cam, {&tf});
   const double renderedBefore = stats_.renderSeconds;
   // Collective (it may grow the shared memory): every rank renders the same request.
-  const farm::PixelMemory into = shared_ ? shared_->partialMemory(req.width, req.height) : farm::PixelMemory{};
+  SharedImages* const memory = partialsMemory();
+  const farm::PixelMemory into = memory ? memory->partialMemory(req.width, req.height) : farm::PixelMemory{};
   const farm::PartialImage local =
       farm::renderPartial(frame.volume, cam, tf, settings_, split.box(rank_), stats_, fx, into);
   if (size_ > 1) exchangeRenderTimes(stats_.renderSeconds - renderedBefore);
