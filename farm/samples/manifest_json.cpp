@@ -215,6 +215,8 @@ Json layerFilesJson(const SampleManifest& m, const ManifestFiles& f) {
   Json out = Json::object();
   for (int k = 0; k < kLayerKinds && k < int(f.layers.size()); ++k) out[layerKindName(layerKind(k))] = f.layers[size_t(k)];
   return out;
+}
+
 // What the values mean: the variable, its units (null when not given) and
 // the data values at the transfer function's x = 0 and 1 (its axis).
 Json variableJson(const SampleManifest& m) {
