@@ -21,6 +21,10 @@ enum class DatasetSource { MarschnerLobb, TaylorGreen, SphereShells, Vdb };
 enum class Interpolation { Trilinear, Nearest };
 enum class Classification { Point, PreIntegrated };
 enum class Shading { None, Phong };
+// How shading takes the gradient (docs/rendering.md, "Gradients"): central
+// differences of the reconstruction, the same from a gradient channel built
+// once per step (precomputed), or the trilinear cell's own slopes (trilinear).
+enum class Gradient { CentralDifferences, Precomputed, Trilinear };
 enum class ImageFormat { Png, Jpeg, Raw };
 enum class KeyframeEasing { Linear, Smooth, Spline };
 enum class TransferKind { Gaussian, Piecewise };
@@ -49,10 +53,20 @@ struct QualitySpec {
   float earlyTermination = 0.998f;
   Interpolation interpolation = Interpolation::Trilinear;
   Classification classification = Classification::Point;
+  // Accuracy on request (docs/accuracy.md): the PSNR in dB the job accepts
+  // against its converged render; the farm then chooses step, classification
+  // and termination, except those the job file sets itself (the *Given flags).
+  std::optional<float> targetPsnr;
+  bool stepGiven = false, classificationGiven = false, terminationGiven = false;
+  // Estimate every frame's or view's error as it renders (a few percent of the
+  // render time) and report it; false: no estimate, no statistics line.
+  bool estimate = true;
+  int line = 0;  // of <quality> in the job file, 0 when absent
 };
 
 struct EffectsSpec {
   Shading shading = Shading::None;
+  Gradient gradient = Gradient::CentralDifferences;
   bool timeBlend = false;
 };
 
@@ -137,9 +151,11 @@ struct JobSpec {
   uint64_t memoryPerRank = 0;        // bytes a rank may hold; 0: the node's MemAvailable over its ranks (farm-render --memory-per-rank)
   std::vector<std::string> warnings; // "file:line: message": accepted, but worth telling the user (a gap in a time series)
   std::string balance = "view";      // worker: view|static (data-parallel boxes per view, or fixed)
+  std::string marcher;               // the inner loop's width: "" best, scalar|SSE4|AVX2|AVX3 (farm-render --marcher)
 };
 
 const char* toString(JobKind k);
+const char* toString(Gradient g);
 const char* toString(DatasetSource s);
 const char* toString(Interpolation i);
 const char* toString(Classification c);

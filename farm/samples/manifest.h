@@ -14,12 +14,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "farm/core/bounds.h"
 #include "farm/job/job_spec.h"
+#include "farm/samples/manifest_accuracy.h"
 #include "farm/samples/sample_layout.h"
 #include "farm/volume/brick_volume.h"
 
@@ -32,6 +34,7 @@ struct ManifestFiles {     // the files of one ring at one time step
   std::vector<std::string> depth;        // version 1: one per curve, empty without depth layers
   std::vector<std::vector<std::string>> layers;  // version 2: per layer kind, one per channel group; empty without
   std::vector<std::string> allFiles() const;
+  std::optional<StripAccuracy> accuracy; // the strips' estimated error (jobs with the estimate)
 };
 
 struct ManifestRing {

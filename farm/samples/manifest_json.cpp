@@ -347,6 +347,7 @@ std::string manifestJson(const SampleManifest& m) {
       Json entry = {{"timestep", f.timestep},
                     {"curveGroups", f.curveGroups},
                     {"color", f.color.empty() ? Json(nullptr) : Json(f.color)}};
+      entry["accuracy"] = f.accuracy ? accuracyJson(*f.accuracy) : Json(nullptr);
       if (m.version < 2) entry["depth"] = f.depth;
       else entry["layers"] = layerFilesJson(m, f);
       files.push_back(entry);
@@ -497,6 +498,11 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
       if (r.has(files[t], "color")) f.color = r.text(files[t], "color", fw);
       if (m.version < 2) readDepthFiles(r, files[t], fw, m, f);
       else readLayerFiles(r, files[t], fw, m, f);
+      if (r.has(files[t], "accuracy")) try {
+          f.accuracy = parseStripAccuracy(files[t]["accuracy"]);
+        } catch (const std::invalid_argument& e) {
+          r.fail(fw + ".accuracy", e.what());
+        }
       const std::vector<std::string> names = f.allFiles();
       for (const std::string& name : names)  // a viewer opens them beside the manifest, never elsewhere
         if (name.empty() || name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos)

@@ -1,6 +1,6 @@
 // What a sample set stores per curve and pixel, and how, in 8-bit channels
-// (docs/explorer.md, "What a sample set stores"; bench_preview_fidelity
-// measured the choices).
+// (docs/explorer.md, "What a sample set stores"; explorer.fidelity_test
+// measures the result against farm-render).
 //
 // Maps: each curve alone at peak opacity kMapPeakOpacity (per voxel), its
 // optical depth over the whole ray tau = -ln T (no early termination), in a

@@ -2,7 +2,7 @@
 // stores of each curve (CurveSample, decoded from the strips) and a user's
 // colour C_i and opacity alpha_i per curve, the colour the farm's render with
 // that transfer function would show (docs/explorer.md, "Recolouring";
-// bench_preview_fidelity measures it against farm::render).
+// tests/explorer/fidelity_test.py measures it against farm-render).
 //
 // Curve i at opacity alpha_i has optical depth x_i = tau_i * k_i,
 // k_i = opacityScale(alpha_i, peak) (map_coding.h), and colour

@@ -6,8 +6,8 @@
 // (alpha 0.5) and whose colour is C is the same thing: its opacity is curve
 // k's alone, and its colour is C wherever curve k is visible, because every
 // node carries C. (Nodes of other colours tint the flanks of curve k; the
-// colour moments of the depth layers follow that, bench_preview_fidelity
-// measures it.) The difference is then only the code (8-bit log optical
+// colour moments of the depth layers follow that; explorer.fidelity_test
+// measures the whole.) The difference is then only the code (8-bit log optical
 // depth, map_coding.h) and JPEG. Measured on these scenes (96x96, 6 curves,
 // every curve alone; 8-bit steps):
 //   no JPEG:  mean <= 0.05, max 2 (the log code's step and the rounding)

@@ -38,6 +38,8 @@ std::pair<int, int> parseIndexRange(const std::string& text, const char* what);
 std::unique_ptr<TaskReporter> startReporting(const TaskCli& cli, TaskOptions& options, int ranks,
                                              const std::vector<std::string>& nodes);
 // Sends the result (exit code 0) or the failure (else), and waits for the answer.
-void finishReporting(TaskReporter& reporter, int exitCode, const std::string& output, double seconds);
+// `accuracy`: what TaskOptions::accuracy heard ("" when nothing).
+void finishReporting(TaskReporter& reporter, int exitCode, const std::string& output, double seconds,
+                     const std::string& accuracy = "");
 
 }  // namespace worker
