@@ -2,6 +2,7 @@
 // view the manifest places, exactly as recolorView does, and explains bad input.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -163,8 +164,9 @@ TEST(FarmRecolor, ASetWrittenBeforeTheOneManifestStillRecolours) {
       ++lit;
       litToo += mixed.rgb[p] + mixed.rgb[p + 1] + mixed.rgb[p + 2] > 20;
     }
-  EXPECT_GT(lit, 20u);  // of the view's 8 x 8
-  EXPECT_GT(double(litToo), 0.95 * double(lit));
+  std::printf("lit then: %zu of the view's 8 x 8 pixels, lit today too: %zu\n", lit, litToo);
+  EXPECT_EQ(lit, 24u);  // the stored picture's: the check is not empty
+  EXPECT_EQ(litToo, lit);
   // Opacity acts on old sets too: every opacity a tenth, a fainter picture.
   const ImageRGB8 faint = recolorView(m, strips, ring.views[1], colors, {0.025f, 0.1f, 0, 0.05f}, RecolorBlend::Mix);
   double sum = 0, sumFaint = 0;
@@ -224,9 +226,12 @@ TEST(FarmRecolor, DepthOrderShowsTheFrontSubrangeAsADirectRenderDoes) {
   const double depth = agreement(readPng((dir / "depth.png").string()));
   std::printf("pixels showing the direct render's dominant colour: depth order %.1f%%, weighted %.1f%%\n",
               100 * depth, 100 * weighted);
-  // Measured: 69.8 % against 42.2 % (the colours between the nodes, which the
-  // direct render interpolates, make the dominant channel a closer call than
-  // with flat colours).
+  // Measured: 69.8 % against 42.2 % (71.0 % from a set at JPEG quality 100,
+  // so not JPEG's error). Version 1 reached 75 %: here the three curves meet
+  // as films within one voxel at the outer shell's edge (the trilinear ramp
+  // from 0 to 1 crosses every curve), which the 8-bit depth codes of version 2
+  // (a third of a voxel at this size) order less surely than version 1's
+  // 16-bit lossless depths did (docs/explorer.md "Fidelity", sphere-shells).
   EXPECT_GT(depth, 0.65);
   EXPECT_GT(depth, weighted + 0.25);
 }

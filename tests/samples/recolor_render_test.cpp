@@ -8,15 +8,22 @@
 // node carries C. (Nodes of other colours tint the flanks of curve k; the
 // colour moments of the depth layers follow that; explorer.fidelity_test
 // measures the whole.) The difference is then only the code (8-bit log optical
-// depth, map_coding.h) and JPEG. Measured on these scenes (96x96, 6 curves,
-// every curve alone; 8-bit steps):
-//   no JPEG:  mean <= 0.05, max 2 (the log code's step and the rounding)
-//   JPEG q95, RGB strips: mean 0.2-0.3, max 8.
-//            Tolerances: mean < 0.5/255, max <= 12/255.
+// depth, map_coding.h) and JPEG. A code of the log optical depth is worth up
+// to 3.6 8-bit steps of opacity (where tau is about 1; steepestCodeStep), a
+// code of version 1's linear opacity one step, so the tolerances of then,
+// counted in codes of JPEG error, grow by that factor. Measured on these
+// scenes (96x96, 6 curves, every curve alone; 8-bit steps):
+//   no JPEG:  mean <= 0.14, max 2 (half the steepest code and the rounding;
+//             version 1: mean <= 0.02, max 1)
+//   JPEG q95, RGB strips: mean <= 0.67, max 26, about 7 codes at the
+//             steepest step (version 1: mean 0.18-0.29, max 8 codes).
+//            Tolerances: mean < 1/255, max <= 9 codes at the steepest step
+//            (32/255; version 1: 12 codes, 12/255).
 //   (A YCbCr 4:4:4 JPEG measured mean 0.45-0.64, max 20-26, from chroma
 //   crosstalk: why strips are RGB JPEGs, packed_jpeg.h.)
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -131,13 +138,22 @@ const Case kCases[] = {{"marschner-lobb", DatasetSource::MarschnerLobb, {30, 60,
                        {"taylor-green", DatasetSource::TaylorGreen, {200, 110, 1}},
                        {"sphere-shells", DatasetSource::SphereShells, {75, 20, 1}}};
 
+// The largest change of a curve's opacity at the maps' peak between two
+// neighbouring codes, in 8-bit steps (3.6, where tau is about 1).
+double steepestCodeStep() {
+  double worst = 0;
+  for (int c = 0; c < 255; ++c)
+    worst = std::max(worst, 255 * (std::exp(-kOpticalDepthCode.decode(c)) - std::exp(-kOpticalDepthCode.decode(c + 1))));
+  return worst;
+}
+
 TEST(RecolorVsDirectRender, WithoutJpegOnlyQuantisationDiffers) {
   for (const Case& cs : kCases) {
     const Scene s = makeScene(cs.source, 48, 6);
     const Error e = worstOverCurves(s, cs.view, 96, 96, 0, false);
     std::printf("%-15s no JPEG:  mean %.3f, mean over visible %.3f, max %d (8-bit steps)\n", cs.name, e.mean,
                 e.meanVisible, e.max);
-    EXPECT_LE(e.max, 2) << cs.name;  // the code's step and the rounding of C * opacity
+    EXPECT_LE(e.max, 0.5 * steepestCodeStep() + 0.5) << cs.name;  // half a code and the rounding of C * opacity
   }
 }
 
@@ -150,10 +166,10 @@ TEST(RecolorVsDirectRender, JpegQuality95StaysWithinTheStatedTolerance) {
     RecordProperty(std::string(cs.name) + "_mean", std::to_string(e.mean));
     RecordProperty(std::string(cs.name) + "_max", std::to_string(e.max));
     EXPECT_STREQ(stripJpegColorTransform(), "RGB");
-    // The log code of the optical depth turns JPEG's error of a code or two at
-    // edges into a few percent of tau (measured: mean <= 0.67, max <= 24).
+    // JPEG's error of a few codes at edges, each worth up to steepestCodeStep()
+    // (measured: mean <= 0.67, max 26; see the top of this file).
     EXPECT_LT(e.mean, 1.0) << cs.name;
-    EXPECT_LE(e.max, 32) << cs.name;
+    EXPECT_LE(e.max, 9 * steepestCodeStep()) << cs.name;
   }
 }
 
