@@ -6,7 +6,7 @@
 //
 // A model is what a piece of the ray adds up to: a colour image (point or
 // pre-integrated classification, shaded or not, with surface hits or not) or
-// N opacity maps at once (sample images, with the half-opacity depth or not).
+// N opacity maps at once (sample images, with depth layers or not).
 // Its parameters live here; its arithmetic over lanes in
 // marcher_model-inl.h. The frame's choices are template parameters, so an
 // effect that is off has no code in the loop.
@@ -14,7 +14,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -148,7 +150,7 @@ struct ColorModel {
   static constexpr bool kShaded = kShade;
   static constexpr bool kHits = kSurfaces;
   static constexpr bool kMaps = false;
-  static constexpr bool kHalfDepth = false;
+  static constexpr bool kWithLayers = false;
   Classify cls;
   double stopT;  // 1 - early termination
   Lighting light;
@@ -160,41 +162,92 @@ struct ColorModel {
 
 // N opacity maps at once (sample images): one brick walk and one set of
 // values per piece, an accumulator per map; a map stops at its own early
-// termination, the ray when every map has. With kDepth also the ray distance
-// where each map's opacity first reaches one half.
-template <class Classify, bool kDepth>
+// termination, the ray when every map has. With kLayers also, per map, what a
+// viewer needs to composite the maps in depth order (docs/explorer.md,
+// "What a sample set stores"): the pieces whose opacity exceeds `runOpacity`
+// (a piece cut short: that share of it) from the first one up to the next
+// piece at or below it form the map's first run, and the run and the other
+// pieces each keep their opacity and opacity-weighted depth (the piece's
+// midpoint); every piece adds what it adds to the map's opacity (T alpha)
+// times the hat weights of the neighbouring colour nodes, u = (x - node) *
+// nodeScale clamped to [0, 1] (up) and -u clamped (down). Only pieces of
+// non-zero opacity count, so a map skipped where it has none changes nothing.
+template <class Classify, bool kLayers>
 struct MapsModel {
   static constexpr int kMaxMaps = 64;
+  struct Layers {
+    double runT[kMaxMaps];  // transmittance where the first run ends (1 before it)
+    double runW[kMaxMaps], runS[kMaxMaps];    // sum of opacity, of opacity * depth, in the first run
+    double restW[kMaxMaps], restS[kMaxMaps];  // the same over the other pieces
+    double up[kMaxMaps], down[kMaxMaps];      // sum of T * opacity * hat weight of the next, the previous node
+    int32_t state[kMaxMaps];                  // 0 before the first run, 1 in it, 2 after
+  };
+  struct NoLayers {};
   struct Ray {
     double T[kMaxMaps];
-    float halfDepth[kMaxMaps];
     int live;
+    std::conditional_t<kLayers, Layers, NoLayers> layers;
   };
   static constexpr bool kPreIntegrated = Classify::kPreIntegrated;
   static constexpr bool kShaded = false;
   static constexpr bool kHits = false;
   static constexpr bool kMaps = true;
-  static constexpr bool kHalfDepth = kDepth;
+  static constexpr bool kWithLayers = kLayers;
   using TapType = NoTap;
   const Classify* maps;  // one per map
   int count;
   double stopT;
+  const float* nodes = nullptr;  // kLayers: one per map, normalised value
+  float nodeScale = 1;
+  double runOpacity = 0;  // of a piece
 
   Ray start() const {
     Ray ray;
-    for (int i = 0; i < count; ++i) ray.T[i] = 1, ray.halfDepth[i] = -1;
+    for (int i = 0; i < count; ++i) ray.T[i] = 1;
+    if constexpr (kLayers)
+      for (int i = 0; i < count; ++i) resetLayers(ray.layers, i);
     ray.live = count;
     return ray;
+  }
+  static void resetLayers(Layers& l, int i) {
+    l.runT[i] = 1, l.runW[i] = l.runS[i] = l.restW[i] = l.restS[i] = l.up[i] = l.down[i] = 0, l.state[i] = 0;
+  }
+  // Map i's layers after a piece of opacity a > 0 (T before it, Tn after),
+  // normalised value x, midpoint depth, `fraction` of a whole step: the one
+  // arithmetic of every lane width.
+  void addLayers(Layers& l, int i, double T, double a, double Tn, float x, float depth, double fraction) const {
+    const double seen = T * a;  // what the piece adds to the map's opacity
+    const bool above = a > (fraction == 1.0 ? runOpacity : runOpacity * fraction);
+    if (l.state[i] == 0 && above) l.state[i] = 1;
+    else if (l.state[i] == 1 && !above) l.state[i] = 2;
+    const double d = double(depth);
+    if (l.state[i] == 1) {
+      l.runT[i] = Tn;
+      l.runW[i] += a;
+      l.runS[i] += a * d;
+    } else {
+      l.restW[i] += a;
+      l.restS[i] += a * d;
+    }
+    const float u = (x - nodes[i]) * nodeScale;
+    l.up[i] += seen * double(std::min(std::max(u, 0.0f), 1.0f));
+    l.down[i] += seen * double(std::min(std::max(-u, 0.0f), 1.0f));
   }
   bool transparent(float x0, float x1) const {
     for (int i = 0; i < count; ++i)
       if (!maps[i].transparent(x0, x1)) return false;
     return true;
   }
-  // ray = from, the maps in use only: a whole Ray is kMaxMaps (772 bytes).
+  // ray = from, the maps in use only: a whole Ray is kMaxMaps.
   void assign(Ray& ray, const Ray& from) const {
     std::copy_n(from.T, count, ray.T);
-    std::copy_n(from.halfDepth, count, ray.halfDepth);
+    if constexpr (kLayers) {
+      Layers& l = ray.layers;
+      const Layers& f = from.layers;
+      std::copy_n(f.runT, count, l.runT), std::copy_n(f.runW, count, l.runW), std::copy_n(f.runS, count, l.runS);
+      std::copy_n(f.restW, count, l.restW), std::copy_n(f.restS, count, l.restS);
+      std::copy_n(f.up, count, l.up), std::copy_n(f.down, count, l.down), std::copy_n(f.state, count, l.state);
+    }
     ray.live = from.live;
   }
 };

@@ -582,16 +582,20 @@ class MapsLanes {
   MapsLanes(const Model& m, const simd::PacketTables& tables) : m_(m), tables_(tables), maps_(m.count) {}
 
   void reset(size_t l) {
-    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = 1, acc_.half[i][l] = -1;
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = 1;
+    if constexpr (Model::kWithLayers)
+      for (int i = 0; i < maps_; ++i) Model::resetLayers(layers_[l], i);
     acc_.live[l] = maps_;
   }
   // A map ray: its maps in use only, not all kMaxMaps.
   void store(size_t l, typename Model::Ray& r) const {
-    for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l], r.halfDepth[i] = acc_.half[i][l];
+    for (int i = 0; i < maps_; ++i) r.T[i] = acc_.T[i][l];
+    if constexpr (Model::kWithLayers) copyLayers(layers_[l], r.layers);
     r.live = acc_.live[l];
   }
   void load(size_t l, const typename Model::Ray& r) {
-    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = r.T[i], acc_.half[i][l] = r.halfDepth[i];
+    for (int i = 0; i < maps_; ++i) acc_.T[i][l] = r.T[i];
+    if constexpr (Model::kWithLayers) copyLayers(r.layers, layers_[l]);
     acc_.live[l] = r.live;
   }
   Regs loadRegs() const { return {}; }
@@ -605,7 +609,7 @@ class MapsLanes {
     const DI di;
     const auto* maps = m_.maps;
     const MF sm = W::maskOf(df, sample);
-    const VD stop = hn::Set(dd, m_.stopT), zero = hn::Zero(dd), halfD = hn::Set(dd, 0.5);
+    const VD stop = hn::Set(dd, m_.stopT), zero = hn::Zero(dd);
     const VF x = hn::Load(df, P.x);
     MD in[kHalves];
     for (size_t h = 0; h < kHalves; ++h) in[h] = W::halfMask(h, sample);
@@ -654,27 +658,29 @@ class MapsLanes {
         a = W::loadDoubles(as);
       }
       Doubles Tn;
-      uint32_t cross = 0, closed = 0;
-      MD add[kHalves], crossing[kHalves];
+      uint32_t added = 0, closed = 0;
+      MD add[kHalves];
       for (size_t h = 0; h < kHalves; ++h) {
         add[h] = hn::And(open[h], a.h[h] > zero);
         Tn.h[h] = hn::IfThenElse(add[h], hn::Sub(Tm.h[h], hn::Mul(Tm.h[h], a.h[h])), Tm.h[h]);
-        crossing[h] = hn::And(add[h], hn::And(Tm.h[h] > halfD, Tn.h[h] <= halfD));
-        cross |= W::halfBits(h, crossing[h]);
+        added |= W::halfBits(h, add[h]);
         closed |= W::halfBits(h, hn::And(add[h], Tn.h[h] <= stop));
       }
       W::storeDoubles(Tn, T);
-      if constexpr (Model::kHalfDepth) {
-        // Linear in opacity within the piece that crosses one half.
-        if (cross) {
-          Doubles f;
-          for (size_t h = 0; h < kHalves; ++h)
-            f.h[h] = hn::Div(hn::Sub(Tm.h[h], halfD), hn::Sub(Tm.h[h], hn::IfThenElse(crossing[h], Tn.h[h], zero)));
-          const VF depth = hn::Add(hn::Load(df, P.start), hn::Mul(hn::Load(df, P.length), W::toFloats(f)));
-          hn::Store(hn::IfThenElse(W::maskOf(df, cross), depth, hn::Load(df, acc_.half[i])), df, acc_.half[i]);
+      if constexpr (Model::kWithLayers) {
+        // Lane by lane in the model's own arithmetic (MapsModel::addLayers): every width alike.
+        if (added) {
+          HWY_ALIGN double Tb[N], ab[N];
+          W::storeDoubles(Tm, Tb), W::storeDoubles(a, ab);
+          for (uint32_t b = added; b; b &= b - 1) {
+            const size_t l = W::lowestLane(b);
+            const float depth = P.start[l] + 0.5f * P.length[l];
+            const double fraction = (ends >> l) & 1u ? P.fraction[l] : 1.0;
+            m_.addLayers(layers_[l], i, Tb[l], ab[l], T[l], P.x[l], depth, fraction);
+          }
         }
       }
-      (void)cross;
+      (void)added;
       if (closed) live = hn::Sub(live, hn::IfThenElseZero(hn::RebindMask(di, W::maskOf(df, closed)), hn::Set(di, 1)));
     }
     hn::Store(live, di, acc_.live);
@@ -684,13 +690,20 @@ class MapsLanes {
  private:
   struct Acc {
     HWY_ALIGN double T[kMaps][N];
-    HWY_ALIGN float half[kMaps][N];
     HWY_ALIGN int32_t live[N];
   };
+  template <class L>
+  void copyLayers(const L& from, L& to) const {
+    std::copy_n(from.runT, maps_, to.runT), std::copy_n(from.runW, maps_, to.runW), std::copy_n(from.runS, maps_, to.runS);
+    std::copy_n(from.restW, maps_, to.restW), std::copy_n(from.restS, maps_, to.restS);
+    std::copy_n(from.up, maps_, to.up), std::copy_n(from.down, maps_, to.down), std::copy_n(from.state, maps_, to.state);
+  }
   const Model& m_;
   const simd::PacketTables& tables_;
   int maps_;
   Acc acc_{};
+  // With layers, a ray's MapsModel::Layers per lane (updated lane by lane).
+  std::conditional_t<Model::kWithLayers, typename Model::Layers[N], char> layers_{};
 };
 
 }  // namespace HWY_NAMESPACE

@@ -295,7 +295,7 @@ class PacketMarcher {
       hn::Store(x, df, P.x);
       if constexpr (Model::TapType::kOn) hn::Store(k, di, P.k);
       if constexpr (Model::kShaded) hn::Store(px, df, P.px), hn::Store(py, df, P.py), hn::Store(pz, df, P.pz);
-      if constexpr (Model::kMaps && Model::kHalfDepth) hn::Store(start, df, P.start), hn::Store(length, df, P.length);
+      if constexpr (Model::kMaps && Model::kWithLayers) hn::Store(start, df, P.start), hn::Store(length, df, P.length);
     }
     if constexpr (kHits) {
       if (hitNow) takeHits(hitNow, H_[pp_]);

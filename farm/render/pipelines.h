@@ -22,7 +22,7 @@ using Accesses = List<OneStep<TrilinearSampler>, OneStep<NearestSampler>, TwoSte
                       TwoSteps<NearestSampler>>;
 
 // Colour images (classification x shading x surface hits) and opacity maps
-// (classification x half-opacity depth). Lights, shadows and clipping are
+// (classification x depth layers). Lights, shadows and clipping are
 // inputs of these, not other models.
 using Models = List<march::ColorModel<march::PointClassify, false, false>,
                     march::ColorModel<march::PointClassify, true, false>,

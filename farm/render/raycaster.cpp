@@ -175,10 +175,24 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
   return img;
 }
 
+// A map's layers from the model's sums.
+template <class Layers>
+MapLayer layerOf(const Layers& l, int i, double T) {
+  MapLayer m;
+  constexpr double kMax = 1e30;  // T = 0: an opaque map
+  m.tau = float(T > 0 ? std::min(kMax, -std::log(T)) : kMax);
+  m.runTau = float(l.runT[i] > 0 ? std::min(kMax, -std::log(l.runT[i])) : kMax);
+  if (l.runW[i] > 0) m.runDepth = float(l.runS[i] / l.runW[i]);
+  if (l.restW[i] > 0) m.restDepth = float(l.restS[i] / l.restW[i]);
+  const double opacity = 1 - T;  // the sum of what every piece added
+  if (opacity > 0) m.up = float(std::min(1.0, l.up[i] / opacity)), m.down = float(std::min(1.0, l.down[i] / opacity));
+  return m;
+}
+
 template <class Access, class Model>
 std::vector<PartialImage> renderMapsWith(const Access& access, const Model& model, const Camera& cam,
                                          const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                         std::vector<std::vector<float>>* depth, const march::RayEffects& fx) {
+                                         MapLayers* layers, const march::RayEffects& fx) {
   const int n = model.count;
   FrameSetup fs;
   if (!setupOf(access, cam, s, owned, fs))
@@ -190,13 +204,14 @@ std::vector<PartialImage> renderMapsWith(const Access& access, const Model& mode
   maps.reserve(size_t(n));
   for (int i = 0; i < n; ++i) maps.emplace_back(cam.width(), cam.height(), fs.rect);
   const Rect2i r = maps.front().rect();
-  if (depth) depth->assign(size_t(n), std::vector<float>(size_t(r.area()), -1.0f));
+  if (layers) layers->pixels.assign(size_t(n), std::vector<MapLayer>(size_t(r.area())));
   if (r.empty()) return maps;
   marchPixels(f, cam, fs.voxelZero, r, s, model.start(), stats, [&](int x, int y, const typename Model::Ray& res) {
     for (int i = 0; i < n; ++i) {
       const float a = std::clamp(float(1.0 - res.T[i]), 0.0f, 1.0f);
       maps[size_t(i)].at(x, y) = {a, a, a, a};
-      if (depth) (*depth)[size_t(i)][size_t(y - r.y0) * r.width() + (x - r.x0)] = res.halfDepth[i];
+      if constexpr (Model::kWithLayers)
+        layers->pixels[size_t(i)][size_t(y - r.y0) * r.width() + (x - r.x0)] = layerOf(res.layers, i, res.T[i]);
     }
   });
   return maps;
@@ -235,7 +250,7 @@ A accessOf(const FrameVolume& v) {
 template <class M>
 bool modelMatches(const Choice& c) {
   if (M::kPreIntegrated != (c.classification == Classification::PreIntegrated)) return false;
-  if constexpr (M::kMaps) return M::kHalfDepth == c.depth;
+  if constexpr (M::kMaps) return M::kWithLayers == c.depth;
   else return M::kShaded == c.shade && M::kHits == c.surfaces;
 }
 
@@ -306,7 +321,7 @@ PartialImage render(const FrameVolume& v, const Camera& cam, const TransferTable
 
 std::vector<PartialImage> renderMaps(const FrameVolume& v, const Camera& cam, const std::vector<TransferTable>& tfs,
                                      const RenderSettings& s, const Bounds3i& owned, RenderStats& stats,
-                                     std::vector<std::vector<float>>* depth, const ClipRegion* clip) {
+                                     MapLayers* layers, const ClipRegion* clip) {
   const auto start = std::chrono::steady_clock::now();
   const int n = int(tfs.size());
   if (n < 1 || n > march::MapsModel<march::PointClassify, false>::kMaxMaps)
@@ -314,14 +329,17 @@ std::vector<PartialImage> renderMaps(const FrameVolume& v, const Camera& cam, co
   march::RayEffects fx;
   if (clip && !clip->empty()) fx.clip = clip;
   const double stopT = 1.0 - double(s.earlyTermination);
-  const Choice c{&v, s.interpolation, s.classification, false, false, depth != nullptr};
+  if (layers && int(layers->nodes.size()) != n)
+    throw std::invalid_argument("renderMaps: layers need one node per map, got " + std::to_string(layers->nodes.size()));
+  const Choice c{&v, s.interpolation, s.classification, false, false, layers != nullptr};
   auto out = withPipeline<true, std::vector<PartialImage>>(c, [&](const auto& access, auto modelTag) {
     using M = typename decltype(modelTag)::type;
     using Classify = std::remove_cv_t<std::remove_pointer_t<decltype(M::maps)>>;
     std::vector<Classify> classes;
     for (const TransferTable& t : tfs) classes.push_back(classifyOf<Classify>(t));
-    const M model{classes.data(), n, stopT};
-    return renderMapsWith(access, model, cam, s, owned, stats, depth, fx);
+    M model{classes.data(), n, stopT};
+    if (layers) model.nodes = layers->nodes.data(), model.nodeScale = layers->nodeScale, model.runOpacity = layers->runOpacity;
+    return renderMapsWith(access, model, cam, s, owned, stats, layers, fx);
   });
   stats.renderSeconds += secondsSince(start);
   return out;

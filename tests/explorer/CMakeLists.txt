@@ -16,7 +16,8 @@ set(VOLFARM_EXPLORER_TESTS
   context_test.Context             240
   context_test.ASetWrittenBefore   120
   workflow_test.Workflow           480
-  workflow_test.Problems           240)
+  workflow_test.Problems           240
+  fidelity_test.Fidelity           900)
 list(LENGTH VOLFARM_EXPLORER_TESTS n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

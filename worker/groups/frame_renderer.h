@@ -44,7 +44,7 @@ struct FrameRequest {
   std::vector<farm::RangeSpec> ranges;     // Gaussian subranges (ignored by piecewise)
   int curve = -1;                          // >= 0: the opacity map of this curve alone
   int width = 0, height = 0;
-  bool halfOpacityDepth = false;           // also the depth where opacity reaches 0.5 (groups of one rank)
+  bool layers = false;                     // maps: also their depth layers (groups of one rank)
   // The accuracy estimate's renders (farm/accuracy, worker/jobs/job_accuracy.h):
   // this quality instead of the job's, and the counters kept apart from the
   // job's statistics (they are the estimate's cost), the balancer not taught.
@@ -72,6 +72,8 @@ class FrameRenderer {
   // Every curve's opacity map in one pass (sample images; request.curve is
   // ignored), composited like render(): on group rank 0, one per curve. A
   // map may cover only part of the frame (its rect): transparent elsewhere.
+  // Each curve alone at peak opacity farm::kMapPeakOpacity, without early
+  // termination (the maps store optical depth, farm/samples/map_coding.h).
   std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
   // Loads the next time step in the direction time moves while each frame
@@ -83,9 +85,9 @@ class FrameRenderer {
   const farm::RenderStats& stats() const { return stats_; }
   // The volume this rank holds of time step `index` (loaded when needed).
   std::shared_ptr<const farm::BrickVolume> heldStep(int index) { return step(index); }
-  // After a request with halfOpacityDepth: per pixel of the frame (row-major),
-  // the ray distance from the eye where curve c's opacity first reaches 0.5, or -1.
-  const std::vector<float>& halfOpacityDepth(int curve = 0) const { return depth_.at(size_t(curve)); }
+  // After renderMaps with request.layers: per curve, per pixel of the frame
+  // (row-major), its depth layers (farm::MapLayer; nothing outside the maps' rect).
+  const std::vector<std::vector<farm::MapLayer>>& mapLayers() const { return layers_; }
   // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
   int loads() const { return int(cache_.stats().loads); }
   // Time steps the renderer keeps: those of one frame (memory_model.h), and
@@ -172,7 +174,7 @@ class FrameRenderer {
   double lightLoadSeconds_ = 0;  // shadows' coarse copies and light volumes, counted as loading
   farm::RenderStats stats_;
   farm::PartialImage frame_;  // the last frame of renderInPlace (may borrow shared_)
-  std::vector<std::vector<float>> depth_;  // per curve, the whole frame
+  std::vector<std::vector<farm::MapLayer>> layers_;  // per curve, the whole frame
   // The transfer functions of the last few renders (rebuilt only when the
   // ranges or the step change: pre-integration costs milliseconds, and the
   // accuracy checks' renders at other steps come between a job's frames) and

@@ -74,7 +74,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   FrameRequest req = request(view, setting);
   req.width = width;
   req.height = height;
-  req.halfOpacityDepth = false;
+  req.layers = false;
   req.stats = &stats_;
   const uint64_t before = stats_.samples;
   const double start = MPI_Wtime(), cpuStart = farm::processCpuSeconds();

@@ -10,7 +10,7 @@
 import { loadManifest } from './manifest.js';
 import { StripLoader } from './loader.js';
 import { Renderer } from './renderer.js';
-import { dragCamera, nearestView, blendedViews, clampZenith, wrap360 } from './sphere.js';
+import { dragCamera, nearestView, blendedViews, clampZenith, wrap360, angularDistance } from './sphere.js';
 import { TransferWidget } from './transfer.js';
 import { KeyframeList } from './keyframes.js';
 import { jobXml, parseJobXml, checkVideo, timingSeconds, num } from './job-xml.js';
@@ -96,6 +96,7 @@ async function start() {
   let extra = { effects: {}, extra: [] };  // what an imported job had that the page does not edit
   let exportTried = false;                 // the keyframe problem is a hint until the job is asked for
   if (!manifest.depth) $('depth-order-label').hidden = true;
+  $('no-depth-note').hidden = manifest.depth;
   $('depth-order').checked = manifest.depth;
 
   // --- time steps -------------------------------------------------------
@@ -169,15 +170,31 @@ async function start() {
       window.explorer.frames++;
     });
   }
+  // The camera of the picture on screen (what a keyframe stores): the sampled
+  // view shown, or with blending the blend's (the free camera, its zenith
+  // within the rings'); zoom and roll act on the picture as on the farm's camera.
+  function shownCamera() {
+    if (!$('blend-views').checked) {
+      const ring = manifest.rings[current.ring];
+      return { azimuth: ring.azimuths[current.view], zenith: ring.zenith };
+    }
+    const z = manifest.rings.map((r) => r.zenith);
+    return { azimuth: camera.azimuth, zenith: Math.min(Math.max(...z), Math.max(Math.min(...z), camera.zenith)) };
+  }
   function updateStatus() {
     const v = shownView();
     const ring = manifest.rings[current.ring];
+    // A keyframe takes the view shown (shownCamera); say when the free camera is off it.
+    const s = shownCamera();
+    const off = !previewView && (angularDistance(s.azimuth, v.azimuth) > 0.05 || Math.abs(s.zenith - v.zenith) > 0.05);
+    $('view-status').dataset.offView = off ? 'true' : 'false';
     const step = manifest.timesteps[v.slot];
     const time = context.timeText(step);
     $('view-status').textContent =
       (previewView ? `path preview: ${$('preview-label').textContent}\n` : '') +
       `view: ring ${ring.index} (zenith ${num(ring.zenith, 1)}°), view ${current.view} (azimuth ${num(ring.azimuths[current.view], 1)}°)\n` +
       `camera: azimuth ${num(v.azimuth, 1)}°, zenith ${num(v.zenith, 1)}°, zoom ×${v.zoom.toFixed(2)}, roll ${num(v.roll, 0)}°\n` +
+      (off ? `shown: azimuth ${num(s.azimuth, 1)}°, zenith ${num(s.zenith, 1)}° (a keyframe takes the shown view)\n` : '') +
       `time step ${step}${time ? ', ' + time : ''} (${v.slot + 1} of ${manifest.timesteps.length}; ${loader.readyCount()} loaded)`;
     $('time-label').textContent = context.stepText(step);
     cells.forEach((c, i) => (i === v.slot ? (c.dataset.current = '') : delete c.dataset.current));
@@ -303,8 +320,8 @@ async function start() {
     return t.toDataURL('image/jpeg', 0.8);
   }
   function keyframeOfView() {
-    return { azimuth: camera.azimuth, zenith: camera.zenith, zoom: camera.zoom, roll: camera.roll,
-             time: manifest.timesteps[camera.slot], ranges: transfer.values() };
+    return { ...shownCamera(), zoom: camera.zoom, roll: camera.roll, time: manifest.timesteps[camera.slot],
+             ranges: transfer.values() };
   }
   function showKeyframe(k) {
     stopPreview();
@@ -579,7 +596,7 @@ async function start() {
   });
 
   window.explorer = { manifest, context, camera, keyframes, transfer, loader, renderer, problems, preview, store, frames: 0,
-                      current: () => current, shownView, setSlot, setZoom, draw, jobXml: currentJobXml, showKeyframe, checkFarm };
+                      current: () => current, shownView, shownCamera, setSlot, setZoom, draw, jobXml: currentJobXml, showKeyframe, checkFarm };
   restoreWork();
   // The video's settings open where there is room for them; closed, their summary says them.
   $('video-settings').open = $('side').clientWidth >= 900 || $('side').clientHeight >= 640;
