@@ -14,8 +14,8 @@
 
 #include "farm/image/image_io.h"
 #include "farm/samples/manifest.h"
-#include "farm/samples/recolor_view.h"
 #include "farm/samples/packed_jpeg.h"
+#include "farm/samples/recolor_view.h"
 #include "farm/transfer/transfer_function.h"
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
@@ -173,12 +173,12 @@ TEST(LivePreview, ASamplesJobShowsItsLatestViewAsTheExplorerFirstShowsIt) {
   index %= m.views;
   int ring = 0;
   while (index >= int(m.rings[size_t(ring)].views.size())) index -= int(m.rings[size_t(ring)].views.size()), ++ring;
-  std::vector<farm::ImageRGB8> strips;
-  for (const std::string& name : m.rings[size_t(ring)].files[size_t(t)].curveGroups) strips.push_back(farm::decodeJpeg((set / name).string()));
+  const farm::RingStrips strips = farm::readRingStrips(m, set.string(), m.rings[size_t(ring)], t);
+  const farm::RecolorBlend blend = m.depthLayers ? farm::RecolorBlend::DepthOrder : farm::RecolorBlend::Mix;  // the page's first choice
   std::vector<farm::Color> colors;
   for (int c = 0; c < m.curves; ++c) colors.push_back(farm::defaultCurveColor(c, m.curves));
   const std::vector<float> alphas(size_t(m.curves), 1.0f);
-  const farm::ImageRGB8 expected = farm::recolorView(strips, m.rings[size_t(ring)].views[size_t(index)], colors, alphas);
+  const farm::ImageRGB8 expected = farm::recolorView(m, strips, m.rings[size_t(ring)].views[size_t(index)], colors, alphas, blend);
   const farm::ImageRGB8 preview = farm::readPng(file.string());
   ASSERT_EQ(preview.width, expected.width);
   EXPECT_LT(meanAbs(preview, expected), 3.0) << "the view before its strips' JPEG loss";
@@ -186,7 +186,7 @@ TEST(LivePreview, ASamplesJobShowsItsLatestViewAsTheExplorerFirstShowsIt) {
   std::vector<float> firstOnly(size_t(m.curves), 0.0f);
   firstOnly[0] = 1.0f;
   const double near = meanAbs(preview, expected),
-               far = meanAbs(preview, farm::recolorView(strips, m.rings[size_t(ring)].views[size_t(index)], colors, firstOnly));
+               far = meanAbs(preview, farm::recolorView(m, strips, m.rings[size_t(ring)].views[size_t(index)], colors, firstOnly, blend));
   std::printf("samples preview: view %d (time step slot %d, ring %d, view %d): %.2f from it, %.2f from its first curve alone\n",
               line.at("index"), t, ring, index, near, far);
   EXPECT_GT(far, 2 * near + 0.5);

@@ -265,7 +265,15 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
     if (!layout.colorStrips) {  // else it is the colour view, kept as it was rendered
       std::vector<farm::Color> colors;
       for (int c = 0; c < layout.curves; ++c) colors.push_back(farm::defaultCurveColor(c, layout.curves));
-      res.lastView = farm::recolorView(packed.strips(), rect, colors, std::vector<float>(size_t(layout.curves), 1.0f));
+      // As the explorer first shows it: default colours at full opacity, in
+      // depth order where the set has its layers.
+      farm::RingStrips rs;
+      rs.maps = packed.strips();
+      if (layers)
+        for (int k = 0; k < farm::kLayerKinds; ++k) rs.layers.push_back(layers->strips(farm::layerKind(k)).strips());
+      res.lastView = farm::recolorView(farm::makeSampleManifest(job, info, layout), rs, rect, colors,
+                                       std::vector<float>(size_t(layout.curves), 1.0f),
+                                       layers ? farm::RecolorBlend::DepthOrder : farm::RecolorBlend::Mix);
     }
   }
   const auto start = Clock::now();
