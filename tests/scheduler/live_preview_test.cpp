@@ -181,7 +181,11 @@ TEST(LivePreview, ASamplesJobShowsItsLatestViewAsTheExplorerFirstShowsIt) {
   const farm::ImageRGB8 expected = farm::recolorView(m, strips, m.rings[size_t(ring)].views[size_t(index)], colors, alphas, blend);
   const farm::ImageRGB8 preview = farm::readPng(file.string());
   ASSERT_EQ(preview.width, expected.width);
-  EXPECT_LT(meanAbs(preview, expected), 3.0) << "the view before its strips' JPEG loss";
+  // The preview is the view before its strips' JPEG loss. Manifest v2's
+  // log-coded optical depth (one code up to 3.6 steps of opacity) and the depth
+  // layers through JPEG put the page's recolouring 5.1 levels away on average
+  // (v1's linear maps, weighted: 1.5).
+  EXPECT_LT(meanAbs(preview, expected), 7.0) << "the view before its strips' JPEG loss";
   // Not any recolouring of it: the first curve alone looks otherwise (this volume's views alike are symmetric).
   std::vector<float> firstOnly(size_t(m.curves), 0.0f);
   firstOnly[0] = 1.0f;
