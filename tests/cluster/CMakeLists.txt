@@ -4,14 +4,15 @@
 # takes is derived from that folder, so two build trees' suites run side by side.
 # Without root or namespaces the fixture says why and the tests skip.
 # The tests take the cluster one at a time (RESOURCE_LOCK): some of them fail
-# and heal its nodes.
+# and heal its nodes. Its coming up and going down hold the lock too, and so do
+# the explorer's browser tests, which a change of the host's links breaks.
 set(VOLFARM_CLUSTER_DIR ${CMAKE_CURRENT_BINARY_DIR}/cluster)
 set(VOLFARM_CLUSTER_ENV "VOLFARM_SLURM_DIR=${VOLFARM_CLUSTER_DIR};VOLFARM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 add_test(NAME cluster_up COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_fixture.sh up --nodes 3 --cpus 2
          --slurmd-timeout 5 --share ${PROJECT_BINARY_DIR} --share ${PROJECT_SOURCE_DIR})
 add_test(NAME cluster_down COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster_fixture.sh down)
-set_tests_properties(cluster_up PROPERTIES FIXTURES_SETUP volfarm_cluster TIMEOUT 60 ENVIRONMENT "${VOLFARM_CLUSTER_ENV}")
-set_tests_properties(cluster_down PROPERTIES FIXTURES_CLEANUP volfarm_cluster TIMEOUT 60 ENVIRONMENT "${VOLFARM_CLUSTER_ENV}")
+set_tests_properties(cluster_up PROPERTIES FIXTURES_SETUP volfarm_cluster RESOURCE_LOCK volfarm_cluster TIMEOUT 60 ENVIRONMENT "${VOLFARM_CLUSTER_ENV}")
+set_tests_properties(cluster_down PROPERTIES FIXTURES_CLEANUP volfarm_cluster RESOURCE_LOCK volfarm_cluster TIMEOUT 60 ENVIRONMENT "${VOLFARM_CLUSTER_ENV}")
 
 # volfarm_cluster_mpi_test(NAME HOSTS TARGET [ARGS...]): TARGET under mpirun on
 # the simulated nodes, one rank per slot of HOSTS (node1:2,node2:2).

@@ -26,6 +26,9 @@ foreach(i RANGE 0 ${last} 2)
   list(GET VOLFARM_EXPLORER_TESTS ${j} timeout)
   add_test(NAME explorer.${suite} COMMAND /usr/bin/python3 -m unittest -v ${suite}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(explorer.${suite} PROPERTIES TIMEOUT ${timeout}
+  # Not beside the simulated cluster's tests: their veths and bridges change
+  # the host's network, and Chromium then fails its page loads
+  # (net::ERR_NETWORK_CHANGED).
+  set_tests_properties(explorer.${suite} PROPERTIES TIMEOUT ${timeout} RESOURCE_LOCK volfarm_cluster
     ENVIRONMENT "VOLFARM_BINARY_DIR=${PROJECT_BINARY_DIR};VOLFARM_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
