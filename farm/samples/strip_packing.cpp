@@ -89,4 +89,17 @@ void blitView(ImageRGB8& strip, const Rect2i& rect, const ImageRGB8& view) {
                 &strip.rgb[(size_t(rect.y0 + y) * strip.width + size_t(rect.x0)) * 3]);
 }
 
+ImageRGB8 copyView(const ImageRGB8& strip, const Rect2i& rect) {
+  if (rect.empty() || rect.x1 > strip.width || rect.y1 > strip.height || rect.x0 < 0 || rect.y0 < 0)
+    throw std::invalid_argument("copyView: rectangle " + rect.toString() + " lies outside its strip");
+  ImageRGB8 view;
+  view.width = rect.width();
+  view.height = rect.height();
+  view.rgb.resize(size_t(view.width) * size_t(view.height) * 3);
+  for (int y = 0; y < view.height; ++y)
+    std::copy_n(&strip.rgb[(size_t(rect.y0 + y) * strip.width + size_t(rect.x0)) * 3], size_t(view.width) * 3,
+                &view.rgb[size_t(y) * view.width * 3]);
+  return view;
+}
+
 }  // namespace farm

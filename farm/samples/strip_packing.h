@@ -47,5 +47,7 @@ float packedOpacity(const std::vector<ImageRGB8>& strips, int curve, int x, int 
 ImageRGB8 makeStrip(int views, int viewWidth, int viewHeight);
 // Copies a view into its rectangle of a strip.
 void blitView(ImageRGB8& strip, const Rect2i& rect, const ImageRGB8& view);
+// The view in rectangle `rect` of a strip, as an image of its own.
+ImageRGB8 copyView(const ImageRGB8& strip, const Rect2i& rect);
 
 }  // namespace farm

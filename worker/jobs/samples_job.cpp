@@ -267,11 +267,18 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
       for (int c = 0; c < layout.curves; ++c) colors.push_back(farm::defaultCurveColor(c, layout.curves));
       // As the explorer first shows it: default colours at full opacity, in
       // depth order where the set has its layers.
+      // Recoloured from copies of that view's pixels, not of the ring's strips.
+      const auto viewOfStrips = [&](const std::vector<farm::ImageRGB8>& strips) {
+        std::vector<farm::ImageRGB8> views;
+        for (const farm::ImageRGB8& strip : strips) views.push_back(farm::copyView(strip, rect));
+        return views;
+      };
       farm::RingStrips rs;
-      rs.maps = packed.strips();
+      rs.maps = viewOfStrips(packed.strips());
       if (layers)
-        for (int k = 0; k < farm::kLayerKinds; ++k) rs.layers.push_back(layers->strips(farm::layerKind(k)).strips());
-      res.lastView = farm::recolorView(farm::makeSampleManifest(job, info, layout), rs, rect, colors,
+        for (int k = 0; k < farm::kLayerKinds; ++k) rs.layers.push_back(viewOfStrips(layers->strips(farm::layerKind(k)).strips()));
+      res.lastView = farm::recolorView(farm::makeSampleManifest(job, info, layout), rs,
+                                       farm::Rect2i{0, 0, rect.width(), rect.height()}, colors,
                                        std::vector<float>(size_t(layout.curves), 1.0f),
                                        layers ? farm::RecolorBlend::DepthOrder : farm::RecolorBlend::Mix);
     }
