@@ -346,7 +346,8 @@ class Checker {
     if (compression_ & (kZip | kBlosc)) {
       const int64_t chunk = w_.read<int64_t>(what);
       if (chunk <= 0) {  // stored raw: exactly the values
-        if (uint64_t(-chunk) != bytes) w_.corrupt(what + ": a raw chunk of " + std::to_string(-chunk) + " bytes for " + std::to_string(bytes));
+        const uint64_t raw = 0 - uint64_t(chunk);  // in unsigned arithmetic: -INT64_MIN is no int64_t
+        if (raw != bytes) w_.corrupt(what + ": a raw chunk of " + std::to_string(raw) + " bytes for " + std::to_string(bytes));
         w_.skip(bytes, what);
       } else {
         if (compression_ & kBlosc) bloscChunk(w_, uint64_t(chunk), bytes, what);
