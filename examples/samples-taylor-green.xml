@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The sample-image set ("object movie") of the thesis configuration:
      5 rings x 18 views of 256x256 per time step, six Gaussian opacity maps per
-     view packed three per RGB JPEG (quality 60), for the 4 time steps of the
+     view packed three per RGB JPEG (quality 60, the maps 70), for the 4 time steps of the
      decaying Taylor-Green vortex at 96^3. The keyframe only adds a colour strip
      per ring rendered with its ranges (its camera and time are not used: the
      views are the rings', at zoom 1). The dataset's units and time per step

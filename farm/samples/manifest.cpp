@@ -74,6 +74,7 @@ SampleManifest makeSampleManifest(const JobSpec& job, const VolumeInfo& info, co
   m.width = l.width;
   m.height = l.height;
   m.jpegQuality = job.samples.jpegQuality;
+  m.mapQuality = mapJpegQuality(job.samples.jpegQuality);
   m.colorTransform = stripJpegColorTransform();
   m.zenithSteps = l.zenithSteps;
   m.azimuthSteps = l.azimuthSteps;

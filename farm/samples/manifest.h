@@ -60,6 +60,7 @@ struct SampleManifest {
   float fovDegrees = 30, zoom = 1;
   // images
   int width = 0, height = 0, jpegQuality = 0;
+  int mapQuality = 0;  // of the maps' strips (map_coding.h mapJpegQuality); sets before it: jpegQuality
   std::string chromaSubsampling = "4:4:4";
   std::string colorTransform;  // of the packed strips: "RGB" (none) or "YCbCr" (packed_jpeg.h)
   // layout

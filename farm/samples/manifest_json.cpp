@@ -286,6 +286,7 @@ std::string manifestJson(const SampleManifest& m) {
   j["image"] = {{"width", m.width},
                 {"height", m.height},
                 {"jpegQuality", m.jpegQuality},
+                {"mapQuality", m.mapQuality},
                 {"chromaSubsampling", m.chromaSubsampling},
                 {"colorTransform", m.colorTransform},
                 {"background", "#000000"}};
@@ -415,6 +416,8 @@ SampleManifest parseManifestJson(const std::string& text, const std::string& fil
   m.width = r.integer(im, "width", "image", 1);
   m.height = r.integer(im, "height", "image", 1);
   m.jpegQuality = r.integer(im, "jpegQuality", "image", 1);
+  // Optional: sets written before it coded their maps at jpegQuality too.
+  m.mapQuality = r.has(im, "mapQuality") ? r.integer(im, "mapQuality", "image", 1) : m.jpegQuality;
   m.chromaSubsampling = r.text(im, "chromaSubsampling", "image");
   m.colorTransform = r.text(im, "colorTransform", "image");
   const Json& l = r.field(j, "layout", "");

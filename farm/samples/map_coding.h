@@ -30,6 +30,17 @@ struct OpticalDepthCode {
 };
 constexpr OpticalDepthCode kOpticalDepthCode{};
 
+// The JPEG quality of the maps' strips: the job's jpeg-quality, at least
+// kMinMapJpegQuality. The maps are the error the preview amplifies most (a
+// code is 3.8 % of tau, up to 3.6 levels of 255 in colour, where a layer's
+// code is a linear 1/255): measured on explorer.fidelity_test's sets, maps at
+// 60 cost the sharp shells 13 dB (29.7 dB; 42.7 dB with maps at 100), at 70
+// they reach the goal in every row (30.8 dB) for 2-3 % more bytes per set.
+constexpr int kMinMapJpegQuality = 70;
+constexpr int mapJpegQuality(int jpegQuality) {
+  return jpegQuality > kMinMapJpegQuality ? jpegQuality : kMinMapJpegQuality;
+}
+
 // A value in [0, 1] as a byte and back (shares, depths, colour moments).
 uint8_t encodeUnit(double v);
 inline double decodeUnit(double code) { return code / 255.0; }

@@ -215,13 +215,6 @@ class Fidelity(unittest.TestCase):
         r = m['rings'][ring]
         return r['azimuths'][view], r['zenith']
 
-    # Rows known to miss the goal, with the floor they must keep: issue 21 is
-    # open on them. sphere-shells' flat shells sit on the curves' centres, where
-    # the maps' optical-depth model over-predicts by about 10 % and the films at
-    # the outer shell's edge tie the curves' depth order (docs/explorer.md,
-    # "Fidelity"); measured 29.7 dB.
-    KNOWN_SHORTFALLS = {('sphere-shells', 1, 1, 'default'): 29.5}
-
     def test_preview_against_the_farm(self):
         if not self.sets:
             self.skipTest('no sample set could be made')
@@ -239,10 +232,6 @@ class Fidelity(unittest.TestCase):
                     farm = self.farm(s, az, zen, ranges, SIZE, f'r{ring}v{view}-{cname.replace(" ", "_")}')
                     db, p99 = psnr(page, farm)
                     goal = GOAL_DEFAULT if cname == 'default' else GOAL_CHANGED
-                    floor = self.KNOWN_SHORTFALLS.get((name, ring, view, cname))
-                    if floor is not None and db < goal:
-                        print(f'{name} ring {ring} view {view} {cname}: known shortfall, {db:.1f} dB < {goal} (floor {floor})')
-                        goal = floor
                     self.rows.append((name, f'ring {ring} view {view} ({az:g}°, {zen:g}°)', cname, db, p99))
                     print(f'{name} ring {ring} view {view} {cname}: {db:.1f} dB, p99 {p99}', flush=True)
                     if db < goal:

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "farm/samples/manifest.h"
+#include "farm/samples/map_coding.h"
 #include "tests/scratch_dir.h"
 
 namespace farm {
@@ -76,6 +77,7 @@ TEST(Manifest, RoundTrips) {
     EXPECT_EQ(r.width, 40);
     EXPECT_EQ(r.height, 30);
     EXPECT_EQ(r.jpegQuality, 77);
+    EXPECT_EQ(r.mapQuality, 77);  // above the maps' floor: the job's
     EXPECT_EQ(r.chromaSubsampling, "4:4:4");
     EXPECT_EQ(r.colorTransform, m.colorTransform);
     EXPECT_FALSE(r.colorTransform.empty());
@@ -169,6 +171,21 @@ TEST(Manifest, SaysWhatTheValuesAndStepsMean) {
   EXPECT_FLOAT_EQ(mask.normalise(3), 0.5f);
 }
 
+TEST(Manifest, TheMapsTakeAtLeastQuality70) {
+  // The optical-depth maps' JPEG errors are what the preview amplifies most
+  // (map_coding.h mapJpegQuality; explorer.fidelity_test's shells miss the
+  // goal with maps at the default 60).
+  JobSpec job = richJob();
+  job.samples.jpegQuality = 60;  // the default
+  const SampleManifest m = makeSampleManifest(job, someInfo(), makeSampleLayout(job, 4));
+  const fs::path dir = freshDir("manifest_map_quality");
+  writeManifest(dir.string(), m);
+  const SampleManifest r = readManifest(dir.string());
+  EXPECT_EQ(r.jpegQuality, 60);
+  EXPECT_EQ(r.mapQuality, 70);
+  EXPECT_EQ(mapJpegQuality(90), 90);
+}
+
 TEST(Manifest, StringsAreEscaped) {
   SampleManifest m = richManifest();
   m.job = std::string("a\"b\\c\n\t\x01 ü/<>", 14);
@@ -195,6 +212,7 @@ TEST(Manifest, ASetWrittenBeforeTheOneManifestStillReads) {
     EXPECT_EQ(r.job, "before-one-manifest");
     EXPECT_EQ(r.datasetSource, "gen:taylor-green");
     EXPECT_EQ(r.datasetGrid, "");  // not written then
+    EXPECT_EQ(r.mapQuality, r.jpegQuality);  // nor the maps' own quality: they had the strips'
     EXPECT_EQ(r.curves, 4);
     EXPECT_EQ(r.timesteps, (std::vector<int>{0, 1}));
     EXPECT_TRUE(r.poleAware);

@@ -73,6 +73,7 @@ TEST(SamplesJob, WritesEveryStripAndAManifestThatFindsThem) {
   EXPECT_EQ(m.curves, 4);
   EXPECT_EQ(m.views, 18);
   EXPECT_EQ(m.jpegQuality, 80);
+  EXPECT_EQ(m.mapQuality, 80);
   EXPECT_EQ(m.dims, (farm::Vec3i{24, 24, 24}));
   ASSERT_EQ(m.rings.size(), 3u);
   EXPECT_FLOAT_EQ(m.rings[0].zenith, 30);

@@ -287,7 +287,7 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   const int quality = job.samples.jpegQuality;
   for (int g = 0; g < int(packed.strips().size()); ++g) {
     res.bytes += farm::writeStripJpeg(inDir(dir, farm::curveStripName(task.timestep, ring.index, g, layout.curves)),
-                                      packed.strips()[size_t(g)], quality);
+                                      packed.strips()[size_t(g)], farm::mapJpegQuality(quality));
     ++res.files;
   }
   if (layout.colorStrips) {
