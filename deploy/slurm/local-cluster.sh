@@ -235,6 +235,19 @@ kill_node() {
 start_slurmd() {
   local name=$1
   "$DIR/agent" "$name" slurmd -f "$CONF" -N "$name"
+  wait_slurmd_listens "$name" || die "$name's slurmd does not listen on port $SLURMD_PORT (logs in $DIR/log)"
+}
+
+# slurmctld may still call a crashed node IDLE when it comes back, so its state
+# alone does not say that the new slurmd takes launches: its port must be open.
+wait_slurmd_listens() {
+  local pid
+  pid=$(node_pid "$1")
+  for _ in $(seq 200); do
+    [ -n "$(nsenter -t "$pid" -n -- ss -Htln "sport = :$SLURMD_PORT" 2>/dev/null)" ] && return 0
+    sleep 0.05
+  done
+  return 1
 }
 
 wait_node_in_slurm() {
