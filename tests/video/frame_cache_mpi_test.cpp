@@ -146,6 +146,51 @@ TEST(FrameRendererCache, RepeatedFramesOfOneStepLoadNothingMore) {
   EXPECT_EQ(renderer.loads(), 2);
 }
 
+// Shadows: the light volume depends on the time step and the ranges' opacity,
+// not on the step or classification a render asks for, so the accuracy
+// pilot's and checks' renders (FrameRequest::quality) between a job's frames
+// build none of their own (they once rebuilt it per render: a 12-frame shadows
+// orbit spent more in its pilot than in its frames). The frames are those of
+// a renderer that never saw another quality.
+TEST(FrameRendererCache, OtherQualitiesShareTheLightVolumeOfTheStepAndRanges) {
+  JobSpec job = prefetchVideo(false);
+  job.dataset.timesteps = 1;
+  job.scene.light.kind = LightKind::Scene;
+  job.scene.light.direction = normalize(Vec3f{0.3f, -0.5f, -1.0f});
+  job.scene.shadows = ShadowSpec{};
+  const auto source = makeVolumeSource(job.dataset);
+  const std::vector<FrameParams> frames = interpolateFrames(job);
+  const auto request = [&](const FrameParams& fp) {
+    return worker::FrameRequest{fp.view, 0, fp.ranges, -1, job.video.width, job.video.height};
+  };
+  QualitySpec other = job.quality;
+  other.step = 2;
+  other.classification = Classification::PreIntegrated;
+  worker::FrameRenderer plain(MPI_COMM_WORLD, job, source);
+  const std::vector<PartialImage> expected = {plain.render(request(frames.front())), plain.render(request(frames.back()))};
+  worker::FrameRenderer mixed(MPI_COMM_WORLD, job, source);
+  std::vector<PartialImage> got;
+  RenderStats pilotStats;
+  for (const FrameParams& fp : {frames.front(), frames.back()}) {
+    for (float step : {0.5f, 2.0f, 4.0f}) {  // the pilot's and the checks' renders
+      worker::FrameRequest r = request(fp);
+      other.step = step;
+      r.quality = other;
+      r.stats = &pilotStats;
+      mixed.render(r);
+    }
+    got.push_back(mixed.render(request(fp)));
+  }
+  EXPECT_EQ(plain.lightBuilds(), 1);
+  EXPECT_EQ(mixed.lightBuilds(), 1) << "renders at other steps and classifications rebuilt the light volume";
+  expectSameFrames(expected, got);
+  // Other ranges are another light volume.
+  worker::FrameRequest brighter = request(frames.front());
+  brighter.ranges.front().alpha = 0.9f;
+  mixed.render(brighter);
+  EXPECT_EQ(mixed.lightBuilds(), 2);
+}
+
 TEST(FrameRendererFrames, RenderOwnsItsFrameAndInPlaceGivesTheSamePixels) {
   const JobSpec job = prefetchVideo(false);  // static boxes: the same view gives the same pixels
   const auto source = makeVolumeSource(job.dataset);

@@ -263,7 +263,6 @@ const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::Range
   j.quality = quality;
   tables_.push_front({ranges, quality, std::make_unique<farm::TransferTable>(farm::makeTransferTable(j, ranges))});
   if (tables_.size() > kBakedTables) tables_.pop_back();
-  lightTable_ = nullptr;  // a new table may take an old one's address: the light volume is its own
   return *tables_.front().table;
 }
 
@@ -282,9 +281,17 @@ const std::vector<farm::TransferTable>& FrameRenderer::curveTables(const farm::Q
   return curves_.front().second;
 }
 
-const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::TransferTable& tf) {
-  // tableFor keeps one table while the ranges hold: its address names the transfer function.
-  if (light_ && lightStep_ == step && lightTable_ == &tf) return *light_;
+const farm::LightVolume& FrameRenderer::lightVolume(int step, const std::vector<farm::RangeSpec>& ranges,
+                                                   const farm::TransferTable& tf) {
+  // The sweep reads only the per-voxel opacity of the ranges (TransferTable::voxelAlphaAt),
+  // which neither the step nor the classification changes: the accuracy pilot's
+  // and checks' renders at other settings share the frame's light volume.
+  const auto sameOpacity = [](const farm::RangeSpec& a, const farm::RangeSpec& b) {
+    return a.index == b.index && a.alpha == b.alpha;
+  };
+  if (light_ && lightStep_ == step && lightRanges_.size() == ranges.size() &&
+      std::equal(ranges.begin(), ranges.end(), lightRanges_.begin(), sameOpacity))
+    return *light_;
   const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<const farm::CoarseVolume> coarse;
   for (const auto& [s, c] : coarse_)
@@ -299,7 +306,8 @@ const farm::LightVolume& FrameRenderer::lightVolume(int step, const farm::Transf
   light_ = std::make_unique<farm::LightVolume>(*coarse, source_->info(), tf,
                                                farm::directionalLightOf(job_.scene.light).towards);
   lightStep_ = step;
-  lightTable_ = &tf;
+  lightRanges_ = ranges;
+  ++lightBuilds_;
   lightLoadSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   syncLoadStats();
   return *light_;
@@ -367,6 +375,13 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
   return frame;
 }
 
+void FrameRenderer::prepare(const FrameRequest& req) {
+  const LoadedFrame frame = loadFrame(req.time);
+  if (req.curve >= 0) return;
+  if (surfaces_) surfaces_->forStep(frame.nearestStep, *frame.nearestVolume);
+  if (job_.scene.shadows) lightVolume(frame.nearestStep, req.ranges, tableFor(req.ranges, job_.quality));
+}
+
 farm::PartialImage FrameRenderer::render(const FrameRequest& req) {
   renderInPlace(req);
   // A frame in the shared window is copied (the next frame rewrites it); one of its own is handed over.
@@ -392,7 +407,7 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
     fx.surfaces = scene.get();
   }
   const farm::TransferTable& tf = tableFor(req.ranges, quality);
-  if (job_.scene.shadows) fx.shadows = &lightVolume(frame.nearestStep, tf);
+  if (job_.scene.shadows) fx.shadows = &lightVolume(frame.nearestStep, req.ranges, tf);
   const Decomposition& split = splitFor(frame, cam, {&tf});
   farm::RenderStats& counted = req.stats ? *req.stats : stats_;
   const double renderedBefore = counted.renderSeconds;

@@ -76,6 +76,12 @@ class FrameRenderer {
   // termination (the maps store optical depth, farm/samples/map_coding.h).
   std::vector<farm::PartialImage> renderMaps(const FrameRequest& request);
 
+  // Collective over the group: loads what a frame of `request` needs, as the
+  // job's own frames load it (its time steps; the light volume of its ranges
+  // for shadows; its isosurfaces), so that the accuracy estimate's renders can
+  // measure their own work apart from the job's loading.
+  void prepare(const FrameRequest& request);
+
   // Loads the next time step in the direction time moves while each frame
   // renders, when this rank's memory budget holds the steps the frame uses
   // plus one (the largest step loaded so far as the measure). The loading
@@ -90,6 +96,8 @@ class FrameRenderer {
   const std::vector<std::vector<farm::MapLayer>>& mapLayers() const { return layers_; }
   // Time steps loaded so far (cache misses and prefetches): the proof that steps are not reloaded per frame.
   int loads() const { return int(cache_.stats().loads); }
+  // Light volumes built for shadows (one per time step and ranges while they hold).
+  int lightBuilds() const { return lightBuilds_; }
   // Time steps the renderer keeps: those of one frame (memory_model.h), and
   // one more where its memory budget has room for it.
   int stepsKept() const { return int(cache_.keep()); }
@@ -191,12 +199,14 @@ class FrameRenderer {
   farm::ClipRegion clip_;
   std::unique_ptr<farm::SceneSurfaces> surfaces_;
   // Shadows: the coarse copy of the whole step (every rank the same) and the
-  // light volume of the last frame's step and transfer function.
-  const farm::LightVolume& lightVolume(int step, const farm::TransferTable& tf);
+  // light volume of the last frame's step and ranges (whatever the quality).
+  const farm::LightVolume& lightVolume(int step, const std::vector<farm::RangeSpec>& ranges,
+                                       const farm::TransferTable& tf);
   std::list<std::pair<int, std::shared_ptr<const farm::CoarseVolume>>> coarse_;
   std::unique_ptr<farm::LightVolume> light_;
   int lightStep_ = -1;
-  const farm::TransferTable* lightTable_ = nullptr;
+  std::vector<farm::RangeSpec> lightRanges_;
+  int lightBuilds_ = 0;
 };
 
 }  // namespace worker

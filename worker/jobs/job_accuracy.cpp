@@ -76,6 +76,11 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   req.height = height;
   req.layers = false;
   req.stats = &stats_;
+  // What the job's own frame of this view loads (its steps, light volume,
+  // surfaces) is the job's work, not the estimate's: loaded before the clock starts.
+  FrameRequest own = request_(view);
+  own.layers = false;
+  renderer_.prepare(own);
   const uint64_t before = stats_.samples;
   const double start = MPI_Wtime(), cpuStart = farm::processCpuSeconds();
   farm::PilotRender out;
