@@ -10,8 +10,10 @@
 # printed beside them.
 #   bench/estimate_cost.sh BUILD_DIR [ROUNDS] [OUT_DIR]
 # ONLY=REGEX (environment): only the runs whose name matches, e.g. ONLY=' on'.
-# Jobs: examples/taylor-green-tour.xml (200 frames) and
-# examples/samples-taylor-green.xml (360 views), each on 2 ranks.
+# Jobs: examples/taylor-green-tour.xml (200 frames),
+# examples/samples-taylor-green.xml (360 views) and a shadows orbit (12 frames
+# 512x512 of Taylor-Green 128^3, phong, a scene light and shadows: the orbit of
+# bench/bench_effect_jobs.sh), each on 2 ranks.
 set -euo pipefail
 build=$1 rounds=${2:-2} out=${3:-$(mktemp -d)}
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -49,6 +51,17 @@ with_quality "$samples" "$own_samples estimate=\"false\"/>" >"$out/samples-off.x
 cp "$samples" "$out/samples-on.xml"
 with_quality "$samples" '<quality target-psnr="40" interpolation="trilinear"/>' >"$out/samples-40.xml"
 
+cat >"$out/shadows-on.xml" <<'XML'
+<job kind="video" name="shadows_orbit"><dataset source="gen:taylor-green" resolution="128" timesteps="1"/>
+  <quality step="0.5"/><effects shading="phong"/><transfer curves="6" sigma="0.05"/>
+  <scene><light type="scene" direction="0.3 -0.5 -1"/><shadows step="1"/></scene>
+  <video width="512" height="512" fps="24" duration="0.5" bitrate="4M" codec="h264" container="mkv"/>
+  <keyframe azimuth="30" zenith="65"><range index="2" alpha="0.15"/><range index="4" alpha="0.5"/><range index="5" alpha="0.9"/></keyframe>
+  <keyframe azimuth="150" zenith="65"><range index="2" alpha="0.15"/><range index="4" alpha="0.5"/><range index="5" alpha="0.9"/></keyframe>
+</job>
+XML
+with_quality "$out/shadows-on.xml" '<quality step="0.5" estimate="false"/>' >"$out/shadows-off.xml"
+
 echo
 echo "| run | CPU s (every rank) | wall s | estimated psnr | the statistics: the estimate's work |"
 echo "| --- | --- | --- | --- | --- |"
@@ -62,5 +75,9 @@ for i in $(seq "$rounds"); do
   run "samples on, round $i" "$out/samples-on.xml" "$out/samples"
 done
 run "samples target 40" "$out/samples-40.xml" "$out/samples"
+for i in $(seq "$rounds"); do
+  run "shadows off, round $i" "$out/shadows-off.xml" "$out/shadows.mkv"
+  run "shadows on, round $i" "$out/shadows-on.xml" "$out/shadows.mkv"
+done
 echo
 echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg), $(date -u '+%H:%M UTC')"

@@ -116,4 +116,21 @@ OutputAccuracy AccuracyGuard::check(PilotRenderer& checker, int view) {
   return out;
 }
 
+std::pair<int, int> checkedAround(int v, int n, int stride) {
+  const int lo = v - v % std::max(1, stride);
+  if (lo == v) return {v, v};
+  return {lo, lo + stride < n ? lo + stride : 0};
+}
+
+OutputAccuracy AccuracyGuard::between(const OutputAccuracy& a, const OutputAccuracy& b) {
+  OutputAccuracy out;
+  out.target = job_.targetPsnr;
+  out.outputs = 1;
+  out.setting = setting_;
+  out.psnr = std::min(a.psnr, b.psnr);
+  out.p999 = std::max(a.p999, b.p999);
+  total_.merge(out);
+  return out;
+}
+
 }  // namespace farm

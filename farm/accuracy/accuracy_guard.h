@@ -33,6 +33,11 @@ namespace farm {
 // takes out what the smaller size shifts (bench/video_checks.sh).
 constexpr int kCheckReduction = 16;
 
+// The checked views around view v of a closed ring of n views checked every
+// `stride`-th: {v, v} when v is checked, else the one before it and the next
+// (view 0 after the last).
+std::pair<int, int> checkedAround(int v, int n, int stride);
+
 // What the guards of a job need of its pilot (the same on every rank).
 struct PilotSummary {
   QualitySetting setting;  // the choice, or the job's own setting
@@ -63,6 +68,13 @@ class AccuracyGuard {
   // Checks output `view` at the current setting, finer while it misses the
   // target; returns what the output will say of its error once rendered with setting().
   OutputAccuracy check(PilotRenderer& checker, int view);
+
+  // An output between two checked ones (`a` and `b`, which check() returned)
+  // that is not checked itself: the worse of their estimates, rendered with
+  // setting() (which later checks only make finer). A samples job checks every
+  // worker::kSampleCheckStride-th view of a ring this way (bench_sample_checks
+  // measures it against every view's own error).
+  OutputAccuracy between(const OutputAccuracy& a, const OutputAccuracy& b);
 
   const OutputAccuracy& total() const { return total_; }
   double checkSeconds() const { return checkSeconds_; }

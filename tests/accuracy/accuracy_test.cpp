@@ -190,6 +190,35 @@ TEST(AccuracyEstimate, ChoiceStaysTwiceThePilotsFinestStepAbove) {
   }
 }
 
+// A samples job checks every kSampleCheckStride-th view of a ring; a view in
+// between takes the worse of the checked ones around it, the ring closing on
+// view 0 (bench_sample_checks measures this against every view's error).
+TEST(AccuracyGuard, ViewsBetweenCheckedOnesTakeTheWorseOfThem) {
+  EXPECT_EQ(checkedAround(0, 18, 3), std::make_pair(0, 0));
+  EXPECT_EQ(checkedAround(3, 18, 3), std::make_pair(3, 3));
+  EXPECT_EQ(checkedAround(4, 18, 3), std::make_pair(3, 6));
+  EXPECT_EQ(checkedAround(16, 18, 3), std::make_pair(15, 0));  // closed: after the last checked, view 0
+  EXPECT_EQ(checkedAround(2, 3, 3), std::make_pair(0, 0));     // one checked view for a ring of three
+  EXPECT_EQ(checkedAround(1, 1, 3), std::make_pair(0, 0));
+  EXPECT_EQ(checkedAround(5, 9, 1), std::make_pair(5, 5));     // stride 1: every view its own
+  JobSpec job = scene().job;
+  job.quality.targetPsnr = 40;
+  PilotSummary pilot;
+  pilot.setting = {Classification::Point, 0.5f, 0.99f};
+  AccuracyGuard guard(job.quality, pilot);
+  OutputAccuracy a, b;
+  a.psnr = 47.5, a.p999 = 2, a.outputs = 1, a.setting = pilot.setting;
+  b.psnr = 44.0, b.p999 = 1, b.outputs = 1, b.setting = pilot.setting;
+  const OutputAccuracy m = guard.between(a, b);
+  EXPECT_EQ(m.psnr, 44.0);
+  EXPECT_EQ(m.p999, 2);
+  EXPECT_EQ(m.outputs, 1);
+  EXPECT_EQ(m.setting, guard.setting());
+  EXPECT_EQ(*m.target, 40);
+  EXPECT_EQ(guard.total().outputs, 1);  // counted among the guard's outputs
+  EXPECT_EQ(guard.total().psnr, 44.0);
+}
+
 TEST(AccuracyEstimate, OrderFallsBackOutsideItsRange) {
   EXPECT_EQ(usableRichardsonOrder(0.2), 1.0);
   EXPECT_EQ(usableRichardsonOrder(5.0), 1.0);

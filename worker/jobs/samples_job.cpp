@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "farm/image/image_io.h"
 #include "farm/job/output_check.h"
@@ -221,10 +222,19 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
   if (layout.colorStrips && writer) colorStrip = farm::makeStrip(ring.views(), layout.width, layout.height);
   const size_t pixels = size_t(layout.width) * size_t(layout.height);
   std::vector<uint8_t> codes(pixels);
+  // Every kSampleCheckStride-th view is checked before it renders; a view
+  // between two checked ones (the ring closes on view 0) takes the worse of
+  // their estimates, so the next checked view is checked before it.
+  std::vector<std::optional<farm::OutputAccuracy>> checked(size_t(ring.views()));
+  const auto checkedView = [&](int v) {
+    if (!checked[size_t(v)]) checked[size_t(v)] = checks->guard.check(checks->checker, checks->firstView + v);
+    return *checked[size_t(v)];
+  };
   for (int v = 0; v < ring.views(); ++v) {
     FrameRequest req{viewOf(ring, v), float(task.timestep), {}, -1, layout.width, layout.height, layout.depthLayers};
-    if (checks) {  // checked before it renders; rendered with what the check leaves
-      res.accuracy.merge(checks->guard.check(checks->checker, checks->firstView + v));
+    if (checks) {  // rendered with what the checks leave
+      const auto [lo, hi] = farm::checkedAround(v, ring.views(), kSampleCheckStride);
+      res.accuracy.merge(lo == v ? checkedView(v) : checks->guard.between(checkedView(lo), checkedView(hi)));
       req.quality = farm::withSetting(job.quality, checks->guard.setting());
     }
     const auto start = Clock::now();

@@ -56,8 +56,16 @@ struct SampleTaskResult {
   farm::ImageRGB8 lastView;
 };
 
-// A samples job's accuracy checks: every view goes through the group's
-// guard before it renders (view numbers: sampleViews' order).
+// A samples job checks every this-many-th view of a ring (views 0, k, 2k, ...;
+// the ring is closed: its last views lie between its last checked one and
+// view 0), and a view between two checked ones takes the worse of their
+// estimates (farm::AccuracyGuard::between). A check costs two or three small
+// renders whatever their size; bench_sample_checks measures the strides
+// against every view's own error, bench/estimate_cost.sh the cost.
+constexpr int kSampleCheckStride = 3;
+
+// A samples job's accuracy checks: its views go through the group's guard
+// before they render (view numbers: sampleViews' order).
 struct SampleChecks {
   farm::AccuracyGuard& guard;
   GroupPilot& checker;
