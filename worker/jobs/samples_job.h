@@ -62,7 +62,7 @@ struct SampleTaskResult {
 // estimates (farm::AccuracyGuard::between). A check costs two or three small
 // renders whatever their size; bench_sample_checks measures the strides
 // against every view's own error, bench/estimate_cost.sh the cost.
-constexpr int kSampleCheckStride = 3;
+constexpr int kSampleCheckStride = 2;
 
 // A samples job's accuracy checks: its views go through the group's guard
 // before they render (view numbers: sampleViews' order).
