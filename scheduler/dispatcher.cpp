@@ -125,6 +125,13 @@ int Dispatcher::liveDone(const TaskRow& t) const {
 }
 
 std::set<int64_t> Dispatcher::takeChangedJobs() { return std::exchange(changed_, {}); }
+std::set<int64_t> Dispatcher::takeEndedJobs() { return std::exchange(ended_, {}); }
+
+bool Dispatcher::awaitsExit() const {
+  for (const auto& [id, l] : live_)
+    if (l.resultReceived || !l.failure.empty()) return true;
+  return false;
+}
 
 void Dispatcher::writeJobFile(int64_t job) {
   const fs::path file = fs::path(jobFolder(job)) / "job.xml";
@@ -310,6 +317,7 @@ void Dispatcher::taskFailed(Live& l, const std::string& error, bool counts, doub
     const auto o = live_.find(other.id());
     if (o != live_.end() && o->second.stopReason.empty()) stopLive(o->second, "cancelled", now);
   }
+  ended_.insert(t.job);
   spdlog::error("job {} failed: {}", t.job, jobError);
   if (!config_.keepTaskOutputs)
     for (const TaskRow& task : store_.tasks(t.job))
@@ -335,6 +343,7 @@ void Dispatcher::finalizeJob(int64_t job, double now) {
       if (t.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(t));
   store_.finishJobIfComplete(job, now);
   changed_.insert(job);
+  ended_.insert(job);
   spdlog::info("job {} done: {} ({} files)", job, result.string(), files.size());
 }
 
@@ -514,6 +523,7 @@ bool Dispatcher::cancelJob(int64_t job, double now) {
     if (l.task.job == job && l.stopReason.empty()) stopLive(l, "cancelled", now);
   cancelledJobs_.insert(job);
   changed_.insert(job);
+  ended_.insert(job);
   removeCancelledFolders();
   spdlog::info("job {} cancelled", job);
   return true;

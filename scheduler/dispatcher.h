@@ -55,6 +55,12 @@ class Dispatcher {
   std::string liveNodes(const TaskRow& task) const;
   std::vector<std::string> lostNodes(double now) const { return hosts_.lostNodes(now); }
   std::set<int64_t> takeChangedJobs();
+  // Jobs that ended (done, failed, cancelled) since the last call: their
+  // watchers hear it at once.
+  std::set<int64_t> takeEndedJobs();
+  // A task has sent its result or failure and its processes are about to
+  // end: the loop ticks soon to judge it (a cold launch's exit wakes nothing).
+  bool awaitsExit() const;
   int freeRanks() const;
   size_t liveTasks() const { return live_.size(); }
   std::string jobFolder(int64_t job) const;
@@ -102,7 +108,7 @@ class Dispatcher {
   Launcher& local_;
   std::string workerEndpoint_, serverPublicKey_;
   std::map<std::string, Live> live_;  // by task id "JOB/INDEX"
-  std::set<int64_t> changed_;
+  std::set<int64_t> changed_, ended_;
   JobPreviews previews_;              // the latest live preview of each job
   std::set<int64_t> cancelledJobs_;   // folders to remove once their tasks are gone
   std::map<const Launcher*, double> lastPoll_;

@@ -15,11 +15,12 @@ void JobWatches::add(const std::string& routing, const WatchStart& watch, double
   watches_[{routing, watch.requestId}] = {watch.job, now, false, watch.preview, watch.previewSent};
 }
 
-void JobWatches::sendDue(const std::set<int64_t>& changed, double now, ClientService& service, const Send& send) {
+void JobWatches::sendDue(const std::set<int64_t>& changed, const std::set<int64_t>& ended, double now,
+                         ClientService& service, const Send& send) {
   for (auto it = watches_.begin(); it != watches_.end();) {
     Watch& w = it->second;
     w.due = w.due || changed.count(w.job) > 0;
-    if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive) {
+    if ((w.due && now - w.lastSent >= kWatchMinGap) || now - w.lastSent >= kWatchKeepAlive || ended.count(w.job)) {
       bool final = false, delivered = true;
       try {
         delivered = send(it->first.first, service.progressEvent(w.job, it->first.second, now, final, w.preview ? &w.previewSent : nullptr));

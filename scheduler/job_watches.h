@@ -1,6 +1,7 @@
 // The clients watching jobs: each watch hears its job's progress when the
 // job changes (at most every kWatchMinGap seconds) and at least every
-// kWatchKeepAlive seconds, until the job ends or the client is gone.
+// kWatchKeepAlive seconds, until the job ends or the client is gone. A job's
+// end is heard at once (a tiny job's watcher waits for nothing).
 #pragma once
 
 #include <cstdint>
@@ -20,9 +21,11 @@ class JobWatches {
   using Send = std::function<bool(const std::string& routing, const std::string& body)>;
 
   void add(const std::string& routing, const WatchStart& watch, double now);
-  // Marks the watches of `changed` jobs due, sends what is due, drops the
-  // watches of jobs that ended and of clients that are gone.
-  void sendDue(const std::set<int64_t>& changed, double now, ClientService& service, const Send& send);
+  // Marks the watches of `changed` jobs due, sends what is due (the watches
+  // of `ended` jobs at once), drops the watches of jobs that ended and of
+  // clients that are gone.
+  void sendDue(const std::set<int64_t>& changed, const std::set<int64_t>& ended, double now, ClientService& service,
+               const Send& send);
 
  private:
   struct Watch {

@@ -27,9 +27,13 @@ namespace scheduler {
 
 namespace {
 
+// Dispatch is driven by events: a client's request (a submit, a cancel), a
+// worker's message (a result) and a session's report of a task's end run the
+// dispatcher at once. The tick is for what no event tells: timeouts, and the
+// exit of a cold launch's processes (looked for every kExitTickSeconds once
+// it has sent its result).
 constexpr double kTickSeconds = 0.2;
-// With warm sessions a task starts and ends in milliseconds: the tick is what a tiny job waits for.
-constexpr double kSessionTickSeconds = 0.05;
+constexpr double kExitTickSeconds = 0.02;
 constexpr int kMessagesPerTurn = 100;  // per socket, so that neither starves the other
 
 double wallNow() {
@@ -128,6 +132,7 @@ class ServerLoop {
       const std::string id = routing.to_string();
       for (const std::string& r : out.replies) sendToClient(id, r);
       if (out.watch) watches_.add(id, *out.watch, now);
+      wake_ = true;  // a submit or cancel may free or fill ranks
     }
   }
 
@@ -151,22 +156,31 @@ class ServerLoop {
       }
       workers.send(routing, zmq::send_flags::sndmore);
       workers.send(zmq::buffer(answer), zmq::send_flags::dontwait);
+      wake_ = true;  // a result: its task is about to end
     }
   }
 
-  // The dispatcher every kTickSeconds (kSessionTickSeconds with warm
-  // sessions); then the watchers of jobs that changed.
+  // A session said a task ended.
+  void sessionWoke() {
+    if (sessions_) sessions_->drainWake();
+    wake_ = true;
+  }
+
+  // The dispatcher when an event woke the loop, else every kTickSeconds
+  // (kExitTickSeconds while a task's exit is awaited); then the watchers of
+  // jobs that changed.
   void tick(double now) {
-    if (now >= nextTick_) {
+    if (wake_ || now >= nextTick_) {
+      wake_ = false;
       try {
         dispatcher_.tick(now);
         if (sessions_) sessions_->housekeeping();  // idle ones end even when no task polls
       } catch (const std::exception& e) {
         spdlog::error("dispatcher: {}", e.what());
       }
-      nextTick_ = now + (sessions_ ? kSessionTickSeconds : kTickSeconds);
+      nextTick_ = now + (dispatcher_.awaitsExit() ? kExitTickSeconds : kTickSeconds);
     }
-    watches_.sendDue(dispatcher_.takeChangedJobs(), now, service_,
+    watches_.sendDue(dispatcher_.takeChangedJobs(), dispatcher_.takeEndedJobs(), now, service_,
                      [this](const std::string& routing, const std::string& body) { return sendToClient(routing, body); });
   }
 
@@ -201,6 +215,7 @@ class ServerLoop {
   SessionLauncher* sessions_;  // null without warm sessions
   JobWatches watches_;
   double nextTick_ = 0;
+  bool wake_ = false;  // an event since the last dispatch
 };
 
 }  // namespace
@@ -235,10 +250,12 @@ int runScheduler(const ServerConfig& config) {
       spdlog::info("stopping after {} s (--stop-after)", config.stopAfter);
       break;
     }
+    const int sessionWake = launchers.sessions ? launchers.sessions->wakeFd() : -1;
     zmq::pollitem_t items[] = {{sockets.clients.handle(), 0, ZMQ_POLLIN, 0},
-                               {sockets.workers.handle(), 0, ZMQ_POLLIN, 0}};
+                               {sockets.workers.handle(), 0, ZMQ_POLLIN, 0},
+                               {nullptr, sessionWake, ZMQ_POLLIN, 0}};
     try {
-      zmq::poll(items, 2, std::chrono::milliseconds(50));
+      zmq::poll(items, sessionWake >= 0 ? 3 : 2, std::chrono::milliseconds(50));
     } catch (const zmq::error_t& e) {
       if (e.num() == EINTR) continue;  // a signal: the loop looks at the stop flag
       throw;
@@ -246,6 +263,7 @@ int runScheduler(const ServerConfig& config) {
     const double now = wallNow();
     if (items[0].revents & ZMQ_POLLIN) loop.serveClients(now);
     if (items[1].revents & ZMQ_POLLIN) loop.serveWorkers(now);
+    if (items[2].revents & ZMQ_POLLIN) loop.sessionWoke();
     loop.tick(now);
   }
   if (dispatcher.liveTasks() > 0)

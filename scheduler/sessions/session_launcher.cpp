@@ -1,5 +1,8 @@
 #include "scheduler/sessions/session_launcher.h"
 
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -90,6 +93,15 @@ struct SessionLauncher::State {
   std::optional<SessionBudget> budget;  // with options.memoryPerNode
   std::atomic<bool> stopping{false};
   std::thread thread;
+  int wake = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);  // a task's end, for the scheduler's loop
+
+  ~State() {
+    if (wake >= 0) ::close(wake);
+  }
+  void taskEnded() {
+    const uint64_t one = 1;
+    if (wake >= 0) (void)!::write(wake, &one, sizeof one);
+  }
 
   void sendTo(const Session& s, const pb::SessionControl& c) {
     if (s.routing.empty()) return;
@@ -127,8 +139,10 @@ struct SessionLauncher::State {
       } else if (!s.pending && !s.current.empty() && m.beat().running_task().empty()) {
         // Its task ended while no scheduler listened (a restart): the output decides.
         const auto t = tasks.find(s.current);
-        if (t != tasks.end() && t->second.poll.status == LaunchStatus::Running)
+        if (t != tasks.end() && t->second.poll.status == LaunchStatus::Running) {
           t->second.poll = {LaunchStatus::Gone, -1, "it ended while the scheduler was away"};
+          taskEnded();
+        }
         s.current.clear();
         s.state = "idle";
         s.idleSince = now;
@@ -140,6 +154,7 @@ struct SessionLauncher::State {
       const auto t = tasks.find(s.current);
       if (t != tasks.end() && t->second.name == m.task_end().task() && t->second.poll.status == LaunchStatus::Running) {
         t->second.poll = {LaunchStatus::Exited, m.task_end().exit_code(), ""};
+        taskEnded();
         s.current.clear();
         if (s.state == "busy") s.state = "idle";
         s.idleSince = now;
@@ -343,6 +358,11 @@ SessionLauncher::~SessionLauncher() {
 }
 
 std::string SessionLauncher::endpoint() const { return state_->endpoint; }
+int SessionLauncher::wakeFd() const { return state_->wake; }
+void SessionLauncher::drainWake() {
+  uint64_t n = 0;
+  if (state_->wake >= 0) (void)!::read(state_->wake, &n, sizeof n);
+}
 
 bool SessionLauncher::owns(const std::string& id) const { return isSessionId(id) || inner_.owns(id); }
 double SessionLauncher::pollSeconds() const { return inner_.pollSeconds(); }

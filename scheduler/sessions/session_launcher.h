@@ -74,6 +74,11 @@ class SessionLauncher : public Launcher {
   // call it when nothing else polls.
   void housekeeping();
   std::string endpoint() const;
+  // Readable when a task has ended in its session (its poll() changed): the
+  // scheduler's loop polls it beside its sockets, so that a task's end
+  // dispatches the next one at once. Drain it with drainWake().
+  int wakeFd() const;
+  void drainWake();
 
   struct SessionInfo {
     int64_t id = 0;
