@@ -108,12 +108,34 @@ TEST(PreviewThrottle, TakesAtMostOneASecondAndAlwaysTheLast) {
     taken.push_back(i);
   }, 0.3);
   const farm::ImageRGB8 frame = pattern(400, 200);
+  EXPECT_TRUE(t.due(false));
   for (int i = 0; i < 10; ++i) t.frameDone(i, frame, false);  // within 0.3 s: the first only
+  // What a job asks before it makes a frame for the preview alone: not due, so not made.
+  EXPECT_FALSE(t.due(false));
+  EXPECT_TRUE(t.due(true));
   std::this_thread::sleep_for(std::chrono::milliseconds(350));
+  EXPECT_TRUE(t.due(false));
   t.frameDone(10, frame, false);
   t.frameDone(11, frame, false);
   t.frameDone(12, frame, true);
   EXPECT_EQ(taken, (std::vector<int>{0, 10, 12}));
+}
+
+// The job's side: a hook built on the throttle says due() as the throttle
+// does, and a plain callable is due for every frame.
+TEST(PreviewThrottle, TheJobsHookAsksTheThrottleFirst) {
+  auto throttle = std::make_shared<worker::PreviewThrottle>([](int, farm::ImageRGB8) {}, 60);
+  const worker::FrameDoneCallback hook([throttle](bool last) { return throttle->due(last); },
+                                       [throttle](int i, const farm::ImageRGB8& f, bool last) { throttle->frameDone(i, f, last); });
+  const farm::ImageRGB8 frame = pattern(64, 32);
+  ASSERT_TRUE(hook.due(false));
+  hook(0, frame, false);
+  EXPECT_FALSE(hook.due(false));  // a samples task then keeps no view and recolours nothing
+  EXPECT_TRUE(hook.due(true));
+  int calls = 0;
+  const worker::FrameDoneCallback plain = [&calls](int, const farm::ImageRGB8&, bool) { ++calls; };
+  EXPECT_TRUE(plain.due(false));
+  EXPECT_FALSE(worker::FrameDoneCallback().due(true));
 }
 
 TEST(JobPreviews, KeepsTheLatestNumberedAndRefusesWhatIsNoSmallPng) {

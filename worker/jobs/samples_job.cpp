@@ -377,7 +377,8 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
   runFrameQueue(groups, int(tasks.size()), [&](const FrameContext& ctx) {
     const SampleTask& task = tasks[size_t(ctx.frame)];
     const SampleChecks checks{guard, checker, firstView[size_t(ctx.frame)]};
-    const bool previewed = frameDone && rank == 0;  // world rank 0 sees its own group's views only
+    // World rank 0 sees its own group's views only; a preview the throttle would drop is not made.
+    const bool previewed = rank == 0 && frameDone.due(ctx.frame == int(tasks.size()) - 1);
     const SampleTaskResult r =
         renderSampleTask(renderer, job, layout, task, dir, job.quality.estimate ? &checks : nullptr, previewed);
     if (ctx.poll) ctx.poll();

@@ -98,7 +98,7 @@ class VideoSink {
     const auto start = std::chrono::steady_clock::now();
     encoder_.addFrame(f);
     encodeSeconds_ += seconds(start);
-    if (frameDone_) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
+    if (frameDone_.due(i == frames_ - 1)) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
     meter_.advance();
   }
   farm::VideoEncoder encoder_;

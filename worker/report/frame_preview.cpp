@@ -4,11 +4,12 @@
 
 namespace worker {
 
+bool PreviewThrottle::due(bool last) const { return !any_ || last || Clock::now() - lastTaken_ >= interval_; }
+
 void PreviewThrottle::frameDone(int index, const farm::ImageRGB8& frame, bool last) {
-  const Clock::time_point now = Clock::now();
-  if (any_ && !last && now - lastTaken_ < interval_) return;
+  if (!due(last)) return;
   any_ = true;
-  lastTaken_ = now;
+  lastTaken_ = Clock::now();
   ++taken_;
   sink_(index, farm::previewOf(frame));
 }

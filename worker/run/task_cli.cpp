@@ -89,7 +89,10 @@ std::unique_ptr<TaskReporter> startReporting(const TaskCli& cli, TaskOptions& op
   options.progress = [r](const farm::Progress& p) { r->progress(p); };
   if (cli.preview) {
     auto throttle = std::make_shared<PreviewThrottle>([r](int index, farm::ImageRGB8 small) { r->preview(index, std::move(small)); });
-    options.frameDone = [throttle](int index, const farm::ImageRGB8& frame, bool last) { throttle->frameDone(index, frame, last); };
+    options.frameDone = FrameDoneCallback([throttle](bool last) { return throttle->due(last); },
+                                          [throttle](int index, const farm::ImageRGB8& frame, bool last) {
+                                            throttle->frameDone(index, frame, last);
+                                          });
   }
   setFailureObserver([r](const std::string& what) { r->failure(what); });
   return reporter;
