@@ -11,6 +11,11 @@ endforeach()
 # The front door's benchmark runs farm-scheduler and farm-render as processes.
 target_link_libraries(bench_scheduler PRIVATE SQLite::SQLite3)
 add_dependencies(bench_scheduler farm-scheduler farm-client farm-render farm-assemble)
+# So does its soak (tests/scheduler/farm_soak.h).
+target_link_libraries(bench_soak PRIVATE SQLite::SQLite3)
+add_dependencies(bench_soak farm-scheduler farm-client farm-render farm-assemble)
+target_compile_definitions(bench_soak PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+target_include_directories(bench_soak PRIVATE ${PROJECT_SOURCE_DIR})
 # So does the live preview's.
 target_link_libraries(bench_preview PRIVATE SQLite::SQLite3)
 add_dependencies(bench_preview farm-scheduler farm-client farm-render)

@@ -55,3 +55,9 @@ volfarm_test(live_preview_tests SOURCES live_preview_test.cpp LIBS farm TIMEOUT 
 add_dependencies(live_preview_tests farm-scheduler farm-client farm-render)
 target_compile_definitions(live_preview_tests PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
 target_include_directories(live_preview_tests PRIVATE ${PROJECT_SOURCE_DIR})
+
+# The soak's short form: 8 clients, 60 jobs, sessions killed at random (bench/bench_soak: the long one).
+volfarm_test(soak_tests SOURCES soak_test.cpp LIBS farm volfarm_wire SQLite::SQLite3 TIMEOUT 300)
+add_dependencies(soak_tests farm-scheduler farm-client farm-render farm-assemble)
+target_compile_definitions(soak_tests PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+target_include_directories(soak_tests PRIVATE ${PROJECT_SOURCE_DIR})
