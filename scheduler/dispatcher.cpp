@@ -239,6 +239,14 @@ void Dispatcher::stopLive(Live& l, const std::string& reason, double now) {
 }
 
 void Dispatcher::judge(Live& l, int exitCode, bool exitKnown, double now) {
+  // One commit for the whole judgement (the attempt, the task, the job's end):
+  // a tiny job's end costs one fsync, not four, and a crash leaves none half done.
+  Transaction tx(store_.database());
+  judgeInTransaction(l, exitCode, exitKnown, now);
+  tx.commit();
+}
+
+void Dispatcher::judgeInTransaction(Live& l, int exitCode, bool exitKnown, double now) {
   const TaskRow& t = l.task;
   changed_.insert(t.job);
   if (l.stopReason == "cancelled") {

@@ -92,6 +92,7 @@ class Dispatcher {
   std::string noteLostNodes(Live& live, double now);
   void launch(const TaskRow& task, double now);
   void judge(Live& live, int exitCode, bool exitKnown, double now);
+  void judgeInTransaction(Live& live, int exitCode, bool exitKnown, double now);
   void taskFailed(Live& live, const std::string& error, bool counts, double now);
   void finalizeJob(int64_t job, double now);
   void stopLive(Live& live, const std::string& reason, double now);

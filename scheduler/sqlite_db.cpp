@@ -1,5 +1,7 @@
 #include "scheduler/sqlite_db.h"
 
+#include <string>
+
 #include <stdexcept>
 
 namespace scheduler {
@@ -85,18 +87,28 @@ void Database::exec(const std::string& sql) {
 int64_t Database::lastInsertId() const { return sqlite3_last_insert_rowid(db_); }
 int Database::changes() const { return sqlite3_changes(db_); }
 
-Transaction::Transaction(Database& db) : db_(db) { db_.exec("BEGIN IMMEDIATE"); }
+Transaction::Transaction(Database& db) : db_(db), level_(db.depth_ + 1) {
+  db_.exec(level_ == 1 ? "BEGIN IMMEDIATE" : "SAVEPOINT nested" + std::to_string(level_));
+  db_.depth_ = level_;
+}
 Transaction::~Transaction() {
   if (!done_) {
     try {
-      db_.exec("ROLLBACK");
+      if (level_ == 1) {
+        db_.exec("ROLLBACK");
+      } else {
+        db_.exec("ROLLBACK TO nested" + std::to_string(level_));
+        db_.exec("RELEASE nested" + std::to_string(level_));
+      }
     } catch (...) {
     }
+    db_.depth_ = level_ - 1;
   }
 }
 void Transaction::commit() {
-  db_.exec("COMMIT");
+  db_.exec(level_ == 1 ? "COMMIT" : "RELEASE nested" + std::to_string(level_));
   done_ = true;
+  db_.depth_ = level_ - 1;
 }
 
 }  // namespace scheduler

@@ -53,10 +53,14 @@ class Database {
   sqlite3* handle() const { return db_; }
 
  private:
+  friend class Transaction;
   sqlite3* db_ = nullptr;
+  int depth_ = 0;  // open Transactions
 };
 
 // BEGIN IMMEDIATE ... COMMIT, rolled back when destroyed without commit().
+// Inside another one it is a savepoint: its changes are committed (or rolled
+// back) with the outer one, so several steps of one decision cost one commit.
 class Transaction {
  public:
   explicit Transaction(Database& db);
@@ -65,6 +69,7 @@ class Transaction {
 
  private:
   Database& db_;
+  int level_ = 0;  // 1: the outermost
   bool done_ = false;
 };
 

@@ -9,6 +9,7 @@
 
 #include "farm/core/version.h"
 #include "scheduler/job_store.h"
+#include "scheduler/sqlite_db.h"
 #include "tests/scratch_dir.h"
 
 using namespace scheduler;
@@ -200,4 +201,43 @@ TEST(JobStore, AQueueFromBeforeVersionsOpensWithItsJobs) {
   EXPECT_EQ(s.job(1)->volfarmVersion, "");
   const int64_t j = s.submit(videoJob("alice", "a", 1), 2).job;
   EXPECT_EQ(s.job(j)->volfarmVersion, farm::versionString());
+}
+
+// A Transaction inside another is a savepoint: what it commits stands or falls with the outer one.
+TEST(JobStore, ANestedTransactionCommitsWithTheOuterOne) {
+  const fs::path file = farmtest::scratchFolder("nested-transactions") / "t.sqlite";
+  Database db(file.string());
+  db.exec("CREATE TABLE t (v INTEGER)");
+  const auto count = [&] {
+    Statement s = db.prepare("SELECT COUNT(*) FROM t");
+    s.step();
+    return s.integer(0);
+  };
+  {
+    Transaction outer(db);
+    db.exec("INSERT INTO t VALUES (1)");
+    {
+      Transaction inner(db);
+      db.exec("INSERT INTO t VALUES (2)");
+      inner.commit();
+    }
+    {
+      Transaction rolledBack(db);  // not committed: only its own row goes
+      db.exec("INSERT INTO t VALUES (3)");
+    }
+    EXPECT_EQ(count(), 2);
+  }  // the outer one rolls back: the inner one's row goes with it
+  EXPECT_EQ(count(), 0);
+  {
+    Transaction outer(db);
+    {
+      Transaction inner(db);
+      db.exec("INSERT INTO t VALUES (4)");
+      inner.commit();
+    }
+    outer.commit();
+  }
+  EXPECT_EQ(count(), 1);
+  Transaction next(db);  // the depth is back at the outermost: BEGIN again works
+  next.commit();
 }
