@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
     for (size_t i = f * n / 5; i < (f + 1) * n / 5; ++i) rss = std::max(rss, r.samples[i].rss), fds = std::max(fds, r.samples[i].fds);
     std::printf("| %zu | %.0f | %.1f | %d |\n", f + 1, r.samples[f * n / 5].at, double(rss) / 1048576, fds);
   }
+  if (!r.slowest.id.empty())
+    std::printf("\nThe slowest job: %s (%s), %.2f s from its submit at %.1f s to its end.\n", r.slowest.id.c_str(),
+                soak::isVideo(r.slowest.variant) ? "a video" : "an image", r.slowest.ended - r.slowest.submitted,
+                r.slowest.submitted);
   for (const SoakJob& j : r.jobs)
     if (j.state == "failed") std::printf("\nfailed: job %s: %s", j.id.c_str(), j.error.c_str());
   for (const std::string& p : r.problems) std::printf("\nPROBLEM: %s", p.c_str());

@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <random>
@@ -68,6 +69,7 @@ struct SoakReport {
   int kills = 0, done = 0, failed = 0, attempts = 0, retried = 0;
   double wall = 0, p50 = 0, p99 = 0;
   std::vector<std::string> problems;  // empty: the soak held
+  SoakJob slowest;                    // from submit to its end
 };
 
 namespace soak {
@@ -317,8 +319,11 @@ inline SoakReport runSoak(const std::string& name, const SoakOptions& o) {
         nextSample = now + 1;
       }
       if (now >= nextKill && now < o.seconds) {
+        // This farm's sessions: their command lines name its session endpoint (kept beside their records).
+        std::string endpoint;
+        std::ifstream(farm.dir / "out" / "sessions" / "endpoint") >> endpoint;
         std::vector<pid_t> ranks;
-        for (pid_t p : processesMentioning(farm.dir.string(), {"--serve"}))
+        for (pid_t p : endpoint.empty() ? std::vector<pid_t>{} : processesMentioning(endpoint + " ", {"--serve"}))
           if (readProcFile(p, "comm").rfind("farm-render", 0) == 0) ranks.push_back(p);
         if (!ranks.empty()) {
           ::kill(ranks[random() % ranks.size()], SIGKILL);
@@ -366,6 +371,9 @@ inline SoakReport runSoak(const std::string& name, const SoakOptions& o) {
   }
   report.p50 = soak::percentile(latency, 0.5);
   report.p99 = soak::percentile(latency, 0.99);
+  for (const SoakJob& j : report.jobs)
+    if (j.ended >= 0 && (report.slowest.id.empty() || j.ended - j.submitted > report.slowest.ended - report.slowest.submitted))
+      report.slowest = j;
   soak::checkAttempts(farm.dir / "queue.sqlite", report);
   soak::checkFlat(report);
   if (!farm.schedulerRunning()) report.problems.push_back("the scheduler died");
