@@ -12,6 +12,9 @@
 //   4. the seams: every frame of each assembled video against the rendered
 //      frames (the lossless segments), the frames just after a chunk boundary
 //      apart.
+// 1 and 2 also run through the CLI, one farm-client process per command as a
+// user runs it (a still's submit --watch; tiny jobs' submit --watch two at a
+// time), with what a farm-client process costs by itself.
 // 1-3 run cold (--no-sessions: a farm-render launch per task) and warm
 // (--sessions: tasks in farm-render --serve sessions), in the same run; the
 // warm latency and tiny-job runs start their sessions with warm-up jobs first.
@@ -23,8 +26,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <atomic>
 #include <fstream>
 #include <map>
+#include <thread>
 #include <zmq.hpp>
 
 #include "bench/bench_args.h"
@@ -182,6 +187,29 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
+// A still through the CLI: one 320x180 frame of the video's dataset (64^3).
+std::string stillImage(int i) {
+  return R"(<job kind="image" name="still-)" + std::to_string(i) + R"(">
+  <dataset source="gen:taylor-green" resolution="64" timesteps="4"/>
+  <image width="320" height="180"/>
+  <keyframe azimuth=")" + std::to_string(20 + i * 31 % 360) + R"(" zenith="65"/>
+</job>
+)";
+}
+
+// farm-client as a user runs it: one process per command, its wall time from exec to exit.
+double cliSeconds(const Farm& farm, const std::vector<std::string>& args) {
+  const Outcome r = farm.client(args);
+  if (r.exitCode != 0) throw std::runtime_error("farm-client " + args[0] + " failed: " + r.err + r.out);
+  return r.seconds;
+}
+
+fs::path jobFile(const Farm& farm, const std::string& name, const std::string& xml) {
+  const fs::path f = farm.dir / (name + ".xml");
+  writeFile(f, xml);
+  return f;
+}
+
 struct VideoRun {
   std::string label;
   int tasks = 0;
@@ -241,8 +269,13 @@ int main(int argc, char** argv) {
   app.add_option("--memory-resolution", memoryResolution, "voxels per axis of those datasets");
   app.add_option("--memory-budget", memoryBudgets, "--session-memory of that farm, one run each (comma-separated)");
   app.add_option("--memory-hold", memoryHold, "--session-hold of that farm");
-  app.add_option("--repeat", repeat, "rounds of the four video runs (interleaved: a shared machine drifts; 0: none)");
+  app.add_option("--repeat", repeat, "rounds of the video runs (interleaved: a shared machine drifts; 0: none)");
+  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-concat-warm";
+  app.add_option("--video-runs", videoRuns, "the chunked runs beside one-task (comma-separated)")->capture_default_str();
+  bool skipLatency = false;
+  app.add_flag("--skip-latency", skipLatency, "leave out the latency and tiny-job sections");
   CLI11_PARSE(app, argc, argv);
+  videoRuns += ",";
   const std::vector<bench::FrameSize> sizes = bench::parseSizes(size);
   if (sizes.empty()) return 2;
   const int w = sizes[0].w, h = sizes[0].h;
@@ -284,59 +317,90 @@ int main(int argc, char** argv) {
   std::printf("\n");
   if (memoryOnly) return 0;
 
-  // 1. Latency, cold and warm.
-  auto row = [](const std::string& what, const std::vector<double>& v) {
-    std::printf("| %-44s | %8.1f | %8.1f | %8.1f |\n", what.c_str(), 1e3 * median(v),
-                1e3 * *std::min_element(v.begin(), v.end()), 1e3 * *std::max_element(v.begin(), v.end()));
-  };
-  std::printf("Submit-to-first-progress latency (%d jobs, 1 task of 2 ranks each, 320x180):\n\n", latencyRuns);
-  std::printf("| %-44s | %8s | %8s | %8s |\n|---|---:|---:|---:|\n", "from submit to", "median ms", "min ms", "max ms");
-  for (const bool warm : {false, true}) {
-    Farm farm(warm ? "bench-latency-warm" : "bench-latency", {warm ? "--sessions" : "--no-sessions"});
-    farm.start();
-    Client c(farm);
-    if (warm) c.watch(c.submit(videoJob(50, 320, 180, 32), 50));  // starts the session
-    std::vector<double> accepted, running, progress;
-    for (int i = 0; i < latencyRuns; ++i) {
-      const double t0 = wall();
-      const std::string job = c.submit(videoJob(50, 320, 180, 32), 50);
-      accepted.push_back(wall() - t0);
-      double tRun = -1, tProgress = -1;
-      c.watch(job, [&](const pb::JobStatus& s) {
-        if (tRun < 0 && s.state() == pb::RUNNING) tRun = wall() - t0;
-        if (tProgress < 0 && s.done() > 0) tProgress = wall() - t0;
-      });
-      running.push_back(tRun);
-      progress.push_back(tProgress);
+  if (!skipLatency) {
+    // 1. Latency, cold and warm.
+    auto row = [](const std::string& what, const std::vector<double>& v) {
+      std::printf("| %-44s | %8.1f | %8.1f | %8.1f |\n", what.c_str(), 1e3 * median(v),
+                  1e3 * *std::min_element(v.begin(), v.end()), 1e3 * *std::max_element(v.begin(), v.end()));
+    };
+    std::printf("Submit-to-first-progress latency (%d jobs, 1 task of 2 ranks each, 320x180):\n\n", latencyRuns);
+    std::printf("| %-44s | %8s | %8s | %8s |\n|---|---:|---:|---:|\n", "from submit to", "median ms", "min ms", "max ms");
+    for (const bool warm : {false, true}) {
+      Farm farm(warm ? "bench-latency-warm" : "bench-latency", {warm ? "--sessions" : "--no-sessions"});
+      farm.start();
+      Client c(farm);
+      if (warm) c.watch(c.submit(videoJob(50, 320, 180, 32), 50));  // starts the session
+      std::vector<double> accepted, running, progress;
+      for (int i = 0; i < latencyRuns; ++i) {
+        const double t0 = wall();
+        const std::string job = c.submit(videoJob(50, 320, 180, 32), 50);
+        accepted.push_back(wall() - t0);
+        double tRun = -1, tProgress = -1;
+        c.watch(job, [&](const pb::JobStatus& s) {
+          if (tRun < 0 && s.state() == pb::RUNNING) tRun = wall() - t0;
+          if (tProgress < 0 && s.done() > 0) tProgress = wall() - t0;
+        });
+        running.push_back(tRun);
+        progress.push_back(tProgress);
+      }
+      const std::string how = warm ? ", warm session" : ", cold launch";
+      row("submit answered (parsed, queued)" + how, accepted);
+      row("job running (task launched)" + how, running);
+      row("first frame done (progress event)" + how, progress);
+      // Through the CLI: a still (320x180 of 64^3), `farm-client submit --watch` from exec to exit.
+      if (warm) c.watch(c.submit(stillImage(99), 0));  // a session holds its volume
+      std::vector<double> still;
+      for (int i = 0; i < latencyRuns; ++i)
+        still.push_back(cliSeconds(farm, {"submit", jobFile(farm, "still-" + std::to_string(i), stillImage(i)).string(), "--watch"}));
+      row("a still done: farm-client submit --watch" + how, still);
+      if (warm) {  // what a farm-client process costs before and with its connection
+        std::vector<double> version, list;
+        for (int i = 0; i < latencyRuns; ++i) {
+          version.push_back(cliSeconds(farm, {"--version"}));
+          list.push_back(cliSeconds(farm, {"list"}));
+        }
+        row("farm-client --version (the process alone)", version);
+        row("farm-client list (process, CURVE, one answer)", list);
+      }
     }
-    const std::string how = warm ? ", warm session" : ", cold launch";
-    row("submit answered (parsed, queued)" + how, accepted);
-    row("job running (task launched)" + how, running);
-    row("first frame done (progress event)" + how, progress);
-  }
-  std::printf("\n");
+    std::printf("\n");
 
-  // 2. Tiny jobs, cold and warm.
-  std::printf("Tiny jobs through the queue (%d one-task 16x16 image jobs, 2 tasks of 1 rank at once):\n\n", tinyJobs);
-  std::printf("| path | submits answered | all done s | throughput jobs/s | s per job per slot |\n|---|---:|---:|---:|---:|\n");
-  for (const bool warm : {false, true}) {
-    Farm farm(warm ? "bench-tiny-warm" : "bench-tiny", {"--ranks", "2", "--ranks-per-task", "1", warm ? "--sessions" : "--no-sessions"});
-    farm.start();
-    Client c(farm);
-    if (warm) {  // two sessions of one rank: both slots
-      const std::string a = c.submit(tinyImage(1000), 0), b = c.submit(tinyImage(1001), 0);
-      c.watch(a), c.watch(b);
+    // 2. Tiny jobs, cold and warm.
+    std::printf("Tiny jobs through the queue (%d one-task 16x16 image jobs, 2 tasks of 1 rank at once):\n\n", tinyJobs);
+    std::printf("| path | submits answered | all done s | throughput jobs/s | s per job per slot |\n|---|---:|---:|---:|---:|\n");
+    for (const bool warm : {false, true}) {
+      Farm farm(warm ? "bench-tiny-warm" : "bench-tiny", {"--ranks", "2", "--ranks-per-task", "1", warm ? "--sessions" : "--no-sessions"});
+      farm.start();
+      Client c(farm);
+      if (warm) {  // two sessions of one rank: both slots
+        const std::string a = c.submit(tinyImage(1000), 0), b = c.submit(tinyImage(1001), 0);
+        c.watch(a), c.watch(b);
+      }
+      const double t0 = wall();
+      std::vector<std::string> jobs;
+      for (int i = 0; i < tinyJobs; ++i) jobs.push_back(c.submit(tinyImage(i), 0));
+      const double submitted = wall() - t0;
+      for (const std::string& j : jobs) c.watch(j);
+      const double all = wall() - t0;
+      std::printf("| %s | %.1f ms each (%.0f/s) | %.1f | %.2f | %.2f |\n", warm ? "warm sessions" : "cold launches",
+                  1e3 * submitted / tinyJobs, tinyJobs / submitted, all, tinyJobs / all, 2 * all / tinyJobs);
+      // Through the CLI, one farm-client process per command: `submit --watch`, two at a time (one per slot).
+      std::vector<fs::path> files;
+      for (int i = 0; i < tinyJobs; ++i) files.push_back(jobFile(farm, "tiny-" + std::to_string(i), tinyImage(i)));
+      const double c0 = wall();
+      std::atomic<int> nextJob{0};
+      std::vector<std::thread> users;
+      for (int u = 0; u < 2; ++u)
+        users.emplace_back([&] {
+          for (int i; (i = nextJob++) < tinyJobs;) cliSeconds(farm, {"submit", files[size_t(i)].string(), "--watch"});
+        });
+      for (std::thread& t : users) t.join();
+      const double cliAll = wall() - c0;
+      std::printf("| %s, farm-client submit --watch (2 at a time) | - | %.1f | %.2f | %.2f |\n",
+                  warm ? "warm sessions" : "cold launches", cliAll, tinyJobs / cliAll, 2 * cliAll / tinyJobs);
     }
-    const double t0 = wall();
-    std::vector<std::string> jobs;
-    for (int i = 0; i < tinyJobs; ++i) jobs.push_back(c.submit(tinyImage(i), 0));
-    const double submitted = wall() - t0;
-    for (const std::string& j : jobs) c.watch(j);
-    const double all = wall() - t0;
-    std::printf("| %s | %.1f ms each (%.0f/s) | %.1f | %.2f | %.2f |\n", warm ? "warm sessions" : "cold launches",
-                1e3 * submitted / tinyJobs, tinyJobs / submitted, all, tinyJobs / all, 2 * all / tinyJobs);
+    std::printf("\n");
   }
-  std::printf("\n");
 
   // 3. Chunking, and 4. seams (--repeat 0: skipped).
   if (repeat <= 0) return 0;
@@ -346,10 +410,14 @@ int main(int argc, char** argv) {
   for (int round = 0; round < repeat; ++round) {
     for (const VideoRun& r : runs) fs::remove_all(r.result.parent_path());
     runs.clear();
+    const auto wanted = [&](const std::string& label) { return videoRuns.find(label) != std::string::npos; };
     runs.push_back(videoRun("one-task", {"--no-sessions"}, xml, frames));
-    runs.push_back(videoRun("chunks-encode", {"--no-sessions", "--video-assembly", "encode"}, xml, chunk));
-    runs.push_back(videoRun("chunks-concat", {"--no-sessions", "--video-assembly", "concat"}, xml, chunk));
-    runs.push_back(videoRun("chunks-encode-warm", {"--sessions", "--video-assembly", "encode"}, xml, chunk));
+    if (wanted("chunks-encode,")) runs.push_back(videoRun("chunks-encode", {"--no-sessions", "--video-assembly", "encode"}, xml, chunk));
+    if (wanted("chunks-concat,")) runs.push_back(videoRun("chunks-concat", {"--no-sessions", "--video-assembly", "concat"}, xml, chunk));
+    if (wanted("chunks-encode-warm,"))
+      runs.push_back(videoRun("chunks-encode-warm", {"--sessions", "--video-assembly", "encode"}, xml, chunk));
+    if (wanted("chunks-concat-warm,"))
+      runs.push_back(videoRun("chunks-concat-warm", {"--sessions", "--video-assembly", "concat"}, xml, chunk));
     for (const VideoRun& r : runs) {
       walls[r.label].push_back(r.wall);
       renders[r.label].push_back(r.renderTasks);
@@ -373,7 +441,9 @@ int main(int argc, char** argv) {
                 range(renders[r.label], "%.1f").c_str(), range(assemblies[r.label], "%.2f").c_str(),
                 *std::min_element(walls[r.label].begin(), walls[r.label].end()) / oneTask);
 
-  const std::vector<farm::ImageRGB8> truth = framesOf(runs[1].segments);  // the rendered frames, lossless
+  const auto chunked = std::find_if(runs.begin(), runs.end(), [](const VideoRun& r) { return !r.segments.empty(); });
+  if (chunked == runs.end()) return 0;
+  const std::vector<farm::ImageRGB8> truth = framesOf(chunked->segments);  // the rendered frames, lossless
   std::printf("\nSeams: each video's frames against the rendered frames (PSNR dB, RGB; 'boundary' = the first frame of "
               "every chunk but the first):\n\n");
   std::printf("| video | bytes | mean | min | boundary frames mean | other frames mean |\n|---|---:|---:|---:|---:|---:|\n");
@@ -395,8 +465,8 @@ int main(int argc, char** argv) {
     std::printf("| %s | %ju | %.2f | %.2f | %.2f | %.2f |\n", r.label.c_str(), uintmax_t(fs::file_size(r.result)),
                 sum / double(f.size()), least, nb ? boundary / nb : 0, no ? other / no : 0);
   }
-  std::printf("\n(one-task, chunks-encode and chunks-encode-warm are the same file content: the final encode sees the "
-              "same frames.)\n");
+  std::printf("\n(one-task, chunks-encode and chunks-encode-warm decode to the same frames: the final encode sees the "
+              "same frames; the bytes column says whether the files are the same too.)\n");
   for (const VideoRun& r : runs) fs::remove_all(r.result.parent_path());
   return 0;
 }
