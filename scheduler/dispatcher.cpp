@@ -125,6 +125,13 @@ int Dispatcher::liveDone(const TaskRow& t) const {
 }
 
 std::set<int64_t> Dispatcher::takeChangedJobs() { return std::exchange(changed_, {}); }
+std::set<int64_t> Dispatcher::takeEndedJobs() { return std::exchange(ended_, {}); }
+
+bool Dispatcher::awaitsExit() const {
+  for (const auto& [id, l] : live_)
+    if (l.resultReceived || !l.failure.empty()) return true;
+  return false;
+}
 
 void Dispatcher::writeJobFile(int64_t job) {
   const fs::path file = fs::path(jobFolder(job)) / "job.xml";
@@ -232,6 +239,14 @@ void Dispatcher::stopLive(Live& l, const std::string& reason, double now) {
 }
 
 void Dispatcher::judge(Live& l, int exitCode, bool exitKnown, double now) {
+  // One commit for the whole judgement (the attempt, the task, the job's end):
+  // a tiny job's end costs one fsync, not four, and a crash leaves none half done.
+  Transaction tx(store_.database());
+  judgeInTransaction(l, exitCode, exitKnown, now);
+  tx.commit();
+}
+
+void Dispatcher::judgeInTransaction(Live& l, int exitCode, bool exitKnown, double now) {
   const TaskRow& t = l.task;
   changed_.insert(t.job);
   if (l.stopReason == "cancelled") {
@@ -310,6 +325,7 @@ void Dispatcher::taskFailed(Live& l, const std::string& error, bool counts, doub
     const auto o = live_.find(other.id());
     if (o != live_.end() && o->second.stopReason.empty()) stopLive(o->second, "cancelled", now);
   }
+  ended_.insert(t.job);
   spdlog::error("job {} failed: {}", t.job, jobError);
   if (!config_.keepTaskOutputs)
     for (const TaskRow& task : store_.tasks(t.job))
@@ -335,6 +351,7 @@ void Dispatcher::finalizeJob(int64_t job, double now) {
       if (t.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(t));
   store_.finishJobIfComplete(job, now);
   changed_.insert(job);
+  ended_.insert(job);
   spdlog::info("job {} done: {} ({} files)", job, result.string(), files.size());
 }
 
@@ -514,6 +531,7 @@ bool Dispatcher::cancelJob(int64_t job, double now) {
     if (l.task.job == job && l.stopReason.empty()) stopLive(l, "cancelled", now);
   cancelledJobs_.insert(job);
   changed_.insert(job);
+  ended_.insert(job);
   removeCancelledFolders();
   spdlog::info("job {} cancelled", job);
   return true;
