@@ -87,6 +87,7 @@ class VolumeFetch {
       if (gradients) {
         const GradientBricks& g = v.gradients();
         gradients_[s] = {g.storedBricks() ? g.pool() : kNothingStored, g.brickIds(), 0.0f};
+        low_[s] = g.lowExponent();
       }
     }
     w_ = Traits::weight(access);
@@ -131,15 +132,39 @@ class VolumeFetch {
   HWY_INLINE VF cellValue(int s, const Offset* base, const Cells& c) const { return valueIn(steps_[s], base, c); }
 
   // The world-space gradient from the steps' gradient channels (gradient_bricks.h)
-  // at the lanes' cells, their gradient bricks at `base` (offsets per step, -1: zero).
+  // at the lanes' cells, their gradient bricks at `base` (offsets per step,
+  // -1: zero): the corners' words by the value's gathers, decoded (exactly),
+  // then interpolated per axis by the sampler's reconstruction.
   HWY_INLINE void channelGradient(const Offset (*base)[N], const Cells& c, VF& gx, VF& gy, VF& gz) const {
-    VF* out[3] = {&gx, &gy, &gz};
-    for (int a = 0; a < 3; ++a) {
-      VF v[kSteps];
-      for (int s = 0; s < kSteps; ++s)
-        v[s] = valueIn({gradients_[s].pool + size_t(a) * kPaddedVoxels, nullptr, 0.0f}, base[s], c);
-      *out[a] = blend(v);
+    VF x[kSteps], y[kSteps], z[kSteps];
+    for (int s = 0; s < kSteps; ++s) {
+      const Grid g{gradients_[s].pool, nullptr, 0.0f};
+      if constexpr (Traits::kInterpolation == Interpolation::Nearest) {
+        decode(valueIn(g, base[s], c), low_[s], x[s], y[s], z[s]);  // a zero word where nothing is stored
+      } else {
+        VF k[8], kx[8], ky[8], kz[8];
+        corners(g, base[s], c, k);
+        for (int i = 0; i < 8; ++i) decode(k[i], low_[s], kx[i], ky[i], kz[i]);
+        const auto axis = [&](const VF* v) {
+          return backgroundWhere(g, base[s], trilinear(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], c.fx, c.fy, c.fz));
+        };
+        x[s] = axis(kx), y[s] = axis(ky), z[s] = axis(kz);
+      }
     }
+    gx = blend(x), gy = blend(y), gz = blend(z);
+  }
+  // GradientBricks::decode of the words in `word`'s bits: m_a 2^(e + low).
+  static HWY_INLINE void decode(VF word, int low, VF& x, VF& y, VF& z) {
+    const DI di;
+    const DF df;
+    constexpr int kM = GradientBricks::kMantissaBits;
+    const VI u = hn::BitCast(di, word);
+    const VI e = hn::And(hn::ShiftRight<3 * kM>(u), hn::Set(di, (1 << GradientBricks::kExponentBits) - 1));
+    const VF scale = hn::BitCast(df, hn::ShiftLeft<23>(hn::Add(e, hn::Set(di, low + 127))));
+    // Each mantissa's 9 bits to the top, then back with the sign.
+    x = hn::Mul(hn::ConvertTo(df, hn::ShiftRight<32 - kM>(hn::ShiftLeft<32 - 3 * kM>(u))), scale);
+    y = hn::Mul(hn::ConvertTo(df, hn::ShiftRight<32 - kM>(hn::ShiftLeft<32 - 2 * kM>(u))), scale);
+    z = hn::Mul(hn::ConvertTo(df, hn::ShiftRight<32 - kM>(hn::ShiftLeft<32 - kM>(u))), scale);
   }
 
   // The value and its slopes d/dx, d/dy, d/dz (index space) of the trilinear
@@ -322,6 +347,7 @@ class VolumeFetch {
 
   Grid steps_[kSteps];
   Grid gradients_[kSteps] = {};
+  int low_[kSteps] = {};  // the gradient channels' exponents (GradientBricks::lowExponent)
   float w_ = 0;
   Vec3f hi_;
   int32_t gx_ = 1, gy_ = 1;

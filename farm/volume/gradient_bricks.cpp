@@ -3,13 +3,65 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <atomic>
+#include <cmath>
+#include <cstring>
 
 namespace farm {
+
+namespace {
+
+// The exponent e of the word for a largest component m > 0: m / 2^e in [128, 255.5).
+int exponentOf(float m) {
+  int k = 0;
+  std::frexp(m, &k);
+  int e = k - 8;
+  if (std::ldexp(double(m), -e) >= 255.5) ++e;
+  return e;
+}
+
+}  // namespace
+
+uint32_t GradientBricks::encode(Vec3f g, int low) {
+  constexpr int kTop = (1 << kExponentBits) - 1, kMax = (1 << (kMantissaBits - 1)) - 1;
+  float c[3], m = 0;
+  for (int a = 0; a < 3; ++a) {
+    c[a] = std::isnan(g[a]) ? 0.0f : g[a];
+    m = std::max(m, std::fabs(c[a]));
+  }
+  if (m == 0) return 0;
+  // Beyond the range's largest gradient (values outside the range): saturated.
+  const int e = std::isinf(m) ? low + kTop : std::min(std::max(exponentOf(m), low), low + kTop);
+  uint32_t word = uint32_t(e - low) << (3 * kMantissaBits);
+  for (int a = 0; a < 3; ++a) {
+    const double q = std::min(std::max(std::ldexp(double(c[a]), -e), double(-kMax)), double(kMax));
+    word |= (uint32_t(int32_t(std::lround(q))) & ((1u << kMantissaBits) - 1)) << ((2 - a) * kMantissaBits);
+  }
+  return word;
+}
+
+Vec3f GradientBricks::decode(uint32_t word, int low) {
+  const float scale = std::ldexp(1.0f, int(word >> (3 * kMantissaBits)) + low);
+  Vec3f g;
+  for (int a = 0; a < 3; ++a) {
+    // The mantissa's 9 bits to the top, then back with the sign (arithmetic shift).
+    const int32_t q = int32_t(word << (32 - (3 - a) * kMantissaBits)) >> (32 - kMantissaBits);
+    g[a] = float(q) * scale;
+  }
+  return g;
+}
 
 GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
   const VolumeInfo& info = v.info();
   const Vec3i n = info.dims;
+  // The largest gradient the value range allows (the same on every renderer):
+  // its exponent is the word's top one.
+  {
+    const double span = double(std::max(info.valueMax, info.background)) - double(std::min(info.valueMin, info.background));
+    const double largest = span / double(minComponent(info.spacing));
+    constexpr int kTop = (1 << kExponentBits) - 1;
+    low_ = !(largest > 0) ? -126 : !std::isfinite(float(largest)) ? 96 : exponentOf(float(largest)) - kTop;
+    low_ = std::min(std::max(low_, -126), 96);  // 2^(e + low) a normal float for every e
+  }
   const auto gridIndex = [&](Vec3i b) { return (size_t(b.z) * grid_.y + b.y) * grid_.x + b.x; };
   // A brick's gradient can be non-zero only where it or a neighbour is stored.
   std::vector<Vec3i> candidates;
@@ -27,7 +79,7 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
         if (near) candidates.push_back({x, y, z});
       }
   ids_.assign(size_t(grid_.volume()), -1);
-  std::vector<float> all(candidates.size() * kBrickFloats);
+  std::vector<float> all(candidates.size() * kBrickFloats);  // the words' bits
   std::vector<uint8_t> nonZero(candidates.size(), 0);
   tbb::parallel_for(size_t(0), candidates.size(), [&](size_t c) {
     const Vec3i b = candidates[c];
@@ -55,13 +107,15 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
           };
           const Vec3i c0{clampTo(q.x, n.x), clampTo(q.y, n.y), clampTo(q.z, n.z)};
           const size_t o = size_t((lz * kPaddedSize + ly) * kPaddedSize + lx);
+          Vec3f g;
           for (int a = 0; a < 3; ++a) {
             Vec3i hi = c0, lo = c0;
             hi[a] += 1, lo[a] -= 1;
-            const float g = (at(hi) - at(lo)) / info.spacing[a];
-            out[size_t(a) * kPaddedVoxels + o] = g;
-            any = any || g != 0;
+            g[a] = (at(hi) - at(lo)) / info.spacing[a];
           }
+          const uint32_t word = encode(g, low_);
+          std::memcpy(out + o, &word, sizeof word);
+          any = any || word != 0;
         }
     nonZero[c] = any;
   });

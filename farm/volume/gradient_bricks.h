@@ -1,19 +1,26 @@
 // The gradient channel of a brick volume (docs/rendering.md, "Gradients"):
 // per brick, the central-difference gradient at each of its padded voxels,
 //   g_a(i) = (v(min(i + 1, n - 1)) - v(max(i - 1, 0))) / spacing_a,
-// stored like the values (9^3 per brick, three planes), so that shading
-// interpolates it in the sample's own cell with the sample's own weights.
+// packed into one 32-bit word per voxel and stored like the values (9^3 per
+// brick), so that shading reads it by the same 8-corner gathers as the value
+// and interpolates it in the sample's own cell with the sample's own weights.
 //
-// Why this equals central differences of the reconstruction: a shift by one
+// Why this is central differences of the reconstruction: a shift by one
 // voxel along an axis keeps a point's fractions in its cell, and trilinear
 // (or nearest) interpolation is linear in the voxel values, so
 // f(p + e_a) - f(p - e_a) is the interpolation of the voxels' differences
 // v(i + 1) - v(i - 1). At the volume's faces the samples clamp to the voxel
 // centres, and the clamped differences above give the same (for p in the
 // last cell, f(p + e_a) = v(n - 1) and (1 - t) g(n - 2) + t g(n - 1) =
-// v(n - 1) - f(p - e_a)). So the image is the central-difference image within
-// float rounding, at one trilinear fetch of three planes in the sample's brick
-// instead of six fetches in bricks found per lane.
+// v(n - 1) - f(p - e_a)).
+//
+// The word: a shared exponent (5 bits) and three signed 9-bit mantissas,
+//   g_a = m_a 2^(e + low),  |m_a| <= 255,  the largest |m_a| >= 128,
+// so each voxel's gradient keeps 8 bits relative to its own largest
+// component (direction within ~0.2 degrees), and 32 octaves below the largest
+// gradient the volume's value range allows (low comes from the range and the
+// spacing, the same on every renderer). Decoding is exact in float, so every
+// width of the loop interpolates the same numbers.
 //
 // Bricks whose padded gradient is zero everywhere (background all around)
 // are not stored. Built once per loaded step, on the first shaded frame
@@ -31,22 +38,30 @@ namespace farm {
 
 class GradientBricks {
  public:
-  static constexpr int kPlanes = 3;                            // x, y, z
-  static constexpr int kBrickFloats = kPlanes * kPaddedVoxels;  // per brick: plane a at a * kPaddedVoxels
+  // Per brick: one word per padded voxel, kept in floats (their bits) so
+  // that the value's gathers read it.
+  static constexpr int kBrickFloats = kPaddedVoxels;
+  static constexpr int kMantissaBits = 9, kExponentBits = 5;
 
   explicit GradientBricks(const BrickVolume& volume);
 
+  // The packed word of gradient g, exponent `low` as above (NaN components are 0).
+  static uint32_t encode(Vec3f g, int low);
+  static Vec3f decode(uint32_t word, int low);
+
   // -1 when the brick's gradient is zero everywhere.
   int32_t brickId(Vec3i b) const { return ids_[(size_t(b.z) * grid_.y + b.y) * grid_.x + b.x]; }
-  const float* brickData(int32_t id) const { return pool_.data() + size_t(id) * kBrickFloats; }
   // For vector code: the pool (brick id i at i * kBrickFloats) and the ids of the grid, x fastest.
   const float* pool() const { return pool_.data(); }
   const int32_t* brickIds() const { return ids_.data(); }
+  // 2^low scales the mantissas at exponent 0.
+  int lowExponent() const { return low_; }
   size_t storedBricks() const { return pool_.size() / kBrickFloats; }
   size_t memoryBytes() const { return pool_.size() * sizeof(float) + ids_.size() * sizeof(int32_t); }
 
  private:
   Vec3i grid_;
+  int low_ = 0;
   std::vector<int32_t> ids_;
   std::vector<float> pool_;
 };

@@ -1,12 +1,15 @@
 // Shading's gradient (docs/rendering.md, "Gradients"): the gradient channel
-// gives the central-difference image within float rounding at every width,
-// for every sampler and time blend, at the volume's faces (where samples
-// clamp), for renderers owning part of the volume and on a sparse import
-// (unstored bricks beside stored ones); the trilinear cell's slopes are an
-// approximation, measured here against central differences.
+// (a word per voxel: shared exponent, three 9-bit mantissas) gives the
+// central-difference image within its quantisation, the same at every width
+// within float rounding, for every sampler and time blend, at the volume's
+// faces (where samples clamp), for renderers owning part of the volume and on
+// a sparse import (unstored bricks beside stored ones); the trilinear cell's
+// slopes are an approximation, measured here against central differences.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -36,16 +39,50 @@ const OrbitView kViews[] = {{30, 60, 1}, {0, 90, 1}, {0, 0, 1}, {17, 0.001f, 1},
 
 }  // namespace
 
+// The word keeps each voxel's gradient to half a unit of its largest
+// component's 8 bits, decodes exactly (a float's exponent and mantissa), and
+// reads zero for nothing, NaN as 0 and beyond the range saturated.
+TEST(Gradients, TheWordKeepsEightBitsOfEachVoxelsGradient) {
+  const int low = -24;  // the top exponent's largest: 255 * 2^7
+  float worst = 0;
+  for (const Vec3f g : {Vec3f{1, 0, 0}, Vec3f{-0.3f, 0.2f, 1e-4f}, Vec3f{3e-5f, -2e-5f, 1e-5f}, Vec3f{1000, 999, -998},
+                        Vec3f{0.0f, -255.5f, 0.0f}, Vec3f{0.00390625f, 0.5f, -0.125f}}) {
+    const Vec3f d = GradientBricks::decode(GradientBricks::encode(g, low), low);
+    const float largest = std::max(std::fabs(g.x), std::max(std::fabs(g.y), std::fabs(g.z)));
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_LE(std::fabs(d[a] - g[a]), largest / 256) << g.x << " " << g.y << " " << g.z << " axis " << a;
+      worst = std::max(worst, std::fabs(d[a] - g[a]) / largest);
+    }
+  }
+  EXPECT_EQ(GradientBricks::encode({0, 0, 0}, low), 0u);
+  EXPECT_EQ(GradientBricks::decode(0, low).x, 0.0f);
+  const Vec3f nan = GradientBricks::decode(GradientBricks::encode({std::nanf(""), 1, 0}, low), low);
+  EXPECT_EQ(nan.x, 0.0f);
+  EXPECT_EQ(nan.y, 1.0f);
+  // The top exponent's largest mantissa: 255 * 2^(31 + low).
+  const Vec3f big = GradientBricks::decode(GradientBricks::encode({1e30f, -INFINITY, 0}, low), low);
+  EXPECT_EQ(big.x, std::ldexp(255.0f, 31 + low));
+  EXPECT_EQ(big.y, -std::ldexp(255.0f, 31 + low));
+  // Far below the range's gradients: rounded at the lowest exponent (to 0 here).
+  EXPECT_EQ(GradientBricks::decode(GradientBricks::encode({std::ldexp(1.0f, low - 2), 0, 0}, low), low).x, 0.0f);
+  std::printf("  the word against the gradient: max error %.4f of the largest component\n", worst);
+}
+
+// What the channel's words cost the image against central differences (its
+// quantisation, measured), and that every width renders the channel's image
+// within float rounding with the same counters.
 TEST(Gradients, TheChannelGivesTheCentralDifferenceImage) {
   const auto tg = makeTaylorGreen(30, 2);
   const BrickVolumePtr a = tg->loadAll(0), b = tg->loadAll(1);
   const auto ml = makeMarschnerLobb(33);  // odd: a partial brick at the + faces
   const BrickVolumePtr m = ml->loadAll(0);
   const TransferTable tf = farmtest::gaussianTable(6, 0.05f, 0.7f, 0.5);
-  float worst = 0;
+  float worst = 0, worstWidths = 0;
+  double worstPsnr = 999;
   for (const OrbitView& view : kViews)
     for (const Interpolation interp : {Interpolation::Trilinear, Interpolation::Nearest})
-      for (const bool blend : {false, true})
+      for (const bool blend : {false, true}) {
+        PartialImage scalar;
         for (const std::string& marcher : marchers()) {
           SCOPED_TRACE(testing::Message() << "view " << view.azimuth << "," << view.zenith << " "
                                           << toString(interp) << (blend ? " blended" : "") << " " << marcher);
@@ -60,12 +97,24 @@ TEST(Gradients, TheChannelGivesTheCentralDifferenceImage) {
           s.gradient = Gradient::Precomputed;
           const PartialImage img = render(v, cam, tf, s, pre);
           const float d = maxAbsDifference(img, ref);
-          EXPECT_LE(d, 1e-4f);
+          const double p = psnrOf(img, ref);
+          EXPECT_LE(d, 2e-2f);  // measured 0.016 (4 levels in 255) in the odd pixel
+          EXPECT_GE(p, 60.0);  // measured 66.4 dB
           EXPECT_EQ(pre.gradients, cd.gradients);
           EXPECT_EQ(pre.samples, cd.samples);
-          worst = std::max(worst, d);
+          worst = std::max(worst, d), worstPsnr = std::min(worstPsnr, p);
+          if (marcher == "scalar") {
+            scalar = img;
+          } else {
+            // pow's last bits (shading), as tests/farm/packet_marcher_test.cpp's kRounding.
+            EXPECT_LE(maxAbsDifference(img, scalar), 2e-6f);
+            worstWidths = std::max(worstWidths, maxAbsDifference(img, scalar));
+          }
         }
-  std::printf("  gradient channel against central differences: max |d| %g\n", worst);
+      }
+  std::printf("  gradient channel against central differences: max |d| %g, PSNR >= %.1f dB; packets against the "
+              "scalar reference: max |d| %g\n",
+              worst, worstPsnr, worstWidths);
 }
 
 // Renderers owning part of the volume read gradients built from their loaded
@@ -118,7 +167,7 @@ TEST(Gradients, SparseVolumesKeepTheGradientsBesideStoredBricks) {
       RenderStats st;
       const PartialImage ref = render({vol.get()}, cam, tf, s, st);
       s.gradient = Gradient::Precomputed;
-      EXPECT_LE(maxAbsDifference(render({vol.get()}, cam, tf, s, st), ref), 1e-4f);
+      EXPECT_LE(maxAbsDifference(render({vol.get()}, cam, tf, s, st), ref), 2e-2f);
     }
   const GradientBricks& g = vol->gradients();
   EXPECT_GT(g.storedBricks(), vol->storedBricks()) << "bricks beside stored ones have gradients at their faces";

@@ -39,11 +39,11 @@ constexpr double kHeldBytesPerVoxel = 4.0 * 1.5;
 inline uint64_t stepBytes(double voxels) { return uint64_t(voxels * kHeldBytesPerVoxel); }
 
 // Layers of bricks a step holds: its values and, for shading with a
-// precomputed gradient (farm/volume/gradient_bricks.h), the gradient channel's
-// three planes in the same layout (an upper bound: bricks whose gradient is
-// zero everywhere are not stored).
+// precomputed gradient (farm/volume/gradient_bricks.h), the gradient channel:
+// one word a voxel in the same layout (an upper bound: bricks whose gradient
+// is zero everywhere are not stored).
 inline int layersPerStep(const farm::JobSpec& job) {
-  return job.effects.shading == farm::Shading::Phong && job.effects.gradient == farm::Gradient::Precomputed ? 4 : 1;
+  return job.effects.shading == farm::Shading::Phong && job.effects.gradient == farm::Gradient::Precomputed ? 2 : 1;
 }
 
 // What a rank holds of the volume: `steps` steps (stepsHeld) of its region,
