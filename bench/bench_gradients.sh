@@ -6,11 +6,14 @@
 # Marschner-Lobb 256^3, through farm-render jobs as a user runs them.
 #   bench/bench_gradients.sh [BUILD_DIR] [OUT_DIR]
 # Per scene and option: the render time of a 12-frame 512x512 orbit from the
-# statistics (x the same job unshaded: the plain job), the gradient channel's
-# memory, and the PSNR of a still's 8-bit RGB against the central-difference
+# statistics and the job's CPU time (user + system: what a loaded machine
+# disturbs least), each x the same job unshaded (the plain job), and the
+# PSNR of a still's 8-bit RGB against the central-difference
 # still (the still frames are left in OUT_DIR to look at). Single-threaded
 # runs pinned to one core (taskset), the options alternating, the fastest of ROUNDS rounds.
 #   SCENES="ml t1 br" (Marschner-Lobb, T1, brainsmall), ROUNDS=3, CORE=0 choose the sitting.
+#   AGAINST=OTHER/farm-render adds rows of another build (before and after in
+#   one sitting): its AGAINST_OPTIONS (default "precomputed") in the same rounds.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/.." && pwd)
@@ -54,30 +57,37 @@ orbit() {
 }
 
 options="central-differences precomputed trilinear"
+against=${AGAINST:-} againstOptions=${AGAINST_OPTIONS:-precomputed}
+[ -z "$against" ] || [ -x "$against" ] || { echo "bench_gradients: AGAINST=$against is not a program" >&2; exit 2; }
+# An option's program: "g" this build's, "g@against" the other's.
+farmOf() { case $1 in *@against) echo "$against";; *) echo "$farm";; esac; }
+all=$options
+[ -z "$against" ] || for g in $againstOptions; do all="$all $g@against"; done
 echo "load average at the start: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 rows=()
 scenes=${SCENES:-ml t1 br} rounds=${ROUNDS:-3} core=${CORE:-0}
 for scene in $scenes; do
   case $scene in ml) d=$ml k=$kml;; t1) d=$t1d k=$kt1;; br) d=$brd k=$kbr;; esac
-  for g in none $options; do
-    job "${scene}_$g" image "$d" "$g" "$k"
-    "$farm" "$out/${scene}_$g.xml" -o "$out/${scene}_$g.raw" >/dev/null 2>&1
-    job "${scene}_${g}_orbit" video "$d" "$g" "$(orbit "$k")"
+  for g in none $all; do
+    job "${scene}_$g" image "$d" "${g%@against}" "$k"
+    "$(farmOf "$g")" "$out/${scene}_$g.xml" -o "$out/${scene}_$g.raw" >/dev/null 2>&1
+    job "${scene}_${g}_orbit" video "$d" "${g%@against}" "$(orbit "$k")"
   done
   # The orbit renders, alternating between the options, ROUNDS rounds; the fastest of each.
   for round in $(seq "$rounds"); do
-    for g in none $options; do
-      log=$(taskset -c "$core" "$farm" "$out/${scene}_${g}_orbit.xml" -o "$out/orbit.mkv" --threads 1 2>&1) ||
+    for g in none $all; do
+      log=$(/usr/bin/time -f "cpu %U %S" taskset -c "$core" "$(farmOf "$g")" "$out/${scene}_${g}_orbit.xml" -o "$out/orbit.mkv" --threads 1 2>&1) ||
         { echo "bench_gradients: ${scene}_${g}_orbit.xml failed: $log" >&2; exit 1; }
-      rows+=("$scene $g $(echo "$log" | awk '$1 == "render" && $3 == "s" { print $2 }')")
+      rows+=("$scene $g $(echo "$log" | awk '$1 == "render" && $3 == "s" { r = $2 } $1 == "cpu" { c = $2 + $3 } END { print r, c }')")
     done
   done
 done
 echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
-python3 - "$out" "$scenes" "$(printf '%s\n' "${rows[@]}")" <<'PY'
+python3 - "$out" "$scenes" "$(printf '%s\n' "${rows[@]}")" "$all" <<'PY'
 import math, sys
 from array import array
 out, scenes, rows = sys.argv[1], sys.argv[2].split(), [r.split() for r in sys.argv[3].splitlines()]
+options = sys.argv[4].split()
 def rgb8(path):  # premultiplied RGB over black, 8 bits, as an image file holds it
     with open(path, "rb") as f:
         f.readline()
@@ -87,18 +97,21 @@ def rgb8(path):  # premultiplied RGB over black, 8 bits, as an image file holds 
 def psnr(a, b):
     mse = sum((x - y) ** 2 for x, y in zip(a, b)) / len(a)
     return float("inf") if mse == 0 else 10 * math.log10(255 ** 2 / mse)
-best = {}
-for scene, g, s in rows:
+best, cpu = {}, {}
+for scene, g, s, c in rows:
     best[(scene, g)] = min(best.get((scene, g), 1e9), float(s))
+    cpu[(scene, g)] = min(cpu.get((scene, g), 1e9), float(c))
 names = {"ml": "Marschner-Lobb 256^3", "t1": "T1 head (ITK)", "br": "brainsmall (VolPack)"}
-print("| scene | gradient | render s (12 frames, 1 thread) | x plain | PSNR dB against central differences |")
-print("| --- | --- | --- | --- | --- |")
+print("| scene | gradient (@against: the other build) | render s (12 frames, 1 thread) | x plain | job CPU s | x plain | PSNR dB against central differences |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
 for scene in scenes:
     ref = rgb8(f"{out}/{scene}_central-differences.raw")
     plain = best[(scene, "none")]
-    print(f"| {names[scene]} | none (plain) | {plain:.3f} | 1.00 | - |")
-    for g in ("central-differences", "precomputed", "trilinear"):
+    cplain = cpu[(scene, "none")]
+    print(f"| {names[scene]} | none (plain) | {plain:.3f} | 1.00 | {cplain:.2f} | 1.00 | - |")
+    for g in options:
         p = psnr(rgb8(f"{out}/{scene}_{g}.raw"), ref)
         print(f"| {names[scene]} | {g} | {best[(scene, g)]:.3f} | {best[(scene, g)] / plain:.2f} | "
+              f"{cpu[(scene, g)]:.2f} | {cpu[(scene, g)] / cplain:.2f} | "
               f"{'identical' if p == float('inf') else '%.1f' % p} |")
 PY

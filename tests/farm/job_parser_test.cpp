@@ -79,6 +79,7 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   EXPECT_FLOAT_EQ(j.quality.step, 0.25f);
   EXPECT_EQ(j.quality.interpolation, Interpolation::Nearest);
   EXPECT_EQ(j.effects.shading, Shading::Phong);
+  EXPECT_EQ(j.effects.gradient, Gradient::Precomputed) << "job files shade from the gradient channel by default";
   EXPECT_TRUE(j.effects.timeBlend);
   EXPECT_EQ(j.transfer.curves, 4);
   EXPECT_EQ(j.video.bitrate, 800000);
@@ -108,6 +109,16 @@ TEST(JobParser, ReadsEveryFieldOfAVideoJob) {
   EXPECT_DOUBLE_EQ(*j.keyframes[1].transition, 1.0);
   EXPECT_EQ(j.keyframes[1].line, j.keyframes[2].line);
   EXPECT_FLOAT_EQ(j.keyframes[2].ranges[1].alpha, 0.5f) << "no ranges: every curve visible";
+}
+
+TEST(JobParser, ShadingTakesTheGradientTheJobNames) {
+  for (const auto& [name, g] : {std::pair{"central-differences", Gradient::CentralDifferences},
+                                {"precomputed", Gradient::Precomputed}, {"trilinear", Gradient::Trilinear}}) {
+    const std::string xml = std::string(R"(<job kind="image"><dataset source="gen:marschner-lobb"/>)") +
+                            R"(<effects shading="phong" gradient=")" + name +
+                            R"("/><image width="8" height="8"/><keyframe/></job>)";
+    EXPECT_EQ(parseJobString(xml, "g.xml", "/tmp").effects.gradient, g) << name;
+  }
 }
 
 TEST(JobParser, DatasetUnitsAndPhysicalTimeAreLabelsForPeople) {
