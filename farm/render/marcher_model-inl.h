@@ -6,10 +6,10 @@
 //
 // Colour: premultiplied colour in float, transmittance in double (two halves
 // of the lanes), as march::ColorModel::Ray. Point classification looks up the
-// frame's tables (packet_tables.h); pre-integration takes the differences of
-// the prefix table in double, its divisions and opacity in float. Pieces cut
-// by an interval's ends are classified per lane by the scalar classification
-// (libm's expm1 and log1p), at every width. Maps: one transmittance per map and lane.
+// frame's tables (packet_tables.h); pre-integration integrates the segment
+// from the prefix table in double. Pieces cut by an interval's ends are
+// classified per lane by the scalar classification (libm's expm1 and log1p),
+// at every width. Maps: one transmittance per map and lane.
 #if defined(FARM_RENDER_MARCHER_MODEL_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef FARM_RENDER_MARCHER_MODEL_INL_H_
 #undef FARM_RENDER_MARCHER_MODEL_INL_H_
@@ -121,18 +121,14 @@ struct Classification {
     return hn::Add(hn::Mul(a, hn::Sub(hn::Set(df, 1.0f), e.t)), hn::Mul(b, e.t));
   }
 
-  // Pre-integration (PreIntegratedTable::segment): the differences of the
-  // prefix integrals in double, one half of the lanes at a time (the digits
-  // cancel there), then the divisions and the opacity in float over all
-  // lanes (segmentOf). Measured in whole jobs against all of it in double:
-  // docs/benchmarks.md, "Pre-integration".
-  struct Differences {
-    Doubles p, x;     // P(x_b) - P(x_f) and x_b - x_f (a degenerate segment: one entry's)
-    Doubles r, g, b;  // K(x_b) - K(x_f), when kColour
+  // Pre-integration (PreIntegratedTable::segment) for one half of the lanes,
+  // in double: optical depth, and the mean colour when kColour.
+  struct Segment {
+    VD depth;
+    VD r, g, b;  // straight mean colour (float values, as Color)
   };
   template <bool kColour>
-  static HWY_INLINE void differencesHalf(const PreIntegratedTable& pre, VD xf, VD xb, VD xm, MD mask, size_t h,
-                                         Differences& d) {
+  static HWY_INLINE Segment segmentHalf(const PreIntegratedTable& pre, VD xf, VD xb, VD xm, MD mask, double voxels) {
     // `mask`: the lanes asked for; the others may hold anything.
     const DD dd;
     const DL dl;
@@ -176,11 +172,19 @@ struct Classification {
     };
     const At F = at(xf), B = at(xb);
     const Prefix front = lerpedAt(F), back = lerpedAt(B);
-    VD dx = hn::Sub(xb, xf), dp = hn::Sub(back.p, front.p);
-    VD dr, dg, db;
-    if constexpr (kColour) dr = hn::Sub(back.r, front.r), dg = hn::Sub(back.g, front.g), db = hn::Sub(back.b, front.b);
-    // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at
-    // the float midpoint, its entry's differences over the entry's width.
+    const VD dx = hn::Sub(xb, xf);
+    const VD dp = hn::Sub(back.p, front.p);
+    const VD vox = hn::Set(dd, voxels);
+    Segment s;
+    s.depth = hn::Div(hn::Mul(vox, dp), dx);
+    const MD hasDepth = hn::Abs(dp) > zero;
+    s.depth = hn::IfThenElseZero(hasDepth, s.depth);
+    if constexpr (kColour) {
+      const VD safe = hn::IfThenElse(hasDepth, dp, one);
+      const auto colour = [&](VD kb, VD kf) { return W::toFloatValues(hn::Div(hn::Sub(kb, kf), safe)); };
+      s.r = colour(back.r, front.r), s.g = colour(back.g, front.g), s.b = colour(back.b, front.b);
+    }
+    // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at the float midpoint.
     const MD degenerate = hn::And(mask, hn::Abs(dx) < hn::Set(dd, PreIntegratedTable::kDegenerate));
     if (!hn::AllFalse(dd, degenerate)) {
       const MD inRange = hn::And(degenerate, hn::And(xm >= zero, xm <= one));
@@ -188,42 +192,21 @@ struct Classification {
       const VD fm = W::toFloatValues(hn::Mul(xm, hn::Set(dd, double(kE - 1))));
       hn::Vec<DIH> im = hn::Min(hn::DemoteTo(dih, hn::IfThenElseZero(inRange, fm)), hn::Set(dih, kE - 2));
       const VL i = hn::ShiftLeft<2>(hn::IfThenElseZero(hn::RebindMask(dl, inRange), hn::PromoteTo(dl, im)));
-      const VD dpp = hn::Sub(W::gather(table + 4, i), W::gather(table, i));
+      const VD p0 = W::gather(table, i), p1 = W::gather(table + 4, i);
+      const VD dpp = hn::Sub(p1, p0);
       const MD positive = hn::And(inRange, dpp > zero);
-      dp = hn::IfThenElse(degenerate, hn::IfThenElseZero(positive, dpp), dp);
-      dx = hn::IfThenElse(degenerate, hn::Set(dd, 1.0 / double(kE - 1)), dx);
+      const VD depth = hn::Mul(hn::Mul(vox, dpp), hn::Set(dd, double(kE - 1)));
+      s.depth = hn::IfThenElse(degenerate, hn::IfThenElseZero(positive, depth), s.depth);
       if constexpr (kColour) {
-        const auto delta = [&](int ch) {
+        const VD safe = hn::IfThenElse(positive, dpp, one);
+        const auto colour = [&](int ch) {
           const double* k = table + 1 + ch;
-          return hn::Sub(W::gather(k + 4, i), W::gather(k, i));
+          return W::toFloatValues(hn::Div(hn::Sub(W::gather(k + 4, i), W::gather(k, i)), safe));
         };
-        dr = hn::IfThenElse(degenerate, delta(0), dr);
-        dg = hn::IfThenElse(degenerate, delta(1), dg);
-        db = hn::IfThenElse(degenerate, delta(2), db);
+        s.r = hn::IfThenElse(degenerate, colour(0), s.r);
+        s.g = hn::IfThenElse(degenerate, colour(1), s.g);
+        s.b = hn::IfThenElse(degenerate, colour(2), s.b);
       }
-    }
-    d.p.h[h] = dp, d.x.h[h] = dx;
-    if constexpr (kColour) d.r.h[h] = dr, d.g.h[h] = dg, d.b.h[h] = db;
-  }
-  // The segment of `voxels` length from the differences, in float: opacity
-  // 1 - exp(-depth) with depth = voxels dp / dx (0 where dp is 0 or the lane
-  // not in `mask`), and the straight mean colour dK / dp when kColour.
-  struct Segment {
-    VF alpha;
-    VF r, g, b;
-  };
-  template <bool kColour>
-  static HWY_INLINE Segment segmentOf(const Differences& d, MF mask, double voxels) {
-    const DF df;
-    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-    const VF dp = W::toFloats(d.p), dx = W::toFloats(d.x);
-    const MF has = hn::And(mask, hn::Abs(dp) > zero);
-    const VF depth = hn::Div(hn::Mul(hn::Set(df, float(voxels)), dp), hn::IfThenElse(has, dx, one));
-    Segment s;
-    s.alpha = hn::IfThenElseZero(has, hn::Neg(hn::Expm1(df, hn::Neg(hn::IfThenElseZero(has, depth)))));
-    if constexpr (kColour) {
-      const VF safe = hn::IfThenElse(has, dp, one);
-      s.r = hn::Div(W::toFloats(d.r), safe), s.g = hn::Div(W::toFloats(d.g), safe), s.b = hn::Div(W::toFloats(d.b), safe);
     }
     return s;
   }
@@ -278,6 +261,12 @@ struct Classification {
 #endif
     const VL i4 = hn::ShiftLeft<2>(i);
     for (int k = 0; k < 8; ++k) e[k] = W::gather(table + k, i4);
+  }
+  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0.
+  static HWY_INLINE VD opacityOf(VD depth) {
+    const DD dd;
+    const MD positive = depth > hn::Zero(dd);
+    return hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(dd, hn::Neg(hn::IfThenElseZero(positive, depth)))));
   }
 };
 
@@ -432,14 +421,17 @@ class ColourLanes {
     Doubles alpha;     // its opacity
     VF cr, cg, cb;     // straight colour (shading)
     if constexpr (Model::kPreIntegrated) {
+      const double voxels = cls.pre->step();
       const VF xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
-      typename C::Differences d;
-      // x = 0.5f * (xf + xb), the midpoint as segment() takes it.
-      for (size_t h = 0; h < kHalves; ++h)
-        C::template differencesHalf<true>(*cls.pre, W::half(h, xf), W::half(h, xb), W::half(h, x), W::halfMask(h, sample), h, d);
-      const typename C::Segment seg = C::template segmentOf<true>(d, sm, cls.pre->step());
-      alpha = W::toDoubles(seg.alpha);  // in float, then widened (as point classification's)
-      cr = seg.r, cg = seg.g, cb = seg.b;
+      Doubles sr, sg, sb;
+      for (size_t h = 0; h < kHalves; ++h) {
+        const MD hm = W::halfMask(h, sample);
+        // x = 0.5f * (xf + xb), the midpoint as segment() takes it.
+        const auto seg = C::template segmentHalf<true>(*cls.pre, W::half(h, xf), W::half(h, xb), W::half(h, x), hm, voxels);
+        alpha.h[h] = hn::IfThenElseZero(hm, C::opacityOf(seg.depth));
+        sr.h[h] = seg.r, sg.h[h] = seg.g, sb.h[h] = seg.b;
+      }
+      cr = W::toFloats(sr), cg = W::toFloats(sg), cb = W::toFloats(sb);
       // StepSample{float(colour * a)}
       r = premultiplied(cr, alpha), g = premultiplied(cg, alpha), b = premultiplied(cb, alpha);
     } else {
@@ -649,9 +641,9 @@ class MapsLanes {
       }
       Doubles a;
       if constexpr (Model::kPreIntegrated) {
-        typename C::Differences d;
-        for (size_t h = 0; h < kHalves; ++h) C::template differencesHalf<false>(*maps[i].pre, xf.h[h], xb.h[h], xm.h[h], open[h], h, d);
-        a = W::toDoubles(C::template segmentOf<false>(d, W::maskOf(df, openBits), maps[i].pre->step()).alpha);
+        const double voxels = maps[i].pre->step();
+        for (size_t h = 0; h < kHalves; ++h)
+          a.h[h] = C::opacityOf(C::template segmentHalf<false>(*maps[i].pre, xf.h[h], xb.h[h], xm.h[h], open[h], voxels).depth);
       } else {
         a = W::toDoubles(C::lerped(tables_.alpha[size_t(i)].data(), e));
       }
