@@ -7,7 +7,8 @@
 #   bench/bench_effect_jobs.sh [BUILD_DIR] [OUT_DIR]
 # Single-threaded runs pinned to one core (taskset), the effects alternating,
 # the fastest of ROUNDS rounds; a still of each is left in OUT_DIR to look at.
-#   ROUNDS=3, CORE=0, EFFECTS="plain phong light shadows iso iso-translucent" choose the sitting;
+#   ROUNDS=3, CORE=0, STEP=0.5, EFFECTS="plain phong light shadows iso iso-translucent" choose the sitting
+#   ("pre": pre-integrated classification, plain otherwise);
 #   FARM_ARGS="--marcher scalar" passes options to farm-render.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -18,10 +19,11 @@ farm=$build/worker/farm-render
 [ -x "$farm" ] || { echo "bench_effect_jobs: build first ($farm)" >&2; exit 2; }
 mkdir -p "$out"
 light='<light type="scene" direction="0.3 -0.5 -1"/>'
-# effect NAME -> the <effects> element and the <scene> children
+# effect NAME -> the <effects> element and the <scene> children (| <quality> attributes)
 effect() {
   case $1 in
     plain) echo '|';;
+    pre) echo '||classification="preintegrated"';;
     phong) echo '<effects shading="phong"/>|';;
     light) echo "<effects shading=\"phong\"/>|$light";;
     shadows) echo "<effects shading=\"phong\"/>|$light<shadows step=\"1\"/>";;
@@ -34,13 +36,16 @@ effect() {
 job() {
   local e fx scene body
   e=$(effect "$3") fx=${e%%|*} scene=${e#*|}
+  local quality=${scene#*|}
+  [ "$quality" = "$scene" ] && quality=
+  scene=${scene%%|*}
   [ -n "$scene" ] && scene="<scene>$scene</scene>"
   body='<image width="512" height="512" format="raw"/>'
   [ "$2" = video ] && body='<video width="512" height="512" fps="24" duration="0.5" bitrate="4M" codec="h264" container="mkv"/>'
   local k='<range index="2" alpha="0.15"/><range index="4" alpha="0.5"/><range index="5" alpha="0.9"/>'
   cat > "$out/$1.xml" <<XML
 <job kind="$2" name="$1"><dataset source="gen:taylor-green" resolution="128" timesteps="1"/>
-  <quality step="0.5"/>$fx<transfer curves="6" sigma="0.05"/>$scene
+  <quality step="${STEP:-0.5}" $quality/>$fx<transfer curves="6" sigma="0.05"/>$scene
   $body
   <keyframe azimuth="30" zenith="65">$k</keyframe>
   $([ "$2" = video ] && echo "<keyframe azimuth=\"150\" zenith=\"65\">$k</keyframe>")
