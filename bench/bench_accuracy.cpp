@@ -349,8 +349,8 @@ PartialImage preIntegration(Report& rep, const Options& o) {
   md << "## Pre-integration on sharp transfer functions\n\n"
      << "Point sampling classifies each piece of a ray at its midpoint; a transfer function narrower than the value "
         "change over one step aliases (moiré, wood grain, speckle). Pre-integration (Engel, Kraus, Ertl 2001) "
-        "classifies the piece from its two end values through a 2-D table of the integral. Steps from 0.25 to 4 "
-        "voxels, trilinear, the job's early termination (0.998). The Taylor-Green view is the tour's first keyframe "
+        "classifies the piece from its two end values through the prefix integrals of the extinction and colour "
+        "(the exact integral of the table, no 2-D table). Steps from 0.25 to 4 voxels, trilinear, the job's early termination (0.998). The Taylor-Green view is the tour's first keyframe "
         "with sigma 0.05 at 64^3, where the vorticity changes by about 2 sigma per voxel.\n\n";
   std::vector<Matched> matched;
   PartialImage shells = sharpScene(rep, o, "sphere-shells", "shells", JobScene(bench::exampleJob("sphere-shells"), o.quick ? 64 : 192, size),
