@@ -8,8 +8,8 @@
 #   bench/bench_effect_jobs.sh [BUILD_DIR] [OUT_DIR]
 # Single-threaded runs pinned to one core (taskset), the effects alternating,
 # the fastest of ROUNDS rounds; a still of each is left in OUT_DIR to look at.
-#   ROUNDS=3, CORE=0, EFFECTS="plain phong light shadows iso iso-translucent" choose the sitting
-#   (an effect NAME:GRADIENT shades with that gradient);
+#   ROUNDS=3, CORE=0, STEP=0.5, EFFECTS="plain phong light shadows iso iso-translucent" choose the sitting
+#   ("pre": pre-integrated classification, plain otherwise; an effect NAME:GRADIENT shades with that gradient);
 #   FARM_ARGS="--marcher scalar" passes options to farm-render;
 #   AGAINST=OTHER/farm-render adds rows of another build in the same rounds
 #   (before and after in one sitting): its AGAINST_EFFECTS (default: EFFECTS).
@@ -22,12 +22,13 @@ farm=$build/worker/farm-render
 [ -x "$farm" ] || { echo "bench_effect_jobs: build first ($farm)" >&2; exit 2; }
 mkdir -p "$out"
 light='<light type="scene" direction="0.3 -0.5 -1"/>'
-# effect NAME[:GRADIENT] -> the <effects> element and the <scene> children
+# effect NAME[:GRADIENT] -> the <effects> element, the <scene> children and <quality> attributes, "|" between
 # (GRADIENT: shading's <effects gradient>, e.g. shadows:central-differences)
 effect() {
   case $1 in *:*) local g=${1#*:}; effect "${1%%:*}" | sed "s|shading=\"phong\"|shading=\"phong\" gradient=\"$g\"|"; return;; esac
   case $1 in
     plain) echo '|';;
+    pre) echo '||classification="preintegrated"';;
     phong) echo '<effects shading="phong"/>|';;
     light) echo "<effects shading=\"phong\"/>|$light";;
     shadows) echo "<effects shading=\"phong\"/>|$light<shadows step=\"1\"/>";;
@@ -40,13 +41,16 @@ effect() {
 job() {
   local e fx scene body
   e=$(effect "$3") fx=${e%%|*} scene=${e#*|}
+  local quality=${scene#*|}
+  [ "$quality" = "$scene" ] && quality=
+  scene=${scene%%|*}
   [ -n "$scene" ] && scene="<scene>$scene</scene>"
   body='<image width="512" height="512" format="raw"/>'
   [ "$2" = video ] && body='<video width="512" height="512" fps="24" duration="0.5" bitrate="4M" codec="h264" container="mkv"/>'
   local k='<range index="2" alpha="0.15"/><range index="4" alpha="0.5"/><range index="5" alpha="0.9"/>'
   cat > "$out/$1.xml" <<XML
 <job kind="$2" name="$1"><dataset source="gen:taylor-green" resolution="128" timesteps="1"/>
-  <quality step="0.5"/>$fx<transfer curves="6" sigma="0.05"/>$scene
+  <quality step="${STEP:-0.5}" $quality/>$fx<transfer curves="6" sigma="0.05"/>$scene
   $body
   <keyframe azimuth="30" zenith="65">$k</keyframe>
   $([ "$2" = video ] && echo "<keyframe azimuth=\"150\" zenith=\"65\">$k</keyframe>")
