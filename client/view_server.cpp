@@ -4,9 +4,11 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -28,6 +30,7 @@ using Json = nlohmann::json;
 namespace {
 
 std::atomic<bool> stopRequested{false};
+constexpr std::chrono::milliseconds kWaitPoll{10};  // /api/jobs/ID/wait asks the scheduler so often
 void onSignal(int) { stopRequested = true; }
 
 const char* contentType(const fs::path& p) {
@@ -236,6 +239,25 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
       sink.done();
       return true;
     });
+  });
+  // The job's progress once it has ended, or after ?seconds= (default 30, at
+  // most 120) with final false: one answer instead of the events' half-second
+  // cadence, for "render this view" (docs/explorer.md), which waits on a job
+  // of a fraction of a second. It asks the scheduler every kWaitPoll.
+  server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/wait)", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    double limit = 30;
+    if (req.has_param("seconds")) limit = std::clamp(std::atof(req.get_param_value("seconds").c_str()), 0.0, 120.0);
+    const auto start = std::chrono::steady_clock::now();
+    for (;;) {
+      pb::JobStatus j;
+      std::string error;
+      if (!jobStatus(farm, id, j, error)) return replyJson(res, {{"error", error}}, 502);
+      Json p = progressJson(j);
+      const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (p["final"] || waited >= limit || stopRequested) return replyJson(res, p);
+      std::this_thread::sleep_for(kWaitPoll);
+    }
   });
   // The live preview of a job the page watches (its progress events say its number).
   server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/preview.png)", [&](const httplib::Request& req, httplib::Response& res) {

@@ -17,7 +17,9 @@ set(VOLFARM_EXPLORER_TESTS
   context_test.ASetWrittenBefore   120
   workflow_test.Workflow           480
   workflow_test.Problems           240
-  fidelity_test.Fidelity           900)
+  fidelity_test.Fidelity           900
+  render_view_test.RenderView      600
+  render_view_test.RenderViewWithoutAFarm 240)
 list(LENGTH VOLFARM_EXPLORER_TESTS n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

@@ -71,7 +71,9 @@ def small_video(page):
         wait_for(lambda: page.js('return window.explorer.keyframes.keyframes.length') == n + 1, 10, 'a keyframe')
 
 
-class WithAFarm(PageTest):
+class OnAFarm:
+    """A PageTest's page with a Scheduler of its own (before PageTest among the bases)."""
+
     @classmethod
     def client_args(cls):
         cls.scheduler = Scheduler(os.path.join(cls.dir, 'farm'))
@@ -81,6 +83,9 @@ class WithAFarm(PageTest):
     def tearDownClass(cls):
         super().tearDownClass()
         cls.scheduler.stop()
+
+
+class WithAFarm(OnAFarm, PageTest):
 
     def test_submit_watch_and_play_the_video(self):
         submit_from_the_page(self, 'reachable')

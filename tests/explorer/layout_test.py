@@ -43,7 +43,7 @@ return {vw, vh, scrollX: window.scrollX, scrollY: window.scrollY, scrollHeight: 
 """
 
 # Must be on screen as they are, without scrolling anything (the curves' inputs by class).
-ALWAYS = ['view', 'time', 'play', 'add-keyframe', 'export-job', 'submit-job', 'curve-color', 'curve-alpha']
+ALWAYS = ['view', 'time', 'play', 'add-keyframe', 'export-job', 'submit-job', 'curve-color', 'curve-alpha', 'render-view']
 
 
 def inside(b, w, h, slack=0.5):

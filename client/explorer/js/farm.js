@@ -4,6 +4,7 @@
 //   GET  /api/farm                  {configured, reachable, server, message}
 //   POST /api/submit  (job XML)     {jobId, tasks} | {error}
 //   GET  /api/jobs/ID/events        Server-Sent Events: "progress" {state, done, total, unit, eta, stage, error, final, preview}
+//   GET  /api/jobs/ID/wait?seconds=N  the job's progress (as an event's) once it ended, or after N s with final false
 //   GET  /api/jobs/ID/preview.png   the job's live preview (the latest finished frame; `preview` numbers it, 0: none)
 //   POST /api/jobs/ID/fetch         {url, bytes, file} | {error}
 
@@ -58,6 +59,15 @@ export function watchJob(jobId, onProgress) {
       if (source.readyState === EventSource.CLOSED) reject(new Error(last ? 'the progress stream ended early' : 'no progress stream from the page\'s server'));
     };
   });
+}
+
+// The job's progress once it has ended (final), or after `seconds` (not final): {state, ..., final} | {error}.
+export async function waitJob(jobId, seconds) {
+  try {
+    return await json(await fetch(`/api/jobs/${encodeURIComponent(jobId)}/wait?seconds=${seconds}`, { cache: 'no-store' }));
+  } catch (e) {
+    return { error: `the page's server does not answer (${e.message})` };
+  }
 }
 
 // The address of a job's live preview number `seq` (a new address for each, so the browser loads each one).

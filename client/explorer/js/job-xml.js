@@ -35,6 +35,36 @@ function datasetElement(dataset, raw) {
   return `<dataset ${attrs.join(' ')}/>`;
 }
 
+// The job's first lines, through what it has besides its frames: the XML
+// declaration, <job>, the set's dataset and curves, the effects and the
+// imported elements kept verbatim (`state`: as jobXml's).
+function jobHead(kind, state, manifest) {
+  const lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+    `<!-- Made by the volfarm explorer from the sample set of job "${escapeXml(manifest.job).replace(/--/g, '- -')}". -->`,
+    `<job kind="${kind}" name="${escapeXml(state.name)}">`,
+    `  ${datasetElement(manifest.dataset, manifest.raw)}`,
+    `  <transfer curves="${manifest.curves}" sigma="${num(manifest.sigma, 6)}"/>`];
+  const effects = Object.entries(state.effects || {}).map(([k, v]) => `${k}="${escapeXml(v)}"`);
+  if (state.timeBlend) effects.push('time-blend="true"');
+  if (effects.length) lines.push(`  <effects ${effects.join(' ')}/>`);
+  for (const e of state.extra || []) lines.push(`  ${e}`);
+  return lines;
+}
+
+// One <keyframe> (see jobXml for `k`), as lines.
+function keyframeLines(k) {
+  const attrs = [`azimuth="${num(k.azimuth, 3)}"`, `zenith="${num(k.zenith, 3)}"`, `zoom="${num(k.zoom, 4)}"`,
+                 `roll="${num(k.roll, 3)}"`, `time="${num(k.time, 4)}"`];
+  if (k.hold !== undefined) attrs.push(`hold="${num(k.hold, 3)}"`);
+  if (k.transition !== null && k.transition !== undefined && k.transition !== '') attrs.push(`transition="${num(k.transition, 3)}"`);
+  if (k.interpolation) attrs.push(`interpolation="${k.interpolation}"`);
+  const lines = [`  <keyframe ${attrs.join(' ')}>`];
+  for (const r of k.ranges) lines.push(`    <range index="${r.index}" color="${r.color}" alpha="${num(r.alpha, 4)}"/>`);
+  if (k.annotation && k.annotation.trim()) lines.push(`    <annotation>${escapeXml(k.annotation.trim())}</annotation>`);
+  lines.push('  </keyframe>');
+  return lines;
+}
+
 // state: {name, video: {width, height, fps, duration, bitrate}, timeBlend,
 //         keyframes: [{azimuth, zenith, zoom, roll, time, hold, transition
 //         (null: shared), interpolation, annotation, ranges: [{index, color, alpha}]}],
@@ -42,26 +72,27 @@ function datasetElement(dataset, raw) {
 //         of imported elements the page does not edit]}
 export function jobXml(state, manifest) {
   const v = state.video;
-  const lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-    `<!-- Made by the volfarm explorer from the sample set of job "${escapeXml(manifest.job).replace(/--/g, '- -')}". -->`,
-    `<job kind="video" name="${escapeXml(state.name)}">`,
-    `  ${datasetElement(manifest.dataset, manifest.raw)}`,
-    `  <transfer curves="${manifest.curves}" sigma="${num(manifest.sigma, 6)}"/>`];
-  const effects = Object.entries(state.effects || {}).map(([k, v]) => `${k}="${escapeXml(v)}"`);
-  if (state.timeBlend) effects.push('time-blend="true"');
-  if (effects.length) lines.push(`  <effects ${effects.join(' ')}/>`);
-  for (const e of state.extra || []) lines.push(`  ${e}`);
+  const lines = jobHead('video', state, manifest);
   lines.push(`  <video width="${v.width}" height="${v.height}" fps="${num(v.fps, 3)}" duration="${num(v.duration, 3)}" bitrate="${escapeXml(v.bitrate)}"/>`);
-  for (const k of state.keyframes) {
-    const attrs = [`azimuth="${num(k.azimuth, 3)}"`, `zenith="${num(k.zenith, 3)}"`, `zoom="${num(k.zoom, 4)}"`,
-                   `roll="${num(k.roll, 3)}"`, `time="${num(k.time, 4)}"`, `hold="${num(k.hold, 3)}"`];
-    if (k.transition !== null && k.transition !== undefined && k.transition !== '') attrs.push(`transition="${num(k.transition, 3)}"`);
-    attrs.push(`interpolation="${k.interpolation}"`);
-    lines.push(`  <keyframe ${attrs.join(' ')}>`);
-    for (const r of k.ranges) lines.push(`    <range index="${r.index}" color="${r.color}" alpha="${num(r.alpha, 4)}"/>`);
-    if (k.annotation && k.annotation.trim()) lines.push(`    <annotation>${escapeXml(k.annotation.trim())}</annotation>`);
-    lines.push('  </keyframe>');
-  }
+  for (const k of state.keyframes) lines.push(...keyframeLines(k));
+  lines.push('</job>', '');
+  return lines.join('\n');
+}
+
+// One view as an image job (render this view, js/render-view.js): the frame
+// a video shows at a keyframe of it ("the frame on a keyframe is the image job
+// of that keyframe", docs/job-format.md). state: {name, width, height, view:
+// {azimuth, zenith, zoom, roll, time, ranges}, effects, extra} (as jobXml's;
+// the time is a whole step, so time blending has nothing to blend). Without
+// a <quality> of the job's own, the accuracy estimate is off: its pilot costs
+// an image about twice its render (docs/explorer.md, "Render this view"),
+// and without a target it does not change a pixel.
+export function imageJobXml(state, manifest) {
+  const lines = jobHead('image', { ...state, timeBlend: false }, manifest);
+  if (!(state.extra || []).some((e) => /^<quality[\s/>]/.test(e))) lines.push('  <quality estimate="false"/>');
+  lines.push(`  <image width="${state.width}" height="${state.height}" format="png"/>`);
+  const { azimuth, zenith, zoom, roll, time, ranges } = state.view;
+  lines.push(...keyframeLines({ azimuth, zenith, zoom, roll, time, ranges }));
   lines.push('</job>', '');
   return lines.join('\n');
 }

@@ -106,6 +106,7 @@ export class KeyframeList extends EventTarget {
     const img = document.createElement('img');
     img.alt = `keyframe ${i + 1}`;
     if (k.thumbnail) img.src = k.thumbnail;
+    img.title = k.thumbnailJob ? `the farm's full render of this view (job ${k.thumbnailJob})` : 'the sample image of this view';
     const summary = document.createElement('div');
     summary.className = 'summary';
     const title = document.createElement('b');

@@ -1,7 +1,8 @@
 // The explorer page: wires the sample set (manifest.js, loader.js), the GPU
 // recolouring (renderer.js), the sphere of views (sphere.js), the transfer
 // widget with the data's own terms (transfer.js, context.js), the keyframe
-// list, its path preview and the job XML, and the farm (farm.js).
+// list, its path preview and the job XML, the farm (farm.js), and the farm's
+// render of the view on screen (render-view.js).
 // The set is read from ./set/ (farm-client view serves it there), or from the
 // folder given as ?set=URL/.
 // window.explorer exposes the page's state to the browser tests
@@ -22,6 +23,7 @@ import { WorkStore } from './storage.js';
 import { PathPreview } from './path-preview.js';
 import { exportNotice, offlineNotice } from './notices.js';
 import * as farm from './farm.js';
+import { RenderView } from './render-view.js';
 
 const $ = (id) => document.getElementById(id);
 const READABLE_SECONDS = 1;  // an annotation shown for less cannot be read
@@ -152,6 +154,7 @@ async function start() {
   }
   let current = { ring: 0, view: 0 };
   let frameRequested = false;
+  let renderView = null;  // render this view: told of every frame drawn
   function draw() {
     if (frameRequested) return;
     frameRequested = true;
@@ -167,6 +170,7 @@ async function start() {
       $('loading').hidden = shown;
       $('loading').textContent = shown ? '' : `time step ${manifest.timesteps[v.slot]} is loading…`;
       updateStatus();
+      if (renderView) renderView.viewChanged();
       window.explorer.frames++;
     });
   }
@@ -340,11 +344,27 @@ async function start() {
   });
   keyframes.addEventListener('goto', (e) => showKeyframe(keyframes.keyframes[e.detail]));
   keyframes.addEventListener('set-from-view', async (e) => {
-    keyframes.update(e.detail, { ...keyframeOfView(), thumbnail: await thumbnail() });
+    keyframes.update(e.detail, { ...keyframeOfView(), thumbnail: await thumbnail(), thumbnailJob: undefined });
   });
   keyframes.addEventListener('change', () => {
     stopPreview();
     videoChanged();
+  });
+
+  // --- render this view ------------------------------------------------------
+  renderView = new RenderView({
+    manifest, problems, view: keyframeOfView, size: () => [canvas.width, canvas.height], job: () => extra,
+    farmStatus: () => farmKnown, beforeRender: () => { stopPreview(); },
+  });
+  // Kept as the thumbnail of this view's keyframe, or of a new keyframe of it.
+  renderView.addEventListener('keep', (e) => {
+    const { view, thumbnail, jobId } = e.detail;
+    const same = (k) => ['azimuth', 'zenith', 'zoom', 'roll', 'time'].every((f) => Math.abs(k[f] - view[f]) < 1e-9) &&
+      k.ranges.length === view.ranges.length &&
+      k.ranges.every((r, i) => r.index === view.ranges[i].index && r.color === view.ranges[i].color && Math.abs(r.alpha - view.ranges[i].alpha) < 1e-9);
+    const i = keyframes.keyframes.findIndex(same);
+    if (i >= 0) keyframes.update(i, { thumbnail, thumbnailJob: jobId });
+    else keyframes.add({ ...view, hold: 0, transition: null, interpolation: 'smooth', annotation: '', thumbnail, thumbnailJob: jobId });
   });
 
   // --- video settings and the job XML -------------------------------------
@@ -537,8 +557,9 @@ async function start() {
   });
 
   // --- the farm -------------------------------------------------------------
+  let farmKnown = null;  // the last answer of GET /api/farm
   async function checkFarm() {
-    const s = await farm.farmStatus();
+    const s = farmKnown = await farm.farmStatus();
     const badge = $('farm-status');
     badge.dataset.state = s.reachable ? 'reachable' : s.configured === false ? 'unconfigured' : 'unreachable';
     badge.textContent = s.reachable ? `farm: ${s.server}` : 'farm: offline';
@@ -596,7 +617,7 @@ async function start() {
   });
 
   window.explorer = { manifest, context, camera, keyframes, transfer, loader, renderer, problems, preview, store, frames: 0,
-                      current: () => current, shownView, shownCamera, setSlot, setZoom, draw, jobXml: currentJobXml, showKeyframe, checkFarm };
+                      current: () => current, shownView, shownCamera, renderView, keyframeOfView, setSlot, setZoom, draw, jobXml: currentJobXml, showKeyframe, checkFarm };
   restoreWork();
   // The video's settings open where there is room for them; closed, their summary says them.
   $('video-settings').open = $('side').clientWidth >= 900 || $('side').clientHeight >= 640;
