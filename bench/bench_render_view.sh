@@ -4,10 +4,12 @@
 # test tests/explorer/render_view_test.py with a farm-scheduler on loopback
 # (warm sessions, 2 ranks of one thread), headless Chromium clicking the
 # page's button; the first click starts the session (cold), the ROUNDS after it
-# are warm. Each click's times, in the page (performance.now): submit (the XML
-# through the page's server to the scheduler), render (until the page's wait
-# sees the job done), fetch (the PNG into the set's results/), draw (loaded
-# and on the canvas), click to shown.
+# are warm. Each click's times: on the page's server (its Server-Timing
+# header) submit (parsed and queued by the scheduler), render (until the
+# scheduler says done), fetch (the PNG into the set's results/); in the page
+# (performance.now) request (the click to the answer: the three, the XML
+# made, the HTTP request, the PNG's bytes), draw (decoded and on the
+# canvas), click to shown.
 #   bench/bench_render_view.sh BUILD_DIR [ROUNDS] [SITTINGS]
 set -euo pipefail
 build=$(cd "$1" && pwd)

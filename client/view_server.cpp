@@ -4,11 +4,9 @@
 #include <signal.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -30,7 +28,8 @@ using Json = nlohmann::json;
 namespace {
 
 std::atomic<bool> stopRequested{false};
-constexpr std::chrono::milliseconds kWaitPoll{10};  // /api/jobs/ID/wait asks the scheduler so often
+constexpr std::chrono::milliseconds kWaitPoll{10};  // POST /api/render asks the scheduler so often
+constexpr double kRenderWaitLimit = 600;              // and gives up after so many seconds (504)
 void onSignal(int) { stopRequested = true; }
 
 const char* contentType(const fs::path& p) {
@@ -182,6 +181,51 @@ bool jobStatus(Farm& farm, const std::string& id, pb::JobStatus& out, std::strin
   return true;
 }
 
+// The job XML of a POST from the page (X-File-Name names it), parsed and
+// submitted; false with the error replied (400 refused, 502 unreachable).
+bool submitFromPage(Farm& farm, const httplib::Request& req, httplib::Response& res, const fs::path& setDir, SubmitOutcome& s) {
+  std::string name = req.get_header_value("X-File-Name");
+  if (name.empty() || name.find('/') != std::string::npos) name = "explorer.xml";
+  std::string error;
+  if (!farm.with([&](Connection& c) { s = submitJobXml(c, req.body, name, setDir.string(), SubmitOptions{}); }, error)) {
+    replyJson(res, {{"error", error}}, 502);
+    return false;
+  }
+  if (!s.error.empty()) {
+    replyJson(res, {{"error", s.error}}, 400);
+    return false;
+  }
+  std::printf("explorer: submitted %s as job %s\n", name.c_str(), s.jobId.c_str());
+  std::fflush(stdout);
+  return true;
+}
+
+// A done job's result fetched (once; resumable, SHA-256 checked) to the
+// set's results/ID-NAME; false with the error replied (409: no result, 502).
+bool fetchIntoSet(Farm& farm, const fs::path& setDir, const std::string& id, httplib::Response& res, fs::path& out) {
+  pb::ServerReply listing;
+  std::string error;
+  int rc = kExitOk;
+  const bool ok = farm.with([&](Connection& c) {
+    pb::ClientRequest r;
+    r.mutable_fetch()->set_job_id(id);
+    r.mutable_fetch()->set_list(true);
+    listing = c.call(r, 2);
+    if (listing.has_error()) return;
+    const pb::ResultListing& l = listing.fetch().listing();
+    const std::string name = fs::path(l.name()).filename().string();
+    out = setDir / "results" / (id + "-" + (name.empty() ? std::string("result") : name));
+    fs::create_directories(out.parent_path());
+    if (!fs::exists(out)) rc = fetchResult(c, id, out.string());
+  }, error);
+  if (!ok) replyJson(res, {{"error", error}}, 502);
+  else if (listing.has_error()) replyJson(res, {{"error", listing.error().message()}}, 409);
+  else if (rc != kExitOk || !fs::is_regular_file(out))
+    replyJson(res, {{"error", "the fetch of job " + id + " failed (farm-client's log says why)"}}, 502);
+  else return true;
+  return false;
+}
+
 void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePreviews& previews) {
   // The set's folder and the key's: the page's notice on how to connect names them.
   server.Get("/api/farm", [&](const httplib::Request&, httplib::Response& res) {
@@ -200,16 +244,49 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
     replyJson(res, j);
   });
   server.Post("/api/submit", [&](const httplib::Request& req, httplib::Response& res) {
-    std::string name = req.get_header_value("X-File-Name");
-    if (name.empty() || name.find('/') != std::string::npos) name = "explorer.xml";
     SubmitOutcome s;
-    std::string error;
-    if (!farm.with([&](Connection& c) { s = submitJobXml(c, req.body, name, setDir.string(), SubmitOptions{}); }, error))
-      return replyJson(res, {{"error", error}}, 502);
-    if (!s.error.empty()) return replyJson(res, {{"error", s.error}}, 400);
-    std::printf("explorer: submitted %s as job %s\n", name.c_str(), s.jobId.c_str());
-    std::fflush(stdout);
-    replyJson(res, {{"jobId", s.jobId}, {"tasks", s.tasks}});
+    if (submitFromPage(farm, req, res, setDir, s)) replyJson(res, {{"jobId", s.jobId}, {"tasks", s.tasks}});
+  });
+  // Render this view (docs/explorer.md): the image job's XML in, its PNG out
+  // once it is done, in one request: submitted, waited for (the scheduler
+  // asked every kWaitPoll, not at the events' half-second cadence), fetched
+  // into results/ as the fetch below does. Headers: X-Job-Id, X-Result-Url,
+  // and Server-Timing (submit, render, fetch). Errors as /api/submit's, and
+  // 409 {error, jobId} for a job that did not end done.
+  server.Post("/api/render", [&](const httplib::Request& req, httplib::Response& res) {
+    using Clock = std::chrono::steady_clock;
+    const auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    const auto start = Clock::now();
+    SubmitOutcome s;
+    if (!submitFromPage(farm, req, res, setDir, s)) return;
+    const auto submitted = Clock::now();
+    pb::JobStatus j;
+    for (;;) {
+      std::string error;
+      if (!jobStatus(farm, s.jobId, j, error)) return replyJson(res, {{"error", error}, {"jobId", s.jobId}}, 502);
+      const bool final = j.state() == pb::DONE || j.state() == pb::FAILED || j.state() == pb::CANCELLED;
+      if (final) break;
+      if (stopRequested || ms(start, Clock::now()) > kRenderWaitLimit * 1000.0)
+        return replyJson(res, {{"error", "job " + s.jobId + " is still " + wire::stateName(j.state()) + " (farm-client watch " +
+                                             s.jobId + ")"}, {"jobId", s.jobId}}, 504);
+      std::this_thread::sleep_for(kWaitPoll);
+    }
+    if (j.state() != pb::DONE)
+      return replyJson(res, {{"error", "job " + s.jobId + " " + wire::stateName(j.state()) + (j.error().empty() ? "" : ": " + j.error())},
+                             {"jobId", s.jobId}}, 409);
+    const auto done = Clock::now();
+    fs::path out;
+    if (!fetchIntoSet(farm, setDir, s.jobId, res, out)) return;
+    std::ifstream in(out, std::ios::binary);
+    std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    char timing[160];
+    std::snprintf(timing, sizeof timing, "submit;dur=%.1f, render;dur=%.1f, fetch;dur=%.1f", ms(start, submitted), ms(submitted, done),
+                  ms(done, Clock::now()));
+    res.set_header("X-Job-Id", s.jobId);
+    res.set_header("X-Result-Url", "set/" + fs::relative(out, setDir).generic_string());
+    res.set_header("Server-Timing", timing);
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(std::move(png), "image/png");
   });
   // Server-Sent Events: the job's progress every half second until it ends.
   server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/events)", [&](const httplib::Request& req, httplib::Response& res) {
@@ -240,25 +317,6 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
       return true;
     });
   });
-  // The job's progress once it has ended, or after ?seconds= (default 30, at
-  // most 120) with final false: one answer instead of the events' half-second
-  // cadence, for "render this view" (docs/explorer.md), which waits on a job
-  // of a fraction of a second. It asks the scheduler every kWaitPoll.
-  server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/wait)", [&](const httplib::Request& req, httplib::Response& res) {
-    const std::string id = req.matches[1];
-    double limit = 30;
-    if (req.has_param("seconds")) limit = std::clamp(std::atof(req.get_param_value("seconds").c_str()), 0.0, 120.0);
-    const auto start = std::chrono::steady_clock::now();
-    for (;;) {
-      pb::JobStatus j;
-      std::string error;
-      if (!jobStatus(farm, id, j, error)) return replyJson(res, {{"error", error}}, 502);
-      Json p = progressJson(j);
-      const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (p["final"] || waited >= limit || stopRequested) return replyJson(res, p);
-      std::this_thread::sleep_for(kWaitPoll);
-    }
-  });
   // The live preview of a job the page watches (its progress events say its number).
   server.Get(R"(/api/jobs/([A-Za-z0-9_-]+)/preview.png)", [&](const httplib::Request& req, httplib::Response& res) {
     std::string png;
@@ -268,27 +326,8 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
   });
   // Fetches a done job's result into the set's results/ folder and says where it is served.
   server.Post(R"(/api/jobs/([A-Za-z0-9_-]+)/fetch)", [&](const httplib::Request& req, httplib::Response& res) {
-    const std::string id = req.matches[1];
-    pb::ServerReply listing;
-    std::string error;
-    int rc = kExitOk;
     fs::path out;
-    const bool ok = farm.with([&](Connection& c) {
-      pb::ClientRequest r;
-      r.mutable_fetch()->set_job_id(id);
-      r.mutable_fetch()->set_list(true);
-      listing = c.call(r, 2);
-      if (listing.has_error()) return;
-      const pb::ResultListing& l = listing.fetch().listing();
-      const std::string name = fs::path(l.name()).filename().string();
-      out = setDir / "results" / (id + "-" + (name.empty() ? std::string("result") : name));
-      fs::create_directories(out.parent_path());
-      if (!fs::exists(out)) rc = fetchResult(c, id, out.string());
-    }, error);
-    if (!ok) return replyJson(res, {{"error", error}}, 502);
-    if (listing.has_error()) return replyJson(res, {{"error", listing.error().message()}}, 409);
-    if (rc != kExitOk || !fs::is_regular_file(out))
-      return replyJson(res, {{"error", "the fetch of job " + id + " failed (farm-client's log says why)"}}, 502);
+    if (!fetchIntoSet(farm, setDir, req.matches[1], res, out)) return;
     const std::string rel = fs::relative(out, setDir).generic_string();
     replyJson(res, {{"url", "set/" + rel}, {"file", out.filename().string()}, {"bytes", fs::file_size(out)}});
   });

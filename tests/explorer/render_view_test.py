@@ -80,15 +80,17 @@ class RenderView(OnAFarm, RenderViewPage):
     def tearDownClass(cls):
         super().tearDownClass()
         if cls.times:
-            lines = ['| click | session | time step | submit ms | render ms | fetch ms | draw ms | click to shown ms |',
-                     '|---|---|---|---:|---:|---:|---:|---:|']
+            # submit, render (to the scheduler's done), fetch: on the page's server; request: the click to its answer
+            # in the page (the three, the XML made, the HTTP request and the PNG's bytes); draw: decoded and drawn.
+            lines = ['| click | session | time step | submit ms | render ms | fetch ms | request ms | draw ms | click to shown ms |',
+                     '|---|---|---|---:|---:|---:|---:|---:|---:|']
             seen = set()
             for i, t in enumerate(cls.times):
                 what = 'cold (starts it)' if i == 0 else 'warm, step held' if t['step'] in seen else 'warm, step loaded now'
                 seen.add(t['step'])
                 t['what'] = what
                 lines.append(f"| {i + 1} | {what} | {t['step']:g} | {t['submit']:.0f} | {t['render']:.0f} | "
-                             f"{t['fetch']:.0f} | {t['draw']:.0f} | {t['shown']:.0f} |")
+                             f"{t['fetch']:.0f} | {t['request']:.0f} | {t['draw']:.0f} | {t['shown']:.0f} |")
             warm = [t['shown'] for t in cls.times if t['what'] == 'warm, step held']
             if warm:
                 lines.append(f'\nwarm clicks with the step held: {len(warm)}, median {statistics.median(warm):.0f} ms, '

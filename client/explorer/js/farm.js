@@ -4,7 +4,7 @@
 //   GET  /api/farm                  {configured, reachable, server, message}
 //   POST /api/submit  (job XML)     {jobId, tasks} | {error}
 //   GET  /api/jobs/ID/events        Server-Sent Events: "progress" {state, done, total, unit, eta, stage, error, final, preview}
-//   GET  /api/jobs/ID/wait?seconds=N  the job's progress (as an event's) once it ended, or after N s with final false
+//   POST /api/render  (image job XML)  its PNG once done (X-Job-Id, X-Result-Url, Server-Timing) | {error, jobId}
 //   GET  /api/jobs/ID/preview.png   the job's live preview (the latest finished frame; `preview` numbers it, 0: none)
 //   POST /api/jobs/ID/fetch         {url, bytes, file} | {error}
 
@@ -61,12 +61,17 @@ export function watchJob(jobId, onProgress) {
   });
 }
 
-// The job's progress once it has ended (final), or after `seconds` (not final): {state, ..., final} | {error}.
-export async function waitJob(jobId, seconds) {
+// Render this view: the image job's XML in, {status, blob, jobId, url,
+// timing: {submit, render, fetch} ms on the page's server} | {status, error, jobId}.
+export async function renderJob(xml, fileName) {
   try {
-    return await json(await fetch(`/api/jobs/${encodeURIComponent(jobId)}/wait?seconds=${seconds}`, { cache: 'no-store' }));
+    const r = await fetch('/api/render', { method: 'POST', headers: { 'Content-Type': 'application/xml', 'X-File-Name': fileName }, body: xml });
+    if (!r.ok) return { status: r.status, ...(await json(r)) };
+    const timing = {};
+    for (const m of (r.headers.get('Server-Timing') || '').matchAll(/([a-z]+);dur=([0-9.]+)/g)) timing[m[1]] = Number(m[2]);
+    return { status: r.status, blob: await r.blob(), jobId: r.headers.get('X-Job-Id'), url: r.headers.get('X-Result-Url'), timing };
   } catch (e) {
-    return { error: `the page's server does not answer (${e.message})` };
+    return { status: 0, error: `the page's server does not answer (${e.message})` };
   }
 }
 

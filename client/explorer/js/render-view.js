@@ -11,7 +11,6 @@ import { imageJobXml } from './job-xml.js';
 import { offlineNotice } from './notices.js';
 import * as farm from './farm.js';
 
-const WAIT_SECONDS = 30;  // one /api/jobs/ID/wait; the page asks again while the job runs
 const THUMBNAIL_WIDTH = 96;
 
 const $ = (id) => document.getElementById(id);
@@ -88,28 +87,17 @@ export class RenderView extends EventTarget {
     if (known && known.configured === false) return this.fail(this.offline(known, known.message));
     this.running = key;
     this.button.disabled = true;
-    this.say('sending the view to the farm…');
+    this.say(`rendering ${width}×${height} on the farm…`);
     try {
-      const r = await farm.submitJob(xml, 'render-view.xml');
+      const r = await farm.renderJob(xml, 'render-view.xml');
       if (r.error) {
-        if (r.status === 0 || r.status === 502 || r.status === 504) return this.fail(this.offline(known || {}, r.error));
-        return this.fail(problems.set('render', `the farm refused the view: ${r.error}`));
+        if (r.status === 0 || (r.status === 502 && !r.jobId)) return this.fail(this.offline(known || {}, r.error));
+        return this.fail(problems.set('render', r.jobId ? r.error : `the farm refused the view: ${r.error}`));
       }
-      const submitted = performance.now();
-      this.last = { ...this.last, jobId: r.jobId, state: 'rendering' };
-      this.say(`job ${r.jobId}: rendering ${width}×${height}…`);
-      let p;
-      do {
-        p = await farm.waitJob(r.jobId, WAIT_SECONDS);
-        if (p.error && p.final === undefined) return this.fail(this.offline(known || {}, `waiting for job ${r.jobId}: ${p.error}`));
-        if (!p.final) this.say(`job ${r.jobId}: ${p.state}${p.stage ? ' · ' + p.stage : ''}…`);
-      } while (!p.final);
-      if (p.state !== 'done') return this.fail(problems.set('render', `job ${r.jobId} ${p.state}${p.error ? ': ' + p.error : ''}`));
-      const done = performance.now();
-      const f = await farm.fetchResult(r.jobId);
-      if (f.error) return this.fail(problems.set('render', `fetching job ${r.jobId}: ${f.error}`));
-      const fetched = performance.now();
-      const image = await loadImage(f.url);
+      const answered = performance.now();
+      this.last = { ...this.last, jobId: r.jobId };
+      const objectUrl = URL.createObjectURL(r.blob);
+      const image = await loadImage(objectUrl).finally(() => URL.revokeObjectURL(objectUrl));
       if (image.naturalWidth !== width || image.naturalHeight !== height)
         return this.fail(problems.set('render', `job ${r.jobId} came back ${image.naturalWidth}×${image.naturalHeight}, not ${width}×${height}`));
       this.overlay.width = width;
@@ -118,9 +106,10 @@ export class RenderView extends EventTarget {
       g.clearRect(0, 0, width, height);
       g.drawImage(image, 0, 0);
       const shown = performance.now();
-      const times = { submit: submitted - t0, render: done - submitted, fetch: fetched - done, draw: shown - fetched, shown: shown - t0 };
-      this.rendered = { key, view, width, height, jobId: r.jobId, url: f.url, times };
-      this.last = { ...this.last, state: 'shown', times, url: f.url };
+      // On the page's server: submit, render (until the scheduler says done), fetch; the rest is the browser's.
+      const times = { ...r.timing, request: answered - t0, draw: shown - answered, shown: shown - t0 };
+      this.rendered = { key, view, width, height, jobId: r.jobId, url: r.url, times };
+      this.last = { ...this.last, state: 'shown', times, url: r.url };
       this.compare.checked = true;
       this.running = null;
       this.button.disabled = false;
