@@ -17,6 +17,7 @@ benchmark bench/bench_render_view.sh runs (docs/benchmarks.md)."""
 
 import json
 import os
+import re
 import statistics
 import sys
 import unittest
@@ -25,7 +26,7 @@ import xml.etree.ElementTree as ET
 from selenium.webdriver.common.by import By
 
 sys.path.insert(0, os.path.dirname(__file__))
-from explorer_harness import SAMPLES_JOB, SOURCE, PageTest, png_rgb, program, run, wait_for  # noqa: E402
+from explorer_harness import SAMPLES_JOB, SOURCE, PageTest, png_rgb, program, read_text, run, wait_for  # noqa: E402
 from farm_test import OnAFarm  # noqa: E402
 
 # 256^3, two time steps, 4 subranges with depth layers; few small views (the views are not what is tested).
@@ -82,19 +83,30 @@ class RenderView(OnAFarm, RenderViewPage):
         if cls.times:
             # submit, render (to the scheduler's done), fetch: on the page's server; request: the click to its answer
             # in the page (the three, the XML made, the HTTP request and the PNG's bytes); draw: decoded and drawn.
-            lines = ['| click | session | time step | submit ms | render ms | fetch ms | request ms | draw ms | click to shown ms |',
-                     '|---|---|---|---:|---:|---:|---:|---:|---:|']
+            # task: the task in the session, its start to its PNG written (task-0.log); cast: rank 0's ray casting in it.
+            lines = ['| click | session | time step | submit ms | render ms | (task ms | cast ms) | fetch ms | request ms | draw ms '
+                     '| click to shown ms |',
+                     '|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|']
             seen = set()
             for i, t in enumerate(cls.times):
                 what = 'cold (starts it)' if i == 0 else 'warm, step held' if t['step'] in seen else 'warm, step loaded now'
                 seen.add(t['step'])
                 t['what'] = what
-                lines.append(f"| {i + 1} | {what} | {t['step']:g} | {t['submit']:.0f} | {t['render']:.0f} | "
+                lines.append(f"| {i + 1} | {what} | {t['step']:g} | {t['submit']:.0f} | {t['render']:.0f} | {t['task']:.0f} | {t['cast']:.0f} | "
                              f"{t['fetch']:.0f} | {t['request']:.0f} | {t['draw']:.0f} | {t['shown']:.0f} |")
-            warm = [t['shown'] for t in cls.times if t['what'] == 'warm, step held']
+            warm = [t for t in cls.times if t['what'] == 'warm, step held']
             if warm:
-                lines.append(f'\nwarm clicks with the step held: {len(warm)}, median {statistics.median(warm):.0f} ms, '
-                             f'min {min(warm):.0f}, max {max(warm):.0f}; cold {cls.times[0]["shown"]:.0f} ms')
+                lines += ['', f'| the warm clicks with the step held ({len(warm)}), ms | median | min | max |', '|---|---:|---:|---:|']
+                for what, f in [('click to the render on the canvas', lambda t: t['shown']),
+                                ("the scheduler's render: submit answered to job done", lambda t: t['render']),
+                                ('the task in the session (its start to its PNG written)', lambda t: t['task']),
+                                ("rank 0's ray casting", lambda t: t['cast']),
+                                ('the scheduler around the task (render - task)', lambda t: t['render'] - t['task']),
+                                ("submit + fetch on the page's server", lambda t: t['submit'] + t['fetch']),
+                                ('the browser: its request, decode and draw', lambda t: t['shown'] - t['submit'] - t['render'] - t['fetch'])]:
+                    v = [f(t) for t in warm]
+                    lines.append(f'| {what} | {statistics.median(v):.0f} | {min(v):.0f} | {max(v):.0f} |')
+                lines.append(f'\ncold (the first click) {cls.times[0]["shown"]:.0f} ms')
             table = '\n'.join(lines)
             print('\n' + table)
             if os.environ.get('VOLFARM_RENDER_VIEW_TABLE'):
@@ -112,8 +124,15 @@ class RenderView(OnAFarm, RenderViewPage):
         self.redraw()
 
     def record(self, last):
-        """A click's times, with the time step it rendered (the first click of a step loads it)."""
-        self.times.append({**last['times'], 'step': float(job_of(last)['keyframe'].get('time'))})
+        """A click's times, with the time step it rendered (the first click of a step loads it) and, from the
+        task's log, the task's time in the session (its start to its PNG written) and rank 0's ray casting."""
+        log = read_text(os.path.join(self.scheduler.dir, 'out', last['jobId'], 'tasks', 'task-0.log'))
+        clock = [sum(float(x) * f for x, f in zip(m.groups(), (3600e3, 60e3, 1e3)))
+                 for m in re.finditer(r'^\[(?:\d+-\d+-\d+ )?(\d+):(\d+):([\d.]+)\]', log, re.M)]
+        cast = re.search(r'^  render +([\d.]+) s', log, re.M)
+        self.times.append({**last['times'], 'step': float(job_of(last)['keyframe'].get('time')),
+                           'task': clock[-1] - clock[0] if len(clock) >= 2 else float('nan'),
+                           'cast': float(cast.group(1)) * 1000 if cast else float('nan')})
 
     def farm_render(self, xml, name):
         """farm-render of the page's job on the ranks the farm renders it with (2: the Scheduler's --ranks)."""
