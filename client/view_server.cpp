@@ -28,8 +28,11 @@ using Json = nlohmann::json;
 namespace {
 
 std::atomic<bool> stopRequested{false};
-constexpr std::chrono::milliseconds kWaitPoll{10};  // POST /api/render asks the scheduler so often
-constexpr double kRenderWaitLimit = 600;              // and gives up after so many seconds (504)
+// POST /api/render asks the scheduler for its job every kWaitPoll for the
+// first kFastWaitMs (a warm view renders in a fraction of a second), then
+// every kSlowPoll, and gives up after kRenderWaitLimit seconds (504).
+constexpr std::chrono::milliseconds kWaitPoll{10}, kSlowPoll{100};
+constexpr double kFastWaitMs = 5000, kRenderWaitLimit = 600;
 void onSignal(int) { stopRequested = true; }
 
 const char* contentType(const fs::path& p) {
@@ -249,7 +252,7 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
   });
   // Render this view (docs/explorer.md): the image job's XML in, its PNG out
   // once it is done, in one request: submitted, waited for (the scheduler
-  // asked every kWaitPoll, not at the events' half-second cadence), fetched
+  // asked every kWaitPoll at first, not at the events' half-second cadence), fetched
   // into results/ as the fetch below does. Headers: X-Job-Id, X-Result-Url,
   // and Server-Timing (submit, render, fetch). Errors as /api/submit's, and
   // 409 {error, jobId} for a job that did not end done.
@@ -269,7 +272,7 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
       if (stopRequested || ms(start, Clock::now()) > kRenderWaitLimit * 1000.0)
         return replyJson(res, {{"error", "job " + s.jobId + " is still " + wire::stateName(j.state()) + " (farm-client watch " +
                                              s.jobId + ")"}, {"jobId", s.jobId}}, 504);
-      std::this_thread::sleep_for(kWaitPoll);
+      std::this_thread::sleep_for(ms(start, Clock::now()) < kFastWaitMs ? kWaitPoll : kSlowPoll);
     }
     if (j.state() != pb::DONE)
       return replyJson(res, {{"error", "job " + s.jobId + " " + wire::stateName(j.state()) + (j.error().empty() ? "" : ": " + j.error())},
