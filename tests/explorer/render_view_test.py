@@ -236,6 +236,23 @@ class RenderView(OnAFarm, RenderViewPage):
         self.assertTrue(self.driver.find_element(By.CSS_SELECTOR, '[data-problem="render"]').is_displayed())
         self.assertFalse(self.driver.find_element(By.ID, 'full-render').is_displayed())
 
+    def test_a_failed_job_is_said_next_to_the_button(self):
+        self.open_page()
+        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'reachable', 30,
+                 'the farm badge to say reachable')
+        # A dataset the farm has but cannot read: accepted, then the task fails.
+        with open(os.path.join(self.scheduler.dir, 'data', 'broken.vdb'), 'wb') as f:
+            f.write(b'not an OpenVDB file' * 64)
+        self.js("window.explorer.manifest.dataset = {source: 'vdb', path: 'broken.vdb', grid: 'density'}")
+        last = self.click_render(300)
+        self.assertEqual(last['state'], 'failed')
+        problem = self.problems().get('render', '')
+        print('the page says:', problem)
+        # The scheduler's reason for the job (the task's own words stay in its log on the farm).
+        self.assertRegex(problem, r'^job \d+ failed: .*refused')
+        self.assertFalse(self.driver.find_element(By.ID, 'render-offline').is_displayed())
+        self.assertFalse(self.driver.find_element(By.ID, 'full-render').is_displayed())
+
 
 class RenderViewWithoutAFarm(RenderViewPage):
     samples_job = SAMPLES_JOB
