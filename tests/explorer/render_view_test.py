@@ -89,7 +89,7 @@ class RenderView(OnAFarm, RenderViewPage):
                      '|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|']
             seen = set()
             for i, t in enumerate(cls.times):
-                what = 'cold (starts it)' if i == 0 else 'warm, step held' if t['step'] in seen else 'warm, step loaded now'
+                what = 'cold (a session starts)' if t['cold'] else 'warm, step held' if t['step'] in seen else 'warm, step loaded now'
                 seen.add(t['step'])
                 t['what'] = what
                 lines.append(f"| {i + 1} | {what} | {t['step']:g} | {t['submit']:.0f} | {t['render']:.0f} | {t['task']:.0f} | {t['cast']:.0f} | "
@@ -106,7 +106,7 @@ class RenderView(OnAFarm, RenderViewPage):
                                 ('the browser: its request, decode and draw', lambda t: t['shown'] - t['submit'] - t['render'] - t['fetch'])]:
                     v = [f(t) for t in warm]
                     lines.append(f'| {what} | {statistics.median(v):.0f} | {min(v):.0f} | {max(v):.0f} |')
-                lines.append(f'\ncold (the first click) {cls.times[0]["shown"]:.0f} ms')
+                lines += [f'\ncold (a session starts) {t["shown"]:.0f} ms' for t in cls.times if t['cold']]
             table = '\n'.join(lines)
             print('\n' + table)
             if os.environ.get('VOLFARM_RENDER_VIEW_TABLE'):
@@ -124,13 +124,15 @@ class RenderView(OnAFarm, RenderViewPage):
         self.redraw()
 
     def record(self, last):
-        """A click's times, with the time step it rendered (the first click of a step loads it) and, from the
-        task's log, the task's time in the session (its start to its PNG written) and rank 0's ray casting."""
+        """A click's times, with the time step it rendered (the first click of a step loads it), whether a session
+        started for it (the scheduler's log) and, from the task's log, the task's time in the session (its start
+        to its PNG written) and rank 0's ray casting."""
         log = read_text(os.path.join(self.scheduler.dir, 'out', last['jobId'], 'tasks', 'task-0.log'))
         clock = [sum(float(x) * f for x, f in zip(m.groups(), (3600e3, 60e3, 1e3)))
                  for m in re.finditer(r'^\[(?:\d+-\d+-\d+ )?(\d+):(\d+):([\d.]+)\]', log, re.M)]
         cast = re.search(r'^  render +([\d.]+) s', log, re.M)
-        self.times.append({**last['times'], 'step': float(job_of(last)['keyframe'].get('time')),
+        started = re.search(rf'session \d+: started for \S*/out/{last["jobId"]}/job\.xml', read_text(self.scheduler.log.name))
+        self.times.append({**last['times'], 'step': float(job_of(last)['keyframe'].get('time')), 'cold': bool(started),
                            'task': clock[-1] - clock[0] if len(clock) >= 2 else float('nan'),
                            'cast': float(cast.group(1)) * 1000 if cast else float('nan')})
 
