@@ -224,36 +224,31 @@ class RenderView(OnAFarm, RenderViewPage):
         screenshot = os.path.join(os.environ.get('VOLFARM_BINARY_DIR', self.dir), 'explorer-render-view.png')
         self.driver.save_screenshot(screenshot)
 
-    def test_a_refused_view_is_said_next_to_the_button(self):
+    def render_another_dataset(self, path, seconds):
+        """Clicks with the set's dataset renamed in the page to the vdb `path`; the problem said above the button."""
         self.open_page()
         wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'reachable', 30,
                  'the farm badge to say reachable')
-        # The farm's parser refuses a dataset it does not have (the set's dataset is renamed in the page).
-        self.js("window.explorer.manifest.dataset = {source: 'vdb', path: 'no-such-volume.vdb', grid: 'density'}")
-        last = self.click_render(60)
+        self.js("window.explorer.manifest.dataset = {source: 'vdb', path: arguments[0], grid: 'density'}", path)
+        last = self.click_render(seconds)
         self.assertEqual(last['state'], 'failed')
         problem = self.problems().get('render', '')
         print('the page says:', problem)
-        self.assertRegex(problem, r'(refused|failed).*no-such-volume\.vdb')
         self.assertTrue(self.driver.find_element(By.CSS_SELECTOR, '[data-problem="render"]').is_displayed())
-        self.assertFalse(self.driver.find_element(By.ID, 'full-render').is_displayed())
-
-    def test_a_failed_job_is_said_next_to_the_button(self):
-        self.open_page()
-        wait_for(lambda: self.driver.find_element(By.ID, 'farm-status').get_attribute('data-state') == 'reachable', 30,
-                 'the farm badge to say reachable')
-        # A dataset the farm has but cannot read: accepted, then the task fails.
-        with open(os.path.join(self.scheduler.dir, 'data', 'broken.vdb'), 'wb') as f:
-            f.write(b'not an OpenVDB file' * 64)
-        self.js("window.explorer.manifest.dataset = {source: 'vdb', path: 'broken.vdb', grid: 'density'}")
-        last = self.click_render(300)
-        self.assertEqual(last['state'], 'failed')
-        problem = self.problems().get('render', '')
-        print('the page says:', problem)
-        # The scheduler's reason for the job (the task's own words stay in its log on the farm).
-        self.assertRegex(problem, r'^job \d+ failed: .*refused')
         self.assertFalse(self.driver.find_element(By.ID, 'render-offline').is_displayed())
         self.assertFalse(self.driver.find_element(By.ID, 'full-render').is_displayed())
+        return problem
+
+    def test_a_refused_view_is_said_next_to_the_button(self):
+        # The farm's parser refuses a dataset it does not have.
+        self.assertRegex(self.render_another_dataset('no-such-volume.vdb', 60), r'refused.*no-such-volume\.vdb')
+
+    def test_a_failed_job_is_said_next_to_the_button(self):
+        # A dataset the farm has but cannot read: accepted, then the task fails; the scheduler's reason for the
+        # job is said (the task's own words stay in its log on the farm).
+        with open(os.path.join(self.scheduler.dir, 'data', 'broken.vdb'), 'wb') as f:
+            f.write(b'not an OpenVDB file' * 64)
+        self.assertRegex(self.render_another_dataset('broken.vdb', 300), r'^job \d+ failed: .*refused')
 
 
 class RenderViewWithoutAFarm(RenderViewPage):
