@@ -186,12 +186,14 @@ TEST(LivePreview, ASamplesJobShowsItsLatestViewAsTheExplorerFirstShowsIt) {
   // layers through JPEG put the page's recolouring 5.1 levels away on average
   // (v1's linear maps, weighted: 1.5).
   EXPECT_LT(meanAbs(preview, expected), 7.0) << "the view before its strips' JPEG loss";
-  // Not any recolouring of it: the first curve alone looks otherwise (this volume's views alike are symmetric).
-  std::vector<float> firstOnly(size_t(m.curves), 0.0f);
-  firstOnly[0] = 1.0f;
+  // Not any recolouring of it: the curves' colours passed on one (each curve
+  // the next one's colour) look otherwise in every view. (The first curve
+  // alone, the check before, came within 2x in a view that curve fills.)
+  std::vector<farm::Color> shifted(colors.begin() + 1, colors.end());
+  shifted.push_back(colors.front());
   const double near = meanAbs(preview, expected),
-               far = meanAbs(preview, farm::recolorView(m, strips, m.rings[size_t(ring)].views[size_t(index)], colors, firstOnly, blend));
-  std::printf("samples preview: view %d (time step slot %d, ring %d, view %d): %.2f from it, %.2f from its first curve alone\n",
+               far = meanAbs(preview, farm::recolorView(m, strips, m.rings[size_t(ring)].views[size_t(index)], shifted, alphas, blend));
+  std::printf("samples preview: view %d (time step slot %d, ring %d, view %d): %.2f from it, %.2f from its colours passed on one\n",
               line.at("index"), t, ring, index, near, far);
   EXPECT_GT(far, 2 * near + 0.5);
 }
