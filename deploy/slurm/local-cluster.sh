@@ -476,6 +476,12 @@ heal_node() {
       start_node "$1"
       start_slurmd "$1"
       wait_node_in_slurm "$1" || die "$1 came back but Slurm does not take it (logs in $DIR/log)"
+      # A launch on it can still fail ("Communication connection failure")
+      # for a while: the next job's first step must not be the probe.
+      for _ in $(seq 20); do
+        SLURM_CONF=$CONF timeout 10 srun --quiet -N1 -w "$1" -t 1 true >/dev/null 2>&1 && break
+        sleep 0.5
+      done
       say "$1 is back (empty)" ;;
   esac
 }
