@@ -1,7 +1,7 @@
 # proto/: the wire. The protobuf messages (volfarm.proto) and the few helpers
 # every end of the wire shares: the version check and size limit on decoding,
 # CURVE key files, and the SHA-256 that fetch carries.
-add_library(volfarm_wire STATIC wire.cpp curve_keys.cpp file_digest.cpp)
+add_library(volfarm_wire STATIC wire.cpp curve_keys.cpp file_digest.cpp wake_fd.cpp)
 protobuf_generate(TARGET volfarm_wire PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/volfarm.proto
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 target_sources(volfarm_wire PRIVATE volfarm.proto)

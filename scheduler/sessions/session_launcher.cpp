@@ -1,8 +1,5 @@
 #include "scheduler/sessions/session_launcher.h"
 
-#include <sys/eventfd.h>
-#include <unistd.h>
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -20,6 +17,7 @@
 #include "farm/job/job_parser.h"
 #include "proto/curve_keys.h"
 #include "proto/file_digest.h"
+#include "proto/wake_fd.h"
 #include "proto/wire.h"
 #include "scheduler/sessions/session_budget.h"
 #include "scheduler/zap_authenticator.h"
@@ -93,15 +91,7 @@ struct SessionLauncher::State {
   std::optional<SessionBudget> budget;  // with options.memoryPerNode
   std::atomic<bool> stopping{false};
   std::thread thread;
-  int wake = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);  // a task's end, for the scheduler's loop
-
-  ~State() {
-    if (wake >= 0) ::close(wake);
-  }
-  void taskEnded() {
-    const uint64_t one = 1;
-    if (wake >= 0) (void)!::write(wake, &one, sizeof one);
-  }
+  wire::WakeFd wake;  // a task's end, for the scheduler's loop
 
   void sendTo(const Session& s, const pb::SessionControl& c) {
     if (s.routing.empty()) return;
@@ -141,7 +131,7 @@ struct SessionLauncher::State {
         const auto t = tasks.find(s.current);
         if (t != tasks.end() && t->second.poll.status == LaunchStatus::Running) {
           t->second.poll = {LaunchStatus::Gone, -1, "it ended while the scheduler was away"};
-          taskEnded();
+          wake.signal();
         }
         s.current.clear();
         s.state = "idle";
@@ -154,7 +144,7 @@ struct SessionLauncher::State {
       const auto t = tasks.find(s.current);
       if (t != tasks.end() && t->second.name == m.task_end().task() && t->second.poll.status == LaunchStatus::Running) {
         t->second.poll = {LaunchStatus::Exited, m.task_end().exit_code(), ""};
-        taskEnded();
+        wake.signal();
         s.current.clear();
         if (s.state == "busy") s.state = "idle";
         s.idleSince = now;
@@ -358,11 +348,8 @@ SessionLauncher::~SessionLauncher() {
 }
 
 std::string SessionLauncher::endpoint() const { return state_->endpoint; }
-int SessionLauncher::wakeFd() const { return state_->wake; }
-void SessionLauncher::drainWake() {
-  uint64_t n = 0;
-  if (state_->wake >= 0) (void)!::read(state_->wake, &n, sizeof n);
-}
+int SessionLauncher::wakeFd() const { return state_->wake.fd(); }
+void SessionLauncher::drainWake() { state_->wake.drain(); }
 
 bool SessionLauncher::owns(const std::string& id) const { return isSessionId(id) || inner_.owns(id); }
 double SessionLauncher::pollSeconds() const { return inner_.pollSeconds(); }

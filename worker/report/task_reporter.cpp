@@ -1,6 +1,5 @@
 #include "worker/report/task_reporter.h"
 
-#include <sys/eventfd.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
@@ -16,6 +15,7 @@
 
 #include "farm/image/image_io.h"
 #include "proto/curve_keys.h"
+#include "proto/wake_fd.h"
 #include "proto/wire.h"
 
 namespace worker {
@@ -50,15 +50,7 @@ struct TaskReporter::State {
   bool finalAnswered = false;
   // Wakes the thread from its poll at once: a result to send, or the end (a
   // warm session's tiny task would wait out the poll's timeout twice).
-  int wake = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-
-  ~State() {
-    if (wake >= 0) ::close(wake);
-  }
-  void wakeUp() {
-    const uint64_t one = 1;
-    if (wake >= 0) (void)!::write(wake, &one, sizeof one);
-  }
+  wire::WakeFd wake;
 
   pb::WorkerMessage message() {
     pb::WorkerMessage m;
@@ -119,12 +111,9 @@ struct TaskReporter::State {
     auto lastProgress = Clock::now() - kProgressInterval;
     auto nextFinal = Clock::now();
     for (;;) {
-      zmq::pollitem_t items[] = {{socket.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, wake, ZMQ_POLLIN, 0}};
-      zmq::poll(items, wake >= 0 ? 2 : 1, std::chrono::milliseconds(50));
-      if (wake >= 0 && (items[1].revents & ZMQ_POLLIN)) {
-        uint64_t n = 0;
-        (void)!::read(wake, &n, sizeof n);
-      }
+      zmq::pollitem_t items[] = {{socket.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, wake.fd(), ZMQ_POLLIN, 0}};
+      zmq::poll(items, wake.fd() >= 0 ? 2 : 1, std::chrono::milliseconds(50));
+      if (wake.fd() >= 0 && (items[1].revents & ZMQ_POLLIN)) wake.drain();
       zmq::message_t reply;
       while (socket.recv(reply, zmq::recv_flags::dontwait)) handle(reply);
       std::unique_lock<std::mutex> lock(mutex);
@@ -192,7 +181,7 @@ struct TaskReporter::State {
     m.set_seq(nextSeq++);
     final = std::move(m);
     finalAnswered = false;
-    wakeUp();
+    wake.signal();
     return answered.wait_for(lock, std::chrono::duration<double>(waitSeconds), [&] { return finalAnswered; });
   }
 };
@@ -213,7 +202,7 @@ TaskReporter::~TaskReporter() {
     std::lock_guard<std::mutex> lock(state_->mutex);
     state_->stopping = true;
   }
-  state_->wakeUp();
+  state_->wake.signal();
   state_->thread.join();
 }
 
