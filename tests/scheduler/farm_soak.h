@@ -33,11 +33,11 @@
 #include <zmq.hpp>
 
 #include "farm/image/image_io.h"
-#include "farm/video/video_reader.h"
 #include "proto/curve_keys.h"
 #include "proto/file_digest.h"
 #include "proto/wire.h"
 #include "tests/scheduler/farm_harness.h"
+#include "tests/scheduler/reference_run.h"
 
 namespace farmtest {
 
@@ -106,11 +106,9 @@ inline int variantOf(int job) { return job % 10 == 9 ? 0 : 1 + job % (kVariants 
 
 // The pixels of an output: a PNG's, or every decoded frame of a video.
 inline std::vector<uint8_t> pixelsOf(const fs::path& file) {
-  std::vector<uint8_t> all;
   if (file.extension() == ".png") return farm::readPng(file.string()).rgb;
-  farm::VideoFrameReader reader(file.string());
-  farm::ImageRGB8 f;
-  while (reader.next(f)) all.insert(all.end(), f.rgb.begin(), f.rgb.end());
+  std::vector<uint8_t> all;
+  for (const farm::ImageRGB8& f : decodedFrames(file)) all.insert(all.end(), f.rgb.begin(), f.rgb.end());
   return all;
 }
 
