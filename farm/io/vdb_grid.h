@@ -90,8 +90,10 @@ struct Placement {
   Vec3i origin, dims{1, 1, 1};
   bool known = false;
 };
-Placement placementFromMetadata(const vdb::GridBase& meta);
-Placement placementFromTree(const vdb::FloatGrid& grid);
+// Both refuse (naming `path`) a box the bricks cannot index: an axis of no
+// voxels or over 2^30, or one reaching outside 32-bit coordinates.
+Placement placementFromMetadata(const vdb::GridBase& meta, const std::string& path);  // known = false: no box stored
+Placement placementFromTree(const vdb::FloatGrid& grid, const std::string& path);
 Placement locate(OpenGrid& g, const std::string& path);  // from metadata, else from the tree
 
 Vec3f spacingOf(const vdb::GridBase& meta);

@@ -4,8 +4,10 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -112,38 +114,75 @@ vdb::FloatGrid::Ptr readFloatGrid(OpenGrid& g, const std::string& path) {
   }
 }
 
-Placement placementFromMetadata(const vdb::GridBase& meta) {
+namespace {
+
+// A placement's numbers come from the file: the box must be one the bricks'
+// int index arithmetic can hold: each axis 1 to 2^30 voxels, the box inside
+// int32 coordinates, and its voxels (as floats) under 2^62 bytes.
+Placement checkedPlacement(Vec3i origin, const int64_t lo[3], const int64_t hi[3], const std::string& path,
+                           const char* from) {
+  constexpr int64_t kMaxAxis = int64_t(1) << 30;
+  const auto fits = [](int64_t v) { return v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max(); };
+  for (int a = 0; a < 3; ++a) {
+    const int64_t n = hi[a] - lo[a];
+    if (n <= 0 || n > kMaxAxis || !fits(lo[a]) || !fits(hi[a]))
+      fail(path, std::string("the volume's ") + from + " gives an impossible box: origin " + origin.toString() +
+                     ", " + std::to_string(hi[0] - lo[0]) + " x " + std::to_string(hi[1] - lo[1]) + " x " +
+                     std::to_string(hi[2] - lo[2]) + " voxels (each axis must have 1 to 2^30 voxels, inside "
+                     "32-bit coordinates)");
+  }
   Placement p;
-  if (metaVec3i(meta, kOriginKey, p.origin) && metaVec3i(meta, kDimsKey, p.dims)) {
-    p.known = true;
-    return p;
+  p.known = true;
+  p.origin = origin;
+  p.dims = {int(hi[0] - lo[0]), int(hi[1] - lo[1]), int(hi[2] - lo[2])};
+  // x * y <= 2^60 fits; their voxels as floats must stay under 2^62 bytes.
+  const int64_t xy = int64_t(p.dims.x) * p.dims.y;
+  if (xy > (int64_t(1) << 60) / p.dims.z)
+    fail(path, "the volume's " + std::string(from) + " gives " + p.dims.toString() +
+                   " voxels: too large, their floats do not fit in 2^62 bytes");
+  return p;
+}
+
+// The box [lo, hi] with hi inclusive, as OpenVDB's statistics and trees give it.
+Placement placementOfInclusiveBox(Vec3i lo, Vec3i hi, const std::string& path, const char* from) {
+  const int64_t l[3] = {lo.x, lo.y, lo.z}, h[3] = {int64_t(hi.x) + 1, int64_t(hi.y) + 1, int64_t(hi.z) + 1};
+  return checkedPlacement(lo, l, h, path, from);
+}
+
+}  // namespace
+
+Placement placementFromMetadata(const vdb::GridBase& meta, const std::string& path) {
+  Vec3i origin, dims;
+  if (metaVec3i(meta, kOriginKey, origin) && metaVec3i(meta, kDimsKey, dims)) {
+    const int64_t lo[3] = {origin.x, origin.y, origin.z};
+    const int64_t hi[3] = {lo[0] + dims.x, lo[1] + dims.y, lo[2] + dims.z};
+    return checkedPlacement(origin, lo, hi, path, "metadata (volfarm:origin, volfarm:dims)");
   }
   // OpenVDB's own write statistics: the active voxel box, inclusive.
   Vec3i lo, hi;
   if (metaVec3i(meta, vdb::GridBase::META_FILE_BBOX_MIN, lo) && metaVec3i(meta, vdb::GridBase::META_FILE_BBOX_MAX, hi)) {
-    p.known = true;
-    if (hi.x >= lo.x && hi.y >= lo.y && hi.z >= lo.z) {
-      p.origin = lo;
-      p.dims = hi - lo + Vec3i{1, 1, 1};
-    }
+    if (hi.x >= lo.x && hi.y >= lo.y && hi.z >= lo.z)
+      return placementOfInclusiveBox(lo, hi, path, "active box (file_bbox_min, file_bbox_max)");
+    Placement empty;  // no active voxels: one background voxel
+    empty.known = true;
+    return empty;
   }
-  return p;
+  return {};
 }
 
-Placement placementFromTree(const vdb::FloatGrid& grid) {
-  Placement p;
-  p.known = true;
+Placement placementFromTree(const vdb::FloatGrid& grid, const std::string& path) {
   const vdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
-  if (!box.empty()) {
-    p.origin = toVec(box.min());
-    p.dims = toVec(box.dim());
+  if (box.empty()) {
+    Placement empty;
+    empty.known = true;
+    return empty;
   }
-  return p;
+  return placementOfInclusiveBox(toVec(box.min()), toVec(box.max()), path, "active voxels");
 }
 
 Placement locate(OpenGrid& g, const std::string& path) {
-  Placement p = placementFromMetadata(*g.meta);
-  if (!p.known) p = placementFromTree(*readFloatGrid(g, path));
+  Placement p = placementFromMetadata(*g.meta, path);
+  if (!p.known) p = placementFromTree(*readFloatGrid(g, path), path);
   return p;
 }
 
@@ -211,7 +250,7 @@ VdbGridInfo gridInfoOf(const std::string& path, const std::string& grid) {
   out.volume.name = std::filesystem::path(path).filename().string() + ":" + g.name;
   out.volume.spacing = spacingOf(*g.meta);
 
-  Placement place = placementFromMetadata(*g.meta);
+  Placement place = placementFromMetadata(*g.meta, path);
   float lo = 0, hi = 0;
   int format = 1;
   const bool volfarmRange = metaFloat(*g.meta, kMinKey, lo) && metaFloat(*g.meta, kMaxKey, hi);
@@ -226,7 +265,7 @@ VdbGridInfo gridInfoOf(const std::string& path, const std::string& grid) {
   if (!out.fromMetadata || !background) {
     checkVdbFileLayout(path, g.name, true);  // OpenVDB reads the values with the sizes they claim
     tree = readFloatGrid(g, path);
-    if (!place.known) place = placementFromTree(*tree);
+    if (!place.known) place = placementFromTree(*tree, path);
     background = tree->background();
   }
   out.origin = place.origin;

@@ -233,6 +233,69 @@ TEST(ForeignVdb, OldFarmConvertFilesGetTheirRangeFromTheVoxels) {
   EXPECT_NE(gi.warnings[0].find("older farm-convert"), std::string::npos) << gi.warnings[0];
 }
 
+// A box the bricks cannot index, stored in the file's metadata (farm-convert's
+// keys or OpenVDB's statistics), is refused with the file's name by both the
+// description and the load, before anything is allocated for it. (The fuzzer
+// found dims (-40, 1, 1): the brick index asked for 2^64 - 1 entries.)
+TEST(ForeignVdb, ImpossibleBoxesInTheMetadataAreRefusedWithTheFile) {
+  iotest::TempDir dir;
+  constexpr int kMax = std::numeric_limits<int>::max(), kMin = std::numeric_limits<int>::min();
+  struct Box {
+    const char* what;
+    openvdb::Vec3i a, b;  // volfarm origin and dims, or OpenVDB's inclusive min and max
+    bool volfarmKeys;
+  };
+  const std::vector<Box> boxes{
+      {"negative dims", {0, 0, 0}, {-40, 1, 1}, true},
+      {"negative dims whose product is positive", {0, 0, 0}, {-40, -40, 1}, true},
+      {"an empty axis", {0, 0, 0}, {0, 8, 8}, true},
+      {"an axis over 2^30", {0, 0, 0}, {(1 << 30) + 1, 1, 1}, true},
+      {"a box past int32", {kMax - 4, 0, 0}, {32, 32, 32}, true},
+      {"voxels over 2^62 bytes", {0, 0, 0}, {1 << 30, 1 << 30, 1 << 30}, true},
+      {"a statistics box of 2^32 voxels", {kMin, 0, 0}, {kMax, 0, 0}, false},
+  };
+  for (const Box& b : boxes) {
+    SCOPED_TRACE(b.what);
+    auto g = ballGrid({}, 0);
+    if (b.volfarmKeys) {
+      g->insertMeta("volfarm:origin", openvdb::Vec3IMetadata(b.a));
+      g->insertMeta("volfarm:dims", openvdb::Vec3IMetadata(b.b));
+    } else {
+      g->insertMeta(openvdb::GridBase::META_FILE_BBOX_MIN, openvdb::Vec3IMetadata(b.a));
+      g->insertMeta(openvdb::GridBase::META_FILE_BBOX_MAX, openvdb::Vec3IMetadata(b.b));
+    }
+    const std::string path = dir.file("box.vdb");
+    write(path, {g}, false);
+    for (int call = 0; call < 2; ++call) {
+      try {
+        if (call == 0) {
+          (void)readVdbGridInfo(path, "");
+        } else {
+          VolumeInfo info;
+          info.dims = {32, 32, 32};
+          (void)loadVdb(path, "", info.voxelBounds(), info);
+        }
+        ADD_FAILURE() << (call == 0 ? "readVdbGridInfo" : "loadVdb") << " accepted it";
+      } catch (const std::runtime_error& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find(path), std::string::npos) << msg;
+        EXPECT_TRUE(msg.find("impossible box") != std::string::npos || msg.find("too large") != std::string::npos)
+            << msg;
+      }
+    }
+  }
+  // The fuzzer's own find, kept in its seeds (farm-convert's keys, dims (-40, 1, 1)).
+  const std::string seed = std::string(VOLFARM_TEST_DATA) + "/fuzz/vdb_file/crash-negative-dims.vdb";
+  EXPECT_THROW((void)readVdbGridInfo(seed, ""), std::runtime_error);
+  // The same keys with a box that fits load as before.
+  auto g = ballGrid({}, 0);
+  g->insertMeta("volfarm:origin", openvdb::Vec3IMetadata(openvdb::Vec3i(0, 0, 0)));
+  g->insertMeta("volfarm:dims", openvdb::Vec3IMetadata(openvdb::Vec3i(32, 32, 32)));
+  const std::string path = dir.file("fits.vdb");
+  write(path, {g}, false);
+  EXPECT_EQ(readVdbGridInfo(path, "").volume.dims, (Vec3i{32, 32, 32}));
+}
+
 // farm-render on the -Inf file, on two ranks: it renders, and the warning
 // comes once (rank 0), not once per rank.
 TEST(ForeignVdb, FarmRenderWarnsOnceAndRendersTheMinusInfFile) {
