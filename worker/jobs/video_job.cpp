@@ -98,7 +98,9 @@ class VideoSink {
     const auto start = std::chrono::steady_clock::now();
     encoder_.addFrame(f);
     encodeSeconds_ += seconds(start);
-    if (frameDone_.due(i == frames_ - 1)) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
+    // The frame exists already: hand it over and let the throttle drop it (due()
+    // is for frames made only for the preview).
+    if (frameDone_) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
     meter_.advance();
   }
   farm::VideoEncoder encoder_;

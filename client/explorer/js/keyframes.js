@@ -7,6 +7,16 @@
 
 import { EASINGS, num } from './job-xml.js';
 
+// Whether two views (as a keyframe stores them: camera, zoom, roll, time
+// step, colours and opacities) are the same view. The one notion of it: a
+// keyframe of this view, and a full render of this view, both ask this.
+export function sameView(a, b) {
+  const near = (x, y) => Math.abs(x - y) < 1e-9;
+  return ['azimuth', 'zenith', 'zoom', 'roll', 'time'].every((f) => near(a[f], b[f])) &&
+    a.ranges.length === b.ranges.length &&
+    a.ranges.every((r, i) => r.index === b.ranges[i].index && r.color === b.ranges[i].color && near(r.alpha, b.ranges[i].alpha));
+}
+
 export class KeyframeList extends EventTarget {
   // `context` (context.js) says a keyframe's time in the data's terms.
   constructor(list, count, context) {

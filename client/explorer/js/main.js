@@ -13,7 +13,7 @@ import { StripLoader } from './loader.js';
 import { Renderer } from './renderer.js';
 import { dragCamera, nearestView, blendedViews, clampZenith, wrap360, angularDistance } from './sphere.js';
 import { TransferWidget } from './transfer.js';
-import { KeyframeList } from './keyframes.js';
+import { KeyframeList, sameView } from './keyframes.js';
 import { jobXml, parseJobXml, checkVideo, timingSeconds, num } from './job-xml.js';
 import { annotationTimes, nearestStep } from './animation.js';
 import { DataContext } from './context.js';
@@ -359,10 +359,7 @@ async function start() {
   // Kept as the thumbnail of this view's keyframe, or of a new keyframe of it.
   renderView.addEventListener('keep', (e) => {
     const { view, thumbnail, jobId } = e.detail;
-    const same = (k) => ['azimuth', 'zenith', 'zoom', 'roll', 'time'].every((f) => Math.abs(k[f] - view[f]) < 1e-9) &&
-      k.ranges.length === view.ranges.length &&
-      k.ranges.every((r, i) => r.index === view.ranges[i].index && r.color === view.ranges[i].color && Math.abs(r.alpha - view.ranges[i].alpha) < 1e-9);
-    const i = keyframes.keyframes.findIndex(same);
+    const i = keyframes.keyframes.findIndex((k) => sameView(k, view));
     if (i >= 0) keyframes.update(i, { thumbnail, thumbnailJob: jobId });
     else keyframes.add({ ...view, hold: 0, transition: null, interpolation: 'smooth', annotation: '', thumbnail, thumbnailJob: jobId });
   });

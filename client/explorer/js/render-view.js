@@ -8,6 +8,7 @@
 // and it shows again when that view comes back.
 
 import { imageJobXml } from './job-xml.js';
+import { sameView } from './keyframes.js';
 import { offlineNotice } from './notices.js';
 import * as farm from './farm.js';
 
@@ -28,27 +29,24 @@ export class RenderView extends EventTarget {
     this.compare = $('render-compare');
     this.keep = $('render-keep');
     this.status = $('render-status');
-    this.rendered = null;  // {key, view, width, height, jobId, times}: the render on the overlay
-    this.running = null;   // the key being rendered
+    this.rendered = null;  // {view, width, height, jobId, times}: the render on the overlay
+    this.running = null;   // the view being rendered
     this.last = null;      // what the last click did (the browser tests read it)
     this.button.addEventListener('click', () => this.render());
     this.compare.addEventListener('change', () => this.viewChanged());
     this.keep.addEventListener('click', () => this.keepAsThumbnail());
   }
 
-  // What identifies a view: a render is of exactly this.
-  key(view, width, height) {
-    return JSON.stringify({ view, width, height });
-  }
-
-  currentKey() {
+  // Whether the render on the overlay is of the view on screen, at the canvas's size.
+  showsThisView() {
     const [w, h] = this.page.size();
-    return this.key(this.page.view(), w, h);
+    return !!this.rendered && this.rendered.width === w && this.rendered.height === h &&
+      sameView(this.rendered.view, this.page.view());
   }
 
   // The page calls this after every frame it draws.
   viewChanged() {
-    const mine = !!this.rendered && this.rendered.key === this.currentKey();
+    const mine = this.showsThisView();
     this.overlay.hidden = !(mine && this.compare.checked);
     this.compare.disabled = this.keep.disabled = !mine;
     this.compare.parentElement.hidden = this.keep.hidden = !this.rendered;
@@ -80,12 +78,11 @@ export class RenderView extends EventTarget {
     const t0 = performance.now();
     const view = this.page.view();
     const [width, height] = this.page.size();
-    const key = this.key(view, width, height);
     const xml = imageJobXml({ name: 'render-view', width, height, view, ...this.page.job() }, this.page.manifest);
-    this.last = { xml, key, state: 'sending' };
+    this.last = { xml, state: 'sending' };
     const known = this.page.farmStatus();
     if (known && known.configured === false) return this.fail(this.offline(known, known.message));
-    this.running = key;
+    this.running = view;
     this.button.disabled = true;
     this.say(`rendering ${width}×${height} on the farm…`);
     try {
@@ -108,7 +105,7 @@ export class RenderView extends EventTarget {
       const shown = performance.now();
       // On the page's server: submit, render (until the scheduler says done), fetch; the rest is the browser's.
       const times = { ...r.timing, request: answered - t0, draw: shown - answered, shown: shown - t0 };
-      this.rendered = { key, view, width, height, jobId: r.jobId, url: r.url, times };
+      this.rendered = { view, width, height, jobId: r.jobId, url: r.url, times };
       this.last = { ...this.last, state: 'shown', times, url: r.url };
       this.compare.checked = true;
       this.running = null;
@@ -131,7 +128,7 @@ export class RenderView extends EventTarget {
   // The render as a keyframe's thumbnail: of the keyframe of this very view,
   // or of a new one.
   keepAsThumbnail() {
-    if (!this.rendered || this.rendered.key !== this.currentKey()) return;
+    if (!this.showsThisView()) return;
     const t = document.createElement('canvas');
     t.width = THUMBNAIL_WIDTH;
     t.height = Math.round(THUMBNAIL_WIDTH * this.overlay.height / Math.max(1, this.overlay.width));
