@@ -209,6 +209,25 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
   std::vector<float> steps = {0.5f, 1.0f, 2.0f, 4.0f};
   std::set<float> extra;  // a step the job sets, rendered as it is
   if (q.stepGiven) extra.insert(q.step);
+  std::vector<std::string> refinements;  // one note per refinement of the pilot
+  const auto refineOnce = [&] {
+    steps.insert(steps.begin(), steps.front() / 2);
+    refinements.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
+                          stepText(kReferenceMargin * steps[1]));
+  };
+  // One candidate (a job's own setting): the refinements its step needs, known
+  // before any render (the loop below would find the same, one round each).
+  if (!o.target && candidates.size() == 1)
+    while (steps.front() > kFinestPilotStep && candidates.front().step < kReferenceMargin * steps.front()) refineOnce();
+  // A classification's stream at the pilot's steps: for the reference
+  // (pre-integrated), for the checks' order, or for a candidate between or
+  // below the rendered steps; a candidate at a step the job sets is rendered as it is.
+  const auto streamNeeded = [&](Classification c) {
+    if (o.checksFollow || c == Classification::PreIntegrated) return true;
+    for (const QualitySetting& s : candidates)
+      if (s.classification == c && !extra.count(s.step)) return true;
+    return false;
+  };
 
   std::vector<ViewPilot> pilots;
   for (int v : o.views) {
@@ -236,17 +255,20 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     ++table.pilotRenders;
   };
 
-  std::vector<std::string> refinements;  // one note per refinement of the pilot
   for (int round = 0;; ++round) {
     for (ViewPilot& p : pilots) {
       std::set<Classification> rendered = classes;
       rendered.insert(Classification::PreIntegrated);  // the reference
       for (Classification c : rendered) {
-        for (float h : steps) ensure(p, {c, h, 1.0f});
+        if (streamNeeded(c))
+          for (float h : steps) ensure(p, {c, h, 1.0f});
         if (classes.count(c))
           for (float h : extra) ensure(p, {c, h, 1.0f});
       }
-      for (float t : terms) ensure(p, {termClass, steps[1], t});  // beside the off render at that step
+      for (float t : terms) {  // beside the off render at that step
+        ensure(p, {termClass, steps[1], 1.0f});
+        ensure(p, {termClass, steps[1], t});
+      }
     }
     table.pilotSteps = steps;
 
@@ -356,16 +378,18 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     }
     if (renderer.agree(refine ? 1.0 : 0.0) == 0.0) break;
     table.chosen = table.best = -1;
-    steps.insert(steps.begin(), steps.front() / 2);
-    refinements.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
-                          stepText(kReferenceMargin * steps[1]));
+    refineOnce();
   }
+  for (Classification c : classes) table.order[slot(c)].skipped = !streamNeeded(c);  // alike on every rank
   table.notes.clear();
   for (int k = 0; k < 2; ++k) {
     const OrderCheck& oc = table.order[k];
     const char* name = k ? "preintegrated" : "point";
     char b[200];
-    if (oc.fellBack)
+    if (oc.skipped)
+      std::snprintf(b, sizeof b, "%s: order not measured (only the job's own step was rendered: no check follows)",
+                    name);
+    else if (oc.fellBack)
       std::snprintf(b, sizeof b,
                     "%s: order p measured %.2f from the 4h stream, outside [%.1f, %.1f]: fell back to p = %.0f", name,
                     oc.measured, kMinOrder, kMaxOrder, kFallbackOrder);

@@ -43,6 +43,12 @@ struct EstimateOptions {
   int parallelRenders = 1;      // render groups working at once
   int reduction = 8;            // the pilot's size: the output's over this, per side ...
   int minSide = 32;             // ... but at least this (and at most the output's)
+  // False where no output beyond the pilot's views is checked (a still: its one
+  // output is the pilot's view): a classification's stream at the pilot's steps
+  // is then rendered only where the reference or a candidate's estimate needs
+  // it (a job's own point step needs its own render, not the point order that
+  // only the checks use), and the table's estimates stay the same.
+  bool checksFollow = true;
 };
 
 struct CandidateEstimate {
@@ -62,6 +68,7 @@ struct OrderCheck {
   double measured = 0;  // worst (smallest) over the views; NaN when the images had converged
   double used = 2;
   bool fellBack = false;
+  bool skipped = false;  // not rendered at the pilot's steps: no estimate needed it (EstimateOptions::checksFollow)
 };
 
 struct AccuracyTable {

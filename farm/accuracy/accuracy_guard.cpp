@@ -27,6 +27,8 @@ std::vector<double> PilotSummary::pack() const {
                            double(fellBack[1]),
                            p999,
                            calibration,
+                           double(orderSkipped[0]),
+                           double(orderSkipped[1]),
                            double(viewPsnr.size())};
   for (const auto& [view, psnr] : viewPsnr) v.push_back(double(view)), v.push_back(psnr);
   return v;
@@ -42,8 +44,10 @@ PilotSummary PilotSummary::unpack(const std::vector<double>& v) {
   s.fellBack[1] = v.at(7) != 0;
   s.p999 = v.at(8);
   s.calibration = v.at(9);
-  const size_t n = size_t(v.at(10));
-  for (size_t i = 0; i < n; ++i) s.viewPsnr.push_back({int(v.at(11 + 2 * i)), v.at(12 + 2 * i)});
+  s.orderSkipped[0] = v.at(10) != 0;
+  s.orderSkipped[1] = v.at(11) != 0;
+  const size_t n = size_t(v.at(12));
+  for (size_t i = 0; i < n; ++i) s.viewPsnr.push_back({int(v.at(13 + 2 * i)), v.at(14 + 2 * i)});
   return s;
 }
 
@@ -53,6 +57,7 @@ PilotSummary summaryOf(const AccuracyTable& t, const QualitySetting& setting) {
   for (int k = 0; k < 2; ++k) {
     s.order[k] = t.order[k].used;
     s.fellBack[k] = t.order[k].fellBack;
+    s.orderSkipped[k] = t.order[k].skipped;
   }
   s.terminationRatio = t.terminationRatio;
   if (const CandidateEstimate* r = t.find(setting)) {
@@ -93,8 +98,10 @@ OutputAccuracy AccuracyGuard::check(PilotRenderer& checker, int view) {
   out.target = job_.targetPsnr;
   out.outputs = 1;
   out.setting = setting_;
-  if (!pilot_.viewPsnr.empty() && view == pilot_.viewPsnr.front().first && setting_ == pilot_.setting &&
-      offset_) {  // the calibration's view: its check plus the calibration is the pilot's estimate, no render needed
+  // The pilot's first view at its setting: the pilot's estimate, no render
+  // needed (the calibration's view, whose check plus the calibration is that
+  // estimate; or a still's one output, whose pilot needs no calibration).
+  if (!pilot_.viewPsnr.empty() && view == pilot_.viewPsnr.front().first && setting_ == pilot_.setting) {
     out.psnr = pilot_.viewPsnr.front().second;
     out.p999 = pilot_.p999;
   } else {

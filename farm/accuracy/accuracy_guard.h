@@ -46,6 +46,7 @@ struct PilotSummary {
   std::vector<std::pair<int, double>> viewPsnr;  // the pilot's estimate of `setting`, per pilot view
   double p999 = 0;                               // its worst 99.9th percentile
   bool fellBack[2] = {false, false};
+  bool orderSkipped[2] = {false, false};  // OrderCheck::skipped
   double calibration = std::nan("");  // dB added to the checks (calibrateChecks); NaN: none
   // As doubles, for a broadcast (and back).
   std::vector<double> pack() const;

@@ -160,6 +160,34 @@ TEST(AccuracyEstimate, TargetIsMetByTheChoiceAndTheEstimateIsClose) {
   }
 }
 
+// A still's pilot (no check follows) renders only what its own setting's
+// estimate needs: the same estimate as the pilot that renders both streams,
+// from fewer renders and samples, with the point order said to be unmeasured.
+TEST(AccuracyEstimate, AStillsPilotRendersOnlyWhatItsOwnEstimateNeeds) {
+  JobSpec job = scene().job;
+  job.quality.step = 0.5f;
+  job.quality.stepGiven = job.quality.classificationGiven = job.quality.terminationGiven = true;
+  job.quality.earlyTermination = 0.99f;
+  LocalPilot pilot(job, *scene().volume, {scene().view});
+  EstimateOptions o;
+  o.quality = job.quality;
+  o.views = {0};
+  const AccuracyTable full = estimateAccuracy(pilot, o);
+  o.checksFollow = false;
+  const AccuracyTable lean = estimateAccuracy(pilot, o);
+  ASSERT_TRUE(full.choice() && lean.choice());
+  EXPECT_EQ(lean.choice()->setting, settingOf(job.quality));
+  EXPECT_NEAR(lean.choice()->psnr, full.choice()->psnr, 1e-3);
+  EXPECT_NEAR(lean.choice()->p999, full.choice()->p999, 1e-9);
+  EXPECT_EQ(lean.pilotSteps, full.pilotSteps);
+  EXPECT_LE(lean.pilotRenders + 4, full.pilotRenders) << lean.pilotRenders << " against " << full.pilotRenders;
+  EXPECT_TRUE(lean.order[0].skipped);
+  EXPECT_FALSE(full.order[0].skipped);
+  EXPECT_FALSE(lean.order[1].skipped);
+  EXPECT_NE(lean.notes.front().find("not measured"), std::string::npos) << lean.notes.front();
+  EXPECT_DOUBLE_EQ(lean.choice()->samplesPerOutput, full.choice()->samplesPerOutput);
+}
+
 TEST(AccuracyEstimate, UnreachableTargetHasNoChoiceButABest) {
   const AccuracyTable t = estimateWithTarget(99).table;
   EXPECT_FALSE(t.choice());

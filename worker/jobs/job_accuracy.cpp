@@ -70,17 +70,26 @@ FrameRequest GroupPilot::request(int view, const farm::QualitySetting& setting) 
   return r;
 }
 
+void GroupPilot::prepare(int view) {
+  // What the job's own frame of this view loads (its steps, light volume,
+  // surfaces) is the job's work, not the estimate's: loaded before the
+  // estimate's clocks start, once for the view's renders and its bound.
+  if (view == prepared_) return;
+  FrameRequest own = request_(view);
+  own.layers = false;
+  const double start = MPI_Wtime();
+  renderer_.prepare(own);
+  prepareSeconds_ += MPI_Wtime() - start;
+  prepared_ = view;
+}
+
 farm::PilotRender GroupPilot::render(int view, int width, int height, const farm::QualitySetting& setting) {
   FrameRequest req = request(view, setting);
   req.width = width;
   req.height = height;
   req.layers = false;
   req.stats = &stats_;
-  // What the job's own frame of this view loads (its steps, light volume,
-  // surfaces) is the job's work, not the estimate's: loaded before the clock starts.
-  FrameRequest own = request_(view);
-  own.layers = false;
-  renderer_.prepare(own);
+  prepare(view);
   const uint64_t before = stats_.samples;
   const double start = MPI_Wtime(), cpuStart = farm::processCpuSeconds();
   farm::PilotRender out;
@@ -112,6 +121,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
 
 farm::StepBound GroupPilot::stepBound(int view) {
   const FrameRequest req = request_(view);
+  prepare(view);
   const farm::TimeSample ts = farm::sampleTime(req.time, renderer_.timesteps(), job_.effects.timeBlend);
   const int step = ts.weight >= 0.5f ? ts.step1 : ts.step0;
   // The same step and transfer function as the last view (a sample set's views of one time step, a
@@ -189,6 +199,7 @@ farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vecto
   o.views = views;
   o.outputs = outputs;
   o.parallelRenders = parallelRenders;
+  o.checksFollow = outputs > 1;  // a still's one output is the pilot's view: its estimate, unchecked
   return o;
 }
 
@@ -206,14 +217,16 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
     farm::AccuracyTable t = farm::estimateAccuracy(*pilot, estimateOptions(job, views, outputs, parallelRenders));
     if (t.chosen >= 0) {  // the same on every rank of the pilot's group
       farm::PilotSummary summary = farm::summaryOf(t, t.rows[size_t(t.chosen)].setting);
-      summary.calibration = farm::calibrateChecks(*pilot, summary, views.front());
+      // The checks' calibration, where outputs are checked (a still's is the pilot's own estimate).
+      if (outputs > 1) summary.calibration = farm::calibrateChecks(*pilot, summary, views.front());
       packed = summary.pack();
     } else if (rank == 0) {
       refusal = refusalOf(job, t);
     }
     if (rank == 0) q.table = std::move(t);
   }
-  q.pilotSeconds = MPI_Wtime() - start;
+  // The job's own loading in the pilot's first renders is not the pilot's time.
+  q.pilotSeconds = MPI_Wtime() - start - (pilot ? pilot->prepareSeconds() : 0.0);
   MPI_Bcast(&q.pilotSeconds, 1, MPI_DOUBLE, 0, world);
   refusal = broadcast(refusal, world);
   if (!refusal.empty()) throw TargetUnreachable(refusal);
@@ -236,6 +249,7 @@ AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& qual
   for (int k = 0; k < 2; ++k) {
     r.order[k].used = quality.pilot.order[k];
     r.order[k].fellBack = quality.pilot.fellBack[k];
+    r.order[k].skipped = quality.pilot.orderSkipped[k];
   }
   return r;
 }
@@ -310,8 +324,11 @@ std::string accuracyStatistics(const AccuracyReport& r, double renderSeconds) {
          fmt::format("{:.3g}", r.estimateSamples / 1e6) + " M samples beside the outputs' " +
          fmt::format("{:.4g}", r.jobSamples / 1e6) + " M (" +
          fmt::format("{:.1f}", r.jobSamples > 0 ? 100.0 * r.estimateSamples / r.jobSamples : 0.0) + " %)";
-  s += "; p99.9 " + fmt::format("{:g}", r.total.p999) + " levels; order p " + fmt::format("{:.2f}", r.order[0].used) +
-       " (point), " + fmt::format("{:.2f}", r.order[1].used) + " (preintegrated)";
+  const auto order = [&](int k) {
+    return r.order[k].skipped ? std::string("not measured") : fmt::format("{:.2f}", r.order[k].used);
+  };
+  s += "; p99.9 " + fmt::format("{:g}", r.total.p999) + " levels; order p " + order(0) + " (point), " + order(1) +
+       " (preintegrated)";
   for (int k = 0; k < 2; ++k)
     if (r.order[k].fellBack)
       s += std::string("; ") + (k ? "preintegrated" : "point") +

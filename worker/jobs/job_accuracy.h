@@ -43,15 +43,20 @@ class GroupPilot : public farm::PilotRenderer {
   // This rank's own CPU seconds in the estimate's renders and step bounds (its
   // share of the work, where a render's cpuSeconds is the group's busiest rank's).
   double cpuSeconds() const { return cpu_; }
+  // Wall seconds of the job's own loading that the estimate's renders waited for (not the estimate's).
+  double prepareSeconds() const { return prepareSeconds_; }
 
  private:
+  void prepare(int view);  // the job's own loading for `view`, once per view in a row
+
   FrameRenderer& renderer_;
   const farm::JobSpec& job_;
   std::function<FrameRequest(int)> request_;
   int views_;
   bool maps_;
   farm::RenderStats stats_;
-  double cpu_ = 0;
+  double cpu_ = 0, prepareSeconds_ = 0;
+  int prepared_ = -1;      // the view prepare() last loaded for
   int gradientStep_ = -1;  // the time step of gradients_ (and of bound_)
   bool boundKnown_ = false;
   farm::StepBound bound_;  // the last view's, for its ranges

@@ -97,6 +97,7 @@ int runEstimateOrAbort(const farm::JobSpec& job, const std::string& output, bool
             : std::vector<int>{0};
     farm::EstimateOptions o = estimateOptions(job, views, int(outputs.requests.size()), groups.groupCount());
     o.quality = job.quality;  // the whole table, not the job's setting alone
+    o.checksFollow = true;    // every row's order and streams
     const farm::AccuracyTable table = farm::estimateAccuracy(pilot, o);
     if (groups.worldRank() == 0) {
       // The job's time: the target's choice, else the job's own setting.
