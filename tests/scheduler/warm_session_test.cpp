@@ -197,6 +197,11 @@ TEST_F(WarmSession, EveryJobKindIsTheColdLaunchBitForBit) {
   expectSameFolder(w / "set", c / "set");
   // Every task's own output went to its own log, as a cold launch's does.
   EXPECT_NE(readFile(root_ / "2-0.log").find("render statistics"), std::string::npos);
+  // The segment's task took the video's pilot from the whole video's task
+  // (the same job in the same session), and its frames are still the cold launch's.
+  const std::string kept = "accuracy: pilot kept from an earlier task of this job in this session";
+  EXPECT_EQ(readFile(root_ / "2-0.log").find(kept), std::string::npos);
+  EXPECT_NE(readFile(root_ / "3-0.log").find(kept), std::string::npos) << readFile(root_ / "3-0.log");
 }
 
 TEST_F(WarmSession, ATimeSeriesTheSessionHoldsIsNotLoadedAgainAndRendersTheSame) {

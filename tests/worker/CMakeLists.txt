@@ -3,6 +3,7 @@
 volfarm_test(worker_decomposition_test SOURCES decomposition_test.cpp LIBS volfarm_worker)
 volfarm_test(worker_compositing_plan_test SOURCES half_float_test.cpp composite_plan_test.cpp LIBS volfarm_worker)
 volfarm_test(worker_memory_estimate_test SOURCES memory_estimate_test.cpp LIBS volfarm_worker)
+volfarm_test(worker_pilot_memory_test SOURCES pilot_memory_test.cpp LIBS volfarm_worker)
 
 volfarm_mpi_test(worker_compositing_mpi NP 1 SOURCES compositing_mpi_test.cpp mpi_test_main.cpp
                  LIBS volfarm_worker TIMEOUT 120)

@@ -204,12 +204,23 @@ farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vecto
 }
 
 JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm world, const std::vector<int>& views,
-                         int outputs, int parallelRenders) {
+                         int outputs, int parallelRenders, const PilotKeeping& keeping) {
   JobQuality q;
   q.pilot.setting = farm::settingOf(job.quality);
   if (!job.quality.estimate) return q;
   int rank = 0;
   MPI_Comm_rank(world, &rank);
+  const bool keeps = keeping.memory && !keeping.key.empty();
+  // A task of one output renders a leaner pilot (estimateOptions): not the outcome of one with more.
+  const std::string key = keeping.key + (outputs > 1 ? "\noutputs checked" : "\none output");
+  std::optional<KeptPilotOutcome> kept = keeps ? keeping.memory->find(key) : std::nullopt;
+  int everyRankHasIt = kept ? 1 : 0;  // the ranks' memories agree, but every rank takes the same path
+  MPI_Allreduce(MPI_IN_PLACE, &everyRankHasIt, 1, MPI_INT, MPI_MIN, world);
+  if (everyRankHasIt) {
+    q.pilot = kept->pilot;
+    q.kept = true;
+    return q;
+  }
   std::vector<double> packed;
   std::string refusal;
   const double start = MPI_Wtime();
@@ -231,6 +242,7 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   refusal = broadcast(refusal, world);
   if (!refusal.empty()) throw TargetUnreachable(refusal);
   q.pilot = farm::PilotSummary::unpack(broadcast(packed, world));
+  if (keeps) keeping.memory->keep(key, {q.pilot, q.pilotSeconds});
   return q;
 }
 
@@ -243,6 +255,7 @@ AccuracyReport reportOf(const farm::AccuracyGuard& guard, const JobQuality& qual
   r.jobSamples = double(jobSamples);
   r.total = guard.total();
   r.pilotSeconds = quality.pilotSeconds;
+  r.pilotKept = quality.kept;
   r.checkSeconds = guard.checkSeconds();
   r.finerSteps = guard.finerSteps();
   r.calibration = guard.calibration();
@@ -312,7 +325,10 @@ AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Co
 
 std::string accuracyStatistics(const AccuracyReport& r, double renderSeconds) {
   std::string s = farm::accuracyLine(r.total) + "\n";
-  s += "accuracy: pilot " + fmt::format("{:.2f}", r.pilotSeconds) + " s, checks " +
+  s += std::string("accuracy: pilot ") +
+       (r.pilotKept ? "kept from an earlier task of this job in this session"
+                    : fmt::format("{:.2f}", r.pilotSeconds) + " s") +
+       ", checks " +
        fmt::format("{:.2f}", r.checkSeconds) + " s";
   if (renderSeconds > 0)
     s += " (" + fmt::format("{:.1f}", 100.0 * (r.pilotSeconds + r.checkSeconds) / renderSeconds) +

@@ -19,6 +19,7 @@
 #include "farm/accuracy/estimate_report.h"
 #include "farm/render/render_stats.h"
 #include "worker/groups/frame_renderer.h"
+#include "worker/jobs/pilot_memory.h"
 
 namespace worker {
 
@@ -76,6 +77,7 @@ struct JobQuality {
   farm::PilotSummary pilot;                  // the setting the outputs start from, and what the guards need
   std::optional<farm::AccuracyTable> table;  // complete on world rank 0
   double pilotSeconds = 0;
+  bool kept = false;  // taken from an earlier task of the job in this session (pilot_memory.h): nothing rendered
 };
 
 // How many views the pilot renders: `withTarget` where a target chooses the
@@ -97,8 +99,10 @@ std::vector<int> videoPilotFrames(const std::vector<FrameRequest>& frames, int t
 // target's cheapest setting, or the job's own (also the estimate of a job
 // without a target). Throws TargetUnreachable on every rank when no setting
 // reaches the target. A job with estimate="false" renders as it says, without a pilot.
+// With `keeping`, an outcome kept under its key on every rank is taken
+// instead of a pilot, and a new one is kept there.
 JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm world, const std::vector<int>& views,
-                         int outputs, int parallelRenders);
+                         int outputs, int parallelRenders, const PilotKeeping& keeping = {});
 
 // The options an estimate of `job` runs with (a job without a target: its own setting alone).
 farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vector<int>& views, int outputs,
@@ -109,6 +113,7 @@ farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vecto
 struct AccuracyReport {
   farm::OutputAccuracy total;
   double pilotSeconds = 0, checkSeconds = 0;
+  bool pilotKept = false;  // JobQuality::kept
   int finerSteps = 0;
   std::optional<double> calibration;  // dB added to the checks (the pilot's against the check's)
   farm::OrderCheck order[2];

@@ -126,7 +126,7 @@ int runJobKind(const farm::JobSpec& job, const std::string& output,
     case farm::JobKind::Image: return runImage(job, output, source, task);
     case farm::JobKind::Video: {
       const VideoJobResult r = runVideoJob(job, output, source, resolveGroupSize(job, *source, MPI_COMM_WORLD),
-                                           withLog(task.progress), task.frames, task.frameDone);
+                                           withLog(task.progress), task.frames, task.frameDone, task.pilots);
       if (rank == 0) {
         printStats("this rank", r.stats);
         if (job.quality.estimate) {
@@ -138,7 +138,7 @@ int runJobKind(const farm::JobSpec& job, const std::string& output,
     }
     case farm::JobKind::Samples:
       return runSamplesJob(job, output, source, withLog(task.progress), task.accuracy,
-                           {task.jobFirstTimestep, task.jobLastTimestep}, task.frameDone);
+                           {task.jobFirstTimestep, task.jobLastTimestep}, task.frameDone, task.pilots);
   }
   return 3;
 }

@@ -23,6 +23,7 @@ struct TaskOptions {
   // live preview, worker/report/frame_preview.h); image jobs have none.
   FrameDoneCallback frameDone;
   VolumeProvider volumes;         // empty: farm::makeVolumeSource
+  PilotKeeping pilots;            // a warm session's: the job's pilot kept for its later tasks
   // On world rank 0 when the job is done: its estimated error
   // (farm::accuracyTag), for a scheduler's reporter.
   std::function<void(const std::string&)> accuracy;

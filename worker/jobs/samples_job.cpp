@@ -312,7 +312,8 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
 
 int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
                   const farm::ProgressCallback& progress, const std::function<void(const std::string&)>& accuracyHeard,
-                  std::pair<int, int> jobTimesteps, const FrameDoneCallback& frameDone) {
+                  std::pair<int, int> jobTimesteps, const FrameDoneCallback& frameDone,
+                  const PilotKeeping& keeping) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
@@ -368,7 +369,7 @@ int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shar
     // Its views spread over the rings of the whole job's first time step: a
     // task loads at most one step more for it (the checks see every step).
     quality = decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
-                            spreadViews(wholeLayout.views(), pilotViewCount(job, kPilotViews)), int(views.size()), groups.groupCount());
+                            spreadViews(wholeLayout.views(), pilotViewCount(job, kPilotViews)), int(views.size()), groups.groupCount(), keeping);
   } catch (const TargetUnreachable& e) {  // on every rank alike: nothing was written
     if (rank == 0) std::fprintf(stderr, "farm-render: error: %s\n", e.what());
     return 2;

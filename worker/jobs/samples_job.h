@@ -93,6 +93,7 @@ SampleTaskResult renderSampleTask(FrameRenderer& renderer, const farm::JobSpec& 
 int runSamplesJob(const farm::JobSpec& job, const std::string& outDir, std::shared_ptr<const farm::VolumeSource> source,
                   const farm::ProgressCallback& progress = {},
                   const std::function<void(const std::string&)>& accuracy = {},
-                  std::pair<int, int> jobTimesteps = {-1, -1}, const FrameDoneCallback& frameDone = {});
+                  std::pair<int, int> jobTimesteps = {-1, -1}, const FrameDoneCallback& frameDone = {},
+                  const PilotKeeping& keeping = {});
 
 }  // namespace worker

@@ -132,7 +132,7 @@ void logWritten(const farm::JobSpec& job, const std::string& output, const SpanF
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
                            const farm::ProgressCallback& progress, const FrameSpan& span,
-                           const FrameDoneCallback& frameDone) {
+                           const FrameDoneCallback& frameDone, const PilotKeeping& keeping) {
   const double cpuStart = farm::processCpuSeconds();
   const SpanFrames s = framesOf(job, span);
   const int total = int(s.frames.size());
@@ -151,7 +151,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   const JobQuality quality =
       decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
                     videoPilotFrames(requests, source->timesteps(), job.effects.timeBlend, pilotViewCount(job, kPilotFrames)), s.all,
-                    groups.groupCount());
+                    groups.groupCount(), keeping);
   farm::AccuracyGuard guard(job.quality, quality.pilot);
 
   std::unique_ptr<VideoSink> sink;  // on world rank 0

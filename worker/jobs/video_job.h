@@ -39,6 +39,6 @@ struct VideoJobResult {
 VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
                            std::shared_ptr<const farm::VolumeSource> source, int groupSize,
                            const farm::ProgressCallback& progress, const FrameSpan& span = {},
-                           const FrameDoneCallback& frameDone = {});
+                           const FrameDoneCallback& frameDone = {}, const PilotKeeping& keeping = {});
 
 }  // namespace worker

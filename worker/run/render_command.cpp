@@ -32,7 +32,7 @@ std::optional<int> parseCommandLine(CLI::App& app, const std::vector<std::string
   return std::nullopt;
 }
 
-int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider& volumes) {
+int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider& volumes, PilotMemory* pilots) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   CLI::App app{"volfarm batch renderer: renders an image, video or sample-image job"};
@@ -124,6 +124,7 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
     for (int n = 0; n < layout.nodes(); ++n) nodes.push_back(layout.nodeName(n));
   }
   taskOptions.volumes = volumes;
+  if (pilots) taskOptions.pilots = {pilots, worker::pilotKey(args, job, ranks)};
   auto reporter = rank == 0 ? worker::startReporting(task, taskOptions, ranks, nodes) : nullptr;
   std::string accuracy;  // the job's estimated error, for the scheduler
   taskOptions.accuracy = [&accuracy](const std::string& tag) { accuracy = tag; };

@@ -11,13 +11,16 @@
 #include <vector>
 
 #include "worker/jobs/job_preflight.h"
+#include "worker/jobs/pilot_memory.h"
 
 namespace worker {
 
 // `args[0]` is the program name. Returns the exit code (0, 2 for a job
 // refused before rendering); MPI stays initialised. `volumes`: where the
 // job's volume comes from (empty: farm::makeVolumeSource).
-int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider& volumes = {});
+// `pilots`: a warm session's memory of its jobs' accuracy pilots (pilot_memory.h).
+int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider& volumes = {},
+                     PilotMemory* pilots = nullptr);
 
 // Parses `args` (args[0]: the program) into `app` on every rank; the exit code
 // when the run ends here (--help, --version: 0; a bad option: 2, printed by rank 0).

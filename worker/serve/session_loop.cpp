@@ -115,6 +115,7 @@ int serveSession(const std::vector<std::string>& args) {
   MPI_Comm control;  // the session's own collectives, apart from the tasks'
   MPI_Comm_dup(MPI_COMM_WORLD, &control);
   HeldVolumes held(holdBytes);
+  PilotMemory pilots;  // the accuracy pilots of the tasks' jobs, for their later tasks (chunks)
   const VolumeProvider volumes = [&held](const farm::DatasetSpec& d) { return held.source(d); };
   std::unique_ptr<SessionChannel> channel;
   if (rank == 0) channel = std::make_unique<SessionChannel>(target);
@@ -172,7 +173,7 @@ int serveSession(const std::vector<std::string>& args) {
     {
       LogRedirect log(task.log_path());
       if (rank == 0) spdlog::info("session {}: task {} (task {} of this session)", target.sessionId, task.task(), tasksDone + 1);
-      code = runRenderCommand(command, volumes);
+      code = runRenderCommand(command, volumes, &pilots);
     }
     if (rank == 0) {
       ::unsetenv("VOLFARM_REPORT_TOKEN");
