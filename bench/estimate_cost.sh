@@ -10,10 +10,14 @@
 # printed beside them.
 #   bench/estimate_cost.sh BUILD_DIR [ROUNDS] [OUT_DIR]
 # ONLY=REGEX (environment): only the runs whose name matches, e.g. ONLY=' on'.
+# FARM_RENDER=PATH (environment): that farm-render instead of the build's (two
+# builds compared in one sitting).
 # Jobs: examples/taylor-green-tour.xml (200 frames),
-# examples/samples-taylor-green.xml (360 views) and a shadows orbit (12 frames
+# examples/samples-taylor-green.xml (360 views), a shadows orbit (12 frames
 # 512x512 of Taylor-Green 128^3, phong, a scene light and shadows: the orbit of
-# bench/bench_effect_jobs.sh), each on 2 ranks.
+# bench/bench_effect_jobs.sh) and two stills: Taylor-Green 256^3 into 512x512
+# (the explorer's render this view) and 64^3 into 320x180 (bench_scheduler's
+# still), each on 2 ranks.
 set -euo pipefail
 build=$1 rounds=${2:-2} out=${3:-$(mktemp -d)}
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,14 +34,17 @@ run() {
   [[ "$name" =~ ${ONLY:-.} ]] || return 0
   rm -rf "$output"
   local log="$out/$name.log"
-  /usr/bin/time -f 'TIME %U %S %e' mpirun --oversubscribe --quiet -np 2 "$build/worker/farm-render" "$job" -o "$output" \
+  /usr/bin/time -f 'TIME %U %S %e' mpirun --oversubscribe --quiet -np 2 "${FARM_RENDER:-$build/worker/farm-render}" "$job" -o "$output" \
     >"$log" 2>&1 || { echo "farm-render failed, see $log" >&2; tail -5 "$log" >&2; exit 1; }
-  local cpu wall work estimated
-  cpu=$(awk '/^TIME/ {printf "%.1f", $2 + $3}' "$log")
-  wall=$(awk '/^TIME/ {printf "%.1f", $4}' "$log")
+  local cpu wall work estimated pilot render
+  cpu=$(awk '/^TIME/ {printf "%.2f", $2 + $3}' "$log")
+  wall=$(awk '/^TIME/ {printf "%.2f", $4}' "$log")
   work=$(sed -n 's/.*; its work \([^;]*\);.*/\1/p' "$log")
   estimated=$(sed -n 's/^estimated psnr \([0-9.]* dB\).*/\1/p' "$log")
-  printf '| %s | %s | %s | %s | %s |\n' "$name" "$cpu" "$wall" "${estimated:-none}" "${work:-none}"
+  pilot=$(sed -n 's/^accuracy: pilot \([0-9.]* s\).*/\1/p' "$log")
+  render=$(awk '$1 == "render" && $3 == "s" {print $2 " s"; exit}' "$log")
+  printf '| %s | %s | %s | %s | %s | %s | %s |\n' "$name" "$cpu" "$wall" "${render:--}" "${pilot:--}" \
+    "${estimated:-none}" "${work:-none}"
 }
 
 tour="$src/examples/taylor-green-tour.xml"
@@ -62,9 +69,27 @@ cat >"$out/shadows-on.xml" <<'XML'
 XML
 with_quality "$out/shadows-on.xml" '<quality step="0.5" estimate="false"/>' >"$out/shadows-off.xml"
 
+still() {  # name resolution width height timesteps azimuth
+  cat >"$out/$1-on.xml" <<XML
+<job kind="image" name="$1"><dataset source="gen:taylor-green" resolution="$2" timesteps="$5"/>
+  <transfer curves="4" sigma="0.05"/><image width="$3" height="$4" format="png"/>
+  <keyframe azimuth="$6" zenith="60"><range index="1" color="#2a6fdb" alpha="0.2"/><range index="3" color="#f2c14e" alpha="0.8"/></keyframe>
+</job>
+XML
+  sed 's#<image #<quality estimate="false"/><image #' "$out/$1-on.xml" >"$out/$1-off.xml"
+}
+still still-256 256 512 512 2 30
+still still-64 64 320 180 4 51
+
 echo
-echo "| run | CPU s (every rank) | wall s | estimated psnr | the statistics: the estimate's work |"
-echo "| --- | --- | --- | --- | --- |"
+echo "| run | CPU s (every rank) | wall s | render s (rank 0) | pilot s | estimated psnr | the statistics: the estimate's work |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
+for s in still-256 still-64; do
+  for i in $(seq "$rounds"); do
+    run "$s off, round $i" "$out/$s-off.xml" "$out/$s.png"
+    run "$s on, round $i" "$out/$s-on.xml" "$out/$s.png"
+  done
+done
 for i in $(seq "$rounds"); do
   run "tour off, round $i" "$out/tour-off.xml" "$out/tour.mkv"
   run "tour on, round $i" "$out/tour-on.xml" "$out/tour.mkv"

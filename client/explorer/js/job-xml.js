@@ -85,7 +85,7 @@ export function jobXml(state, manifest) {
 // {azimuth, zenith, zoom, roll, time, ranges}, effects, extra} (as jobXml's;
 // the time is a whole step, so time blending has nothing to blend). Without
 // a <quality> of the job's own, the accuracy estimate is off: its pilot costs
-// an image about twice its render (docs/explorer.md, "Render this view"),
+// an image about its render again (docs/explorer.md, "Render this view"),
 // and without a target it does not change a pixel.
 export function imageJobXml(state, manifest) {
   const lines = jobHead('image', { ...state, timeBlend: false }, manifest);
