@@ -106,6 +106,8 @@ struct ViewModel {
   }
   ImageError at(Classification c, float h, float t) const {
     if (rendered(c, h)) return expectedError(withTermination(v.at(c, h).image, t), reference);
+    const auto own = v.renders.find({slot(c), h, t});  // its own terminated render, without an off one beside it
+    if (t < 1.0f && own != v.renders.end()) return expectedError(own->second.image, reference);
     const float lo = steps.front(), hi = steps.back();
     if (h < lo) {  // I* + E(lo) (h / lo)^p: along the order from the finest render
       const double w = std::pow(double(h) / lo, order[slot(c)]);
@@ -228,6 +230,27 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
       if (s.classification == c && !extra.count(s.step)) return true;
     return false;
   };
+  // The steps a stream renders: all, or where no check follows and its
+  // candidates are rendered as they are, those the orders need (h1 to 8 h1).
+  const auto streamSteps = [&](Classification c) {
+    bool all = o.checksFollow;
+    for (const QualitySetting& s : candidates)
+      if (s.classification == c && !extra.count(s.step)) all = true;
+    return all ? steps : std::vector<float>(steps.begin(), steps.begin() + std::min<size_t>(4, steps.size()));
+  };
+  // An off render at (c, h) beside the streams: a candidate's own image, or the
+  // base of the termination's difference; not for a candidate whose own
+  // terminated render at the pilot's second step is its image (a still's own setting).
+  const auto offNeeded = [&](Classification c, float h) {
+    if (o.checksFollow) return true;  // the checks' termination ratio
+    for (const QualitySetting& s : candidates) {
+      const bool ownTerminated = s.termination < 1.0f && s.classification == termClass && s.step == steps[1];
+      if (ownTerminated) continue;
+      if (s.termination < 1.0f && c == termClass && h == steps[1]) return true;
+      if (s.classification == c && s.step == h) return true;
+    }
+    return false;
+  };
 
   std::vector<ViewPilot> pilots;
   for (int v : o.views) {
@@ -261,12 +284,13 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
       rendered.insert(Classification::PreIntegrated);  // the reference
       for (Classification c : rendered) {
         if (streamNeeded(c))
-          for (float h : steps) ensure(p, {c, h, 1.0f});
+          for (float h : streamSteps(c)) ensure(p, {c, h, 1.0f});
         if (classes.count(c))
-          for (float h : extra) ensure(p, {c, h, 1.0f});
+          for (float h : extra)
+            if (offNeeded(c, h)) ensure(p, {c, h, 1.0f});
       }
       for (float t : terms) {  // beside the off render at that step
-        ensure(p, {termClass, steps[1], 1.0f});
+        if (offNeeded(termClass, steps[1])) ensure(p, {termClass, steps[1], 1.0f});
         ensure(p, {termClass, steps[1], t});
       }
     }
@@ -306,6 +330,12 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
           const QualitySetting& s = candidates[i];
           errors[i].push_back(model.at(s.classification, s.step, s.termination));
           double fraction = 1;
+          const auto own = p.renders.find(keyOf(s));
+          if (s.termination < 1.0f && !p.renders.count({slot(s.classification), s.step, 1.0f}) &&
+              own != p.renders.end()) {  // its own terminated render alone
+            samples[i] += double(own->second.samples) * p.pixelRatio / double(pilots.size());
+            continue;
+          }
           if (s.termination < 1.0f) {
             const PilotRender& on = p.at(termClass, steps[1], s.termination);
             const PilotRender& off = p.at(termClass, steps[1]);
@@ -321,6 +351,7 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
       double hidden = 0, bound = 0;
       for (const ViewPilot& p : pilots)
         for (float t : terms) {
+          if (!p.renders.count({slot(termClass), steps[1], 1.0f})) continue;  // no check follows to use the ratio
           const PilotRender& on = p.at(termClass, steps[1], t);
           const PilotRender& off = p.at(termClass, steps[1]);
           hidden += terminationHiddenSum(on, off, t, bound);

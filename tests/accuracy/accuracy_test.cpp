@@ -180,7 +180,7 @@ TEST(AccuracyEstimate, AStillsPilotRendersOnlyWhatItsOwnEstimateNeeds) {
   EXPECT_NEAR(lean.choice()->psnr, full.choice()->psnr, 1e-3);
   EXPECT_NEAR(lean.choice()->p999, full.choice()->p999, 1e-9);
   EXPECT_EQ(lean.pilotSteps, full.pilotSteps);
-  EXPECT_LE(lean.pilotRenders + 4, full.pilotRenders) << lean.pilotRenders << " against " << full.pilotRenders;
+  EXPECT_LE(lean.pilotRenders + 6, full.pilotRenders) << lean.pilotRenders << " against " << full.pilotRenders;
   EXPECT_TRUE(lean.order[0].skipped);
   EXPECT_FALSE(full.order[0].skipped);
   EXPECT_FALSE(lean.order[1].skipped);
