@@ -106,6 +106,8 @@ struct ViewModel {
   }
   ImageError at(Classification c, float h, float t) const {
     if (rendered(c, h)) return expectedError(withTermination(v.at(c, h).image, t), reference);
+    const auto own = v.renders.find({slot(c), h, t});  // its own terminated render, without an off one beside it
+    if (t < 1.0f && own != v.renders.end()) return expectedError(own->second.image, reference);
     const float lo = steps.front(), hi = steps.back();
     if (h < lo) {  // I* + E(lo) (h / lo)^p: along the order from the finest render
       const double w = std::pow(double(h) / lo, order[slot(c)]);
@@ -209,6 +211,46 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
   std::vector<float> steps = {0.5f, 1.0f, 2.0f, 4.0f};
   std::set<float> extra;  // a step the job sets, rendered as it is
   if (q.stepGiven) extra.insert(q.step);
+  std::vector<std::string> refinements;  // one note per refinement of the pilot
+  const auto refineOnce = [&] {
+    steps.insert(steps.begin(), steps.front() / 2);
+    refinements.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
+                          stepText(kReferenceMargin * steps[1]));
+  };
+  // One candidate (a job's own setting): the refinements its step needs, known
+  // before any render (the loop below would find the same, one round each).
+  if (!o.target && candidates.size() == 1)
+    while (steps.front() > kFinestPilotStep && candidates.front().step < kReferenceMargin * steps.front()) refineOnce();
+  // A classification's stream at the pilot's steps: for the reference
+  // (pre-integrated), for the checks' order, or for a candidate between or
+  // below the rendered steps; a candidate at a step the job sets is rendered as it is.
+  const auto streamNeeded = [&](Classification c) {
+    if (o.checksFollow || c == Classification::PreIntegrated) return true;
+    for (const QualitySetting& s : candidates)
+      if (s.classification == c && !extra.count(s.step)) return true;
+    return false;
+  };
+  // The steps a stream renders: all, or where no check follows and its
+  // candidates are rendered as they are, those the orders need (h1 to 8 h1).
+  const auto streamSteps = [&](Classification c) {
+    bool all = o.checksFollow;
+    for (const QualitySetting& s : candidates)
+      if (s.classification == c && !extra.count(s.step)) all = true;
+    return all ? steps : std::vector<float>(steps.begin(), steps.begin() + std::min<size_t>(4, steps.size()));
+  };
+  // An off render at (c, h) beside the streams: a candidate's own image, or the
+  // base of the termination's difference; not for a candidate whose own
+  // terminated render at the pilot's second step is its image (a still's own setting).
+  const auto offNeeded = [&](Classification c, float h) {
+    if (o.checksFollow) return true;  // the checks' termination ratio
+    for (const QualitySetting& s : candidates) {
+      const bool ownTerminated = s.termination < 1.0f && s.classification == termClass && s.step == steps[1];
+      if (ownTerminated) continue;
+      if (s.termination < 1.0f && c == termClass && h == steps[1]) return true;
+      if (s.classification == c && s.step == h) return true;
+    }
+    return false;
+  };
 
   std::vector<ViewPilot> pilots;
   for (int v : o.views) {
@@ -236,17 +278,21 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     ++table.pilotRenders;
   };
 
-  std::vector<std::string> refinements;  // one note per refinement of the pilot
   for (int round = 0;; ++round) {
     for (ViewPilot& p : pilots) {
       std::set<Classification> rendered = classes;
       rendered.insert(Classification::PreIntegrated);  // the reference
       for (Classification c : rendered) {
-        for (float h : steps) ensure(p, {c, h, 1.0f});
+        if (streamNeeded(c))
+          for (float h : streamSteps(c)) ensure(p, {c, h, 1.0f});
         if (classes.count(c))
-          for (float h : extra) ensure(p, {c, h, 1.0f});
+          for (float h : extra)
+            if (offNeeded(c, h)) ensure(p, {c, h, 1.0f});
       }
-      for (float t : terms) ensure(p, {termClass, steps[1], t});  // beside the off render at that step
+      for (float t : terms) {  // beside the off render at that step
+        if (offNeeded(termClass, steps[1])) ensure(p, {termClass, steps[1], 1.0f});
+        ensure(p, {termClass, steps[1], t});
+      }
     }
     table.pilotSteps = steps;
 
@@ -284,6 +330,12 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
           const QualitySetting& s = candidates[i];
           errors[i].push_back(model.at(s.classification, s.step, s.termination));
           double fraction = 1;
+          const auto own = p.renders.find(keyOf(s));
+          if (s.termination < 1.0f && !p.renders.count({slot(s.classification), s.step, 1.0f}) &&
+              own != p.renders.end()) {  // its own terminated render alone
+            samples[i] += double(own->second.samples) * p.pixelRatio / double(pilots.size());
+            continue;
+          }
           if (s.termination < 1.0f) {
             const PilotRender& on = p.at(termClass, steps[1], s.termination);
             const PilotRender& off = p.at(termClass, steps[1]);
@@ -299,6 +351,7 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
       double hidden = 0, bound = 0;
       for (const ViewPilot& p : pilots)
         for (float t : terms) {
+          if (!p.renders.count({slot(termClass), steps[1], 1.0f})) continue;  // no check follows to use the ratio
           const PilotRender& on = p.at(termClass, steps[1], t);
           const PilotRender& off = p.at(termClass, steps[1]);
           hidden += terminationHiddenSum(on, off, t, bound);
@@ -356,16 +409,18 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
     }
     if (renderer.agree(refine ? 1.0 : 0.0) == 0.0) break;
     table.chosen = table.best = -1;
-    steps.insert(steps.begin(), steps.front() / 2);
-    refinements.push_back("pilot refined to step " + stepText(steps.front()) + ": the target needs steps below " +
-                          stepText(kReferenceMargin * steps[1]));
+    refineOnce();
   }
+  for (Classification c : classes) table.order[slot(c)].skipped = !streamNeeded(c);  // alike on every rank
   table.notes.clear();
   for (int k = 0; k < 2; ++k) {
     const OrderCheck& oc = table.order[k];
     const char* name = k ? "preintegrated" : "point";
     char b[200];
-    if (oc.fellBack)
+    if (oc.skipped)
+      std::snprintf(b, sizeof b, "%s: order not measured (only the job's own step was rendered: no check follows)",
+                    name);
+    else if (oc.fellBack)
       std::snprintf(b, sizeof b,
                     "%s: order p measured %.2f from the 4h stream, outside [%.1f, %.1f]: fell back to p = %.0f", name,
                     oc.measured, kMinOrder, kMaxOrder, kFallbackOrder);
