@@ -9,7 +9,9 @@
 //
 // Time: the effect's renderer and the plain one render the same orbit of
 // views in turns, so the machine's load hits both alike; ms/frame is the
-// effect's median, "x plain" the median of the per-frame ratios. The first
+// effect's median, "x plain" the median of the per-frame ratios; the CPU
+// columns are the same of the process's CPU time (run --threads 1 on a loaded
+// machine: the wall stretches with the load, the CPU much less). The first
 // frame of each, which loads the step and builds per-step state (isosurfaces,
 // the Embree scene, the light volume), is the setup, given above the plain
 // one's. Memory: the heap the effect's renderer holds (mallinfo2: Embree's and
@@ -45,6 +47,7 @@
 
 namespace {
 
+using bench::cpuSeconds;
 using bench::median;
 
 struct Effect {
@@ -52,17 +55,18 @@ struct Effect {
   std::string effects;  // <effects> element
   std::string scene;    // <scene> children
   std::string overlays; // <overlays> children
+  std::string quality = "";  // more <quality> attributes
 };
 
 struct Row {
-  double setupMs = 0, frameMs = 0, ratio = 0, memoryMB = 0;
+  double setupMs = 0, frameMs = 0, ratio = 0, cpuMs = 0, cpuRatio = 0, memoryMB = 0;
   farm::RenderStats stats;
 };
 
 std::string jobXml(const std::string& dataset, int resolution, int size, const Effect& e) {
   std::string xml = "<job kind=\"image\" name=\"bench-effect-frames\"><dataset source=\"gen:" + dataset +
                     "\" resolution=\"" + std::to_string(resolution) +
-                    "\" timesteps=\"1\"/><quality step=\"0.5\"/><transfer curves=\"6\" sigma=\"0.05\"/>" + e.effects;
+                    "\" timesteps=\"1\"/><quality step=\"0.5\"" + e.quality + "/><transfer curves=\"6\" sigma=\"0.05\"/>" + e.effects;
   if (!e.scene.empty()) xml += "<scene>" + e.scene + "</scene>";
   if (!e.overlays.empty()) xml += "<overlays>" + e.overlays + "</overlays>";
   xml += "<image width=\"" + std::to_string(size) + "\" height=\"" + std::to_string(size) +
@@ -77,17 +81,24 @@ double heapMB() {
   return double(m.uordblks + m.hblkhd) / 1e6;
 }
 
+// A frame's wall and process CPU seconds (with --threads 1, the frame's work:
+// TBB runs it on the calling thread).
+struct FrameTime {
+  double wall = 0, cpu = 0;
+};
+
 // One renderer of a job with its overlays, frame by frame.
 struct Subject {
   explicit Subject(const farm::JobSpec& j)
       : job(j), renderer(MPI_COMM_SELF, job, farm::makeVolumeSource(job.dataset)), overlays(job, renderer.info()) {}
-  double frame(int i, int views) {
+  FrameTime frame(int i, int views) {
     worker::FrameRequest req{{360.0f * float(i) / float(views), 65.0f, 1.0f}, 0, job.keyframes.front().ranges, -1,
                              job.image.width, job.image.height};
     const auto t = std::chrono::steady_clock::now();
+    const double c = cpuSeconds();
     farm::PartialImage img = renderer.render(req);
     if (overlays.any()) overlayPixels += overlays.paint(img, 0, i, req.ranges);
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(), cpuSeconds() - c};
   }
   const farm::JobSpec& job;
   worker::FrameRenderer renderer;
@@ -103,15 +114,19 @@ Row measure(Subject& plain, double plainHeapMB, const farm::JobSpec& job, int vi
   const double before = heapMB();
   Subject effect(job);
   Row row;
-  row.setupMs = 1e3 * effect.frame(0, views);
-  std::vector<double> t, ratio;
+  row.setupMs = 1e3 * effect.frame(0, views).wall;
+  std::vector<double> t, ratio, cpu, cpuRatio;
   for (int i = 0; i < views; ++i) {
-    const double p = plain.frame(i, views);
-    t.push_back(effect.frame(i, views));
-    ratio.push_back(t.back() / p);
+    const FrameTime p = plain.frame(i, views), e = effect.frame(i, views);
+    t.push_back(e.wall);
+    ratio.push_back(e.wall / p.wall);
+    cpu.push_back(e.cpu);
+    cpuRatio.push_back(e.cpu / p.cpu);
   }
   row.frameMs = 1e3 * median(t);
   row.ratio = median(ratio);
+  row.cpuMs = 1e3 * median(cpu);
+  row.cpuRatio = median(cpuRatio);
   row.memoryMB = heapMB() - before - plainHeapMB;
   row.stats = effect.renderer.stats();
   row.stats.overlayPixels = effect.overlayPixels;
@@ -142,18 +157,29 @@ double meanShadowRaySamples(const farm::VolumeInfo& info, farm::Vec3f towards, f
   return sum / n;
 }
 
+// Whether --only keeps the effect `name` (an empty list keeps every one).
+bool wanted(const std::string& only, const std::string& name) {
+  if (only.empty()) return true;
+  std::stringstream words(only);
+  std::string w;
+  while (std::getline(words, w, ','))
+    if (!w.empty() && name.find(w) != std::string::npos) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   CLI::App app{"what each scene effect costs in a whole frame"};
   int resolution = 128, size = 512, views = 8, threads = int(tbb::info::default_concurrency());
-  std::string datasets = "taylor-green,marschner-lobb,sphere-shells", marcher;
+  std::string only, datasets = "taylor-green,marschner-lobb,sphere-shells", marcher;
   app.add_option("--resolution", resolution, "voxels per axis of the built-in datasets");
   app.add_option("--size", size, "frame width and height");
   app.add_option("--views", views, "frames per row (an orbit at zenith 65)");
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, 1024));
   app.add_option("--datasets", datasets, "built-in datasets, comma-separated");
+  app.add_option("--only", only, "only the effects whose names contain one of these words, comma-separated");
   app.add_option("--marcher", marcher, "the inner loop's width, as farm-render --marcher (default: the best)");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -165,8 +191,11 @@ int main(int argc, char** argv) {
   const std::vector<std::pair<Effect, Effect>> effects = {
       // {declared and working, declared but idle}
       {{"plain", "", "", ""}, {"", "", "", ""}},
+      // Shading as a job file asks for it (its default gradient, the channel),
+      // then each other gradient by name.
       {{"phong, headlight", "<effects shading=\"phong\"/>", "", ""}, {"", "", "", ""}},
-      {{"phong, headlight, precomputed gradient", "<effects shading=\"phong\" gradient=\"precomputed\"/>", "", ""},
+      {{"phong, headlight, central differences",
+        "<effects shading=\"phong\" gradient=\"central-differences\"/>", "", ""},
        {"", "", "", ""}},
       {{"phong, headlight, trilinear gradient", "<effects shading=\"phong\" gradient=\"trilinear\"/>", "", ""},
        {"", "", "", ""}},
@@ -187,8 +216,10 @@ int main(int argc, char** argv) {
         "<cut-away min=\"2 2 2\" max=\"3 3 3\" coordinates=\"unit\"/>", ""}},
       {{"shadows (phong, scene light)", "<effects shading=\"phong\"/>", light + "<shadows step=\"1\"/>", ""},
        {"", "", "", ""}},
-      {{"shadows (phong, scene light, precomputed gradient)", "<effects shading=\"phong\" gradient=\"precomputed\"/>",
-        light + "<shadows step=\"1\"/>", ""},
+      {{"shadows (phong, scene light, central differences)",
+        "<effects shading=\"phong\" gradient=\"central-differences\"/>", light + "<shadows step=\"1\"/>", ""},
+       {"", "", "", ""}},
+      {{"pre-integrated classification (no effect)", "", "", "", " classification=\"preintegrated\""},
        {"", "", "", ""}},
       {{"overlays (title, time label, legend)", "", "",
         "<title>Bench</title><time-label/><legend/>"},
@@ -197,9 +228,9 @@ int main(int argc, char** argv) {
 
   // The path a job takes: FrameRenderer::render, as farm-render's; "packets" is
   // the share of rays the SIMD packets marched (every effect marches in them).
-  std::printf("| dataset | effect | declared | setup ms above plain | ms/frame | × plain | heap MB above plain | packets | "
+  std::printf("| dataset | effect | declared | setup ms above plain | ms/frame | × plain | CPU ms/frame | × plain (CPU) | heap MB above plain | packets | "
               "gradients | surface hits | clipped | shadow samples | overlay px |\n");
-  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
   std::stringstream list(datasets);
   std::string dataset;
   while (std::getline(list, dataset, ',')) {
@@ -207,12 +238,12 @@ int main(int argc, char** argv) {
     plainJob.marcher = marcher;
     const double heapBefore = heapMB();
     Subject plain(plainJob);
-    const double plainSetup = 1e3 * plain.frame(0, views);
+    const double plainSetup = 1e3 * plain.frame(0, views).wall;
     const double plainHeap = heapMB() - heapBefore;
     const farm::RenderStats plainStats = plain.renderer.stats();
     for (const auto& [on, idle] : effects) {
       for (const Effect* e : {&on, &idle}) {
-        if (e->name[0] == 0) continue;
+        if (e->name[0] == 0 || !wanted(only, e->name)) continue;
         farm::JobSpec job;
         try {
           job = farm::parseJobString(jobXml(dataset, resolution, size, *e), "bench.xml", "/tmp");
@@ -223,9 +254,9 @@ int main(int argc, char** argv) {
         }
         const Row r = measure(plain, plainHeap, job, views);
         const farm::RenderStats& s = r.stats;
-        std::printf("| %s | %s | %s | %+.0f | %.1f | %.2f | %+.1f | %.0f %% | %llu | %llu | %llu | %llu | %llu |\n",
+        std::printf("| %s | %s | %s | %+.0f | %.1f | %.2f | %.1f | %.2f | %+.1f | %.0f %% | %llu | %llu | %llu | %llu | %llu |\n",
                     dataset.c_str(), e->name, e == &on ? "on" : "idle", r.setupMs - plainSetup, r.frameMs, r.ratio,
-                    r.memoryMB, s.rays ? 100.0 * double(s.packetRays) / double(s.rays) : 0.0,
+                    r.cpuMs, r.cpuRatio, r.memoryMB, s.rays ? 100.0 * double(s.packetRays) / double(s.rays) : 0.0,
                     (unsigned long long)s.gradients, (unsigned long long)s.surfaceHits,
                     (unsigned long long)s.clippedSamples, (unsigned long long)s.shadowSamples,
                     (unsigned long long)s.overlayPixels);
@@ -237,7 +268,7 @@ int main(int argc, char** argv) {
           const double raySamples = meanShadowRaySamples(plain.renderer.info(), towards, job.scene.shadows->step);
           const double shaded = double(s.gradients) / double(views + 1);  // per frame
           const double extraMs = 1e3 * shaded * raySamples * perSample;
-          std::printf("| %s | shadow rays instead (estimate) | on | - | %.1f | %.2f | - | - | - | - | - | %.0f | - |\n",
+          std::printf("| %s | shadow rays instead (estimate) | on | - | %.1f | %.2f | - | - | - | - | - | - | - | %.0f | - |\n",
                       dataset.c_str(), r.frameMs + extraMs, (r.frameMs + extraMs) / (r.frameMs / r.ratio),
                       shaded * raySamples);
         }

@@ -3,8 +3,6 @@
 // renderer shows up here unchanged.
 #pragma once
 
-#include <time.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -30,13 +28,6 @@ struct Timed {
   double cpuMedian = 0;  // process CPU seconds per render (all threads): less disturbed by a loaded machine
   int renders = 0;  // timed renders behind the median
 };
-
-// CPU time of the whole process (every thread), seconds.
-inline double cpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
 
 // Renders `repeats` times, or fewer (but once) when `budget` seconds are spent (a slow
 // row's run-to-run noise is small against its time; this bounds a bench's

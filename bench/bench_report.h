@@ -1,6 +1,8 @@
-// Pieces of the benchmarks' tables: medians, and the load average that every
-// table on a shared machine is printed with.
+// Pieces of the benchmarks' tables: medians, the load average that every
+// table on a shared machine is printed with, and the process's CPU time.
 #pragma once
+
+#include <time.h>
 
 #include <algorithm>
 #include <fstream>
@@ -22,6 +24,14 @@ inline std::string loadAverage() {
   std::string a, b, c;
   in >> a >> b >> c;
   return a + " " + b + " " + c;
+}
+
+// CPU time of the whole process (every thread), seconds: a loaded machine
+// stretches it much less than the wall.
+inline double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 }  // namespace bench

@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
 # volfarm against ParaView 5.11 (Debian) on issue 10's scene: Marschner-Lobb
 # 256^3 into 512x512, the transfer function and camera of
-# examples/marschner-lobb-orbit.xml, no shading (ParaView's default).
-#   bench/peer/compare_paraview.sh [BUILD_DIR] [OUT_DIR] [RUNS]
+# examples/marschner-lobb-orbit.xml, no shading (ParaView's default) unless SHADING says.
+#   [SHADING="off on cd"] [ORBIT_ONLY=1] bench/peer/compare_paraview.sh [BUILD_DIR] [OUT_DIR] [RUNS]
 # Prints two tables (docs/benchmarks.md, "Against ParaView"):
-#  1. one view per step: seconds per frame and PSNR of 8-bit RGB against the
+#  1. one view per step, unshaded: seconds per frame and PSNR of 8-bit RGB against the
 #     renderer's own step-1/16 frame, for ParaView's OpenGL ray caster (on Mesa
-#     llvmpipe: the CPU cores), VTK's CPU fixed-point ray caster and volfarm;
+#     llvmpipe: the CPU cores), VTK's CPU fixed-point ray caster and volfarm
+#     (ORBIT_ONLY=1 skips it);
 #  2. the whole 36-frame orbit into H.264 Matroska, wall time, RUNS runs each,
 #     alternating (ParaView writes PNG frames; ffmpeg encodes them, as its users do).
+#     SHADING lists the orbits of each run (default "off"): off = unshaded in both;
+#     on = ParaView Shade=1 against the example as it is (Phong, the job file's
+#     default gradient); cd = volfarm's Phong from central differences, against
+#     the same run's ParaView Shade=1 (ParaView's gradient is central differences too).
 # ParaView is a benchmark-only dependency (440 MB): installed here if missing,
 # not by deploy/install-deps.sh.
 set -euo pipefail
@@ -17,6 +22,8 @@ repo=$(cd "$here/../.." && pwd)
 build=${1:-$repo/build/release}
 out=${2:-$PWD/paraview-comparison}
 runs=${3:-3}
+shading=${SHADING:-off}
+for v in $shading; do case $v in off|on|cd) ;; *) echo "compare_paraview: SHADING: '$v' is not off, on or cd" >&2; exit 2 ;; esac; done
 farm=$build/worker/farm-render
 [ -x "$farm" ] || { echo "compare_paraview: no $farm (build first)" >&2; exit 2; }
 if ! command -v pvbatch >/dev/null || ! command -v xvfb-run >/dev/null || ! dpkg -s python3-paraview >/dev/null 2>&1; then
@@ -47,10 +54,12 @@ XML
 }
 
 echo "load average at the start: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
-echo "== 1. one frame per step (the renderers alternate step by step)" >&2
-pv_gpu='[]' pv_cpu='[]'
+pv_gpu='[]' pv_cpu='[]' psnr_gpu='[]' psnr_cpu='[]' psnr_vf='[]'
 concat_json() { python3 -c 'import json,sys; print(json.dumps(json.loads(sys.argv[1]) + json.loads(sys.argv[2])))' "$1" "$2"; }
 vf_rows=()
+pngs() { python3 -c 'import json,sys; print(" ".join(r["png"] for r in json.loads(sys.argv[1])))' "$1"; }
+if [ "${ORBIT_ONLY:-0}" != 1 ]; then
+echo "== 1. one frame per step (the renderers alternate step by step)" >&2
 for step in 0.0625 0.5 0.75 1 1.5 2 3; do
   case $step in 0.0625|0.5|1|2)
     pv_gpu=$(concat_json "$pv_gpu" "$(pv frames --out "$out/pv" --mapper gpu --steps "$step" --repeats 7)")
@@ -66,22 +75,43 @@ for step in 0.0625 0.5 0.75 1 1.5 2 3; do
     vf_rows+=("$cls $step $r $out/vf_${cls}_step_$step.png")
   done
 done
-pngs() { python3 -c 'import json,sys; print(" ".join(r["png"] for r in json.loads(sys.argv[1])))' "$1"; }
 psnr_gpu=$(pv psnr --out "$out" --images $(pngs "$pv_gpu"))
 psnr_cpu=$(pv psnr --out "$out" --images $(pngs "$pv_cpu"))
 psnr_vf=$(pv psnr --out "$out" --images "$out/vf_point_step_0.0625.png" $(printf '%s\n' "${vf_rows[@]}" | awk '$2 != "0.0625" { print $4 }'))
+fi
 
-echo "== 2. the 36-frame orbit, $runs runs each, alternating" >&2
-sed 's#<effects shading="phong"/>##' "$repo/examples/marschner-lobb-orbit.xml" > "$out/orbit-unshaded.xml"
+echo "== 2. the 36-frame orbit ($shading), $runs runs each, alternating" >&2
+grep -q '<effects shading="phong"/>' "$repo/examples/marschner-lobb-orbit.xml" ||
+  { echo "compare_paraview: examples/marschner-lobb-orbit.xml no longer says <effects shading=\"phong\"/>" >&2; exit 2; }
+sed 's#<effects shading="phong"/>##' "$repo/examples/marschner-lobb-orbit.xml" > "$out/orbit-off.xml"
+cp "$repo/examples/marschner-lobb-orbit.xml" "$out/orbit-on.xml"
+sed 's#<effects shading="phong"/>#<effects shading="phong" gradient="central-differences"/>#' \
+  "$repo/examples/marschner-lobb-orbit.xml" > "$out/orbit-cd.xml"
+# One line per orbit: shading, ParaView's seconds (- for cd: the run's Shade=1
+# figure), volfarm's wall seconds, volfarm's render seconds (its statistics).
 orbit_rows=()
+# CPU seconds (user + system) of a command and its children, into a file.
+cpu() { local f=$1; shift; /usr/bin/time -f '%U %S' -o "$f" "$@"; }
 for i in $(seq "$runs"); do
-  t0=$(date +%s.%N)
-  pv orbit --out "$out/orbit_frames" --mapper gpu >/dev/null
-  ffmpeg -loglevel error -y -framerate 24 -i "$out/orbit_frames/frame_%03d.png" -c:v libx264 -b:v 4M -pix_fmt yuv420p "$out/paraview-orbit.mkv"
-  t1=$(date +%s.%N)
-  "$farm" "$out/orbit-unshaded.xml" -o "$out/volfarm-orbit.mkv" >/dev/null 2>&1
-  t2=$(date +%s.%N)
-  orbit_rows+=("$t0 $t1 $t2")
+  for v in $shading; do
+    pvs=- pvcpu=-
+    if [ "$v" != cd ]; then
+      t0=$(date +%s.%N)
+      rm -rf "$out/orbit_frames"
+      cpu "$out/pv.cpu" xvfb-run -a pvbatch "$here/paraview_ml.py" orbit --out "$out/orbit_frames" --mapper gpu \
+        $([ "$v" = on ] && echo --shade) >/dev/null 2>&1
+      cpu "$out/ffmpeg.cpu" ffmpeg -loglevel error -y -framerate 24 -i "$out/orbit_frames/frame_%03d.png" -c:v libx264 -b:v 4M -pix_fmt yuv420p "$out/paraview-orbit-$v.mkv"
+      pvs=$(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$t0" "$(date +%s.%N)")
+      pvcpu=$(cat "$out/pv.cpu" "$out/ffmpeg.cpu" | awk '{ s += $1 + $2 } END { print s }')
+    fi
+    t1=$(date +%s.%N)
+    cpu "$out/vf.cpu" "$farm" "$out/orbit-$v.xml" -o "$out/volfarm-orbit-$v.mkv" > "$out/volfarm-orbit-$v.log" 2>&1
+    t2=$(date +%s.%N)
+    render=$(awk '$1 == "render" && $3 == "s" { print $2 }' "$out/volfarm-orbit-$v.log" | head -1)
+    vfcpu=$(awk '{ print $1 + $2 }' "$out/vf.cpu")
+    orbit_rows+=("$i $v $pvs $(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$t1" "$t2") ${render:--} $pvcpu $vfcpu")
+    echo "  run $i $v: ParaView $pvs s ($pvcpu CPU s), volfarm ${orbit_rows[-1]} ; load $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+  done
 done
 
 echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
@@ -89,7 +119,7 @@ python3 - "$pv_gpu" "$pv_cpu" "$psnr_gpu" "$psnr_cpu" "$psnr_vf" "$(printf '%s\n
 import json, statistics, sys
 pv_gpu, pv_cpu, ps_gpu, ps_cpu, ps_vf = (json.loads(a) for a in sys.argv[1:6])
 vf = [l.split() for l in sys.argv[6].splitlines()]
-orbit = [(t1 - t0, t2 - t1) for t0, t1, t2 in (map(float, l.split()) for l in sys.argv[7].splitlines())]
+orbit = [l.split() for l in sys.argv[7].splitlines()]
 psnr = {r["png"]: r["psnr_db"] for r in ps_gpu + ps_cpu + ps_vf}
 rows = []
 for name, runs in (("ParaView OpenGL (llvmpipe)", pv_gpu), ("VTK CPU fixed-point", pv_cpu)):
@@ -103,6 +133,8 @@ print("%-28s %-14s %6s %10s %9s" % ("renderer", "classification", "step", "s/fra
 for n, c, s, t, p in rows:
     print("%-28s %-14s %6g %10.3f %9s" % (n, c, s, t, "ref" if p is None else "%.2f" % p))
 print()
+if not rows:
+    print("(one view per step: skipped, ORBIT_ONLY=1)")
 print("At equal error: for each ParaView row, volfarm's fastest row with PSNR at least as high")
 for n, c, s, t, p in rows:
     if n == "volfarm" or p is None:
@@ -114,9 +146,19 @@ for n, c, s, t, p in rows:
     else:
         print("  %-28s step %-5g %.3f s at %.2f dB  ->  no volfarm row as accurate" % (n, s, t, p))
 print()
-pvw = [a for a, b in orbit]; vfw = [b for a, b in orbit]
-print("The 36-frame orbit, unshaded, H.264 Matroska, wall seconds per run (alternating):")
-for i, (a, b) in enumerate(orbit):
-    print("  run %d: ParaView pvbatch + ffmpeg %.2f s   volfarm farm-render %.2f s   ratio %.2fx" % (i + 1, a, b, a / b))
-print("  median: ParaView %.2f s, volfarm %.2f s: %.2fx" % (statistics.median(pvw), statistics.median(vfw), statistics.median(pvw) / statistics.median(vfw)))
+names = {"off": "unshaded", "on": "shaded (Phong; volfarm's job-file default gradient)",
+         "cd": "shaded (Phong; volfarm's central differences)"}
+print("The 36-frame orbit into H.264 Matroska, whole job, wall seconds per run (alternating within each run):")
+pv_of = {(r, v): (float(p), float(pc)) for r, v, p, w, t, pc, vc in orbit if p != "-"}
+ratios = {}
+for r, v, p, w, t, pc, vc in orbit:
+    pvs, pvc = pv_of.get((r, "on" if v == "cd" else v), (float("nan"), float("nan")))
+    row = (pvs, float(w), pvs / float(w), pvc, float(vc), pvc / float(vc))
+    ratios.setdefault(v, []).append(row)
+    print("  run %s, %-52s ParaView pvbatch + ffmpeg %6.2f s (%6.2f CPU s)   volfarm farm-render %6.2f s (%6.2f CPU s, "
+          "render %s s)   ratio %.2fx wall, %.2fx CPU" % (r, names[v] + ":", pvs, pvc, float(w), float(vc), t, row[2], row[5]))
+for v, rs in ratios.items():
+    med = [statistics.median(x[k] for x in rs) for k in (0, 1, 3, 4)]
+    print("  median, %s: ParaView %.2f s (%.2f CPU s), volfarm %.2f s (%.2f CPU s): %.2fx wall, %.2fx CPU"
+          % (names[v], med[0], med[2], med[1], med[3], med[0] / med[1], med[2] / med[3]))
 PY

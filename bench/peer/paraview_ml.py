@@ -2,11 +2,13 @@
 
 Run under pvbatch (VTK's OpenGL ray caster needs a display: xvfb-run gives Mesa
 llvmpipe, so it runs on the CPU cores like volfarm):
-  xvfb-run -a pvbatch paraview_ml.py orbit  --out DIR [--mapper gpu|cpu]
+  xvfb-run -a pvbatch paraview_ml.py orbit  --out DIR [--mapper gpu|cpu] [--shade]
   xvfb-run -a pvbatch paraview_ml.py frames --out DIR --steps 0.0625,0.5,1,2 [--repeats 5]
   pvbatch paraview_ml.py psnr --out DIR --images REFERENCE.png IMAGE.png ...
 
-The scene is volfarm's examples/marschner-lobb-orbit.xml without shading:
+The scene is volfarm's examples/marschner-lobb-orbit.xml, without shading
+unless --shade (then ParaView's Shade=1 with volfarm's Blinn-Phong headlight
+coefficients: ambient 0.25, diffuse 0.65, specular 0.35, power 24):
 Marschner-Lobb 256^3 (the same closed form and voxel positions as
 farm/volume/generators.cpp, float32), 512x512, black background, volfarm's
 camera (30 degree field of view, zoom 1.1, distance from the bounding sphere)
@@ -86,7 +88,7 @@ def volfarm_transfer(curves=6, sigma=0.025, ranges=((2, "#3a7bd5", 0.15), (3, "#
     return opacity, color
 
 
-def make_scene(mapper_kind, step):
+def make_scene(mapper_kind, step, shade=False):
     data = marschner_lobb(N)
     lo, hi = float(data.min()), float(data.max())
     image = vtkImageData()
@@ -108,7 +110,16 @@ def make_scene(mapper_kind, step):
     prop.SetScalarOpacity(otf)
     prop.SetColor(ctf)
     prop.SetInterpolationTypeToLinear()
-    prop.ShadeOff()
+    if shade:
+        # ParaView's Shade=1: VTK's gradient of the scalar field, lit by the
+        # renderer's headlight, with farm::BlinnPhong's coefficients.
+        prop.ShadeOn()
+        prop.SetAmbient(0.25)
+        prop.SetDiffuse(0.65)
+        prop.SetSpecular(0.35)
+        prop.SetSpecularPower(24.0)
+    else:
+        prop.ShadeOff()
     prop.SetScalarOpacityUnitDistance(1.0)
 
     if mapper_kind == "gpu":
@@ -173,7 +184,7 @@ def write_png(w2i, path):
 def orbit(args):
     """The 36-frame orbit to PNG frames (ParaView writes no H.264 itself: the driver encodes them)."""
     t0 = time.perf_counter()
-    win, ren = make_scene(args.mapper, 0.5)
+    win, ren = make_scene(args.mapper, 0.5, args.shade)
     t1 = time.perf_counter()
     frames = 36
     for f in range(frames):
@@ -181,14 +192,14 @@ def orbit(args):
         win.Render()
         write_png(grab(win), os.path.join(args.out, "frame_%03d.png" % f))
     t2 = time.perf_counter()
-    print(json.dumps({"mapper": args.mapper, "setup_s": t1 - t0, "frames_s": t2 - t1, "frames": frames}))
+    print(json.dumps({"mapper": args.mapper, "shade": args.shade, "setup_s": t1 - t0, "frames_s": t2 - t1, "frames": frames}))
 
 
 def frames(args):
     """One view of the orbit at each step: a PNG per step and the fastest (and median) time of a frame (render + read back)."""
     out = []
     for step in [float(s) for s in args.steps.split(",")]:
-        win, ren = make_scene(args.mapper, step)
+        win, ren = make_scene(args.mapper, step, args.shade)
         place_camera(ren, 30.0)
         win.Render()  # the first render uploads the volume
         times = []
@@ -232,6 +243,7 @@ def main():
     p.add_argument("--steps", default="0.0625,0.5,1,2")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--images", nargs="+", default=[])
+    p.add_argument("--shade", action="store_true", help="Shade=1 (volfarm's <effects shading=\"phong\"/>)")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     {"orbit": orbit, "frames": frames, "psnr": psnr}[a.mode](a)
