@@ -136,12 +136,6 @@ std::string datasetImage(const std::string& source, int resolution, int i) {
 )";
 }
 
-size_t countOf(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
-
 std::string tinyImage(int i) {
   return R"(<job kind="image" name="tiny-)" + std::to_string(i) + R"(">
   <dataset source="gen:marschner-lobb" resolution="16"/>

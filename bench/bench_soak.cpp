@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
               "submit to done p50 s | p99 s |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   std::printf("| %d | %d | %d | %zu | %d | %d | %d | %.0f | %.2f | %.2f |\n\n", o.jobs, r.done, r.failed, r.problems.size(),
               r.kills, r.attempts, r.retried, r.wall, r.p50, r.p99);
+  std::printf("Sessions (the scheduler's log): %d started, %d evicted, %d times an idle session took another dataset\n\n",
+              r.sessionsStarted, r.sessionsEvicted, r.sessionsReused);
   std::printf("The scheduler over the run (resident memory, open files in /proc/PID/fd), each fifth's peak:\n\n"
               "| fifth | from s | RSS MiB | open files |\n|---:|---:|---:|---:|\n");
   const size_t n = r.samples.size();

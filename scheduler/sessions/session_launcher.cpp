@@ -46,24 +46,25 @@ bool isSessionId(const std::string& id) { return id.rfind(kPrefix, 0) == 0; }
 
 }  // namespace
 
-std::string sessionKeyOf(const LaunchSpec& spec, std::string* why) {
-  if (spec.argv.size() < 2) return "";
+SessionKey sessionKeyOf(const LaunchSpec& spec, std::string* why) {
+  if (spec.argv.size() < 2) return {};
   try {
     farm::ParseOptions o;
     o.dataRoot = argOf(spec.argv, "--data-root");
     const farm::JobSpec job = farm::parseJobFile(spec.argv[1], o);
-    return farm::datasetKey(job.dataset) + "|ranks=" + std::to_string(spec.ranks) + "|hosts=" + spec.hosts +
-           "|threads=" + std::to_string(spec.threadsPerRank);
+    return {farm::datasetKey(job.dataset), "ranks=" + std::to_string(spec.ranks) + "|hosts=" + spec.hosts +
+                                               "|threads=" + std::to_string(spec.threadsPerRank)};
   } catch (const std::exception& e) {
     if (why) *why = e.what();
-    return "";
+    return {};
   }
 }
 
 struct SessionLauncher::State {
   struct Session {
     int64_t id = 0;
-    std::string token, key, launchId, hosts, routing;
+    std::string token, shape, launchId, hosts, routing;
+    std::set<std::string> datasets;  // of the tasks it ran (its ranks hold their steps)
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0, nodePeakBytes = 0;
     std::map<std::string, int> nodes;  // its ranks on each node
@@ -87,7 +88,7 @@ struct SessionLauncher::State {
   std::map<int64_t, Session> sessions;
   std::map<std::string, Task> tasks;  // by launch id
   uint64_t nextTask = 1;
-  int started = 0, evicted = 0;
+  int started = 0, evicted = 0, reused = 0;
   std::optional<SessionBudget> budget;  // with options.memoryPerNode
   std::atomic<bool> stopping{false};
   std::thread thread;
@@ -122,7 +123,7 @@ struct SessionLauncher::State {
       s.heldBytes = m.beat().held_bytes();
       s.tasksDone = m.beat().tasks_done();
       s.nodePeakBytes = std::max(s.nodePeakBytes, m.beat().node_peak_bytes());
-      if (budget) budget->learn(s.key, mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
+      if (budget) budget->learn(budgetKeyOf(s.shape, s.datasets), mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
       if (s.pending && m.beat().running_task() == s.pending->task()) {
         s.pending.reset();  // taken
         s.state = "busy";
@@ -145,6 +146,7 @@ struct SessionLauncher::State {
       if (t != tasks.end() && t->second.name == m.task_end().task() && t->second.poll.status == LaunchStatus::Running) {
         t->second.poll = {LaunchStatus::Exited, m.task_end().exit_code(), ""};
         wake.signal();
+        if (s.pending && s.pending->task() == m.task_end().task()) s.pending.reset();  // it ended, so it was taken
         s.current.clear();
         if (s.state == "busy") s.state = "idle";
         s.idleSince = now;
@@ -195,6 +197,14 @@ struct SessionLauncher::State {
     }
   }
 
+  // What the budget learns a session's use under: its shape and every dataset
+  // it holds, so a session that took other data (rule 3) is charged as new
+  // (its full hold) until it has said what it uses.
+  static std::string budgetKeyOf(const std::string& shape, const std::set<std::string>& datasets) {
+    std::string key = shape;
+    for (const std::string& d : datasets) key += "|" + d;
+    return key;
+  }
   static int mostRanksOnANode(const Session& s) {
     int most = 1;
     for (const auto& [node, n] : s.nodes) most = std::max(most, n);
@@ -205,9 +215,48 @@ struct SessionLauncher::State {
     uint64_t used = 0;
     for (const auto& [id, s] : sessions) {
       const auto n = s.nodes.find(node);
-      if (n != s.nodes.end() && (ending || s.state != "ending")) used += budget->charge(s.key, n->second, s.nodePeakBytes);
+      if (n != s.nodes.end() && (ending || s.state != "ending"))
+        used += budget->charge(budgetKeyOf(s.shape, s.datasets), n->second, s.nodePeakBytes);
     }
     return used;
+  }
+  bool takesTask(const Session& s) const { return s.state == "idle" && !s.pending && s.current.empty(); }
+  // Rule 1: an idle session of `shape` that holds `dataset`; rule 3 (`dataset`
+  // ""): the least recently used idle one of `shape`. Null when none.
+  Session* idleOf(const std::string& shape, const std::string& dataset) {
+    Session* best = nullptr;
+    for (auto& [id, s] : sessions)
+      if (s.shape == shape && takesTask(s) && (dataset.empty() || s.datasets.count(dataset)) &&
+          (!best || s.idleSince < best->idleSince))
+        best = &s;
+    return best;
+  }
+  int heldRanks() const {
+    int held = 0;
+    for (const auto& [id, s] : sessions)
+      if (s.state != "dead" && s.state != "ending") held += s.ranks;
+    return held;
+  }
+  // Rule 2: a new session of `ranks` on `nodes` fits beside the others (those
+  // told to end count until they have), so starting it ends none.
+  bool fitsBeside(int ranks, const std::map<std::string, int>& nodes, const std::string& budgetKey) const {
+    if (options.maxRanks > 0 && heldRanks() + ranks > options.maxRanks) return false;
+    if (!budget) return true;
+    for (const auto& [node, n] : nodes)
+      if (usedOn(node, true) + budget->charge(budgetKey, n, 0) > budget->perNode()) return false;
+    return true;
+  }
+  // Rule 3 under a budget: `s` holding `dataset` too still fits its nodes.
+  bool fitsWith(const Session& s, const std::string& dataset) const {
+    if (!budget) return true;
+    std::set<std::string> more = s.datasets;
+    more.insert(dataset);
+    const std::string now = budgetKeyOf(s.shape, s.datasets), then = budgetKeyOf(s.shape, more);
+    for (const auto& [node, n] : s.nodes)
+      if (usedOn(node, true) - budget->charge(now, n, s.nodePeakBytes) + budget->charge(then, n, s.nodePeakBytes) >
+          budget->perNode())
+        return false;
+    return true;
   }
   // The least recently used idle session on one of `nodes`, or null.
   Session* idleOn(const std::map<std::string, int>& nodes) {
@@ -232,8 +281,10 @@ struct SessionLauncher::State {
     const auto t = tasks.find(s.current);
     {
       std::ofstream out(tmp);
-      out << s.launchId << "\n" << s.id << "\n" << s.token << "\n" << s.key << "\n" << s.ranks << "\n" << s.hosts
+      out << s.launchId << "\n" << s.id << "\n" << s.token << "\n" << s.shape << "\n" << s.ranks << "\n" << s.hosts
           << "\n" << s.current << "\n" << (t == tasks.end() ? "" : t->second.name) << "\n";
+      for (const std::string& d : s.datasets) out << d << "\t";
+      out << "\n";
     }
     fs::rename(tmp, path);
   }
@@ -274,7 +325,7 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
     const std::string name = e.path().filename().string();
     if (name.rfind("session-", 0) != 0 || e.path().extension() != ".launch") continue;
     std::ifstream in(e.path());
-    std::vector<std::string> f(8);
+    std::vector<std::string> f(9);
     for (std::string& line : f) std::getline(in, line);
     const std::string& launchId = f[0];
     bool alive = false;
@@ -285,8 +336,10 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
     if (alive && keptBound && !f[1].empty()) {
       State::Session s;
       s.id = std::stoll(f[1]);
-      s.token = f[2], s.key = f[3], s.ranks = std::atoi(f[4].c_str()), s.hosts = f[5], s.launchId = launchId;
+      s.token = f[2], s.shape = f[3], s.ranks = std::atoi(f[4].c_str()), s.hosts = f[5], s.launchId = launchId;
       s.nodes = ranksOnNodes(s.hosts, s.ranks);
+      for (size_t at = 0, tab; (tab = f[8].find('\t', at)) != std::string::npos; at = tab + 1)
+        s.datasets.insert(f[8].substr(at, tab - at));
       s.current = f[6];
       s.state = s.current.empty() ? "idle" : "busy";
       s.idleSince = s.lastHeard = wallNow();
@@ -358,10 +411,10 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   State& st = *state_;
   const bool render = spec.mpi && !spec.argv.empty() && spec.argv[0] == st.options.farmRender;
   std::string why;
-  const std::string key = render ? sessionKeyOf(spec, &why) : "";
-  if (render && key.empty())
+  const SessionKey key = render ? sessionKeyOf(spec, &why) : SessionKey{};
+  if (render && key.dataset.empty())
     spdlog::warn("task {}: runs as a launch of its own: its job cannot be read here ({})", argOf(spec.argv, "--report-task"), why);
-  if (key.empty()) return inner_.launch(spec);  // not a render task, or a job it cannot read: cold
+  if (key.dataset.empty()) return inner_.launch(spec);  // not a render task, or a job it cannot read: cold
 
   pb::SessionTask task;
   task.set_task(argOf(spec.argv, "--report-task") + "#" + argOf(spec.argv, "--report-attempt"));
@@ -376,27 +429,34 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
 
   std::unique_lock<std::mutex> lock(st.mutex);
   const double now = wallNow();
-  State::Session* chosen = nullptr;
-  for (auto& [id, s] : st.sessions)
-    if (s.key == key && s.state == "idle" && !s.pending && s.current.empty()) {
-      chosen = &s;
-      break;
+  const std::string newKey = State::budgetKeyOf(key.shape, {key.dataset});
+  // The placement rule (session_launcher.h): 1. an idle holder of the data;
+  // 2. a new session that ends none; 3. an idle session of the shape, which
+  // loads the data beside its own; 4. a new one in the room of evicted ones.
+  State::Session* chosen = st.idleOf(key.shape, key.dataset);
+  if (!chosen && !st.fitsBeside(spec.ranks, ranksOnNodes(spec.hosts, spec.ranks), newKey)) {
+    chosen = st.idleOf(key.shape, "");
+    if (chosen && !st.fitsWith(*chosen, key.dataset)) chosen = nullptr;
+    if (chosen) {
+      ++st.reused;
+      spdlog::info("session {} ({} tasks, {} datasets held): takes a task of {} (another dataset) rather than be "
+                   "ended for a new session",
+                   chosen->id, chosen->tasksDone, chosen->datasets.size(), spec.argv[1]);
     }
+  }
   if (!chosen) {
     // Room first: idle sessions end, least recently used first.
-    int held = 0;
-    for (auto& [id, s] : st.sessions)
-      if (s.state != "dead" && s.state != "ending") held += s.ranks;
+    int held = st.heldRanks();
     while (st.options.maxRanks > 0 && held + spec.ranks > st.options.maxRanks) {
       State::Session* lru = nullptr;
       for (auto& [id, s] : st.sessions)
-        if (s.state == "idle" && !s.pending && (!lru || s.idleSince < lru->idleSince)) lru = &s;
+        if (st.takesTask(s) && (!lru || s.idleSince < lru->idleSince)) lru = &s;
       if (!lru) break;
-      st.evict(*lru, "for a task of another dataset: the sessions hold all " + std::to_string(st.options.maxRanks) +
-                         " ranks");
+      st.evict(*lru, "to free ranks for a session of " + spec.argv[1] + ": the sessions hold all " +
+                         std::to_string(st.options.maxRanks) + " ranks");
       held -= lru->ranks;
     }
-    if (st.budget && !makeRoom(lock, key, spec.hosts, spec.ranks, spec.argv[1])) {
+    if (st.budget && !makeRoom(lock, newKey, spec.hosts, spec.ranks, spec.argv[1])) {
       lock.unlock();
       return inner_.launch(spec);  // no room for a session: the task runs, cold
     }
@@ -404,7 +464,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     s.id = std::stoll(wire::randomHex(6), nullptr, 16);  // 48 random bits: unique across schedulers side by side
     ++st.started;
     s.token = wire::randomHex();
-    s.key = key;
+    s.shape = key.shape;
     s.ranks = spec.ranks;
     s.hosts = spec.hosts;
     s.nodes = ranksOnNodes(s.hosts, s.ranks);
@@ -430,6 +490,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     chosen = &(st.sessions[s.id] = std::move(s));
   }
   const std::string id = std::string(kPrefix) + std::to_string(chosen->id) + ":" + std::to_string(st.nextTask++);
+  chosen->datasets.insert(key.dataset);
   chosen->pending = std::move(task);
   chosen->lastSent = 0;  // the thread sends it now (or when the session says hello)
   if (chosen->state == "idle") chosen->state = "busy";
@@ -439,7 +500,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   return id;
 }
 
-bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& key, const std::string& hosts,
+bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::string& hosts,
                                int ranks, const std::string& job) {
   State& st = *state_;
   const std::map<std::string, int> nodes = ranksOnNodes(hosts, ranks);
@@ -449,7 +510,7 @@ bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::st
     bool waitForEnding = false;
     uint64_t used = 0, need = 0;
     for (const auto& [node, n] : nodes) {
-      used = st.usedOn(node, false), need = st.budget->charge(key, n, 0);
+      used = st.usedOn(node, false), need = st.budget->charge(budgetKey, n, 0);
       if (used + need > st.budget->perNode()) {
         full = node;
         break;
@@ -600,13 +661,19 @@ std::vector<SessionLauncher::SessionInfo> SessionLauncher::sessions() const {
   std::lock_guard<std::mutex> lock(state_->mutex);
   std::vector<SessionInfo> out;
   for (const auto& [id, s] : state_->sessions)
-    out.push_back({id, s.key, s.launchId, s.state, s.ranks, s.tasksDone, s.heldBytes, s.nodePeakBytes});
+    out.push_back({id, s.shape, s.launchId, s.state, {s.datasets.begin(), s.datasets.end()}, s.ranks, s.tasksDone,
+                   s.heldBytes, s.nodePeakBytes});
   return out;
 }
 
 int SessionLauncher::sessionsEvicted() const {
   std::lock_guard<std::mutex> lock(state_->mutex);
   return state_->evicted;
+}
+
+int SessionLauncher::sessionsReused() const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  return state_->reused;
 }
 
 int SessionLauncher::sessionsStarted() const {

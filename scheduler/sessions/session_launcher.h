@@ -6,9 +6,22 @@
 // does not know sessions exist, and `--no-sessions` is this launcher left out.
 //
 // Sessions are mpirun launches of the inner launcher (local only). One runs
-// one task at a time. An idle session ends after `idleSeconds`; to start a
-// session when the sessions' ranks would pass `maxRanks`, idle sessions are
-// ended first, least recently used first (the log names each). A task whose
+// one task at a time, and holds the datasets of the tasks it ran (its ranks
+// keep their loaded steps, up to --session-hold per rank). A session's shape
+// is what a task must share with it: its ranks, their placement and threads.
+// A task goes, in this order (the placement rule, docs/scheduler.md):
+//   1. to an idle session of its shape that holds its dataset;
+//   2. to a new session, when one fits beside the others without ending any
+//      (the sessions' ranks within `maxRanks`, their memory within the budget);
+//   3. to an idle session of its shape that holds other data: it loads the
+//      task's dataset beside its own (no session is ended for it, no mpirun
+//      started); under a memory budget, only where the node has room for it
+//      holding up to --session-hold per rank;
+//   4. to a new session after idle sessions are ended to make room, least
+//      recently used first (the log names each).
+// So a task never ends a session it could have run in, and a few datasets
+// cycling through the slots cost no session start. An idle session ends after
+// `idleSeconds`. A task whose
 // session dies (a rank killed, MPI_Abort, the scheduler's Stop) ends with it:
 // its poll says Exited with the session's code, the dispatcher retries it,
 // and the retry starts a fresh session. Stop and kill end the whole session.
@@ -48,10 +61,14 @@ struct SessionLauncherOptions {
   uint64_t memoryPerNode = 0;                // what all sessions on one node may use (0: no limit)
 };
 
-// What a task's session must share with it: the dataset the job names, its
-// ranks, their placement and threads. "" when the job cannot be read (the
-// task then runs cold and says why itself; `why` gets the parser's message).
-std::string sessionKeyOf(const LaunchSpec& spec, std::string* why = nullptr);
+// What places a task (see the rule above): its dataset (farm/job/dataset_identity.h)
+// and its shape (ranks, their placement, threads). Empty when the job cannot
+// be read (the task then runs cold and says why itself; `why` gets the
+// parser's message).
+struct SessionKey {
+  std::string dataset, shape;
+};
+SessionKey sessionKeyOf(const LaunchSpec& spec, std::string* why = nullptr);
 
 class SessionLauncher : public Launcher {
  public:
@@ -82,7 +99,8 @@ class SessionLauncher : public Launcher {
 
   struct SessionInfo {
     int64_t id = 0;
-    std::string key, launchId, state;  // starting, idle, busy, ending
+    std::string shape, launchId, state;  // starting, idle, busy, ending
+    std::vector<std::string> datasets;   // it holds, by the rule above
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0;
     uint64_t nodePeakBytes = 0;  // the most its ranks on one node used
@@ -90,13 +108,15 @@ class SessionLauncher : public Launcher {
   std::vector<SessionInfo> sessions() const;
   int sessionsStarted() const;
   int sessionsEvicted() const;  // for the memory budget or for ranks
+  int sessionsReused() const;   // times an idle session took a dataset it did not hold (rule 3)
 
  private:
   std::string sessionLaunchOf(const std::string& taskId) const;  // "" when the task ended
   // Makes room on the nodes of a new session (locked; unlocks while evicted
   // sessions end). False when the budget has no room even without idle sessions.
   // `job` names the task's job file in the log.
-  bool makeRoom(std::unique_lock<std::mutex>& lock, const std::string& key, const std::string& hosts, int ranks,
+  // `budgetKey` is the new session's (State::budgetKeyOf).
+  bool makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::string& hosts, int ranks,
                 const std::string& job);
   struct State;
   Launcher& inner_;

@@ -251,6 +251,13 @@ inline void writeFile(const fs::path& p, const std::string& text) {
 }
 
 // The last word of the last line (farm-client submit prints the job id there).
+// How often `what` occurs in `text` (lines of a log, say).
+inline size_t countOf(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 inline std::string lastWord(const std::string& text) {
   std::string t = text;
   while (!t.empty() && (t.back() == '\n' || t.back() == ' ')) t.pop_back();

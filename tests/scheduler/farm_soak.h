@@ -12,6 +12,10 @@
 //   - the scheduler's resident memory and open files (/proc/PID/fd) stay flat:
 //     the last fifth of the run holds no more than the first fifth, give or
 //     take a margin;
+//   - no session churn: the placement rule (docs/scheduler.md, "Which
+//     session") starts the two sessions of the two slots and one for each
+//     session a kill ended, and ends none for another dataset (the scheduler's
+//     log counts starts, evictions and idle sessions that took other data);
 // and it reports the submit-to-done latency (p50, p99). bench/bench_soak runs
 // the long form, tests/scheduler/soak_test.cpp a short one under CTest.
 #pragma once
@@ -67,6 +71,7 @@ struct SoakReport {
   std::vector<SoakJob> jobs;
   std::vector<SoakSample> samples;  // the scheduler's, once a second
   int kills = 0, done = 0, failed = 0, attempts = 0, retried = 0;
+  int sessionsStarted = 0, sessionsEvicted = 0, sessionsReused = 0;  // from the scheduler's log
   double wall = 0, p50 = 0, p99 = 0;
   std::vector<std::string> problems;  // empty: the soak held
   SoakJob slowest;                    // from submit to its end
@@ -213,6 +218,17 @@ class Client {
   zmq::socket_t socket_;
   uint64_t id_ = 0;
 };
+
+// The sessions' placement, from the scheduler's log (scheduler/sessions/session_launcher.cpp's lines).
+inline void checkSessions(const std::string& log, int slots, SoakReport& report) {
+  report.sessionsStarted = int(countOf(log, ": started for "));
+  report.sessionsEvicted = int(countOf(log, "): evicted "));
+  report.sessionsReused = int(countOf(log, "rather than be ended for a new session"));
+  if (report.sessionsStarted > slots + report.kills)
+    report.problems.push_back("session churn: " + std::to_string(report.sessionsStarted) + " sessions started for " +
+                              std::to_string(slots) + " slots and " + std::to_string(report.kills) + " kills (" +
+                              std::to_string(report.sessionsEvicted) + " evicted)");
+}
 
 inline double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -374,6 +390,7 @@ inline SoakReport runSoak(const std::string& name, const SoakOptions& o) {
       report.slowest = j;
   soak::checkAttempts(farm.dir / "queue.sqlite", report);
   soak::checkFlat(report);
+  soak::checkSessions(farm.schedulerLog(), 2, report);
   if (!farm.schedulerRunning()) report.problems.push_back("the scheduler died");
   return report;
 }

@@ -19,6 +19,8 @@ TEST(Soak, EightClientsWhileSessionsAreKilled) {
   EXPECT_EQ(r.done + r.failed, o.jobs);
   EXPECT_GT(r.kills, 0) << "no session was killed: the soak tested nothing of its faults";
   EXPECT_GT(r.retried, 0) << "no task was retried after a kill";
-  std::printf("soak: %d jobs (%d done, %d failed) in %.0f s, %d kills, %d attempts (%d retries); submit to done p50 %.2f s, "
-              "p99 %.2f s\n", o.jobs, r.done, r.failed, r.wall, r.kills, r.attempts, r.retried, r.p50, r.p99);
+  std::printf("soak: %d jobs (%d done, %d failed) in %.0f s, %d kills, %d attempts (%d retries); sessions %d started, %d "
+              "evicted, %d reused for another dataset; submit to done p50 %.2f s, p99 %.2f s\n",
+              o.jobs, r.done, r.failed, r.wall, r.kills, r.attempts, r.retried, r.sessionsStarted, r.sessionsEvicted,
+              r.sessionsReused, r.p50, r.p99);
 }

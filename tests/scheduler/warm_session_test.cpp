@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <regex>
 #include <optional>
 #include <thread>
@@ -87,8 +88,8 @@ class WarmSession : public ::testing::Test {
     writeFile(root_ / "samples.xml", samplesJob());
     start({});
   }
-  // (Re)starts the session launcher; `memory`: its budget per node.
-  void start(const std::optional<std::pair<uint64_t, std::string>>& memory) {
+  // (Re)starts the session launcher; `memory`: its budget per node; `maxRanks`: the ranks all sessions hold.
+  void start(const std::optional<std::pair<uint64_t, std::string>>& memory, int maxRanks = 0) {
     sessions_.reset();
     const wire::CurveKeyPair keys = wire::generateCurveKeyPair();
     scheduler::SessionLauncherOptions o;
@@ -98,6 +99,7 @@ class WarmSession : public ::testing::Test {
     o.stateDir = (root_ / "sessions").string();
     o.idleSeconds = 60;
     if (memory) o.memoryPerNode = memory->first, o.holdPerRank = memory->second;
+    o.maxRanks = maxRanks;
     if (!inner_) inner_ = std::make_unique<scheduler::LocalLauncher>();
     sessions_ = std::make_unique<scheduler::SessionLauncher>(*inner_, o);
   }
@@ -111,15 +113,20 @@ class WarmSession : public ::testing::Test {
     return a;
   }
   // The task in a session, to its end: its exit code.
-  int warm(const std::vector<std::string>& a, const std::string& name) { return waitFor(give(a, name), name); }
+  int warm(const std::vector<std::string>& a, const std::string& name, const std::string& hosts = "") {
+    return waitFor(give(a, name, 2, hosts), name);
+  }
   // The task given to a session (started for it, if need be): its launch id.
-  std::string give(const std::vector<std::string>& a, const std::string& name) {
+  // `hosts`: mpirun's --host list ("" for this machine), part of the session's shape.
+  std::string give(const std::vector<std::string>& a, const std::string& name, int ranks = 2,
+                   const std::string& hosts = "") {
     LaunchSpec s;
     s.name = name;
     s.argv = {program("worker/farm-render")};
     s.argv.insert(s.argv.end(), a.begin(), a.end());
     s.argv.insert(s.argv.end(), {"--report-task", name, "--report-attempt", "1"});  // names the task only
-    s.ranks = 2;
+    s.ranks = ranks;
+    s.hosts = hosts;
     std::string file = name;
     std::replace(file.begin(), file.end(), '/', '-');
     s.logPath = (root_ / (file + ".log")).string();
@@ -244,14 +251,17 @@ TEST_F(WarmSession, AnotherDatasetGetsASessionOfItsOwnAndARefusedTaskEndsAlone) 
 }
 
 // The sessions on a node never hold more than its budget: a session of
-// another dataset starts only after the idle one that leaves it no room has
-// ended (evicted, least recently used first, and logged), and the sessions'
-// processes, sampled all along, stay within the budget.
+// another dataset and shape starts only after the idle one that leaves it no
+// room has ended (evicted, least recently used first, and logged), and the
+// sessions' processes, sampled all along, stay within the budget. (The other
+// dataset's tasks name this machine in mpirun's --host list, another shape:
+// an idle session of the same shape would take them, by the placement rule.)
 TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
   writeFile(root_ / "gen.xml", smallImage("gen", 32));
   // What a session uses here, learnt with no budget: at its start, and after a task of each dataset.
   ASSERT_EQ(warm(args("image.xml", root_ / "a0.png"), "1/0"), 0);
-  ASSERT_EQ(warm(args("gen.xml", root_ / "b0.png"), "2/0"), 0);
+  const std::string here = "localhost:2";
+  ASSERT_EQ(warm(args("gen.xml", root_ / "b0.png"), "2/0", here), 0);
   uint64_t taskPeak = 0;
   for (const auto& s : sessions_->sessions()) taskPeak = std::max(taskPeak, s.nodePeakBytes);
   ASSERT_GT(taskPeak, 0u) << "the sessions did not report their memory";
@@ -266,7 +276,7 @@ TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
   ASSERT_EQ(sessions_->sessions().size(), 1u);
   const int64_t first = sessions_->sessions()[0].id;
   // Another dataset: the idle session is evicted, and has ended before the new one starts.
-  const std::string b1 = give(args("gen.xml", root_ / "b1.png"), "4/0");
+  const std::string b1 = give(args("gen.xml", root_ / "b1.png"), "4/0", 2, here);
   EXPECT_TRUE(processesMentioning("--session-id " + std::to_string(first) + " ").empty())
       << "the evicted session still runs beside the new one";
   ASSERT_EQ(waitFor(b1, "4/0"), 0);
@@ -283,9 +293,57 @@ TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
   // With room for both, nothing is evicted.
   start({{2 * budget + 64 * MiB, "16M"}});
   ASSERT_EQ(warm(args("image.xml", root_ / "a3.png"), "6/0"), 0);
-  ASSERT_EQ(warm(args("gen.xml", root_ / "b3.png"), "7/0"), 0);
+  ASSERT_EQ(warm(args("gen.xml", root_ / "b3.png"), "7/0", here), 0);
   EXPECT_EQ(sessions_->sessions().size(), 2u);
   EXPECT_EQ(sessions_->sessionsEvicted(), 0);
+}
+
+// The placement rule (session_launcher.h, docs/scheduler.md "Which
+// session"): three datasets cycling through two 1-rank slots, as the
+// dispatcher runs them (the next task when one ends), start two sessions and
+// end none: a task whose data no idle session holds goes to the idle one,
+// which loads it beside its own, rather than evicting it for a new session.
+// (Before the rule, each such task evicted the idle session and started one.)
+// A task of another shape (2 ranks) still ends the idle ones to get its ranks.
+TEST_F(WarmSession, ThreeDatasetsInTwoSlotsStartTwoSessionsAndEvictNone) {
+  start({}, 2);
+  writeFile(root_ / "lobb.xml", smallImage("lobb", 24));
+  std::string shells = smallImage("shells", 24);
+  shells.replace(shells.find("marschner-lobb"), 14, "sphere-shells");
+  writeFile(root_ / "shells.xml", shells);
+  const std::vector<std::string> jobs = {"image.xml", "lobb.xml", "shells.xml"};
+  constexpr int kTasks = 12;
+  std::map<std::string, int> live;  // launch id -> task
+  std::vector<int> exits(kTasks, -99);
+  const auto output = [&](int t) { return root_ / ("out-" + std::to_string(t) + ".png"); };
+  const auto begun = Clock::now();
+  for (int next = 0; (next < kTasks || !live.empty()) && since(begun) < 200;) {
+    while (live.size() < 2 && next < kTasks) {
+      live[give(args(jobs[next % 3], output(next)), std::to_string(next) + "/0", 1)] = next;
+      ++next;
+    }
+    std::vector<std::string> ids;
+    for (const auto& [id, t] : live) ids.push_back(id);
+    for (const auto& [id, p] : sessions_->poll(ids))
+      if (p.status == LaunchStatus::Exited || p.status == LaunchStatus::Gone) exits[live[id]] = p.exitCode, live.erase(id);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (int t = 0; t < kTasks; ++t) EXPECT_EQ(exits[t], 0) << "task " << t;
+  EXPECT_EQ(sessions_->sessionsStarted(), 2);
+  EXPECT_EQ(sessions_->sessionsEvicted(), 0);
+  EXPECT_GE(sessions_->sessionsReused(), 1);
+  ASSERT_EQ(sessions_->sessions().size(), 2u);
+  size_t held = 0;
+  for (const auto& s : sessions_->sessions()) held += s.datasets.size();
+  EXPECT_GE(held, 3u) << "every dataset is held by a session";
+  // A session that took other data renders what a fresh one does (the first of each was one).
+  for (int t = 3; t < kTasks; ++t)
+    EXPECT_TRUE(readFile(output(t)) == readFile(output(t % 3))) << "task " << t << " differs from task " << t % 3;
+
+  // Another shape: the 2 ranks are held by idle sessions of 1 rank, which end for it.
+  ASSERT_EQ(warm(args("image.xml", root_ / "wide.png"), "20/0"), 0);
+  EXPECT_EQ(sessions_->sessionsStarted(), 3);
+  EXPECT_EQ(sessions_->sessionsEvicted(), 2);
 }
 
 }  // namespace
