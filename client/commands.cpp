@@ -168,63 +168,89 @@ int showStatus(Connection& c, const std::string& jobId) {
   return j.state() == pb::FAILED ? kExitJobFailed : kExitOk;
 }
 
-int watchJob(Connection& c, const std::string& jobId, const std::string& previewFile) {
+FollowEnd followJob(Connection& c, const std::string& jobId, bool preview,
+                    const std::function<bool(const pb::ProgressEvent&)>& onEvent, std::string& error) {
   pb::ClientRequest r;
   r.mutable_watch()->set_job_id(jobId);
-  r.mutable_watch()->set_preview(!previewFile.empty());
-  std::optional<PreviewFile> preview;
-  if (!previewFile.empty()) preview.emplace(previewFile);
+  r.mutable_watch()->set_preview(preview);
   const uint64_t id = c.send(r);
-  const bool tty = ::isatty(2);
-  auto lastEvent = Clock::now(), lastAsk = Clock::now(), lastPrint = Clock::now() - std::chrono::hours(1);
-  std::string lastStage;
+  auto lastEvent = Clock::now(), lastAsk = Clock::now();
   for (;;) {
     pb::ServerReply reply;
     if (c.receive(id, reply, 0.5)) {
       lastEvent = Clock::now();
-      if (reply.has_error()) return refused(reply.error().message());
+      if (reply.has_error()) {
+        error = reply.error().message();
+        return FollowEnd::Refused;
+      }
       if (!reply.has_progress()) continue;
-      const pb::ProgressEvent& e = reply.progress();
-      if (!e.has_job()) return refused("job " + jobId + " is gone from the server");
-      if (preview) {
-        preview->offer(e.job());
-        if (e.final()) {
-          preview->flush();
-          if (preview->written() > 0)
-            std::fprintf(stderr, "preview %s: %s %d, %dx%d (%d updates)\n", preview->path().c_str(),
-                         e.job().unit() == "views" ? "view" : "frame", preview->last().index(), preview->last().width(),
-                         preview->last().height(), preview->written());
-          else
-            std::fprintf(stderr, "preview %s: none came (an image job, or no frame finished)\n", preview->path().c_str());
-        }
+      if (!reply.progress().has_job()) {
+        error = "job " + jobId + " is gone from the server";
+        return FollowEnd::Refused;
       }
-      const std::string line = progressLine(e.job());
-      if (tty) {
-        std::fprintf(stderr, "\r%s\033[K", line.c_str());
-      } else if (e.final() || e.job().stage() != lastStage || seconds(lastPrint) >= 2) {
-        std::fprintf(stderr, "%s\n", line.c_str());
-        lastPrint = Clock::now();
-      }
-      lastStage = e.job().stage();
-      if (e.final()) {
-        if (tty) std::fprintf(stderr, "\n");
-        std::fprintf(stderr, "job %s %s%s%s\n", jobId.c_str(), wire::stateName(e.job().state()),
-                     e.job().error().empty() ? "" : ": ", e.job().error().c_str());
-        return exitCodeOf(e.job().state());
-      }
+      if (!onEvent(reply.progress())) return FollowEnd::Stopped;
+      if (reply.progress().final()) return FollowEnd::Final;
       continue;
     }
+    if (!onEvent(pb::ProgressEvent())) return FollowEnd::Stopped;  // a quiet half second: may the caller stop?
     // Quiet for a while: the server may have restarted; ask again (the same request).
     if (seconds(lastEvent) > 6 && seconds(lastAsk) > 6) {
       c.send(r);
       lastAsk = Clock::now();
     }
     if (seconds(lastEvent) > std::max(10.0, c.config().timeout)) {
-      if (tty) std::fprintf(stderr, "\n");
-      std::fprintf(stderr, "farm-client: error: no word from %s for %.0f s while watching job %s\n",
-                   c.config().server.c_str(), seconds(lastEvent), jobId.c_str());
-      return kExitNoServer;
+      error = "no word from " + c.config().server + " for " + std::to_string(int(seconds(lastEvent))) +
+              " s while watching job " + jobId;
+      return FollowEnd::Silent;
     }
+  }
+}
+
+int watchJob(Connection& c, const std::string& jobId, const std::string& previewFile) {
+  std::optional<PreviewFile> preview;
+  if (!previewFile.empty()) preview.emplace(previewFile);
+  const bool tty = ::isatty(2);
+  auto lastPrint = Clock::now() - std::chrono::hours(1);
+  std::string lastStage;
+  pb::State ended = pb::FAILED;
+  std::string error;
+  const FollowEnd end = followJob(c, jobId, preview.has_value(), [&](const pb::ProgressEvent& e) {
+    if (!e.has_job()) return true;  // quiet
+    if (preview) {
+      preview->offer(e.job());
+      if (e.final()) {
+        preview->flush();
+        if (preview->written() > 0)
+          std::fprintf(stderr, "preview %s: %s %d, %dx%d (%d updates)\n", preview->path().c_str(),
+                       e.job().unit() == "views" ? "view" : "frame", preview->last().index(), preview->last().width(),
+                       preview->last().height(), preview->written());
+        else
+          std::fprintf(stderr, "preview %s: none came (an image job, or no frame finished)\n", preview->path().c_str());
+      }
+    }
+    const std::string line = progressLine(e.job());
+    if (tty) {
+      std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    } else if (e.final() || e.job().stage() != lastStage || seconds(lastPrint) >= 2) {
+      std::fprintf(stderr, "%s\n", line.c_str());
+      lastPrint = Clock::now();
+    }
+    lastStage = e.job().stage();
+    if (e.final()) {
+      if (tty) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "job %s %s%s%s\n", jobId.c_str(), wire::stateName(e.job().state()),
+                   e.job().error().empty() ? "" : ": ", e.job().error().c_str());
+      ended = e.job().state();
+    }
+    return true;
+  }, error);
+  switch (end) {
+    case FollowEnd::Final: return exitCodeOf(ended);
+    case FollowEnd::Refused: return refused(error);
+    default:
+      if (tty) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "farm-client: error: %s\n", error.c_str());
+      return kExitNoServer;
   }
 }
 

@@ -4,6 +4,7 @@
 //   3 the job was cancelled, 4 no answer from the server.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "client/connection.h"
@@ -33,6 +34,16 @@ SubmitOutcome submitJobXml(Connection& c, const std::string& xml, const std::str
 int submitJob(Connection& c, const SubmitOptions& options, std::string& jobId);
 int listJobs(Connection& c, bool all);
 int showStatus(Connection& c, const std::string& jobId);
+// How following a job ended (followJob).
+enum class FollowEnd { Final, Refused, Silent, Stopped };
+// Watches a job (the scheduler sends each change as it happens, and its end at
+// once): `onEvent` sees every progress event, the final one last, and may
+// return false to stop following (Stopped). Refused: the server refused the
+// watch or forgot the job; Silent: no word for max(10 s, --timeout), though the
+// watch is asked again after 6 quiet seconds (a restarted server). `error`
+// says why for both.
+FollowEnd followJob(Connection& c, const std::string& jobId, bool preview,
+                    const std::function<bool(const volfarm::wire::ProgressEvent&)>& onEvent, std::string& error);
 // Draws a progress bar until the job ends; the exit code says how it ended.
 // With `previewFile`, keeps that PNG file updated with the job's live preview
 // (client/preview_file.h).

@@ -28,11 +28,9 @@ using Json = nlohmann::json;
 namespace {
 
 std::atomic<bool> stopRequested{false};
-// POST /api/render asks the scheduler for its job every kWaitPoll for the
-// first kFastWaitMs (a warm view renders in a fraction of a second), then
-// every kSlowPoll, and gives up after kRenderWaitLimit seconds (504).
-constexpr std::chrono::milliseconds kWaitPoll{10}, kSlowPoll{100};
-constexpr double kFastWaitMs = 5000, kRenderWaitLimit = 600;
+// POST /api/render watches its job (the scheduler says its end at once) and
+// gives up after kRenderWaitLimit seconds (504).
+constexpr double kRenderWaitLimit = 600;
 void onSignal(int) { stopRequested = true; }
 
 const char* contentType(const fs::path& p) {
@@ -251,9 +249,10 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
     if (submitFromPage(farm, req, res, setDir, s)) replyJson(res, {{"jobId", s.jobId}, {"tasks", s.tasks}});
   });
   // Render this view (docs/explorer.md): the image job's XML in, its PNG out
-  // once it is done, in one request: submitted, waited for (the scheduler
-  // asked every kWaitPoll at first, not at the events' half-second cadence), fetched
-  // into results/ as the fetch below does. Headers: X-Job-Id, X-Result-Url,
+  // once it is done, in one request: submitted, watched to its end on a
+  // connection of its own (so the page's other requests do not wait behind
+  // it; the scheduler sends the end the moment the job's last task is
+  // judged), fetched into results/ as the fetch below does. Headers: X-Job-Id, X-Result-Url,
   // and Server-Timing (submit, render, fetch). Errors as /api/submit's, and
   // 409 {error, jobId} for a job that did not end done.
   server.Post("/api/render", [&](const httplib::Request& req, httplib::Response& res) {
@@ -264,16 +263,21 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
     if (!submitFromPage(farm, req, res, setDir, s)) return;
     const auto submitted = Clock::now();
     pb::JobStatus j;
-    for (;;) {
-      std::string error;
-      if (!jobStatus(farm, s.jobId, j, error)) return replyJson(res, {{"error", error}, {"jobId", s.jobId}}, 502);
-      const bool final = j.state() == pb::DONE || j.state() == pb::FAILED || j.state() == pb::CANCELLED;
-      if (final) break;
-      if (stopRequested || ms(start, Clock::now()) > kRenderWaitLimit * 1000.0)
-        return replyJson(res, {{"error", "job " + s.jobId + " is still " + wire::stateName(j.state()) + " (farm-client watch " +
-                                             s.jobId + ")"}, {"jobId", s.jobId}}, 504);
-      std::this_thread::sleep_for(ms(start, Clock::now()) < kFastWaitMs ? kWaitPoll : kSlowPoll);
+    std::string error;
+    FollowEnd end = FollowEnd::Refused;
+    try {
+      Connection line(farm.config());
+      end = followJob(line, s.jobId, false, [&](const pb::ProgressEvent& e) {
+        if (e.has_job()) j = e.job();
+        return !stopRequested && ms(start, Clock::now()) <= kRenderWaitLimit * 1000.0;
+      }, error);
+    } catch (const std::exception& e) {
+      error = e.what();
     }
+    if (end == FollowEnd::Stopped)
+      return replyJson(res, {{"error", "job " + s.jobId + " is still " + wire::stateName(j.state()) + " (farm-client watch " +
+                                           s.jobId + ")"}, {"jobId", s.jobId}}, 504);
+    if (end != FollowEnd::Final) return replyJson(res, {{"error", error}, {"jobId", s.jobId}}, 502);
     if (j.state() != pb::DONE)
       return replyJson(res, {{"error", "job " + s.jobId + " " + wire::stateName(j.state()) + (j.error().empty() ? "" : ": " + j.error())},
                              {"jobId", s.jobId}}, 409);
