@@ -78,6 +78,9 @@ struct Launchers {
     }
     // Warm sessions: the local launcher's render tasks go to farm-render --serve
     // sessions (their own mpirun launches); Slurm allocations are not held (yet).
+    if (config.sessions && slurm)
+      spdlog::info("warm sessions are not built for --launcher slurm: every render task is a batch job of its own "
+                   "(docs/scheduler.md, \"Warm sessions under Slurm\")");
     if (config.sessions && !slurm) {
       SessionLauncherOptions o;
       o.listen = "tcp://" + hostOf(sockets.workerBound) + ":*";  // beside the worker endpoint, which the nodes reach
