@@ -2,7 +2,8 @@
 // (CURVE on), real farm-render launches under mpirun and a client in this
 // process (no farm-client start-up in the numbers):
 //   1. submit-to-first-progress latency: submit answered, first task running,
-//      first frame done (median, min, max over --latency-runs jobs);
+//      first frame done (median, min, max over --latency-runs jobs), for a
+//      short video of a 256^3 generated volume into 512^2 (the issue's goal);
 //   2. throughput of tiny jobs through the queue (N one-task image jobs);
 //   3. what chunking costs: one video as one task against chunks of --chunk
 //      frames, on 2 ranks, with each assembly (final encode, concatenation);
@@ -20,6 +21,7 @@
 // warm latency and tiny-job runs start their sessions with warm-up jobs first.
 //
 //   build/release/bench/bench_scheduler [--frames 200] [--chunk 25] [--size 640x360]
+//       [--latency-size 512x512] [--latency-resolution 256] [--latency-frames 10]
 #include <sqlite3.h>
 
 #include <CLI/CLI.hpp>
@@ -104,11 +106,12 @@ class Client {
   uint64_t id_ = 0;
 };
 
-std::string videoJob(int frames, int w, int h, int resolution) {
+// `estimate`: the job's default accuracy estimate (its pilot renders before the first frame).
+std::string videoJob(int frames, int w, int h, int resolution, bool estimate = true) {
   char xml[2048];
   std::snprintf(xml, sizeof xml, R"(<job kind="video" name="bench-video">
   <dataset source="gen:taylor-green" resolution="%d" timesteps="4"/>
-  <quality step="0.75"/>
+  <quality step="0.75"%s/>
   <effects time-blend="true"/>
   <transfer curves="6" sigma="0.04"/>
   <video width="%d" height="%d" fps="25" duration="%g" bitrate="4M"/>
@@ -122,7 +125,7 @@ std::string videoJob(int frames, int w, int h, int resolution) {
   </keyframe>
 </job>
 )",
-                resolution, w, h, frames / 25.0);
+                resolution, estimate ? "" : " estimate=\"false\"", w, h, frames / 25.0);
   return xml;
 }
 
@@ -249,14 +252,20 @@ VideoRun videoRun(const std::string& label, const std::vector<std::string>& args
 int main(int argc, char** argv) {
   CLI::App app{"farm-scheduler benchmark: latency, tiny-job throughput, the cost of chunking"};
   int frames = 200, chunk = 25, resolution = 64, tinyJobs = 20, latencyRuns = 5, repeat = 2, memoryJobs = 12,
-      memoryResolution = 192;
-  std::string size = "640x360", memoryBudgets = "256M,640M", memoryHold = "64M";
+      memoryResolution = 192, latencyResolution = 256, latencyFrames = 10;
+  std::string size = "640x360", memoryBudgets = "256M,640M", memoryHold = "64M", latencySize = "512x512";
   app.add_option("--frames", frames, "video length in frames");
   app.add_option("--chunk", chunk, "frames per chunk");
   app.add_option("--size", size, "video frame size");
   app.add_option("--resolution", resolution, "Taylor-Green voxels per axis");
   app.add_option("--tiny-jobs", tinyJobs, "one-task image jobs for the throughput");
   app.add_option("--latency-runs", latencyRuns, "jobs for the latency");
+  app.add_option("--latency-size", latencySize, "frame size of the latency's videos");
+  app.add_option("--latency-resolution", latencyResolution, "Taylor-Green voxels per axis of the latency's videos");
+  app.add_option("--latency-frames", latencyFrames, "frames of each latency video");
+  bool latencyEstimate = true;
+  app.add_option("--latency-estimate", latencyEstimate,
+                 "the latency videos' accuracy estimate (false: <quality estimate=\"false\">, no pilot before the first frame)");
   bool memoryOnly = false;
   app.add_flag("--memory-only", memoryOnly, "only the memory budget's section");
   app.add_option("--memory-jobs", memoryJobs, "image jobs cycling through 3 datasets for the memory budget (0: none)");
@@ -273,6 +282,9 @@ int main(int argc, char** argv) {
   const std::vector<bench::FrameSize> sizes = bench::parseSizes(size);
   if (sizes.empty()) return 2;
   const int w = sizes[0].w, h = sizes[0].h;
+  const std::vector<bench::FrameSize> latencySizes = bench::parseSizes(latencySize);
+  if (latencySizes.empty()) return 2;
+  const int lw = latencySizes[0].w, lh = latencySizes[0].h;
   std::printf("bench_scheduler: %d-frame video %dx%d (Taylor-Green %d^3), chunks of %d, %d tiny jobs, on %u cores\n\n",
               frames, w, h, resolution, chunk, tinyJobs, std::thread::hardware_concurrency());
 
@@ -317,17 +329,20 @@ int main(int argc, char** argv) {
       std::printf("| %-44s | %8.1f | %8.1f | %8.1f |\n", what.c_str(), 1e3 * median(v),
                   1e3 * *std::min_element(v.begin(), v.end()), 1e3 * *std::max_element(v.begin(), v.end()));
     };
-    std::printf("Submit-to-first-progress latency (%d jobs, 1 task of 2 ranks each, 320x180):\n\n", latencyRuns);
+    std::printf("Submit-to-first-progress latency (%d jobs, each a %d-frame video of Taylor-Green %d^3 into %dx%d%s, "
+                "1 task of 2 ranks; the CLI's still: 320x180 of 64^3):\n\n",
+                latencyRuns, latencyFrames, latencyResolution, lw, lh, latencyEstimate ? "" : " without the accuracy estimate");
     std::printf("| %-44s | %8s | %8s | %8s |\n|---|---:|---:|---:|\n", "from submit to", "median ms", "min ms", "max ms");
     for (const bool warm : {false, true}) {
       Farm farm(warm ? "bench-latency-warm" : "bench-latency", {warm ? "--sessions" : "--no-sessions"});
       farm.start();
       Client c(farm);
-      if (warm) c.watch(c.submit(videoJob(50, 320, 180, 32), 50));  // starts the session
+      const std::string latencyVideo = videoJob(latencyFrames, lw, lh, latencyResolution, latencyEstimate);
+      if (warm) c.watch(c.submit(latencyVideo, latencyFrames));  // starts the session, which holds the volume
       std::vector<double> accepted, running, progress;
       for (int i = 0; i < latencyRuns; ++i) {
         const double t0 = wall();
-        const std::string job = c.submit(videoJob(50, 320, 180, 32), 50);
+        const std::string job = c.submit(latencyVideo, latencyFrames);
         accepted.push_back(wall() - t0);
         double tRun = -1, tProgress = -1;
         c.watch(job, [&](const pb::JobStatus& s) {
