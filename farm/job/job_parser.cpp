@@ -564,11 +564,7 @@ void parseEffects(const Reader& r, const pugi::xml_node& n, EffectsSpec& e) {
   r.allowOnly(n, {"shading", "gradient", "time-blend"});
   r.noChildren(n);
   e.shading = r.choice(n, "shading", Shading::None, {{"none", Shading::None}, {"phong", Shading::Phong}});
-  // Job files shade from the gradient channel unless they say otherwise: the
-  // central-difference image within 8 bits (>= 66 dB) at a fraction of its
-  // time (docs/rendering.md, "Gradients"). EffectsSpec's own default stays
-  // central differences, the reference, for code that builds a job itself.
-  e.gradient = r.choice(n, "gradient", Gradient::Precomputed,
+  e.gradient = r.choice(n, "gradient", EffectsSpec{}.gradient,
                         {{"central-differences", Gradient::CentralDifferences},
                          {"precomputed", Gradient::Precomputed},
                          {"trilinear", Gradient::Trilinear}});

@@ -25,6 +25,7 @@ enum class Shading { None, Phong };
 // How shading takes the gradient (docs/rendering.md, "Gradients"): central
 // differences of the reconstruction, the same from a gradient channel built
 // once per step (precomputed), or the trilinear cell's own slopes (trilinear).
+// EffectsSpec's default is every path's (job files, RenderSettings).
 enum class Gradient { CentralDifferences, Precomputed, Trilinear };
 enum class ImageFormat { Png, Jpeg, Raw };
 enum class KeyframeEasing { Linear, Smooth, Spline };
@@ -73,7 +74,9 @@ struct QualitySpec {
 
 struct EffectsSpec {
   Shading shading = Shading::None;
-  Gradient gradient = Gradient::CentralDifferences;
+  // The channel: the central-difference image within 8 bits (>= 66 dB) at a
+  // fraction of its time (docs/benchmarks.md, "Gradients").
+  Gradient gradient = Gradient::Precomputed;
   bool timeBlend = false;
 };
 

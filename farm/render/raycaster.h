@@ -41,7 +41,7 @@ struct RenderSettings {
   Interpolation interpolation = Interpolation::Trilinear;
   Classification classification = Classification::Point;  // PreIntegrated needs TransferTable::preIntegrate()
   Shading shading = Shading::None;
-  Gradient gradient = Gradient::CentralDifferences;  // shading's normal (docs/rendering.md, "Gradients")
+  Gradient gradient = EffectsSpec{}.gradient;  // shading's normal (docs/rendering.md, "Gradients")
   SpaceSkipping skipping = SpaceSkipping::BrickDda;
   int tileSize = 16;
   // The inner loop's width (raycaster_simd.h): "" the best this CPU runs

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "farm/shading/blinn_phong.h"
@@ -116,6 +117,11 @@ PartialImage marchInDouble(const FrameVolume& v, const Camera& cam, const Transf
   const double dt = double(s.step) * info.unitLength();
   const double stopT = 1.0 - double(s.earlyTermination);
   const bool shaded = s.shading == Shading::Phong;
+  // It computes central differences, the reference the other gradients are
+  // measured against (tests/farm/gradient_test.cpp): asked for another, it
+  // would compare that with central differences without saying so.
+  if (shaded && s.gradient != Gradient::CentralDifferences)
+    throw std::invalid_argument("marchInDouble shades from central differences only: set RenderSettings::gradient");
   const bool pre = s.classification == Classification::PreIntegrated;
   const bool surfaces = fx.surfaces && !fx.surfaces->empty();
   const LightVolume* shadows = fx.shadows && (shaded || surfaces) ? fx.shadows : nullptr;

@@ -5,7 +5,8 @@
 // pipelining). It reads voxels through BrickVolume::voxel() and interpolates
 // them itself; it classifies from the transfer table's entries (point) or its
 // pre-integrated segment; it shades with its own Blinn-Phong in double and
-// takes the gradient by central differences of its own reconstruction; it
+// takes the gradient by central differences of its own reconstruction (the
+// settings must ask for central differences; it throws otherwise); it
 // composites surface hits (SurfaceScene's, the same query) in t order with
 // the pieces; shadows come from the light volume's own lookup.
 //

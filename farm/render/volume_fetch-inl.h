@@ -159,7 +159,7 @@ class VolumeFetch {
     const DF df;
     constexpr int kM = GradientBricks::kMantissaBits;
     const VI u = hn::BitCast(di, word);
-    const VI e = hn::And(hn::ShiftRight<3 * kM>(u), hn::Set(di, (1 << GradientBricks::kExponentBits) - 1));
+    const VI e = hn::And(hn::ShiftRight<3 * kM>(u), hn::Set(di, GradientBricks::kTopExponent));
     const VF scale = hn::BitCast(df, hn::ShiftLeft<23>(hn::Add(e, hn::Set(di, low + 127))));
     // Each mantissa's 9 bits to the top, then back with the sign.
     x = hn::Mul(hn::ConvertTo(df, hn::ShiftRight<32 - kM>(hn::ShiftLeft<32 - 3 * kM>(u))), scale);

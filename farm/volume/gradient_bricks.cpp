@@ -22,7 +22,7 @@ int exponentOf(float m) {
 }  // namespace
 
 uint32_t GradientBricks::encode(Vec3f g, int low) {
-  constexpr int kTop = (1 << kExponentBits) - 1, kMax = (1 << (kMantissaBits - 1)) - 1;
+  constexpr int kMax = (1 << (kMantissaBits - 1)) - 1;
   float c[3], m = 0;
   for (int a = 0; a < 3; ++a) {
     c[a] = std::isnan(g[a]) ? 0.0f : g[a];
@@ -30,7 +30,7 @@ uint32_t GradientBricks::encode(Vec3f g, int low) {
   }
   if (m == 0) return 0;
   // Beyond the range's largest gradient (values outside the range): saturated.
-  const int e = std::isinf(m) ? low + kTop : std::min(std::max(exponentOf(m), low), low + kTop);
+  const int e = std::isinf(m) ? low + kTopExponent : std::min(std::max(exponentOf(m), low), low + kTopExponent);
   uint32_t word = uint32_t(e - low) << (3 * kMantissaBits);
   for (int a = 0; a < 3; ++a) {
     const double q = std::min(std::max(std::ldexp(double(c[a]), -e), double(-kMax)), double(kMax));
@@ -58,8 +58,7 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
   {
     const double span = double(std::max(info.valueMax, info.background)) - double(std::min(info.valueMin, info.background));
     const double largest = span / double(minComponent(info.spacing));
-    constexpr int kTop = (1 << kExponentBits) - 1;
-    low_ = !(largest > 0) ? -126 : !std::isfinite(float(largest)) ? 96 : exponentOf(float(largest)) - kTop;
+    low_ = !(largest > 0) ? -126 : !std::isfinite(float(largest)) ? 96 : exponentOf(float(largest)) - kTopExponent;
     low_ = std::min(std::max(low_, -126), 96);  // 2^(e + low) a normal float for every e
   }
   const auto gridIndex = [&](Vec3i b) { return (size_t(b.z) * grid_.y + b.y) * grid_.x + b.x; };

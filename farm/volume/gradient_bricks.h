@@ -42,6 +42,8 @@ class GradientBricks {
   // that the value's gathers read it.
   static constexpr int kBrickFloats = kPaddedVoxels;
   static constexpr int kMantissaBits = 9, kExponentBits = 5;
+  // The word's largest exponent (above `low`): the range's largest gradient.
+  static constexpr int kTopExponent = (1 << kExponentBits) - 1;
 
   explicit GradientBricks(const BrickVolume& volume);
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
 #include "farm/render/raycaster_simd.h"
 #include "farm/transfer/transfer_function.h"
@@ -38,6 +39,18 @@ double psnrOf(const PartialImage& a, const PartialImage& b) {
 const OrbitView kViews[] = {{30, 60, 1}, {0, 90, 1}, {0, 0, 1}, {17, 0.001f, 1}, {200, 120, 1.6f}};
 
 }  // namespace
+
+// One default on every path: a job file that does not name the gradient, a
+// job built in code, and the renderer's own settings shade from the channel.
+TEST(Gradients, EveryPathDefaultsToTheChannel) {
+  const std::string xml = R"(<job kind="image"><dataset source="gen:marschner-lobb"/><effects shading="phong"/>)"
+                          R"(<image width="8" height="8"/><keyframe/></job>)";
+  const JobSpec parsed = parseJobString(xml, "g.xml", "/tmp");
+  EXPECT_EQ(parsed.effects.gradient, Gradient::Precomputed);
+  EXPECT_EQ(RenderSettings::fromJob(parsed).gradient, Gradient::Precomputed);
+  EXPECT_EQ(RenderSettings::fromJob(JobSpec{}).gradient, Gradient::Precomputed);
+  EXPECT_EQ(RenderSettings{}.gradient, Gradient::Precomputed);
+}
 
 // The word keeps each voxel's gradient to half a unit of its largest
 // component's 8 bits, decodes exactly (a float's exponent and mantissa), and
@@ -90,6 +103,7 @@ TEST(Gradients, TheChannelGivesTheCentralDifferenceImage) {
           const Camera cam = makeCamera(view, v.a->info(), 41, 37);
           RenderSettings s;
           s.shading = Shading::Phong;
+          s.gradient = Gradient::CentralDifferences;
           s.interpolation = interp;
           s.marcher = marcher;
           RenderStats cd, pre;
@@ -163,6 +177,7 @@ TEST(Gradients, SparseVolumesKeepTheGradientsBesideStoredBricks) {
       const Camera cam = makeCamera(view, vol->info(), 33, 33);
       RenderSettings s;
       s.shading = Shading::Phong;
+      s.gradient = Gradient::CentralDifferences;
       s.marcher = marcher;
       RenderStats st;
       const PartialImage ref = render({vol.get()}, cam, tf, s, st);
@@ -187,6 +202,7 @@ TEST(Gradients, TheTrilinearSlopesApproximateCentralDifferences) {
       const Camera cam = makeCamera(view, m->info(), 64, 64);
       RenderSettings s;
       s.shading = Shading::Phong;
+      s.gradient = Gradient::CentralDifferences;
       s.marcher = marcher;
       RenderStats st;
       const PartialImage ref = render({m.get()}, cam, tf, s, st);

@@ -56,10 +56,18 @@ std::vector<std::string> marchers() {
   return m;
 }
 
+// The double march shades from central differences (the other gradients are
+// measured against them in gradient_test.cpp).
+RenderSettings centralDifferences() {
+  RenderSettings s;
+  s.gradient = Gradient::CentralDifferences;
+  return s;
+}
+
 struct Case {
   std::string name;
   FrameVolume volume;
-  RenderSettings settings;
+  RenderSettings settings = centralDifferences();
   FrameEffects effects;
 };
 
