@@ -11,7 +11,8 @@
 # PSNR of a still's 8-bit RGB against the central-difference
 # still (the still frames are left in OUT_DIR to look at). Single-threaded
 # runs pinned to one core (taskset), the options alternating, the fastest of ROUNDS rounds.
-#   SCENES="ml t1 br" (Marschner-Lobb, T1, brainsmall), ROUNDS=3, CORE=0 choose the sitting.
+#   SCENES="ml t1 br" (Marschner-Lobb, T1, brainsmall), ROUNDS=3, CORE=0 and
+#   OPTIONS="central-differences precomputed trilinear" choose the sitting.
 #   AGAINST=OTHER/farm-render adds rows of another build (before and after in
 #   one sitting): its AGAINST_OPTIONS (default "precomputed") in the same rounds.
 set -euo pipefail
@@ -56,7 +57,7 @@ orbit() {
   echo "$1${1/azimuth=\"$a\"/azimuth=\"$(((a + 120) % 360))\"}"
 }
 
-options="central-differences precomputed trilinear"
+options=${OPTIONS:-central-differences precomputed trilinear}
 against=${AGAINST:-} againstOptions=${AGAINST_OPTIONS:-precomputed}
 [ -z "$against" ] || [ -x "$against" ] || { echo "bench_gradients: AGAINST=$against is not a program" >&2; exit 2; }
 # An option's program: "g" this build's, "g@against" the other's.
@@ -68,6 +69,9 @@ rows=()
 scenes=${SCENES:-ml t1 br} rounds=${ROUNDS:-3} core=${CORE:-0}
 for scene in $scenes; do
   case $scene in ml) d=$ml k=$kml;; t1) d=$t1d k=$kt1;; br) d=$brd k=$kbr;; esac
+  # The still every PSNR is measured against.
+  job "${scene}_central-differences" image "$d" central-differences "$k"
+  "$farm" "$out/${scene}_central-differences.xml" -o "$out/${scene}_central-differences.raw" >/dev/null 2>&1
   for g in none $all; do
     job "${scene}_$g" image "$d" "${g%@against}" "$k"
     "$(farmOf "$g")" "$out/${scene}_$g.xml" -o "$out/${scene}_$g.raw" >/dev/null 2>&1

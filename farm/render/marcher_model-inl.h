@@ -40,12 +40,11 @@ struct StepCounters {
 
 // The pieces one step sampled, for the model to classify and composite in
 // the next (packet_marcher-inl.h pipelines the two).
-template <size_t N, class Offset, int kSteps>
+template <size_t N>
 struct PendingPieces {
   HWY_ALIGN float x[N], xf[N], xb[N];   // normalised values: midpoint, front, back
   HWY_ALIGN float px[N], py[N], pz[N];  // the midpoint, clamped (index space: gradient, shadows)
-  HWY_ALIGN float gx[N], gy[N], gz[N];  // the trilinear cell's slopes (Gradient::Trilinear)
-  HWY_ALIGN Offset gbase[kSteps][N];    // the gradient channel's bricks (Gradient::Precomputed)
+  HWY_ALIGN float gx[N], gy[N], gz[N];  // the world gradient (trilinear slopes, or the channel's)
   HWY_ALIGN float start[N], length[N];  // the piece (maps' depth)
   HWY_ALIGN int32_t k[N];               // its segment on the ray's grid (taps)
   double fraction[N];                   // of a whole segment, for pieces cut by an interval's end

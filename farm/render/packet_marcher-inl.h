@@ -165,7 +165,7 @@ class PacketMarcher {
   using VI = typename W::VI;
   using DI = typename W::DI;
   using MF = typename W::MF;
-  using Pending = PendingPieces<N, Offset, kSteps>;
+  using Pending = PendingPieces<N>;
   static constexpr float kNoHit = std::numeric_limits<float>::infinity();
   // Shaded frames take the gradient as the model says (march::ColorModel::gradient):
   // central differences of the reconstruction, the same from the gradient
@@ -258,7 +258,20 @@ class PacketMarcher {
     const uint32_t sample = pieces & ~passed & ~transparent_;
 
     if (sample) {
-      VF x;
+      VF x, cellValue;
+      bool sloped = false;
+      if constexpr (kSlopes) {
+        if (gradient() == Gradient::Trilinear) {
+          // The value and the cell's slopes from the same 8 voxels, the slopes
+          // in world units (pre-integrated pieces shade from them too).
+          VF sx, sy, sz;
+          cellValue = fetch_.valueAndSlopes(L_.base, c, sx, sy, sz);
+          const Vec3f sp = f_.s.spacing;
+          hn::Store(hn::Div(sx, hn::Set(df, sp.x)), df, P.gx), hn::Store(hn::Div(sy, hn::Set(df, sp.y)), df, P.gy);
+          hn::Store(hn::Div(sz, hn::Set(df, sp.z)), df, P.gz);
+          sloped = true;
+        }
+      }
       if constexpr (Model::kPreIntegrated) {
         const MF sm = W::maskOf(df, sample);
         const VF end = hn::Add(start, length);
@@ -271,27 +284,21 @@ class PacketMarcher {
         hn::Store(hn::IfThenElse(sm, end, lastEnd), df, L_.lastEnd);
         hn::Store(hn::IfThenElse(sm, xb, lastValue), df, L_.lastValue);
         hn::Store(xf, df, P.xf), hn::Store(xb, df, P.xb);
+      } else if (sloped) {
+        x = normalise(cellValue);
       } else {
-        bool sloped = false;
-        if constexpr (kSlopes) {
-          if (gradient() == Gradient::Trilinear) {
-            // The value and the cell's slopes from the same 8 voxels, the slopes in world units.
-            VF sx, sy, sz;
-            x = normalise(fetch_.valueAndSlopes(L_.base, c, sx, sy, sz));
-            const Vec3f sp = f_.s.spacing;
-            hn::Store(hn::Div(sx, hn::Set(df, sp.x)), df, P.gx), hn::Store(hn::Div(sy, hn::Set(df, sp.y)), df, P.gy);
-            hn::Store(hn::Div(sz, hn::Set(df, sp.z)), df, P.gz);
-            sloped = true;
-          }
-        }
-        if (!sloped) {
-          VF v[kSteps];
-          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], c);
-          x = normalise(fetch_.blend(v));
-        }
+        VF v[kSteps];
+        for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], c);
+        x = normalise(fetch_.blend(v));
       }
-      if (kChannel && gradient() == Gradient::Precomputed)
-        for (int s = 0; s < kSteps; ++s) std::copy_n(L_.gbase[s], N, P.gbase[s]);
+      if (kChannel && gradient() == Gradient::Precomputed) {
+        // The channel's gathers go out with the value's, a step before the
+        // model shades: their cache misses overlap instead of following one
+        // another (docs/benchmarks.md, "Gradients").
+        VF gx, gy, gz;
+        fetch_.channelGradient(L_.gbase, c, gx, gy, gz);
+        hn::Store(gx, df, P.gx), hn::Store(gy, df, P.gy), hn::Store(gz, df, P.gz);
+      }
       hn::Store(x, df, P.x);
       if constexpr (Model::TapType::kOn) hn::Store(k, di, P.k);
       if constexpr (Model::kShaded) hn::Store(px, df, P.px), hn::Store(py, df, P.py), hn::Store(pz, df, P.pz);
@@ -354,12 +361,10 @@ class PacketMarcher {
     n.samples += W::count(pending_);
     const auto gradientAt = [&](uint32_t lit, VF& gx, VF& gy, VF& gz) {
       (void)lit;
-      const VF px = hn::Load(df, P.px), py = hn::Load(df, P.py), pz = hn::Load(df, P.pz);
-      if (kChannel && gradient() == Gradient::Precomputed) {
-        fetch_.channelGradient(P.gbase, Fetch::cellsOf(px, py, pz), gx, gy, gz);
-      } else if (kSlopes && gradient() == Gradient::Trilinear) {
-        gx = hn::Load(df, P.gx), gy = hn::Load(df, P.gy), gz = hn::Load(df, P.gz);
+      if ((kChannel && gradient() == Gradient::Precomputed) || (kSlopes && gradient() == Gradient::Trilinear)) {
+        gx = hn::Load(df, P.gx), gy = hn::Load(df, P.gy), gz = hn::Load(df, P.gz);  // taken with the value
       } else {
+        const VF px = hn::Load(df, P.px), py = hn::Load(df, P.py), pz = hn::Load(df, P.pz);
         fetch_.centralDifferences(px, py, pz, f_.s.spacing, gx, gy, gz);
       }
     };

@@ -10,12 +10,24 @@ namespace farm {
 
 namespace {
 
-// The exponent e of the word for a largest component m > 0: m / 2^e in [128, 255.5).
+// 2^k in double, exactly, for |k| <= 1022 (ldexp without the libm call).
+double powerOfTwo(int k) {
+  const uint64_t bits = uint64_t(1023 + k) << 52;
+  double d;
+  std::memcpy(&d, &bits, sizeof d);
+  return d;
+}
+
+// The exponent e of the word for a largest component m > 0 (finite): m / 2^e
+// in [128, 255.5). A normal float's exponent field is frexp's k - 1.
 int exponentOf(float m) {
-  int k = 0;
-  std::frexp(m, &k);
+  uint32_t bits;
+  std::memcpy(&bits, &m, sizeof bits);
+  int k = int(bits >> 23);  // the sign is 0
+  if (k == 0) std::frexp(m, &k);  // subnormal
+  else k -= 126;
   int e = k - 8;
-  if (std::ldexp(double(m), -e) >= 255.5) ++e;
+  if (double(m) * powerOfTwo(-e) >= 255.5) ++e;
   return e;
 }
 
@@ -32,9 +44,12 @@ uint32_t GradientBricks::encode(Vec3f g, int low) {
   // Beyond the range's largest gradient (values outside the range): saturated.
   const int e = std::isinf(m) ? low + kTopExponent : std::min(std::max(exponentOf(m), low), low + kTopExponent);
   uint32_t word = uint32_t(e - low) << (3 * kMantissaBits);
+  const double scale = powerOfTwo(-e);  // -e in [-127, 126]: c 2^-e is exact
   for (int a = 0; a < 3; ++a) {
-    const double q = std::min(std::max(std::ldexp(double(c[a]), -e), double(-kMax)), double(kMax));
-    word |= (uint32_t(int32_t(std::lround(q))) & ((1u << kMantissaBits) - 1)) << ((2 - a) * kMantissaBits);
+    const double q = std::min(std::max(double(c[a]) * scale, double(-kMax)), double(kMax));
+    // lround: half away from zero (|q| + 0.5 is exact, truncation is the floor).
+    const int32_t r = q < 0 ? -int32_t(-q + 0.5) : int32_t(q + 0.5);
+    word |= (uint32_t(r) & ((1u << kMantissaBits) - 1)) << ((2 - a) * kMantissaBits);
   }
   return word;
 }
@@ -80,53 +95,73 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
   ids_.assign(size_t(grid_.volume()), -1);
   std::vector<float> all(candidates.size() * kBrickFloats);  // the words' bits
   std::vector<uint8_t> nonZero(candidates.size(), 0);
+  const float background = info.background;
+  const float* const pool = v.pool();
+  const auto clampTo = [](int i, int hi) { return std::min(std::max(i, 0), hi - 1); };
   tbb::parallel_for(size_t(0), candidates.size(), [&](size_t c) {
     const Vec3i b = candidates[c];
     // The voxels [8b - 1, 8b + 9] of every axis (clamped into the volume): a
-    // padded voxel and its two neighbours on each axis.
+    // padded voxel and its two neighbours on each axis. Per axis, block
+    // index i holds voxel clamp(8b - 1 + i): in brick b + brick[i] - 1 (one
+    // of three), at local[i] (as BrickVolume::voxel reads it).
     constexpr int kBlock = kPaddedSize + 2;
+    int brick[3][kBlock], local[3][kBlock];
+    for (int a = 0; a < 3; ++a)
+      for (int i = 0; i < kBlock; ++i) {
+        const int p = clampTo(b[a] * kBrickSize - 1 + i, n[a]);
+        brick[a][i] = p / kBrickSize - b[a] + 1, local[a][i] = p % kBrickSize;
+      }
     float block[kBlock][kBlock][kBlock];
-    const auto clampTo = [](int i, int hi) { return std::min(std::max(i, 0), hi - 1); };
     for (int k = 0; k < kBlock; ++k)
-      for (int j = 0; j < kBlock; ++j)
-        for (int i = 0; i < kBlock; ++i)
-          block[k][j][i] = v.voxel({clampTo(b.x * kBrickSize - 1 + i, n.x), clampTo(b.y * kBrickSize - 1 + j, n.y),
-                                    clampTo(b.z * kBrickSize - 1 + k, n.z)});
+      for (int j = 0; j < kBlock; ++j) {
+        // The row's (up to) three bricks along x.
+        const float* rows[3] = {nullptr, nullptr, nullptr};
+        for (int d = 0; d < 3; ++d) {
+          const Vec3i q{b.x + d - 1, b.y + brick[1][j] - 1, b.z + brick[2][k] - 1};
+          if (q.x < 0 || q.x >= grid_.x) continue;
+          const int32_t id = v.brickId(q);
+          if (id >= 0) rows[d] = pool + size_t(id) * kPaddedVoxels + (local[2][k] * kPaddedSize + local[1][j]) * kPaddedSize;
+        }
+        for (int i = 0; i < kBlock; ++i) {
+          const float* row = rows[brick[0][i]];
+          block[k][j][i] = row ? row[local[0][i]] : background;
+        }
+      }
+    // Per axis and padded voxel l: the block indices of the voxel clamped
+    // into the volume and of its neighbours, clamped too (at a face the
+    // difference is one-sided, v(n - 1) - v(n - 2), as the clamped samples are).
+    int mid[3][kPaddedSize], up[3][kPaddedSize], down[3][kPaddedSize];
+    for (int a = 0; a < 3; ++a)
+      for (int l = 0; l < kPaddedSize; ++l) {
+        const int origin = b[a] * kBrickSize - 1, c0 = clampTo(b[a] * kBrickSize + l, n[a]);
+        mid[a][l] = c0 - origin, up[a][l] = clampTo(c0 + 1, n[a]) - origin, down[a][l] = clampTo(c0 - 1, n[a]) - origin;
+      }
     float* out = all.data() + c * kBrickFloats;
     bool any = false;
     for (int lz = 0; lz < kPaddedSize; ++lz)
       for (int ly = 0; ly < kPaddedSize; ++ly)
         for (int lx = 0; lx < kPaddedSize; ++lx) {
-          // The voxel and its neighbours, clamped to the volume: at a face the
-          // difference is one-sided (v(n - 1) - v(n - 2)), as the clamped samples are.
-          const Vec3i q{b.x * kBrickSize + lx, b.y * kBrickSize + ly, b.z * kBrickSize + lz};
-          const auto at = [&](Vec3i p) {
-            return block[clampTo(p.z, n.z) - (b.z * kBrickSize - 1)][clampTo(p.y, n.y) - (b.y * kBrickSize - 1)]
-                        [clampTo(p.x, n.x) - (b.x * kBrickSize - 1)];
-          };
-          const Vec3i c0{clampTo(q.x, n.x), clampTo(q.y, n.y), clampTo(q.z, n.z)};
-          const size_t o = size_t((lz * kPaddedSize + ly) * kPaddedSize + lx);
-          Vec3f g;
-          for (int a = 0; a < 3; ++a) {
-            Vec3i hi = c0, lo = c0;
-            hi[a] += 1, lo[a] -= 1;
-            g[a] = (at(hi) - at(lo)) / info.spacing[a];
-          }
+          const int x = mid[0][lx], y = mid[1][ly], z = mid[2][lz];
+          const Vec3f g{(block[z][y][up[0][lx]] - block[z][y][down[0][lx]]) / info.spacing.x,
+                        (block[z][up[1][ly]][x] - block[z][down[1][ly]][x]) / info.spacing.y,
+                        (block[up[2][lz]][y][x] - block[down[2][lz]][y][x]) / info.spacing.z};
           const uint32_t word = encode(g, low_);
-          std::memcpy(out + o, &word, sizeof word);
+          std::memcpy(out + size_t((lz * kPaddedSize + ly) * kPaddedSize + lx), &word, sizeof word);
           any = any || word != 0;
         }
     nonZero[c] = any;
   });
-  size_t stored = 0;
-  for (size_t c = 0; c < candidates.size(); ++c) stored += nonZero[c];
-  pool_.resize(stored * kBrickFloats);
+  // The bricks with a non-zero word, moved down in place (a brick never moves up).
   int32_t next = 0;
   for (size_t c = 0; c < candidates.size(); ++c) {
     if (!nonZero[c]) continue;
-    std::copy_n(all.data() + c * kBrickFloats, kBrickFloats, pool_.data() + size_t(next) * kBrickFloats);
+    if (size_t(next) != c)
+      std::copy_n(all.data() + c * kBrickFloats, kBrickFloats, all.data() + size_t(next) * kBrickFloats);
     ids_[gridIndex(candidates[c])] = next++;
   }
+  all.resize(size_t(next) * kBrickFloats);
+  if (size_t(next) < candidates.size()) all.shrink_to_fit();
+  pool_ = std::move(all);
 }
 
 }  // namespace farm

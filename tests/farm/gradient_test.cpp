@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,43 @@ double psnrOf(const PartialImage& a, const PartialImage& b) {
 }
 
 const OrbitView kViews[] = {{30, 60, 1}, {0, 90, 1}, {0, 0, 1}, {17, 0.001f, 1}, {200, 120, 1.6f}};
+
+// The word as gradient_bricks.h defines it, spelled with libm: the largest
+// component m = f 2^k (frexp), e = k - 8 (one more if m 2^-e rounds to 256),
+// clamped to [low, low + 31]; each mantissa lround(c 2^-e), 9 bits.
+uint32_t wordByDefinition(Vec3f g, int low) {
+  float c[3], m = 0;
+  for (int a = 0; a < 3; ++a) c[a] = std::isnan(g[a]) ? 0.0f : g[a], m = std::max(m, std::fabs(c[a]));
+  if (m == 0) return 0;
+  int e = low + GradientBricks::kTopExponent;
+  if (!std::isinf(m)) {
+    int k = 0;
+    std::frexp(m, &k);
+    e = k - 8;
+    if (std::ldexp(double(m), -e) >= 255.5) ++e;
+    e = std::min(std::max(e, low), low + GradientBricks::kTopExponent);
+  }
+  uint32_t word = uint32_t(e - low) << 27;
+  for (int a = 0; a < 3; ++a) {
+    const double q = std::min(std::max(std::ldexp(double(c[a]), -e), -255.0), 255.0);
+    word |= (uint32_t(int32_t(std::lround(q))) & 511u) << ((2 - a) * 9);
+  }
+  return word;
+}
+
+// The central difference of voxel q (clamped into the volume), by BrickVolume::voxel.
+Vec3f centralDifferenceOf(const BrickVolume& v, Vec3i q) {
+  const Vec3i n = v.info().dims;
+  const auto clampTo = [](int i, int hi) { return std::min(std::max(i, 0), hi - 1); };
+  const Vec3i c{clampTo(q.x, n.x), clampTo(q.y, n.y), clampTo(q.z, n.z)};
+  Vec3f g;
+  for (int a = 0; a < 3; ++a) {
+    Vec3i hi = c, lo = c;
+    hi[a] = clampTo(c[a] + 1, n[a]), lo[a] = clampTo(c[a] - 1, n[a]);
+    g[a] = (v.voxel(hi) - v.voxel(lo)) / v.info().spacing[a];
+  }
+  return g;
+}
 
 }  // namespace
 
@@ -79,6 +118,69 @@ TEST(Gradients, TheWordKeepsEightBitsOfEachVoxelsGradient) {
   // Far below the range's gradients: rounded at the lowest exponent (to 0 here).
   EXPECT_EQ(GradientBricks::decode(GradientBricks::encode({std::ldexp(1.0f, low - 2), 0, 0}, low), low).x, 0.0f);
   std::printf("  the word against the gradient: max error %.4f of the largest component\n", worst);
+}
+
+// The channel holds, bit for bit, the word of each padded voxel's central
+// difference as the definitions above spell it (the build reads the pool
+// row by row and encodes without libm), for every brick cell: on an odd
+// size (partial bricks at the + faces), a sparse volume, a part of a volume
+// loaded with a ghost layer, a non-cubic spacing, and for random gradients
+// over 60 octaves.
+TEST(Gradients, TheChannelHoldsEachVoxelsCentralDifferenceWord) {
+  std::mt19937 rng(24);
+  std::uniform_real_distribution<float> unit(-1, 1), octave(-40, 20);
+  for (int low : {-126, -40, -24, 0, 96})
+    for (int i = 0; i < 20000; ++i) {
+      const Vec3f g{std::ldexp(unit(rng), int(octave(rng))), std::ldexp(unit(rng), int(octave(rng))),
+                    i % 3 ? std::ldexp(unit(rng), int(octave(rng))) : 0.0f};
+      ASSERT_EQ(GradientBricks::encode(g, low), wordByDefinition(g, low)) << g.x << " " << g.y << " " << g.z << " low " << low;
+    }
+  for (const float special : {1e-45f, 1e-40f, 255.5f, 255.49998f, 127.99999f, 3e38f, INFINITY})
+    EXPECT_EQ(GradientBricks::encode({special, -special / 3, 0}, -126), wordByDefinition({special, -special / 3, 0}, -126));
+
+  auto sparse = farmtest::volumeOf(40, [](int i, int j, int k) {
+    const float r = std::sqrt(float((i - 20) * (i - 20) + (j - 20) * (j - 20) + (k - 20) * (k - 20)));
+    return r < 13 ? 0.2f + 0.06f * (13 - r) : 0.0f;
+  });
+  const auto ml = makeMarschnerLobb(48);
+  const BrickVolumePtr part = ml->load(0, {{14, 3, 0}, {35, 48, 27}});
+  const auto tg = makeTaylorGreen(30, 1);
+  BrickVolumePtr odd = makeMarschnerLobb(33)->loadAll(0), flow = tg->loadAll(0);
+  VolumeInfo info;
+  info.dims = {19, 26, 11};
+  info.spacing = {1.0f, 1.5f, 0.7f};
+  info.valueMin = -1, info.valueMax = 1;
+  auto spaced = std::make_shared<BrickVolume>(info, info.voxelBounds());
+  spaced->fill([](int i, int j, int k) { return std::sin(0.4f * float(i)) * std::cos(0.3f * float(j + 2 * k)); });
+  spaced->finalize();
+  const std::pair<const char*, const BrickVolume*> volumes[] = {
+      {"Marschner-Lobb 33^3", odd.get()},      {"sparse sphere", sparse.get()},
+      {"part of Marschner-Lobb 48^3", part.get()}, {"Taylor-Green 30^3", flow.get()},
+      {"19 x 26 x 11, spacing 1, 1.5, 0.7", spaced.get()}};
+  for (const auto& [name, v] : volumes) {
+    SCOPED_TRACE(name);
+    const GradientBricks& g = v->gradients();
+    const Vec3i grid = v->brickGrid();
+    size_t words = 0;
+    for (int bz = 0; bz < grid.z; ++bz)
+      for (int by = 0; by < grid.y; ++by)
+        for (int bx = 0; bx < grid.x; ++bx) {
+          const int32_t id = g.brickId({bx, by, bz});
+          for (int lz = 0; lz < kPaddedSize; ++lz)
+            for (int ly = 0; ly < kPaddedSize; ++ly)
+              for (int lx = 0; lx < kPaddedSize; ++lx) {
+                const Vec3i q{bx * kBrickSize + lx, by * kBrickSize + ly, bz * kBrickSize + lz};
+                const uint32_t want = wordByDefinition(centralDifferenceOf(*v, q), g.lowExponent());
+                uint32_t got = 0;
+                if (id >= 0)
+                  std::memcpy(&got, g.pool() + size_t(id) * GradientBricks::kBrickFloats +
+                                        size_t((lz * kPaddedSize + ly) * kPaddedSize + lx), sizeof got);
+                ASSERT_EQ(got, want) << "voxel " << q.x << "," << q.y << "," << q.z << (id < 0 ? " (brick not stored)" : "");
+                ++words;
+              }
+        }
+    EXPECT_GT(words, 0u);
+  }
 }
 
 // What the channel's words cost the image against central differences (its

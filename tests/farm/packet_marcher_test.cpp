@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "farm/io/dataset_source.h"
@@ -40,6 +41,12 @@ const OrbitView kViews[] = {
     {0, 180, 1},      // from the south pole
     {17, 0.001f, 1},  // a hair beside the pole
 };
+
+// Unshaded, then shaded from each gradient (the default first).
+const std::pair<Shading, Gradient> kShadings[] = {{Shading::None, Gradient::Precomputed},
+                                                  {Shading::Phong, Gradient::Precomputed},
+                                                  {Shading::Phong, Gradient::CentralDifferences},
+                                                  {Shading::Phong, Gradient::Trilinear}};
 
 struct Scene {
   std::string name;
@@ -150,13 +157,14 @@ TEST_F(PacketMarcher, ColourImagesEqualTheScalarReference) {
         for (const OrbitView& view : kViews)
           for (const Interpolation interp : {Interpolation::Trilinear, Interpolation::Nearest})
             for (const bool blend : {false, true})
-              for (const Shading shading : {Shading::None, Shading::Phong})
+              for (const auto& [shading, gradient] : kShadings)
                 for (const SpaceSkipping skip : {SpaceSkipping::BrickDda, SpaceSkipping::None}) {
                   if (blend && !sc.b) continue;
                   SCOPED_TRACE(testing::Message() << sc.name << (pre ? " pre-integrated" : " point") << " step "
                                                   << step << " view " << view.azimuth << "," << view.zenith
                                                   << (interp == Interpolation::Nearest ? " nearest" : " trilinear")
-                                                  << (blend ? " blended" : "") << (shading == Shading::Phong ? " phong" : "")
+                                                  << (blend ? " blended" : "")
+                                                  << (shading == Shading::Phong ? std::string(" phong ") + toString(gradient) : "")
                                                   << (skip == SpaceSkipping::None ? " no skipping" : ""));
                   const FrameVolume v{sc.a.get(), blend ? sc.b.get() : nullptr, 0.3f};
                   const Camera cam = makeCamera(view, sc.a->info(), 37, 23);  // odd: packets that do not fill a tile
@@ -165,6 +173,7 @@ TEST_F(PacketMarcher, ColourImagesEqualTheScalarReference) {
                   s.interpolation = interp;
                   s.classification = pre ? Classification::PreIntegrated : Classification::Point;
                   s.shading = shading;
+                  s.gradient = gradient;
                   s.skipping = skip;
                   s.tileSize = 8;
                   const float d = worstOverTargets(s, [&](const RenderSettings& rs) {
