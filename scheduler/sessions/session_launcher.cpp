@@ -221,15 +221,19 @@ struct SessionLauncher::State {
     return used;
   }
   bool takesTask(const Session& s) const { return s.state == "idle" && !s.pending && s.current.empty(); }
+  // The least recently used session that takes a task and is `where`, or null.
+  template <class Where>
+  Session* leastRecentlyIdle(Where&& where) {
+    Session* lru = nullptr;
+    for (auto& [id, s] : sessions)
+      if (takesTask(s) && where(s) && (!lru || s.idleSince < lru->idleSince)) lru = &s;
+    return lru;
+  }
   // Rule 1: an idle session of `shape` that holds `dataset`; rule 3 (`dataset`
   // ""): the least recently used idle one of `shape`. Null when none.
   Session* idleOf(const std::string& shape, const std::string& dataset) {
-    Session* best = nullptr;
-    for (auto& [id, s] : sessions)
-      if (s.shape == shape && takesTask(s) && (dataset.empty() || s.datasets.count(dataset)) &&
-          (!best || s.idleSince < best->idleSince))
-        best = &s;
-    return best;
+    return leastRecentlyIdle(
+        [&](const Session& s) { return s.shape == shape && (dataset.empty() || s.datasets.count(dataset) > 0); });
   }
   int heldRanks() const {
     int held = 0;
@@ -260,12 +264,9 @@ struct SessionLauncher::State {
   }
   // The least recently used idle session on one of `nodes`, or null.
   Session* idleOn(const std::map<std::string, int>& nodes) {
-    Session* lru = nullptr;
-    for (auto& [id, s] : sessions) {
-      const bool there = std::any_of(nodes.begin(), nodes.end(), [&](const auto& n) { return s.nodes.count(n.first) > 0; });
-      if (there && s.state == "idle" && !s.pending && s.current.empty() && (!lru || s.idleSince < lru->idleSince)) lru = &s;
-    }
-    return lru;
+    return leastRecentlyIdle([&](const Session& s) {
+      return std::any_of(nodes.begin(), nodes.end(), [&](const auto& n) { return s.nodes.count(n.first) > 0; });
+    });
   }
   void evict(Session& s, const std::string& why) {
     spdlog::info("session {} ({} ranks, {} tasks, {} MiB held on rank 0, {} MiB at its peak on a node): evicted {}",
@@ -448,9 +449,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     // Room first: idle sessions end, least recently used first.
     int held = st.heldRanks();
     while (st.options.maxRanks > 0 && held + spec.ranks > st.options.maxRanks) {
-      State::Session* lru = nullptr;
-      for (auto& [id, s] : st.sessions)
-        if (st.takesTask(s) && (!lru || s.idleSince < lru->idleSince)) lru = &s;
+      State::Session* lru = st.leastRecentlyIdle([](const State::Session&) { return true; });
       if (!lru) break;
       st.evict(*lru, "to free ranks for a session of " + spec.argv[1] + ": the sessions hold all " +
                          std::to_string(st.options.maxRanks) + " ranks");

@@ -210,9 +210,10 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   if (!job.quality.estimate) return q;
   int rank = 0;
   MPI_Comm_rank(world, &rank);
+  const farm::EstimateOptions options = estimateOptions(job, views, outputs, parallelRenders);
   const bool keeps = keeping.memory && !keeping.key.empty();
   // A task of one output renders a leaner pilot (estimateOptions): not the outcome of one with more.
-  const std::string key = keeping.key + (outputs > 1 ? "\noutputs checked" : "\none output");
+  const std::string key = keeping.key + (options.checksFollow ? "\noutputs checked" : "\none output");
   std::optional<KeptPilotOutcome> kept = keeps ? keeping.memory->find(key) : std::nullopt;
   int everyRankHasIt = kept ? 1 : 0;  // the ranks' memories agree, but every rank takes the same path
   MPI_Allreduce(MPI_IN_PLACE, &everyRankHasIt, 1, MPI_INT, MPI_MIN, world);
@@ -225,11 +226,11 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   std::string refusal;
   const double start = MPI_Wtime();
   if (pilot) {
-    farm::AccuracyTable t = farm::estimateAccuracy(*pilot, estimateOptions(job, views, outputs, parallelRenders));
+    farm::AccuracyTable t = farm::estimateAccuracy(*pilot, options);
     if (t.chosen >= 0) {  // the same on every rank of the pilot's group
       farm::PilotSummary summary = farm::summaryOf(t, t.rows[size_t(t.chosen)].setting);
       // The checks' calibration, where outputs are checked (a still's is the pilot's own estimate).
-      if (outputs > 1) summary.calibration = farm::calibrateChecks(*pilot, summary, views.front());
+      if (options.checksFollow) summary.calibration = farm::calibrateChecks(*pilot, summary, views.front());
       packed = summary.pack();
     } else if (rank == 0) {
       refusal = refusalOf(job, t);
