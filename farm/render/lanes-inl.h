@@ -1,9 +1,10 @@
 // What the inner loop needs of a SIMD width, for every width the same way: N
 // lanes of float (one ray each), their doubles in kHalves halves, lane bits
 // and masks, and gathers. The loop and the model (marcher_model-inl.h) are
-// written over this once; N = 1 (Highway's EMU128 target, Lanes<CappedTag<float,
-// 1>> on the build's static target: Highway's HWY_SCALAR with GCC 12.2) is
-// the scalar reference, N = 4, 8, 16 the packets on SSE4, AVX2, AVX3.
+// written over this once; N = 1 (Lanes<CappedTag<float, 1>>: one lane of
+// SSE4's registers, or of the build's static target, Highway's HWY_SCALAR with
+// GCC 12.2, on a CPU without SSE4) is the scalar reference, N = 4, 8, 16 the
+// packets on SSE4, AVX2, AVX3.
 //
 // Gathers go through gather() here: on AVX2/AVX3 the masked forms with an
 // explicit zero source, which GCC 12 compiles without the self-initialised
@@ -126,7 +127,10 @@ struct Lanes {
 
   // --- gathers ---------------------------------------------------------------
 
+  // At width 1 a gather is one load (Highway's GatherIndex of one lane goes
+  // through memory on SSE4).
   static HWY_INLINE VF gather(const float* p, VI i) {
+    if constexpr (N == 1) return hn::Set(DF(), p[hn::GetLane(i)]);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     if constexpr (N == 16) return VF{_mm512_mask_i32gather_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), i.raw, p, 4)};
 #elif HWY_TARGET == HWY_AVX2
@@ -138,6 +142,7 @@ struct Lanes {
     return hn::GatherIndex(DF(), p, i);
   }
   static HWY_INLINE VI gather(const int32_t* p, VI i) {
+    if constexpr (N == 1) return hn::Set(DI(), p[hn::GetLane(i)]);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     if constexpr (N == 16)
       return VI{_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xFFFF), i.raw, p, 4)};
@@ -150,6 +155,7 @@ struct Lanes {
   }
   // Doubles at 64-bit indices (one half of the lanes).
   static HWY_INLINE VD gather(const double* p, VL i) {
+    if constexpr (N == 1) return hn::Set(DD(), p[hn::GetLane(i)]);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     if constexpr (NH == 8) return VD{_mm512_mask_i64gather_pd(_mm512_setzero_pd(), __mmask8(0xFF), i.raw, p, 8)};
 #elif HWY_TARGET == HWY_AVX2

@@ -328,7 +328,8 @@ class PacketMarcher {
 
     // Next piece for the lanes that walked; a lane past its last one leaves
     // once what it took is composited, as does one whose hits are all taken.
-    const VI next = hn::Add(k, hn::IfThenElseZero(W::maskOf(di, walking), hn::Set(di, 1)));
+    // From L_.k, not k: enterBricks has moved the lanes that jump.
+    const VI next = hn::Add(hn::Load(di, L_.k), hn::IfThenElseZero(W::maskOf(di, walking), hn::Set(di, 1)));
     hn::Store(next, di, L_.k);
     uint32_t past = walking & ~done & ~W::bitsOf(di, hn::Add(hn::Load(di, L_.kEnd), hn::Set(di, 1)) > next);
     if constexpr (kHits) {
@@ -356,7 +357,9 @@ class PacketMarcher {
     }
   }
 
-  uint32_t addPending(const Pending& P, StepCounters& n, typename ModelLanes::Regs& R) {
+  // Inlined into step(): out of line, its call and the spills around it were
+  // 8 % of the unshaded tile's instructions (callgrind, AVX2).
+  HWY_INLINE uint32_t addPending(const Pending& P, StepCounters& n, typename ModelLanes::Regs& R) {
     const DF df;
     n.samples += W::count(pending_);
     const auto gradientAt = [&](uint32_t lit, VF& gx, VF& gy, VF& gz) {

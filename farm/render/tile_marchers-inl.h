@@ -8,7 +8,8 @@
 //
 // SSSE3 is left out (SSE4 CPUs are older than 2008's). The static target is
 // Highway's HWY_SCALAR with GCC 12.2 (its EMU128 is marked broken before 12.3),
-// one lane: the reference only.
+// one lane: the reference only where the CPU has no SSE4 (elsewhere the
+// reference is SSE4's width-1 instance).
 
 #include "farm/render/packet_marcher-inl.h"
 #include "farm/render/raycaster_simd.h"
@@ -49,6 +50,13 @@ const MarcherTable& marchersOf<FARM_PIPELINE_ACCESS>() {
     pipelines::forEach(pipelines::Models{}, [&](auto tag) {
       using M = typename decltype(tag)::type;
       t[kScalar][i] = reinterpret_cast<ErasedMarcher>(&HWY_STATIC_DISPATCH(marchTileScalar)<A, M>);
+#if HWY_TARGETS & HWY_SSE4
+      // The reference's one lane in SSE registers where the CPU has SSE4:
+      // Highway's HWY_SCALAR spells its operations out (masks as bytes, NaN
+      // tests in Min and Max, float products in double), 2x the instructions
+      // of a pre-integrated step (callgrind). The same operations, so the same bits.
+      if (hwy::SupportedTargets() & HWY_SSE4) t[kScalar][i] = reinterpret_cast<ErasedMarcher>(&N_SSE4::marchTileScalar<A, M>);
+#endif
 #if HWY_TARGETS & HWY_SSE4
       t[kSSE4][i] = reinterpret_cast<ErasedMarcher>(&N_SSE4::marchTileVector<A, M>);
 #endif
