@@ -264,9 +264,15 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
   table.pilotViews = int(pilots.size());
   if (!pilots.empty()) table.pilotWidth = pilots.front().width, table.pilotHeight = pilots.front().height;
 
-  // Bounds: per view, the tightest kept.
+  // Bounds: per view, the tightest kept. Only a candidate below the pilot's
+  // finest step asks for one (trusted), and the checks that follow (and a
+  // target's refinements) may: a still's own setting at or above it does not,
+  // and skips the data's gradients (a sweep of the whole time step).
+  bool boundNeeded = o.checksFollow || o.target.has_value();
+  for (const QualitySetting& s : candidates) boundNeeded = boundNeeded || s.step < steps.front();
   std::vector<StepBound> bounds;
-  for (const ViewPilot& p : pilots) bounds.push_back(renderer.stepBound(p.view));
+  if (boundNeeded)
+    for (const ViewPilot& p : pilots) bounds.push_back(renderer.stepBound(p.view));
   table.bound = bounds.empty() ? StepBound{} : bounds.front();
   for (const StepBound& b : bounds)
     if (b.pointStep() < table.bound.pointStep()) table.bound = b;

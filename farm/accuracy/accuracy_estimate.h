@@ -35,14 +35,20 @@
 
 namespace farm {
 
+// The pilot's size, the output's side over this: a job's pilot, shared by its
+// outputs and calibrating their checks (and a target's, which chooses), and a
+// still's own setting estimated alone (job_accuracy.cpp, estimateOptions).
+constexpr int kPilotReduction = 8;
+constexpr int kStillPilotReduction = 16;
+
 struct EstimateOptions {
-  std::optional<float> target;  // dB; none: the table only
-  QualitySpec quality;          // the knobs the job sets itself (*Given) stay fixed
-  std::vector<int> views;       // the pilot's views (indices of the renderer's)
-  int outputs = 1;              // frames or views of the whole job (for its seconds)
-  int parallelRenders = 1;      // render groups working at once
-  int reduction = 8;            // the pilot's size: the output's over this, per side ...
-  int minSide = 32;             // ... but at least this (and at most the output's)
+  std::optional<float> target;      // dB; none: the table only
+  QualitySpec quality;              // the knobs the job sets itself (*Given) stay fixed
+  std::vector<int> views;           // the pilot's views (indices of the renderer's)
+  int outputs = 1;                  // frames or views of the whole job (for its seconds)
+  int parallelRenders = 1;          // render groups working at once
+  int reduction = kPilotReduction;  // the pilot's size: the output's over this, per side ...
+  int minSide = 32;                 // ... but at least this (and at most the output's)
   // False where no output beyond the pilot's views is checked (a still: its one
   // output is the pilot's view): a classification's stream at the pilot's steps
   // is then rendered only where the reference or a candidate's estimate needs

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -86,6 +87,54 @@ TEST(AccuracyCli, EveryOutputSaysItsErrorWithoutATargetToo) {
   const farmtest::CliRun q = runFarmRender(off + " -o " + farmtest::scratchFile("plain", "off.raw").string());
   ASSERT_EQ(q.exitCode, 0) << q.output;
   EXPECT_FALSE(std::regex_search(q.output, m, kLine)) << q.output;
+}
+
+std::string mpirunFarmRender(const std::string& args, int ranks) {
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe --quiet -np " +
+                          std::to_string(ranks) + " " + std::string(VOLFARM_BINARY_DIR) + "/worker/farm-render " + args +
+                          " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  EXPECT_EQ(p ? pclose(p) : -1, 0) << out;
+  return out;
+}
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A still's own setting on 2 ranks (the explorer's render this view): the
+// image renders before its estimate and is the image of estimate="false"
+// byte for byte; the estimate (its pilot at a 16th of the side) is the same
+// run after run (the image does not teach the balancer the pilot's split) and
+// costs under 5 % of the output's samples (at an 8th of the side: 14 %).
+TEST(AccuracyCli, AStillsEstimateFollowsItsImageAndCostsFewSamples) {
+  const auto still = [](const std::string& quality) {
+    return R"(<job kind="image" name="tg"><dataset source="gen:taylor-green" resolution="96"/>)" + quality +
+           R"(<transfer curves="4" sigma="0.05"/><image width="512" height="512" format="raw"/>
+  <keyframe azimuth="30" zenith="60"><range index="1" color="#2a6fdb" alpha="0.2"/>
+  <range index="3" color="#f2c14e" alpha="0.8"/></keyframe></job>)";
+  };
+  const std::string on = write("still", "on.xml", still(R"(<quality step="0.5"/>)"));
+  const std::string off = write("still", "off.xml", still(R"(<quality step="0.5" estimate="false"/>)"));
+  const std::string a = farmtest::scratchFile("still", "a.raw").string(), b = farmtest::scratchFile("still", "b.raw").string(),
+                    c = farmtest::scratchFile("still", "c.raw").string();
+  const std::string first = mpirunFarmRender(on + " -o " + a, 2), second = mpirunFarmRender(on + " -o " + b, 2);
+  mpirunFarmRender(off + " -o " + c, 2);
+  EXPECT_EQ(fileBytes(a), fileBytes(c));
+  EXPECT_EQ(fileBytes(b), fileBytes(c));
+  std::smatch m1, m2;
+  ASSERT_TRUE(std::regex_search(first, m1, kLine)) << first;
+  ASSERT_TRUE(std::regex_search(second, m2, kLine)) << second;
+  EXPECT_EQ(m1[1], m2[1]);
+  const std::regex samples(R"(([0-9.]+) M samples beside the outputs' ([0-9.]+) M \(([0-9.]+) %\))");
+  ASSERT_TRUE(std::regex_search(first, m1, samples)) << first;
+  ASSERT_TRUE(std::regex_search(second, m2, samples)) << second;
+  EXPECT_EQ(m1[1], m2[1]);
+  EXPECT_LT(std::stod(m1[3]), 5.0) << first;
 }
 
 TEST(AccuracyCli, UnreachableTargetIsRefusedBeforeWork) {

@@ -188,6 +188,53 @@ TEST(AccuracyEstimate, AStillsPilotRendersOnlyWhatItsOwnEstimateNeeds) {
   EXPECT_DOUBLE_EQ(lean.choice()->samplesPerOutput, full.choice()->samplesPerOutput);
 }
 
+// A pilot that counts what the estimate asks of it.
+class CountingPilot : public PilotRenderer {
+ public:
+  explicit CountingPilot(PilotRenderer& inner) : inner_(inner) {}
+  int views() const override { return inner_.views(); }
+  std::pair<int, int> size(int view) const override { return inner_.size(view); }
+  PilotRender render(int view, int width, int height, const QualitySetting& s) override {
+    return inner_.render(view, width, height, s);
+  }
+  StepBound stepBound(int view) override {
+    ++bounds;
+    return inner_.stepBound(view);
+  }
+  int bounds = 0;
+
+ private:
+  PilotRenderer& inner_;
+};
+
+// A still's own setting at or above the pilot's finest step: no candidate's
+// trust and no check hangs on the data's bound, so its estimate does not ask
+// for one (a sweep of the time step's gradients) and says the same.
+TEST(AccuracyEstimate, AStillsOwnSettingAsksNoStepBound) {
+  JobSpec job = scene().job;
+  job.quality.step = 0.5f;
+  job.quality.stepGiven = job.quality.classificationGiven = job.quality.terminationGiven = true;
+  LocalPilot local(job, *scene().volume, {scene().view});
+  CountingPilot pilot(local);
+  EstimateOptions o;
+  o.quality = job.quality;
+  o.views = {0};
+  o.checksFollow = false;
+  const AccuracyTable still = estimateAccuracy(pilot, o);
+  EXPECT_EQ(pilot.bounds, 0);
+  o.checksFollow = true;  // the same setting where checks follow: they need the bound
+  const AccuracyTable checked = estimateAccuracy(pilot, o);
+  EXPECT_EQ(pilot.bounds, 1);
+  ASSERT_TRUE(still.choice() && checked.choice());
+  EXPECT_NEAR(still.choice()->psnr, checked.choice()->psnr, 1e-3);
+  // A step below the pilot's finest (1/16) is trusted only where the data's bound allows it: asked.
+  job.quality.step = 1.0f / 32;
+  o.quality = job.quality;
+  o.checksFollow = false;
+  estimateAccuracy(pilot, o);
+  EXPECT_EQ(pilot.bounds, 2);
+}
+
 TEST(AccuracyEstimate, UnreachableTargetHasNoChoiceButABest) {
   const AccuracyTable t = estimateWithTarget(99).table;
   EXPECT_FALSE(t.choice());

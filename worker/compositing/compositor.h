@@ -42,6 +42,10 @@ struct CompositeOptions {
   // they are several, "auto" composites in two levels, each node's ranks
   // through their shared memory first, then the nodes by messages.
   const NodeLayout* nodes = nullptr;
+  // Wait for the other ranks asleep (mpi_waiting.h) even where every rank has
+  // a core: for a caller whose CPU time counts, not its wall time (the
+  // accuracy estimate's small renders).
+  bool waitAsleep = false;
 };
 
 struct CompositeStats {

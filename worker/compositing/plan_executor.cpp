@@ -363,7 +363,7 @@ void executePlan(const CompositePlan& plan, MPI_Comm comm, const PartialImage& l
                    order,
                    position[size_t(me)],
                    options.float16 ? PixelEncoding::Float16 : PixelEncoding::Float32,
-                   ranksOutnumberCores(comm),
+                   options.waitAsleep || ranksOutnumberCores(comm),
                    workspace(),
                    stats};
 

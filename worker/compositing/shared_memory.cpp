@@ -61,7 +61,7 @@ void compositeSharedMemory(MPI_Comm comm, const PartialImage& local, const std::
   stats = {};
   stats.strategy = "shared-memory";
   stats.rounds = 1;
-  const bool sleepy = ranksOutnumberCores(comm);
+  const bool sleepy = options.waitAsleep || ranksOutnumberCores(comm);
   if (!shared.reserve(width, height))  // collective; every rank has the frame's size
     throw std::runtime_error("compositing: no room for the shared images of a " + std::to_string(width) + "x" +
                              std::to_string(height) + " frame (see the warning)");

@@ -13,6 +13,7 @@
 #include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
 #include "farm/samples/map_coding.h"
+#include "worker/compositing/mpi_waiting.h"
 #include "worker/groups/job_groups.h"
 #include "worker/groups/memory_model.h"
 #include "worker/groups/render_groups.h"
@@ -356,7 +357,7 @@ void FrameRenderer::exchangeRenderTimes(double renderSeconds, bool learn) {
 }
 
 farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam,
-                                                   bool frameInSharedMemory) {
+                                                   bool frameInSharedMemory, bool waitAsleep) {
   if (size_ == 1) return local.cropped({0, 0, cam.width(), cam.height()});
   // Sort-last: the k-d tree orders the boxes for this eye; rank numbers play no part.
   const std::vector<int> order = split_->visibilityOrder(worldToBrickCoords(cam.eye(), source_->info()));
@@ -367,7 +368,9 @@ farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& loc
   if (frameInSharedMemory && shared_ && shared_->usable() && rank_ == 0)
     frame = farm::PartialImage::borrowing(cam.width(), cam.height(), {0, 0, cam.width(), cam.height()},
                                           shared_->frameMemory(cam.width(), cam.height()));
-  compositeInto(group_, local, order, composite_, frame, &cs);
+  CompositeOptions options = composite_;
+  options.waitAsleep = waitAsleep;
+  compositeInto(group_, local, order, options, frame, &cs);
   stats_.compositeSeconds += cs.seconds;
   spdlog::debug("frame: composite ({}) {:.1f} ms (pack {:.1f}, wait {:.1f}, transfer {:.1f}, over {:.1f}), {} bytes out",
                 cs.strategy, 1e3 * cs.seconds, 1e3 * cs.packSeconds, 1e3 * cs.waitSeconds, 1e3 * cs.transferSeconds,
@@ -416,8 +419,9 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
   const farm::PixelMemory into = memory ? memory->partialMemory(req.width, req.height) : farm::PixelMemory{};
   const farm::PartialImage local =
       farm::renderPartial(frame.volume, cam, tf, settingsFor(req), split.box(rank_), counted, fx, into);
-  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats);
-  frame_ = compositeInGroup(local, cam, /*frameInSharedMemory=*/true);
+  if (size_ > 1 && req.waitAsleep) barrier(/*sleepy=*/true, group_);
+  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats && req.teaches);
+  frame_ = compositeInGroup(local, cam, /*frameInSharedMemory=*/true, req.waitAsleep);
   return frame_;
 }
 
@@ -448,7 +452,8 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
   std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings, split.box(rank_), counted,
                                                            req.layers ? &layers : nullptr,
                                                            clip_.empty() ? nullptr : &clip_);
-  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats);
+  if (size_ > 1 && req.waitAsleep) barrier(/*sleepy=*/true, group_);
+  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats && req.teaches);
   if (req.layers) {
     // From the maps' rect to the whole frame.
     layers_.assign(maps.size(), std::vector<farm::MapLayer>(size_t(req.width) * req.height));
@@ -462,7 +467,7 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
   // cost a copy per map and view (samples job: put() reads the rect).
   if (size_ == 1) return local;
   std::vector<farm::PartialImage> out;
-  for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam, /*frameInSharedMemory=*/false));
+  for (const farm::PartialImage& m : local) out.push_back(compositeInGroup(m, cam, /*frameInSharedMemory=*/false, req.waitAsleep));
   return out;
 }
 

@@ -50,6 +50,14 @@ struct FrameRequest {
   // job's statistics (they are the estimate's cost), the balancer not taught.
   std::optional<farm::QualitySpec> quality = std::nullopt;
   farm::RenderStats* stats = nullptr;
+  // Wait for the group's slowest rank asleep once the own part is rendered
+  // (mpi_waiting.h), not spinning: for the estimate's small renders, whose
+  // CPU is the estimate's cost and whose wall time no output waits for.
+  bool waitAsleep = false;
+  // Whether its render time teaches the balancer the next frame's split. A
+  // still's one output has no next frame: it does not, so the estimate after
+  // it sees the split a first frame sees (its renders are the same as before it).
+  bool teaches = true;
 };
 
 class FrameRenderer {
@@ -147,8 +155,9 @@ class FrameRenderer {
   void exchangeRenderTimes(double renderSeconds, bool learn = true);
   // `frameInSharedMemory`: the root's frame may borrow the shared window (one
   // frame per render); maps, several per call, get frames of their own.
+  // `waitAsleep`: FrameRequest::waitAsleep.
   farm::PartialImage compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam,
-                                      bool frameInSharedMemory);
+                                      bool frameInSharedMemory, bool waitAsleep = false);
 
   // The strategy and what it needs: shared memory on one node, the node layout across nodes.
   void setUpCompositing();

@@ -9,6 +9,7 @@
 #include "farm/accuracy/step_bound.h"
 #include "farm/animation/time_sample.h"
 #include "farm/render/frame_setup.h"
+#include "worker/compositing/mpi_waiting.h"
 
 namespace worker {
 
@@ -89,6 +90,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   req.height = height;
   req.layers = false;
   req.stats = &stats_;
+  req.waitAsleep = waitAsleep_;
   prepare(view);
   const uint64_t before = stats_.samples;
   const double start = MPI_Wtime(), cpuStart = farm::processCpuSeconds();
@@ -109,13 +111,20 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
     }
   }
   out.seconds = MPI_Wtime() - start;
-  double cpu = farm::processCpuSeconds() - cpuStart;
+  const double cpu = farm::processCpuSeconds() - cpuStart;
   cpu_ += cpu;
-  MPI_Allreduce(MPI_IN_PLACE, &cpu, 1, MPI_DOUBLE, MPI_MAX, renderer_.group());  // the busiest rank bounds the group
-  out.cpuSeconds = cpu;
-  unsigned long long mine = stats_.samples - before, all = 0;
-  MPI_Allreduce(&mine, &all, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, renderer_.group());
-  out.samples = all;
+  // The busiest rank's CPU bounds the group; the samples are every rank's: one collective for both.
+  int ranks = 1;
+  MPI_Comm_size(renderer_.group(), &ranks);
+  const double mine[2] = {cpu, double(stats_.samples - before)};
+  std::vector<double> all(2 * size_t(ranks));
+  std::vector<MPI_Request> gathered(1, MPI_REQUEST_NULL);
+  MPI_Iallgather(mine, 2, MPI_DOUBLE, all.data(), 2, MPI_DOUBLE, renderer_.group(), &gathered[0]);
+  waitAllRequests(waitAsleep_, gathered, MPI_STATUSES_IGNORE);
+  for (int r = 0; r < ranks; ++r) {
+    out.cpuSeconds = std::max(out.cpuSeconds, all[2 * size_t(r)]);
+    out.samples += uint64_t(all[2 * size_t(r) + 1]);
+  }
   return out;
 }
 
@@ -200,6 +209,12 @@ farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vecto
   o.outputs = outputs;
   o.parallelRenders = parallelRenders;
   o.checksFollow = outputs > 1;  // a still's one output is the pilot's view: its estimate, unchecked
+  // A still's own setting, estimated (no target to choose for): its pilot renders
+  // about 9 times the output's samples per pixel (the pre-integrated stream at
+  // four steps without early termination, beside the output's own terminated
+  // step), so at an 8th of the side it cost 14 % of the output's samples; at a
+  // 16th it costs under 4 % (docs/accuracy.md, "What the estimate costs").
+  if (!o.checksFollow && !o.target) o.reduction = farm::kStillPilotReduction;
   return o;
 }
 
@@ -208,6 +223,11 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   JobQuality q;
   q.pilot.setting = farm::settingOf(job.quality);
   if (!job.quality.estimate) return q;
+  // A target's pilot ranks the settings by its renders' CPU time, measured as
+  // it always was (the group's waits spinning); every other render of the
+  // estimate (a job's own setting, the checks' calibration, the checks) waits
+  // asleep, its CPU time being only the estimate's cost.
+  if (pilot) pilot->waitAsleep(true);
   int rank = 0;
   MPI_Comm_rank(world, &rank);
   const farm::EstimateOptions options = estimateOptions(job, views, outputs, parallelRenders);
@@ -226,7 +246,9 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   std::string refusal;
   const double start = MPI_Wtime();
   if (pilot) {
+    pilot->waitAsleep(!options.target);
     farm::AccuracyTable t = farm::estimateAccuracy(*pilot, options);
+    pilot->waitAsleep(true);
     if (t.chosen >= 0) {  // the same on every rank of the pilot's group
       farm::PilotSummary summary = farm::summaryOf(t, t.rows[size_t(t.chosen)].setting);
       // The checks' calibration, where outputs are checked (a still's is the pilot's own estimate).

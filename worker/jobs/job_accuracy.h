@@ -46,6 +46,8 @@ class GroupPilot : public farm::PilotRenderer {
   double cpuSeconds() const { return cpu_; }
   // Wall seconds of the job's own loading that the estimate's renders waited for (not the estimate's).
   double prepareSeconds() const { return prepareSeconds_; }
+  // Whether its renders wait for the group's slowest rank asleep (FrameRequest::waitAsleep); off at first.
+  void waitAsleep(bool on) { waitAsleep_ = on; }
 
  private:
   void prepare(int view);  // the job's own loading for `view`, once per view in a row
@@ -55,6 +57,7 @@ class GroupPilot : public farm::PilotRenderer {
   std::function<FrameRequest(int)> request_;
   int views_;
   bool maps_;
+  bool waitAsleep_ = false;
   farm::RenderStats stats_;
   double cpu_ = 0, prepareSeconds_ = 0;
   int prepared_ = -1;      // the view prepare() last loaded for

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "farm/core/version.h"
 #include "farm/image/image_io.h"
@@ -58,10 +59,21 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
   const FrameRequest image{farm::viewOf(k), k.time, k.ranges, -1, job.image.width, job.image.height};
   // The pilot (its one view is the image) chooses or estimates; the check is the output's estimate.
   GroupPilot pilot(renderer, job, [&](int) { return image; }, 1, false);
+  // Without a target the image's setting is its own, known before the pilot:
+  // it renders first, so the pilot's renders are what the estimate adds to a
+  // warm process (the first render of a process, whichever it is, also pays
+  // its threads' and pages' start). Not teaching the balancer, it leaves the
+  // pilot the split it had before it: the same renders, the same estimate.
+  std::optional<farm::PartialImage> first;
+  if (!job.quality.targetPsnr) {
+    FrameRequest own = pilot.request(0, farm::settingOf(job.quality));
+    own.teaches = false;
+    first = renderer.render(own);
+  }
   const JobQuality quality = decideQuality(job, &pilot, MPI_COMM_WORLD, {0}, 1, 1);
   farm::AccuracyGuard guard(job.quality, quality.pilot);
   if (job.quality.estimate) guard.check(pilot, 0);
-  farm::PartialImage& img = renderer.renderInPlace(pilot.request(0, guard.setting()));
+  farm::PartialImage& img = first ? *first : renderer.renderInPlace(pilot.request(0, guard.setting()));
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   AccuracyReport accuracy;
