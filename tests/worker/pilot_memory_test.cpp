@@ -9,6 +9,7 @@
 #include "farm/job/job_parser.h"
 #include "tests/scratch_dir.h"
 #include "worker/jobs/pilot_memory.h"
+#include "worker/run/task_cli.h"
 
 namespace {
 
@@ -34,7 +35,7 @@ class PilotKey : public ::testing::Test {
     const farm::JobSpec job = farm::parseJobFile((dir_ / "job.xml").string(), {});
     std::vector<std::string> args = {"farm-render", (dir_ / "job.xml").string(), "--threads", "1"};
     args.insert(args.end(), extra.begin(), extra.end());
-    return pilotKey(args, job, ranks);
+    return pilotKey(args, job, ranks, worker::perTaskOptions());  // as render_command.cpp passes them
   }
   fs::path dir_;
 };
@@ -71,6 +72,30 @@ TEST(PilotMemory, KeepsTheMostRecentlyUsedWithinItsCapacity) {
   EXPECT_EQ(m.find("a")->pilotSeconds, 1);
   EXPECT_EQ(m.find("c")->pilotSeconds, 3);
   EXPECT_EQ(m.size(), 2u);
+}
+
+}  // namespace
+
+namespace {
+
+// The per-task options come from addTaskOptions itself: each it adds (but
+// --data-root, which shapes what the job reads) and the output, flags without a value.
+TEST(PilotKeyOptions, AreTheTaskOptionsAndTheOutput) {
+  const std::vector<worker::OptionName> perTask = worker::perTaskOptions();
+  const auto find = [&](const std::string& name) -> const worker::OptionName* {
+    for (const worker::OptionName& o : perTask)
+      if (o.name == name) return &o;
+    return nullptr;
+  };
+  for (const char* name : {"-o", "--output", "--frames", "--segment", "--timesteps", "--report", "--report-task",
+                           "--report-attempt", "--report-server-key", "--report-interval"}) {
+    ASSERT_NE(find(name), nullptr) << name;
+    EXPECT_TRUE(find(name)->takesValue) << name;
+  }
+  ASSERT_NE(find("--no-preview"), nullptr);
+  EXPECT_FALSE(find("--no-preview")->takesValue);
+  EXPECT_EQ(find("--data-root"), nullptr);
+  EXPECT_EQ(find("--help"), nullptr);
 }
 
 }  // namespace

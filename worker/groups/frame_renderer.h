@@ -52,7 +52,7 @@ struct FrameRequest {
   farm::RenderStats* stats = nullptr;
   // Wait for the group's slowest rank asleep once the own part is rendered
   // (mpi_waiting.h), not spinning: for the estimate's small renders, whose
-  // CPU is the estimate's cost and whose wall time no output waits for.
+  // CPU is the estimate's cost and whose wall time is a small part of the job's.
   bool waitAsleep = false;
   // Whether its render time teaches the balancer the next frame's split. A
   // still's one output has no next frame: it does not, so the estimate after

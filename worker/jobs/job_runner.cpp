@@ -64,8 +64,8 @@ int runImage(const farm::JobSpec& job, const std::string& output, std::shared_pt
   // warm process (the first render of a process, whichever it is, also pays
   // its threads' and pages' start). Not teaching the balancer, it leaves the
   // pilot the split it had before it: the same renders, the same estimate.
-  std::optional<farm::PartialImage> first;
-  if (!job.quality.targetPsnr) {
+  std::optional<farm::PartialImage> first;  // a copy of the image: the pilot's renders reuse the frame's memory
+  if (job.quality.estimate && !job.quality.targetPsnr) {
     FrameRequest own = pilot.request(0, farm::settingOf(job.quality));
     own.teaches = false;
     first = renderer.render(own);

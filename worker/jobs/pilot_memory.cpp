@@ -1,10 +1,10 @@
 #include "worker/jobs/pilot_memory.h"
 
-#include <fstream>
-#include <stdexcept>
-#include <set>
+#include <algorithm>
 #include <sstream>
+#include <stdexcept>
 
+#include "farm/io/file_bytes.h"
 #include "farm/job/dataset_identity.h"
 
 namespace worker {
@@ -28,34 +28,28 @@ void PilotMemory::keep(const std::string& key, const KeptPilotOutcome& outcome) 
   while (kept_.size() > capacity_) kept_.pop_back();
 }
 
-std::string pilotKey(const std::vector<std::string>& args, const farm::JobSpec& job, int ranks) {
-  // Options with a value that differ between the tasks of one job (task_cli.cpp, render_command.cpp).
-  static const std::set<std::string> perTask = {"-o",           "--output",      "--frames",
-                                                "--segment",    "--timesteps",   "--report",
-                                                "--report-task", "--report-attempt", "--report-server-key",
-                                                "--report-interval"};
+std::string pilotKey(const std::vector<std::string>& args, const farm::JobSpec& job, int ranks,
+                     const std::vector<OptionName>& perTask) {
   std::ostringstream key;
   key << "ranks " << ranks << "\n";
   for (size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     const size_t eq = a.find('=');
     const std::string name = eq == std::string::npos ? a : a.substr(0, eq);
-    if (perTask.count(name)) {
-      if (eq == std::string::npos) ++i;  // its value is the next argument
+    const auto task = std::find_if(perTask.begin(), perTask.end(), [&](const OptionName& o) { return o.name == name; });
+    if (task != perTask.end()) {
+      if (task->takesValue && eq == std::string::npos) ++i;  // its value is the next argument
       continue;
     }
-    if (name == "--no-preview" || name == "--preview") continue;
     key << "arg " << a << "\n";
   }
-  std::ifstream in(job.sourceFile, std::ios::binary);
-  if (job.sourceFile.empty() || !in) return "";
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  key << "job " << job.sourceFile << "\n" << bytes.str() << "\n";
+  if (job.sourceFile.empty()) return "";
   try {
+    const std::vector<unsigned char> bytes = farm::readFileBytes(job.sourceFile);
+    key << "job " << job.sourceFile << "\n" << std::string(bytes.begin(), bytes.end()) << "\n";
     key << "dataset " << farm::datasetKey(job.dataset) << "\n" << farm::datasetStamp(job.dataset) << "\n";
   } catch (const std::exception&) {
-    return "";  // files the stamp cannot read: nothing to keep under
+    return "";  // a job file or files the stamp cannot read: nothing to keep under
   }
   return key.str();
 }

@@ -44,10 +44,19 @@ struct PilotKeeping {
   std::string key;
 };
 
+// An option of farm-render's command line by its long name ("--frames"), and
+// whether a value follows it.
+struct OptionName {
+  std::string name;
+  bool takesValue = false;
+};
+
 // The key of a task of `job`: farm-render's command line `args` without the
-// options that differ between one job's tasks (-o, --frames, --segment,
-// --timesteps, --report*), the job file's path and bytes, the dataset's key and
-// stamp, and the world's ranks. Empty when the job file cannot be read.
-std::string pilotKey(const std::vector<std::string>& args, const farm::JobSpec& job, int ranks);
+// options that differ between one job's tasks (`perTask`: task_cli.h's
+// perTaskOptions, -o, --frames, --segment, --timesteps, --report*, ...),
+// the job file's path and bytes, the dataset's key and stamp, and the world's
+// ranks. Empty when the job file cannot be read.
+std::string pilotKey(const std::vector<std::string>& args, const farm::JobSpec& job, int ranks,
+                     const std::vector<OptionName>& perTask);
 
 }  // namespace worker

@@ -124,7 +124,7 @@ int runRenderCommand(const std::vector<std::string>& args, const VolumeProvider&
     for (int n = 0; n < layout.nodes(); ++n) nodes.push_back(layout.nodeName(n));
   }
   taskOptions.volumes = volumes;
-  if (pilots) taskOptions.pilots = {pilots, worker::pilotKey(args, job, ranks)};
+  if (pilots) taskOptions.pilots = {pilots, worker::pilotKey(args, job, ranks, worker::perTaskOptions())};
   auto reporter = rank == 0 ? worker::startReporting(task, taskOptions, ranks, nodes) : nullptr;
   std::string accuracy;  // the job's estimated error, for the scheduler
   taskOptions.accuracy = [&accuracy](const std::string& tag) { accuracy = tag; };

@@ -24,6 +24,19 @@ void addTaskOptions(CLI::App& app, TaskCli& cli) {
                "with --report: send no live preview (a small PNG of the latest finished frame, at most once a second)");
 }
 
+std::vector<OptionName> perTaskOptions() {
+  CLI::App app;
+  TaskCli cli;
+  const size_t own = app.get_options().size();  // --help
+  addTaskOptions(app, cli);
+  std::vector<OptionName> out = {{"-o", true}, {"--output", true}};
+  const std::vector<CLI::Option*> all = app.get_options();
+  for (size_t i = own; i < all.size(); ++i)
+    for (const std::string& name : all[i]->get_lnames())
+      if (name != "data-root") out.push_back({"--" + name, all[i]->get_items_expected_min() > 0});
+  return out;
+}
+
 farm::ParseOptions parseOptionsOf(const TaskCli& cli) {
   farm::ParseOptions o;
   o.dataRoot = cli.dataRoot;

@@ -6,9 +6,11 @@
 #include <CLI/CLI.hpp>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "farm/job/job_parser.h"
 #include "worker/jobs/job_runner.h"
+#include "worker/jobs/pilot_memory.h"
 #include "worker/report/task_reporter.h"
 
 namespace worker {
@@ -22,6 +24,13 @@ struct TaskCli {
 };
 
 void addTaskOptions(CLI::App& app, TaskCli& cli);
+
+// The options whose values differ between the tasks of one job (what a warm
+// session's kept pilot must not depend on, pilot_memory.h): farm-render's
+// output (-o, --output) and all that addTaskOptions adds but --data-root,
+// which shapes what the job reads. Read from the options themselves, so that
+// a new task option is one of them.
+std::vector<OptionName> perTaskOptions();
 
 // How the job file is read: --data-root confines and resolves dataset paths.
 farm::ParseOptions parseOptionsOf(const TaskCli& cli);
