@@ -15,7 +15,7 @@ namespace farm {
 enum class VideoFileKind {
   Whole,             // H.264 with the job's subtitle track (when it has annotations)
   Segment,           // H.264 frames only: the track is added when segments are joined
-  LosslessSegment,   // FFV1 RGB frames only: for a final encode
+  LosslessSegment,   // lossless RGB H.264 frames only: for a final encode
 };
 
 // x264's output depends on its thread count, and its automatic count on the

@@ -25,15 +25,18 @@ VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::str
   const auto start = std::chrono::steady_clock::now();
   if (segments.empty()) throw std::runtime_error("no segments to assemble");
   const int expected = videoFrameCount(job.video);
-  const char* codec = mode == VideoAssembly::Encode ? "ffv1" : "h264";
+  // Both are H.264: a final encode reads the lossless RGB segments, a concatenation copies yuv420p ones.
+  const char* format = mode == VideoAssembly::Encode ? "gbrp" : "yuv420p";
   int frames = 0;
   OutputAccuracy accuracy;  // every segment's estimated error: the worst, and each one's
   std::string chunks;
   for (const std::string& s : segments) {
     const VideoProbe p = probeVideo(s);
     const ProbedStream* v = p.first(ProbedStream::Kind::Video);
-    if (!v || v->codec != codec)
-      throw std::runtime_error(s + ": not a " + std::string(codec) + " segment (" + toString(mode) + " assembly)");
+    if (!v || v->codec != "h264" || v->pixelFormat != format)
+      throw std::runtime_error(s + ": not a " +
+                               std::string(mode == VideoAssembly::Encode ? "lossless RGB H.264" : "yuv420p H.264") +
+                               " segment (" + toString(mode) + " assembly)");
     for (const auto& [key, value] : p.tags)
       if (key == kAccuracyTag)
         if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {

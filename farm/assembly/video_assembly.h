@@ -2,7 +2,7 @@
 // single farm-render run writes (frame count, timing, subtitle track).
 //
 // Two ways (docs/scheduler.md, "Assembly", has the measurements):
-//   Encode - the segments hold lossless FFV1 frames; they are decoded in order
+//   Encode - the segments hold lossless RGB H.264 frames; they are decoded in order
 //            and encoded once, exactly as a single run encodes them (the
 //            decoded frames are the single run's, bit for bit).
 //   Concat - the segments are H.264 at the job's settings; their packets are

@@ -152,11 +152,15 @@ struct VideoEncoder::State {
                                   "x" + std::to_string(height));
   }
 
-  // An H.264 (or lossless FFV1) encoder and its stream.
+  // An H.264 encoder and its stream: yuv420p at the job's bit rate, or for a
+  // lossless segment libx264rgb at qp 0 (the exact RGB pixels; preset
+  // ultrafast: a quarter of FFV1's encoding time and half its decoding, for
+  // files about 1.5x FFV1's, bench_scheduler's chunking rows).
   void addEncodedStream(AVRational frameRate, int64_t bitrate, const VideoEncoderOptions& options) {
-    const AVCodec* codec = avcodec_find_encoder(options.lossless ? AV_CODEC_ID_FFV1 : AV_CODEC_ID_H264);
+    const AVCodec* codec =
+        options.lossless ? avcodec_find_encoder_by_name("libx264rgb") : avcodec_find_encoder(AV_CODEC_ID_H264);
     if (!codec)
-      throw std::runtime_error(options.lossless ? "no FFV1 encoder in this FFmpeg"
+      throw std::runtime_error(options.lossless ? "no lossless RGB H.264 encoder (libx264rgb) in this FFmpeg"
                                                 : "no H.264 encoder in this FFmpeg (libx264 expected)");
     pixelFormat = options.lossless ? AV_PIX_FMT_BGR0 : AV_PIX_FMT_YUV420P;
     video.reset(avcodec_alloc_context3(codec));
@@ -168,7 +172,10 @@ struct VideoEncoder::State {
     v.time_base = frameTime;  // pts = frame index
     v.thread_count = options.threads;
     if (output->oformat->flags & AVFMT_GLOBALHEADER) v.flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
-    if (!options.lossless) {
+    if (options.lossless) {
+      ffmpeg::check(av_opt_set(v.priv_data, "preset", "ultrafast", 0), "libx264rgb does not know preset ultrafast");
+      ffmpeg::check(av_opt_set(v.priv_data, "qp", "0", 0), "libx264rgb does not take qp 0");
+    } else {
       v.bit_rate = bitrate;
       // What swscale produces by default: BT.601, limited range; say so to players.
       v.colorspace = AVCOL_SPC_SMPTE170M;
@@ -177,7 +184,7 @@ struct VideoEncoder::State {
                     "libx264 does not know the preset \"" + options.preset + "\"");
     }
     ffmpeg::check(avcodec_open2(&v, codec, nullptr),
-                  options.lossless ? "cannot open the FFV1 encoder" : "cannot open the H.264 encoder");
+                  options.lossless ? "cannot open the lossless H.264 encoder" : "cannot open the H.264 encoder");
     videoStream = avformat_new_stream(output, nullptr);
     if (!videoStream) throw std::runtime_error("cannot add a video stream");
     videoStream->time_base = v.time_base;
@@ -332,7 +339,7 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
     spdlog::info("video: writing {} ({}x{}, {} fps, copying the H.264 segments{})", path, width, height, fps,
                  options.subtitles ? ", subtitles" : "");
   else if (options.lossless)
-    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, lossless FFV1{})", path, width, height, fps, frameRate.num,
+    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, lossless RGB H.264{})", path, width, height, fps, frameRate.num,
                  frameRate.den, options.subtitles ? ", subtitles" : "");
   else
     spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,

@@ -1,5 +1,5 @@
 // H.264 (libx264, yuv420p) in Matroska with an optional SubRip subtitle
-// track, through the FFmpeg C API; or lossless FFV1 (RGB) for segments.
+// track, through the FFmpeg C API; or lossless RGB H.264 (libx264rgb, qp 0) for segments.
 //
 // Atomic output: everything is written to a hidden temporary file next to the
 // output (".NAME.partial-PID.mkv" in the same folder, so the rename stays on
@@ -25,7 +25,7 @@ struct VideoEncoderOptions {
   std::string preset = "veryfast";  // libx264 preset: speed against size at the same quality
   bool subtitles = true;            // add a subtitle stream (false: addSubtitle() throws)
   int threads = 0;                  // libx264 threads, 0 = its own choice
-  // FFV1 of the exact RGB pixels instead of H.264 (no bit rate, no preset):
+  // The exact RGB pixels (libx264rgb at qp 0) instead of yuv420p (no bit rate, no preset):
   // a video segment that a final encode reads back unchanged (video_reader.h).
   bool lossless = false;
   // Remuxing instead of encoding: the video stream takes its codec parameters

@@ -4,6 +4,10 @@
 
 #include "farm/image/image.h"
 #include "farm/video/ffmpeg_handles.h"
+
+extern "C" {
+#include <libavutil/pixdesc.h>
+}
 #include "farm/video/video_reader.h"
 
 namespace farm {
@@ -60,6 +64,8 @@ VideoProbe probeVideo(const std::string& path) {
     s.codec = avcodec_get_name(st.codecpar->codec_id);
     s.width = st.codecpar->width;
     s.height = st.codecpar->height;
+    if (s.kind == ProbedStream::Kind::Video)
+      if (const char* f = av_get_pix_fmt_name(AVPixelFormat(st.codecpar->format))) s.pixelFormat = f;
     const AVRational rate = st.avg_frame_rate.num > 0 ? st.avg_frame_rate : st.r_frame_rate;
     if (rate.num > 0 && rate.den > 0) s.fps = av_q2d(rate);
     probe.streams.push_back(s);

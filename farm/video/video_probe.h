@@ -21,6 +21,7 @@ struct ProbedStream {
   Kind kind = Kind::Other;
   std::string codec;         // FFmpeg's codec name: "h264", "subrip", "ass", ...
   int width = 0, height = 0; // video
+  std::string pixelFormat;   // video: FFmpeg's name, "yuv420p" (playable H.264), "gbrp" (lossless RGB segments)
   double fps = 0;            // video: average frame rate
   int64_t packets = 0;       // demuxed packets (video: the frame count)
   std::vector<ProbedSubtitle> subtitles;

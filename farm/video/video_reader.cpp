@@ -18,7 +18,7 @@ struct VideoFrameReader::State {
   int frames = 0;
   bool flushed = false;
 
-  // Converts to RGB24: a lossless repack for RGB sources (FFV1 segments),
+  // Converts to RGB24: a lossless repack for RGB sources (lossless segments, gbrp),
   // BT.601 bicubic for yuv420p.
   void convert(ImageRGB8& out) {
     const AVFrame& f = *frame;

@@ -1,5 +1,5 @@
-// Video segments and their assembly (farm/assembly/video_assembly.h): lossless
-// FFV1 segments give back their exact pixels; a final encode of segments is
+// Video segments and their assembly (farm/assembly/video_assembly.h):
+// lossless RGB H.264 segments give back their exact pixels; a final encode of segments is
 // the file one encoder writes from the same frames; H.264 segments joined
 // without re-encoding keep the frame count, timing and cues; what does not add
 // up is refused with nothing under the output name.
@@ -80,7 +80,8 @@ class VideoSegments : public ::testing::Test {
 TEST_F(VideoSegments, LosslessSegmentsGiveBackTheirPixels) {
   const std::string s = segment(0, 7, VideoFileKind::LosslessSegment, "s.mkv");
   const VideoProbe p = probeVideo(s);
-  EXPECT_EQ(p.first(ProbedStream::Kind::Video)->codec, "ffv1");
+  EXPECT_EQ(p.first(ProbedStream::Kind::Video)->codec, "h264");
+  EXPECT_EQ(p.first(ProbedStream::Kind::Video)->pixelFormat, "gbrp") << "RGB, not yuv420p";
   EXPECT_EQ(p.count(ProbedStream::Kind::Subtitle), 0);
   const std::vector<ImageRGB8> back = decodeAll(s);
   ASSERT_EQ(back.size(), 8u);

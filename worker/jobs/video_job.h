@@ -22,7 +22,7 @@ namespace worker {
 struct FrameSpan {
   int first = 0;
   int last = -1;  // -1: the last frame
-  bool lossless = false;  // segment as FFV1 for a final encode (else H.264)
+  bool lossless = false;  // segment as lossless RGB H.264 for a final encode (else yuv420p H.264)
 };
 
 struct VideoJobResult {

@@ -11,7 +11,7 @@ namespace worker {
 void addTaskOptions(CLI::App& app, TaskCli& cli) {
   app.add_option("--frames", cli.frames,
                  "video: render frames A-B only (0-based, inclusive) of the job's timeline, as a segment");
-  app.add_option("--segment", cli.segment, "codec of a --frames segment: h264 (playable) or lossless (FFV1)");
+  app.add_option("--segment", cli.segment, "codec of a --frames segment: h264 (playable) or lossless (RGB H.264 at qp 0)");
   app.add_option("--timesteps", cli.timesteps, "samples: render time steps A-B only (dataset step numbers)");
   app.add_option("--data-root", cli.dataRoot,
                  "resolve dataset paths against DIR and refuse those that leave it (absolute, '..', symlinks)");
