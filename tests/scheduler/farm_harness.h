@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -30,8 +31,10 @@ using Clock = std::chrono::steady_clock;
 
 inline double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+// The build tree whose programs run; VOLFARM_PROGRAMS_DIR names another
+// (a benchmark's "before" build, run by the same benchmark binary).
 inline const std::string& binaryDir() {
-  static const std::string dir = VOLFARM_BINARY_DIR;
+  static const std::string dir = std::getenv("VOLFARM_PROGRAMS_DIR") ? std::getenv("VOLFARM_PROGRAMS_DIR") : VOLFARM_BINARY_DIR;
   return dir;
 }
 inline std::string program(const std::string& relative) { return binaryDir() + "/" + relative; }
