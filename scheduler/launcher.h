@@ -22,6 +22,7 @@ struct LaunchSpec {
   std::vector<std::pair<std::string, std::string>> env;
   std::string logPath;
   std::string workDir;
+  double timeLimitSeconds = 0;         // Slurm: the allocation's --time (0: the partition's default)
 };
 
 enum class LaunchStatus {
@@ -67,6 +68,16 @@ class Launcher {
   // The nodes a launch runs on, where the launcher knows it (Slurm's record).
   virtual std::vector<std::string> nodesOf(const std::string& id) {
     (void)id;
+    return {};
+  }
+  // True when the launcher, not the scheduler, places the ranks on nodes
+  // (Slurm): a launch's nodes are known only once it runs (nodesOf).
+  virtual bool choosesNodes() const { return false; }
+  // The launches this launcher knows whose name starts with `prefix`, running
+  // or waiting, by id: how a restarted scheduler finds what it started
+  // without a record (Slurm knows its jobs by name). Empty where it cannot tell.
+  virtual std::vector<std::string> launchesNamed(const std::string& prefix) {
+    (void)prefix;
     return {};
   }
   // Ranks the nodes can take at once, leaving out `excluded`; -1 when unknown.

@@ -64,9 +64,9 @@ LocalLauncherOptions localOptions(const ServerConfig& config) {
   return o;
 }
 
-// Renders go to Slurm where it is configured, else to warm sessions where
-// they are on, else to mpirun here; the local launcher also runs what stays
-// on this machine (assembly).
+// Renders go to warm sessions where they are on (under Slurm or mpirun),
+// else to Slurm where it is configured, else to mpirun here; the local
+// launcher also runs what stays on this machine (assembly).
 struct Launchers {
   Launchers(const ServerConfig& config, const ServerSockets& sockets)
       : local(localOptions(config)), sessionMpirun(localOptions(config)) {
@@ -76,12 +76,9 @@ struct Launchers {
       o.sbatchArgs = words(config.sbatchArgs);
       slurm = std::make_unique<SlurmLauncher>(o);
     }
-    // Warm sessions: the local launcher's render tasks go to farm-render --serve
-    // sessions (their own mpirun launches); Slurm allocations are not held (yet).
-    if (config.sessions && slurm)
-      spdlog::info("warm sessions are not built for --launcher slurm: every render task is a batch job of its own "
-                   "(docs/scheduler.md, \"Warm sessions under Slurm\")");
-    if (config.sessions && !slurm) {
+    // Warm sessions: render tasks go to farm-render --serve sessions, each its
+    // own launch of the local launcher (mpirun) or of Slurm (one allocation).
+    if (config.sessions) {
       SessionLauncherOptions o;
       o.listen = "tcp://" + hostOf(sockets.workerBound) + ":*";  // beside the worker endpoint, which the nodes reach
       if (!config.insecure) o.serverPublicKey = sockets.keys.publicKey, o.serverSecretKey = sockets.keys.secretKey;
@@ -93,12 +90,22 @@ struct Launchers {
       o.maxRanks = config.ranks;
       o.holdPerRank = config.sessionHold;
       o.memoryPerNode = config.sessionMemory.empty() ? machineMemoryBytes() / 4 * 3 : sizeBytes(config.sessionMemory);
+      o.maxSessions = config.sessionMax;
+      o.maxHoldSeconds = config.sessionMaxHold;
+      // Room for the task a session runs when its hold ends: tasks are cut to about --task-seconds.
+      if (config.sessionMaxHold > 0) o.allocationSeconds = config.sessionMaxHold + std::max(300.0, 4 * config.taskSeconds);
       if (o.memoryPerNode) spdlog::info("warm sessions: {} MiB of memory per node", o.memoryPerNode >> 20);
-      sessions = std::make_unique<SessionLauncher>(sessionMpirun, o);
+      Launcher& inner = slurm ? static_cast<Launcher&>(*slurm) : sessionMpirun;
+      sessions = std::make_unique<SessionLauncher>(inner, o);
+      if (slurm)
+        spdlog::info("warm sessions under Slurm: one allocation each ({}...), held while idle for {:.0f} s{}{}",
+                     sessions->launchNamePrefix(), config.sessionIdle,
+                     config.sessionMaxHold > 0 ? ", for at most " + std::to_string(int(config.sessionMaxHold)) + " s" : "",
+                     config.sessionMax > 0 ? ", at most " + std::to_string(config.sessionMax) + " at once" : "");
     }
   }
   Launcher& render() {
-    return slurm ? static_cast<Launcher&>(*slurm) : sessions ? static_cast<Launcher&>(*sessions) : local;
+    return sessions ? static_cast<Launcher&>(*sessions) : slurm ? static_cast<Launcher&>(*slurm) : local;
   }
 
   LocalLauncher local;

@@ -64,7 +64,15 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_option("--log-level", c.logLevel, "trace|debug|info|warn|error|off");
   app.add_flag("--sessions,!--no-sessions", c.sessions,
                "run render tasks in warm farm-render --serve sessions (the default), or each as its own launch");
-  app.add_option("--session-idle", c.sessionIdle, "seconds an idle warm session keeps its ranks and data");
+  app.add_option_function<double>(
+      "--session-idle", [&c](double s) { c.sessionIdle = s, c.sessionIdleGiven = true; },
+      "seconds an idle warm session keeps its ranks and data (default 60, under --launcher slurm 30)");
+  app.add_option("--session-max", c.sessionMax,
+                 "most sessions at once (0: no limit); beyond it idle ones are evicted, or the task runs as a launch "
+                 "of its own");
+  app.add_option("--session-max-hold", c.sessionMaxHold,
+                 "seconds after its start a session takes no more tasks and ends once idle (0: no limit); under "
+                 "Slurm also its allocation's --time, with room for its last task");
   const auto isSize = [](const std::string& s) {
     try {
       (void)sizeBytes(s);
@@ -118,7 +126,10 @@ void finishConfig(ServerConfig& c, const std::string& programPath) {
   if (c.ranksPerTask > c.ranks) throw std::invalid_argument("--ranks-per-task is more than --ranks");
   if (c.threadsPerRank <= 0) c.threadsPerRank = std::max(1, int(std::thread::hardware_concurrency()) / c.ranks);
   if (c.maxAttempts < 1) throw std::invalid_argument("--max-attempts must be at least 1");
+  if (!c.sessionIdleGiven && c.launcher == "slurm") c.sessionIdle = 30;  // an idle allocation holds nodes others could use
   if (!(c.sessionIdle >= 0)) throw std::invalid_argument("--session-idle must be 0 or more seconds");
+  if (c.sessionMax < 0) throw std::invalid_argument("--session-max must be 0 (no limit) or more");
+  if (!(c.sessionMaxHold >= 0)) throw std::invalid_argument("--session-max-hold must be 0 (no limit) or more seconds");
   if (!(c.heartbeatSeconds > 0) || !(c.heartbeatTimeout > c.heartbeatSeconds))
     throw std::invalid_argument("--heartbeat-timeout must be longer than --heartbeat");
   if (c.maxMessageBytes < 1024) throw std::invalid_argument("--max-message-bytes must be at least 1024");

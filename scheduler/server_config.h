@@ -52,7 +52,10 @@ struct ServerConfig {
   std::string logLevel = "info";
   // Warm sessions (scheduler/sessions/): render tasks run in `farm-render --serve` sessions that keep their data.
   bool sessions = true;        // --no-sessions: every task its own launch
-  double sessionIdle = 60;     // an idle session ends after this many seconds
+  double sessionIdle = 60;     // an idle session ends after this many seconds (under Slurm 30 unless given)
+  bool sessionIdleGiven = false;
+  int sessionMax = 0;          // sessions at once (0: no limit)
+  double sessionMaxHold = 0;   // a session takes no task this long after its start (0: no limit)
   std::string sessionHold = "1G";  // volume bytes a session's rank keeps between tasks
   std::string sessionMemory;       // what the sessions on one node may use; "": 3/4 of this machine's; "0": no limit
 };

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -55,6 +56,8 @@ std::string SlurmLauncher::batchScript(const LaunchSpec& spec) const {
     s << "#SBATCH --exclude=" << list << "\n";
   }
   if (!spec.workDir.empty()) s << "#SBATCH --chdir=" << spec.workDir << "\n";
+  // Slurm's --time is in minutes: rounded up, so the limit is never shorter than asked.
+  if (spec.timeLimitSeconds > 0) s << "#SBATCH --time=" << int64_t(std::ceil(spec.timeLimitSeconds / 60)) << "\n";
   s << "# written by farm-scheduler; the task's secret token comes through the environment\n";
   s << "exec";
   if (spec.mpi)
@@ -115,6 +118,17 @@ std::map<std::string, LaunchPoll> SlurmLauncher::poll(const std::vector<std::str
     }
   }
   return out;
+}
+
+std::vector<std::string> SlurmLauncher::launchesNamed(const std::string& prefix) {
+  const CommandResult r = runCommand({options_.squeue, "-h", "-o", "%i %j"}, kCommandTimeout);
+  if (r.exitCode != 0) throw std::runtime_error("squeue failed (exit " + std::to_string(r.exitCode) + "): " + r.output);
+  std::vector<std::string> ids;
+  std::istringstream lines(r.output);
+  std::string jobId, name;
+  while (lines >> jobId >> name)
+    if (name.rfind(prefix, 0) == 0) ids.push_back("slurm:" + jobId);
+  return ids;
 }
 
 std::vector<std::string> SlurmLauncher::nodesOf(const std::string& id) {

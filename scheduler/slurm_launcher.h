@@ -34,6 +34,9 @@ class SlurmLauncher : public Launcher {
                                   const std::string& log) override;
   // The job's nodes (its NodeList, expanded).
   std::vector<std::string> nodesOf(const std::string& id) override;
+  bool choosesNodes() const override { return true; }
+  // squeue's jobs (any state it lists) whose name starts with `prefix`.
+  std::vector<std::string> launchesNamed(const std::string& prefix) override;
   // CPUs of the nodes that take jobs (sinfo), leaving out `excluded`.
   int capacity(const std::vector<std::string>& excluded) override;
 

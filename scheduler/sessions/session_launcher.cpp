@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -44,6 +46,24 @@ std::string argOf(const std::vector<std::string>& argv, const std::string& flag)
 
 bool isSessionId(const std::string& id) { return id.rfind(kPrefix, 0) == 0; }
 
+// FNV-1a of a text, 8 hex digits: stable across runs and builds.
+std::string shortHash(const std::string& text) {
+  uint32_t h = 2166136261u;
+  for (unsigned char c : text) h = (h ^ c) * 16777619u;
+  char hex[9];
+  std::snprintf(hex, sizeof hex, "%08x", h);
+  return hex;
+}
+
+// `ranks` over `nodes` as Slurm's default (block) distribution spreads them
+// when every node has room: the first nodes one more.
+std::map<std::string, int> spreadOver(const std::vector<std::string>& nodes, int ranks) {
+  std::map<std::string, int> out;
+  for (size_t i = 0; i < nodes.size(); ++i)
+    out[nodes[i]] = ranks / int(nodes.size()) + (int(i) < ranks % int(nodes.size()) ? 1 : 0);
+  return out;
+}
+
 }  // namespace
 
 SessionKey sessionKeyOf(const LaunchSpec& spec, std::string* why) {
@@ -67,9 +87,10 @@ struct SessionLauncher::State {
     std::set<std::string> datasets;  // of the tasks it ran (its ranks hold their steps)
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0, nodePeakBytes = 0;
-    std::map<std::string, int> nodes;  // its ranks on each node
+    std::map<std::string, int> nodes;  // its ranks on each node (under Slurm: once it runs)
     std::string state = "starting";  // starting, idle, busy, ending, dead
-    double idleSince = 0, lastSent = 0, endSent = 0, lastHeard = 0, endingSince = 0;
+    double idleSince = 0, lastSent = 0, endSent = 0, lastHeard = 0, endingSince = 0, startedAt = 0;
+    bool queued = false;  // its launch waits in Slurm's queue
     std::optional<pb::SessionTask> pending;  // given, not yet taken
     std::string current;                     // the task's launch id while busy
     bool killed = false;
@@ -81,6 +102,11 @@ struct SessionLauncher::State {
   };
 
   SessionLauncherOptions options;
+  bool launcherPlaces = false;  // the inner launcher chooses the nodes (Slurm)
+  std::string namePrefix;       // of every session's launch name
+  double lastInnerPoll = -1e9, lastOthersPoll = -1e9;  // the caller's thread only
+  std::map<std::string, std::string> launchOfTask;  // a task's session launch, for nodesOf and lostNodes after it ended
+  std::deque<std::string> launchOfTaskOrder;        // oldest first, to keep the map small
   zmq::context_t context{1};
   zmq::socket_t socket{context, zmq::socket_type::router};
   std::string endpoint;
@@ -185,6 +211,11 @@ struct SessionLauncher::State {
           spdlog::info("session {} ({} ranks, {} tasks): idle for {:.0f} s: ending it", id, s.ranks, s.tasksDone,
                        now - s.idleSince);
           s.state = "ending";
+        } else if (s.state == "idle" && !s.pending && heldTooLong(s, now)) {
+          spdlog::info("session {} ({} ranks, {} tasks): held its nodes for {:.0f} s, the most --session-max-hold "
+                       "allows: ending it",
+                       id, s.ranks, s.tasksDone, now - s.startedAt);
+          s.state = "ending";
         }
         if (s.state == "ending" && s.endingSince == 0) s.endingSince = now;
         if (s.state == "ending" && now - s.endSent > 0.5) {
@@ -220,7 +251,30 @@ struct SessionLauncher::State {
     }
     return used;
   }
-  bool takesTask(const Session& s) const { return s.state == "idle" && !s.pending && s.current.empty(); }
+  bool heldTooLong(const Session& s, double now) const {
+    return options.maxHoldSeconds > 0 && now - s.startedAt >= options.maxHoldSeconds;
+  }
+  bool takesTask(const Session& s) const {
+    return s.state == "idle" && !s.pending && s.current.empty() && !heldTooLong(s, wallNow());
+  }
+  int liveSessions() const {
+    int n = 0;
+    for (const auto& [id, s] : sessions) n += s.state != "dead" && s.state != "ending";
+    return n;
+  }
+  // The nodes a new session of `ranks` on `hosts` will have: none yet where
+  // the inner launcher places it (Slurm says once it runs).
+  std::map<std::string, int> nodesOfNew(const std::string& hosts, int ranks) const {
+    return launcherPlaces ? std::map<std::string, int>{} : ranksOnNodes(hosts, ranks);
+  }
+  void rememberTask(const std::string& taskId, const std::string& launchId) {
+    launchOfTask[taskId] = launchId;
+    launchOfTaskOrder.push_back(taskId);
+    while (launchOfTaskOrder.size() > 4096) {
+      launchOfTask.erase(launchOfTaskOrder.front());
+      launchOfTaskOrder.pop_front();
+    }
+  }
   // The least recently used session that takes a task and is `where`, or null.
   template <class Where>
   Session* leastRecentlyIdle(Where&& where) {
@@ -245,6 +299,7 @@ struct SessionLauncher::State {
   // told to end count until they have), so starting it ends none.
   bool fitsBeside(int ranks, const std::map<std::string, int>& nodes, const std::string& budgetKey) const {
     if (options.maxRanks > 0 && heldRanks() + ranks > options.maxRanks) return false;
+    if (options.maxSessions > 0 && liveSessions() >= options.maxSessions) return false;
     if (!budget) return true;
     for (const auto& [node, n] : nodes)
       if (usedOn(node, true) + budget->charge(budgetKey, n, 0) > budget->perNode()) return false;
@@ -285,7 +340,7 @@ struct SessionLauncher::State {
       out << s.launchId << "\n" << s.id << "\n" << s.token << "\n" << s.shape << "\n" << s.ranks << "\n" << s.hosts
           << "\n" << s.current << "\n" << (t == tasks.end() ? "" : t->second.name) << "\n";
       for (const std::string& d : s.datasets) out << d << "\t";
-      out << "\n";
+      out << "\n" << s.startedAt << "\n";
     }
     fs::rename(tmp, path);
   }
@@ -295,8 +350,10 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
     : inner_(inner), state_(std::make_unique<State>()) {
   State& st = *state_;
   st.options = std::move(options);
-  if (st.options.memoryPerNode > 0) st.budget.emplace(st.options.memoryPerNode, sizeBytes(st.options.holdPerRank));
+  st.launcherPlaces = inner_.choosesNodes();
   fs::create_directories(st.options.stateDir);
+  st.namePrefix = "volfarm-session-" + shortHash(fs::canonical(st.options.stateDir).string()) + "-";
+  if (st.options.memoryPerNode > 0) st.budget.emplace(st.options.memoryPerNode, sizeBytes(st.options.holdPerRank));
   st.socket.set(zmq::sockopt::linger, 0);
   if (!st.options.serverSecretKey.empty())
     wire::makeCurveServer(st.socket, {st.options.serverPublicKey, st.options.serverSecretKey}, kWorkerDomain);
@@ -322,13 +379,15 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
 
   // Sessions an earlier scheduler left running: followed again when they can
   // reach this one (same endpoint), else ended. None is left running unknown.
+  std::set<std::string> recorded;
   for (const auto& e : fs::directory_iterator(st.options.stateDir)) {
     const std::string name = e.path().filename().string();
     if (name.rfind("session-", 0) != 0 || e.path().extension() != ".launch") continue;
     std::ifstream in(e.path());
-    std::vector<std::string> f(9);
+    std::vector<std::string> f(10);
     for (std::string& line : f) std::getline(in, line);
     const std::string& launchId = f[0];
+    if (!launchId.empty()) recorded.insert(launchId);
     bool alive = false;
     if (!launchId.empty() && inner_.owns(launchId)) {
       const LaunchPoll p = inner_.poll({launchId})[launchId];
@@ -344,7 +403,9 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
       s.current = f[6];
       s.state = s.current.empty() ? "idle" : "busy";
       s.idleSince = s.lastHeard = wallNow();
+      s.startedAt = f[9].empty() ? wallNow() : std::atof(f[9].c_str());
       if (!s.current.empty()) st.tasks[s.current] = {s.id, f[7], {LaunchStatus::Running, -1, ""}};
+      if (!s.current.empty()) st.rememberTask(s.current, launchId);
       spdlog::info("session {} of an earlier scheduler found again ({}{})", s.id, s.state,
                    s.current.empty() ? "" : ", task " + f[7]);
       const uint64_t n = s.current.empty() ? 0 : std::stoull(s.current.substr(s.current.rfind(':') + 1));
@@ -357,6 +418,17 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
       inner_.kill(launchId);
     }
     fs::remove(e.path());
+  }
+  // Launches under our sessions' name that no record names (the scheduler died
+  // between the launch and its record): nothing can follow them, so they end.
+  try {
+    for (const std::string& id : inner_.launchesNamed(st.namePrefix))
+      if (!recorded.count(id)) {
+        spdlog::warn("ending session launch {} ({}...) that no session record names", id, st.namePrefix);
+        inner_.kill(id);
+      }
+  } catch (const std::exception& e) {
+    spdlog::warn("sessions: cannot list the launches named {}...: {}", st.namePrefix, e.what());
   }
   st.thread = std::thread([s = state_.get()] {
     try {
@@ -402,11 +474,14 @@ SessionLauncher::~SessionLauncher() {
 }
 
 std::string SessionLauncher::endpoint() const { return state_->endpoint; }
+std::string SessionLauncher::launchNamePrefix() const { return state_->namePrefix; }
 int SessionLauncher::wakeFd() const { return state_->wake.fd(); }
 void SessionLauncher::drainWake() { state_->wake.drain(); }
 
 bool SessionLauncher::owns(const std::string& id) const { return isSessionId(id) || inner_.owns(id); }
-double SessionLauncher::pollSeconds() const { return inner_.pollSeconds(); }
+// A session's task is polled here, at no cost, so its end dispatches the next
+// task at once; what asks the inner launcher (Slurm's squeue) keeps to its pace.
+double SessionLauncher::pollSeconds() const { return 0; }
 
 std::string SessionLauncher::launch(const LaunchSpec& spec) {
   State& st = *state_;
@@ -435,7 +510,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   // 2. a new session that ends none; 3. an idle session of the shape, which
   // loads the data beside its own; 4. a new one in the room of evicted ones.
   State::Session* chosen = st.idleOf(key.shape, key.dataset);
-  if (!chosen && !st.fitsBeside(spec.ranks, ranksOnNodes(spec.hosts, spec.ranks), newKey)) {
+  if (!chosen && !st.fitsBeside(spec.ranks, st.nodesOfNew(spec.hosts, spec.ranks), newKey)) {
     chosen = st.idleOf(key.shape, "");
     if (chosen && !st.fitsWith(*chosen, key.dataset)) chosen = nullptr;
     if (chosen) {
@@ -455,6 +530,18 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
                          std::to_string(st.options.maxRanks) + " ranks");
       held -= lru->ranks;
     }
+    while (st.options.maxSessions > 0 && st.liveSessions() >= st.options.maxSessions) {
+      State::Session* lru = st.leastRecentlyIdle([](const State::Session&) { return true; });
+      if (!lru) break;
+      st.evict(*lru, "for a session of " + spec.argv[1] + ": --session-max " +
+                         std::to_string(st.options.maxSessions) + " sessions are running");
+    }
+    if (st.options.maxSessions > 0 && st.liveSessions() >= st.options.maxSessions) {
+      spdlog::info("task {}: all {} sessions --session-max allows are busy: it runs as a launch of its own",
+                   argOf(spec.argv, "--report-task"), st.options.maxSessions);
+      lock.unlock();
+      return inner_.launch(spec);
+    }
     if (st.budget && !makeRoom(lock, newKey, spec.hosts, spec.ranks, spec.argv[1])) {
       lock.unlock();
       return inner_.launch(spec);  // no room for a session: the task runs, cold
@@ -466,10 +553,10 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     s.shape = key.shape;
     s.ranks = spec.ranks;
     s.hosts = spec.hosts;
-    s.nodes = ranksOnNodes(s.hosts, s.ranks);
-    s.lastHeard = now;
+    s.nodes = st.nodesOfNew(s.hosts, s.ranks);
+    s.lastHeard = s.startedAt = now;
     LaunchSpec ls;
-    ls.name = "volfarm-session-" + std::to_string(s.id);
+    ls.name = st.namePrefix + std::to_string(s.id);
     ls.argv = {st.options.farmRender, "--serve", "--session-endpoint", st.endpoint, "--session-id",
                std::to_string(s.id), "--session-orphan", std::to_string(st.options.orphanSeconds),
                "--hold-per-rank", st.options.holdPerRank, "--log-level", "info"};
@@ -477,6 +564,9 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
       ls.argv.insert(ls.argv.end(), {"--session-server-key", st.options.serverPublicKey});
     ls.ranks = spec.ranks;
     ls.hosts = spec.hosts;
+    ls.excludeNodes = spec.excludeNodes;  // lost nodes (Slurm's --exclude)
+    ls.threadsPerRank = spec.threadsPerRank;  // Slurm's --cpus-per-task; each task names its own --threads
+    ls.timeLimitSeconds = st.options.allocationSeconds;
     ls.mpi = true;
     ls.env = {{"VOLFARM_SESSION_TOKEN", s.token}};
     ls.logPath = st.options.stateDir + "/session-" + std::to_string(s.id) + ".log";
@@ -495,6 +585,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   if (chosen->state == "idle") chosen->state = "busy";
   chosen->current = id;
   st.tasks[id] = {chosen->id, chosen->pending->task(), {LaunchStatus::Running, -1, ""}};
+  st.rememberTask(id, chosen->launchId);
   st.writeRecord(*chosen);
   return id;
 }
@@ -502,7 +593,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
 bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::string& hosts,
                                int ranks, const std::string& job) {
   State& st = *state_;
-  const std::map<std::string, int> nodes = ranksOnNodes(hosts, ranks);
+  const std::map<std::string, int> nodes = st.nodesOfNew(hosts, ranks);
   const double until = wallNow() + 10;  // for evicted sessions to end (the idle reaper kills them after 5 s)
   for (;;) {
     std::string full;  // a node without room for the new session, even once the ending ones have ended
@@ -575,11 +666,35 @@ void SessionLauncher::housekeeping() {
       }
   }
   for (const std::string& id : kill) inner_.kill(id);
+  // The inner launcher is asked no more often than it wants (Slurm: once a second).
+  if (wallNow() - st.lastInnerPoll < inner_.pollSeconds()) return;
+  st.lastInnerPoll = wallNow();
   const auto polls = inner_.poll(ids);
+  // Where Slurm placed the sessions that have begun to run: the memory budget counts them there.
+  std::map<std::string, std::vector<std::string>> placed;
+  if (st.launcherPlaces) {
+    std::vector<std::string> unplaced;
+    {
+      std::lock_guard<std::mutex> lock(st.mutex);
+      for (const auto& [id, s] : st.sessions) {
+        const auto p = polls.find(s.launchId);
+        if (s.nodes.empty() && p != polls.end() && p->second.status == LaunchStatus::Running)
+          unplaced.push_back(s.launchId);
+      }
+    }
+    for (const std::string& id : unplaced) placed[id] = inner_.nodesOf(id);
+  }
   std::lock_guard<std::mutex> lock(st.mutex);
   for (auto it = st.sessions.begin(); it != st.sessions.end();) {
     State::Session& s = it->second;
     const auto p = polls.find(s.launchId);
+    if (p != polls.end()) s.queued = p->second.status == LaunchStatus::Pending;
+    if (const auto n = placed.find(s.launchId); n != placed.end() && !n->second.empty() && s.nodes.empty()) {
+      s.nodes = spreadOver(n->second, s.ranks);
+      std::string list;
+      for (const std::string& node : n->second) list += (list.empty() ? "" : ",") + node;
+      spdlog::info("session {}: runs on {} ({})", s.id, list, s.launchId);
+    }
     if (s.state == "dead" || p == polls.end() ||
         (p->second.status != LaunchStatus::Exited && p->second.status != LaunchStatus::Gone)) {
       ++it;
@@ -618,11 +733,18 @@ std::map<std::string, LaunchPoll> SessionLauncher::poll(const std::vector<std::s
         continue;
       }
       out[id] = t->second.poll;
+      // A session whose launch waits in Slurm's queue: its task waits too (the start timeout counts from its run).
+      if (const auto s = state_->sessions.find(t->second.session);
+          t->second.poll.status == LaunchStatus::Running && s != state_->sessions.end() && s->second.queued)
+        out[id] = {LaunchStatus::Pending, -1, "its session " + std::to_string(s->second.id) + " waits in the queue"};
       if (t->second.poll.status != LaunchStatus::Running) state_->tasks.erase(t);  // told once
     }
   }
-  if (!others.empty())
+  // Cold launches: asked no more often than the inner launcher wants; until then no word (the dispatcher waits).
+  if (!others.empty() && wallNow() - state_->lastOthersPoll >= inner_.pollSeconds()) {
+    state_->lastOthersPoll = wallNow();
     for (auto& [k, v] : inner_.poll(others)) out[k] = v;
+  }
   return out;
 }
 
@@ -647,13 +769,23 @@ void SessionLauncher::kill(const std::string& id) {
   if (!launchId.empty()) inner_.kill(launchId);
 }
 
+std::string SessionLauncher::launchOfTask(const std::string& taskId) const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  const auto l = state_->launchOfTask.find(taskId);
+  return l == state_->launchOfTask.end() ? "" : l->second;
+}
+
+// A task's nodes and lost nodes are its session's (Slurm keeps an ended job's record a while).
 std::vector<Launcher::LostNode> SessionLauncher::lostNodes(const std::string& id, const std::vector<std::string>& nodes,
                                                            const std::string& log) {
-  return inner_.lostNodes(id, nodes, log);
+  const std::string launch = isSessionId(id) ? launchOfTask(id) : id;
+  return inner_.lostNodes(launch.empty() ? id : launch, nodes, log);
 }
 
 std::vector<std::string> SessionLauncher::nodesOf(const std::string& id) {
-  return isSessionId(id) ? std::vector<std::string>{} : inner_.nodesOf(id);
+  if (!isSessionId(id)) return inner_.nodesOf(id);
+  const std::string launch = launchOfTask(id);
+  return launch.empty() ? std::vector<std::string>{} : inner_.nodesOf(launch);
 }
 
 std::vector<SessionLauncher::SessionInfo> SessionLauncher::sessions() const {

@@ -5,7 +5,9 @@
 // reports on the worker endpoint as a cold launch does. So the dispatcher
 // does not know sessions exist, and `--no-sessions` is this launcher left out.
 //
-// Sessions are mpirun launches of the inner launcher (local only). One runs
+// Sessions are launches of the inner launcher: mpirun here or on a host list,
+// or one Slurm allocation each (`srun farm-render --serve`), which Slurm
+// places; its nodes are learned from Slurm once it runs. One runs
 // one task at a time, and holds the datasets of the tasks it ran (its ranks
 // keep their loaded steps, up to --session-hold per rank). A session's shape
 // is what a task must share with it: its ranks, their placement and threads.
@@ -31,9 +33,12 @@
 // task with no room even then runs as a launch of its own (the log says so).
 //
 // Every running session has a record (its launch id) in `stateDir`; a new
-// launcher kills the sessions recorded by its predecessor before anything
-// runs, so a restarted scheduler leaves none running unknown (the sessions
-// also end themselves when the scheduler has not answered for `orphanSeconds`).
+// launcher follows the recorded sessions it can reach again and kills the
+// rest before anything runs, and kills too every launch the inner launcher
+// knows under this launcher's session name that no record names (Slurm's
+// jobs by name: a scheduler killed between sbatch and the record). So a
+// restarted scheduler leaves none running unknown (the sessions also end
+// themselves when the scheduler has not answered for `orphanSeconds`).
 #pragma once
 
 #include <cstdint>
@@ -59,6 +64,10 @@ struct SessionLauncherOptions {
   int maxRanks = 0;                          // ranks all sessions hold at once (0: no limit)
   std::string holdPerRank = "1G";            // farm-render --hold-per-rank
   uint64_t memoryPerNode = 0;                // what all sessions on one node may use (0: no limit)
+  // A site's limits on what sessions hold (docs/scheduler.md, "Warm sessions under Slurm"):
+  int maxSessions = 0;           // sessions at once (0: no limit); beyond it idle ones are evicted, or the task runs cold
+  double maxHoldSeconds = 0;     // a session takes no task this long after its start, and ends once idle (0: no limit)
+  double allocationSeconds = 0;  // each session launch's time limit (Slurm's --time; 0: the launcher's default)
 };
 
 // What places a task (see the rule above): its dataset (farm/job/dataset_identity.h)
@@ -85,12 +94,17 @@ class SessionLauncher : public Launcher {
   std::vector<LostNode> lostNodes(const std::string& id, const std::vector<std::string>& nodes,
                                   const std::string& log) override;
   std::vector<std::string> nodesOf(const std::string& id) override;
+  bool choosesNodes() const override { return inner_.choosesNodes(); }
   int capacity(const std::vector<std::string>& excluded) override { return inner_.capacity(excluded); }
 
   // Ends idle sessions past their idle time, reaps ended ones. poll() calls it;
   // call it when nothing else polls.
   void housekeeping();
   std::string endpoint() const;
+  // What every session's launch is named before its id (Slurm's job name):
+  // "volfarm-session-HASH-", the hash of `stateDir`, so two schedulers that
+  // share a cluster tell their sessions apart.
+  std::string launchNamePrefix() const;
   // Readable when a task has ended in its session (its poll() changed): the
   // scheduler's loop polls it beside its sockets, so that a task's end
   // dispatches the next one at once. Drain it with drainWake().
@@ -112,6 +126,7 @@ class SessionLauncher : public Launcher {
 
  private:
   std::string sessionLaunchOf(const std::string& taskId) const;  // "" when the task ended
+  std::string launchOfTask(const std::string& taskId) const;     // its session's launch id, also after it ended
   // Makes room on the nodes of a new session (locked; unlocks while evicted
   // sessions end). False when the budget has no room even without idle sessions.
   // `job` names the task's job file in the log.

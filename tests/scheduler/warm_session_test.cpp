@@ -88,8 +88,10 @@ class WarmSession : public ::testing::Test {
     writeFile(root_ / "samples.xml", samplesJob());
     start({});
   }
-  // (Re)starts the session launcher; `memory`: its budget per node; `maxRanks`: the ranks all sessions hold.
-  void start(const std::optional<std::pair<uint64_t, std::string>>& memory, int maxRanks = 0) {
+  // (Re)starts the session launcher; `memory`: its budget per node; `maxRanks`: the ranks all sessions hold;
+  // `maxSessions`, `maxHold`: a site's limits (--session-max, --session-max-hold).
+  void start(const std::optional<std::pair<uint64_t, std::string>>& memory, int maxRanks = 0, int maxSessions = 0,
+             double maxHold = 0) {
     sessions_.reset();
     const wire::CurveKeyPair keys = wire::generateCurveKeyPair();
     scheduler::SessionLauncherOptions o;
@@ -100,6 +102,8 @@ class WarmSession : public ::testing::Test {
     o.idleSeconds = 60;
     if (memory) o.memoryPerNode = memory->first, o.holdPerRank = memory->second;
     o.maxRanks = maxRanks;
+    o.maxSessions = maxSessions;
+    o.maxHoldSeconds = maxHold;
     if (!inner_) inner_ = std::make_unique<scheduler::LocalLauncher>();
     sessions_ = std::make_unique<scheduler::SessionLauncher>(*inner_, o);
   }
@@ -120,6 +124,13 @@ class WarmSession : public ::testing::Test {
   // `hosts`: mpirun's --host list ("" for this machine), part of the session's shape.
   std::string give(const std::vector<std::string>& a, const std::string& name, int ranks = 2,
                    const std::string& hosts = "") {
+    const std::string id = sessions_->launch(spec(a, name, ranks, hosts));
+    EXPECT_EQ(id.rfind("session:", 0), 0u) << id;
+    return id;
+  }
+  // The launch the dispatcher asks for: farm-render with `a`, naming the task.
+  LaunchSpec spec(const std::vector<std::string>& a, const std::string& name, int ranks = 2,
+                  const std::string& hosts = "") {
     LaunchSpec s;
     s.name = name;
     s.argv = {program("worker/farm-render")};
@@ -130,9 +141,7 @@ class WarmSession : public ::testing::Test {
     std::string file = name;
     std::replace(file.begin(), file.end(), '/', '-');
     s.logPath = (root_ / (file + ".log")).string();
-    const std::string id = sessions_->launch(s);
-    EXPECT_EQ(id.rfind("session:", 0), 0u) << id;
-    return id;
+    return s;
   }
   int waitFor(const std::string& id, const std::string& name) {
     const auto start = Clock::now();
@@ -310,6 +319,42 @@ TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
 // which loads it beside its own, rather than evicting it for a new session.
 // (Before the rule, each such task evicted the idle session and started one.)
 // A task of another shape (2 ranks) still ends the idle ones to get its ranks.
+TEST_F(WarmSession, ASessionCountAndAMaximumHoldBoundWhatSessionsHold) {
+  // --session-max 1: a task of another shape evicts the idle session; while the one session is busy, a task
+  // of another shape runs as a launch of its own.
+  start({}, 0, 1);
+  writeFile(root_ / "lobb.xml", smallImage("lobb", 24));
+  ASSERT_EQ(warm(args("image.xml", root_ / "a.png"), "1/0"), 0);
+  ASSERT_EQ(waitFor(give(args("lobb.xml", root_ / "b.png"), "2/0", 1), "2/0"), 0);
+  EXPECT_EQ(sessions_->sessionsStarted(), 2);
+  EXPECT_EQ(sessions_->sessionsEvicted(), 1);
+  const std::string busy = give(args("lobb.xml", root_ / "c.png"), "3/0", 1);
+  const std::string cold = sessions_->launch(spec(args("image.xml", root_ / "d.png"), "4/0", 2));
+  EXPECT_EQ(cold.rfind("local:", 0), 0u) << "the count is full and its session busy: " << cold;
+  EXPECT_EQ(waitFor(busy, "3/0"), 0);
+  EXPECT_EQ(waitFor(cold, "4/0"), 0);
+  EXPECT_TRUE(readFile(root_ / "d.png") == readFile(root_ / "a.png"));
+  EXPECT_EQ(sessions_->sessionsStarted(), 2);
+
+  // --session-max-hold 6: a session that has held its ranks that long takes no task and ends once idle.
+  const auto begun = Clock::now();
+  start({}, 0, 0, 6);
+  ASSERT_EQ(warm(args("image.xml", root_ / "e.png"), "5/0"), 0);
+  ASSERT_EQ(warm(args("image.xml", root_ / "f.png"), "6/0"), 0);
+  if (since(begun) < 5)  // else the machine was too slow to tell (a session's start is about 1 s)
+    EXPECT_EQ(sessions_->sessionsStarted(), 1) << "within its hold, the session takes the next task";
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, 6.2 - since(begun))));
+  ASSERT_EQ(warm(args("image.xml", root_ / "g.png"), "7/0"), 0);
+  EXPECT_EQ(sessions_->sessionsStarted(), 2) << "past its hold, the session took no task";
+  EXPECT_TRUE(eventually(
+      [&] {
+        sessions_->housekeeping();  // reaps the ended one
+        return sessions_->sessions().size() == 1;
+      },
+      15));
+  EXPECT_TRUE(readFile(root_ / "g.png") == readFile(root_ / "e.png"));
+}
+
 TEST_F(WarmSession, ThreeDatasetsInTwoSlotsStartTwoSessionsAndEvictNone) {
   start({}, 2);
   writeFile(root_ / "lobb.xml", smallImage("lobb", 24));

@@ -96,5 +96,7 @@ TEST(SlurmLauncher, TheBatchScriptQuotesEveryWord) {
   EXPECT_NE(script.find("#SBATCH --cpus-per-task=2\n"), std::string::npos) << script;
   EXPECT_NE(script.find("exec srun --mpi=pmix /usr/bin/farm-render /out/3/job.xml -o '/out/3/a b.mkv' --threads 2\n"),
             std::string::npos)
-      << script;
+      << script;  EXPECT_EQ(script.find("--time"), std::string::npos) << "no limit asked: the partition's default";
+  spec.timeLimitSeconds = 61;  // a session's allocation (--session-max-hold): minutes, rounded up
+  EXPECT_NE(slurm.batchScript(spec).find("#SBATCH --time=2\n"), std::string::npos) << slurm.batchScript(spec);
 }

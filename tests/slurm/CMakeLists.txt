@@ -12,8 +12,8 @@ set_tests_properties(slurm_cluster_up PROPERTIES FIXTURES_SETUP slurm_cluster TI
 set_tests_properties(slurm_cluster_down PROPERTIES FIXTURES_CLEANUP slurm_cluster TIMEOUT 60
   ENVIRONMENT "VOLFARM_SLURM_DIR=${VOLFARM_SLURM_DIR};VOLFARM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
-volfarm_test_executable(slurm_tests slurm_test.cpp)
-target_link_libraries(slurm_tests PRIVATE farm GTest::gtest_main)
+volfarm_test_executable(slurm_tests slurm_test.cpp slurm_session_test.cpp)
+target_link_libraries(slurm_tests PRIVATE farm SQLite::SQLite3 GTest::gtest_main)
 target_include_directories(slurm_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(slurm_tests PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
 add_dependencies(slurm_tests farm-scheduler farm-client farm-render farm-assemble)

@@ -10,33 +10,11 @@
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
 #include "tests/scheduler/reference_run.h"
+#include "tests/slurm/slurm_cluster.h"
 
 using namespace farmtest;
 
 namespace {
-
-// Why the cluster cannot be here (the fixture's note beside its folder, the
-// one SLURM_CONF is in: not root, no Slurm), or "".
-std::string whyNoSlurm() {
-  const char* conf = getenv("SLURM_CONF");
-  if (!conf) return "run under CTest, which brings the local cluster up (SLURM_CONF)";
-  const fs::path skip = fs::path(conf).parent_path().string() + ".skip";
-  return fs::exists(skip) ? readFile(skip) : "";
-}
-
-#define REQUIRE_SLURM()                                                         \
-  if (const std::string why = whyNoSlurm(); !why.empty()) GTEST_SKIP() << why; \
-  ASSERT_EQ(run({"scontrol", "ping"}, 20).exitCode, 0) << "the local cluster is not up"
-
-std::string sbatchId(const Outcome& r) {
-  std::string id = r.out.substr(0, r.out.find_first_of(";\n"));
-  return id;
-}
-
-// Polls squeue until the job has left it (sbatch --wait polls slowly).
-bool waitForSlurmJob(const std::string& id, double seconds) {
-  return eventually([&] { return run({"squeue", "-h", "-j", id}, 20).out.find(id) == std::string::npos; }, seconds);
-}
 
 std::vector<farm::ImageRGB8> frames(const fs::path& video) { return decodedFrames(video); }
 fs::path localRun(Farm& farm, const std::string& xml, const std::string& name) {

@@ -1,0 +1,144 @@
+// Warm sessions under Slurm, on the local cluster (a CTest fixture brings it
+// up and down): a session is one allocation (`srun farm-render --serve`) that
+// takes a job's tasks one after another and writes what a cold run writes,
+// leaves the queue after its idle time, costs its task one retry when it is
+// killed, and is not left running unknown by a scheduler that restarts.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <regex>
+
+#include "tests/scheduler/farm_harness.h"
+#include "tests/scheduler/front_door_jobs.h"
+#include "tests/scheduler/reference_run.h"
+#include "tests/scheduler/session_probes.h"
+#include "tests/slurm/slurm_cluster.h"
+
+using namespace farmtest;
+
+namespace {
+
+// The Slurm job of a session, once it runs ("session N: runs on NODE (slurm:ID)"); "" before.
+std::string allocationOf(const Farm& farm, const std::string& session) {
+  const std::string log = farm.schedulerLog();
+  const std::regex runs("session " + session + ": runs on [^ ]+ \\(slurm:([0-9]+)\\)");
+  std::smatch m;
+  return std::regex_search(log, m, runs) ? m[1].str() : "";
+}
+
+std::string squeueState(const std::string& job) { return run({"squeue", "-h", "-j", job, "-o", "%T"}, 20).out; }
+
+std::string scontrolField(const std::string& job, const std::string& key) {
+  const std::string out = run({"scontrol", "-o", "show", "job", job}, 20).out;
+  const size_t at = out.find(" " + key + "=");
+  if (at == std::string::npos) return "";
+  const size_t from = at + key.size() + 2;
+  return out.substr(from, out.find_first_of(" \n", from) - from);
+}
+
+std::vector<std::string> slurmSessionArgs(std::vector<std::string> more = {}) {
+  std::vector<std::string> args = {"--launcher", "slurm", "--sessions"};
+  args.insert(args.end(), more.begin(), more.end());
+  return args;
+}
+
+}  // namespace
+
+TEST(SlurmSessions, AJobsTasksRunInOneAllocationAndWriteTheColdRunsFrames) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions", slurmSessionArgs({"--chunk-frames", "10"}));
+  farm.start();
+  const std::string xml = smallVideo(2);  // 20 frames: 2 render tasks + assembly
+  const std::string id = farm.submit(xml);
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 1u) << farm.schedulerLog();
+  for (const auto& [task, n] : attemptsPerTask(farm.dir / "queue.sqlite", std::stoi(id))) EXPECT_EQ(n, 1) << task;
+  const std::string job = allocationOf(farm, started[0]);
+  ASSERT_FALSE(job.empty()) << "the session is a Slurm allocation\n" << farm.schedulerLog();
+  EXPECT_EQ(countOf(farm.schedulerLog(), "launched slurm:"), 0u) << "no render task was a batch job of its own";
+  // The second task ran warm: the allocation's ranks held a time step of the first.
+  const fs::path logFile = farm.dir / "out" / "sessions" / ("session-" + started[0] + ".log");
+  const std::regex second("task 1/1#1 ended \\(exit code 0\\) in [0-9.]+ s; rank 0's steps: [1-9][0-9]* held");
+  EXPECT_TRUE(eventually([&] { return std::regex_search(readFile(logFile), second); }, 10)) << readFile(logFile);
+  EXPECT_NE(readFile(logFile).find("task 1/0#1 ended (exit code 0)"), std::string::npos) << readFile(logFile);
+  // Idle, it holds its allocation (--session-idle 30 under Slurm by default).
+  EXPECT_NE(squeueState(job).find("RUNNING"), std::string::npos) << "the allocation is held while idle";
+  expectSingleRunsFrames(farm, id, xml, 20);
+}
+
+TEST(SlurmSessions, AnIdleAllocationLeavesTheQueueAfterTheIdleTime) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions-idle", slurmSessionArgs({"--session-idle", "2", "--session-max-hold", "600"}));
+  farm.start();
+  const std::string xml = smallImage();
+  const std::string id = farm.submit(xml);
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 1u) << farm.schedulerLog();
+  const std::string job = allocationOf(farm, started[0]);
+  ASSERT_FALSE(job.empty()) << farm.schedulerLog();
+  EXPECT_TRUE(waitForSlurmJob(job, 30)) << "the idle allocation is still in the queue\n" << farm.schedulerLog();
+  EXPECT_NE(farm.schedulerLog().find("session " + started[0] + " (2 ranks, 1 tasks): idle for"), std::string::npos)
+      << farm.schedulerLog();
+  // It ended cleanly (told to end, not killed), within the time limit --session-max-hold gave it: 600 s + 300 s.
+  EXPECT_EQ(scontrolField(job, "JobState"), "COMPLETED");
+  EXPECT_EQ(scontrolField(job, "TimeLimit"), "00:15:00");
+  // The image is the cold run's, byte for byte.
+  const fs::path out = farm.dir / "fetched.png";
+  ASSERT_EQ(farm.client({"fetch", id, "-o", out.string()}).exitCode, 0);
+  EXPECT_EQ(readFile(out), readFile(singleRun(farm.dir, xml, "single.png")));
+}
+
+TEST(SlurmSessions, AKilledAllocationCostsItsTaskOneRetryInAFreshOne) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions-kill", slurmSessionArgs({"--chunk-frames", "20"}));
+  farm.start();
+  const std::string xml = smallVideo(6, "tour", 96, 64);  // 60 frames: 3 tasks
+  const std::string id = farm.submit(xml);
+  const std::string session = runningSession(farm, "1/1", 120);
+  ASSERT_FALSE(session.empty()) << farm.status(id) << farm.schedulerLog();
+  const std::string job = allocationOf(farm, session);
+  ASSERT_FALSE(job.empty()) << farm.schedulerLog();
+  for (pid_t p : ranksOf(session)) kill(p, SIGSTOP);  // caught mid-task whatever the machine's speed
+  ASSERT_EQ(run({"scancel", "--signal=KILL", "--full", job}, 20).exitCode, 0);
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
+  const auto n = attemptsPerTask(farm.dir / "queue.sqlite", std::stoi(id));
+  EXPECT_EQ(n.at(1), 2) << farm.status(id);
+  EXPECT_EQ(n.at(0), 1);
+  EXPECT_EQ(n.at(2), 1);
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 2u) << "the retry ran in a fresh allocation\n" << farm.schedulerLog();
+  EXPECT_NE(allocationOf(farm, started[1]), job);
+  EXPECT_NE(farm.schedulerLog().find("session " + session + ": ended during task 1/1#1"), std::string::npos)
+      << farm.schedulerLog();
+  EXPECT_TRUE(waitForSlurmJob(job, 10));
+  EXPECT_TRUE(eventually([&] { return ranksOf(session).empty(); }, 10)) << "the killed session's ranks are gone";
+  expectSingleRunsFrames(farm, id, xml, 60);
+}
+
+TEST(SlurmSessions, ARestartedSchedulerEndsAnAllocationNoRecordNames) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions-restart", slurmSessionArgs({"--session-idle", "120"}));
+  farm.start();
+  const std::string id = farm.submit(smallImage());
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 1u);
+  const std::string job = allocationOf(farm, started[0]);
+  ASSERT_FALSE(job.empty()) << farm.schedulerLog();
+  ASSERT_NE(squeueState(job).find("RUNNING"), std::string::npos);
+  // Killed as if between sbatch and the session's record: only Slurm knows the allocation, by its name.
+  farm.kill9();
+  fs::remove(farm.dir / "out" / "sessions" / ("session-" + started[0] + ".launch"));
+  farm.start();
+  EXPECT_TRUE(eventually(
+      [&] { return farm.schedulerLog().find("ending session launch slurm:" + job + " ") != std::string::npos; }, 10))
+      << farm.schedulerLog();
+  EXPECT_TRUE(waitForSlurmJob(job, 15)) << "an allocation was left running unknown";
+  EXPECT_TRUE(eventually([&] { return ranksOf(started[0]).empty(); }, 10));
+  // The next job starts an allocation of its own.
+  const std::string next = farm.submit(smallImage("again"));
+  ASSERT_EQ(farm.client({"watch", next}).exitCode, 0) << farm.schedulerLog();
+  EXPECT_EQ(sessionsStarted(farm).size(), 2u);
+}
