@@ -81,6 +81,8 @@ struct Launchers {
     if (config.sessions) {
       SessionLauncherOptions o;
       o.listen = "tcp://" + hostOf(sockets.workerBound) + ":*";  // beside the worker endpoint, which the nodes reach
+      // Dialled where the nodes dial the worker endpoint (--worker-endpoint: bound on 0.0.0.0, say, and named by a host).
+      if (sockets.workerEndpoint != sockets.workerBound) o.advertise = "tcp://" + hostOf(sockets.workerEndpoint) + ":*";
       if (!config.insecure) o.serverPublicKey = sockets.keys.publicKey, o.serverSecretKey = sockets.keys.secretKey;
       o.farmRender = config.farmRender;
       o.stateDir = config.outputRoot + "/sessions";

@@ -340,7 +340,7 @@ struct SessionLauncher::State {
       out << s.launchId << "\n" << s.id << "\n" << s.token << "\n" << s.shape << "\n" << s.ranks << "\n" << s.hosts
           << "\n" << s.current << "\n" << (t == tasks.end() ? "" : t->second.name) << "\n";
       for (const std::string& d : s.datasets) out << d << "\t";
-      out << "\n" << s.startedAt << "\n";
+      out << "\n" << std::to_string(s.startedAt) << "\n";  // the steady clock: the same for a successor on this machine
     }
     fs::rename(tmp, path);
   }
@@ -376,6 +376,8 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
   const std::string bound = st.socket.get(zmq::sockopt::last_endpoint);
   std::ofstream(keptPath) << bound << "\n";
   st.endpoint = st.options.advertise.empty() ? bound : st.options.advertise;
+  if (st.endpoint.size() > 2 && st.endpoint.compare(st.endpoint.size() - 2, 2, ":*") == 0)  // the bound port
+    st.endpoint = st.endpoint.substr(0, st.endpoint.size() - 1) + bound.substr(bound.rfind(':') + 1);
 
   // Sessions an earlier scheduler left running: followed again when they can
   // reach this one (same endpoint), else ended. None is left running unknown.
@@ -451,8 +453,9 @@ SessionLauncher::~SessionLauncher() {
       if (s.current.empty()) s.state = "ending", idle.push_back(s.launchId);
   }
   const double until = wallNow() + 3;
+  const auto pace = std::chrono::duration<double>(std::max(0.05, inner_.pollSeconds()));  // Slurm: squeue once a second
   while (!idle.empty() && wallNow() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(pace);
     std::vector<std::string> still;
     for (auto& [id, p] : inner_.poll(idle))
       if (p.status == LaunchStatus::Running || p.status == LaunchStatus::Pending) still.push_back(id);

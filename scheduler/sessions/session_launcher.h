@@ -54,7 +54,7 @@ namespace scheduler {
 
 struct SessionLauncherOptions {
   std::string listen = "tcp://127.0.0.1:*";  // the session endpoint
-  std::string advertise;                     // what sessions dial ("": the bound address)
+  std::string advertise;                     // what sessions dial ("": the bound address; a port "*": the bound port)
   std::string serverPublicKey, serverSecretKey;  // Z85 CURVE pair; empty: no CURVE
   std::string farmRender;                    // launches of this program are render tasks
   std::string stateDir;                      // session records and logs

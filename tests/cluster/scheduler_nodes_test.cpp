@@ -127,8 +127,9 @@ namespace {
 std::string longVideo() { return smallVideo(64, "long-tour", 160, 120); }
 
 // The farm-render processes of one farm's tasks on every node (the nodes' PID
-// namespaces are inside this one): those whose command line names the farm's folder.
-std::vector<pid_t> farmRenders(const fs::path& farmDir) {
+// namespaces are inside this one): those whose command line names the farm's
+// folder (a warm session's: the farm's session endpoint, tcp://HEAD:PORT).
+std::vector<pid_t> farmRenders(const std::string& farmDir) {
   std::vector<pid_t> pids;
   for (const auto& e : fs::directory_iterator("/proc")) {
     const std::string name = e.path().filename();
@@ -137,7 +138,7 @@ std::vector<pid_t> farmRenders(const fs::path& farmDir) {
     std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
     if (argv0.size() >= 11 && argv0.compare(argv0.size() - 11, 11, "farm-render") == 0 &&
-        cmdline.find(farmDir.string()) != std::string::npos)
+        cmdline.find(farmDir) != std::string::npos)
       pids.push_back(std::stoi(name));
   }
   return pids;
@@ -150,9 +151,13 @@ void signalAll(const std::vector<pid_t>& pids, int sig) {
 // Submits the long video, waits until its task runs on node1 and node2 and has
 // done some frames, then `breakNode2`; the job must finish with the single
 // run's frames, its retry never on node2. Returns the seconds from the failure
-// to the retry's launch.
-double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, const std::string& how) {
-  Farm farm(launcher + "-" + how, onTheNodes(cluster, launcher, 4));
+// to the retry's launch. `sessions`: the task runs in a warm session (under
+// Slurm: an allocation of its own), and the retry in a fresh one.
+double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, const std::string& how,
+                        bool sessions = false) {
+  std::vector<std::string> args = onTheNodes(cluster, launcher, 4);
+  if (sessions) args.push_back("--sessions");
+  Farm farm(launcher + "-" + how + (sessions ? "-sessions" : ""), args);
   farm.start();
   const std::string id = farm.submit(longVideo());
   EXPECT_TRUE(eventually(
@@ -170,7 +175,9 @@ double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, con
       << farm.status(id) << farm.schedulerLog();
   // Mid-task, whatever the machine's speed: the task's ranks are stopped while
   // node2 breaks, then go on (node1's into the failure).
-  const std::vector<pid_t> ranks = farmRenders(farm.dir);
+  std::string sessionEndpoint;
+  if (sessions) std::getline(std::ifstream(farm.dir / "out" / "sessions" / "endpoint"), sessionEndpoint);
+  const std::vector<pid_t> ranks = farmRenders(sessions ? sessionEndpoint : farm.dir.string());
   signalAll(ranks, SIGSTOP);
   EXPECT_EQ(ranks.size(), 4u) << "the task's 4 ranks run";
   EXPECT_EQ(farm.schedulerLog().find("attempt 1: done"), std::string::npos) << "the task ended before node2 was lost";
@@ -213,6 +220,10 @@ double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, con
   EXPECT_NE(whileRetrying.find("retried on the nodes left"), std::string::npos) << whileRetrying;
   std::printf("%s under %s: %.1f s from the failure to the retry's launch\n%s", how.c_str(), launcher.c_str(), toRetry,
               whileRetrying.c_str());
+  if (sessions) {
+    EXPECT_EQ(countOf(log, ": started for "), 2u) << "the retry ran in a fresh session\n" << log;
+    EXPECT_NE(log.find(": ended during task 1/0#1"), std::string::npos) << log;
+  }
   EXPECT_EQ(farm.client({"fetch", id, "-o", (farm.dir / "long.mkv").string()}).exitCode, 0);
   expectSameVideo(farm.dir / "long.mkv", reference(longVideo(), "long.mkv"));
   return toRetry;
@@ -223,6 +234,11 @@ double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, con
 TEST(ALostNode, ACrashUnderSlurmCostsOneTask) {
   REQUIRE_CLUSTER();
   EXPECT_LE(loseNode2MidTask(cluster, "slurm", "fail-node"), 30);
+}
+
+TEST(ALostNode, ACrashUnderASlurmSessionCostsOneTask) {
+  REQUIRE_CLUSTER();
+  EXPECT_LE(loseNode2MidTask(cluster, "slurm", "fail-node", true), 30);
 }
 
 TEST(ALostNode, APartitionUnderSlurmCostsOneTask) {

@@ -337,13 +337,14 @@ TEST_F(WarmSession, ASessionCountAndAMaximumHoldBoundWhatSessionsHold) {
   EXPECT_EQ(sessions_->sessionsStarted(), 2);
 
   // --session-max-hold 6: a session that has held its ranks that long takes no task and ends once idle.
-  const auto begun = Clock::now();
   start({}, 0, 0, 6);
+  const auto begun = Clock::now();  // the session starts with its first task, just after
   ASSERT_EQ(warm(args("image.xml", root_ / "e.png"), "5/0"), 0);
   ASSERT_EQ(warm(args("image.xml", root_ / "f.png"), "6/0"), 0);
-  if (since(begun) < 5)  // else the machine was too slow to tell (a session's start is about 1 s)
+  if (since(begun) < 5) {  // else the machine was too slow to tell (a session's start is about 1 s)
     EXPECT_EQ(sessions_->sessionsStarted(), 1) << "within its hold, the session takes the next task";
-  std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, 6.2 - since(begun))));
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::max(0.0, 6.3 - since(begun))));
   ASSERT_EQ(warm(args("image.xml", root_ / "g.png"), "7/0"), 0);
   EXPECT_EQ(sessions_->sessionsStarted(), 2) << "past its hold, the session took no task";
   EXPECT_TRUE(eventually(

@@ -2,7 +2,8 @@
 // up and down): a session is one allocation (`srun farm-render --serve`) that
 // takes a job's tasks one after another and writes what a cold run writes,
 // leaves the queue after its idle time, costs its task one retry when it is
-// killed, and is not left running unknown by a scheduler that restarts.
+// killed, ends with its task when that is cancelled, and is not left running
+// unknown by a scheduler that restarts.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -141,4 +142,20 @@ TEST(SlurmSessions, ARestartedSchedulerEndsAnAllocationNoRecordNames) {
   const std::string next = farm.submit(smallImage("again"));
   ASSERT_EQ(farm.client({"watch", next}).exitCode, 0) << farm.schedulerLog();
   EXPECT_EQ(sessionsStarted(farm).size(), 2u);
+}
+
+TEST(SlurmSessions, CancelEndsTheAllocationOfItsTask) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions-cancel", slurmSessionArgs({"--chunk-frames", "1000"}));
+  farm.start();
+  const std::string id = farm.submit(smallVideo(60));  // 600 frames in one task
+  const std::string session = runningSession(farm, "1/0", 120);
+  ASSERT_FALSE(session.empty()) << farm.schedulerLog();
+  const std::string job = allocationOf(farm, session);
+  ASSERT_FALSE(job.empty()) << farm.schedulerLog();
+  ASSERT_EQ(farm.client({"cancel", id}).exitCode, 0);
+  EXPECT_TRUE(waitForSlurmJob(job, 30)) << "the cancelled task's allocation still runs";
+  EXPECT_TRUE(eventually([&] { return ranksOf(session).empty(); }, 15));
+  EXPECT_TRUE(eventually([&] { return !fs::exists(farm.jobFolder(id)); }, 15));
+  EXPECT_EQ(farm.client({"watch", id}).exitCode, 3);
 }
