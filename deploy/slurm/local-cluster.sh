@@ -136,6 +136,16 @@ node_cgroup() { echo "$CGROUP_ROOT/volfarm-$ID-$1"; }
 node_pid() { pid_of "$(node_dir "$1")/pid"; }
 node_state() { cat "$(node_dir "$1")/state" 2>/dev/null || echo none; }
 host_veth() { echo "vf${ID}n${1#node}"; }
+# Fixed link-layer addresses, as a real node's NIC keeps its MAC when the node
+# reboots: the other nodes' neighbour caches still hold a failed node's MAC
+# when it comes back, and with a new one their packets to it vanish until
+# those entries time out (launches on it fail with "Communication connection
+# failure" for seconds after heal-node). Locally administered (02:...).
+mac_of() {  # NAME|bridge  node|host
+  local k part
+  case $1 in bridge) k=0 part=255 ;; *) k=${1#node}; [ "$2" = node ] && part=0 || part=1 ;; esac
+  printf '02:%s:%s:%s:%02x:%02x\n' "${ID:0:2}" "${ID:2:2}" "${ID:4:2}" "$part" "$k"
+}
 
 check_node() {
   [[ $1 =~ ^node[0-9]+$ ]] && [ -d "$(node_dir "$1")" ] || die "no node '$1' (nodes: $(node_names | tr '\n' ' '))"
@@ -213,7 +223,7 @@ start_node() {
     echo "$pid" > "$cg/cgroup.procs"
   fi
   # Its link: a veth into the bridge, eth0 inside.
-  ip link add "$veth" type veth peer name "$peer"
+  ip link add "$veth" address "$(mac_of "$name" host)" type veth peer name "$peer" address "$(mac_of "$name" node)"
   ip link set "$peer" netns "$pid"
   ip link set "$veth" master "$BRIDGE" up
   nsenter -t "$pid" -n -- sh -c "ip link set lo up && ip link set $peer name eth0 && ip addr add $ip/24 dev eth0 && ip link set eth0 up"
@@ -367,7 +377,7 @@ up() {
   # shellcheck disable=SC1090
   . "$ENVFILE"
   if multi; then
-    ip link add "$BRIDGE" type bridge
+    ip link add "$BRIDGE" address "$(mac_of bridge)" type bridge  # fixed: not the lowest of its ports
     ip addr add "$HEAD_IP/24" dev "$BRIDGE"
     ip link set "$BRIDGE" up
   fi
@@ -476,8 +486,8 @@ heal_node() {
       start_node "$1"
       start_slurmd "$1"
       wait_node_in_slurm "$1" || die "$1 came back but Slurm does not take it (logs in $DIR/log)"
-      # A launch on it can still fail ("Communication connection failure")
-      # for a while: the next job's first step must not be the probe.
+      # Best effort: a one-task launch there works before this returns. (The
+      # other nodes reach it at once: it kept its MAC, mac_of.)
       for _ in $(seq 20); do
         SLURM_CONF=$CONF timeout 10 srun --quiet -N1 -w "$1" -t 1 true >/dev/null 2>&1 && break
         sleep 0.5

@@ -147,6 +147,17 @@ void signalAll(const std::vector<pid_t>& pids, int sig) {
   for (pid_t p : pids) kill(p, sig);
 }
 
+// What the task's attempts and the nodes' Slurm daemons said (every attempt's
+// srun and rank output is in the task's log), for a failure's message.
+std::string whatTheAttemptsSaw(const Cluster& cluster, const Farm& farm) {
+  std::string text = "--- the task's log (every attempt):\n" + readFile(farm.dir / "out" / "1" / "tasks" / "task-0.log");
+  for (const std::string& node : {"node1", "node3"}) {
+    const std::string log = readFile(cluster.dir / "log" / ("slurmd-" + node + ".log"));
+    text += "--- the end of slurmd-" + node + ".log:\n" + log.substr(log.size() > 6000 ? log.size() - 6000 : 0);
+  }
+  return text;
+}
+
 // Submits the long video, waits until its task runs on node1 and node2 and has
 // done some frames, then `breakNode2`; the job must finish with the single
 // run's frames, its retry never on node2. Returns the seconds from the failure
@@ -199,7 +210,7 @@ double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, con
   if (launcher == "slurm") {
     EXPECT_NE(retryLine.find("(not on node2: lost)"), std::string::npos) << retryLine;
     const size_t hello = log.find("attempt 2: farm-render pid");
-    EXPECT_NE(hello, std::string::npos) << log;
+    EXPECT_NE(hello, std::string::npos) << log << whatTheAttemptsSaw(cluster, farm);
     if (hello != std::string::npos) {
       EXPECT_EQ(log.substr(hello, log.find('\n', hello) - hello).find("node2"), std::string::npos) << log;
     }
@@ -207,7 +218,7 @@ double loseNode2MidTask(const Cluster& cluster, const std::string& launcher, con
     EXPECT_NE(retryLine.find("on 2 rank(s) on node1:2 (2 of its 4 ranks: nodes were lost)"), std::string::npos)
         << retryLine;
   }
-  EXPECT_EQ(log.find("attempt 3:"), std::string::npos) << "one retry\n" << log;
+  EXPECT_EQ(log.find("attempt 3:"), std::string::npos) << "one retry\n" << log << whatTheAttemptsSaw(cluster, farm);
   // What a user sees: the task's last error names node2 and the retry.
   EXPECT_NE(whileRetrying.find("node2 lost ("), std::string::npos) << whileRetrying;
   EXPECT_NE(whileRetrying.find("retried on the nodes left"), std::string::npos) << whileRetrying;
