@@ -28,6 +28,15 @@ inline std::vector<FrameSize> parseSizes(const std::string& text) {
   return sizes;
 }
 
+// "1gbit", "500mbit", "10gbit" (tc's units) in bits a second.
+inline double parseBitRate(const std::string& text) {
+  size_t used = 0;
+  const double value = std::stod(text, &used);
+  const std::string unit = text.substr(used);
+  const double scale = unit.rfind("gbit", 0) == 0 ? 1e9 : unit.rfind("mbit", 0) == 0 ? 1e6 : unit.rfind("kbit", 0) == 0 ? 1e3 : 1;
+  return value * scale;
+}
+
 // Parses the arguments of an MPI benchmark. On --help or a bad argument
 // world rank 0 prints, every rank finalises MPI, and the exit code to return
 // from main comes back.

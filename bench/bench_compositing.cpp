@@ -25,6 +25,8 @@
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 //   build/.../bench/bench_compositing --project --svg docs/scaling.svg   (one rank: 16-1024 nodes on paper)
 //   bench/compositing_on_nodes.sh (root: the simulated nodes, bare and tbf-limited links)
+//   build/.../bench/bench_compositing --remodel docs/benchmarks/compositing_on_nodes_3.txt
+//       (the model again on a recorded sitting's rows, from the inputs it printed)
 #include <CLI/CLI.hpp>
 #include <mpi.h>
 
@@ -40,6 +42,7 @@
 #include "bench/bench_args.h"
 #include "bench/bench_report.h"
 #include "bench/compositing_scene.h"
+#include "bench/remodel_sitting.h"
 #include "bench/scaling_model.h"
 #include "bench/svg_plot.h"
 #include "farm/core/huge_page_memory.h"
@@ -60,6 +63,7 @@ using Size = bench::FrameSize;
 using bench::loadAverage;
 using bench::median;
 using bench::parseSizes;
+using bench::parseBitRate;
 using bench::benchOrder;
 using bench::syntheticPartial;
 
@@ -155,15 +159,6 @@ double exchangeBytesPerSecond(const std::vector<int>& ranks) {
     if (i > 0) best = std::min(best, slowest);  // the first warms the connections
   }
   return double(bytes) * n / best;
-}
-
-// "1gbit", "500mbit", "10gbit" (tc's units) in bits a second.
-double parseBitRate(const std::string& text) {
-  size_t used = 0;
-  const double value = std::stod(text, &used);
-  const std::string unit = text.substr(used);
-  const double scale = unit.rfind("gbit", 0) == 0 ? 1e9 : unit.rfind("mbit", 0) == 0 ? 1e6 : unit.rfind("kbit", 0) == 0 ? 1e3 : 1;
-  return value * scale;
 }
 
 // The scaling model's inputs as this run measures them: the link's latency
@@ -329,7 +324,16 @@ int main(int argc, char** argv) {
   app.add_option("--project-ranks", projectRanks, "with --project: ranks per node");
   app.add_option("--render-seconds", render1, "with --project: one frame's render on one rank, seconds");
   app.add_option("--imbalance", imbalance, "with --project: the busiest rank's render over an even share");
+  std::vector<std::string> remodel;
+  app.add_option("--remodel", remodel,
+                 "the scaling model again on raw outputs of bench/compositing_on_nodes.sh (no compositing runs)");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
+  if (!remodel.empty()) {
+    if (me == 0)
+      for (const std::string& f : remodel) bench::remodelSitting(f);
+    MPI_Finalize();
+    return 0;
+  }
   const std::vector<Size> sizes = parseSizes(sizesText);
   if (project) {
     const bench::ScalingInputs in = measureInputs(1);
@@ -340,13 +344,12 @@ int main(int argc, char** argv) {
 
   if (!costOnly && ranks >= 2) {
     const NodeLayout layout(MPI_COMM_WORLD);
-    int ranksPerNode = 1;
-    for (int n = 0; n < layout.nodes(); ++n) ranksPerNode = std::max(ranksPerNode, int(layout.ranksOn(n).size()));
     if (layout.spansNodes()) pingPongPeer() = layout.ranksOn(1).front();
     // The simulated nodes share this machine's cores.
     const int cores = std::max(1, int(std::thread::hardware_concurrency()) / layout.nodes());
     bench::ScalingInputs startInputs = measureInputs(cores);
     startInputs.linksShareCores = layout.spansNodes();  // simulated nodes: one machine's cores copy every transfer
+    if (layout.spansNodes()) startInputs.sharedCores = int(std::max(1u, std::thread::hardware_concurrency()));
     // All ranks at once (a one-level strategy's round), and the node leaders alone (auto's level between nodes).
     std::vector<int> everyRank, leaders;  // every rank, the nodes in turn: each step of the ring crosses a link
     for (size_t i = 0; int(everyRank.size()) < ranks; ++i)
@@ -359,6 +362,7 @@ int main(int argc, char** argv) {
     const double linkLimit = linkRate.empty() ? 0 : parseBitRate(linkRate) / 8;
     startInputs.linkLimited = linkLimit > 0 && startInputs.linkBytesPerSecond > 0.7 * linkLimit;
     const bench::ScalingInputs& inputs = startInputs;
+    bench::SimulatedRun run{startInputs, linkLimit, exchangeAll, exchangeLeaders, bench::ranksOnNodes(layout), {}};
     if (me == 0) {
       std::printf("Compositing time per frame, P = %d, %s partials; each frame is followed by ping-pongs\n"
                   "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
@@ -383,13 +387,15 @@ int main(int argc, char** argv) {
                   inputs.linksShareCores ? ", the nodes share the cores" : "");
       if (!linkRate.empty())
         std::printf("links limited to %s: %s\n", linkRate.c_str(),
-                    inputs.linkLimited ? "the link sets the pace (a round: its busiest node's bytes in or out)"
+                    inputs.linkLimited ? "the link sets the pace (a round: its busiest node's bytes in or out), "
+                                         "unless the shared cores are slower"
                                        : "the cores copy slower than that, the limit does not bind");
       if (layout.spansNodes())
         std::printf("a ring of all ranks exchanging at once reaches %.2f GB/s together, of the node leaders %.2f: "
-                    "a round's bytes go at the pairs' pp out rates, at most that (each row scales it by its pp out "
-                    "against the link's)\n",
-                    exchangeAll / 1e9, exchangeLeaders / 1e9);
+                    "a round's bytes together go no faster (the shared cores; on bare links at most the pairs' pp "
+                    "out rates, and each row scales the ring by its pp out against the link's), a rank's no faster "
+                    "than its pp out; %d ranks composite on %d cores\n",
+                    exchangeAll / 1e9, exchangeLeaders / 1e9, ranks, inputs.sharedCores);
       std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "model ms",
                   "/meas", "msgs", "rounds", "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
@@ -421,6 +427,7 @@ int main(int argc, char** argv) {
         std::copy(local.pixels().begin(), local.pixels().end(), inPlace.pixels().begin());
       }
       const std::vector<int> order = benchOrder(layout, ranks);
+      run.order = order;
       for (const Variant& v : variants) {
         CompositeOptions opt;
         opt.strategy = farm::compositingByName().at(v.strategy);
@@ -490,31 +497,8 @@ int main(int argc, char** argv) {
         };
         // What the scaling model says of this row, with the link's bandwidth of this row's ping-pongs
         // (measured beside its frames: the same machine load).
-        bench::ScalingInputs inputs = startInputs;
-        if (maxBytes > 0 && bound(pps) > inputs.latencySeconds)
-          inputs.linkBytesPerSecond = double(maxBytes) / (bound(pps) - inputs.latencySeconds);
-        // A limited link sustains its rate; a ping-pong also gets tbf's burst (4 MB), which the frames,
-        // back to back, have drained.
-        if (inputs.linkLimited) inputs.linkBytesPerSecond = std::min(inputs.linkBytesPerSecond, linkLimit);
-        const bool twoLevel = v.strategy == "auto" && layout.spansNodes();
-        if (layout.spansNodes()) {
-          // Each pair of ranks in a round gets one flow's rate (a two-rank round runs at the ping-pong's: the
-          // compositor's pieces alternate with compositing), all pairs together what the ring gets (the cores).
-          const double pairs = (twoLevel ? layout.nodes() : ranks) / 2.0;
-          const double drift = inputs.linkBytesPerSecond / startInputs.linkBytesPerSecond;  // the load since
-          inputs.exchangeBytesPerSecond =
-              std::min(pairs * inputs.linkBytesPerSecond, (twoLevel ? exchangeLeaders : exchangeAll) * drift);
-        }
-        double model = 0;
-        if (shared) model = bench::withinNodeSeconds(ranks, s.w, s.h, inputs);
-        else if (twoLevel)
-          model = bench::compositeSeconds(layout.nodes(), ranksPerNode, s.w, s.h, v.f16, inputs);
-        else {
-          bench::PositionNodes where;  // within a node, a transfer goes at memory speed
-          for (int pos = 0; pos < ranks; ++pos) where.nodeOf.push_back(layout.nodeOf(order[size_t(pos)]));
-          where.rootPosition = int(std::find(order.begin(), order.end(), 0) - order.begin());
-          model = bench::messagesSeconds(v.strategy, ranks, s.w, s.h, v.f16, inputs, v.k, &where);
-        }
+        const double model = bench::simulatedRowSeconds(
+            run, {v.strategy, v.k, v.f16, s.w, s.h, double(maxBytes), maxBytes > 0 ? bound(pps) : 0});
         std::string label = v.label;
         if (v.label == "auto")
           label = "auto->" + (stats.strategy == "two-level" ? stats.withinNode + "+" + stats.betweenNodes : stats.strategy);

@@ -34,24 +34,40 @@ inline farm::PartialImage syntheticPartial(int w, int h, int rank, int ranks, bo
 }
 
 // A visibility order that is not rank order and, across nodes, keeps each
-// node's ranks together (what FrameRenderer's split gives).
-inline std::vector<int> benchOrder(const worker::NodeLayout& layout, int ranks) {
+// node's ranks together (what FrameRenderer's split gives). `ranksOn` holds
+// each node's ranks, ascending (NodeLayout's); one node: rank order shuffled.
+inline std::vector<int> benchOrder(const std::vector<std::vector<int>>& ranksOn) {
   std::mt19937 shuffle(5);
   std::vector<int> order;
-  if (!layout.spansNodes()) {
-    for (int i = 0; i < ranks; ++i) order.push_back(i);
+  if (ranksOn.size() <= 1) {
+    if (!ranksOn.empty()) order = ranksOn.front();
     std::shuffle(order.begin(), order.end(), shuffle);
     return order;
   }
   std::vector<int> nodes;
-  for (int n = 0; n < layout.nodes(); ++n) nodes.push_back(n);
+  for (int n = 0; n < int(ranksOn.size()); ++n) nodes.push_back(n);
   std::shuffle(nodes.begin(), nodes.end(), shuffle);
   for (int n : nodes) {
-    std::vector<int> r = layout.ranksOn(n);
+    std::vector<int> r = ranksOn[size_t(n)];
     std::shuffle(r.begin(), r.end(), shuffle);
     order.insert(order.end(), r.begin(), r.end());
   }
   return order;
+}
+
+inline std::vector<std::vector<int>> ranksOnNodes(const worker::NodeLayout& layout) {
+  std::vector<std::vector<int>> ranksOn;
+  for (int n = 0; n < layout.nodes(); ++n) ranksOn.push_back(layout.ranksOn(n));
+  return ranksOn;
+}
+
+inline std::vector<int> benchOrder(const worker::NodeLayout& layout, int ranks) {
+  if (!layout.spansNodes()) {
+    std::vector<int> all;
+    for (int i = 0; i < ranks; ++i) all.push_back(i);
+    return benchOrder(std::vector<std::vector<int>>{all});
+  }
+  return benchOrder(ranksOnNodes(layout));
 }
 
 }  // namespace bench

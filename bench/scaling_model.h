@@ -10,14 +10,14 @@
 //               partials and the frame (F (r + 1) bytes; a real node's memory bandwidth, where given)
 //   between(N) = the cost model (worker/compositing/cost_model.h) of the message strategy auto picks for
 //               N nodes, walked round by round with the link's latency and bandwidth and the same "over":
-//               a round costs its busiest rank's messages, bytes and pixels; where the links share the
-//               cores (the simulated nodes of one machine: every transfer is copied by the same two cores)
-//               a round's bytes are all its ranks' bytes at the rate of its pairs, each at one flow's rate
-//               (a ping-pong's: a two-rank round of the compositor gets no more, its pieces alternate with
-//               compositing), at most what a ring of those ranks exchanging at once gets together (the
-//               cores they share); the gather's bytes, which all go to one rank, at one flow's rate.
-//               Where a node's link is slower than the cores copy (a tbf limit), the link sets the pace:
-//               a round costs its busiest node's bytes in or out (the two directions are separate)
+//               a round costs its busiest rank's messages, bytes and pixels. That is the model of a real
+//               cluster (the projection). The simulated nodes of one machine share its cores, so the check
+//               against them takes the cores as an input: a round's wire time is the tightest of three
+//               limits, the busiest rank's bytes at one flow's rate (its ping-pong), a tbf-limited link's
+//               busiest node's bytes in or out at the limit (the two directions are separate), and all of
+//               the round's bytes at what the ranks reach exchanging at once (a ring, measured); and the
+//               ranks composite in turns where there are more of them than cores. The gather's bytes,
+//               which all go to one rank, at one flow's rate
 //
 // All inputs are measured (the link by a ping-pong of its own, "over" and
 // copy rates on one core) or, for a real interconnect, taken from published
@@ -42,6 +42,7 @@ struct ScalingInputs {
   double overSecondsPerPixel = 2e-9;  // one "over" of an RGBA float pixel, one core
   double copyBytesPerSecond = 5e9;    // memory a core reads and writes
   int coresPerNode = 2;
+  int sharedCores = 0;                // the simulated cluster: the machine's cores, which all nodes' ranks share
   double nodeMemoryBytesPerSecond = 0;  // what a node's cores read and write together (0: copy x cores)
   bool linksShareCores = false;       // the simulated cluster: the round's transfers share the cores
   bool linkLimited = false;           // ... and each node's link is slower than the cores copy (tbf): the link,
@@ -90,24 +91,35 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
   for (int r = 0; r < plan.rounds(); ++r) {
     double bytes = 0, localBytes = 0, messages = 0, pixels = 0;
     std::vector<double> out(size_t(ranks), 0), in_(size_t(ranks), 0);  // a node's bytes over its link
+    std::vector<double> rankOut(size_t(ranks), 0), rankIn(size_t(ranks), 0);  // a rank's bytes across a link
     for (int pos = 0; pos < ranks; ++pos) {
       const worker::PlanRound round = plan.round(pos, r);
       double mine = 0;
       for (const worker::Transfer& t : round.sends) {
         const double b = double(worker::maxPieceBytes(t.region, e));
         (local(pos, t.peer) ? localBytes : bytes) += b;
-        if (!local(pos, t.peer)) out[size_t(nodeOf(pos))] += b, in_[size_t(nodeOf(t.peer))] += b;
+        if (!local(pos, t.peer)) {
+          out[size_t(nodeOf(pos))] += b, in_[size_t(nodeOf(t.peer))] += b;
+          rankOut[size_t(pos)] += b, rankIn[size_t(t.peer)] += b;
+        }
       }
       for (const worker::Transfer& t : round.receives) mine += double(t.region.area());
       if (!round.receives.empty()) mine += double(round.keep.area());
       messages = std::max(messages, double(round.sends.size() + round.receives.size()));
       pixels = std::max(pixels, mine);
     }
-    const double rate = in.exchangeBytesPerSecond > 0 ? in.exchangeBytesPerSecond : in.linkBytesPerSecond;
-    const double busiestLink = std::max(*std::max_element(out.begin(), out.end()), *std::max_element(in_.begin(), in_.end()));
-    const double wire = in.linkLimited ? busiestLink / in.linkBytesPerSecond : bytes / rate;
+    const auto most = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+    // Three limits, the tightest sets the pace: one flow's rate for the busiest rank's bytes in or out;
+    // a limited link's rate for its busiest node's; the shared cores' rate (all ranks exchanging at
+    // once) for all of the round's bytes.
+    const double flow = std::max(most(rankOut), most(rankIn)) / in.linkBytesPerSecond;
+    const double link = in.linkLimited ? std::max(most(out), most(in_)) / in.linkBytesPerSecond : 0;
+    const double cores = in.exchangeBytesPerSecond > 0 ? bytes / in.exchangeBytesPerSecond : 0;
+    const double wire = std::max({flow, link, cores});
+    // Every rank composites its pieces at once: more ranks than the machine's cores take turns.
+    const double turns = in.sharedCores > 0 ? std::max(1.0, double(ranks) / in.sharedCores) : 1.0;
     seconds += messages * in.latencySeconds + wire + localBytes * 2 / in.copyBytesPerSecond +
-               pixels * in.overSecondsPerPixel;
+               pixels * in.overSecondsPerPixel * turns;
   }
   double gather = 0, localGather = 0, pieces = 0;
   const int root = nodes ? nodes->rootPosition : 0;
@@ -128,6 +140,73 @@ inline double compositeSeconds(int nodes, int r, int width, int height, bool flo
 inline double frameSeconds(double render1, double imbalance, int nodes, int r, int width, int height,
                            const ScalingInputs& in) {
   return render1 / (double(nodes) * r) * imbalance + compositeSeconds(nodes, r, width, height, false, in);
+}
+
+}  // namespace bench
+
+namespace bench {
+
+// One run of bench_compositing across the simulated nodes: what it measured
+// once (the link, the cores, the rings of simultaneous exchanges) and where
+// its ranks are. Enough to model any of its rows again from the raw output
+// (bench_compositing --remodel).
+struct SimulatedRun {
+  ScalingInputs start;                    // measured at the start; linksShareCores, linkLimited set
+  double linkLimit = 0;                   // a tbf limit, bytes a second (0: none)
+  double exchangeAll = 0;                 // a ring of every rank exchanging at once, bytes a second together
+  double exchangeLeaders = 0;             // ... of the node leaders alone
+  std::vector<std::vector<int>> ranksOn;  // each node's ranks
+  std::vector<int> order;                 // the visibility order (positions -> ranks)
+  int ranks() const {
+    int n = 0;
+    for (const auto& r : ranksOn) n += int(r.size());
+    return n;
+  }
+};
+
+// One row: the strategy and what its own ping-pong across the link measured
+// beside its frames (the same machine load).
+struct SimulatedRow {
+  std::string strategy;  // "binary-swap", "radix-k", "direct-send", "auto", "shared-memory"
+  int radixK = 4;
+  bool float16 = false;
+  int width = 0, height = 0;
+  double maxBytes = 0;      // the busiest sender's bytes
+  double ppOutSeconds = 0;  // a ping-pong of those bytes across the link, one way
+};
+
+inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& row) {
+  const int nodes = int(run.ranksOn.size()), ranks = run.ranks();
+  int ranksPerNode = 1;
+  for (const auto& r : run.ranksOn) ranksPerNode = std::max(ranksPerNode, int(r.size()));
+  ScalingInputs in = run.start;
+  // One flow's rate: this row's ping-pong (beside its frames, the same load).
+  const double flow = row.maxBytes > 0 && row.ppOutSeconds > in.latencySeconds
+                          ? row.maxBytes / (row.ppOutSeconds - in.latencySeconds)
+                          : in.linkBytesPerSecond;
+  // A limited link sustains its rate; a ping-pong also gets tbf's burst (4 MB), which the frames,
+  // back to back, have drained.
+  in.linkBytesPerSecond = in.linkLimited ? std::min(flow, run.linkLimit) : flow;
+  const bool spans = nodes > 1, twoLevel = row.strategy == "auto" && spans;
+  if (spans) {
+    // The shared cores copy every transfer, limited link or not: a round's bytes together go at most at
+    // the rate of a ring of its ranks exchanging at once, and on bare links at most one flow's rate per
+    // pair of ranks (a two-rank round runs at the ping-pong's: the compositor's pieces alternate with
+    // compositing), the ring scaled by the load since it was measured. Under a tbf limit a flow is the
+    // limit's, not the cores': the ring alone measures the cores then.
+    const double ring = twoLevel ? run.exchangeLeaders : run.exchangeAll, pairs = (twoLevel ? nodes : ranks) / 2.0;
+    in.exchangeBytesPerSecond =
+        in.linkLimited ? ring : std::min(pairs * flow, ring * flow / run.start.linkBytesPerSecond /* the load since */);
+  }
+  if (row.strategy == "shared-memory") return withinNodeSeconds(ranks, row.width, row.height, in);
+  if (twoLevel) return compositeSeconds(nodes, ranksPerNode, row.width, row.height, row.float16, in);
+  PositionNodes where;  // within a node, a transfer goes at memory speed
+  std::vector<int> nodeOfRank(size_t(ranks), 0);
+  for (int n = 0; n < nodes; ++n)
+    for (int r : run.ranksOn[size_t(n)]) nodeOfRank[size_t(r)] = n;
+  for (int pos = 0; pos < ranks; ++pos) where.nodeOf.push_back(nodeOfRank[size_t(run.order[size_t(pos)])]);
+  where.rootPosition = int(std::find(run.order.begin(), run.order.end(), 0) - run.order.begin());
+  return messagesSeconds(row.strategy, ranks, row.width, row.height, row.float16, in, row.radixK, &where);
 }
 
 }  // namespace bench
