@@ -54,7 +54,8 @@ const MarcherTable& marchersOf<FARM_PIPELINE_ACCESS>() {
       // The reference's one lane in SSE registers where the CPU has SSE4:
       // Highway's HWY_SCALAR spells its operations out (masks as bytes, NaN
       // tests in Min and Max, float products in double), 2x the instructions
-      // of a pre-integrated step (callgrind). The same operations, so the same bits.
+      // of a pre-integrated step (callgrind). Both instances are held to the double
+      // march (farm_reference_tests; farm_reference_tests_static for HWY_SCALAR's).
       if (hwy::SupportedTargets() & HWY_SSE4) t[kScalar][i] = reinterpret_cast<ErasedMarcher>(&N_SSE4::marchTileScalar<A, M>);
 #endif
 #if HWY_TARGETS & HWY_SSE4

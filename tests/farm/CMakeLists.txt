@@ -11,3 +11,8 @@ add_dependencies(farm_render_cli_tests farm-render)
 volfarm_test(farm_packet_tests SOURCES packet_marcher_test.cpp gradient_test.cpp test_scenes.cpp LIBS farm_core farm_io)
 # Every width of the inner loop against an independent march in double (isosurfaces: farm_isosurface).
 volfarm_test(farm_reference_tests SOURCES reference_march_test.cpp test_scenes.cpp LIBS farm_isosurface TIMEOUT 300)
+# The same against the double march with the CPU's targets hidden (the static
+# target's reference only: what a CPU without SSE4 runs).
+volfarm_test_executable(farm_reference_tests_static reference_march_test.cpp test_scenes.cpp static_target_main.cpp)
+target_link_libraries(farm_reference_tests_static PRIVATE farm_isosurface GTest::gtest)
+gtest_discover_tests(farm_reference_tests_static TEST_PREFIX "StaticTarget." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
