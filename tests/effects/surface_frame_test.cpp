@@ -7,6 +7,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 #include "farm/image/image_io.h"
 #include "farm/isosurface/isosurface.h"
@@ -53,8 +56,12 @@ fs::path outputDir() {
 
 // A translucent plate across the volume at a fifth of its height, in unit coordinates.
 std::string plateFile() {
+  // Written aside and renamed: the tests of this file run in parallel
+  // processes, and one must never read the file while another rewrites it.
   const fs::path p = outputDir() / "plate.obj";
-  std::ofstream(p) << "v 0.1 0.1 0.2\nv 0.9 0.1 0.2\nv 0.9 0.9 0.2\nv 0.1 0.9 0.2\nf 1 2 3 4\n";
+  const fs::path tmp = outputDir() / ("plate.obj." + std::to_string(getpid()));
+  std::ofstream(tmp) << "v 0.1 0.1 0.2\nv 0.9 0.1 0.2\nv 0.9 0.9 0.2\nv 0.1 0.9 0.2\nf 1 2 3 4\n";
+  fs::rename(tmp, p);
   return p.string();
 }
 

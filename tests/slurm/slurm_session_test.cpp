@@ -20,11 +20,21 @@ using namespace farmtest;
 namespace {
 
 // The Slurm job of a session, once it runs ("session N: runs on NODE (slurm:ID)"); "" before.
+// The session's Slurm job, from the scheduler's log: the session launcher
+// learns it at its Slurm poll (once a second), which can come after the task
+// has reported, so it is waited for.
 std::string allocationOf(const Farm& farm, const std::string& session) {
-  const std::string log = farm.schedulerLog();
   const std::regex runs("session " + session + ": runs on [^ ]+ \\(slurm:([0-9]+)\\)");
-  std::smatch m;
-  return std::regex_search(log, m, runs) ? m[1].str() : "";
+  std::string job;
+  eventually(
+      [&] {
+        const std::string log = farm.schedulerLog();
+        std::smatch m;
+        if (std::regex_search(log, m, runs)) job = m[1].str();
+        return !job.empty();
+      },
+      10);
+  return job;
 }
 
 std::string squeueState(const std::string& job) { return run({"squeue", "-h", "-j", job, "-o", "%T"}, 20).out; }
@@ -95,13 +105,14 @@ TEST(SlurmSessions, AKilledAllocationCostsItsTaskOneRetryInAFreshOne) {
   REQUIRE_SLURM();
   Farm farm("slurm-sessions-kill", slurmSessionArgs({"--chunk-frames", "20"}));
   farm.start();
-  const std::string xml = smallVideo(6, "tour", 96, 64);  // 60 frames: 3 tasks
+  // 60 frames: 3 tasks, each long enough (about a second here) to be caught running.
+  const std::string xml = smallVideo(6, "tour", 384, 256);
   const std::string id = farm.submit(xml);
   const std::string session = runningSession(farm, "1/1", 120);
   ASSERT_FALSE(session.empty()) << farm.status(id) << farm.schedulerLog();
+  for (pid_t p : ranksOf(session)) kill(p, SIGSTOP);  // caught mid-task whatever the machine's speed
   const std::string job = allocationOf(farm, session);
   ASSERT_FALSE(job.empty()) << farm.schedulerLog();
-  for (pid_t p : ranksOf(session)) kill(p, SIGSTOP);  // caught mid-task whatever the machine's speed
   ASSERT_EQ(run({"scancel", "--signal=KILL", "--full", job}, 20).exitCode, 0);
   ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
   const auto n = attemptsPerTask(farm.dir / "queue.sqlite", std::stoi(id));

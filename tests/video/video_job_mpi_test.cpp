@@ -7,7 +7,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -73,13 +72,13 @@ struct CliRun {
 };
 
 // mpirun -np 2 farm-render; one thread per rank, as the machine has 2 cores.
-CliRun farmRender(const fs::path& job, const fs::path& out, int groupSize, int ranks = 2, const std::string& extra = "") {
+CliRun farmRender(const fs::path& job, const fs::path& out, int groupSize, int ranks = 2) {
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
   setenv("OMPI_MCA_rmaps_base_oversubscribe", "1", 1);
   const std::string cmd = std::string(MPIEXEC) + " -np " + std::to_string(ranks) + " " + VOLFARM_BINARY_DIR "/worker/farm-render " +
                           job.string() + " -o " + out.string() + " --threads 1 --log-level info --group-size " +
-                          std::to_string(groupSize) + " " + extra + " 2>&1";
+                          std::to_string(groupSize) + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string log;
   char buf[4096];
@@ -246,68 +245,4 @@ TEST(VideoJobMpiPole, RolledFramesAreTheirViewsAndImageJobsOfThemMatchExactly) {
     EXPECT_TRUE(image.rgb == direct.rgb) << "the image job of the frame's view is that frame";
   }
   fs::remove(out);
-}
-
-// The video's first frame is rendered by both ranks together before the two
-// groups of one rank take the rest (the first finished frame comes sooner):
-// in a lossless segment it is, pixel for pixel, the image job of its view on
-// the same 2 ranks, and within one level of the one-rank frame; the frames
-// after it are the one-rank renders, and a chunk that starts later renders
-// its first frame in a group like every other. With a target the pilot comes
-// first and chooses that frame's setting too.
-TEST(VideoJobMpiFirstFrame, IsRenderedByEveryRankAsTheImageOfItsView) {
-  const fs::path jobPath = scratch("first.xml"), head = scratch("first-0-3.mkv"), later = scratch("first-4-7.mkv");
-  std::ofstream(jobPath) << kJob;
-  fs::remove(head), fs::remove(later);
-  const CliRun r = farmRender(jobPath, head, 1, 2, "--frames 0-3 --segment lossless");
-  ASSERT_EQ(r.exitCode, 0) << r.log;
-  EXPECT_NE(r.log.find("frame 0 rendered by every rank, before the render groups"), std::string::npos) << r.log;
-  EXPECT_NE(r.log.find("estimated psnr"), std::string::npos) << "the estimate still runs (after the first frame)";
-  const JobSpec job = parseJobFile(jobPath.string());
-  const FrameParams f0 = interpolateFrames(job).front();
-  char keyframe[512];
-  std::snprintf(keyframe, sizeof keyframe,
-                R"(<keyframe azimuth="%.9g" zenith="%.9g" zoom="%.9g" roll="%.9g" time="%.9g">)"
-                R"(<range index="2" color="#2a6fdb" alpha="0.3"/><range index="4" color="#f2c14e" alpha="0.8"/></keyframe>)",
-                f0.view.azimuth, f0.view.zenith, f0.view.zoom, f0.view.roll, f0.time);
-  const fs::path imageJob = scratch("first-image.xml"), png = scratch("first-image.png");
-  std::ofstream(imageJob) << R"(<job kind="image"><dataset source="gen:taylor-green" resolution="32" timesteps="3"/>)"
-                          << R"(<quality step="0.75"/><effects time-blend="true"/><transfer curves="6" sigma="0.05"/>)"
-                          << R"(<image width="96" height="64"/>)" << keyframe << "</job>";
-  fs::remove(png);
-  const CliRun ri = farmRender(imageJob, png, 0, 2);
-  ASSERT_EQ(ri.exitCode, 0) << ri.log;
-  ImageRGB8 first;
-  ASSERT_TRUE(decodeFrame(head.string(), 0, first));
-  const ImageRGB8 image = readPng(png.string());
-  ASSERT_EQ(first.rgb.size(), image.rgb.size());
-  EXPECT_TRUE(first.rgb == image.rgb) << "frame 0 is the 2-rank image of its view";
-  const ImageRGB8 oneRank = renderDirectly(job, 0);
-  int worst = 0;
-  for (size_t i = 0; i < first.rgb.size(); ++i) worst = std::max(worst, std::abs(int(first.rgb[i]) - int(oneRank.rgb[i])));
-  EXPECT_LE(worst, 1) << "P ranks = 1 rank within 1/255";
-  for (int index : {1, 3}) {
-    ImageRGB8 decoded;
-    ASSERT_TRUE(decodeFrame(head.string(), index, decoded)) << index;
-    EXPECT_TRUE(decoded.rgb == renderDirectly(job, index).rgb) << "frame " << index << " is a group's (one rank's)";
-  }
-
-  const CliRun rl = farmRender(jobPath, later, 1, 2, "--frames 4-7 --segment lossless");
-  ASSERT_EQ(rl.exitCode, 0) << rl.log;
-  EXPECT_EQ(rl.log.find("rendered by every rank"), std::string::npos) << rl.log;
-  ImageRGB8 fourth;
-  ASSERT_TRUE(decodeFrame(later.string(), 0, fourth));
-  EXPECT_TRUE(fourth.rgb == renderDirectly(job, 4).rgb) << "a later chunk's first frame is a group's";
-
-  std::string withTarget = kJob;
-  const std::string quality = R"(<quality step="0.75"/>)";
-  withTarget.replace(withTarget.find(quality), quality.size(), R"(<quality target-psnr="30"/>)");
-  const fs::path targetJob = scratch("first-target.xml"), targetOut = scratch("first-target.mkv");
-  std::ofstream(targetJob) << withTarget;
-  fs::remove(targetOut);
-  const CliRun rt = farmRender(targetJob, targetOut, 1, 2, "--frames 0-3 --segment lossless");
-  ASSERT_EQ(rt.exitCode, 0) << rt.log;
-  EXPECT_NE(rt.log.find("frame 0 rendered by every rank"), std::string::npos) << rt.log;
-  EXPECT_NE(rt.log.find("estimated psnr"), std::string::npos) << rt.log;
-  for (const fs::path& p : {head, later, png, targetOut}) fs::remove(p);
 }

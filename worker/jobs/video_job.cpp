@@ -19,7 +19,6 @@
 #include "worker/groups/job_groups.h"
 #include "worker/groups/ordered_frames.h"
 #include "worker/groups/render_groups.h"
-#include "worker/groups/step_handover.h"
 
 namespace worker {
 
@@ -99,10 +98,10 @@ class VideoSink {
     const auto start = std::chrono::steady_clock::now();
     encoder_.addFrame(f);
     encodeSeconds_ += seconds(start);
-    meter_.advance();  // first: the progress goes out before the preview is made
     // The frame exists already: hand it over and let the throttle drop it (due()
     // is for frames made only for the preview).
     if (frameDone_) frameDone_(firstFrame_ + i, f, i == frames_ - 1);
+    meter_.advance();
   }
   farm::VideoEncoder encoder_;
   farm::ProgressMeter meter_;
@@ -119,13 +118,12 @@ farm::VideoFileKind fileKind(const SpanFrames& s, const FrameSpan& span) {
 }
 
 void logWritten(const farm::JobSpec& job, const std::string& output, const SpanFrames& s, const VideoSink& sink,
-                const RenderGroups& groups, const FrameQueueResult& done, int byEveryRank) {
+                const RenderGroups& groups, const FrameQueueResult& done) {
   const int w = job.video.width, h = job.video.height;
   if (s.segment())
     spdlog::info("wrote {}: frames {}-{} of {}, {}x{} at {} fps", output, s.first, s.last, s.all, w, h, job.video.fps);
   else
     spdlog::info("wrote {}: {} frames {}x{} at {} fps", output, sink.written(), w, h, job.video.fps);
-  if (byEveryRank > 0) spdlog::info("frame {} rendered by every rank, before the render groups", s.first);
   if (groups.groupCount() > 1)
     for (int g = 0; g < groups.groupCount(); ++g)
       spdlog::info("group {} rendered {} frames", g, done.framesByGroup[size_t(g)].size());
@@ -143,36 +141,8 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   // Callers other than farm-render may leave the choice to us (job_groups.h).
   if (groupSize <= 0) groupSize = resolveGroupSize(job, *source, MPI_COMM_WORLD);
   RenderGroups groups(MPI_COMM_WORLD, groupSize);
-  // The video's first frame is rendered by all ranks of the task, before the
-  // groups split (docs/compositing.md, "Render groups"): the first finished
-  // frame comes sooner than from one group. Only frame 0 of the whole video:
-  // every other frame renders in a group, whatever the chunking.
-  std::shared_ptr<StepHandover> handover;
-  std::unique_ptr<FrameRenderer> everyRank;  // the first frame's
-  if (s.first == 0 && groups.groupCount() > 1) {
-    handover = std::make_shared<StepHandover>(source);
-    source = handover;
-    everyRank = std::make_unique<FrameRenderer>(MPI_COMM_WORLD, job, source);
-  }
   FrameRenderer renderer(groups.group(), job, source);
   if (job.dataset.prefetch) renderer.enablePrefetch(memoryBudgetPerRank(job, MPI_COMM_WORLD));
-  const bool targetFirst = bool(job.quality.targetPsnr);  // a target chooses the first frame's setting: its pilot first
-  if (everyRank) {
-    // Both renderers hold their steps at once where a target's pilot comes
-    // first; else the first frame's renderer ends before the groups load. A
-    // region the same in both is loaded once (step_handover.h).
-    const int frameSteps = stepsHeld(job.effects.timeBlend, source->timesteps());
-    const int steps = frameSteps * layersPerStep(job);
-    const bool same = everyRank->loadRegion() == renderer.loadRegion();
-    int fits = 1;
-    if (targetFirst && !same)
-      fits = heldVolumeBytes(everyRank->loadRegion(), steps) + heldVolumeBytes(renderer.loadRegion(), steps) <=
-             memoryBudgetPerRank(job, MPI_COMM_WORLD);
-    MPI_Allreduce(MPI_IN_PLACE, &fits, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    if (!fits) everyRank.reset();
-    if (same) handover->hold(renderer.loadRegion(), size_t(frameSteps) + 1);
-  }
-  const int queued = everyRank ? 1 : 0;  // frames of the span rendered before the queue
 
   // The accuracy: group 0's pilot over frames of the whole video (every chunk
   // of a job sees the same ones), then each frame checked in its group.
@@ -180,96 +150,54 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   std::vector<FrameRequest> requests;
   for (const farm::FrameParams& f : s.whole) requests.push_back(FrameRequest{f.view, f.time, f.ranges, -1, w, h});
   GroupPilot checker(renderer, job, [&](int i) { return requests[size_t(i)]; }, s.all, false);
-  const auto decide = [&] {
-    return decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
-                         videoPilotFrames(requests, source->timesteps(), job.effects.timeBlend,
-                                          pilotViewCount(job, kPilotFrames)),
-                         s.all, groups.groupCount(), keeping);
-  };
-  // Without a target the pilot only estimates: the first frame renders with
-  // the job's own setting before it, and is checked after it.
-  std::optional<JobQuality> quality;
-  std::optional<farm::AccuracyGuard> guard;
-  if (!everyRank || targetFirst) quality = decide(), guard.emplace(job.quality, quality->pilot);
+  const JobQuality quality =
+      decideQuality(job, groups.groupIndex() == 0 ? &checker : nullptr, MPI_COMM_WORLD,
+                    videoPilotFrames(requests, source->timesteps(), job.effects.timeBlend, pilotViewCount(job, kPilotFrames)), s.all,
+                    groups.groupCount(), keeping);
+  farm::AccuracyGuard guard(job.quality, quality.pilot);
 
   std::unique_ptr<VideoSink> sink;  // on world rank 0
   if (groups.worldRank() == 0) sink = std::make_unique<VideoSink>(job, output, fileKind(s, span), total, progress, s.first, frameDone);
   FrameOutbox outbox(MPI_COMM_WORLD, 0);  // on the other group roots
   std::unique_ptr<farm::JobOverlays> overlays;  // on group roots, which finish frames
   uint64_t overlayPixels = 0;
-  // A finished frame on a group root (or world rank 0): overlays, then to the file.
-  const auto finish = [&](farm::PartialImage& img, int at) {
-    const farm::FrameParams& fp = s.frames[size_t(at)];
-    const int index = s.first + at;
+  const FrameQueueResult done = runFrameQueue(groups, total, [&](const FrameContext& ctx) {
+    const farm::FrameParams& fp = s.frames[size_t(ctx.frame)];
+    if (sink) sink->takeArrived();
+    const int index = s.first + ctx.frame;  // in the whole video
+    if (job.quality.estimate && (index % kCheckEvery == 0 || ctx.frame == 0)) {
+      const farm::OutputAccuracy a = guard.check(checker, index);
+      if (groups.isGroupRoot())
+        spdlog::debug("frame {}: estimated psnr {:.2f} dB, p99.9 {:g} levels ({})", index, a.psnr, a.p999,
+                      farm::settingText(a.setting));
+    }
+    // Painted and converted before the next frame.
+    farm::PartialImage& img = renderer.renderInPlace(checker.request(index, guard.setting()));
+    if (ctx.poll) ctx.poll();
+    if (!groups.isGroupRoot()) return;
     if (!overlays) overlays = std::make_unique<farm::JobOverlays>(job, source->info());
     overlayPixels += overlays->paint(img, fp.time, index, fp.ranges);
     farm::ImageRGB8 rgb = farm::toRGB8(img, job.video.background);
     if (sink) {
-      sink->add(at, std::move(rgb));
+      sink->add(ctx.frame, std::move(rgb));
       sink->takeArrived();
     } else {
-      outbox.send(at, std::move(rgb));
+      outbox.send(ctx.frame, std::move(rgb));
     }
-  };
-  const auto checkFrame = [&](int index) {
-    const farm::OutputAccuracy a = guard->check(checker, index);
-    if (groups.isGroupRoot())
-      spdlog::debug("frame {}: estimated psnr {:.2f} dB, p99.9 {:g} levels ({})", index, a.psnr, a.p999,
-                    farm::settingText(a.setting));
-  };
-
-  farm::RenderStats firstStats;  // the first frame's renderer's, on this rank
-  if (everyRank) {
-    farm::QualitySetting setting = farm::settingOf(job.quality);
-    if (guard) {  // a target's: group 0 checks the frame (and may go finer), every rank renders it so
-      if (job.quality.estimate && groups.groupIndex() == 0) checkFrame(s.first);
-      if (groups.groupIndex() == 0) setting = guard->setting();
-      float knobs[3] = {float(setting.classification == farm::Classification::PreIntegrated), setting.step,
-                        setting.termination};
-      MPI_Bcast(knobs, 3, MPI_FLOAT, 0, MPI_COMM_WORLD);
-      setting = {knobs[0] != 0 ? farm::Classification::PreIntegrated : farm::Classification::Point, knobs[1], knobs[2]};
-    }
-    FrameRequest first = requests[size_t(s.first)];
-    first.quality = farm::withSetting(job.quality, setting);
-    farm::PartialImage& img = everyRank->renderInPlace(first);
-    if (groups.worldRank() == 0) finish(img, 0);
-    firstStats = everyRank->stats();
-    everyRank.reset();  // collective; its steps stay with the handover where the groups' renderer takes them
-    if (!guard) {
-      quality = decide(), guard.emplace(job.quality, quality->pilot);
-      if (job.quality.estimate && groups.groupIndex() == 0) checkFrame(s.first);
-    }
-  }
-
-  bool released = !handover;
-  const FrameQueueResult done = runFrameQueue(groups, total - queued, [&](const FrameContext& ctx) {
-    const int at = queued + ctx.frame;  // in the span
-    const int index = s.first + at;      // in the whole video
-    if (sink) sink->takeArrived();
-    if (job.quality.estimate && (index % kCheckEvery == 0 || at == 0)) checkFrame(index);
-    // Painted and converted before the next frame.
-    farm::PartialImage& img = renderer.renderInPlace(checker.request(index, guard->setting()));
-    if (!released) handover->release(), released = true;  // the groups' renderer holds its own steps now
-    if (ctx.poll) ctx.poll();
-    if (!groups.isGroupRoot()) return;
-    finish(img, at);
   });
-  if (handover) handover->release();
   outbox.finish();
 
   VideoJobResult result;
   result.frames = total;
   result.stats = renderer.stats();
-  result.stats += firstStats;
   result.stats.overlayPixels += overlayPixels;
-  const int mine = int(done.myFrames.size()) + (groups.worldRank() == 0 ? queued : 0);
-  if (sink) sink->takeRest(total - mine);
+  if (sink) sink->takeRest(total - int(done.myFrames.size()));
   result.accuracy = gatherAccuracy(
-      reportOf(*guard, *quality, checker, farm::processCpuSeconds() - cpuStart, result.stats.samples),
+      reportOf(guard, quality, checker, farm::processCpuSeconds() - cpuStart, renderer.stats().samples),
       groups.isGroupRoot(), MPI_COMM_WORLD);
   if (sink) {
     sink->close(job, result.accuracy);
-    logWritten(job, output, s, *sink, groups, done, queued);
+    logWritten(job, output, s, *sink, groups, done);
     result.stats.encodeSeconds += sink->encodeSeconds();
   }
   return result;
