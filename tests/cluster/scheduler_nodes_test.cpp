@@ -152,7 +152,7 @@ void signalAll(const std::vector<pid_t>& pids, int sig) {
 // srun and rank output is in the task's log), for a failure's message.
 std::string whatTheAttemptsSaw(const Cluster& cluster, const Farm& farm) {
   std::string text = "--- the task's log (every attempt):\n" + readFile(farm.dir / "out" / "1" / "tasks" / "task-0.log");
-  for (const std::string& node : {"node1", "node3"}) {
+  for (const std::string node : {"node1", "node3"}) {
     const std::string log = readFile(cluster.dir / "log" / ("slurmd-" + node + ".log"));
     text += "--- the end of slurmd-" + node + ".log:\n" + log.substr(log.size() > 6000 ? log.size() - 6000 : 0);
   }
