@@ -17,6 +17,7 @@
 
 #include "client/commands.h"
 #include "client/connection.h"
+#include "farm/core/fnv1a.h"
 #include "proto/wire.h"
 
 namespace client {
@@ -344,8 +345,7 @@ void addApi(httplib::Server& server, Farm& farm, const fs::path& setDir, PagePre
 // the page's origin (and with it what the page keeps in the browser's local
 // storage: the keyframes) is the same; any free port when that one is taken.
 int bindSetPort(httplib::Server& server, const fs::path& setDir) {
-  uint32_t h = 2166136261u;  // FNV-1a of the folder's path
-  for (const unsigned char c : setDir.string()) h = (h ^ c) * 16777619u;
+  const uint32_t h = farm::fnv1a32(setDir.string());
   const int preferred = 20000 + int(h % 10000);
   if (server.bind_to_port("127.0.0.1", preferred)) return preferred;
   return server.bind_to_any_port("127.0.0.1");

@@ -7,23 +7,24 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "farm/core/fnv1a.h"
+
 namespace farm {
 
 namespace {
 
 constexpr off_t kHashedFileBytes = 1 << 20;
 
-// FNV-1a: a change detector, not a digest against tampering.
 uint64_t contentHash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot be read any more");
-  uint64_t h = 1469598103934665603ull;
+  Fnv1a64 h;
   char buf[65536];
   while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    for (std::streamsize i = 0; i < in.gcount(); ++i) h = (h ^ uint8_t(buf[i])) * 1099511628211ull;
+    h.add(buf, std::size_t(in.gcount()));
     if (!in) break;
   }
-  return h;
+  return h.value();
 }
 
 }  // namespace

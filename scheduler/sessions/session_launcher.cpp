@@ -15,6 +15,7 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include "farm/core/fnv1a.h"
 #include "farm/job/dataset_identity.h"
 #include "farm/job/job_parser.h"
 #include "proto/curve_keys.h"
@@ -46,12 +47,10 @@ std::string argOf(const std::vector<std::string>& argv, const std::string& flag)
 
 bool isSessionId(const std::string& id) { return id.rfind(kPrefix, 0) == 0; }
 
-// FNV-1a of a text, 8 hex digits: stable across runs and builds.
+// 8 hex digits of a text, stable across runs and builds.
 std::string shortHash(const std::string& text) {
-  uint32_t h = 2166136261u;
-  for (unsigned char c : text) h = (h ^ c) * 16777619u;
   char hex[9];
-  std::snprintf(hex, sizeof hex, "%08x", h);
+  std::snprintf(hex, sizeof hex, "%08x", farm::fnv1a32(text));
   return hex;
 }
 

@@ -1,7 +1,7 @@
 volfarm_test(farm_core_tests
   SOURCES camera_test.cpp classification_test.cpp face_sampling_test.cpp opacity_test.cpp invariants_test.cpp
           transfer_test.cpp marschner_lobb_test.cpp bricks_test.cpp job_parser_test.cpp output_check_test.cpp
-          progress_test.cpp partial_image_test.cpp test_scenes.cpp
+          progress_test.cpp partial_image_test.cpp fnv1a_test.cpp test_scenes.cpp
   LIBS farm_core farm_samples)
 
 volfarm_test(farm_render_cli_tests SOURCES farm_render_cli_test.cpp LIBS farm_core TIMEOUT 300)

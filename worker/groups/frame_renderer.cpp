@@ -10,6 +10,7 @@
 #include "farm/accuracy/estimate_ghost_layer.h"
 #include "farm/accuracy/quality_setting.h"
 #include "farm/animation/time_sample.h"
+#include "farm/core/fnv1a.h"
 #include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
 #include "farm/samples/map_coding.h"
@@ -42,13 +43,10 @@ struct RankFrame {
 };
 
 uint64_t hashOf(const Decomposition& d) {
-  uint64_t h = 1469598103934665603ull;  // FNV-1a over the planes
+  farm::Fnv1a64 h;  // over the planes
   for (const Decomposition::Node& n : d.nodes())
-    for (int v : {n.axis, n.plane}) {
-      h ^= uint64_t(uint32_t(v));
-      h *= 1099511628211ull;
-    }
-  return h;
+    for (const int32_t v : {n.axis, n.plane}) h.add(&v, sizeof v);
+  return h.value();
 }
 
 // The largest node size whose ranks can each hold their node's box within
