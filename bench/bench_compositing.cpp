@@ -94,12 +94,11 @@ int& pingPongPeer() {
 // / 2), through a buffer kept from call to call, in huge pages as the
 // compositing buffers are (a ping-pong between 4 KiB pages is up to 1.5x
 // slower here).
-double pingPongSeconds(size_t bytes) {
+double pingPongSeconds(size_t bytes, int peer = pingPongPeer()) {
   static HugeBuffer buffer;
   buffer.reserve(std::max<size_t>(bytes, 1));
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
-  const int peer = pingPongPeer();
   MPI_Barrier(MPI_COMM_WORLD);
   const double t0 = MPI_Wtime();
   if (me == 0) {
@@ -132,33 +131,61 @@ unsigned long long coreBoundBytes(unsigned long long received, unsigned long lon
   return std::max(most, maxIn);
 }
 
-// The bytes a second that `ranks` reach together when each sends 8 MB to the
-// next of them and receives 8 MB from the one before, all at once (a ring):
-// where the nodes share one machine's cores, what a round of simultaneous
-// transfers gets. The fastest of several; the same on every rank.
-double exchangeBytesPerSecond(const std::vector<int>& ranks) {
+// The bytes a second that the ranks of `rings` reach together when each sends
+// 8 MB to the next of its ring and receives 8 MB from the one before, all rings
+// at once: where the nodes share one machine's cores, what a round of
+// simultaneous transfers gets (one ring of every rank: across the links; a
+// ring within each node: within the nodes). The fastest of several; the same
+// on every rank.
+double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings) {
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
   const size_t bytes = size_t(8) << 20;
   static HugeBuffer out, in;
   out.reserve(bytes);
   in.reserve(bytes);
-  const auto at = std::find(ranks.begin(), ranks.end(), me);
-  const int n = int(ranks.size());
+  int next = -1, previous = -1;
+  size_t exchanging = 0;
+  for (const std::vector<int>& ring : rings) {
+    const int n = int(ring.size());
+    if (n < 2) continue;
+    exchanging += size_t(n);
+    const auto at = std::find(ring.begin(), ring.end(), me);
+    if (at == ring.end()) continue;
+    const int pos = int(at - ring.begin());
+    next = ring[size_t((pos + 1) % n)], previous = ring[size_t((pos + n - 1) % n)];
+  }
   double best = 1e30;
   for (int i = 0; i < 7; ++i) {
     MPI_Barrier(MPI_COMM_WORLD);
     const double t0 = MPI_Wtime();
-    if (at != ranks.end() && n > 1) {
-      const int pos = int(at - ranks.begin());
-      MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, ranks[size_t((pos + 1) % n)], 11, in.data, int(bytes), MPI_BYTE,
-                   ranks[size_t((pos + n - 1) % n)], 11, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    }
+    if (next >= 0)
+      MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, next, 11, in.data, int(bytes), MPI_BYTE, previous, 11, MPI_COMM_WORLD,
+                   MPI_STATUS_IGNORE);
     double t = MPI_Wtime() - t0, slowest = 0;
     MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     if (i > 0) best = std::min(best, slowest);  // the first warms the connections
   }
-  return double(bytes) * n / best;
+  return exchanging ? double(bytes) * double(exchanging) / best : 0;
+}
+
+// One flow within a node (rank 0 and the next rank of its node) and every
+// node's ranks exchanging within their nodes at once, bytes a second: what a
+// transfer between two ranks of one node gets from Open MPI's shared-memory
+// transport while the nodes share the cores. Zero where no node has two ranks.
+struct WithinNodeRates {
+  double flow = 0, exchange = 0;
+};
+WithinNodeRates withinNodeRates(const NodeLayout& layout) {
+  if (layout.ranksOn(0).size() < 2) return {};
+  const int peer = layout.ranksOn(0)[1];
+  const size_t bytes = size_t(8) << 20;
+  pingPongSeconds(bytes, peer);
+  std::vector<double> times;
+  for (int i = 0; i < 6; ++i) times.push_back(pingPongSeconds(bytes, peer));
+  std::vector<std::vector<int>> rings;
+  for (int n = 0; n < layout.nodes(); ++n) rings.push_back(layout.ranksOn(n));
+  return {double(bytes) / *std::min_element(times.begin(), times.end()), exchangeBytesPerSecond(rings)};
 }
 
 // The scaling model's inputs as this run measures them: the link's latency
@@ -303,6 +330,11 @@ int main(int argc, char** argv) {
   std::string only;
   app.add_option("--sizes", sizesText, "frame sizes, WxH[,WxH...]");
   app.add_option("--repeat", repeat, "timed frames per case (median reported)");
+  int benchRounds = 1;
+  app.add_option("--rounds", benchRounds,
+                 "rounds of every case in turn, each of --repeat frames; each column the median of its rounds "
+                 "(spread: the slowest round's time over the fastest's)")
+      ->check(CLI::PositiveNumber);
   bool best = false;
   app.add_flag("--best", best,
                "report the fastest frame and the fastest ping-pongs instead of medians (on a loaded machine: "
@@ -327,10 +359,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> remodel;
   app.add_option("--remodel", remodel,
                  "the scaling model again on raw outputs of bench/compositing_on_nodes.sh (no compositing runs)");
+  bool markdown = false;
+  app.add_flag("--markdown", markdown, "with --remodel: the rows as docs/scaling.md's table");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   if (!remodel.empty()) {
     if (me == 0)
-      for (const std::string& f : remodel) bench::remodelSitting(f);
+      for (const std::string& f : remodel) bench::remodelSitting(f, markdown);
     MPI_Finalize();
     return 0;
   }
@@ -356,8 +390,13 @@ int main(int argc, char** argv) {
       for (int n = 0; n < layout.nodes(); ++n)
         if (i < layout.ranksOn(n).size()) everyRank.push_back(layout.ranksOn(n)[i]);
     for (int n = 0; n < layout.nodes(); ++n) leaders.push_back(layout.ranksOn(n).front());
-    const double exchangeAll = layout.spansNodes() ? exchangeBytesPerSecond(everyRank) : 0;
-    const double exchangeLeaders = layout.spansNodes() ? exchangeBytesPerSecond(leaders) : 0;
+    const double exchangeAll = layout.spansNodes() ? exchangeBytesPerSecond({everyRank}) : 0;
+    const double exchangeLeaders = layout.spansNodes() ? exchangeBytesPerSecond({leaders}) : 0;
+    if (layout.spansNodes()) {
+      const WithinNodeRates near = withinNodeRates(layout);
+      startInputs.localFlowBytesPerSecond = near.flow;
+      startInputs.localExchangeBytesPerSecond = near.exchange;
+    }
     // Links limited below what the cores copy: the measured bandwidth is near the limit, not below it.
     const double linkLimit = linkRate.empty() ? 0 : parseBitRate(linkRate) / 8;
     startInputs.linkLimited = linkLimit > 0 && startInputs.linkBytesPerSecond > 0.7 * linkLimit;
@@ -368,10 +407,11 @@ int main(int argc, char** argv) {
                   "between ranks 0 and 1 of the busiest sender's bytes (pp out: the bound) and of the busiest\n"
                   "receiver's (pp in: the root receives most of the frame in the gather), and of the busiest\n"
                   "node's received bytes over min(ranks, cores) (pp cores: ranks that share a core share its\n"
-                  "copies; %u cores here); %s of %d frames;\n"
+                  "copies; %u cores here); %s of %d frames; %d round(s) of every row in turn, each column the\n"
+                  "median of the rounds' (spread: the slowest round's time over the fastest's);\n"
                   "load average %s\n",
                   ranks, fullFrame ? "full-frame" : "overlapping column-band", std::max(1u, std::thread::hardware_concurrency()),
-                  best ? "the fastest (ratios of the fastest)" : "medians", repeat, loadAverage().c_str());
+                  best ? "the fastest (ratios of the fastest)" : "medians", repeat, benchRounds, loadAverage().c_str());
       if (layout.spansNodes()) {
         std::printf("on %d nodes (", layout.nodes());
         for (int n = 0; n < layout.nodes(); ++n)
@@ -396,9 +436,15 @@ int main(int argc, char** argv) {
                     "out rates, and each row scales the ring by its pp out against the link's), a rank's no faster "
                     "than its pp out; %d ranks composite on %d cores\n",
                     exchangeAll / 1e9, exchangeLeaders / 1e9, ranks, inputs.sharedCores);
-      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s   %s\n", "size", "P", "strategy",
+      if (inputs.localFlowBytesPerSecond > 0)
+        std::printf("within a node: one flow %.2f GB/s (8 MB between rank 0 and rank %d on %s), every node's ranks "
+                    "exchanging within their nodes at once %.2f GB/s together: a transfer between two ranks of one "
+                    "node goes no faster (Open MPI's shared-memory transport, on the shared cores)\n",
+                    inputs.localFlowBytesPerSecond / 1e9, layout.ranksOn(0)[1], layout.nodeName(0).c_str(),
+                    inputs.localExchangeBytesPerSecond / 1e9);
+      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "model ms",
-                  "/meas", "msgs", "rounds", "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
+                  "/meas", "msgs", "rounds", "spread", "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -428,7 +474,17 @@ int main(int argc, char** argv) {
       }
       const std::vector<int> order = benchOrder(layout, ranks);
       run.order = order;
-      for (const Variant& v : variants) {
+      // One round of a row: a warm-up frame, then `repeat` timed frames, each
+      // followed by its ping-pongs; the round's value of each column is the
+      // fastest (--best) or the median of its frames.
+      struct RowRound {
+        double time = 0, pp = 0, ppIn = 0, ppCore = 0, ratio = 0, ratioIn = 0, ratioCore = 0;
+        double split[6] = {};  // pack, wait, transfer, composite, rest, gather
+        unsigned long long maxBytes = 0, maxMsgs = 0;
+        int rounds = 0;
+        std::string label;
+      };
+      const auto runRound = [&](const Variant& v) {
         CompositeOptions opt;
         opt.strategy = farm::compositingByName().at(v.strategy);
         opt.radixK = v.k;
@@ -489,27 +545,58 @@ int main(int argc, char** argv) {
         }
         // Medians, or (--best) the fastest frame with its split, ratios of the fastest.
         const size_t fastest = size_t(std::min_element(times.begin(), times.end()) - times.begin());
-        const auto pick = [&](const std::vector<double>& v) { return best ? v[fastest] : median(v); };
-        const auto least = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
-        const auto bound = [&](const std::vector<double>& v) { return best ? least(v) : median(v); };
+        const auto pick = [&](const std::vector<double>& x) { return best ? x[fastest] : median(x); };
+        const auto least = [](const std::vector<double>& x) { return *std::min_element(x.begin(), x.end()); };
+        const auto bound = [&](const std::vector<double>& x) { return best ? least(x) : median(x); };
         const auto ratio = [&](const std::vector<double>& pp, const std::vector<double>& r) {
           return best ? (least(pp) > 0 ? least(times) / least(pp) : 0) : median(r);
         };
+        RowRound r;
+        r.time = pick(times), r.pp = bound(pps), r.ppIn = bound(ppIns), r.ppCore = bound(ppCores);
+        r.ratio = ratio(pps, ratios), r.ratioIn = ratio(ppIns, ratioIns), r.ratioCore = ratio(ppCores, ratioCores);
+        const double split[6] = {pick(pack), pick(wait), pick(transfer), pick(comp), pick(rest), pick(gather)};
+        std::copy(split, split + 6, r.split);
+        r.maxBytes = maxBytes, r.maxMsgs = maxMsgs, r.rounds = stats.rounds;
+        r.label = v.label;
+        if (v.label == "auto")
+          r.label = "auto->" + (stats.strategy == "two-level" ? stats.withinNode + "+" + stats.betweenNodes : stats.strategy);
+        return r;
+      };
+      // The rounds: every row once a round, in turn (every other round in the
+      // reverse order), so that a change of the machine's load between rounds
+      // meets every row alike.
+      std::vector<std::vector<RowRound>> rowRounds(variants.size());
+      for (int round = 0; round < benchRounds; ++round)
+        for (size_t i = 0; i < variants.size(); ++i) {
+          const size_t row = round % 2 ? variants.size() - 1 - i : i;
+          rowRounds[row].push_back(runRound(variants[row]));
+        }
+      for (size_t row = 0; row < variants.size(); ++row) {
+        const std::vector<RowRound>& rr = rowRounds[row];
+        // Each column the median of its rounds; the split that of the round of the median time.
+        const auto of = [&](double RowRound::*field) {
+          std::vector<double> x;
+          for (const RowRound& r : rr) x.push_back(r.*field);
+          return median(x);
+        };
+        std::vector<size_t> byTime(rr.size());
+        for (size_t i = 0; i < rr.size(); ++i) byTime[i] = i;
+        std::sort(byTime.begin(), byTime.end(), [&](size_t a, size_t b) { return rr[a].time < rr[b].time; });
+        const RowRound& mid = rr[byTime[byTime.size() / 2]];
+        const double time = of(&RowRound::time), pp = of(&RowRound::pp);
+        const double spread = rr[byTime.front()].time > 0 ? rr[byTime.back()].time / rr[byTime.front()].time : 0;
+        const Variant& v = variants[row];
         // What the scaling model says of this row, with the link's bandwidth of this row's ping-pongs
         // (measured beside its frames: the same machine load).
         const double model = bench::simulatedRowSeconds(
-            run, {v.strategy, v.k, v.f16, s.w, s.h, double(maxBytes), maxBytes > 0 ? bound(pps) : 0});
-        std::string label = v.label;
-        if (v.label == "auto")
-          label = "auto->" + (stats.strategy == "two-level" ? stats.withinNode + "+" + stats.betweenNodes : stats.strategy);
+            run, {v.strategy, v.k, v.f16, s.w, s.h, double(mid.maxBytes), mid.maxBytes > 0 ? pp : 0});
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
-                      s.w, s.h, ranks, label.c_str(),
-                      v.f16 ? "float16" : "float32", pick(times) * 1e3, bound(pps) * 1e3, ratio(pps, ratios),
-                      maxBytes / 1e6, bound(ppIns) * 1e3, ratio(ppIns, ratioIns), bound(ppCores) * 1e3,
-                      ratio(ppCores, ratioCores), model * 1e3, model / pick(times), maxMsgs, stats.rounds,
-                      pick(pack) * 1e3, pick(wait) * 1e3,
-                      pick(transfer) * 1e3, pick(comp) * 1e3, pick(rest) * 1e3, pick(gather) * 1e3);
+          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
+                      s.w, s.h, ranks, mid.label.c_str(), v.f16 ? "float16" : "float32", time * 1e3, pp * 1e3,
+                      of(&RowRound::ratio), mid.maxBytes / 1e6, of(&RowRound::ppIn) * 1e3, of(&RowRound::ratioIn),
+                      of(&RowRound::ppCore) * 1e3, of(&RowRound::ratioCore), model * 1e3, model / time, mid.maxMsgs,
+                      mid.rounds, spread, mid.split[0] * 1e3, mid.split[1] * 1e3, mid.split[2] * 1e3,
+                      mid.split[3] * 1e3, mid.split[4] * 1e3, mid.split[5] * 1e3);
       }
     }
     if (me == 0) std::printf("load average after: %s\n", loadAverage().c_str());

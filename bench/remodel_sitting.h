@@ -44,8 +44,9 @@ inline std::vector<std::vector<int>> ranksOnHosts(const std::string& hosts) {
 }  // namespace remodel
 
 // Prints every row with the file's model and the model now, and how many of
-// each link and layout are within 25 % of the measured time.
-inline void remodelSitting(const std::string& path) {
+// each link and layout are within 25 % of the measured time; `markdown`: the
+// rows as docs/scaling.md's table (the model now), then the counts.
+inline void remodelSitting(const std::string& path, bool markdown = false) {
   std::ifstream file(path);
   if (!file) throw std::runtime_error("cannot read " + path);
   SimulatedRun run;
@@ -56,8 +57,13 @@ inline void remodelSitting(const std::string& path) {
   };
   std::map<std::string, Count> counts;  // by link and layout, in the order met
   std::vector<std::string> groups;
-  std::printf("%s\n%-8s %-7s %-10s %-32s %9s %9s %6s %9s %6s\n", path.c_str(), "link", "layout", "size", "strategy",
-              "measured", "file ms", "/meas", "now ms", "/meas");
+  bool spreadColumn = false;  // sittings of several rounds: the slowest round over the fastest
+  if (markdown)
+    std::printf("| link | nodes × ranks | frame | strategy | ms/frame | ping-pong bound ms | ratio | model ms | "
+                "model / measured | rounds' spread |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  else
+    std::printf("%s\n%-8s %-7s %-10s %-32s %9s %9s %6s %9s %6s\n", path.c_str(), "link", "layout", "size", "strategy",
+                "measured", "file ms", "/meas", "now ms", "/meas");
   for (std::string line; std::getline(file, line);) {
     if (line.rfind("=== link: ", 0) == 0) {
       link = line.substr(10, line.find(';') - 10);
@@ -79,9 +85,14 @@ inline void remodelSitting(const std::string& path) {
     } else if (line.rfind("links limited to ", 0) == 0) {
       run.linkLimit = parseBitRate(line.substr(17, line.find(':') - 17)) / 8;
       run.start.linkLimited = line.find("the link sets the pace") != std::string::npos;
+    } else if (line.rfind("within a node: one flow ", 0) == 0) {
+      run.start.localFlowBytesPerSecond = remodel::after(line, "one flow ") * 1e9;
+      run.start.localExchangeBytesPerSecond = remodel::after(line, "at once ") * 1e9;
     } else if (line.rfind("a ring of all ranks", 0) == 0) {
       run.exchangeAll = remodel::after(line, "reaches ") * 1e9;
       run.exchangeLeaders = remodel::after(line, "of the node leaders ") * 1e9;
+    } else if (line.rfind("size ", 0) == 0) {
+      spreadColumn = line.find(" spread ") != std::string::npos;
     } else if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find('x') < 6) {
       // size P strategy... wire ms pp-out ratio MB-out pp-in ratio pp-cores ratio model /meas ...
       std::istringstream words(line);
@@ -92,6 +103,8 @@ inline void remodelSitting(const std::string& path) {
       wire = word;
       double ms = 0, ppOut = 0, ratio = 0, mbOut = 0, ppIn = 0, ratioIn = 0, ppCores = 0, ratioCores = 0, fileModel = 0;
       words >> ms >> ppOut >> ratio >> mbOut >> ppIn >> ratioIn >> ppCores >> ratioCores >> fileModel;
+      double fileRatio = 0, messages = 0, planRounds = 0, spread = 0;
+      if (spreadColumn) words >> fileRatio >> messages >> planRounds >> spread;
       SimulatedRow row;
       std::sscanf(size.c_str(), "%dx%d", &row.width, &row.height);
       row.float16 = wire == "float16";
@@ -110,8 +123,18 @@ inline void remodelSitting(const std::string& path) {
       c.within += r >= 0.75 && r <= 1.25;
       c.withinBefore += fileModel / ms >= 0.75 && fileModel / ms <= 1.25;
       c.lo = std::min(c.lo, r), c.hi = std::max(c.hi, r);
-      std::printf("%-8s %-7s %-10s %-32s %9.2f %9.2f %6.2f %9.2f %6.2f%s\n", link.c_str(), layout.c_str(), size.c_str(),
-                  strategy.c_str(), ms, fileModel, fileModel / ms, now, r, r < 0.75 || r > 1.25 ? " (out)" : "");
+      const char* out = r < 0.75 || r > 1.25 ? " (out)" : "";
+      if (markdown) {
+        std::string frame = size, nodesByRanks = layout;
+        frame.replace(frame.find('x'), 1, "×"), nodesByRanks.replace(nodesByRanks.find('x'), 1, "×");
+        char spreadText[16] = "";
+        if (spreadColumn) std::snprintf(spreadText, sizeof spreadText, "%.2f", spread);
+        std::printf("| %s | %s | %s | %s | %.1f | %.1f | %.2f | %.1f | %.2f%s | %s |\n", link.c_str(),
+                    nodesByRanks.c_str(), frame.c_str(), strategy.c_str(), ms, ppOut, ratio, now, r, out, spreadText);
+      } else {
+        std::printf("%-8s %-7s %-10s %-32s %9.2f %9.2f %6.2f %9.2f %6.2f%s\n", link.c_str(), layout.c_str(),
+                    size.c_str(), strategy.c_str(), ms, fileModel, fileModel / ms, now, r, out);
+      }
     }
   }
   int rows = 0, within = 0, before = 0;

@@ -17,7 +17,11 @@
 //               busiest node's bytes in or out at the limit (the two directions are separate), and all of
 //               the round's bytes at what the ranks reach exchanging at once (a ring, measured); and the
 //               ranks composite in turns where there are more of them than cores. The gather's bytes,
-//               which all go to one rank, at one flow's rate
+//               which all go to one rank, at one flow's rate. Transfers between two ranks of one node
+//               (a message strategy over all ranks) go at the rates measured within a node in the
+//               same run, where measured: the busiest rank's at one flow's (a ping-pong within
+//               node1), all of the round's at what every node's ranks reach exchanging at once (a
+//               ring within each node); else a memcpy's
 //
 // All inputs are measured (the link by a ping-pong of its own, "over" and
 // copy rates on one core) or, for a real interconnect, taken from published
@@ -39,6 +43,8 @@ struct ScalingInputs {
   double latencySeconds = 1.5e-6;     // one message across the link
   double linkBytesPerSecond = 12.5e9; // the link's bandwidth (100 Gbit/s)
   double exchangeBytesPerSecond = 0;  // linksShareCores: a round's bytes together, all its ranks at once
+  double localFlowBytesPerSecond = 0;      // one flow between two ranks of a node (0: a memcpy's rate)
+  double localExchangeBytesPerSecond = 0;  // all nodes' ranks exchanging within their nodes at once, together
   double overSecondsPerPixel = 2e-9;  // one "over" of an RGBA float pixel, one core
   double copyBytesPerSecond = 5e9;    // memory a core reads and writes
   int coresPerNode = 2;
@@ -92,6 +98,7 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
     double bytes = 0, localBytes = 0, messages = 0, pixels = 0;
     std::vector<double> out(size_t(ranks), 0), in_(size_t(ranks), 0);  // a node's bytes over its link
     std::vector<double> rankOut(size_t(ranks), 0), rankIn(size_t(ranks), 0);  // a rank's bytes across a link
+    std::vector<double> localOut(size_t(ranks), 0), localIn(size_t(ranks), 0);  // ... and within its node
     for (int pos = 0; pos < ranks; ++pos) {
       const worker::PlanRound round = plan.round(pos, r);
       double mine = 0;
@@ -101,6 +108,8 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
         if (!local(pos, t.peer)) {
           out[size_t(nodeOf(pos))] += b, in_[size_t(nodeOf(t.peer))] += b;
           rankOut[size_t(pos)] += b, rankIn[size_t(t.peer)] += b;
+        } else {
+          localOut[size_t(pos)] += b, localIn[size_t(t.peer)] += b;
         }
       }
       for (const worker::Transfer& t : round.receives) mine += double(t.region.area());
@@ -118,8 +127,12 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
     const double wire = std::max({flow, link, cores});
     // Every rank composites its pieces at once: more ranks than the machine's cores take turns.
     const double turns = in.sharedCores > 0 ? std::max(1.0, double(ranks) / in.sharedCores) : 1.0;
-    seconds += messages * in.latencySeconds + wire + localBytes * 2 / in.copyBytesPerSecond +
-               pixels * in.overSecondsPerPixel * turns;
+    // Within a node: the same two limits at the rates measured there, or a memcpy's (read and written once).
+    const double near = in.localFlowBytesPerSecond > 0
+                            ? std::max(std::max(most(localOut), most(localIn)) / in.localFlowBytesPerSecond,
+                                       in.localExchangeBytesPerSecond > 0 ? localBytes / in.localExchangeBytesPerSecond : 0)
+                            : localBytes * 2 / in.copyBytesPerSecond;
+    seconds += messages * in.latencySeconds + wire + near + pixels * in.overSecondsPerPixel * turns;
   }
   double gather = 0, localGather = 0, pieces = 0;
   const int root = nodes ? nodes->rootPosition : 0;
@@ -129,7 +142,9 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
     (near ? localGather : gather) += double(worker::maxPieceBytes(plan.finalRegion(pos), e));
     ++pieces;
   }
-  return seconds + pieces * in.latencySeconds + gather / in.linkBytesPerSecond + localGather * 2 / in.copyBytesPerSecond;
+  const double localGatherSeconds =
+      in.localFlowBytesPerSecond > 0 ? localGather / in.localFlowBytesPerSecond : localGather * 2 / in.copyBytesPerSecond;
+  return seconds + pieces * in.latencySeconds + gather / in.linkBytesPerSecond + localGatherSeconds;
 }
 
 // auto on N nodes of r ranks: two levels where a node has several ranks.
