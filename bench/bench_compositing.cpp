@@ -169,6 +169,29 @@ double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings) {
   return exchanging ? double(bytes) * double(exchanging) / best : 0;
 }
 
+// What every rank copying 32 MB at once reaches together (read and written),
+// bytes a second: where the nodes share one machine's memory and cores, what
+// all nodes' shared-memory levels get at once. The fastest of several; the
+// same on every rank.
+double everyRankCopyBytesPerSecond() {
+  const size_t bytes = size_t(32) << 20;
+  static HugeBuffer from, to;
+  from.reserve(bytes);
+  to.reserve(bytes);
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  double best = 1e30;
+  for (int i = 0; i < 6; ++i) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const double t0 = MPI_Wtime();
+    std::memcpy(to.data, from.data, bytes);
+    double t = MPI_Wtime() - t0, slowest = 0;
+    MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    best = std::min(best, slowest);
+  }
+  return 2.0 * double(bytes) * ranks / best;
+}
+
 // One flow within a node (rank 0 and the next rank of its node) and every
 // node's ranks exchanging within their nodes at once, bytes a second: what a
 // transfer between two ranks of one node gets from Open MPI's shared-memory
@@ -396,6 +419,8 @@ int main(int argc, char** argv) {
       const WithinNodeRates near = withinNodeRates(layout);
       startInputs.localFlowBytesPerSecond = near.flow;
       startInputs.localExchangeBytesPerSecond = near.exchange;
+      // Each node's shared-memory level gets its share of what the machine copies with every rank at once.
+      startInputs.nodeMemoryBytesPerSecond = everyRankCopyBytesPerSecond() / layout.nodes();
     }
     // Links limited below what the cores copy: the measured bandwidth is near the limit, not below it.
     const double linkLimit = linkRate.empty() ? 0 : parseBitRate(linkRate) / 8;
@@ -436,6 +461,10 @@ int main(int argc, char** argv) {
                     "out rates, and each row scales the ring by its pp out against the link's), a rank's no faster "
                     "than its pp out; %d ranks composite on %d cores\n",
                     exchangeAll / 1e9, exchangeLeaders / 1e9, ranks, inputs.sharedCores);
+      if (layout.spansNodes())
+        std::printf("every rank copying at once: %.1f GB/s together, a node's share %.1f GB/s: a node's shared-memory "
+                    "level moves its partials and frame no faster\n",
+                    inputs.nodeMemoryBytesPerSecond * layout.nodes() / 1e9, inputs.nodeMemoryBytesPerSecond / 1e9);
       if (inputs.localFlowBytesPerSecond > 0)
         std::printf("within a node: one flow %.2f GB/s (8 MB between rank 0 and rank %d on %s), every node's ranks "
                     "exchanging within their nodes at once %.2f GB/s together: a transfer between two ranks of one "

@@ -85,6 +85,8 @@ inline void remodelSitting(const std::string& path, bool markdown = false) {
     } else if (line.rfind("links limited to ", 0) == 0) {
       run.linkLimit = parseBitRate(line.substr(17, line.find(':') - 17)) / 8;
       run.start.linkLimited = line.find("the link sets the pace") != std::string::npos;
+    } else if (line.rfind("every rank copying at once: ", 0) == 0) {
+      run.start.nodeMemoryBytesPerSecond = remodel::after(line, "a node's share ") * 1e9;
     } else if (line.rfind("within a node: one flow ", 0) == 0) {
       run.start.localFlowBytesPerSecond = remodel::after(line, "one flow ") * 1e9;
       run.start.localExchangeBytesPerSecond = remodel::after(line, "at once ") * 1e9;

@@ -7,7 +7,8 @@
 //               each rank reads its tile of the r partials and writes it to the frame, laying r layers
 //               over each other: a frame's bytes F read, F / r written, and every pixel composited once
 //               per rank, on min(r, cores) cores at once, and no faster than the node's memory moves the r
-//               partials and the frame (F (r + 1) bytes; a real node's memory bandwidth, where given)
+//               partials and the frame (F (r + 1) bytes; a real node's memory bandwidth, where given; on the
+//               simulated nodes its share of what the machine copies with every rank at once, measured)
 //   between(N) = the cost model (worker/compositing/cost_model.h) of the message strategy auto picks for
 //               N nodes, walked round by round with the link's latency and bandwidth and the same "over":
 //               a round costs its busiest rank's messages, bytes and pixels. That is the model of a real
