@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <functional>
@@ -129,13 +131,27 @@ std::string longVideo() { return smallVideo(64, "long-tour", 160, 120); }
 // The farm-render processes of one farm's tasks on every node (the nodes' PID
 // namespaces are inside this one): those whose command line names the farm's
 // folder (a warm session's: the farm's session endpoint, tcp://HEAD:PORT).
+// A process's command line, NULs between the words; empty once it has ended.
+// Not through a stream: a process that ends between the listing of /proc and
+// the read makes read() fail with ESRCH, which libstdc++'s filebuf throws as
+// an exception ("basic_filebuf::underflow error reading the file: No such
+// process"; seen in a loop of these tests).
+std::string commandLineOf(const fs::path& procEntry) {
+  std::string text;
+  const int fd = ::open((procEntry / "cmdline").c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return text;
+  char buffer[4096];
+  for (ssize_t n; (n = ::read(fd, buffer, sizeof buffer)) > 0;) text.append(buffer, size_t(n));
+  ::close(fd);
+  return text;
+}
+
 std::vector<pid_t> farmRenders(const std::string& farmDir) {
   std::vector<pid_t> pids;
   for (const auto& e : fs::directory_iterator("/proc")) {
     const std::string name = e.path().filename();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream in(e.path() / "cmdline", std::ios::binary);
-    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string cmdline = commandLineOf(e.path());
     const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
     if (argv0.size() >= 11 && argv0.compare(argv0.size() - 11, 11, "farm-render") == 0 &&
         cmdline.find(farmDir) != std::string::npos)
