@@ -24,7 +24,8 @@
 //   mpirun --oversubscribe -np 4 build/.../bench/bench_compositing [--repeat 10]
 //   build/.../bench/bench_compositing --cost-model-only        (one rank is enough)
 //   build/.../bench/bench_compositing --project --svg docs/scaling.svg   (one rank: 16-1024 nodes on paper)
-//   bench/compositing_on_nodes.sh (root: the simulated nodes, bare and tbf-limited links)
+//   bench/compositing_on_nodes.sh (root: the simulated nodes, bare and tbf-limited links; each row the
+//       median of --rounds 5, every row once a round in turn, each round's fastest of --repeat 4 frames)
 //   build/.../bench/bench_compositing --remodel docs/benchmarks/compositing_on_nodes_3.txt
 //       (the model again on a recorded sitting's rows, from the inputs it printed)
 #include <CLI/CLI.hpp>

@@ -4,17 +4,19 @@
 # build/bench-nodes), then for each link (bare veths, and tbf limits) and
 # each layout (2 nodes x 1 rank, 2 x 2, 4 x 1) one run of bench_compositing,
 # whose rows show every strategy against the ping-pong of the same link and
-# the scaling model's prediction. As root. Output on stdout.
+# the scaling model's prediction: by default each row the median of 5 rounds
+# (every row once a round, in turn), each round's fastest of 4 frames. As
+# root. Output on stdout.
 #
 #   [RATES="none 10gbit 1gbit"] bench/compositing_on_nodes.sh [BUILD_DIR] [-- bench_compositing options]
-#   e.g. RATES=1gbit bench/compositing_on_nodes.sh build/release -- --repeat 10 --best --full-frame
+#   e.g. RATES=1gbit bench/compositing_on_nodes.sh build/release -- --repeat 3 --rounds 3 --best --full-frame
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build/release}
 [ $# -eq 0 ] || shift
 [ "${1:-}" != -- ] || shift
 bench_args=("$@")
-[ ${#bench_args[@]} -gt 0 ] || bench_args=(--repeat 10 --best --full-frame --no-float16)
+[ ${#bench_args[@]} -gt 0 ] || bench_args=(--repeat 4 --rounds 5 --best --full-frame --no-float16)
 bench=$build/bench/bench_compositing
 [ -x "$bench" ] || { echo "no $bench: cmake --build --preset release --target bench_compositing" >&2; exit 2; }
 
