@@ -431,16 +431,27 @@ down() {
   stop_pidfile "$DIR/munge/munged.pid"
   rm -rf "$DIR"
   # Nothing it made may stay: links, cgroups, the daemons' ports (the nodes'
-  # namespaces and /etc/hosts die with their processes).
-  local left="" cg
-  if multi; then
-    for cg in $(node_names); do rmdir "$(node_cgroup "$cg")" 2>/dev/null || true; done
-    left+=$(ip -o link show 2>/dev/null | grep -o "vf${ID}[a-z0-9]*" | sort -u | tr '\n' ' ' || true)
-    for cg in "$CGROUP_ROOT/volfarm-$ID-"*; do [ ! -e "$cg" ] || left+="$cg "; done
-  fi
-  port_free "$CTLD_PORT" || left+="slurmctld's port $CTLD_PORT "
+  # namespaces and /etc/hosts die with their processes). A killed process's
+  # socket and cgroup go a moment after it: up to 3 s.
+  local left
+  for _ in $(seq 30); do
+    left=$(leftovers)
+    [ -n "$left" ] || break
+    sleep 0.1
+  done
   [ -z "$left" ] || die "down left: $left"
   [ "${1:-}" = quiet ] || say "down"
+}
+
+# What of this cluster's names is still taken (after `down`'s removal).
+leftovers() {
+  local cg
+  if multi; then
+    for cg in $(node_names); do rmdir "$(node_cgroup "$cg")" 2>/dev/null || true; done
+    ip -o link show 2>/dev/null | grep -o "vf${ID}[a-z0-9]*" | sort -u | tr '\n' ' ' || true
+    for cg in "$CGROUP_ROOT/volfarm-$ID-"*; do [ ! -e "$cg" ] || printf '%s ' "$cg"; done
+  fi
+  port_free "$CTLD_PORT" || printf "slurmctld's port %s " "$CTLD_PORT"
 }
 
 mpirun_args() {
