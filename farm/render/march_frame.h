@@ -264,7 +264,38 @@ struct Setup {
   float dt;              // world step
   bool skipTransparent;  // false: SpaceSkipping::None, every brick is sampled
   Normalisation norm;    // value -> normalised value
+
+  // How many voxels beyond its midpoint's brick a pre-integrated piece's ends
+  // reach, per axis (half a step over the finest spacing, with slack for
+  // float positions): reachRangeOf (volume_sampler.h).
+  int preIntegratedReach() const {
+    const float h = 0.5f * dt / std::min({spacing.x, spacing.y, spacing.z});
+    return int(std::ceil(h * 1.001f + 1e-3f));
+  }
 };
+
+// True when every piece whose midpoint lies in the brick adds zero opacity
+// (and skipping is on). A pre-integrated piece integrates the values between
+// its ends, up to half a step beyond the brick: transparent where the brick's
+// own range is, and either the 3 x 3 x 3 hull of bricks or (for the bricks
+// where only the hull is not, up to a reach of a brick) the range of what the
+// ends can read is (docs/rendering.md, "Empty-space skipping").
+template <class Access, class Model>
+bool transparentBrickOf(const Access& vol, const Model& model, const Setup& s, const typename Access::Brick& ref) {
+  if (!s.skipTransparent) return false;
+  float lo, hi;
+  vol.range(ref, lo, hi);
+  if (!model.transparent(s.norm(lo), s.norm(hi))) return false;
+  if constexpr (Model::kPreIntegrated) {
+    vol.dilatedRange(ref, lo, hi);
+    if (model.transparent(s.norm(lo), s.norm(hi))) return true;
+    const int reach = s.preIntegratedReach();
+    if (reach > kBrickSize) return false;
+    vol.reachRange(ref, reach, lo, hi);
+    return model.transparent(s.norm(lo), s.norm(hi));
+  }
+  return true;
+}
 
 // The scene effects a ray meets (docs/effects.md), from what the job declares.
 struct RayEffects {
@@ -284,13 +315,7 @@ struct Frame {
 
   // True when every piece whose midpoint lies in the brick adds zero opacity
   // (and skipping is on): the brick table (packet_tables.h) says it per brick.
-  bool transparentBrick(const typename Access::Brick& ref) const {
-    float lo, hi;
-    // A pre-integrated piece reaches half a step into the neighbours.
-    if constexpr (Model::kPreIntegrated) vol.dilatedRange(ref, lo, hi);
-    else vol.range(ref, lo, hi);
-    return s.skipTransparent && model.transparent(s.norm(lo), s.norm(hi));
-  }
+  bool transparentBrick(const typename Access::Brick& ref) const { return transparentBrickOf(vol, model, s, ref); }
 };
 
 }  // namespace farm::march

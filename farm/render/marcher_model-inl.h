@@ -35,7 +35,7 @@ namespace HWY_NAMESPACE {
 
 // What the loop counts while it marches (added to MarchCounters when it returns).
 struct StepCounters {
-  uint64_t samples = 0, skipped = 0, visited = 0, gradients = 0, early = 0, shadows = 0;
+  uint64_t samples = 0, skipped = 0, visited = 0, gradients = 0, early = 0, shadows = 0, steps = 0;
 };
 
 // The pieces one step sampled, for the model to classify and composite in
@@ -179,8 +179,10 @@ struct Classification {
     const MD hasDepth = hn::Abs(dp) > zero;
     s.depth = hn::IfThenElseZero(hasDepth, s.depth);
     if constexpr (kColour) {
-      const VD safe = hn::IfThenElse(hasDepth, dp, one);
-      const auto colour = [&](VD kb, VD kf) { return W::toFloatValues(hn::Div(hn::Sub(kb, kf), safe)); };
+      // One division for the three channels (the quotients within an ulp of
+      // double, then rounded to float as Color).
+      const VD inv = hn::Div(one, hn::IfThenElse(hasDepth, dp, one));
+      const auto colour = [&](VD kb, VD kf) { return W::toFloatValues(hn::Mul(hn::Sub(kb, kf), inv)); };
       s.r = colour(back.r, front.r), s.g = colour(back.g, front.g), s.b = colour(back.b, front.b);
     }
     // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at the float midpoint.
@@ -261,11 +263,14 @@ struct Classification {
     const VL i4 = hn::ShiftLeft<2>(i);
     for (int k = 0; k < 8; ++k) e[k] = W::gather(table + k, i4);
   }
-  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0.
-  static HWY_INLINE VD opacityOf(VD depth) {
-    const DD dd;
-    const MD positive = depth > hn::Zero(dd);
-    return hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(dd, hn::Neg(hn::IfThenElseZero(positive, depth)))));
+  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0;
+  // of the depth's float value, in float: every lane at once, at half the
+  // cost of expm1 in double (a float opacity is what a point sample has).
+  static HWY_INLINE Doubles opacityOf(const Doubles& depth) {
+    const DF df;
+    const VF d = W::toFloats(depth);
+    const MF positive = d > hn::Zero(df);
+    return W::toDoubles(hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(df, hn::Neg(hn::IfThenElseZero(positive, d))))));
   }
 };
 
@@ -422,14 +427,15 @@ class ColourLanes {
     if constexpr (Model::kPreIntegrated) {
       const double voxels = cls.pre->step();
       const VF xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
-      Doubles sr, sg, sb;
+      Doubles sr, sg, sb, depth;
       for (size_t h = 0; h < kHalves; ++h) {
         const MD hm = W::halfMask(h, sample);
         // x = 0.5f * (xf + xb), the midpoint as segment() takes it.
         const auto seg = C::template segmentHalf<true>(*cls.pre, W::half(h, xf), W::half(h, xb), W::half(h, x), hm, voxels);
-        alpha.h[h] = hn::IfThenElseZero(hm, C::opacityOf(seg.depth));
+        depth.h[h] = hn::IfThenElseZero(hm, seg.depth);
         sr.h[h] = seg.r, sg.h[h] = seg.g, sb.h[h] = seg.b;
       }
+      alpha = C::opacityOf(depth);
       cr = W::toFloats(sr), cg = W::toFloats(sg), cb = W::toFloats(sb);
       // StepSample{float(colour * a)}
       r = premultiplied(cr, alpha), g = premultiplied(cg, alpha), b = premultiplied(cb, alpha);
@@ -641,8 +647,10 @@ class MapsLanes {
       Doubles a;
       if constexpr (Model::kPreIntegrated) {
         const double voxels = maps[i].pre->step();
+        Doubles depth;
         for (size_t h = 0; h < kHalves; ++h)
-          a.h[h] = C::opacityOf(C::template segmentHalf<false>(*maps[i].pre, xf.h[h], xb.h[h], xm.h[h], open[h], voxels).depth);
+          depth.h[h] = C::template segmentHalf<false>(*maps[i].pre, xf.h[h], xb.h[h], xm.h[h], open[h], voxels).depth;
+        a = C::opacityOf(depth);
       } else {
         a = W::toDoubles(C::lerped(tables_.alpha[size_t(i)].data(), e));
       }

@@ -34,6 +34,7 @@
 #include "farm/render/camera.h"
 #include "farm/render/march_frame.h"
 #include "farm/render/packet_tables.h"
+#include "farm/render/raycaster_simd.h"
 
 #if defined(FARM_RENDER_PACKET_MARCHER_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef FARM_RENDER_PACKET_MARCHER_INL_H_
@@ -93,6 +94,7 @@ class PacketMarcher {
   }
 
   uint32_t active() const { return active_; }
+  uint64_t laneSteps() const { return laneSteps_; }
   uint32_t terminated() const { return terminated_; }
 
   // Lane l takes a ray: its geometry and accumulators, its surface hits
@@ -157,6 +159,7 @@ class PacketMarcher {
     st.gradients += n.gradients;
     st.raysTerminatedEarly += n.early;
     st.shadowSamples += n.shadows;
+    laneSteps_ += n.steps;
     if constexpr (Access::kBlend) st.blendedSamples += n.samples;
   }
 
@@ -243,6 +246,7 @@ class PacketMarcher {
     }
     const uint32_t walking = marching & ~hitNow;
     const uint32_t pieces = walking & W::bitsOf(df, length > hn::Zero(df));
+    n.steps += W::count(pieces);
 
     // The midpoint's cell and brick.
     const VF ox = hn::Load(df, L_.ox), oy = hn::Load(df, L_.oy), oz = hn::Load(df, L_.oz);
@@ -275,7 +279,22 @@ class PacketMarcher {
       if constexpr (Model::kPreIntegrated) {
         const MF sm = W::maskOf(df, sample);
         const VF end = hn::Add(start, length);
-        const VF xb = valueAt(ox, oy, oz, dx, dy, dz, end);
+        // The back end: from the cursor's brick when every lane's end cell is
+        // in it (the same voxels, so the same bits), without looking its brick
+        // up per lane (a gather the value's gathers wait for).
+        VF ex, ey, ez;
+        clampedAt(ox, oy, oz, dx, dy, dz, end, ex, ey, ez);
+        const typename Fetch::Cells ce = Fetch::cellsOf(ex, ey, ez);
+        const auto inBrick = hn::And(hn::And(hn::ShiftRight<3>(ce.cx) == bx, hn::ShiftRight<3>(ce.cy) == by),
+                                     hn::ShiftRight<3>(ce.cz) == bz);
+        VF xb;
+        if (sample & ~W::bitsOf(di, inBrick)) {
+          xb = normalise(fetch_.anywhere(ex, ey, ez));
+        } else {
+          VF v[kSteps];
+          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], ce);
+          xb = normalise(fetch_.blend(v));
+        }
         const VF lastEnd = hn::Load(df, L_.lastEnd), lastValue = hn::Load(df, L_.lastValue);
         const MF reuse = start == lastEnd;
         VF xf = lastValue;
@@ -504,6 +523,7 @@ class PacketMarcher {
   // lanes past their run's last piece that stay active until it is; lanes
   // that only take hits (no piece left).
   uint32_t pending_ = 0, pendingEnds_ = 0, pendingHits_ = 0, draining_ = 0, hitsOnly_ = 0;
+  uint64_t laneSteps_ = 0;  // simd::laneSteps()
 };
 
 // --- a tile ---------------------------------------------------------------------
@@ -732,6 +752,7 @@ void marchTileWith(const march::Frame<Access, Model>& f, const simd::PacketTable
     // the refill starts the next runs of a ray, if any).
     packet.march(next < pixels ? N : 1, st);
   }
+  simd::addLaneSteps(packet.laneSteps());
 }
 
 }  // namespace HWY_NAMESPACE

@@ -84,11 +84,8 @@ std::unique_ptr<BrickIntervals> visibleBrickBvh(const Access& access, const Mode
   for (int z = s.owned.lo.z; z < s.owned.hi.z; ++z)
     for (int y = s.owned.lo.y; y < s.owned.hi.y; ++y)
       for (int x = s.owned.lo.x; x < s.owned.hi.x; ++x) {
-        const auto b = access.brick({x, y, z});
-        float lo, hi;
-        if constexpr (Model::kPreIntegrated) access.dilatedRange(b, lo, hi);
-        else access.range(b, lo, hi);
-        if (!model.transparent(s.norm(lo), s.norm(hi)))
+        // Skipping is on where the BVH is asked for: transparent as the brick table says.
+        if (!march::transparentBrickOf(access, model, s, access.brick({x, y, z})))
           boxes.push_back(access.info().sampleRegion({{x, y, z}, {x + 1, y + 1, z + 1}}));
       }
   return std::make_unique<BrickIntervals>(std::move(boxes));

@@ -2,11 +2,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "farm/render/frame_setup.h"
+#include "farm/render/raycaster_simd.h"
 #include "farm/render/volume_sampler.h"
 #include "farm/volume/generators.h"
 #include "test_scenes.h"
@@ -140,25 +144,144 @@ TEST(Generators, TabulatedFieldsEqualTheClosedFormsVoxelForVoxel) {
   }
 }
 
+// A view rendered under each skipping method: none, the brick DDA, the Embree BVH.
+struct SkippingRuns {
+  PartialImage none, dda, bvh;
+  RenderStats noneStats, ddaStats, bvhStats;
+};
+SkippingRuns underEachSkipping(const BrickVolume& v, const TransferTable& tf, RenderSettings s) {
+  SkippingRuns r;
+  s.skipping = SpaceSkipping::None;
+  r.none = farmtest::renderView(v, tf, 25, 70, 64, s, &r.noneStats);
+  s.skipping = SpaceSkipping::BrickDda;
+  r.dda = farmtest::renderView(v, tf, 25, 70, 64, s, &r.ddaStats);
+  s.skipping = SpaceSkipping::EmbreeBvh;
+  r.bvh = farmtest::renderView(v, tf, 25, 70, 64, s, &r.bvhStats);
+  return r;
+}
+
 // Skipping changes the work, never the image.
 TEST(SpaceSkipping, AllMethodsGiveTheSameImage) {
   auto v = makeSphereShells(64, 1)->loadAll(0);
   // Only the outer shell (value 1) is visible.
   const TransferTable tf = farmtest::constantTable({1, 0.8f, 0.6f}, 0.7f, 0.5, 0.9f);
-  RenderSettings s;
-  RenderStats none, dda, bvh;
-  s.skipping = SpaceSkipping::None;
-  const PartialImage a = farmtest::renderView(*v, tf, 25, 70, 64, s, &none);
-  s.skipping = SpaceSkipping::BrickDda;
-  const PartialImage b = farmtest::renderView(*v, tf, 25, 70, 64, s, &dda);
-  s.skipping = SpaceSkipping::EmbreeBvh;
-  const PartialImage c = farmtest::renderView(*v, tf, 25, 70, 64, s, &bvh);
-  EXPECT_LT(maxAbsDifference(a, b), 1e-6);
-  EXPECT_LT(maxAbsDifference(a, c), 1e-6);
-  EXPECT_GT(farmtest::meanAlpha(a), 0.05);
-  EXPECT_GT(dda.bricksSkipped, 0u);
-  EXPECT_LT(dda.samples, none.samples);
-  EXPECT_LT(bvh.samples, none.samples);
+  const SkippingRuns r = underEachSkipping(*v, tf, RenderSettings{});
+  EXPECT_LT(maxAbsDifference(r.none, r.dda), 1e-6);
+  EXPECT_LT(maxAbsDifference(r.none, r.bvh), 1e-6);
+  EXPECT_GT(farmtest::meanAlpha(r.none), 0.05);
+  EXPECT_GT(r.ddaStats.bricksSkipped, 0u);
+  EXPECT_LT(r.ddaStats.samples, r.noneStats.samples);
+  EXPECT_LT(r.bvhStats.samples, r.noneStats.samples);
+}
+
+// Every marcher this CPU runs: the scalar reference first.
+std::vector<std::string> everyMarcher() {
+  std::vector<std::string> m{"scalar"};
+  for (const std::string& t : simd::targets()) m.push_back(t);
+  return m;
+}
+
+// A jump over a transparent brick costs a lane one or two steps (the piece
+// that enters it and, at most, one re-examined before its exit), not the
+// brick's pieces: the lane steps stay within samples + 2 per brick skipped
+// (+ per ray the piece a terminated ray drops and a run's zero-length ends).
+// The count without skipping is the independent one: there every piece is
+// sampled. A lost jump (the bug c425945 fixed) changed no image and no sample count,
+// only these steps.
+TEST(SpaceSkipping, AJumpOverATransparentBrickCostsOneOrTwoSteps) {
+  auto v = makeSphereShells(64, 1)->loadAll(0);
+  for (const bool pre : {false, true})
+    for (const float step : {0.5f, 1.0f}) {
+      TransferTable tf = farmtest::constantTable({1, 0.8f, 0.6f}, 0.3f, step, 0.9f);  // the outer shell only
+      if (pre) tf.preIntegrate();
+      for (const std::string& m : everyMarcher()) {
+        SCOPED_TRACE(std::string(pre ? "pre-integrated" : "point") + " step " + std::to_string(step) + " " + m);
+        RenderSettings s;
+        s.marcher = m;
+        s.classification = pre ? Classification::PreIntegrated : Classification::Point;
+        RenderStats none, dda;
+        s.skipping = SpaceSkipping::None;
+        const uint64_t before = simd::laneSteps();
+        farmtest::renderView(*v, tf, 25, 70, 64, s, &none);
+        const uint64_t noneSteps = simd::laneSteps() - before;
+        s.skipping = SpaceSkipping::BrickDda;
+        farmtest::renderView(*v, tf, 25, 70, 64, s, &dda);
+        const uint64_t ddaSteps = simd::laneSteps() - before - noneSteps;
+        EXPECT_GE(noneSteps, none.samples);
+        EXPECT_LE(noneSteps, none.samples + 3 * none.rays) << "without skipping every step samples";
+        EXPECT_GT(dda.bricksSkipped, dda.rays) << "the scene has transparent bricks to jump";
+        EXPECT_LE(ddaSteps, dda.samples + 2 * dda.bricksSkipped + 3 * dda.rays);
+        // What the jumps save: most of the steps of the skipped bricks.
+        EXPECT_LT(double(ddaSteps - dda.samples), 0.5 * double(noneSteps - dda.samples));
+      }
+    }
+}
+
+// Pre-integrated skipping stays exact with the reach of a piece's ends (up to
+// half a step beyond its midpoint's brick, march::transparentBrickOf): the
+// same image as without skipping, at steps whose reach is 1, 2 and 3 voxels;
+// and at step 0.5 it samples at most 1.5x what point classification does
+// (1.24x: the piece's reach on each side of the shell; the 3 x 3 x 3 hull of
+// bricks alone, which pre-integration skipped by before, leaves a brick's
+// width there: 2.1x point in the same view as a job, main's farm-render).
+TEST(SpaceSkipping, PreIntegratedSkippingGivesTheSameImage) {
+  auto v = makeSphereShells(61, 1)->loadAll(0);  // partial bricks at the + faces
+  for (const float step : {0.5f, 2.5f, 5.0f}) {
+    SCOPED_TRACE("step " + std::to_string(step));
+    TransferTable tf = farmtest::constantTable({1, 0.8f, 0.6f}, 0.4f, step, 0.9f);
+    tf.preIntegrate();
+    for (const std::string& m : everyMarcher()) {
+      SCOPED_TRACE(m);
+      RenderSettings s;
+      s.marcher = m;
+      const SkippingRuns point = underEachSkipping(*v, tf, s);
+      s.classification = Classification::PreIntegrated;
+      const SkippingRuns r = underEachSkipping(*v, tf, s);
+      EXPECT_EQ(maxAbsDifference(r.none, r.dda), 0.0f);
+      EXPECT_EQ(maxAbsDifference(r.none, r.bvh), 0.0f);
+      EXPECT_GT(farmtest::meanAlpha(r.none), 0.05);
+      EXPECT_GT(r.ddaStats.bricksSkipped, 0u);
+      EXPECT_LT(r.ddaStats.samples, r.noneStats.samples);
+      if (step == 0.5f) {
+        EXPECT_LT(double(r.ddaStats.samples), 1.5 * double(point.ddaStats.samples));
+        std::printf("  step 0.5, %s: pre-integrated %llu samples, point %llu\n", m.c_str(),
+                    (unsigned long long)r.ddaStats.samples, (unsigned long long)point.ddaStats.samples);
+      }
+    }
+  }
+}
+
+// The reach's range holds every voxel within `reach` of the brick's cells
+// (what its pieces' ends read) and lies within the 3 x 3 x 3 hull.
+TEST(BrickVolume, ReachRangeHoldsWhatAPieceCanReach) {
+  const int n = 37;  // partial bricks at the + faces
+  auto v = farmtest::volumeOf(n, [](int i, int j, int k) { return i > 20 && j < 9 ? 2.0f : field(i, j, k); }, -1, 3);
+  const Vec3i g = v->brickGrid();
+  for (const int reach : {1, 2, 5, 8})
+    for (int z = 0; z < g.z; ++z)
+      for (int y = 0; y < g.y; ++y)
+        for (int x = 0; x < g.x; ++x) {
+          const Vec3i b{x, y, z};
+          SCOPED_TRACE("reach " + std::to_string(reach) + " brick " + std::to_string(x) + "," + std::to_string(y) + "," +
+                       std::to_string(z));
+          float lo, hi, hullLo, hullHi;
+          reachRangeOf(*v, b, reach, lo, hi);
+          v->dilatedRange(b, hullLo, hullHi);
+          EXPECT_GE(lo, hullLo);
+          EXPECT_LE(hi, hullHi);
+          float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+          for (int k = std::max(0, 8 * z - reach); k <= std::min(n - 1, 8 * z + 8 + reach); ++k)
+            for (int j = std::max(0, 8 * y - reach); j <= std::min(n - 1, 8 * y + 8 + reach); ++j)
+              for (int i = std::max(0, 8 * x - reach); i <= std::min(n - 1, 8 * x + 8 + reach); ++i)
+                vlo = std::min(vlo, v->voxel({i, j, k})), vhi = std::max(vhi, v->voxel({i, j, k}));
+          ASSERT_LE(lo, vlo);
+          ASSERT_GE(hi, vhi);
+          if (reach == 1 && x > 0 && y > 0 && z > 0 && x + 1 < g.x && y + 1 < g.y && z + 1 < g.z) {
+            // Inside the volume the reach's range is what the voxels hold, no more.
+            EXPECT_EQ(lo, vlo);
+            EXPECT_EQ(hi, vhi);
+          }
+        }
 }
 
 // Two renderers owning the two halves of the brick grid take disjoint sample
