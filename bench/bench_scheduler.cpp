@@ -6,7 +6,9 @@
 //      short video of a 256^3 generated volume into 512^2 (the goal);
 //   2. throughput of tiny jobs through the queue (N one-task image jobs);
 //   3. what chunking costs: one video as one task against chunks of --chunk
-//      frames, on 2 ranks, with each assembly (final encode, concatenation);
+//      frames, on 2 ranks, with each assembly (final encode, concatenation;
+//      the final encode overlapping the chunks, the default, and after the
+//      last chunk: chunks-encode-warm-serial, --no-assembly-overlap);
 //   5. the memory budget of warm sessions: 3 datasets cycling through 2
 //      session slots under --session-memory, the sessions' summed resident
 //      set sampled every 20 ms, evictions counted from the scheduler's log;
@@ -149,15 +151,17 @@ std::string tinyImage(int i) {
 }
 
 // Task durations of a job from the queue's attempts table.
-std::map<int, double> taskSeconds(const fs::path& db, const std::string& job) {
-  std::map<int, double> out;
+// Each done task's attempt: (start, end), wall seconds.
+std::map<int, std::pair<double, double>> taskTimes(const fs::path& db, const std::string& job) {
+  std::map<int, std::pair<double, double>> out;
   sqlite3* h = nullptr;
   sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
   sqlite3_stmt* s = nullptr;
-  sqlite3_prepare_v2(h, "SELECT idx, ended_at - started_at FROM attempts WHERE job_id = ? AND outcome = 'done'", -1, &s,
+  sqlite3_prepare_v2(h, "SELECT idx, started_at, ended_at FROM attempts WHERE job_id = ? AND outcome = 'done'", -1, &s,
                      nullptr);
   sqlite3_bind_int(s, 1, std::stoi(job));
-  while (sqlite3_step(s) == SQLITE_ROW) out[sqlite3_column_int(s, 0)] = sqlite3_column_double(s, 1);
+  while (sqlite3_step(s) == SQLITE_ROW)
+    out[sqlite3_column_int(s, 0)] = {sqlite3_column_double(s, 1), sqlite3_column_double(s, 2)};
   sqlite3_finalize(s);
   sqlite3_close(h);
   return out;
@@ -211,6 +215,7 @@ struct VideoRun {
   std::string label;
   int tasks = 0;
   double wall = 0, renderTasks = 0, assembly = 0;
+  double afterChunks = 0;  // the assembly's end after the last chunk's (all of it without the overlap)
   fs::path result;
   std::vector<fs::path> segments;  // lossless, kept
 };
@@ -226,9 +231,15 @@ VideoRun videoRun(const std::string& label, const std::vector<std::string>& args
   const pb::JobStatus end = c.watch(job);
   r.wall = wall() - start;
   if (end.state() != pb::DONE) throw std::runtime_error(label + ": the job " + wire::stateName(end.state()) + ": " + end.error());
-  const std::map<int, double> tasks = taskSeconds(farm.dir / "queue.sqlite", job);
+  const std::map<int, std::pair<double, double>> tasks = taskTimes(farm.dir / "queue.sqlite", job);
   r.tasks = int(tasks.size());
-  for (const auto& [i, s] : tasks) (i + 1 == int(tasks.size()) && tasks.size() > 1 ? r.assembly : r.renderTasks) += s;
+  double lastChunkEnd = 0;
+  for (const auto& [i, t] : tasks) {
+    const bool assembly = i + 1 == int(tasks.size()) && tasks.size() > 1;
+    (assembly ? r.assembly : r.renderTasks) += t.second - t.first;
+    if (assembly) r.afterChunks = t.second - lastChunkEnd;
+    else lastChunkEnd = std::max(lastChunkEnd, t.second);
+  }
   // Keep what the seam table needs beyond the farm's life.
   const fs::path keep = fs::temp_directory_path() / ("volfarm-bench-" + label + "-" + std::to_string(getpid()));
   fs::remove_all(keep);
@@ -273,7 +284,7 @@ int main(int argc, char** argv) {
   app.add_option("--memory-budget", memoryBudgets, "--session-memory of that farm, one run each (comma-separated)");
   app.add_option("--memory-hold", memoryHold, "--session-hold of that farm");
   app.add_option("--repeat", repeat, "rounds of the video runs (interleaved: a shared machine drifts; 0: none)");
-  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-concat-warm";
+  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-encode-warm-serial,chunks-concat-warm";
   app.add_option("--video-runs", videoRuns, "the chunked runs beside one-task (comma-separated)")->capture_default_str();
   bool skipLatency = false;
   app.add_flag("--skip-latency", skipLatency, "leave out the latency and tiny-job sections");
@@ -415,7 +426,7 @@ int main(int argc, char** argv) {
   if (repeat <= 0) return 0;
   const std::string xml = videoJob(frames, w, h, resolution);
   std::vector<VideoRun> runs;  // the last round's, for the seams
-  std::map<std::string, std::vector<double>> walls, renders, assemblies;
+  std::map<std::string, std::vector<double>> walls, renders, assemblies, afters;
   for (int round = 0; round < repeat; ++round) {
     for (const VideoRun& r : runs) fs::remove_all(r.result.parent_path());
     runs.clear();
@@ -425,12 +436,17 @@ int main(int argc, char** argv) {
     if (wanted("chunks-concat,")) runs.push_back(videoRun("chunks-concat", {"--no-sessions", "--video-assembly", "concat"}, xml, chunk));
     if (wanted("chunks-encode-warm,"))
       runs.push_back(videoRun("chunks-encode-warm", {"--sessions", "--video-assembly", "encode"}, xml, chunk));
+    // The final encode after the last chunk (--no-assembly-overlap), as before 2026-12-25 05:00.
+    if (wanted("chunks-encode-warm-serial,"))
+      runs.push_back(videoRun("chunks-encode-warm-serial",
+                              {"--sessions", "--video-assembly", "encode", "--no-assembly-overlap"}, xml, chunk));
     if (wanted("chunks-concat-warm,"))
       runs.push_back(videoRun("chunks-concat-warm", {"--sessions", "--video-assembly", "concat"}, xml, chunk));
     for (const VideoRun& r : runs) {
       walls[r.label].push_back(r.wall);
       renders[r.label].push_back(r.renderTasks);
       assemblies[r.label].push_back(r.assembly);
+      afters[r.label].push_back(r.afterChunks);
     }
   }
   auto range = [](const std::vector<double>& v, const char* format) {
@@ -443,11 +459,12 @@ int main(int argc, char** argv) {
   std::printf("What chunking costs: a %d-frame video on 2 ranks (ranks per task 2, one task at a time), %d round(s) "
               "(min-max); cold launches, and the final encode with warm sessions (chunks-encode-warm: one session "
               "started by the first chunk):\n\n", frames, repeat);
-  std::printf("| run | tasks | submit to done s | render tasks s | assembly s | best vs best one task |\n"
-              "|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| run | tasks | submit to done s | render tasks s | assembly s | assembly after the last chunk s | "
+              "best vs best one task |\n|---|---:|---:|---:|---:|---:|---:|\n");
   for (const VideoRun& r : runs)
-    std::printf("| %s | %d | %s | %s | %s | %.2fx |\n", r.label.c_str(), r.tasks, range(walls[r.label], "%.1f").c_str(),
+    std::printf("| %s | %d | %s | %s | %s | %s | %.2fx |\n", r.label.c_str(), r.tasks, range(walls[r.label], "%.1f").c_str(),
                 range(renders[r.label], "%.1f").c_str(), range(assemblies[r.label], "%.2f").c_str(),
+                range(afters[r.label], "%.2f").c_str(),
                 *std::min_element(walls[r.label].begin(), walls[r.label].end()) / oneTask);
 
   const auto chunked = std::find_if(runs.begin(), runs.end(), [](const VideoRun& r) { return !r.segments.empty(); });

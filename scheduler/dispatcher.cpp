@@ -23,6 +23,11 @@ namespace {
 constexpr double kStopGrace = 3;        // SIGTERM (scancel) before SIGKILL
 constexpr double kProgressWriteEvery = 2;  // seconds between progress writes to the database
 constexpr double kCapacityEvery = 5;       // seconds between asks of what the nodes left take
+// A following assembly (--assembly-overlap) waits this long for its next
+// segment, then ends with kAssemblyGaveUp and is started again: one whose
+// scheduler is gone for good does not wait for ever.
+constexpr double kFollowSeconds = 600;
+constexpr int kAssemblyGaveUp = 3;  // farm-assemble's exit code then
 
 // Removes a file or folder, and the hidden partial outputs a killed writer
 // leaves beside it (".NAME.partial-PID...").
@@ -157,7 +162,7 @@ void Dispatcher::recover(double now) {
     l.attempt = t.attempts;
     l.launchId = t.launchId;
     l.reports = t.kind == TaskKind::Render;
-    l.ranks = t.ranks;
+    l.ranks = l.reports ? t.ranks : 0;
     const size_t at = t.launchId.find('@');  // "local:PID:START@node1:2,node2:2": the slots it holds
     if (at != std::string::npos) {
       l.slots = t.launchId.substr(at + 1);
@@ -252,6 +257,11 @@ void Dispatcher::judgeInTransaction(Live& l, int exitCode, bool exitKnown, doubl
   if (l.stopReason == "cancelled") {
     store_.endAttempt(t.job, t.index, "cancelled", "", now);
     spdlog::info("task {} attempt {}: stopped (cancelled)", t.id(), l.attempt);
+    return;
+  }
+  if (t.kind == TaskKind::Assemble && exitKnown && exitCode == kAssemblyGaveUp && l.stopReason.empty()) {
+    taskFailed(l, "its next segment did not come within " + std::to_string(int(kFollowSeconds)) +
+                      " s: the assembly starts again", false, now);
     return;
   }
   // An unknown exit (not our child: we restarted) is judged by the output
@@ -355,7 +365,14 @@ void Dispatcher::finalizeJob(int64_t job, double now) {
   spdlog::info("job {} done: {} ({} files)", job, result.string(), files.size());
 }
 
+bool Dispatcher::assemblyFollows(const JobRow& job) const {
+  return job.kind == "video" && config_.videoAssembly == "encode" && config_.assemblyOverlap;
+}
+
 void Dispatcher::launchNext(double now) {
+  // A video's final encode starts with its first segment: it holds no rank (it runs here), so the chunks go on.
+  if (config_.videoAssembly == "encode" && config_.assemblyOverlap)
+    while (const std::optional<TaskRow> a = store_.nextFollowingAssembly()) launch(*a, now);
   const int cap = capacity(now);
   for (;;) {
     const int used = config_.ranks - freeRanks();
@@ -373,8 +390,9 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
   l.attempt = store_.startAttempt(queued.job, queued.index, token, now);
   l.task = *store_.task(queued.job, queued.index);
   l.reports = queued.kind == TaskKind::Render;
-  // On the nodes that are up: fewer ranks than the task's where they hold fewer.
-  l.ranks = l.reports ? std::min(l.task.ranks, capacity(now)) : 1;
+  // On the nodes that are up: fewer ranks than the task's where they hold fewer. An assembly
+  // runs on this machine and holds none of the render ranks.
+  l.ranks = l.reports ? std::min(l.task.ranks, capacity(now)) : 0;
   l.deadline = now + config_.startTimeout;
   const TaskRow& t = l.task;
   changed_.insert(t.job);
@@ -424,6 +442,7 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
         spec.argv = {config_.farmAssemble, "video", jobFile, "-o", out, "--mode", config_.videoAssembly};
       else
         spec.argv = {config_.farmAssemble, "samples", "-o", out};
+      if (assemblyFollows(*job)) spec.argv.insert(spec.argv.end(), {"--follow", std::to_string(int(kFollowSeconds))});
       spec.argv.insert(spec.argv.end(), parts.begin(), parts.end());
     }
     Launcher& launcher = t.kind == TaskKind::Render ? render_ : local_;

@@ -86,6 +86,8 @@ class Dispatcher {
   };
 
   void launchNext(double now);
+  // Its assembly follows the segments as they come (farm-assemble --follow).
+  bool assemblyFollows(const JobRow& job) const;
   // Ranks the farm can run at once now: --ranks, less what lost nodes held.
   int capacity(double now);
   // The nodes a failed attempt lost, marked lost; "" when it lost none.

@@ -29,7 +29,7 @@ pb::JobStatus describeJob(const JobRow& job, const std::vector<TaskRow>& tasks, 
   s.set_volfarm_version(job.volfarmVersion);
   if (job.state == State::Done) s.set_result(job.result);
   int done = 0;
-  bool assembling = false;
+  bool assembling = false, rendering = false;  // an assembly that follows its segments starts while they render
   for (const TaskRow& t : tasks) {
     int d = t.state == State::Done ? t.total : t.done;
     if (t.state == State::Running && live) {
@@ -38,6 +38,7 @@ pb::JobStatus describeJob(const JobRow& job, const std::vector<TaskRow>& tasks, 
     }
     if (t.kind == TaskKind::Render) done += d;
     assembling = assembling || (t.kind == TaskKind::Assemble && t.state == State::Running);
+    rendering = rendering || (t.kind == TaskKind::Render && t.state != State::Done);
     if (withTasks) {
       pb::TaskStatus& ts = *s.add_tasks();
       ts.set_index(t.index);
@@ -55,7 +56,7 @@ pb::JobStatus describeJob(const JobRow& job, const std::vector<TaskRow>& tasks, 
   s.set_done(std::min(done, job.total));
   switch (job.state) {
     case State::Queued: s.set_stage("queued"); break;
-    case State::Running: s.set_stage(assembling ? "assemble" : "render"); break;
+    case State::Running: s.set_stage(assembling && !rendering ? "assemble" : "render"); break;
     default: s.set_stage(toString(job.state));
   }
   double eta = -1;

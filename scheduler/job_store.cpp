@@ -77,6 +77,10 @@ constexpr char kJobColumns[] =
 constexpr char kTaskColumns[] =
     "job_id, idx, kind, first, last, output, error, token, launch_id, state, attempts, done, total, ranks, started_at, "
     "failures";
+// The same, of a task aliased t (joined with its job).
+constexpr char kTaskColumnsOfT[] =
+    "t.job_id, t.idx, t.kind, t.first, t.last, t.output, t.error, t.token, t.launch_id, t.state, t.attempts, t.done, "
+    "t.total, t.ranks, t.started_at, t.failures";
 
 JobRow jobOf(const Statement& s) {
   JobRow j;
@@ -227,16 +231,27 @@ int JobStore::activeJobsOf(const std::string& owner) {
 }
 
 std::optional<TaskRow> JobStore::nextRunnable(int freeRanks, int capacity) {
-  Statement s = db_.prepare(std::string("SELECT ") +
-                            "t.job_id, t.idx, t.kind, t.first, t.last, t.output, t.error, t.token, t.launch_id, "
-                            "t.state, t.attempts, t.done, t.total, t.ranks, t.started_at, t.failures "
-                            "FROM tasks t JOIN jobs j ON j.id = t.job_id "
+  Statement s = db_.prepare(std::string("SELECT ") + kTaskColumnsOfT +
+                            " FROM tasks t JOIN jobs j ON j.id = t.job_id "
                             "WHERE t.state = ?1 AND j.state IN (?1, ?2) AND MIN(t.ranks, ?6) <= ?3 "
                             "AND (t.kind = ?4 OR NOT EXISTS (SELECT 1 FROM tasks r WHERE r.job_id = t.job_id "
                             "AND r.kind = ?4 AND r.state != ?5)) "
                             "ORDER BY j.priority DESC, j.last_served ASC, j.id ASC, t.idx ASC LIMIT 1");
   s.bind(1, int(State::Queued)).bind(2, int(State::Running)).bind(3, freeRanks);
   s.bind(4, int(TaskKind::Render)).bind(5, int(State::Done)).bind(6, capacity);
+  if (!s.step()) return std::nullopt;
+  return taskOf(s);
+}
+
+std::optional<TaskRow> JobStore::nextFollowingAssembly() {
+  Statement s = db_.prepare(std::string("SELECT ") + kTaskColumnsOfT +
+                            " FROM tasks t JOIN jobs j ON j.id = t.job_id "
+                            "WHERE t.state = ?1 AND t.kind = ?2 AND j.state = ?3 AND j.kind = 'video' "
+                            "AND (SELECT r.state FROM tasks r WHERE r.job_id = t.job_id AND r.kind = ?4 "
+                            "ORDER BY r.idx LIMIT 1) = ?5 "
+                            "ORDER BY j.priority DESC, j.id ASC LIMIT 1");
+  s.bind(1, int(State::Queued)).bind(2, int(TaskKind::Assemble)).bind(3, int(State::Running));
+  s.bind(4, int(TaskKind::Render)).bind(5, int(State::Done));
   if (!s.step()) return std::nullopt;
   return taskOf(s);
 }

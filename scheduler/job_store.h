@@ -7,7 +7,8 @@
 // (a job that just had a task launched waits for the others of its priority:
 // a short job is not stuck behind a long video's chunks), then first in,
 // first out, then task order. A job's assemble task runs after all its render
-// tasks are done.
+// tasks are done (a video's final encode may follow its segments from the
+// first: nextFollowingAssembly).
 #pragma once
 
 #include <cstdint>
@@ -84,6 +85,9 @@ class JobStore {
   // The next task that fits in `freeRanks`, in the queue's order; a task of
   // more ranks than `capacity` (what the nodes left hold) runs on that many.
   std::optional<TaskRow> nextRunnable(int freeRanks, int capacity = 1 << 30);
+  // A running video's queued assemble task whose first segment is done: an
+  // assembly that follows the segments as they come (--assembly-overlap).
+  std::optional<TaskRow> nextFollowingAssembly();
 
   // A new attempt: running, attempts + 1, with its secret token; the job runs.
   // Returns the attempt number.

@@ -53,6 +53,9 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_option("--samples-per-second", c.samplesPerSecond, "ray samples per second per rank, for the chunk size");
   app.add_option("--video-assembly", c.videoAssembly, "encode (lossless segments, one final encode) or concat")
       ->check(CLI::IsMember({"encode", "concat"}));
+  app.add_flag("--assembly-overlap,!--no-assembly-overlap", c.assemblyOverlap,
+               "encode: the final encode starts with a video's first segment and takes each one as it is done, "
+               "while the later chunks render (the default), or it starts after the last");
   app.add_option("--max-message-bytes", c.maxMessageBytes, "largest request accepted");
   app.add_option("--max-pixels", c.maxPixels, "largest image or frame (width x height)");
   app.add_option("--max-frames", c.maxFrames, "most frames of a video job");

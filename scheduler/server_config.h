@@ -41,6 +41,9 @@ struct ServerConfig {
   double taskSeconds = 60;
   double samplesPerSecond = 20e6;  // per rank, for the automatic chunk size
   std::string videoAssembly = "encode";
+  // encode: the assembly starts with the first segment and encodes each one as
+  // it comes, beside the later chunks (holding no rank); false: after the last.
+  bool assemblyOverlap = true;
   int64_t maxMessageBytes = 16 << 20;
   int64_t maxPixels = 8192LL * 8192;
   int maxFrames = 100000;

@@ -20,55 +20,82 @@ VideoAssembly parseVideoAssembly(const std::string& name) {
   throw std::invalid_argument("video assembly '" + name + "': expected encode or concat");
 }
 
+namespace {
+
+// A segment's video stream, checked to be what `mode` joins; its frame count.
+int64_t segmentFrames(const std::string& segment, VideoAssembly mode, OutputAccuracy& accuracy, std::string& chunks,
+                      int firstFrame) {
+  const char* format = mode == VideoAssembly::Encode ? "gbrp" : "yuv420p";
+  const VideoProbe p = probeVideo(segment);
+  const ProbedStream* v = p.first(ProbedStream::Kind::Video);
+  if (!v || v->codec != "h264" || v->pixelFormat != format)
+    throw std::runtime_error(segment + ": not a " +
+                             std::string(mode == VideoAssembly::Encode ? "lossless RGB H.264" : "yuv420p H.264") +
+                             " segment (" + toString(mode) + " assembly)");
+  for (const auto& [key, value] : p.tags)
+    if (key == kAccuracyTag)
+      if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {
+        accuracy.merge(*a);
+        chunks += (chunks.empty() ? "" : " | ") + std::to_string(firstFrame) + "-" +
+                  std::to_string(firstFrame + int(v->packets) - 1) + ": " + value;
+      }
+  return v->packets;
+}
+
+std::runtime_error frameCountError(int frames, int expected) {
+  return std::runtime_error("the segments hold " + std::to_string(frames) + " frames, the job " +
+                            std::to_string(expected));
+}
+
+}  // namespace
+
 VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::string>& segments,
-                                  const std::string& output, VideoAssembly mode, const ProgressCallback& progress) {
+                                  const std::string& output, VideoAssembly mode, const ProgressCallback& progress,
+                                  const SegmentWait& waitFor) {
   const auto start = std::chrono::steady_clock::now();
   if (segments.empty()) throw std::runtime_error("no segments to assemble");
   const int expected = videoFrameCount(job.video);
-  // Both are H.264: a final encode reads the lossless RGB segments, a concatenation copies yuv420p ones.
-  const char* format = mode == VideoAssembly::Encode ? "gbrp" : "yuv420p";
+  const auto wait = [&](size_t i) {
+    if (waitFor) waitFor(i, segments[i]);
+  };
   int frames = 0;
   OutputAccuracy accuracy;  // every segment's estimated error: the worst, and each one's
   std::string chunks;
-  for (const std::string& s : segments) {
-    const VideoProbe p = probeVideo(s);
-    const ProbedStream* v = p.first(ProbedStream::Kind::Video);
-    if (!v || v->codec != "h264" || v->pixelFormat != format)
-      throw std::runtime_error(s + ": not a " +
-                               std::string(mode == VideoAssembly::Encode ? "lossless RGB H.264" : "yuv420p H.264") +
-                               " segment (" + toString(mode) + " assembly)");
-    for (const auto& [key, value] : p.tags)
-      if (key == kAccuracyTag)
-        if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {
-          accuracy.merge(*a);
-          chunks += (chunks.empty() ? "" : " | ") + std::to_string(frames) + "-" +
-                    std::to_string(frames + int(v->packets) - 1) + ": " + value;
-        }
-    frames += int(v->packets);
-  }
-  if (frames != expected)
-    throw std::runtime_error("the segments hold " + std::to_string(frames) + " frames, the job " +
-                             std::to_string(expected));
-
   VideoEncoder encoder;
   VideoEncoderOptions options;
-  if (mode == VideoAssembly::Concat) options.copyCodecFrom = segments.front();
-  if (!chunks.empty()) options.metadata.push_back({kAccuracyChunksTag, chunks});
-  openJobVideo(encoder, job, output, VideoFileKind::Whole, options);
   ProgressMeter meter(std::string("assemble (") + toString(mode) + ")", expected, progress);
-  ImageRGB8 frame;
-  for (const std::string& s : segments) {
-    if (mode == VideoAssembly::Concat) {
+  if (mode == VideoAssembly::Concat) {
+    // Every segment first: the header takes its codec parameters from the first, its tags from all.
+    for (size_t i = 0; i < segments.size(); ++i) {
+      wait(i);
+      frames += int(segmentFrames(segments[i], mode, accuracy, chunks, frames));
+    }
+    if (frames != expected) throw frameCountError(frames, expected);
+    options.copyCodecFrom = segments.front();
+    if (!chunks.empty()) options.metadata.push_back({kAccuracyChunksTag, chunks});
+    openJobVideo(encoder, job, output, VideoFileKind::Whole, options);
+    for (const std::string& s : segments) {
       const int64_t before = encoder.framesAdded();
       encoder.appendEncoded(s);
       meter.advance(int(encoder.framesAdded() - before));
-      continue;
     }
-    VideoFrameReader reader(s);
-    while (reader.next(frame)) {
-      encoder.addFrame(frame);
-      meter.advance();
+  } else {
+    // Each segment as it comes; the file (header with every segment's tag, then the packets) at the end.
+    options.writeAtFinish = true;
+    openJobVideo(encoder, job, output, VideoFileKind::Whole, options);
+    ImageRGB8 frame;
+    for (size_t i = 0; i < segments.size(); ++i) {
+      wait(i);
+      frames += int(segmentFrames(segments[i], mode, accuracy, chunks, frames));
+      if (frames > expected) throw frameCountError(frames, expected);
+      VideoFrameReader reader(segments[i]);
+      while (reader.next(frame)) {
+        encoder.addFrame(frame);
+        meter.advance();
+      }
     }
+    if (frames != expected) throw frameCountError(frames, expected);
+    if (!chunks.empty()) encoder.addTag(kAccuracyChunksTag, chunks);
   }
   if (encoder.framesAdded() != expected)
     throw std::runtime_error("assembled " + std::to_string(encoder.framesAdded()) + " frames, the job has " +

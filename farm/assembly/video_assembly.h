@@ -10,6 +10,7 @@
 //            own rate control and GOP.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,11 +30,21 @@ struct VideoAssemblyResult {
   double seconds = 0;
 };
 
+// Returns when segment `index` (`path`) may be read: a scheduler's assembly
+// starts before the later chunks are rendered (farm-assemble --follow).
+// Throws to give up.
+using SegmentWait = std::function<void(size_t index, const std::string& path)>;
+
 // Segments in frame order. Throws std::runtime_error when they do not add up
 // to the job's frame count, or a segment is not what `mode` expects; the
 // output is written atomically (nothing under its name on failure).
+//
+// Encode reads each segment as soon as `waitFor` lets it (while later ones
+// are still rendered, the x264 encode runs beside them) and writes the file
+// at the end, with each segment's estimate in its header: the same bytes as
+// when every segment is there at the start. Concat waits for all of them.
 VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::string>& segments,
                                   const std::string& output, VideoAssembly mode,
-                                  const ProgressCallback& progress = {});
+                                  const ProgressCallback& progress = {}, const SegmentWait& waitFor = {});
 
 }  // namespace farm

@@ -3,11 +3,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -117,12 +119,19 @@ struct VideoEncoder::State {
   ffmpeg::Packet packet = ffmpeg::Packet(av_packet_alloc());
   ffmpeg::Scale toYuv;
 
+  std::vector<std::pair<std::string, std::string>> metadata;  // the header's tags, in order
   std::vector<std::pair<std::string, std::string>> reserved;  // key, value to fill at finish
+  bool headerWritten = false;
+  // writeAtFinish: the encoded packets (in the codec's time base) until the header is written.
+  std::string spoolPath;
+  std::FILE* spool = nullptr;
   std::vector<SubtitleCueToWrite> pendingCues;  // sorted by start
   int cuesWritten = 0;
   double videoWrittenUpTo = -1e300;  // seconds, dts of the last video packet written
 
   ~State() {
+    if (spool) std::fclose(spool);
+    if (!spoolPath.empty()) std::remove(spoolPath.c_str());
     if (output) {
       if (output->pb) avio_closep(&output->pb);
       avformat_free_context(output);
@@ -238,10 +247,62 @@ struct VideoEncoder::State {
       const int r = avcodec_receive_packet(video.get(), packet.get());
       if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return;
       ffmpeg::check(r, "cannot encode a video frame");
+      if (spool) {
+        spoolPacket();
+        continue;
+      }
       av_packet_rescale_ts(packet.get(), video->time_base, videoStream->time_base);
       packet->stream_index = videoStream->index;
       writeVideoPacket();
     }
+  }
+
+  // The header with every tag: the given ones, the reserved placeholders, the build's.
+  void writeHeader() {
+    for (const auto& [key, value] : metadata) av_dict_set(&output->metadata, key.c_str(), value.c_str(), 0);
+    for (const auto& [key, value] : reserved)
+      av_dict_set(&output->metadata, key.c_str(), reservedPlaceholder(key).c_str(), 0);
+    // The build that made the file: Matroska's writing application (mkvinfo, mediainfo)
+    // and a tag that ffprobe shows.
+    av_dict_set(&output->metadata, "encoding_tool", ("volfarm " + versionString()).c_str(), 0);
+    av_dict_set(&output->metadata, "VOLFARM_VERSION", versionString().c_str(), 0);
+    AVDictionary* muxerOptions = nullptr;
+    if (!reserved.empty()) av_dict_set(&muxerOptions, "write_crc32", "0", 0);
+    const int header = avformat_write_header(output, &muxerOptions);
+    av_dict_free(&muxerOptions);
+    ffmpeg::check(header, "cannot write the Matroska header of " + path);
+    headerWritten = true;
+  }
+
+  // One packet of `packet` into the spool: its times, flags and bytes.
+  struct SpooledPacket {
+    int64_t pts, dts, duration;
+    int32_t flags, size;
+  };
+  void spoolPacket() {
+    const SpooledPacket h{packet->pts, packet->dts, packet->duration, packet->flags, packet->size};
+    const bool written = std::fwrite(&h, sizeof h, 1, spool) == 1 &&
+                         std::fwrite(packet->data, 1, size_t(packet->size), spool) == size_t(packet->size);
+    av_packet_unref(packet.get());
+    if (!written) throw std::runtime_error("cannot write the packets of " + path + " to " + spoolPath);
+  }
+  // The spooled packets into the file, as encode() writes them without a spool.
+  void writeSpool() {
+    if (std::fflush(spool) != 0 || std::fseek(spool, 0, SEEK_SET) != 0)
+      throw std::runtime_error("cannot read back " + spoolPath);
+    for (SpooledPacket h; std::fread(&h, sizeof h, 1, spool) == 1;) {
+      ffmpeg::check(av_new_packet(packet.get(), h.size), "out of memory for a video packet");
+      if (std::fread(packet->data, 1, size_t(h.size), spool) != size_t(h.size))
+        throw std::runtime_error("cannot read back " + spoolPath);
+      packet->pts = h.pts, packet->dts = h.dts, packet->duration = h.duration, packet->flags = h.flags;
+      av_packet_rescale_ts(packet.get(), video->time_base, videoStream->time_base);
+      packet->stream_index = videoStream->index;
+      writeVideoPacket();
+    }
+    if (std::ferror(spool)) throw std::runtime_error("cannot read back " + spoolPath);
+    std::fclose(std::exchange(spool, nullptr));
+    std::remove(spoolPath.c_str());
+    spoolPath.clear();
   }
 
   // Writes `packet` (in the stream's time base), with the cues due before it.
@@ -283,6 +344,8 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
   const AVRational frameRate = av_d2q(fps, 1000000);
   s->frameTime = av_inv_q(frameRate);
   s->copying = !options.copyCodecFrom.empty();
+  if (s->copying && options.writeAtFinish)
+    throw std::invalid_argument("VideoEncoder::open: writeAtFinish is for encoding, not for copying segments");
   if (s->copying)
     s->addCopiedStream(options.copyCodecFrom, frameRate);
   else
@@ -320,20 +383,15 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
   s->temporaryPath = partialVideoPath(path);
   ffmpeg::check(avio_open(&s->output->pb, s->temporaryPath.c_str(), AVIO_FLAG_WRITE),
                 "cannot create " + path + " (its temporary " + s->temporaryPath + ")");
-  for (const auto& [key, value] : options.metadata) av_dict_set(&s->output->metadata, key.c_str(), value.c_str(), 0);
-  for (const std::string& key : options.reservedTags) {
-    s->reserved.push_back({key, ""});
-    av_dict_set(&s->output->metadata, key.c_str(), reservedPlaceholder(key).c_str(), 0);
+  s->metadata = options.metadata;
+  for (const std::string& key : options.reservedTags) s->reserved.push_back({key, ""});
+  if (options.writeAtFinish) {
+    s->spoolPath = s->temporaryPath + ".packets";  // beside it: removed with it (".NAME.partial-...")
+    s->spool = std::fopen(s->spoolPath.c_str(), "w+b");
+    if (!s->spool) throw std::runtime_error("cannot create " + s->spoolPath + " for the packets of " + path);
+  } else {
+    s->writeHeader();
   }
-  // The build that made the file: Matroska's writing application (mkvinfo, mediainfo)
-  // and a tag that ffprobe shows.
-  av_dict_set(&s->output->metadata, "encoding_tool", ("volfarm " + versionString()).c_str(), 0);
-  av_dict_set(&s->output->metadata, "VOLFARM_VERSION", versionString().c_str(), 0);
-  AVDictionary* muxerOptions = nullptr;
-  if (!options.reservedTags.empty()) av_dict_set(&muxerOptions, "write_crc32", "0", 0);
-  const int header = avformat_write_header(s->output, &muxerOptions);
-  av_dict_free(&muxerOptions);
-  ffmpeg::check(header, "cannot write the Matroska header of " + path);
 
   if (s->copying)
     spdlog::info("video: writing {} ({}x{}, {} fps, copying the H.264 segments{})", path, width, height, fps,
@@ -384,7 +442,7 @@ void VideoEncoder::addSubtitle(double startSeconds, double endSeconds, const std
   const auto at = std::upper_bound(s.pendingCues.begin(), s.pendingCues.end(), startSeconds,
                                    [](double t, const SubtitleCueToWrite& c) { return t < c.start; });
   s.pendingCues.insert(at, std::move(cue));
-  s.writeCuesUpTo(s.videoWrittenUpTo);  // a late cue goes out now; the muxer reorders within its window
+  if (s.headerWritten) s.writeCuesUpTo(s.videoWrittenUpTo);  // a late cue goes out now; the muxer reorders within its window
 }
 
 void VideoEncoder::appendEncoded(const std::string& segmentPath) {
@@ -430,6 +488,13 @@ void VideoEncoder::appendEncoded(const std::string& segmentPath) {
   s.frames = last + 1;
 }
 
+void VideoEncoder::addTag(const std::string& key, const std::string& value) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::addTag: not open");
+  if (state_->headerWritten)
+    throw std::logic_error("VideoEncoder::addTag: the header of " + state_->path + " is written (open it with writeAtFinish)");
+  state_->metadata.push_back({key, value});
+}
+
 void VideoEncoder::setReservedTag(const std::string& key, const std::string& value) {
   if (!isOpen()) throw std::logic_error("VideoEncoder::setReservedTag: not open");
   if (value.size() > kReservedTagBytes)
@@ -447,6 +512,10 @@ void VideoEncoder::finish() {
   if (!isOpen()) throw std::logic_error("VideoEncoder::finish: not open");
   State& s = *state_;
   if (!s.copying) s.encode(nullptr);
+  if (s.spool) {
+    s.writeHeader();
+    s.writeSpool();
+  }
   if (s.subtitleStream) s.writeCuesUpTo(1e300);
   ffmpeg::check(av_write_trailer(s.output), "cannot finish " + s.temporaryPath);
   ffmpeg::check(avio_closep(&s.output->pb), "cannot close " + s.temporaryPath);

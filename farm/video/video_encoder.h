@@ -40,6 +40,13 @@ struct VideoEncoderOptions {
   // setReservedTag() fills them before finish(). (The file is then written
   // without Matroska's optional CRC-32 elements, which the fill would break.)
   std::vector<std::string> reservedTags;
+  // The container is written at finish(), not at open: the encoded packets
+  // wait in a spool file beside the temporary one, so that tags given by
+  // addTag() until then go into the header. The file is the one a direct
+  // write with those tags in `metadata` makes, byte for byte (the muxer sees
+  // the same calls): an assembly that encodes segments as they come, whose
+  // header names every segment's estimate.
+  bool writeAtFinish = false;
 };
 
 constexpr size_t kReservedTagBytes = 400;
@@ -72,6 +79,9 @@ class VideoEncoder {
   // Any time before finish(); cues given before the frames they cover
   // interleave best (e.g. all of them right after open()).
   void addSubtitle(double startSeconds, double endSeconds, const std::string& utf8Text);
+
+  // A container tag after `metadata`'s (options.writeAtFinish only; before finish()).
+  void addTag(const std::string& key, const std::string& value);
 
   // The value of a tag reserved at open (at most kReservedTagBytes; padded
   // with NUL bytes, where Matroska's strings may end). Throws

@@ -15,6 +15,7 @@
 #include "tests/scheduler/farm_harness.h"
 #include "tests/scheduler/front_door_jobs.h"
 #include "tests/scheduler/reference_run.h"
+#include "tests/video/matroska_bytes.h"
 
 using namespace farmtest;
 
@@ -114,6 +115,39 @@ TEST(FrontDoor, AChunkedVideoIsTheSingleRunsVideo) {
   // The segments are gone, the logs stay.
   EXPECT_FALSE(fs::exists(farm.jobFolder("1") / "tasks" / "segment-0000.mkv"));
   EXPECT_TRUE(fs::exists(farm.jobFolder("1") / "tasks" / "task-0.log"));
+}
+
+// --assembly-overlap (the default): the final encode starts once the first
+// segment is done and takes each one as it comes, beside the later chunks,
+// holding no rank; the file is the one an assembly after the last chunk
+// writes (--no-assembly-overlap), byte for byte but the random UIDs of Matroska.
+TEST(FrontDoor, TheFinalEncodeTakesEachSegmentAsItComesAndWritesTheSameFile) {
+  std::map<bool, std::string> bytes;
+  for (const bool overlap : {true, false}) {
+    Farm farm(overlap ? "overlap" : "no-overlap");
+    farm.start({"--chunk-frames", "10", overlap ? "--assembly-overlap" : "--no-assembly-overlap"});
+    const fs::path out = farm.dir / "fetched.mkv";
+    const std::string job = (farm.dir / "tour.xml").string();
+    writeFile(job, smallVideo());
+    const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err << r.out << farm.schedulerLog();
+    bytes[overlap] = withoutMatroskaUids(readFile(out));  // every Matroska file has a random one
+    const auto a = attempts(farm.dir / "queue.sqlite", 1);
+    ASSERT_EQ(a.size(), 4u) << farm.schedulerLog();  // 3 chunks and the assembly, one attempt each
+    const double assemblyStart = a.at({3, 1}).first, lastChunkEnd = a.at({2, 1}).second;
+    if (overlap) {
+      EXPECT_LT(assemblyStart, a.at({1, 1}).second) << "it starts before the second chunk ends\n" << farm.schedulerLog();
+      const std::string log = farm.schedulerLog();
+      EXPECT_LT(log.find("task 1/3 (assemble ) attempt 1: launched"), log.find("task 1/1 (render 10-19) attempt 1: launched"))
+          << "it is launched with the first segment, before the second chunk\n" << log;
+      const std::string taskLog = readFile(farm.jobFolder("1") / "tasks" / "task-3.log");
+      EXPECT_NE(taskLog.find("waiting for segment 1"), std::string::npos) << taskLog;
+    } else {
+      EXPECT_GE(assemblyStart, lastChunkEnd) << farm.schedulerLog();
+    }
+  }
+  EXPECT_EQ(bytes[true].size(), bytes[false].size());
+  EXPECT_TRUE(bytes[true] == bytes[false]) << "the overlapped assembly's file differs";
 }
 
 TEST(FrontDoor, ConcatenatedSegmentsStayWithinTheVideoTestsBounds) {

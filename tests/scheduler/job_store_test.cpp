@@ -104,6 +104,33 @@ TEST(JobStore, TasksNeedFreeRanksAndAssemblyWaitsForAllRenders) {
   EXPECT_EQ(s.job(j)->state, State::Done);
 }
 
+// --assembly-overlap: a video's final encode may start once its first segment
+// is done, while the others render; not before, and never twice.
+TEST(JobStore, AVideosAssemblyFollowsOnceItsFirstSegmentIsDone) {
+  JobStore s(":memory:");
+  const int64_t j = s.submit(videoJob("alice", "a", 3), 1).job;
+  EXPECT_FALSE(s.nextFollowingAssembly()) << "queued job";
+  s.startAttempt(j, 0, "t", 2);
+  EXPECT_FALSE(s.nextFollowingAssembly()) << "its first segment is not done";
+  s.startAttempt(j, 1, "t", 2);
+  s.endAttempt(j, 1, "done", "", 3);
+  s.taskDone(j, 1);
+  EXPECT_FALSE(s.nextFollowingAssembly()) << "the second segment is done, the first is not";
+  s.endAttempt(j, 0, "done", "", 4);
+  s.taskDone(j, 0);
+  const std::optional<TaskRow> a = s.nextFollowingAssembly();
+  ASSERT_TRUE(a);
+  EXPECT_EQ(a->kind, TaskKind::Assemble);
+  EXPECT_EQ(a->index, 3);
+  s.startAttempt(j, 3, "t", 5);
+  EXPECT_FALSE(s.nextFollowingAssembly()) << "it runs already";
+  NewJob samples = videoJob("alice", "b", 2);
+  samples.kind = "samples";
+  const int64_t k = s.submit(samples, 6).job;
+  runToDone(s, *s.task(k, 0), 7);
+  EXPECT_FALSE(s.nextFollowingAssembly()) << "a sample set's merge waits for all its parts";
+}
+
 TEST(JobStore, ARetriedSubmitIsOneJob) {
   JobStore s(":memory:");
   const Submitted first = s.submit(videoJob("alice", "req-1", 2), 1);

@@ -2,12 +2,19 @@
 // lossless RGB H.264 segments give back their exact pixels; a final encode of segments is
 // the file one encoder writes from the same frames; H.264 segments joined
 // without re-encoding keep the frame count, timing and cues; what does not add
-// up is refused with nothing under the output name.
+// up is refused with nothing under the output name; an assembly that takes
+// each segment as it comes writes the bytes of one that had them all.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "farm/accuracy/output_accuracy.h"
 
 #include "farm/animation/keyframe_timeline.h"
 #include "farm/assembly/job_video.h"
@@ -17,6 +24,7 @@
 #include "farm/video/video_encoder.h"
 #include "farm/video/video_probe.h"
 #include "farm/video/video_reader.h"
+#include "tests/video/matroska_bytes.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -71,9 +79,26 @@ class VideoSegments : public ::testing::Test {
     e.finish();
     return p;
   }
+  // Frames [a, b] as a lossless segment whose estimate is `accuracy`, as farm-render writes one.
+  std::string estimatedSegment(int a, int b, const OutputAccuracy& accuracy, const std::string& name) {
+    const std::string p = (dir / name).string();
+    VideoEncoder e;
+    openJobVideo(e, job, p, VideoFileKind::LosslessSegment);
+    for (int i = a; i <= b; ++i) e.addFrame(frame(i));
+    e.setReservedTag(kAccuracyTag, accuracyTag(accuracy));
+    e.finish();
+    return p;
+  }
   fs::path dir;
   JobSpec job;
 };
+
+std::string bytesOf(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 }  // namespace
 
@@ -147,4 +172,83 @@ TEST_F(VideoSegments, SegmentsThatDoNotAddUpAreRefused) {
   const std::vector<std::string> h264 = {segment(0, 24, VideoFileKind::Segment, "h.mkv")};
   EXPECT_THROW(assembleVideo(job, h264, out, VideoAssembly::Encode), std::runtime_error);  // not lossless
   EXPECT_FALSE(fs::exists(out));
+}
+
+// farm-assemble --follow under the scheduler: segment i is read once it is
+// there, while the later ones are still being rendered. The file is the one
+// the assembly wrote when every segment was there at its start: one encoder,
+// the frames in order, each segment's estimate in the header (written then at
+// open) and the worst in the reserved tag, byte for byte (but the random
+// UIDs every Matroska file gets).
+TEST_F(VideoSegments, AnAssemblyThatTakesEachSegmentAsItComesWritesTheSameBytes) {
+  ASSERT_TRUE(job.quality.estimate);
+  const int n = videoFrameCount(job.video);
+  const std::vector<std::pair<int, int>> ranges = {{0, 9}, {10, 19}, {20, 24}};
+  fs::create_directories(dir / "rendering");
+  std::vector<std::string> staged, parts;
+  std::vector<OutputAccuracy> estimates;
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    OutputAccuracy a;
+    a.psnr = 44.5 - double(i);
+    a.p999 = double(i + 1);
+    a.outputs = ranges[i].second - ranges[i].first + 1;
+    estimates.push_back(a);
+    staged.push_back(estimatedSegment(ranges[i].first, ranges[i].second, a, "rendering/s" + std::to_string(i) + ".mkv"));
+    parts.push_back((dir / ("s" + std::to_string(i) + ".mkv")).string());
+  }
+  // The assembly with every segment there at its start, spelt out: one encoder, its tags given at open.
+  OutputAccuracy worst = estimates[0];
+  worst.merge(estimates[1]);
+  worst.merge(estimates[2]);
+  const std::string chunks = "0-9: " + accuracyTag(estimates[0]) + " | 10-19: " + accuracyTag(estimates[1]) +
+                             " | 20-24: " + accuracyTag(estimates[2]);
+  const std::string expected = (dir / "expected.mkv").string();
+  {
+    VideoEncoder e;
+    VideoEncoderOptions o;
+    o.metadata = {{kAccuracyChunksTag, chunks}};
+    openJobVideo(e, job, expected, VideoFileKind::Whole, o);
+    for (int i = 0; i < n; ++i) e.addFrame(frame(i));  // what the lossless segments give back
+    e.setReservedTag(kAccuracyTag, accuracyTag(worst));
+    e.finish();
+  }
+  // Each segment comes into place only when the assembly asks for it.
+  int encoded = 0;
+  std::vector<int> encodedWhenAsked;
+  const ProgressCallback progress = [&](const Progress& p) { encoded = p.done; };
+  const SegmentWait wait = [&](size_t i, const std::string& path) {
+    EXPECT_EQ(path, parts[i]);
+    encodedWhenAsked.push_back(encoded);
+    fs::rename(staged[i], parts[i]);
+  };
+  const std::string out = (dir / "out.mkv").string();
+  EXPECT_EQ(assembleVideo(job, parts, out, VideoAssembly::Encode, progress, wait).frames, n);
+  EXPECT_EQ(encodedWhenAsked, (std::vector<int>{0, 10, 20})) << "a segment's frames are encoded before the next one is asked for";
+  // Byte for byte but the UIDs Matroska's muxer draws at random (two direct writes differ there too).
+  const std::string got = farmtest::withoutMatroskaUids(bytesOf(out)), want = farmtest::withoutMatroskaUids(bytesOf(expected));
+  EXPECT_NE(bytesOf(out), farmtest::withoutMatroskaUids(bytesOf(out))) << "the UIDs were found";
+  EXPECT_EQ(got.size(), want.size());
+  const size_t differ = size_t(std::mismatch(got.begin(), got.end(), want.begin(), want.end()).first - got.begin());
+  EXPECT_TRUE(got == want) << "the assembly's file differs from the direct write's from byte " << differ << ": "
+                           << got.substr(differ, 48) << " against " << want.substr(differ, 48);
+  const VideoProbe p = probeVideo(out);
+  std::map<std::string, std::string> tags(p.tags.begin(), p.tags.end());
+  EXPECT_EQ(tags[kAccuracyChunksTag], chunks);
+  EXPECT_EQ(parseAccuracyTag(tags[kAccuracyTag])->psnr, worst.psnr);
+  EXPECT_EQ(p.first(ProbedStream::Kind::Subtitle)->subtitles.size(), 2u);
+  // Nothing of the spool is left beside it.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+}
+
+// A wait that gives up (farm-assemble --follow's time out) leaves nothing under the output name, nor beside it.
+TEST_F(VideoSegments, AnAssemblyWhoseSegmentDoesNotComeLeavesNothing) {
+  const std::vector<std::string> parts = {segment(0, 9, VideoFileKind::LosslessSegment, "a.mkv"),
+                                          (dir / "b.mkv").string()};
+  const std::string out = (dir / "out.mkv").string();
+  const SegmentWait wait = [&](size_t i, const std::string& path) {
+    if (!fs::exists(path)) throw std::runtime_error("segment " + std::to_string(i) + " did not come");
+  };
+  EXPECT_THROW(assembleVideo(job, parts, out, VideoAssembly::Encode, {}, wait), std::runtime_error);
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
 }
