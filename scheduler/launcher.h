@@ -80,6 +80,12 @@ class Launcher {
     (void)prefix;
     return {};
   }
+  // The CPUs of each node that takes jobs, leaving out `excluded`; empty when
+  // unknown (or where the scheduler places the ranks itself).
+  virtual std::map<std::string, int> nodeCpus(const std::vector<std::string>& excluded) {
+    (void)excluded;
+    return {};
+  }
   // Ranks the nodes can take at once, leaving out `excluded`; -1 when unknown.
   virtual int capacity(const std::vector<std::string>& excluded) {
     (void)excluded;

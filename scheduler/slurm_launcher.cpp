@@ -181,6 +181,14 @@ std::vector<Launcher::LostNode> SlurmLauncher::lostNodes(const std::string& id, 
   return lost;
 }
 
+std::map<std::string, int> SlurmLauncher::nodeCpus(const std::vector<std::string>& excluded) {
+  std::map<std::string, int> out;
+  for (const auto& [node, state] : nodeStates(options_.sinfo, ""))
+    if (!outOfService(state.first) && std::find(excluded.begin(), excluded.end(), node) == excluded.end())
+      out[node] = state.second;
+  return out;
+}
+
 int SlurmLauncher::capacity(const std::vector<std::string>& excluded) {
   int cpus = 0;
   bool any = false;

@@ -39,6 +39,7 @@ class SlurmLauncher : public Launcher {
   std::vector<std::string> launchesNamed(const std::string& prefix) override;
   // CPUs of the nodes that take jobs (sinfo), leaving out `excluded`.
   int capacity(const std::vector<std::string>& excluded) override;
+  std::map<std::string, int> nodeCpus(const std::vector<std::string>& excluded) override;
 
   // The batch script of a spec (what launch() submits).
   std::string batchScript(const LaunchSpec& spec) const;

@@ -88,6 +88,8 @@ struct SessionLauncher::State {
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0, nodePeakBytes = 0;
     std::map<std::string, int> nodes;  // its ranks on each node (under Slurm: once it runs)
+    // Under Slurm until it runs: the nodes it may land on, each with the most ranks it may get there.
+    std::map<std::string, int> mayLandOn;
     std::string state = "starting";  // starting, idle, busy, ending, dead
     double idleSince = 0, lastSent = 0, endSent = 0, lastHeard = 0, endingSince = 0, startedAt = 0;
     bool queued = false;  // its launch waits in Slurm's queue
@@ -242,11 +244,13 @@ struct SessionLauncher::State {
     return most;
   }
   // What the sessions on `node` are charged; those told to end count until they have (`ending`).
+  // A session Slurm has not placed yet counts on every node it may land on.
   uint64_t usedOn(const std::string& node, bool ending) const {
     uint64_t used = 0;
     for (const auto& [id, s] : sessions) {
-      const auto n = s.nodes.find(node);
-      if (n != s.nodes.end() && (ending || s.state != "ending"))
+      const std::map<std::string, int>& where = s.nodes.empty() ? s.mayLandOn : s.nodes;
+      const auto n = where.find(node);
+      if (n != where.end() && (ending || s.state != "ending"))
         used += budget->charge(budgetKeyOf(s.shape, s.datasets), n->second, s.nodePeakBytes);
     }
     return used;
@@ -301,9 +305,30 @@ struct SessionLauncher::State {
     if (options.maxRanks > 0 && heldRanks() + ranks > options.maxRanks) return false;
     if (options.maxSessions > 0 && liveSessions() >= options.maxSessions) return false;
     if (!budget) return true;
+    std::vector<std::string> full;
+    return roomFor(nodes, ranks, budgetKey, true, full);
+  }
+  // Room in the budget for a new session of `ranks` and `budgetKey` on `nodes`
+  // (counting the sessions told to end: `ending`); `full` gets the nodes
+  // without. Where the scheduler places the ranks, every node of the session
+  // needs room; where Slurm does, enough of the nodes it may land on to hold them.
+  bool roomFor(const std::map<std::string, int>& nodes, int ranks, const std::string& budgetKey, bool ending,
+               std::vector<std::string>& full) const {
+    int room = 0;
     for (const auto& [node, n] : nodes)
-      if (usedOn(node, true) + budget->charge(budgetKey, n, 0) > budget->perNode()) return false;
-    return true;
+      if (usedOn(node, ending) + budget->charge(budgetKey, n, 0) <= budget->perNode())
+        room += n;
+      else
+        full.push_back(node);
+    return launcherPlaces ? room >= ranks : full.empty();
+  }
+  // Under Slurm: the nodes a new session may land on (`cpus` of each, sinfo),
+  // with the most of its `ranks` it may get there.
+  static std::map<std::string, int> landingNodes(const std::map<std::string, int>& cpus, int ranks, int threadsPerRank) {
+    std::map<std::string, int> out;
+    for (const auto& [node, c] : cpus)
+      if (const int n = std::min(ranks, c / std::max(1, threadsPerRank)); n > 0) out[node] = n;
+    return out;
   }
   // Rule 3 under a budget: `s` holding `dataset` too still fits its nodes.
   bool fitsWith(const Session& s, const std::string& dataset) const {
@@ -506,6 +531,12 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     if (k == "VOLFARM_REPORT_TOKEN") task.set_report_token(v);
   task.set_log_path(spec.logPath);
 
+  // Where the new session's ranks would be: --hosts', or under Slurm with a budget the nodes it may land
+  // on (sinfo, asked here and not under the lock), so that the budget holds before the allocation is asked for.
+  const std::map<std::string, int> newNodes =
+      !st.launcherPlaces ? ranksOnNodes(spec.hosts, spec.ranks)
+      : st.budget        ? State::landingNodes(inner_.nodeCpus(spec.excludeNodes), spec.ranks, spec.threadsPerRank)
+                         : std::map<std::string, int>{};
   std::unique_lock<std::mutex> lock(st.mutex);
   const double now = wallNow();
   const std::string newKey = State::budgetKeyOf(key.shape, {key.dataset});
@@ -513,7 +544,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   // 2. a new session that ends none; 3. an idle session of the shape, which
   // loads the data beside its own; 4. a new one in the room of evicted ones.
   State::Session* chosen = st.idleOf(key.shape, key.dataset);
-  if (!chosen && !st.fitsBeside(spec.ranks, st.nodesOfNew(spec.hosts, spec.ranks), newKey)) {
+  if (!chosen && !st.fitsBeside(spec.ranks, newNodes, newKey)) {
     chosen = st.idleOf(key.shape, "");
     if (chosen && !st.fitsWith(*chosen, key.dataset)) chosen = nullptr;
     if (chosen) {
@@ -545,7 +576,8 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
       lock.unlock();
       return inner_.launch(spec);
     }
-    if (st.budget && !makeRoom(lock, newKey, spec.hosts, spec.ranks, spec.argv[1])) {
+    std::vector<std::string> noRoom;  // under Slurm: nodes the allocation must not use
+    if (st.budget && !makeRoom(lock, newKey, newNodes, spec.ranks, spec.argv[1], noRoom)) {
       lock.unlock();
       return inner_.launch(spec);  // no room for a session: the task runs, cold
     }
@@ -557,6 +589,9 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     s.ranks = spec.ranks;
     s.hosts = spec.hosts;
     s.nodes = st.nodesOfNew(s.hosts, s.ranks);
+    if (st.launcherPlaces)
+      for (const auto& [node, n] : newNodes)
+        if (std::find(noRoom.begin(), noRoom.end(), node) == noRoom.end()) s.mayLandOn[node] = n;
     s.lastHeard = s.startedAt = now;
     LaunchSpec ls;
     ls.name = st.namePrefix + std::to_string(s.id);
@@ -567,7 +602,8 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
       ls.argv.insert(ls.argv.end(), {"--session-server-key", st.options.serverPublicKey});
     ls.ranks = spec.ranks;
     ls.hosts = spec.hosts;
-    ls.excludeNodes = spec.excludeNodes;  // lost nodes (Slurm's --exclude)
+    ls.excludeNodes = spec.excludeNodes;  // lost nodes (Slurm's --exclude), and those without room in the budget
+    ls.excludeNodes.insert(ls.excludeNodes.end(), noRoom.begin(), noRoom.end());
     ls.threadsPerRank = spec.threadsPerRank;  // Slurm's --cpus-per-task; each task names its own --threads
     ls.timeLimitSeconds = st.options.allocationSeconds;
     ls.mpi = true;
@@ -577,8 +613,10 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
     lock.unlock();
     s.launchId = inner_.launch(ls);  // throws when refused: the dispatcher fails the attempt
     lock.lock();
-    spdlog::info("session {}: started for {} ({} ranks{}{})", s.id, spec.argv[1], s.ranks,
-                 s.hosts.empty() ? "" : " on ", s.hosts);
+    std::string notOn;
+    for (const std::string& n : noRoom) notOn += (notOn.empty() ? "" : " ") + n;
+    spdlog::info("session {}: started for {} ({} ranks{}{}{})", s.id, spec.argv[1], s.ranks, s.hosts.empty() ? "" : " on ",
+                 s.hosts, notOn.empty() ? "" : ", not on " + notOn + ": no room in the memory budget");
     chosen = &(st.sessions[s.id] = std::move(s));
   }
   const std::string id = std::string(kPrefix) + std::to_string(chosen->id) + ":" + std::to_string(st.nextTask++);
@@ -593,33 +631,36 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   return id;
 }
 
-bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::string& hosts,
-                               int ranks, const std::string& job) {
+bool SessionLauncher::makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey,
+                               const std::map<std::string, int>& nodes, int ranks, const std::string& job,
+                               std::vector<std::string>& exclude) {
   State& st = *state_;
-  const std::map<std::string, int> nodes = st.nodesOfNew(hosts, ranks);
   const double until = wallNow() + 10;  // for evicted sessions to end (the idle reaper kills them after 5 s)
   for (;;) {
-    std::string full;  // a node without room for the new session, even once the ending ones have ended
-    bool waitForEnding = false;
-    uint64_t used = 0, need = 0;
-    for (const auto& [node, n] : nodes) {
-      used = st.usedOn(node, false), need = st.budget->charge(budgetKey, n, 0);
-      if (used + need > st.budget->perNode()) {
-        full = node;
-        break;
-      }
-      waitForEnding = waitForEnding || st.usedOn(node, true) + need > st.budget->perNode();
+    // The nodes without room: counting the sessions told to end, and once they have.
+    std::vector<std::string> full, fullOnceEnded;
+    if (st.roomFor(nodes, ranks, budgetKey, true, full)) {
+      exclude = st.launcherPlaces ? full : std::vector<std::string>{};
+      return true;
     }
-    if (full.empty() && !waitForEnding) return true;
-    const std::string why = "for a session of " + job + ": " + full + " would hold " +
+    // Under Slurm no node to blame: its nodes hold fewer ranks than the session, or sinfo listed none;
+    // the budget acts once Slurm has placed it.
+    if (full.empty()) return exclude.clear(), true;
+    const bool fitsOnceEnded = st.roomFor(nodes, ranks, budgetKey, false, fullOnceEnded);
+    const std::string node = fullOnceEnded.empty() ? full.front() : fullOnceEnded.front();
+    const uint64_t used = st.usedOn(node, !fitsOnceEnded), need = st.budget->charge(budgetKey, nodes.at(node), 0);
+    const std::string why = "for a session of " + job + ": " + node + " would hold " +
                             std::to_string((used + need) >> 20) + " MiB of its budget of " +
                             std::to_string(st.budget->perNode() >> 20) + " MiB";
-    State::Session* lru = full.empty() ? nullptr : st.idleOn(nodes);
-    if (lru) {
-      st.evict(*lru, why);
-      continue;
+    if (!fitsOnceEnded) {
+      std::map<std::string, int> without;
+      for (const std::string& n : fullOnceEnded) without[n] = 1;
+      if (State::Session* lru = st.idleOn(without)) {
+        st.evict(*lru, why);
+        continue;
+      }
     }
-    if (!full.empty() || wallNow() > until) {
+    if (!fitsOnceEnded || wallNow() > until) {
       spdlog::warn("no room in the session memory budget {} (the sessions there are busy): the task runs as a launch "
                    "of its own", why);
       return false;
@@ -694,6 +735,7 @@ void SessionLauncher::housekeeping() {
     if (p != polls.end()) s.queued = p->second.status == LaunchStatus::Pending;
     if (const auto n = placed.find(s.launchId); n != placed.end() && !n->second.empty() && s.nodes.empty()) {
       s.nodes = spreadOver(n->second, s.ranks);
+      s.mayLandOn.clear();
       std::string list;
       for (const std::string& node : n->second) list += (list.empty() ? "" : ",") + node;
       spdlog::info("session {}: runs on {} ({})", s.id, list, s.launchId);

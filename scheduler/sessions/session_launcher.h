@@ -127,12 +127,16 @@ class SessionLauncher : public Launcher {
  private:
   std::string sessionLaunchOf(const std::string& taskId) const;  // "" when the task ended
   std::string launchOfTask(const std::string& taskId) const;     // its session's launch id, also after it ended
-  // Makes room on the nodes of a new session (locked; unlocks while evicted
-  // sessions end). False when the budget has no room even without idle sessions.
-  // `job` names the task's job file in the log.
-  // `budgetKey` is the new session's (State::budgetKeyOf).
-  bool makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::string& hosts, int ranks,
-                const std::string& job);
+  // Makes room for a new session of `ranks` on `nodes` (the ranks it has on
+  // each; under a launcher that places them, Slurm, the nodes it may land on,
+  // each with the most ranks it may get there): locked; unlocks while evicted
+  // sessions end. False when the budget has no room even without idle
+  // sessions. Under Slurm `exclude` gets the nodes still without room: the
+  // allocation must not use them, so the budget holds before it is asked for.
+  // `job` names the task's job file in the log; `budgetKey` is the new
+  // session's (State::budgetKeyOf).
+  bool makeRoom(std::unique_lock<std::mutex>& lock, const std::string& budgetKey, const std::map<std::string, int>& nodes,
+                int ranks, const std::string& job, std::vector<std::string>& exclude);
   struct State;
   Launcher& inner_;
   std::unique_ptr<State> state_;

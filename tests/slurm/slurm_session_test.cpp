@@ -2,8 +2,9 @@
 // up and down): a session is one allocation (`srun farm-render --serve`) that
 // takes a job's tasks one after another and writes what a cold run writes,
 // leaves the queue after its idle time, costs its task one retry when it is
-// killed, ends with its task when that is cancelled, and is not left running
-// unknown by a scheduler that restarts.
+// killed, ends with its task when that is cancelled, is not left running
+// unknown by a scheduler that restarts, and keeps to the memory budget before
+// its allocation is asked for.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -169,4 +170,45 @@ TEST(SlurmSessions, CancelEndsTheAllocationOfItsTask) {
   EXPECT_TRUE(eventually([&] { return ranksOf(session).empty(); }, 15));
   EXPECT_TRUE(eventually([&] { return !fs::exists(farm.jobFolder(id)); }, 15));
   EXPECT_EQ(farm.client({"watch", id}).exitCode, 3);
+}
+
+// --session-memory under Slurm holds before an allocation is asked for: a
+// session that does not fit beside an idle one on the node evicts it first
+// (the log says which and why), and its allocation is asked for once the
+// evicted one has left the queue (--ranks 3: the sessions may hold 3 ranks of
+// the node's 2 CPUs, so no rank count ends one). The first job's session has 1 rank and the
+// second's 2 (another shape, so the first cannot take the second's task). A
+// new session is charged its ranks x (--session-hold 512 MiB + a rank's start,
+// about 80 MiB here) + 32 MiB for srun: the 2-rank one about 1.2 GiB, which
+// fits the budget of 1300 MiB alone but not beside the idle one, charged what
+// it used (a 256^3 volume: over 100 MiB).
+TEST(SlurmSessions, TheMemoryBudgetEvictsBeforeTheAllocationIsAskedFor) {
+  REQUIRE_SLURM();
+  Farm farm("slurm-sessions-budget",
+            slurmSessionArgs({"--ranks", "3", "--session-memory", "1300M", "--session-hold", "512M", "--session-idle", "120"}));
+  farm.start();
+  std::string first = smallImage("first"), second = smallImage("second");
+  first.replace(first.find("resolution=\"24\""), 15, "resolution=\"256\"");
+  const std::string a = farm.submit(first, {"--ranks", "1"});
+  ASSERT_EQ(farm.client({"watch", a}).exitCode, 0) << farm.schedulerLog();
+  const std::string b = farm.submit(second, {"--ranks", "2"});
+  ASSERT_EQ(farm.client({"watch", b}).exitCode, 0) << farm.schedulerLog();
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 2u) << farm.schedulerLog();
+  const std::string log = farm.schedulerLog();
+  const std::regex evicted("session " + started[0] + " \\(1 ranks, 1 tasks, [^)]*\\): evicted for a session of [^ ]+: [^ ]+ "
+                           "would hold [0-9]+ MiB of its budget of 1300 MiB");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, evicted)) << log;
+  const size_t secondStarted = log.find("session " + started[1] + ": started");
+  ASSERT_NE(secondStarted, std::string::npos) << log;
+  EXPECT_LT(size_t(m.position(0)), secondStarted) << "evicted before the new session was started";
+  // Slurm's record: the evicted allocation ended before the new one was submitted (scontrol's times, to the second).
+  const std::string jobA = allocationOf(farm, started[0]), jobB = allocationOf(farm, started[1]);
+  ASSERT_FALSE(jobA.empty() || jobB.empty()) << log;
+  EXPECT_TRUE(waitForSlurmJob(jobA, 10));
+  const std::string endA = scontrolField(jobA, "EndTime"), submitB = scontrolField(jobB, "SubmitTime");
+  ASSERT_FALSE(endA.empty() || submitB.empty());
+  EXPECT_LE(endA, submitB) << "the first allocation ended at " << endA << ", the second was asked for at " << submitB;
+  EXPECT_EQ(farm.schedulerLog().find("evicted as "), std::string::npos) << "nothing had to be evicted after placement";
 }
