@@ -7,8 +7,8 @@
 //   2. throughput of tiny jobs through the queue (N one-task image jobs);
 //   3. what chunking costs: one video as one task against chunks of --chunk
 //      frames, on 2 ranks, with each assembly (final encode, concatenation;
-//      the final encode overlapping the chunks, the default, and after the
-//      last chunk: chunks-encode-warm-serial, --no-assembly-overlap);
+//      the final encode after the last chunk, the local launcher's default,
+//      and beside the chunks: chunks-encode-warm-overlap, --assembly-overlap);
 //   5. the memory budget of warm sessions: 3 datasets cycling through 2
 //      session slots under --session-memory, the sessions' summed resident
 //      set sampled every 20 ms, evictions counted from the scheduler's log;
@@ -284,7 +284,7 @@ int main(int argc, char** argv) {
   app.add_option("--memory-budget", memoryBudgets, "--session-memory of that farm, one run each (comma-separated)");
   app.add_option("--memory-hold", memoryHold, "--session-hold of that farm");
   app.add_option("--repeat", repeat, "rounds of the video runs (interleaved: a shared machine drifts; 0: none)");
-  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-encode-warm-serial,chunks-concat-warm";
+  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-encode-warm-overlap,chunks-concat-warm";
   app.add_option("--video-runs", videoRuns, "the chunked runs beside one-task (comma-separated)")->capture_default_str();
   bool skipLatency = false;
   app.add_flag("--skip-latency", skipLatency, "leave out the latency and tiny-job sections");
@@ -436,10 +436,10 @@ int main(int argc, char** argv) {
     if (wanted("chunks-concat,")) runs.push_back(videoRun("chunks-concat", {"--no-sessions", "--video-assembly", "concat"}, xml, chunk));
     if (wanted("chunks-encode-warm,"))
       runs.push_back(videoRun("chunks-encode-warm", {"--sessions", "--video-assembly", "encode"}, xml, chunk));
-    // The final encode after the last chunk (--no-assembly-overlap), as before 2026-12-25 05:00.
-    if (wanted("chunks-encode-warm-serial,"))
-      runs.push_back(videoRun("chunks-encode-warm-serial",
-                              {"--sessions", "--video-assembly", "encode", "--no-assembly-overlap"}, xml, chunk));
+    // The final encode beside the chunks (--assembly-overlap; the local launcher's default is after the last).
+    if (wanted("chunks-encode-warm-overlap,"))
+      runs.push_back(videoRun("chunks-encode-warm-overlap",
+                              {"--sessions", "--video-assembly", "encode", "--assembly-overlap"}, xml, chunk));
     if (wanted("chunks-concat-warm,"))
       runs.push_back(videoRun("chunks-concat-warm", {"--sessions", "--video-assembly", "concat"}, xml, chunk));
     for (const VideoRun& r : runs) {

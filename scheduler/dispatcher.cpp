@@ -23,11 +23,21 @@ namespace {
 constexpr double kStopGrace = 3;        // SIGTERM (scancel) before SIGKILL
 constexpr double kProgressWriteEvery = 2;  // seconds between progress writes to the database
 constexpr double kCapacityEvery = 5;       // seconds between asks of what the nodes left take
-// A following assembly (--assembly-overlap) waits this long for its next
-// segment, then ends with kAssemblyGaveUp and is started again: one whose
-// scheduler is gone for good does not wait for ever.
-constexpr double kFollowSeconds = 600;
+// A following assembly (--assembly-overlap) waits for its next segment while
+// its job's alive file (touched every kAliveEvery s while the scheduler runs)
+// is younger than kFollowSeconds; then it ends with kAssemblyGaveUp, and is
+// started again if a scheduler is there: one whose scheduler is gone for good
+// does not wait for ever, and a long chunk or queue costs it nothing.
+constexpr double kFollowSeconds = 120;
+constexpr double kAliveEvery = 10;
 constexpr int kAssemblyGaveUp = 3;  // farm-assemble's exit code then
+const char* const kAliveFile = "tasks/assembly.alive";
+
+void touch(const fs::path& file) {
+  std::ofstream(file, std::ios::app).close();
+  std::error_code ec;
+  fs::last_write_time(file, fs::file_time_type::clock::now(), ec);
+}
 
 // Removes a file or folder, and the hidden partial outputs a killed writer
 // leaves beside it (".NAME.partial-PID...").
@@ -233,6 +243,13 @@ void Dispatcher::tick(double now) {
     hosts_.give(id);
     live_.erase(id);
   }
+  // Following assemblies wait while their job's alive file is touched.
+  if (now - lastAliveTouch_ >= kAliveEvery) {
+    lastAliveTouch_ = now;
+    for (const auto& [id, l] : live_)
+      if (const fs::path f = fs::path(jobFolder(l.task.job)) / kAliveFile; l.task.kind == TaskKind::Assemble && fs::exists(f))
+        touch(f);  // made at the launch of one that follows
+  }
   removeCancelledFolders();
   launchNext(now);
 }
@@ -260,7 +277,7 @@ void Dispatcher::judgeInTransaction(Live& l, int exitCode, bool exitKnown, doubl
     return;
   }
   if (t.kind == TaskKind::Assemble && exitKnown && exitCode == kAssemblyGaveUp && l.stopReason.empty()) {
-    taskFailed(l, "its next segment did not come within " + std::to_string(int(kFollowSeconds)) +
+    taskFailed(l, "it waited for its next segment while no scheduler ran for " + std::to_string(int(kFollowSeconds)) +
                       " s: the assembly starts again", false, now);
     return;
   }
@@ -359,6 +376,7 @@ void Dispatcher::finalizeJob(int64_t job, double now) {
   if (!config_.keepTaskOutputs)
     for (const TaskRow& t : store_.tasks(job))
       if (t.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(t));
+  fs::remove(fs::path(jobFolder(job)) / kAliveFile, ec);
   store_.finishJobIfComplete(job, now);
   changed_.insert(job);
   ended_.insert(job);
@@ -442,7 +460,11 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
         spec.argv = {config_.farmAssemble, "video", jobFile, "-o", out, "--mode", config_.videoAssembly};
       else
         spec.argv = {config_.farmAssemble, "samples", "-o", out};
-      if (assemblyFollows(*job)) spec.argv.insert(spec.argv.end(), {"--follow", std::to_string(int(kFollowSeconds))});
+      if (assemblyFollows(*job)) {
+        const std::string alive = (fs::path(jobDir) / kAliveFile).string();
+        touch(alive);
+        spec.argv.insert(spec.argv.end(), {"--follow", std::to_string(int(kFollowSeconds)), "--follow-while", alive});
+      }
       spec.argv.insert(spec.argv.end(), parts.begin(), parts.end());
     }
     Launcher& launcher = t.kind == TaskKind::Render ? render_ : local_;

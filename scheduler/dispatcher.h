@@ -120,6 +120,7 @@ class Dispatcher {
   double capacityAskedAt_ = -1e9;
   std::vector<std::string> capacityLost_;
   double now_ = 0;                    // of the last tick
+  double lastAliveTouch_ = -1e9;      // following assemblies' alive files
 };
 
 }  // namespace scheduler

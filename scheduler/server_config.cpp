@@ -53,9 +53,12 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_option("--samples-per-second", c.samplesPerSecond, "ray samples per second per rank, for the chunk size");
   app.add_option("--video-assembly", c.videoAssembly, "encode (lossless segments, one final encode) or concat")
       ->check(CLI::IsMember({"encode", "concat"}));
-  app.add_flag("--assembly-overlap,!--no-assembly-overlap", c.assemblyOverlap,
-               "encode: the final encode starts with a video's first segment and takes each one as it is done, "
-               "while the later chunks render (the default), or it starts after the last");
+  app.add_flag_function(
+         "--assembly-overlap,!--no-assembly-overlap",
+         [&c](int64_t n) { c.assemblyOverlap = n > 0, c.assemblyOverlapGiven = true; },
+         "encode: the final encode starts with a video's first segment and takes each one as it is done, while the "
+         "later chunks render, or it starts after the last (default: overlap under Slurm and with --hosts, where the "
+         "chunks do not run on this machine's cores)");
   app.add_option("--max-message-bytes", c.maxMessageBytes, "largest request accepted");
   app.add_option("--max-pixels", c.maxPixels, "largest image or frame (width x height)");
   app.add_option("--max-frames", c.maxFrames, "most frames of a video job");
@@ -129,7 +132,8 @@ void finishConfig(ServerConfig& c, const std::string& programPath) {
   if (c.ranksPerTask > c.ranks) throw std::invalid_argument("--ranks-per-task is more than --ranks");
   if (c.threadsPerRank <= 0) c.threadsPerRank = std::max(1, int(std::thread::hardware_concurrency()) / c.ranks);
   if (c.maxAttempts < 1) throw std::invalid_argument("--max-attempts must be at least 1");
-  if (!c.sessionIdleGiven && c.launcher == "slurm") c.sessionIdle = 30;  // an idle allocation holds nodes others could use
+  if (!c.sessionIdleGiven && c.launcher == "slurm") c.sessionIdle = 30;
+  if (!c.assemblyOverlapGiven) c.assemblyOverlap = c.launcher == "slurm" || !c.hosts.empty();  // an idle allocation holds nodes others could use
   if (!(c.sessionIdle >= 0)) throw std::invalid_argument("--session-idle must be 0 or more seconds");
   if (c.sessionMax < 0) throw std::invalid_argument("--session-max must be 0 (no limit) or more");
   if (!(c.sessionMaxHold >= 0)) throw std::invalid_argument("--session-max-hold must be 0 (no limit) or more seconds");

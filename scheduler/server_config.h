@@ -43,7 +43,11 @@ struct ServerConfig {
   std::string videoAssembly = "encode";
   // encode: the assembly starts with the first segment and encodes each one as
   // it comes, beside the later chunks (holding no rank); false: after the last.
-  bool assemblyOverlap = true;
+  // Default: on where the render tasks do not run on this machine's cores
+  // (Slurm, --hosts), off under the local launcher here, where the encode's
+  // CPU slowed the chunks more than it saved (docs/scheduler.md, "Assembly").
+  bool assemblyOverlap = false;
+  bool assemblyOverlapGiven = false;
   int64_t maxMessageBytes = 16 << 20;
   int64_t maxPixels = 8192LL * 8192;
   int maxFrames = 100000;

@@ -142,6 +142,8 @@ TEST(FrontDoor, TheFinalEncodeTakesEachSegmentAsItComesAndWritesTheSameFile) {
           << "it is launched with the first segment, before the second chunk\n" << log;
       const std::string taskLog = readFile(farm.jobFolder("1") / "tasks" / "task-3.log");
       EXPECT_NE(taskLog.find("waiting for segment 1"), std::string::npos) << taskLog;
+      // The file it waited while (the scheduler touches it) goes with the job's end.
+      EXPECT_FALSE(fs::exists(farm.jobFolder("1") / "tasks" / "assembly.alive"));
     } else {
       EXPECT_GE(assemblyStart, lastChunkEnd) << farm.schedulerLog();
     }
