@@ -23,6 +23,21 @@ namespace {
 constexpr double kStopGrace = 3;        // SIGTERM (scancel) before SIGKILL
 constexpr double kProgressWriteEvery = 2;  // seconds between progress writes to the database
 constexpr double kCapacityEvery = 5;       // seconds between asks of what the nodes left take
+// A following assembly (--assembly-overlap) waits for its next segment while
+// its job's alive file (touched every kAliveEvery s while the scheduler runs)
+// is younger than kFollowSeconds; then it ends with kAssemblyGaveUp, and is
+// started again if a scheduler is there: one whose scheduler is gone for good
+// does not wait for ever, and a long chunk or queue costs it nothing.
+constexpr double kFollowSeconds = 120;
+constexpr double kAliveEvery = 10;
+constexpr int kAssemblyGaveUp = 3;  // farm-assemble's exit code then
+const char* const kAliveFile = "tasks/assembly.alive";
+
+void touch(const fs::path& file) {
+  std::ofstream(file, std::ios::app).close();
+  std::error_code ec;
+  fs::last_write_time(file, fs::file_time_type::clock::now(), ec);
+}
 
 // Removes a file or folder, and the hidden partial outputs a killed writer
 // leaves beside it (".NAME.partial-PID...").
@@ -157,7 +172,7 @@ void Dispatcher::recover(double now) {
     l.attempt = t.attempts;
     l.launchId = t.launchId;
     l.reports = t.kind == TaskKind::Render;
-    l.ranks = t.ranks;
+    l.ranks = l.reports ? t.ranks : 0;
     const size_t at = t.launchId.find('@');  // "local:PID:START@node1:2,node2:2": the slots it holds
     if (at != std::string::npos) {
       l.slots = t.launchId.substr(at + 1);
@@ -228,6 +243,13 @@ void Dispatcher::tick(double now) {
     hosts_.give(id);
     live_.erase(id);
   }
+  // Following assemblies wait while their job's alive file is touched.
+  if (now - lastAliveTouch_ >= kAliveEvery) {
+    lastAliveTouch_ = now;
+    for (const auto& [id, l] : live_)
+      if (const fs::path f = fs::path(jobFolder(l.task.job)) / kAliveFile; l.task.kind == TaskKind::Assemble && fs::exists(f))
+        touch(f);  // made at the launch of one that follows
+  }
   removeCancelledFolders();
   launchNext(now);
 }
@@ -252,6 +274,11 @@ void Dispatcher::judgeInTransaction(Live& l, int exitCode, bool exitKnown, doubl
   if (l.stopReason == "cancelled") {
     store_.endAttempt(t.job, t.index, "cancelled", "", now);
     spdlog::info("task {} attempt {}: stopped (cancelled)", t.id(), l.attempt);
+    return;
+  }
+  if (t.kind == TaskKind::Assemble && exitKnown && exitCode == kAssemblyGaveUp && l.stopReason.empty()) {
+    taskFailed(l, "it waited for its next segment while no scheduler ran for " + std::to_string(int(kFollowSeconds)) +
+                      " s: the assembly starts again", false, now);
     return;
   }
   // An unknown exit (not our child: we restarted) is judged by the output
@@ -349,13 +376,21 @@ void Dispatcher::finalizeJob(int64_t job, double now) {
   if (!config_.keepTaskOutputs)
     for (const TaskRow& t : store_.tasks(job))
       if (t.output.rfind("tasks/", 0) == 0) removeOutput(outputPath(t));
+  fs::remove(fs::path(jobFolder(job)) / kAliveFile, ec);
   store_.finishJobIfComplete(job, now);
   changed_.insert(job);
   ended_.insert(job);
   spdlog::info("job {} done: {} ({} files)", job, result.string(), files.size());
 }
 
+bool Dispatcher::assemblyFollows(const JobRow& job) const {
+  return job.kind == "video" && config_.videoAssembly == "encode" && config_.assemblyOverlap;
+}
+
 void Dispatcher::launchNext(double now) {
+  // A video's final encode starts with its first segment: it holds no rank (it runs here), so the chunks go on.
+  if (config_.videoAssembly == "encode" && config_.assemblyOverlap)
+    while (const std::optional<TaskRow> a = store_.nextFollowingAssembly()) launch(*a, now);
   const int cap = capacity(now);
   for (;;) {
     const int used = config_.ranks - freeRanks();
@@ -373,8 +408,9 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
   l.attempt = store_.startAttempt(queued.job, queued.index, token, now);
   l.task = *store_.task(queued.job, queued.index);
   l.reports = queued.kind == TaskKind::Render;
-  // On the nodes that are up: fewer ranks than the task's where they hold fewer.
-  l.ranks = l.reports ? std::min(l.task.ranks, capacity(now)) : 1;
+  // On the nodes that are up: fewer ranks than the task's where they hold fewer. An assembly
+  // runs on this machine and holds none of the render ranks.
+  l.ranks = l.reports ? std::min(l.task.ranks, capacity(now)) : 0;
   l.deadline = now + config_.startTimeout;
   const TaskRow& t = l.task;
   changed_.insert(t.job);
@@ -424,6 +460,11 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
         spec.argv = {config_.farmAssemble, "video", jobFile, "-o", out, "--mode", config_.videoAssembly};
       else
         spec.argv = {config_.farmAssemble, "samples", "-o", out};
+      if (assemblyFollows(*job)) {
+        const std::string alive = (fs::path(jobDir) / kAliveFile).string();
+        touch(alive);
+        spec.argv.insert(spec.argv.end(), {"--follow", std::to_string(int(kFollowSeconds)), "--follow-while", alive});
+      }
       spec.argv.insert(spec.argv.end(), parts.begin(), parts.end());
     }
     Launcher& launcher = t.kind == TaskKind::Render ? render_ : local_;
