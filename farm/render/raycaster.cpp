@@ -104,9 +104,10 @@ size_t storedBricks(const TwoSteps<S>& a) {
   return std::max(a.a.v->storedBricks(), a.b.v->storedBricks());
 }
 
-// Marches a ray through every pixel of `rect` and hands it to `write(x, y,
-// ray)`, in parallel over tiles, at the width the settings name
-// (raycaster_simd.h): every width gives the same image within float rounding.
+// Marches a ray through every pixel of `rect` (those of RenderSettings::only
+// in it) and hands it to `write(x, y, ray)`, in parallel over tiles, at the
+// width the settings name (raycaster_simd.h): every width gives the same
+// image within float rounding.
 template <class Access, class Model, class Write>
 void marchPixels(const Frame<Access, Model>& f, const Camera& cam, Vec3f voxelZero, const Rect2i& rect,
                  const RenderSettings& s, const typename Model::Ray& start, RenderStats& stats, Write&& write) {
@@ -116,22 +117,28 @@ void marchPixels(const Frame<Access, Model>& f, const Camera& cam, Vec3f voxelZe
   const simd::PacketTables tables = simd::packetTables(f);
   tbb::combinable<MarchCounters> local;
   const int ts = std::max(4, s.tileSize);
-  tbb::parallel_for(tbb::blocked_range2d<int>(rect.y0, rect.y1, ts, rect.x0, rect.x1, ts),
-                    [&](const tbb::blocked_range2d<int>& range) {
-                      MarchCounters& st = local.local();
-                      const Rect2i tile{range.cols().begin(), range.rows().begin(), range.cols().end(),
-                                        range.rows().end()};
-                      // Not a vector: its fill would copy whole map rays (Model::assign copies what is used).
-                      thread_local std::unique_ptr<typename Model::Ray[]> rays;
-                      thread_local size_t capacity = 0;
-                      const size_t area = size_t(tile.area());
-                      if (capacity < area) rays.reset(new typename Model::Ray[area]), capacity = area;
-                      for (size_t i = 0; i < area; ++i) f.model.assign(rays[i], start);
-                      marchTile(f, tables, cam, voxelZero, tile, rays.get(), st);
-                      for (int y = tile.y0; y < tile.y1; ++y)
-                        for (int x = tile.x0; x < tile.x1; ++x)
-                          write(x, y, rays[size_t(y - tile.y0) * tile.width() + (x - tile.x0)]);
-                    });
+  std::vector<Rect2i> windows;  // RenderSettings::only within `rect`
+  if (s.only.empty()) windows.push_back(rect);
+  for (const Rect2i& w : s.only)
+    if (!w.intersect(rect).empty()) windows.push_back(w.intersect(rect));
+  for (const Rect2i& window : windows) {
+    tbb::parallel_for(tbb::blocked_range2d<int>(window.y0, window.y1, ts, window.x0, window.x1, ts),
+                      [&](const tbb::blocked_range2d<int>& range) {
+                        MarchCounters& st = local.local();
+                        const Rect2i tile{range.cols().begin(), range.rows().begin(), range.cols().end(),
+                                          range.rows().end()};
+                        // Not a vector: its fill would copy whole map rays (Model::assign copies what is used).
+                        thread_local std::unique_ptr<typename Model::Ray[]> rays;
+                        thread_local size_t capacity = 0;
+                        const size_t area = size_t(tile.area());
+                        if (capacity < area) rays.reset(new typename Model::Ray[area]), capacity = area;
+                        for (size_t i = 0; i < area; ++i) f.model.assign(rays[i], start);
+                        marchTile(f, tables, cam, voxelZero, tile, rays.get(), st);
+                        for (int y = tile.y0; y < tile.y1; ++y)
+                          for (int x = tile.x0; x < tile.x1; ++x)
+                            write(x, y, rays[size_t(y - tile.y0) * tile.width() + (x - tile.x0)]);
+                      });
+  }
   local.combine_each([&](const MarchCounters& st) { stats += st; });
 }
 

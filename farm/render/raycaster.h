@@ -49,6 +49,11 @@ struct RenderSettings {
   // target ("AVX3", "AVX2", "SSE4"); farm-render --marcher. A frame whose pool
   // does not fit the packets' 32-bit offsets renders with the reference.
   std::string marcher;
+  // Only these pixels of the frame are marched; the rest stay transparent.
+  // Empty: every pixel. A ray's result does not depend on the rays marched
+  // beside it, so a frame cut into windows across ranks that each hold the
+  // whole volume is the one-rank frame, pixel for pixel (worker/groups/frame_stripes.h).
+  std::vector<Rect2i> only;
 
   static RenderSettings fromJob(const JobSpec& job);
 };

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "../animation/asymmetric_volume.h"
 #include "farm/animation/keyframe_path.h"
@@ -24,7 +25,9 @@
 #include "farm/io/vdb_file.h"
 #include "farm/job/job_parser.h"
 #include "farm/render/frame_setup.h"
+#include "farm/assembly/job_video.h"
 #include "farm/video/video_probe.h"
+#include "farm/video/video_reader.h"
 
 using namespace farm;
 namespace fs = std::filesystem;
@@ -245,4 +248,39 @@ TEST(VideoJobMpiPole, RolledFramesAreTheirViewsAndImageJobsOfThemMatchExactly) {
     EXPECT_TRUE(image.rgb == direct.rgb) << "the image job of the frame's view is that frame";
   }
   fs::remove(out);
+}
+
+// A task's first frame in groups of one rank is cut into stripes across all
+// of its ranks (worker/groups/frame_stripes.h): every decoded frame of the
+// video, and the estimate in its tags, are the one-rank run's, at 2 and 3
+// ranks as at 1 (where nothing is striped). H.264 predicts later frames from
+// the first, so a first frame off by one level anywhere changes them all.
+TEST(VideoJobMpiStripes, TheStripedFirstFrameKeepsTheOneRankVideoAtEveryRankCount) {
+  const fs::path jobPath = scratch("stripes.xml");
+  std::ofstream(jobPath) << kJob;
+  std::vector<ImageRGB8> oneRank;
+  std::string oneRankTag;
+  for (const int ranks : {1, 2, 3}) {
+    SCOPED_TRACE(testing::Message() << ranks << " ranks");
+    const fs::path out = scratch("stripes-np" + std::to_string(ranks) + ".mkv");
+    fs::remove(out);
+    const CliRun r = farmRender(jobPath, out, 1, ranks);
+    ASSERT_EQ(r.exitCode, 0) << r.log;
+    const std::string striped = "frame 0 rendered in stripes by all " + std::to_string(ranks) + " ranks";
+    EXPECT_EQ(r.log.find(striped) != std::string::npos, ranks > 1) << r.log;
+    std::vector<ImageRGB8> frames;
+    VideoFrameReader reader(out.string());
+    for (ImageRGB8 f; reader.next(f);) frames.push_back(f);
+    ASSERT_EQ(int(frames.size()), kFrames);
+    std::string tag;
+    for (const auto& [key, value] : probeVideo(out.string()).tags)
+      if (key == kAccuracyTag) tag = value;
+    EXPECT_FALSE(tag.empty()) << "the job's estimate is in the file";
+    if (ranks == 1) {
+      oneRank = frames, oneRankTag = tag;
+      continue;
+    }
+    for (int i = 0; i < kFrames; ++i) EXPECT_TRUE(frames[size_t(i)].rgb == oneRank[size_t(i)].rgb) << "frame " << i;
+    EXPECT_EQ(tag, oneRankTag);
+  }
 }

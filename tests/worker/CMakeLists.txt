@@ -60,3 +60,11 @@ volfarm_test(worker_farm_render_task_test SOURCES farm_render_task_test.cpp LIBS
 add_dependencies(worker_farm_render_task_test farm-render farm-assemble)
 target_include_directories(worker_farm_render_task_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(worker_farm_render_task_test PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
+
+# A frame in stripes over ranks that each hold the whole volume (a task's first
+# frame in groups of one rank) against one rank's whole render, bit for bit.
+volfarm_mpi_test(worker_frame_stripes_mpi NP 1 SOURCES frame_stripes_mpi_test.cpp mpi_test_main.cpp
+                 LIBS volfarm_worker TIMEOUT 120)
+foreach(np 2 3)
+  volfarm_mpi_test(worker_frame_stripes_mpi NP ${np} TARGET worker_frame_stripes_mpi TIMEOUT 120)
+endforeach()

@@ -242,10 +242,14 @@ bool bakesAlike(const farm::QualitySpec& a, const farm::QualitySpec& b) {
 }  // namespace
 
 farm::RenderSettings FrameRenderer::settingsFor(const FrameRequest& req) const {
-  if (!req.quality) return settings_;
-  farm::JobSpec j = job_;
-  j.quality = *req.quality;
-  return farm::RenderSettings::fromJob(j);
+  farm::RenderSettings s = settings_;
+  if (req.quality) {
+    farm::JobSpec j = job_;
+    j.quality = *req.quality;
+    s = farm::RenderSettings::fromJob(j);
+  }
+  s.only = req.only;
+  return s;
 }
 
 const farm::TransferTable& FrameRenderer::tableFor(const std::vector<farm::RangeSpec>& ranges,

@@ -58,6 +58,9 @@ struct FrameRequest {
   // still's one output has no next frame: it does not, so the estimate after
   // it sees the split a first frame sees (its renders are the same as before it).
   bool teaches = true;
+  // Only these pixels (farm::RenderSettings::only): a frame cut into stripes
+  // across groups of one rank (frame_stripes.h). Empty: the whole frame.
+  std::vector<farm::Rect2i> only = {};
 };
 
 class FrameRenderer {

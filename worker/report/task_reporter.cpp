@@ -206,14 +206,22 @@ TaskReporter::~TaskReporter() {
   state_->thread.join();
 }
 
+// Both wake the reporting thread: a due message goes now, not at its next poll
+// (the first finished frame is the latency a user waits for).
 void TaskReporter::progress(const farm::Progress& p) {
-  std::lock_guard<std::mutex> lock(state_->mutex);
-  state_->progress = p;
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    state_->progress = p;
+  }
+  state_->wake.signal();
 }
 
 void TaskReporter::preview(int index, farm::ImageRGB8 small) {
-  std::lock_guard<std::mutex> lock(state_->mutex);
-  state_->preview.emplace(index, std::move(small));
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    state_->preview.emplace(index, std::move(small));
+  }
+  state_->wake.signal();
 }
 
 bool TaskReporter::result(const std::string& output, int done, double seconds, const std::string& accuracy) {
