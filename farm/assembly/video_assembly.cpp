@@ -6,6 +6,7 @@
 #include "farm/accuracy/estimate_report.h"
 #include "farm/animation/keyframe_timeline.h"
 #include "farm/assembly/job_video.h"
+#include "farm/assembly/segment_stream.h"
 #include "farm/image/image.h"
 #include "farm/video/video_probe.h"
 #include "farm/video/video_reader.h"
@@ -25,18 +26,13 @@ VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::str
   const auto start = std::chrono::steady_clock::now();
   if (segments.empty()) throw std::runtime_error("no segments to assemble");
   const int expected = videoFrameCount(job.video);
-  // Both are H.264: a final encode reads the lossless RGB segments, a concatenation copies yuv420p ones.
-  const char* format = mode == VideoAssembly::Encode ? "gbrp" : "yuv420p";
   int frames = 0;
   OutputAccuracy accuracy;  // every segment's estimated error: the worst, and each one's
   std::string chunks;
   for (const std::string& s : segments) {
     const VideoProbe p = probeVideo(s);
     const ProbedStream* v = p.first(ProbedStream::Kind::Video);
-    if (!v || v->codec != "h264" || v->pixelFormat != format)
-      throw std::runtime_error(s + ": not a " +
-                               std::string(mode == VideoAssembly::Encode ? "lossless RGB H.264" : "yuv420p H.264") +
-                               " segment (" + toString(mode) + " assembly)");
+    checkSegmentStream(s, v, mode);
     for (const auto& [key, value] : p.tags)
       if (key == kAccuracyTag)
         if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {

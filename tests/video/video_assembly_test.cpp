@@ -1,5 +1,6 @@
 // Video segments and their assembly (farm/assembly/video_assembly.h):
-// lossless RGB H.264 segments give back their exact pixels; a final encode of segments is
+// lossless RGB H.264 segments give back their exact pixels (and an older
+// build's FFV1 ones are read as theirs); a final encode of segments is
 // the file one encoder writes from the same frames; H.264 segments joined
 // without re-encoding keep the frame count, timing and cues; what does not add
 // up is refused with nothing under the output name.
@@ -7,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include "farm/animation/keyframe_timeline.h"
@@ -86,6 +88,62 @@ TEST_F(VideoSegments, LosslessSegmentsGiveBackTheirPixels) {
   const std::vector<ImageRGB8> back = decodeAll(s);
   ASSERT_EQ(back.size(), 8u);
   for (int i = 0; i < 8; ++i) EXPECT_EQ(back[size_t(i)].rgb, frame(i).rgb) << i;
+}
+
+// What `ffmpeg` makes of a segment: `args` between its input and output (the old FFV1 segments' stand-in).
+std::string recoded(const std::string& segment, const std::string& args, const std::string& name) {
+  const std::string out = (fs::path(segment).parent_path() / name).string();
+  const std::string cmd = "ffmpeg -nostdin -v error -y -i '" + segment + "' -map 0 -map_metadata 0 " + args + " '" + out + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return out;
+}
+
+// Builds before 2026-12-25 wrote lossless segments as FFV1 of BGR0; a job
+// whose chunks ran across an upgrade has both kinds on disk. The final encode
+// reads both as their pixels: the same video as from this build's segments.
+// (The FFV1 segment is made here by the ffmpeg program from this build's, as
+// the older build's encoder is gone: FFV1, BGR0, the segment's tags.)
+TEST_F(VideoSegments, AnOlderBuildsFfv1SegmentsAssembleAsTheirPixels) {
+  const std::vector<std::string> parts = {segment(0, 9, VideoFileKind::LosslessSegment, "a.mkv"),
+                                          segment(10, 19, VideoFileKind::LosslessSegment, "b.mkv"),
+                                          segment(20, 24, VideoFileKind::LosslessSegment, "c.mkv")};
+  const std::string older = recoded(parts[1], "-c:v ffv1 -pix_fmt bgr0", "b-ffv1.mkv");
+  const ProbedStream* v = probeVideo(older).first(ProbedStream::Kind::Video);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->codec, "ffv1");
+  EXPECT_EQ(v->pixelFormat, "bgr0");
+  const std::vector<ImageRGB8> back = decodeAll(older);
+  ASSERT_EQ(back.size(), 10u);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(back[size_t(i)].rgb, frame(10 + i).rgb) << "FFV1 frame " << i;
+
+  const std::string mixed = (dir / "mixed.mkv").string(), current = (dir / "current.mkv").string();
+  EXPECT_EQ(assembleVideo(job, {parts[0], older, parts[2]}, mixed, VideoAssembly::Encode).frames, 25);
+  EXPECT_EQ(assembleVideo(job, parts, current, VideoAssembly::Encode).frames, 25);
+  const std::vector<ImageRGB8> a = decodeAll(mixed), b = decodeAll(current);
+  ASSERT_EQ(a.size(), 25u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, b[i].rgb) << "frame " << i;
+  EXPECT_EQ(probeVideo(mixed).tags, probeVideo(current).tags);
+
+  // FFV1 of anything but RGB is no lossless segment of ours (its RGB would be
+  // converted): refused, naming the segment and what it holds; nothing written.
+  const std::string yuv = recoded(parts[1], "-c:v ffv1 -pix_fmt yuv420p", "b-ffv1-yuv.mkv");
+  const std::string out = (dir / "out.mkv").string();
+  const std::vector<std::string> h264 = {segment(0, 9, VideoFileKind::Segment, "ya.mkv"),
+                                         segment(20, 24, VideoFileKind::Segment, "yc.mkv")};
+  for (const VideoAssembly mode : {VideoAssembly::Encode, VideoAssembly::Concat}) {
+    const bool encode = mode == VideoAssembly::Encode;
+    const std::string bad = encode ? yuv : older;  // a concatenation copies H.264 packets alone
+    try {
+      assembleVideo(job, {encode ? parts[0] : h264[0], bad, encode ? parts[2] : h264[1]}, out, mode);
+      ADD_FAILURE() << bad << " was assembled (" << toString(mode) << ")";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(bad + ": not a segment the " + toString(mode) + " assembly reads"), std::string::npos) << what;
+      EXPECT_NE(what.find(encode ? "holds ffv1 yuv420p" : "holds ffv1 bgr0"), std::string::npos) << what;
+    }
+    EXPECT_FALSE(fs::exists(out));
+  }
 }
 
 TEST_F(VideoSegments, AFinalEncodeIsTheWholeFile) {
