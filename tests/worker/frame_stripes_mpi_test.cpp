@@ -5,7 +5,8 @@
 // float of every pixel), for the volume alone, shading, pre-integration,
 // a time blend, and surfaces, clip planes and shadows (whose renders cover
 // the whole frame), from views along an axis, a pole and oblique, at a
-// frame size whose stripes do not divide it evenly.
+// frame size whose stripes do not divide it evenly, and at one of a single
+// stripe (the other ranks march nothing).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -35,20 +36,25 @@ JobSpec jobWith(const std::string& body, int timesteps = 1) {
                         "stripes.xml", "/tmp");
 }
 
-// Pixels of the gathered frame that differ from rank 0's whole render in any bit (on every rank).
-int stripedAgainstWhole(const JobSpec& job, const OrbitView& view, float time) {
+// Pixels of the gathered frame that differ from rank 0's whole render in any
+// bit (on every rank). A rank without a stripe marches nothing (an empty window).
+int stripedAgainstWhole(const JobSpec& job, const OrbitView& view, float time, int width = kWidth,
+                        int height = kHeight) {
   auto src = makeVolumeSource(job.dataset);
   worker::FrameRenderer alone(MPI_COMM_SELF, job, src);
-  worker::FrameRequest req{view, time, job.keyframes.front().ranges, -1, kWidth, kHeight};
+  worker::FrameRequest req{view, time, job.keyframes.front().ranges, -1, width, height};
   PartialImage whole;
   if (farmtest::rankOf() == 0) whole = alone.render(req);
-  req.only = worker::stripesOf(farmtest::rankOf(), farmtest::sizeOf(), kWidth, kHeight);
+  req.only = worker::stripesOf(farmtest::rankOf(), farmtest::sizeOf(), width, height);
+  const bool none = req.only.empty();
+  if (none) req.only.push_back({});
   const PartialImage striped = worker::gatherStripes(MPI_COMM_WORLD, alone.render(req));
+  if (none) EXPECT_EQ(alone.stats().rays, 0u) << "rank " << farmtest::rankOf() << " has no stripe, yet marched";
   int differ = 0;
   if (farmtest::rankOf() == 0) {
     EXPECT_GT(whole.occupiedRect().area(), 0) << "the view must show something";
-    for (int y = 0; y < kHeight; ++y)
-      for (int x = 0; x < kWidth; ++x) {
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
         const RGBA a = striped.get(x, y), b = whole.get(x, y);
         differ += std::memcmp(&a, &b, sizeof a) != 0;
       }
@@ -98,4 +104,6 @@ TEST(FrameStripes, GatheredFrameIsTheWholeRenderBitForBit) {
       EXPECT_EQ(stripedAgainstWhole(job, v, steps > 1 ? 0.4f : 0.0f), 0);
     }
   }
+  // A frame of one stripe: the other ranks have none.
+  EXPECT_EQ(stripedAgainstWhole(jobWith(""), kViews[3], 0, 40, 12), 0);
 }

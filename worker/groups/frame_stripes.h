@@ -3,7 +3,7 @@
 // renders its stripes (FrameRequest::only) and rank 0 gathers them into the
 // frame. A ray's result does not depend on the rays marched beside it, so
 // every pixel is the one-rank pixel and the frame is the one-rank frame bit
-// for bit, at any rank count (docs/compositing.md, "A task's first frame").
+// for bit, at any rank count (docs/compositing.md, "Render groups").
 // Stripes of 16 rows taken in turn spread the volume's middle, where the work
 // is, over every rank.
 #pragma once

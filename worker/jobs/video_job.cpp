@@ -153,7 +153,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   FrameRenderer renderer(groups.group(), job, source);
   if (job.dataset.prefetch) renderer.enablePrefetch(memoryBudgetPerRank(job, MPI_COMM_WORLD));
   // The task's first frame in stripes over every rank where every group is one
-  // rank (frame_stripes.h; docs/compositing.md, "A task's first frame"): it is
+  // rank (frame_stripes.h; docs/compositing.md, "Render groups"): it is
   // finished about R times sooner, and is the one-rank frame bit for bit, so
   // the video is the same at any rank count. Groups of more ranks render it in
   // one group, as every other frame.
@@ -218,6 +218,7 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
     }
     FrameRequest first = checker.request(s.first, setting);
     first.only = stripesOf(groups.worldRank(), worldRanks, w, h);
+    if (first.only.empty()) first.only.push_back({});  // no stripe of its own (a frame of few rows): march nothing
     farm::PartialImage frame = gatherStripes(MPI_COMM_WORLD, renderer.renderInPlace(first));
     if (sink) finish(frame, 0);
     if (!guard) {
