@@ -6,6 +6,7 @@
 #include "farm/accuracy/estimate_report.h"
 #include "farm/animation/keyframe_timeline.h"
 #include "farm/assembly/job_video.h"
+#include "farm/assembly/segment_stream.h"
 #include "farm/image/image.h"
 #include "farm/video/video_probe.h"
 #include "farm/video/video_reader.h"
@@ -25,13 +26,9 @@ namespace {
 // A segment's video stream, checked to be what `mode` joins; its frame count.
 int64_t segmentFrames(const std::string& segment, VideoAssembly mode, OutputAccuracy& accuracy, std::string& chunks,
                       int firstFrame) {
-  const char* format = mode == VideoAssembly::Encode ? "gbrp" : "yuv420p";
   const VideoProbe p = probeVideo(segment);
   const ProbedStream* v = p.first(ProbedStream::Kind::Video);
-  if (!v || v->codec != "h264" || v->pixelFormat != format)
-    throw std::runtime_error(segment + ": not a " +
-                             std::string(mode == VideoAssembly::Encode ? "lossless RGB H.264" : "yuv420p H.264") +
-                             " segment (" + toString(mode) + " assembly)");
+  checkSegmentStream(segment, v, mode);
   for (const auto& [key, value] : p.tags)
     if (key == kAccuracyTag)
       if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {
