@@ -279,7 +279,9 @@ AccuracyTable estimateAccuracy(PilotRenderer& renderer, const EstimateOptions& o
 
   auto ensure = [&](ViewPilot& p, const QualitySetting& s) {
     if (p.renders.count(keyOf(s))) return;
-    p.renders[keyOf(s)] = renderer.render(p.view, p.width, p.height, s);
+    QualitySetting rendered = s;  // kept under its own key: the stream's, without termination
+    if (s.termination >= 1.0f) rendered.termination = o.streamTermination;
+    p.renders[keyOf(s)] = renderer.render(p.view, p.width, p.height, rendered);
     table.pilotCpuSeconds += p.renders[keyOf(s)].cpuSeconds;
     ++table.pilotRenders;
   };

@@ -40,6 +40,11 @@ namespace farm {
 // still's own setting estimated alone (job_accuracy.cpp, estimateOptions).
 constexpr int kPilotReduction = 8;
 constexpr int kStillPilotReduction = 16;
+// The largest float opacity below 1. The converged render's rays run to the
+// end; one stopped here leaves a transmittance of 2^-24 behind it, so no value
+// of its image moves by more than 6e-8 (1.5e-5 of an 8-bit level), while the
+// rays that saturate stop sampling (a still's stream, estimateOptions).
+constexpr float kFloatOpaque = 1.0f - 0x1p-24f;
 
 struct EstimateOptions {
   std::optional<float> target;      // dB; none: the table only
@@ -49,6 +54,10 @@ struct EstimateOptions {
   int parallelRenders = 1;          // render groups working at once
   int reduction = kPilotReduction;  // the pilot's size: the output's over this, per side ...
   int minSide = 32;                 // ... but at least this (and at most the output's)
+  // The early termination of the renders the estimate takes without one (the
+  // streams, the reference): 1 renders them as the converged render does;
+  // kFloatOpaque stops their rays where nothing behind can change a float.
+  float streamTermination = 1.0f;
   // False where no output beyond the pilot's views is checked (a still: its one
   // output is the pilot's view): a classification's stream at the pilot's steps
   // is then rendered only where the reference or a candidate's estimate needs

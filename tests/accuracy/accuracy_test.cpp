@@ -188,24 +188,62 @@ TEST(AccuracyEstimate, AStillsPilotRendersOnlyWhatItsOwnEstimateNeeds) {
   EXPECT_DOUBLE_EQ(lean.choice()->samplesPerOutput, full.choice()->samplesPerOutput);
 }
 
-// A pilot that counts what the estimate asks of it.
+// A pilot that counts what the estimate asks of it: its bounds, its renders.
 class CountingPilot : public PilotRenderer {
  public:
   explicit CountingPilot(PilotRenderer& inner) : inner_(inner) {}
   int views() const override { return inner_.views(); }
   std::pair<int, int> size(int view) const override { return inner_.size(view); }
   PilotRender render(int view, int width, int height, const QualitySetting& s) override {
-    return inner_.render(view, width, height, s);
+    PilotRender r = inner_.render(view, width, height, s);
+    rendered.push_back({s, r.samples});
+    return r;
   }
   StepBound stepBound(int view) override {
     ++bounds;
     return inner_.stepBound(view);
   }
   int bounds = 0;
+  std::vector<std::pair<QualitySetting, uint64_t>> rendered;  // every render's setting and samples
 
  private:
   PilotRenderer& inner_;
 };
+
+// A still's stream (the renders without early termination: the reference and
+// its order) may stop its rays at kFloatOpaque, where what lies behind changes
+// no value by more than 2^-24: the same estimate as the converged render's
+// rays running on, at no more samples; the job's own terminated render as it is.
+TEST(AccuracyEstimate, AStillsStreamStopsWhereNothingBehindChangesAFloat) {
+  JobSpec job = scene().job;
+  job.quality.step = 0.5f;
+  job.quality.stepGiven = job.quality.classificationGiven = job.quality.terminationGiven = true;
+  LocalPilot local(job, *scene().volume, {scene().view});
+  EstimateOptions o;
+  o.quality = job.quality;
+  o.views = {0};
+  o.checksFollow = false;
+  CountingPilot running(local), stopping(local);
+  const AccuracyTable ran = estimateAccuracy(running, o);
+  o.streamTermination = kFloatOpaque;
+  const AccuracyTable stopped = estimateAccuracy(stopping, o);
+  ASSERT_TRUE(ran.choice() && stopped.choice());
+  EXPECT_NEAR(stopped.choice()->psnr, ran.choice()->psnr, 1e-3);
+  EXPECT_NEAR(stopped.choice()->p999, ran.choice()->p999, 1e-6);
+  EXPECT_EQ(stopped.pilotSteps, ran.pilotSteps);
+  ASSERT_EQ(stopped.pilotRenders, ran.pilotRenders);
+  ASSERT_EQ(stopping.rendered.size(), running.rendered.size());
+  uint64_t ranSamples = 0, stoppedSamples = 0;
+  for (size_t i = 0; i < running.rendered.size(); ++i) {
+    const QualitySetting& a = running.rendered[i].first;
+    const QualitySetting& b = stopping.rendered[i].first;
+    EXPECT_EQ(b.step, a.step);
+    EXPECT_EQ(b.termination, a.termination < 1.0f ? a.termination : kFloatOpaque);
+    ranSamples += running.rendered[i].second;
+    stoppedSamples += stopping.rendered[i].second;
+  }
+  EXPECT_LT(stoppedSamples, ranSamples);
+}
 
 // A still's own setting at or above the pilot's finest step: no candidate's
 // trust and no check hangs on the data's bound, so its estimate does not ask
