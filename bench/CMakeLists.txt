@@ -27,6 +27,11 @@ if(VOLFARM_BUILD_TESTS)
   enable_testing()
   add_test(NAME bench_accuracy_quick COMMAND bench_accuracy --quick --out ${CMAKE_CURRENT_BINARY_DIR}/accuracy_quick)
   set_tests_properties(bench_accuracy_quick PROPERTIES TIMEOUT 300)
+  # Its prose is one text, which the committed page must hold as it is.
+  add_test(NAME accuracy_docs_text
+           COMMAND ${CMAKE_COMMAND} -DTEXT=${CMAKE_CURRENT_SOURCE_DIR}/accuracy_request_text.md
+                   -DDOC=${PROJECT_SOURCE_DIR}/docs/accuracy.md -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_hold_text.cmake)
+  set_tests_properties(accuracy_docs_text PROPERTIES TIMEOUT 30)
 endif()
 
 # The IceT peer (bench/peer/bench_icet_compositing.cpp, docs/scaling.md): built

@@ -51,6 +51,17 @@ using bench::Timed;
 
 namespace {
 
+// bench/accuracy_request_text.md: how to ask for accuracy, what an estimate
+// means, how it works (its paragraphs, the last ending in a newline).
+std::string requestText() {
+  const std::string path = std::string(VOLFARM_SOURCE_DIR) + "/bench/accuracy_request_text.md";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 struct Options {
   bool quick = false;
   std::string only;          // run only this section ("request"), for a sitting of its own
@@ -655,41 +666,10 @@ void accuracyOnRequest(Report& rep, const Options& o) {
        << "` on " << date << ", load average " << fmt("%.1f", load[0])
        << " at its start (other engineers build on this 2-core machine; compare within the section).\n\n";
   }
-  md << "### How to ask for accuracy\n\n"
-        "Name the error the job accepts instead of a step: `<quality target-psnr=\"45\"/>` (docs/job-format.md, "
-        "`<quality>`). The farm then chooses the step, the classification and the early-termination threshold: the "
-        "cheapest combination whose estimated error meets the target. An attribute the job sets itself stays as set "
-        "(`<quality target-psnr=\"45\" step=\"0.5\"/>` leaves the farm the classification and termination only). A "
-        "target no setting reaches is refused before any work, naming the best reachable PSNR (exit code 2, no "
-        "output). To see the choice before spending the job's time: `farm-render JOB.xml --estimate` (or "
-        "`farm-client estimate JOB.xml`, the same as a small task on the farm) prints every classification x step x "
-        "termination with its estimated PSNR and 99.9th percentile, the whole job's seconds on the given ranks and "
-        "the samples per frame, the Pareto front and the target's choice marked; `--json` prints the same as JSON.\n\n"
-     << "### What an output's estimate means\n\n"
-        "Every output says its error, with a target or without (unless `estimate=\"false\"`): the render statistics "
-        "end with `estimated psnr NN.N dB (target NN; step S, classification C, termination T)`, and the same figures "
-        "are in a sample set's manifest (per ring), in a video's Matroska tags (per chunk) and in `farm-client "
-        "status`. The figure is an estimate of the PSNR of the output's 8-bit RGB against the **converged render of "
-        "the same job**: the same camera, size, data and transfer function at step 1/16, pre-integrated, without early "
-        "termination. It is not the error against the true continuous field (that is the voxelisation's, section "
-        "\"Marschner-Lobb against its analytic field\" below). Beside it the statistics give the 99.9th percentile of a "
-        "pixel's largest channel error, in levels: a PSNR can hide a small region that is badly wrong. Of several "
-        "outputs (a video's frames, a sample set's views) the line gives the worst one's.\n\n"
-     << "### How the estimate works\n\n"
-        "A pilot renders a few views or frames (where a target chooses: an image's one, 3 frames of a video, 4 views of a sample set; one where the job sets its own step) at an "
-        "eighth of the output's side, at steps 0.5, 1, 2 and 4 of both classifications and at each termination "
-        "threshold. Per classification the convergence order p comes from the 4h stream, "
-        "p = log2(|I_2h - I_4h| / |I_h - I_2h|), and where it lies outside [0.6, 3.5] the estimate falls back to "
-        "p = 1 (the largest Richardson error) and says so in the statistics. The converged render is estimated by "
-        "Richardson from the finest pre-integrated pair, I* = I_h + (I_h - I_2h) / (2^p - 1); a rendered step's error is "
-        "its image against I*, a step between two rendered ones interpolated in log h, termination's own difference "
-        "added. Features thinner than 2h can be missed at h and 2h alike and read as converged, so the step is also "
-        "bounded from the data: the transfer function's narrowest feature over the largest value change per voxel of "
-        "the bricks it does not make transparent (Bergner et al. 2006); a step below the pilot's finest is trusted only "
-        "where that bound says the finest resolves the data, and a target that needs a step below twice the pilot's "
-        "finest refines the pilot, down to 1/16, where its pre-integrated render is the converged render itself. Then every image, every view of a sample set, and of a video every 8th frame of the whole video and each chunk's first, is checked as it renders (two "
-        "or three renders of that view at a 16th of its side, at least 32 pixels on the shorter, calibrated once against the pilot on a pilot view at that size; the frames between keep the last check's setting, since checking every frame costs 8 times the checks' share of the job); one that misses the target by more than 1 dB renders a step finer, "
-        "and so do the outputs after it.\n\n"
+  // The prose of the section is one text, bench/accuracy_request_text.md,
+  // written as the docs say it (CTest's accuracy_docs_text checks that
+  // docs/accuracy.md holds it word for word); the tables below are this run's.
+  md << requestText() << "\n"
      << "### The proof\n\n"
         "Per scene and target, that flow in one process "
         "(LocalPilot: the same estimate and check a farm-render job runs through its render groups), against a "
