@@ -135,6 +135,23 @@ void marchPixels(const Frame<Access, Model>& f, const Camera& cam, Vec3f voxelZe
   local.combine_each([&](const MarchCounters& st) { stats += st; });
 }
 
+// The world box of a scene's surfaces (the tubes' radius included), grown by
+// a hair for rounding: a ray that misses it hits none of them.
+Bounds3f boxOf(const SurfaceScene& scene) {
+  Bounds3f box{{1e30f, 1e30f, 1e30f}, {-1e30f, -1e30f, -1e30f}};
+  const auto take = [&](const Bounds3f& b) {
+    for (int a = 0; a < 3; ++a) box.lo[a] = std::min(box.lo[a], b.lo[a]), box.hi[a] = std::max(box.hi[a], b.hi[a]);
+  };
+  for (const Surface& s : scene.surfaces()) {
+    // The positions in order, not through the triangles as TriangleMesh::bounds: this runs every frame.
+    if (s.mesh && !s.mesh->empty())
+      for (const Vec3f& p : s.mesh->positions) take({p, p});
+    if (s.tubes && !s.tubes->empty()) take(s.tubes->bounds());
+  }
+  const float g = 1e-4f * (1 + length(box.extent()));
+  return {box.lo - Vec3f{g, g, g}, box.hi + Vec3f{g, g, g}};
+}
+
 // The effects of a ray for this renderer: clipping when declared, and the
 // renderer's cell for surface hits (its bricks, extended to infinity at the
 // domain's faces: geometry beyond the volume belongs to the outer boxes).
@@ -148,6 +165,17 @@ march::RayEffects rayEffectsOf(const FrameEffects& fx, const VolumeInfo& info, c
     r.surfaceCell.lo[a] = owned.lo[a] <= 0 ? -kFar : float(owned.lo[a] * kBrickSize);
     r.surfaceCell.hi[a] = owned.hi[a] >= grid[a] ? kFar : float(owned.hi[a] * kBrickSize);
   }
+  if (r.surfaces) {
+    // Only where the surfaces are: a ray that misses their box (grown by a hair)
+    // has no hit there, so it asks Embree nothing and the cut loses none.
+    const IndexToWorld w = IndexToWorld::of(info);
+    const Bounds3f b = boxOf(*r.surfaces);
+    const Vec3f p = w.toIndex(b.lo), q = w.toIndex(b.hi);
+    for (int a = 0; a < 3; ++a) {
+      r.surfaceCell.lo[a] = std::max(r.surfaceCell.lo[a], std::min(p[a], q[a]));
+      r.surfaceCell.hi[a] = std::min(r.surfaceCell.hi[a], std::max(p[a], q[a]));
+    }
+  }
   return r;
 }
 
@@ -160,8 +188,17 @@ PartialImage renderColor(const Access& access, const Model& model, const Camera&
   Frame<Access, Model> f{access, model, fs.setup, nullptr, fx};
   std::unique_ptr<BrickIntervals> bvh;
   if (s.skipping == SpaceSkipping::EmbreeBvh) f.intervals = (bvh = visibleBrickBvh(access, model, fs.setup)).get();
-  // Surfaces may lie anywhere in the renderer's cell: then every pixel may see one.
-  PartialImage img(cam.width(), cam.height(), Model::kHits ? Rect2i{0, 0, cam.width(), cam.height()} : fs.rect, into);
+  // With surfaces, the pixels that see the renderer's region or its cell of the surfaces' box.
+  Rect2i rect = fs.rect;
+  if (Model::kHits && fx.surfaceCell.lo.x <= fx.surfaceCell.hi.x && fx.surfaceCell.lo.y <= fx.surfaceCell.hi.y &&
+      fx.surfaceCell.lo.z <= fx.surfaceCell.hi.z) {
+    const Vec3f sp = access.info().spacing;
+    const Rect2i cell = cam.screenRect({fs.voxelZero + fx.surfaceCell.lo * sp, fs.voxelZero + fx.surfaceCell.hi * sp});
+    if (rect.empty()) rect = cell;
+    else if (!cell.empty())
+      rect = {std::min(rect.x0, cell.x0), std::min(rect.y0, cell.y0), std::max(rect.x1, cell.x1), std::max(rect.y1, cell.y1)};
+  }
+  PartialImage img(cam.width(), cam.height(), rect, into);
   if (img.rect().empty()) return img;
   marchPixels(f, cam, fs.voxelZero, img.rect(), s, typename Model::Ray{}, stats,
               [&](int x, int y, const typename Model::Ray& res) {

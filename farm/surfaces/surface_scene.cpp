@@ -6,7 +6,6 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <stdexcept>
 
 namespace farm {
@@ -278,9 +277,11 @@ void SurfaceScene::intersectPacket(const Ray* rays, const float* t0, const float
   ctx.base.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // a tile's rays, neighbours in the image
   alignas(64) int valid[kPacket];
   alignas(64) RTCRayHit16 rh;
+  bool any = false;
   for (int r = 0; r < kPacket; ++r) {
     const bool on = r < n && t0[r] < t1[r];
     valid[r] = on ? -1 : 0;
+    any |= on;
     const Ray& ray = rays[on ? r : 0];
     if (on) prepare(ctx, r, ray, t0[r], t1[r], raw[r], spans[r]);
     const float margin = on ? queryMargin(t0[r], t1[r]) : 0;
@@ -299,6 +300,7 @@ void SurfaceScene::intersectPacket(const Ray* rays, const float* t0, const float
     rh.hit.geomID[r] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][r] = RTC_INVALID_GEOMETRY_ID;
   }
+  if (!any) return;  // no segment: no Embree call
   rtcIntersect16(valid, impl_->scene, &ctx.base, &rh);
   for (int r = 0; r < n; ++r) {
     if (!valid[r]) continue;
@@ -312,17 +314,20 @@ void SurfaceScene::intersectPacket(const Ray* rays, const float* t0, const float
 void SurfaceScene::collect(RawHits& raw, float opaqueT, float t0, std::vector<SurfaceHit>& hits, MarchCounters& stats) const {
   if (raw.empty()) return;
   // Front to back; ties in a fixed order so that every renderer sorts alike.
-  std::sort(raw.begin(), raw.end(), [](const RawHit& a, const RawHit& b) {
-    if (a.t != b.t) return a.t < b.t;
-    if (a.geom != b.geom) return a.geom < b.geom;
-    return a.prim < b.prim;
-  });
-  thread_local std::vector<float> lastT;  // per geometry, the t of its previous hit
-  lastT.assign(impl_->byGeomId.size(), -std::numeric_limits<float>::infinity());
-  for (const RawHit& h : raw) {
+  if (raw.size() > 1)
+    std::sort(raw.begin(), raw.end(), [](const RawHit& a, const RawHit& b) {
+      if (a.t != b.t) return a.t < b.t;
+      if (a.geom != b.geom) return a.geom < b.geom;
+      return a.prim < b.prim;
+    });
+  for (size_t i = 0; i < raw.size(); ++i) {
+    const RawHit& h = raw[i];
     if (h.t > opaqueT) break;
-    const bool duplicate = h.t - lastT[h.geom] <= duplicateGap(h.t);
-    lastT[h.geom] = h.t;
+    // A duplicate: the previous hit of its surface lies within duplicateGap
+    // (a ray has few hits: look back rather than keep a table per surface).
+    size_t j = i;
+    while (j > 0 && raw[j - 1].geom != h.geom) --j;
+    const bool duplicate = j > 0 && h.t - raw[j - 1].t <= duplicateGap(h.t);
     if (duplicate || h.t < t0) continue;
     const GeometryData& g = *impl_->byGeomId[h.geom];
     const Surface& s = surfaces_[g.surface];

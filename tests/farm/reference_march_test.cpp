@@ -173,6 +173,62 @@ TEST(ReferenceMarch, SceneEffectsEqualTheDoubleMarch) {
   std::printf("  scene effects: against the double march max |d| %g, 99.9th percentile %g\n", seen.worst, seen.p999);
 }
 
+// Surfaces beside the volume, where no ray meets a brick: a translucent quad
+// past the volume's +x face and a small opaque one behind its -y face, with
+// an isosurface inside. The loop asks Embree only within the surfaces' box
+// and marches only the pixels that see it or the volume; the double march
+// asks along every ray. The quads must be seen outside the volume's rectangle.
+TEST(ReferenceMarch, SurfacesBesideTheVolumeEqualTheDoubleMarch) {
+  const auto tg = makeTaylorGreen(32, 1);
+  const BrickVolumePtr vol = tg->loadAll(0);
+  const VolumeInfo& info = vol->info();
+  const Bounds3f box = info.worldBounds();
+  const Vec3f e = box.extent();
+  const auto quad = [](Vec3f o, Vec3f u, Vec3f v) {
+    auto m = std::make_shared<TriangleMesh>();
+    m->positions = {o, o + u, o + u + v, o + v};
+    m->triangles = {{0, 1, 2}, {0, 2, 3}};
+    return m;
+  };
+  SceneSpec isoSpec;
+  isoSpec.isosurfaces.push_back({0.62f, true, Color{0.9f, 0.5f, 0.2f}, 0.5f});
+  std::vector<Surface> surfaces = SceneSurfaces(isoSpec, info).forStep(0, *vol)->surfaces();
+  const float x = box.hi.x + 0.4f * e.x, y = box.lo.y - 0.3f * e.y;
+  surfaces.push_back({quad({x, box.lo.y, box.lo.z}, {0, e.y, 0}, {0, 0, e.z}), nullptr, Color{0.2f, 0.8f, 0.4f}, 0.5f,
+                      true, "beside +x"});
+  surfaces.push_back({quad({box.lo.x, y, box.lo.z}, {0.3f * e.x, 0, 0}, {0, 0, 0.3f * e.z}), nullptr,
+                      Color{0.3f, 0.4f, 0.9f}, 1.0f, true, "behind -y"});
+  const SurfaceScene scene(std::move(surfaces), {});
+  const GaussianTransfer gauss = GaussianTransfer::withDefaultColors(5, 0.06f, 0.5f);
+  const TransferTable tf([&](float v) { return gauss(v); }, 0.5);
+  Difference seen;
+  int outside = 0;
+  for (const Shading shading : {Shading::None, Shading::Phong})
+    for (const OrbitView& view : {OrbitView{35, 60, 0.5f}, OrbitView{0, 90, 0.45f}, OrbitView{180, 90, 0.45f},
+                                  OrbitView{300, 120, 0.5f}}) {
+      Case c;
+      c.volume = {vol.get()};
+      c.settings.earlyTermination = 1.0f;
+      c.settings.shading = shading;
+      c.effects.surfaces = &scene;
+      c.name = shading == Shading::Phong ? "phong" : "unshaded";
+      const Camera cam = makeCamera(view, info, 81, 65);
+      expectEqualsTheDoubleMarch(c, cam, tf, seen);
+      // What the quads add where the volume is not: pixels outside its rectangle.
+      const Rect2i volumeRect = cam.screenRect(box);
+      RenderStats st;
+      const PartialImage img = render(c.volume, cam, tf, c.settings, st, c.effects);
+      for (int py = 0; py < img.height(); ++py)
+        for (int px = 0; px < img.width(); ++px)
+          if ((px < volumeRect.x0 || px >= volumeRect.x1 || py < volumeRect.y0 || py >= volumeRect.y1) &&
+              img.get(px, py).a > 0.1f)
+            ++outside;
+    }
+  EXPECT_GT(outside, 100) << "the quads are seen beside the volume";
+  std::printf("  surfaces beside the volume: against the double march max |d| %g, 99.9th percentile %g; %d pixels beside\n",
+              seen.worst, seen.p999, outside);
+}
+
 // Early termination at the default threshold: the image moves by at most
 // what lies behind the point where a ray stops, 1 - 0.998 (and one piece
 // more where float and double stop a piece apart).
