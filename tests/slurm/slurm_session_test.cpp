@@ -210,5 +210,8 @@ TEST(SlurmSessions, TheMemoryBudgetEvictsBeforeTheAllocationIsAskedFor) {
   const std::string endA = scontrolField(jobA, "EndTime"), submitB = scontrolField(jobB, "SubmitTime");
   ASSERT_FALSE(endA.empty() || submitB.empty());
   EXPECT_LE(endA, submitB) << "the first allocation ended at " << endA << ", the second was asked for at " << submitB;
-  EXPECT_EQ(farm.schedulerLog().find("evicted as "), std::string::npos) << "nothing had to be evicted after placement";
+  // The old rule evicted the first session after the second was placed ("evicted as NODE's sessions use ...").
+  // The second may still be evicted so once idle, when its measured peak alone passes the budget: not this rule.
+  const std::regex afterPlacement("session " + started[0] + " \\([^)]*\\): evicted as ");
+  EXPECT_FALSE(std::regex_search(farm.schedulerLog(), afterPlacement)) << "the first session was evicted after placement:\n" << farm.schedulerLog();
 }
