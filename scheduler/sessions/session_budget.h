@@ -1,8 +1,9 @@
 // The memory budget per node of warm sessions: what a session is charged on
 // each node it runs on, so that the sessions on a node never hold more than
 // its budget (`farm-scheduler --session-memory`). A session is charged the
-// most it was seen to use there (its ranks' summed peak resident set, which
-// the session reports in its beats: worker/serve/session_memory.h) plus its
+// most it was seen to use there (its ranks' own pages at their peak and the
+// libraries once, which the session reports in its beats:
+// worker/serve/session_memory.h) plus its
 // launcher; before it has run a task, what sessions of its dataset used
 // before, or else its ranks there times (--session-hold + what a rank uses
 // at its start).
@@ -37,10 +38,14 @@ class SessionBudget {
 
   // mpirun (or its daemon) beside a session's ranks on a node.
   static constexpr uint64_t kLauncherBytes = uint64_t(32) << 20;
+  // What a rank costs at a session's start until a session has said: one
+  // rank alone on its node, its libraries and its own base (memory_model.h's
+  // kNodeLibraryBytes + kRankBaseBytes; measured 75 MiB).
+  static constexpr uint64_t kRankStartBytes = uint64_t(80) << 20;
 
  private:
   uint64_t perNode_, holdPerRank_;
-  uint64_t rankStartBytes_ = uint64_t(128) << 20;  // until a session says
+  uint64_t rankStartBytes_ = kRankStartBytes;
   std::map<std::string, uint64_t> usedByKey_;     // the most one node of a session of the key used
 };
 

@@ -29,8 +29,9 @@ TEST(SessionBudget, RanksOnNodesFollowTheHostList) {
 TEST(SessionBudget, ASessionIsChargedWhatItMayKeepUntilItsDatasetHasShownWhatItUses) {
   SessionBudget b(1024 * MiB, 64 * MiB);
   const uint64_t launcher = SessionBudget::kLauncherBytes;
-  // Nothing known: its ranks there times (hold + 128 MiB, a rank's start until a session says).
-  EXPECT_EQ(b.charge("a", 2, 0), 2 * (64 + 128) * MiB + launcher);
+  // Nothing known: its ranks there times (hold + 80 MiB, a rank's start until a session says).
+  EXPECT_EQ(b.charge("a", 2, 0), 2 * (64 * MiB + SessionBudget::kRankStartBytes) + launcher);
+  EXPECT_EQ(SessionBudget::kRankStartBytes, 80 * MiB);
   // A session's start says what a rank costs: 100 MiB for each of 2 ranks.
   b.learn("a", 2, 0, 200 * MiB);
   EXPECT_EQ(b.charge("a", 2, 0), 2 * (64 + 100) * MiB + launcher);

@@ -22,6 +22,7 @@
 #include "tests/scheduler/front_door_jobs.h"
 #include "tests/scheduler/reference_run.h"
 #include "tests/scratch_dir.h"
+#include "worker/groups/memory_model.h"
 
 namespace {
 
@@ -264,6 +265,45 @@ TEST_F(WarmSession, AnotherDatasetGetsASessionOfItsOwnAndARefusedTaskEndsAlone) 
   EXPECT_EQ(sessions_->sessionsStarted(), 2);
 }
 
+// What a session says its ranks use on a node is memory_model.h's model of
+// them: the libraries once per node, and per rank its base and what it holds
+// (the volume: every rank of an image job's groups of one holds all of it).
+// Measured 0.88-0.98x the model (1 and 3 ranks of 24^3: 75 and 99 MiB;
+// 2 ranks of 256^3: 274 MiB); the test allows 0.5-1.25x. A rank more adds
+// its base, not the libraries again: the sum of the ranks' resident sets,
+// the figure before, counted them in each (1 rank 75 MiB, 3 ranks 224 MiB).
+TEST_F(WarmSession, ASessionsMeasuredPeakIsTheMemoryModels) {
+  std::map<int, uint64_t> small;  // the figure of 24^3 by ranks
+  for (const auto& [ranks, size] : {std::pair{1, 24}, std::pair{3, 24}, std::pair{2, 256}}) {
+    const std::string job = "gen" + std::to_string(size) + ".xml";
+    std::string xml = smallImage("gen", 48);
+    xml.replace(xml.find("resolution=\"24\""), 15, "resolution=\"" + std::to_string(size) + "\"");
+    writeFile(root_ / job, xml);
+    const std::string task = std::to_string(ranks) + "/" + std::to_string(size);
+    ASSERT_EQ(waitFor(give(args(job, root_ / ("peak-" + std::to_string(ranks) + ".png")), task, ranks), task), 0);
+    uint64_t figure = 0;  // the task's peak, in the beat after its end
+    eventually(
+        [&] {
+          for (const auto& s : sessions_->sessions())
+            if (s.ranks == ranks && s.tasksDone == 1) figure = s.nodePeakBytes;
+          return figure > 0;
+        },
+        10);
+    ASSERT_GT(figure, 0u) << "the session did not report its memory";
+    const farm::Bounds3i whole({0, 0, 0}, {size, size, size});
+    const uint64_t model = worker::nodeBytes(ranks, worker::heldVolumeBytes(whole, 1) + worker::frameBufferBytes(48, 48));
+    const double ratio = double(figure) / double(model);
+    std::printf("%d ranks of %d^3: %.1f MiB on the node, model %.1f MiB (%.2fx)\n", ranks, size, figure / 1048576.0,
+                model / 1048576.0, ratio);
+    EXPECT_GE(ratio, 0.5) << task;
+    EXPECT_LE(ratio, 1.25) << task;
+    if (size == 24) small[ranks] = figure;
+    sessions_.reset();  // one session at a time on the node: its figure is its own
+    start({});
+  }
+  EXPECT_LE(small[3] - small[1], 2 * 2 * worker::kRankBaseBytes) << "two ranks more cost their base, not the libraries";
+}
+
 // The sessions on a node never hold more than its budget: a session of
 // another dataset and shape starts only after the idle one that leaves it no
 // room has ended (evicted, least recently used first, and logged), and the
@@ -282,7 +322,7 @@ TEST_F(WarmSession, AMemoryBudgetEvictsTheIdleSessionBeforeTheNextStarts) {
   // A budget with room for one session (its estimate before its first task,
   // 2 ranks x (16 MiB held + a rank's start), or its peak), not for two.
   const uint64_t MiB = 1 << 20, launcher = scheduler::SessionBudget::kLauncherBytes;
-  const uint64_t firstEstimate = 2 * (16 + 128) * MiB + launcher;  // before any session has said what a rank costs
+  const uint64_t firstEstimate = 2 * (16 * MiB + scheduler::SessionBudget::kRankStartBytes) + launcher;  // before any session has said what a rank costs
   const uint64_t budget = std::max(firstEstimate, taskPeak + launcher) + 8 * MiB;
   start({{budget, "16M"}});
   MemoryProbe probe(sessions_->endpoint());

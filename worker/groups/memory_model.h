@@ -55,4 +55,20 @@ inline uint64_t heldVolumeBytes(double voxels, int steps) { return stepBytes(vox
 // RGBA partial, the pieces received while compositing, the composite.
 inline uint64_t frameBufferBytes(int width, int height) { return 3 * uint64_t(width) * uint64_t(height) * 16; }
 
+// What farm-render's processes use before they hold any volume (a warm
+// session's ranks, as its figure counts them: worker/serve/session_memory.h):
+// the libraries' resident text, which the ranks on a node share, once per
+// node; and each rank's own heap, threads' stacks and MPI buffers. Measured
+// on Debian 12 (OpenVDB, Embree, TBB, Open MPI, FFmpeg): 63 MiB of libraries
+// resident in each rank, 11-15 MiB of a rank's own (docs/scheduler.md,
+// "Memory budget per node"; tests/scheduler/warm_session_test.cpp checks it).
+constexpr uint64_t kNodeLibraryBytes = uint64_t(64) << 20;
+constexpr uint64_t kRankBaseBytes = uint64_t(16) << 20;
+
+// What `ranks` ranks on one node use, each holding `perRank` besides its base
+// (heldVolumeBytes + frameBufferBytes).
+inline uint64_t nodeBytes(int ranks, uint64_t perRank) {
+  return kNodeLibraryBytes + uint64_t(ranks) * (kRankBaseBytes + perRank);
+}
+
 }  // namespace worker
