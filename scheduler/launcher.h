@@ -70,6 +70,12 @@ class Launcher {
     (void)id;
     return {};
   }
+  // The ranks a launch has on each node, where the launcher knows it (Slurm's
+  // record of the allocation); empty when it does not, or before it runs.
+  virtual std::map<std::string, int> ranksPerNode(const std::string& id) {
+    (void)id;
+    return {};
+  }
   // True when the launcher, not the scheduler, places the ranks on nodes
   // (Slurm): a launch's nodes are known only once it runs (nodesOf).
   virtual bool choosesNodes() const { return false; }

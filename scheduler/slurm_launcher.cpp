@@ -131,15 +131,53 @@ std::vector<std::string> SlurmLauncher::launchesNamed(const std::string& prefix)
   return ids;
 }
 
-std::vector<std::string> SlurmLauncher::nodesOf(const std::string& id) {
-  const CommandResult r = runCommand({options_.scontrol, "-o", "show", "job", jobIdOf(id)}, kCommandTimeout);
-  const std::string list = r.exitCode == 0 ? field(r.output, "NodeList") : "";
+std::vector<std::string> SlurmLauncher::hostnames(const std::string& list) {
   if (list.empty() || list == "(null)") return {};
+  if (list.find_first_of("[,") == std::string::npos) return {list};
   const CommandResult h = runCommand({options_.scontrol, "show", "hostnames", list}, kCommandTimeout);
   std::vector<std::string> nodes;
   std::istringstream words(h.output);
   for (std::string n; words >> n;) nodes.push_back(n);
   return nodes;
+}
+
+std::vector<std::string> SlurmLauncher::nodesOf(const std::string& id) {
+  const CommandResult r = runCommand({options_.scontrol, "-o", "show", "job", jobIdOf(id)}, kCommandTimeout);
+  return hostnames(r.exitCode == 0 ? field(r.output, "NodeList") : "");
+}
+
+std::map<std::string, int> ranksPerNodeOf(const std::string& detail,
+                                          const std::function<std::vector<std::string>(const std::string&)>& hostnames) {
+  const int tasks = std::atoi(field(detail, "NumTasks").c_str());
+  const int perTask = std::max(1, std::atoi(field(detail, "CPUs/Task").c_str()));
+  std::map<std::string, int> out;
+  int left = tasks;
+  // " Nodes=node[1-2] CPU_IDs=0-1,3 Mem=0 GRES=": the nodes of each detail line and the CPUs Slurm gave the job there.
+  for (size_t at = detail.find(" Nodes="); at != std::string::npos && left > 0; at = detail.find(" Nodes=", at + 1)) {
+    const size_t from = at + 7, end = detail.find(' ', from);
+    const std::string nodes = detail.substr(from, end - from);
+    if (end == std::string::npos || detail.compare(end, 9, " CPU_IDs=") != 0) continue;
+    const size_t idsFrom = end + 9;
+    const std::string ids = detail.substr(idsFrom, detail.find_first_of(" \n", idsFrom) - idsFrom);
+    int cpus = 0;
+    std::istringstream ranges(ids);
+    for (std::string r; std::getline(ranges, r, ',');) {
+      const size_t dash = r.find('-');
+      cpus += dash == std::string::npos ? 1 : std::atoi(r.c_str() + dash + 1) - std::atoi(r.c_str()) + 1;
+    }
+    for (const std::string& node : hostnames(nodes)) {
+      const int n = std::min(left, cpus / perTask);
+      if (n > 0) out[node] += n;
+      left -= n;
+    }
+  }
+  return out;
+}
+
+std::map<std::string, int> SlurmLauncher::ranksPerNode(const std::string& id) {
+  const CommandResult r = runCommand({options_.scontrol, "-d", "-o", "show", "job", jobIdOf(id)}, kCommandTimeout);
+  if (r.exitCode != 0) return {};
+  return ranksPerNodeOf(r.output, [this](const std::string& list) { return hostnames(list); });
 }
 
 namespace {

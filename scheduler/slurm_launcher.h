@@ -5,6 +5,7 @@
 // squeue (sbatch --wait polls slowly).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -34,6 +35,9 @@ class SlurmLauncher : public Launcher {
                                   const std::string& log) override;
   // The job's nodes (its NodeList, expanded).
   std::vector<std::string> nodesOf(const std::string& id) override;
+  // Its ranks on each of its nodes, from the allocation's CPUs there
+  // (`scontrol -d show job`, ranksPerNodeOf).
+  std::map<std::string, int> ranksPerNode(const std::string& id) override;
   bool choosesNodes() const override { return true; }
   // squeue's jobs (any state it lists) whose name starts with `prefix`.
   std::vector<std::string> launchesNamed(const std::string& prefix) override;
@@ -46,8 +50,17 @@ class SlurmLauncher : public Launcher {
 
  private:
   LaunchPoll finalState(const std::string& jobId);
+  std::vector<std::string> hostnames(const std::string& list);  // a node list expanded (scontrol show hostnames)
   SlurmLauncherOptions options_;
 };
+
+// The ranks of a job on each node, from `scontrol -d -o show job`'s text: its
+// NumTasks over the nodes in the order Slurm lists them, each node taking as
+// many as its allocated CPUs hold (CPU_IDs over CPUs/Task), as srun's default
+// block distribution places them. `hostnames` expands a node list
+// ("node[1-2]": scontrol show hostnames). Empty when the text has no details.
+std::map<std::string, int> ranksPerNodeOf(const std::string& detail,
+                                          const std::function<std::vector<std::string>(const std::string&)>& hostnames);
 
 // A word for a POSIX shell, single-quoted when it needs to be.
 std::string shellQuote(const std::string& word);

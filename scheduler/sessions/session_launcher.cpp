@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -47,20 +46,28 @@ std::string argOf(const std::vector<std::string>& argv, const std::string& flag)
 
 bool isSessionId(const std::string& id) { return id.rfind(kPrefix, 0) == 0; }
 
+// A task's launch id names its session's launch, so that what ran it (its
+// nodes, its lost nodes) is known from the id alone, also after the task and
+// its session ended and across a restart (the dispatcher keeps the id):
+// "session:SESSION:N:LAUNCH" (N counts the tasks a launcher gave; LAUNCH is
+// the inner launcher's id: "local:PID:START", "slurm:JOBID").
+std::string taskIdOf(int64_t session, uint64_t n, const std::string& launch) {
+  return std::string(kPrefix) + std::to_string(session) + ":" + std::to_string(n) + ":" + launch;
+}
+// The parts of a task's id: its number and its session's launch ("" in an
+// older scheduler's id, "session:SESSION:N").
+size_t numberAt(const std::string& taskId) { return taskId.find(':', sizeof kPrefix - 1) + 1; }
+uint64_t taskNumberOf(const std::string& taskId) { return std::strtoull(taskId.c_str() + numberAt(taskId), nullptr, 10); }
+std::string sessionLaunchOfTaskId(const std::string& taskId) {
+  const size_t colon = taskId.find(':', numberAt(taskId));
+  return colon == std::string::npos ? "" : taskId.substr(colon + 1);
+}
+
 // 8 hex digits of a text, stable across runs and builds.
 std::string shortHash(const std::string& text) {
   char hex[9];
   std::snprintf(hex, sizeof hex, "%08x", farm::fnv1a32(text));
   return hex;
-}
-
-// `ranks` over `nodes` as Slurm's default (block) distribution spreads them
-// when every node has room: the first nodes one more.
-std::map<std::string, int> spreadOver(const std::vector<std::string>& nodes, int ranks) {
-  std::map<std::string, int> out;
-  for (size_t i = 0; i < nodes.size(); ++i)
-    out[nodes[i]] = ranks / int(nodes.size()) + (int(i) < ranks % int(nodes.size()) ? 1 : 0);
-  return out;
 }
 
 }  // namespace
@@ -95,6 +102,8 @@ struct SessionLauncher::State {
     std::optional<pb::SessionTask> pending;  // given, not yet taken
     std::string current;                     // the task's launch id while busy
     bool killed = false;
+    int peakTold = -1;        // the tasks done when its peak was last logged
+    bool startLearnt = false;  // the budget has what a rank cost at its start
   };
   struct Task {
     int64_t session = 0;
@@ -106,8 +115,6 @@ struct SessionLauncher::State {
   bool launcherPlaces = false;  // the inner launcher chooses the nodes (Slurm)
   std::string namePrefix;       // of every session's launch name
   double lastInnerPoll = -1e9, lastOthersPoll = -1e9;  // the caller's thread only
-  std::map<std::string, std::string> launchOfTask;  // a task's session launch, for nodesOf and lostNodes after it ended
-  std::deque<std::string> launchOfTaskOrder;        // oldest first, to keep the map small
   zmq::context_t context{1};
   zmq::socket_t socket{context, zmq::socket_type::router};
   std::string endpoint;
@@ -150,7 +157,16 @@ struct SessionLauncher::State {
       s.heldBytes = m.beat().held_bytes();
       s.tasksDone = m.beat().tasks_done();
       s.nodePeakBytes = std::max(s.nodePeakBytes, m.beat().node_peak_bytes());
-      if (budget) budget->learn(budgetKeyOf(s.shape, s.datasets), mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
+      if (m.beat().node_peak_bytes() > 0 && s.peakTold != s.tasksDone) {
+        s.peakTold = s.tasksDone;
+        spdlog::info("session {}: its ranks use {} MiB on a node at their peak, {} ({} ranks, {} tasks)", s.id,
+                     m.beat().node_peak_bytes() >> 20, s.tasksDone == 0 ? "at its start" : "in its last task", s.ranks,
+                     s.tasksDone);
+      }
+      if (s.tasksDone == 0)
+        learnStart(s);
+      else if (budget)
+        budget->learn(budgetKeyOf(s.shape, s.datasets), mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
       if (s.pending && m.beat().running_task() == s.pending->task()) {
         s.pending.reset();  // taken
         s.state = "busy";
@@ -229,6 +245,19 @@ struct SessionLauncher::State {
     }
   }
 
+  // What a rank costs at a session's start, for the budget's charge of new
+  // sessions: its figure at its start over its ranks on that node, so only
+  // once those are known (under Slurm once it is placed: housekeeping calls
+  // this then, as the session's first beat may come before Slurm's record).
+  void learnStart(Session& s) {
+    if (!budget || s.startLearnt || s.nodes.empty() || s.tasksDone > 0 || s.nodePeakBytes == 0) return;
+    s.startLearnt = true;
+    const int ranks = mostRanksOnANode(s);
+    budget->learn(budgetKeyOf(s.shape, s.datasets), ranks, 0, s.nodePeakBytes);
+    spdlog::info("session {}: a rank costs {} MiB at a session's start ({} MiB on a node of {} of its ranks)", s.id,
+                 (s.nodePeakBytes / uint64_t(ranks)) >> 20, s.nodePeakBytes >> 20, ranks);
+  }
+
   // What the budget learns a session's use under: its shape and every dataset
   // it holds, so a session that took other data (rule 3) is charged as new
   // (its full hold) until it has said what it uses.
@@ -269,14 +298,6 @@ struct SessionLauncher::State {
   // the inner launcher places it (Slurm says once it runs).
   std::map<std::string, int> nodesOfNew(const std::string& hosts, int ranks) const {
     return launcherPlaces ? std::map<std::string, int>{} : ranksOnNodes(hosts, ranks);
-  }
-  void rememberTask(const std::string& taskId, const std::string& launchId) {
-    launchOfTask[taskId] = launchId;
-    launchOfTaskOrder.push_back(taskId);
-    while (launchOfTaskOrder.size() > 4096) {
-      launchOfTask.erase(launchOfTaskOrder.front());
-      launchOfTaskOrder.pop_front();
-    }
   }
   // The least recently used session that takes a task and is `where`, or null.
   template <class Where>
@@ -423,7 +444,7 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
       State::Session s;
       s.id = std::stoll(f[1]);
       s.token = f[2], s.shape = f[3], s.ranks = std::atoi(f[4].c_str()), s.hosts = f[5], s.launchId = launchId;
-      s.nodes = ranksOnNodes(s.hosts, s.ranks);
+      s.nodes = st.nodesOfNew(s.hosts, s.ranks);  // under Slurm: learnt from its record at the next poll
       for (size_t at = 0, tab; (tab = f[8].find('\t', at)) != std::string::npos; at = tab + 1)
         s.datasets.insert(f[8].substr(at, tab - at));
       s.current = f[6];
@@ -431,11 +452,9 @@ SessionLauncher::SessionLauncher(Launcher& inner, SessionLauncherOptions options
       s.idleSince = s.lastHeard = wallNow();
       s.startedAt = f[9].empty() ? wallNow() : std::atof(f[9].c_str());
       if (!s.current.empty()) st.tasks[s.current] = {s.id, f[7], {LaunchStatus::Running, -1, ""}};
-      if (!s.current.empty()) st.rememberTask(s.current, launchId);
       spdlog::info("session {} of an earlier scheduler found again ({}{})", s.id, s.state,
                    s.current.empty() ? "" : ", task " + f[7]);
-      const uint64_t n = s.current.empty() ? 0 : std::stoull(s.current.substr(s.current.rfind(':') + 1));
-      st.nextTask = std::max<uint64_t>(st.nextTask, n + 1);
+      st.nextTask = std::max<uint64_t>(st.nextTask, (s.current.empty() ? 0 : taskNumberOf(s.current)) + 1);
       st.sessions[s.id] = std::move(s);
       continue;
     }
@@ -618,14 +637,13 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
                  s.hosts, notOn.empty() ? "" : ", not on " + notOn + ": no room in the memory budget");
     chosen = &(st.sessions[s.id] = std::move(s));
   }
-  const std::string id = std::string(kPrefix) + std::to_string(chosen->id) + ":" + std::to_string(st.nextTask++);
+  const std::string id = taskIdOf(chosen->id, st.nextTask++, chosen->launchId);
   chosen->datasets.insert(key.dataset);
   chosen->pending = std::move(task);
   chosen->lastSent = 0;  // the thread sends it now (or when the session says hello)
   if (chosen->state == "idle") chosen->state = "busy";
   chosen->current = id;
   st.tasks[id] = {chosen->id, chosen->pending->task(), {LaunchStatus::Running, -1, ""}};
-  st.rememberTask(id, chosen->launchId);
   st.writeRecord(*chosen);
   return id;
 }
@@ -714,7 +732,7 @@ void SessionLauncher::housekeeping() {
   st.lastInnerPoll = wallNow();
   const auto polls = inner_.poll(ids);
   // Where Slurm placed the sessions that have begun to run: the memory budget counts them there.
-  std::map<std::string, std::vector<std::string>> placed;
+  std::map<std::string, std::map<std::string, int>> placed;  // their ranks on each node (Slurm's record)
   if (st.launcherPlaces) {
     std::vector<std::string> unplaced;
     {
@@ -725,7 +743,7 @@ void SessionLauncher::housekeeping() {
           unplaced.push_back(s.launchId);
       }
     }
-    for (const std::string& id : unplaced) placed[id] = inner_.nodesOf(id);
+    for (const std::string& id : unplaced) placed[id] = inner_.ranksPerNode(id);
   }
   std::lock_guard<std::mutex> lock(st.mutex);
   for (auto it = st.sessions.begin(); it != st.sessions.end();) {
@@ -733,10 +751,11 @@ void SessionLauncher::housekeeping() {
     const auto p = polls.find(s.launchId);
     if (p != polls.end()) s.queued = p->second.status == LaunchStatus::Pending;
     if (const auto n = placed.find(s.launchId); n != placed.end() && !n->second.empty() && s.nodes.empty()) {
-      s.nodes = spreadOver(n->second, s.ranks);
+      s.nodes = n->second;
       s.mayLandOn.clear();
+      st.learnStart(s);  // its start may have been reported before Slurm's record said where it runs
       std::string list;
-      for (const std::string& node : n->second) list += (list.empty() ? "" : ",") + node;
+      for (const auto& [node, ranks] : n->second) list += (list.empty() ? "" : ",") + node + ":" + std::to_string(ranks);
       spdlog::info("session {}: runs on {} ({})", s.id, list, s.launchId);
     }
     if (s.state == "dead" || p == polls.end() ||
@@ -813,22 +832,16 @@ void SessionLauncher::kill(const std::string& id) {
   if (!launchId.empty()) inner_.kill(launchId);
 }
 
-std::string SessionLauncher::launchOfTask(const std::string& taskId) const {
-  std::lock_guard<std::mutex> lock(state_->mutex);
-  const auto l = state_->launchOfTask.find(taskId);
-  return l == state_->launchOfTask.end() ? "" : l->second;
-}
-
 // A task's nodes and lost nodes are its session's (Slurm keeps an ended job's record a while).
 std::vector<Launcher::LostNode> SessionLauncher::lostNodes(const std::string& id, const std::vector<std::string>& nodes,
                                                            const std::string& log) {
-  const std::string launch = isSessionId(id) ? launchOfTask(id) : id;
+  const std::string launch = isSessionId(id) ? sessionLaunchOfTaskId(id) : id;
   return inner_.lostNodes(launch.empty() ? id : launch, nodes, log);
 }
 
 std::vector<std::string> SessionLauncher::nodesOf(const std::string& id) {
   if (!isSessionId(id)) return inner_.nodesOf(id);
-  const std::string launch = launchOfTask(id);
+  const std::string launch = sessionLaunchOfTaskId(id);
   return launch.empty() ? std::vector<std::string>{} : inner_.nodesOf(launch);
 }
 

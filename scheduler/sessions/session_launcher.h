@@ -126,7 +126,6 @@ class SessionLauncher : public Launcher {
 
  private:
   std::string sessionLaunchOf(const std::string& taskId) const;  // "" when the task ended
-  std::string launchOfTask(const std::string& taskId) const;     // its session's launch id, also after it ended
   // Makes room for a new session of `ranks` on `nodes` (the ranks it has on
   // each; under a launcher that places them, Slurm, the nodes it may land on,
   // each with the most ranks it may get there): locked; unlocks while evicted

@@ -51,7 +51,7 @@ endforeach()
 # The farm's programs on the nodes (mpirun, farm-scheduler, Slurm): each test
 # case a process of its own, under the fixture, one at a time.
 volfarm_test_executable(cluster_tests farm_render_nodes_test.cpp scheduler_nodes_test.cpp)
-target_link_libraries(cluster_tests PRIVATE farm GTest::gtest_main)
+target_link_libraries(cluster_tests PRIVATE farm SQLite::SQLite3 GTest::gtest_main)
 target_include_directories(cluster_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cluster_tests PRIVATE MPIEXEC="${MPIEXEC_EXECUTABLE}")
 add_dependencies(cluster_tests farm-scheduler farm-client farm-render farm-assemble)

@@ -5,7 +5,9 @@
 // the middle of a task, under Slurm and under mpirun; the task is retried on
 // the nodes left, never on node2, and the job's video is the single run's,
 // frame for frame. The time from the failure to the retry's start is printed
-// (goals: 30 s for a crash, 60 s for a partition).
+// (goals: 30 s for a crash, 60 s for a partition). Last, warm sessions under
+// Slurm on the nodes: a node without room in the memory budget is left out of
+// a new session's allocation, and a session's ranks per node are Slurm's record.
 #include <gtest/gtest.h>
 
 #include <dirent.h>
@@ -15,11 +17,15 @@
 
 #include <fstream>
 #include <functional>
+#include <map>
+#include <regex>
 
 #include "farm/image/image_io.h"
 #include "tests/cluster/cluster.h"
 #include "tests/scheduler/front_door_jobs.h"
 #include "tests/scheduler/reference_run.h"
+#include "tests/scheduler/session_probes.h"
+#include "tests/slurm/slurm_cluster.h"
 
 using namespace farmtest;
 
@@ -281,4 +287,108 @@ TEST(ALostNode, ACrashUnderMpirunCostsOneTask) {
 TEST(ALostNode, APartitionUnderMpirunCostsOneTask) {
   REQUIRE_CLUSTER();
   EXPECT_LE(loseNode2MidTask(cluster, "local", "cut-node"), 60);
+}
+
+// Warm sessions under Slurm on several nodes: where a node has no room in the
+// memory budget for a new session, its allocation is asked for without that
+// node (sbatch --exclude), and the session lands on another (Slurm's own
+// record says where); and a session's ranks on each node are Slurm's record
+// of its allocation (`scontrol -d show job`), not a guess.
+namespace {
+
+// The Slurm job of a session once it runs, and its ranks on each node as the
+// scheduler learnt them ("session N: runs on node1:1,node2:2 (slurm:ID)").
+std::pair<std::string, std::string> placementOf(const Farm& farm, const std::string& session) {
+  const std::regex runs("session " + session + ": runs on ([^ ]+) \\(slurm:([0-9]+)\\)");
+  std::smatch m;
+  eventually(
+      [&] {
+        const std::string log = farm.schedulerLog();
+        return std::regex_search(log, m, runs);
+      },
+      20);
+  return m.empty() ? std::pair<std::string, std::string>{} : std::pair{m[2].str(), m[1].str()};
+}
+
+// A 1-CPU batch job on `node` that only holds its CPU, cancelled when the test ends.
+struct CpuHolder {
+  std::string id;
+  CpuHolder(const std::string& node, int cpus) {
+    const Outcome r = run({"sbatch", "--parsable", "-J", "volfarm-test-holder", "-w", node, "-n", std::to_string(cpus),
+                           "-o", "/dev/null", "--wrap", "sleep 300"}, 20);
+    id = r.out.substr(0, r.out.find_first_of(";\n"));
+    EXPECT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_TRUE(eventually([&] { return scontrolField(id, "JobState") == "RUNNING"; }, 30)) << "holder on " << node;
+  }
+  ~CpuHolder() { run({"scancel", id}, 20); }
+};
+
+}  // namespace
+
+TEST(SlurmSessionsOnNodes, ANodeWithoutRoomInTheBudgetIsLeftOutOfTheAllocation) {
+  REQUIRE_CLUSTER();
+  // A new session of one rank is charged 256 MiB (--session-hold) + a rank's start + 32 MiB, about 360 MiB;
+  // the idle one after its task of 256^3 what it used, about 200 MiB: not both within 450 MiB on one node.
+  std::vector<std::string> args = onTheNodes(cluster, "slurm", 1);
+  args.insert(args.end(), {"--sessions", "--session-memory", "450M", "--session-hold", "256M", "--session-idle", "120"});
+  Farm farm("slurm-exclude", args);
+  farm.start();
+  std::string first = smallImage("first");
+  first.replace(first.find("resolution=\"24\""), 15, "resolution=\"256\"");
+  const std::string a = farm.submit(first, {"--ranks", "1"});
+  ASSERT_EQ(farm.client({"watch", a}, "alice", 300).exitCode, 0) << farm.schedulerLog();
+  ASSERT_EQ(sessionsStarted(farm).size(), 1u) << farm.schedulerLog();
+  const auto [jobA, whereA] = placementOf(farm, sessionsStarted(farm)[0]);
+  ASSERT_FALSE(jobA.empty()) << farm.schedulerLog();
+  const std::string nodeA = whereA.substr(0, whereA.find(':'));
+  // Left to choose, Slurm puts a 1-CPU job beside the idle session (its node has a CPU free).
+  const Outcome probe = run({"sbatch", "--test-only", "-n", "1", "-o", "/dev/null", "--wrap", "true"}, 20);
+  EXPECT_NE((probe.out + probe.err).find("on nodes " + nodeA), std::string::npos) << probe.out << probe.err;
+
+  const std::string b = farm.submit(smallImage("second"), {"--ranks", "1"});
+  ASSERT_EQ(farm.client({"watch", b}, "alice", 300).exitCode, 0) << farm.schedulerLog();
+  const auto started = sessionsStarted(farm);
+  ASSERT_EQ(started.size(), 2u) << farm.schedulerLog();
+  const std::string log = farm.schedulerLog();
+  EXPECT_NE(log.find("session " + started[1] + ": started for "), std::string::npos);
+  EXPECT_NE(log.find(", not on " + nodeA + ": no room in the memory budget)"), std::string::npos) << log;
+  EXPECT_EQ(log.find("evicted"), std::string::npos) << "no session had to end\n" << log;
+  // Slurm's record: the allocation left the node out, and runs elsewhere, beside the first, which runs on.
+  const auto [jobB, whereB] = placementOf(farm, started[1]);
+  ASSERT_FALSE(jobB.empty()) << log;
+  EXPECT_EQ(scontrolField(jobB, "ExcNodeList"), nodeA);
+  const std::string nodesB = scontrolField(jobB, "NodeList");
+  EXPECT_FALSE(nodesB.empty() || nodesB == nodeA) << nodesB;
+  EXPECT_EQ(whereB, nodesB + ":1");
+  EXPECT_EQ(scontrolField(jobA, "JobState"), "RUNNING") << "the idle session holds its allocation";
+}
+
+TEST(SlurmSessionsOnNodes, ASessionsRanksOnEachNodeAreSlurmsRecord) {
+  REQUIRE_CLUSTER();
+  // One CPU free on node1, two on node2, none on node3: a 3-rank allocation has 1 rank on node1 and
+  // 2 on node2 (a block guess from the node list would say 2 and 1).
+  const CpuHolder node1("node1", 1), node3("node3", 2);
+  Farm farm("slurm-ranks-per-node", [&] {
+    std::vector<std::string> args = onTheNodes(cluster, "slurm", 3);
+    args.push_back("--sessions");
+    return args;
+  }());
+  farm.start();
+  const std::string id = farm.submit(smallImage());
+  ASSERT_EQ(farm.client({"watch", id}, "alice", 300).exitCode, 0) << farm.schedulerLog();
+  ASSERT_EQ(sessionsStarted(farm).size(), 1u) << farm.schedulerLog();
+  const std::string session = sessionsStarted(farm)[0];
+  const auto [job, where] = placementOf(farm, session);
+  ASSERT_FALSE(job.empty()) << farm.schedulerLog();
+  std::printf("scontrol -d -o show job %s:\n%s\n", job.c_str(), run({"scontrol", "-d", "-o", "show", "job", job}, 20).out.c_str());
+  EXPECT_EQ(where, "node1:1,node2:2") << farm.schedulerLog();
+  // What the ranks themselves say: the node slurmd started each on.
+  std::map<std::string, int> ranks;
+  for (pid_t p : ranksOf(session)) {
+    const std::string env = readProcFile(p, "environ");
+    const size_t at = env.find("SLURMD_NODENAME=");
+    ASSERT_NE(at, std::string::npos) << "rank " << p;
+    ++ranks[env.substr(at + 16, env.find('\0', at) - at - 16)];
+  }
+  EXPECT_EQ(ranks, (std::map<std::string, int>{{"node1", 1}, {"node2", 2}}));
 }

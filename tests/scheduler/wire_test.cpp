@@ -100,3 +100,26 @@ TEST(SlurmLauncher, TheBatchScriptQuotesEveryWord) {
   spec.timeLimitSeconds = 61;  // a session's allocation (--session-max-hold): minutes, rounded up
   EXPECT_NE(slurm.batchScript(spec).find("#SBATCH --time=2\n"), std::string::npos) << slurm.batchScript(spec);
 }
+
+// A session's ranks on each node come from Slurm's record of its allocation
+// (`scontrol -d -o show job`, as Slurm 22.05 prints it; the cluster test
+// SlurmSessionsOnNodes.ASessionsRanksOnEachNodeAreSlurmsRecord checks it
+// against where the ranks run).
+TEST(SlurmLauncher, TheRanksPerNodeAreTheAllocationsCpusThere) {
+  const auto expand = [](const std::string& list) {
+    return list == "node[2-3]" ? std::vector<std::string>{"node2", "node3"} : std::vector<std::string>{list};
+  };
+  const std::string three =
+      "JobId=7 JobName=volfarm-session-1 JobState=RUNNING NodeList=node[1-2] BatchHost=node1 NumNodes=2 NumCPUs=3 "
+      "NumTasks=3 CPUs/Task=1 ReqB:S:C:T=0:0:*:* TRES=cpu=3,node=2,billing=3 Socks/Node=* NtasksPerN:B:S:C=0:0:*:* "
+      "CoreSpec=*   JOB_GRES=(null)     Nodes=node1 CPU_IDs=1 Mem=0 GRES=     Nodes=node2 CPU_IDs=0-1 Mem=0 GRES= "
+      "MinCPUsNode=1 MinMemoryNode=0 ExcNodeList=(null) Command=(null)\n";
+  EXPECT_EQ(scheduler::ranksPerNodeOf(three, expand), (std::map<std::string, int>{{"node1", 1}, {"node2", 2}}));
+  // Nodes with the same CPUs share a line; two CPUs a rank; CPU lists with gaps.
+  const std::string four = "NumTasks=4 CPUs/Task=2 Nodes=node[2-3] CPU_IDs=0-3 Mem=0 GRES= Nodes=node4 CPU_IDs=0,2-3 Mem=0\n";
+  EXPECT_EQ(scheduler::ranksPerNodeOf(four, expand), (std::map<std::string, int>{{"node2", 2}, {"node3", 2}}));
+  const std::string gaps = "NumTasks=3 CPUs/Task=1 Nodes=node4 CPU_IDs=0,2-3 Mem=0\n";
+  EXPECT_EQ(scheduler::ranksPerNodeOf(gaps, expand), (std::map<std::string, int>{{"node4", 3}}));
+  // Not placed yet: no details.
+  EXPECT_TRUE(scheduler::ranksPerNodeOf("JobId=8 JobState=PENDING NodeList=(null) NumTasks=2 CPUs/Task=1\n", expand).empty());
+}

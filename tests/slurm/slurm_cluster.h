@@ -30,6 +30,15 @@ inline std::string sbatchId(const Outcome& r) {
   return id;
 }
 
+// A field of Slurm's record of a job (scontrol -o show job: JobState, NodeList, ExcNodeList...), "" when absent.
+inline std::string scontrolField(const std::string& job, const std::string& key) {
+  const std::string out = run({"scontrol", "-o", "show", "job", job}, 20).out;
+  const size_t at = out.find(" " + key + "=");
+  if (at == std::string::npos) return "";
+  const size_t from = at + key.size() + 2;
+  return out.substr(from, out.find_first_of(" \n", from) - from);
+}
+
 // Polls squeue until the job has left it (sbatch --wait polls slowly).
 inline bool waitForSlurmJob(const std::string& id, double seconds) {
   return eventually([&] { return run({"squeue", "-h", "-j", id}, 20).out.find(id) == std::string::npos; }, seconds);

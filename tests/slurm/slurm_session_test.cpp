@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cstdlib>
 #include <regex>
 
 #include "tests/scheduler/farm_harness.h"
@@ -39,14 +40,6 @@ std::string allocationOf(const Farm& farm, const std::string& session) {
 }
 
 std::string squeueState(const std::string& job) { return run({"squeue", "-h", "-j", job, "-o", "%T"}, 20).out; }
-
-std::string scontrolField(const std::string& job, const std::string& key) {
-  const std::string out = run({"scontrol", "-o", "show", "job", job}, 20).out;
-  const size_t at = out.find(" " + key + "=");
-  if (at == std::string::npos) return "";
-  const size_t from = at + key.size() + 2;
-  return out.substr(from, out.find_first_of(" \n", from) - from);
-}
 
 std::vector<std::string> slurmSessionArgs(std::vector<std::string> more = {}) {
   std::vector<std::string> args = {"--launcher", "slurm", "--sessions"};
@@ -179,7 +172,7 @@ TEST(SlurmSessions, CancelEndsTheAllocationOfItsTask) {
 // the node's 2 CPUs, so no rank count ends one). The first job's session has 1 rank and the
 // second's 2 (another shape, so the first cannot take the second's task). A
 // new session is charged its ranks x (--session-hold 512 MiB + a rank's start,
-// about 80 MiB here) + 32 MiB for srun: the 2-rank one about 1.2 GiB, which
+// about 75 MiB, learnt from the first) + 32 MiB for srun: the 2-rank one about 1.2 GiB, which
 // fits the budget of 1300 MiB alone but not beside the idle one, charged what
 // it used (a 256^3 volume: over 100 MiB).
 TEST(SlurmSessions, TheMemoryBudgetEvictsBeforeTheAllocationIsAskedFor) {
@@ -210,8 +203,14 @@ TEST(SlurmSessions, TheMemoryBudgetEvictsBeforeTheAllocationIsAskedFor) {
   const std::string endA = scontrolField(jobA, "EndTime"), submitB = scontrolField(jobB, "SubmitTime");
   ASSERT_FALSE(endA.empty() || submitB.empty());
   EXPECT_LE(endA, submitB) << "the first allocation ended at " << endA << ", the second was asked for at " << submitB;
-  // The old rule evicted the first session after the second was placed ("evicted as NODE's sessions use ...").
-  // The second may still be evicted so once idle, when its measured peak alone passes the budget: not this rule.
-  const std::regex afterPlacement("session " + started[0] + " \\([^)]*\\): evicted as ");
-  EXPECT_FALSE(std::regex_search(farm.schedulerLog(), afterPlacement)) << "the first session was evicted after placement:\n" << farm.schedulerLog();
+  // What a rank of the second costs at its start is learnt per rank, once Slurm has said where its 2 ranks run
+  // (its first beat may come before that): learnt as its node's whole figure, a rank was charged twice what it
+  // costs, the second session alone 2 x (512 + 150) + 32 MiB, past the budget, and it was evicted once idle.
+  const std::string after = farm.schedulerLog();
+  const std::regex start("session " + started[1] + ": a rank costs ([0-9]+) MiB at a session's start \\(([0-9]+) MiB on "
+                         "a node of 2 of its ranks\\)");
+  ASSERT_TRUE(std::regex_search(after, m, start)) << after;
+  EXPECT_LE(std::abs(2 * std::stoi(m[1]) - std::stoi(m[2])), 1) << m[0];
+  // Nothing is evicted after placement ("evicted as NODE's sessions use ..."): the old rule evicted the first so.
+  EXPECT_EQ(after.find("): evicted as "), std::string::npos) << "a session was evicted after placement:\n" << after;
 }
