@@ -54,11 +54,15 @@ bool isSessionId(const std::string& id) { return id.rfind(kPrefix, 0) == 0; }
 std::string taskIdOf(int64_t session, uint64_t n, const std::string& launch) {
   return std::string(kPrefix) + std::to_string(session) + ":" + std::to_string(n) + ":" + launch;
 }
+// A task's id as given, without the slots the dispatcher adds to the ids of
+// tasks on a host list ("...@node1:2,node2:2", so a restart holds them again).
+std::string withoutSlots(const std::string& id) { return id.substr(0, id.find('@')); }
 // The parts of a task's id: its number and its session's launch ("" in an
 // older scheduler's id, "session:SESSION:N").
 size_t numberAt(const std::string& taskId) { return taskId.find(':', sizeof kPrefix - 1) + 1; }
 uint64_t taskNumberOf(const std::string& taskId) { return std::strtoull(taskId.c_str() + numberAt(taskId), nullptr, 10); }
-std::string sessionLaunchOfTaskId(const std::string& taskId) {
+std::string sessionLaunchOfTaskId(const std::string& id) {
+  const std::string taskId = withoutSlots(id);
   const size_t colon = taskId.find(':', numberAt(taskId));
   return colon == std::string::npos ? "" : taskId.substr(colon + 1);
 }
@@ -789,7 +793,7 @@ std::map<std::string, LaunchPoll> SessionLauncher::poll(const std::vector<std::s
         others.push_back(id);
         continue;
       }
-      const auto t = state_->tasks.find(id);
+      const auto t = state_->tasks.find(withoutSlots(id));
       // Not ours: an earlier scheduler's session, ended at our start; the output decides.
       if (t == state_->tasks.end()) {
         out[id] = {LaunchStatus::Gone, -1, "a session of an earlier scheduler"};
@@ -813,7 +817,7 @@ std::map<std::string, LaunchPoll> SessionLauncher::poll(const std::vector<std::s
 
 std::string SessionLauncher::sessionLaunchOf(const std::string& taskId) const {
   std::lock_guard<std::mutex> lock(state_->mutex);
-  const auto t = state_->tasks.find(taskId);
+  const auto t = state_->tasks.find(withoutSlots(taskId));
   if (t == state_->tasks.end() || t->second.poll.status != LaunchStatus::Running) return "";  // ended already
   const auto s = state_->sessions.find(t->second.session);
   return s == state_->sessions.end() ? "" : s->second.launchId;

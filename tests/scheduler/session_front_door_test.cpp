@@ -38,6 +38,22 @@ TEST(Sessions, AJobsTasksShareOneSessionAndItsLoadedSteps) {
   expectSingleRunsFrames(farm, id, xml, 30);
 }
 
+// On a host list (--hosts) the dispatcher adds the slots a task holds to its
+// launch id ("@localhost:2"); the session's task is found by it all the same
+// (it was not: every attempt was taken for a session of an earlier scheduler
+// and failed "without its output").
+TEST(Sessions, TasksOnAHostListRunInASession) {
+  Farm farm("sessions-hosts", {"--sessions", "--hosts", "localhost:2"});
+  farm.start({"--chunk-frames", "10"});
+  const std::string xml = smallVideo();  // 30 frames: 3 render tasks + assembly
+  const std::string id = farm.submit(xml);
+  ASSERT_EQ(farm.client({"watch", id}).exitCode, 0) << farm.schedulerLog();
+  EXPECT_EQ(sessionsStarted(farm).size(), 1u) << farm.schedulerLog();
+  for (const auto& [task, n] : attemptsPerTask(farm.dir / "queue.sqlite", std::stoi(id))) EXPECT_EQ(n, 1) << task;
+  EXPECT_NE(farm.schedulerLog().find("@localhost:2 on 2 rank(s) on localhost:2"), std::string::npos) << farm.schedulerLog();
+  expectSingleRunsFrames(farm, id, xml, 30);
+}
+
 TEST(Sessions, AnIdleSessionEndsAfterSessionIdle) {
   Farm farm("sessions-idle", {"--sessions", "--session-idle", "1"});
   farm.start();
