@@ -50,6 +50,7 @@
 #include "worker/compositing/composite_plan.h"
 #include "worker/compositing/compositor.h"
 #include "worker/compositing/cost_model.h"
+#include "worker/compositing/mpi_waiting.h"
 #include "worker/compositing/node_layout.h"
 #include "worker/compositing/pixel_rows.h"
 #include "worker/compositing/shared_images.h"
@@ -114,6 +115,54 @@ double pingPongSeconds(size_t bytes, int peer = pingPongPeer()) {
   return t;
 }
 
+// Both ways at once: rank 0 and its peer each send `bytes` to the other and
+// receive as many, as a round of the compositor does (its receives and sends
+// posted together); the slower end's time. The same on every rank.
+double twoWaySeconds(size_t bytes, int peer = pingPongPeer()) {
+  static HugeBuffer out, in;
+  out.reserve(std::max<size_t>(bytes, 1));
+  in.reserve(std::max<size_t>(bytes, 1));
+  int me = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &me);
+  MPI_Barrier(MPI_COMM_WORLD);
+  const double t0 = MPI_Wtime();
+  if (me == 0 || me == peer)
+    MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, me == 0 ? peer : 0, 10, in.data, int(bytes), MPI_BYTE,
+                 me == 0 ? peer : 0, 10, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  double t = MPI_Wtime() - t0, slowest = 0;
+  MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return slowest;
+}
+
+// One core's "over" (seconds a pixel, one 1024^2 row of RGBA float) and copy
+// rate (bytes read and written a second) now: rank 0 times them while the
+// other ranks wait asleep, so the core is its own unless something outside
+// the bench takes it. Measured beside each frame, as the ping-pongs are, so
+// a row's model carries the load of its own moment. The same on every rank.
+struct CoreRates {
+  double over = 0, copy = 0;
+};
+CoreRates coreRatesNow() {
+  const size_t n = size_t(1) << 20;
+  static std::vector<farm::RGBA> front(n, farm::RGBA{0.2f, 0.3f, 0.1f, 0.5f}), back(n, farm::RGBA{0.1f, 0.1f, 0.4f, 0.6f});
+  int me = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &me);
+  MPI_Barrier(MPI_COMM_WORLD);
+  double rates[2] = {0, 0};
+  if (me == 0) {
+    double t0 = MPI_Wtime();
+    worker::overRow(front.data(), back.data(), n);
+    rates[0] = (MPI_Wtime() - t0) / double(n);
+    t0 = MPI_Wtime();
+    std::memcpy(back.data(), front.data(), n * sizeof(farm::RGBA));
+    rates[1] = 2.0 * double(n * sizeof(farm::RGBA)) / (MPI_Wtime() - t0);
+    std::fill(back.begin(), back.end(), farm::RGBA{0.1f, 0.1f, 0.4f, 0.6f});
+  }
+  std::vector<MPI_Request> request(1, MPI_REQUEST_NULL);
+  MPI_Ibcast(rates, 2, MPI_DOUBLE, 0, MPI_COMM_WORLD, &request[0]);
+  worker::waitAllRequests(true, request, MPI_STATUSES_IGNORE);
+  return {rates[0], rates[1]};
+}
 
 // Bytes that bound the transfers when ranks share cores: per node, the bytes
 // its ranks receive over min(ranks, cores) (the receiver copies on shared
@@ -231,21 +280,11 @@ bench::ScalingInputs measureInputs(int coresPerNode) {
     in.latencySeconds = *std::min_element(small.begin(), small.end());
     in.linkBytesPerSecond = double(bytes) / std::max(1e-9, *std::min_element(big.begin(), big.end()) - in.latencySeconds);
   }
-  const size_t n = size_t(1) << 20;  // a 1024^2 frame
-  std::vector<farm::RGBA> front(n, farm::RGBA{0.2f, 0.3f, 0.1f, 0.5f}), back(n, farm::RGBA{0.1f, 0.1f, 0.4f, 0.6f});
-  std::vector<double> over, copy;
-  for (int i = 0; i < 6; ++i) {
-    double t0 = MPI_Wtime();
-    worker::overRow(front.data(), back.data(), n);
-    over.push_back((MPI_Wtime() - t0) / double(n));
-    t0 = MPI_Wtime();
-    std::memcpy(back.data(), front.data(), n * sizeof(farm::RGBA));
-    copy.push_back(2.0 * double(n * sizeof(farm::RGBA)) / (MPI_Wtime() - t0));  // read and write
+  for (int i = 0; i < 6; ++i) {  // the fastest of several
+    const CoreRates core = coreRatesNow();
+    in.overSecondsPerPixel = i ? std::min(in.overSecondsPerPixel, core.over) : core.over;
+    in.copyBytesPerSecond = i ? std::max(in.copyBytesPerSecond, core.copy) : core.copy;
   }
-  double local[2] = {*std::min_element(over.begin(), over.end()), *std::max_element(copy.begin(), copy.end())};
-  MPI_Bcast(local, 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-  in.overSecondsPerPixel = local[0];
-  in.copyBytesPerSecond = local[1];
   return in;
 }
 
@@ -385,10 +424,14 @@ int main(int argc, char** argv) {
                  "the scaling model again on raw outputs of bench/compositing_on_nodes.sh (no compositing runs)");
   bool markdown = false;
   app.add_flag("--markdown", markdown, "with --remodel: the rows as docs/scaling.md's table");
+  bool twoWayUnderLimit = false;
+  app.add_flag("--two-way-under-limit", twoWayUnderLimit,
+               "with --remodel: under a binding tbf limit too, a rank's two directions at its row's two-way "
+               "ping-pong's rate (default: each at the limit)");
   if (const auto rc = bench::parseOrFinalize(app, argc, argv)) return *rc;
   if (!remodel.empty()) {
     if (me == 0)
-      for (const std::string& f : remodel) bench::remodelSitting(f, markdown);
+      for (const std::string& f : remodel) bench::remodelSitting(f, markdown, twoWayUnderLimit);
     MPI_Finalize();
     return 0;
   }
@@ -472,9 +515,14 @@ int main(int argc, char** argv) {
                     "node goes no faster (Open MPI's shared-memory transport, on the shared cores)\n",
                     inputs.localFlowBytesPerSecond / 1e9, layout.ranksOn(0)[1], layout.nodeName(0).c_str(),
                     inputs.localExchangeBytesPerSecond / 1e9);
-      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s %6s   %s\n", "size", "P", "strategy",
+      std::printf("beside each frame also: a two-way ping-pong (pp both: the most one rank sends across the link in\n"
+                  "one round, MB both, sent and received at once by rank 0 and its peer, as a round of the compositor\n"
+                  "does), and one core's over (ns/px) and copy (GB/s) on rank 0 while the others wait asleep; each\n"
+                  "row's model takes these of its own frames\n");
+      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s %6s %8s %9s %6s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "model ms",
-                  "/meas", "msgs", "rounds", "spread", "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
+                  "/meas", "msgs", "rounds", "spread", "MB both", "pp both", "over", "copy",
+                  "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -509,6 +557,8 @@ int main(int argc, char** argv) {
       // fastest (--best) or the median of its frames.
       struct RowRound {
         double time = 0, pp = 0, ppIn = 0, ppCore = 0, ratio = 0, ratioIn = 0, ratioCore = 0;
+        double ppBoth = 0, over = 0, copy = 0;  // beside the frames: two ways at once; one core's rates
+        double exchangeBytes = 0;               // what the two-way ping-pong moved each way
         double split[6] = {};  // pack, wait, transfer, composite, rest, gather
         unsigned long long maxBytes = 0, maxMsgs = 0;
         int rounds = 0;
@@ -542,6 +592,12 @@ int main(int argc, char** argv) {
         MPI_Allreduce(&msgs, &maxMsgs, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
         const unsigned long long coreBytes = coreBoundBytes(in, maxIn);
         pingPongSeconds(size_t(std::max({maxBytes, maxIn, coreBytes})));
+        // The most one rank sends across the link in one round: what the two-way ping-pong moves each way.
+        const size_t exchangeBytes = layout.spansNodes()
+                                         ? size_t(bench::busiestLinkRoundBytes(run, {v.strategy, v.k, v.f16, s.w, s.h}))
+                                         : 0;
+        if (exchangeBytes) twoWaySeconds(exchangeBytes);
+        std::vector<double> boths, overs, copies;
         std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, transfer, comp, rest, gather;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
@@ -559,6 +615,10 @@ int main(int argc, char** argv) {
           MPI_Bcast(split, 5, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
           const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
           const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
+          if (exchangeBytes) boths.push_back(twoWaySeconds(exchangeBytes));
+          const CoreRates core = coreRatesNow();
+          overs.push_back(core.over);
+          copies.push_back(-core.copy);  // the fastest copy is the least of these
           times.push_back(slowest.t);
           pps.push_back(pp);
           ratios.push_back(pp > 0 ? slowest.t / pp : 0);
@@ -586,6 +646,9 @@ int main(int argc, char** argv) {
         r.ratio = ratio(pps, ratios), r.ratioIn = ratio(ppIns, ratioIns), r.ratioCore = ratio(ppCores, ratioCores);
         const double split[6] = {pick(pack), pick(wait), pick(transfer), pick(comp), pick(rest), pick(gather)};
         std::copy(split, split + 6, r.split);
+        r.ppBoth = boths.empty() ? 0 : bound(boths);
+        r.over = bound(overs), r.copy = -bound(copies);
+        r.exchangeBytes = double(exchangeBytes);
         r.maxBytes = maxBytes, r.maxMsgs = maxMsgs, r.rounds = stats.rounds;
         r.label = v.label;
         if (v.label == "auto")
@@ -618,14 +681,16 @@ int main(int argc, char** argv) {
         const Variant& v = variants[row];
         // What the scaling model says of this row, with the link's bandwidth of this row's ping-pongs
         // (measured beside its frames: the same machine load).
+        const double ppBoth = of(&RowRound::ppBoth), over = of(&RowRound::over), copy = of(&RowRound::copy);
         const double model = bench::simulatedRowSeconds(
-            run, {v.strategy, v.k, v.f16, s.w, s.h, double(mid.maxBytes), mid.maxBytes > 0 ? pp : 0});
+            run, {v.strategy, v.k, v.f16, s.w, s.h, double(mid.maxBytes), mid.maxBytes > 0 ? pp : 0, mid.exchangeBytes,
+                  ppBoth, over, copy});
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
+          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f %8.2f %9.2f %6.2f %6.1f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, mid.label.c_str(), v.f16 ? "float16" : "float32", time * 1e3, pp * 1e3,
                       of(&RowRound::ratio), mid.maxBytes / 1e6, of(&RowRound::ppIn) * 1e3, of(&RowRound::ratioIn),
                       of(&RowRound::ppCore) * 1e3, of(&RowRound::ratioCore), model * 1e3, model / time, mid.maxMsgs,
-                      mid.rounds, spread, mid.split[0] * 1e3, mid.split[1] * 1e3, mid.split[2] * 1e3,
+                      mid.rounds, spread, mid.exchangeBytes / 1e6, ppBoth * 1e3, over * 1e9, copy / 1e9, mid.split[0] * 1e3, mid.split[1] * 1e3, mid.split[2] * 1e3,
                       mid.split[3] * 1e3, mid.split[4] * 1e3, mid.split[5] * 1e3);
       }
     }

@@ -5,10 +5,11 @@
 # each layout (2 nodes x 1 rank, 2 x 2, 4 x 1) one run of bench_compositing,
 # whose rows show every strategy against the ping-pong of the same link and
 # the scaling model's prediction: by default each row the median of 5 rounds
-# (every row once a round, in turn), each round's fastest of 4 frames. As
-# root. Output on stdout.
+# (every row once a round, in turn), each round's fastest of 4 frames; under
+# a tbf limit, what each node's link sent over the layout's run (tbf's
+# counters: one direction each). As root. Output on stdout.
 #
-#   [RATES="none 10gbit 1gbit"] bench/compositing_on_nodes.sh [BUILD_DIR] [-- bench_compositing options]
+#   [RATES="none 10gbit 1gbit"] [MPIRUN_EXTRA="--mca ..."] bench/compositing_on_nodes.sh [BUILD_DIR] [-- bench_compositing options]
 #   e.g. RATES=1gbit bench/compositing_on_nodes.sh build/release -- --repeat 3 --rounds 3 --best --full-frame
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -25,6 +26,14 @@ cluster=$here/deploy/slurm/local-cluster.sh
 trap 'bash "$cluster" down >/dev/null 2>&1 || true' EXIT
 bash "$cluster" up --nodes 4 --cpus 2 --share "$build" >&2
 read -ra mpirun_args <<< "$(bash "$cluster" mpirun-args --no-host)"
+# What each node's link sent (its egress: one direction each), from its tbf's counters: bytes, and how
+# often the limit held packets back (overlimits) or dropped them.
+sent() {
+  for n in "${@}"; do
+    bash "$cluster" on "$n" tc -s qdisc show dev eth0 |
+      awk -v n="$n" '$1 == "Sent" {gsub(/[(),]/, " "); print n, $2, $7, $9}'  # name, bytes, dropped, overlimits
+  done
+}
 
 for rate in ${RATES:-none 10gbit 1gbit}; do
   limit=()
@@ -36,7 +45,11 @@ for rate in ${RATES:-none 10gbit 1gbit}; do
     for s in "${slots[@]}"; do ranks=$((ranks + ${s#*:})); done
     echo
     echo "=== link: ${rate/none/bare veth (no limit)}; hosts $layout ($(date -u +%FT%TZ), load $(cut -d' ' -f1-3 /proc/loadavg))"
-    mpirun "${mpirun_args[@]}" --host "$layout" -np "$ranks" "$bench" --no-cost-model "${limit[@]}" "${bench_args[@]}" 2>&1 |
+    nodes=(); for s in "${slots[@]}"; do nodes+=("${s%%:*}"); done
+    before=$(sent "${nodes[@]}")
+    mpirun "${mpirun_args[@]}" ${MPIRUN_EXTRA:-} --host "$layout" -np "$ranks" "$bench" --no-cost-model "${limit[@]}" "${bench_args[@]}" 2>&1 |
       grep -v "setpgid"
+    [ "$rate" = none ] || join <(echo "$before") <(sent "${nodes[@]}") |
+      awk '{printf "%s%s sent %.0f MB (tbf overlimits %d, dropped %d)", (NR > 1 ? "; " : "tbf counters over this run: "), $1, ($5 - $2) / 1e6, $7 - $4, $6 - $3} END {print ""}' || true
   done
 done

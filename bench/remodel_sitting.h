@@ -46,7 +46,7 @@ inline std::vector<std::vector<int>> ranksOnHosts(const std::string& hosts) {
 // Prints every row with the file's model and the model now, and how many of
 // each link and layout are within 25 % of the measured time; `markdown`: the
 // rows as docs/scaling.md's table (the model now), then the counts.
-inline void remodelSitting(const std::string& path, bool markdown = false) {
+inline void remodelSitting(const std::string& path, bool markdown = false, bool twoWayUnderLimit = false) {
   std::ifstream file(path);
   if (!file) throw std::runtime_error("cannot read " + path);
   SimulatedRun run;
@@ -58,6 +58,7 @@ inline void remodelSitting(const std::string& path, bool markdown = false) {
   std::map<std::string, Count> counts;  // by link and layout, in the order met
   std::vector<std::string> groups;
   bool spreadColumn = false;  // sittings of several rounds: the slowest round over the fastest
+  bool besideColumns = false; // and, from the sixth, the two-way ping-pong and the cores' rates beside each row
   if (markdown)
     std::printf("| link | nodes × ranks | frame | strategy | ms/frame | ping-pong bound ms | ratio | model ms | "
                 "model / measured | rounds' spread |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
@@ -71,6 +72,7 @@ inline void remodelSitting(const std::string& path, bool markdown = false) {
       const size_t h = line.find("hosts ") + 6;
       hosts = line.substr(h, line.find(' ', h) - h);
       run = SimulatedRun{};
+      run.twoWayMeasuredUnderLimit = twoWayUnderLimit;
       run.ranksOn = remodel::ranksOnHosts(hosts);
       run.order = benchOrder(run.ranksOn);
       run.start.linksShareCores = run.ranksOn.size() > 1;
@@ -95,6 +97,7 @@ inline void remodelSitting(const std::string& path, bool markdown = false) {
       run.exchangeLeaders = remodel::after(line, "of the node leaders ") * 1e9;
     } else if (line.rfind("size ", 0) == 0) {
       spreadColumn = line.find(" spread ") != std::string::npos;
+      besideColumns = line.find(" pp both ") != std::string::npos;
     } else if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find('x') < 6) {
       // size P strategy... wire ms pp-out ratio MB-out pp-in ratio pp-cores ratio model /meas ...
       std::istringstream words(line);
@@ -107,7 +110,13 @@ inline void remodelSitting(const std::string& path, bool markdown = false) {
       words >> ms >> ppOut >> ratio >> mbOut >> ppIn >> ratioIn >> ppCores >> ratioCores >> fileModel;
       double fileRatio = 0, messages = 0, planRounds = 0, spread = 0;
       if (spreadColumn) words >> fileRatio >> messages >> planRounds >> spread;
+      double mbBoth = 0, ppBoth = 0, overNs = 0, copyGBs = 0;
+      if (besideColumns) words >> mbBoth >> ppBoth >> overNs >> copyGBs;
       SimulatedRow row;
+      row.exchangeBytes = mbBoth * 1e6;
+      row.ppBothSeconds = ppBoth * 1e-3;
+      row.overSecondsPerPixel = overNs * 1e-9;
+      row.copyBytesPerSecond = copyGBs * 1e9;
       std::sscanf(size.c_str(), "%dx%d", &row.width, &row.height);
       row.float16 = wire == "float16";
       row.maxBytes = mbOut * 1e6;

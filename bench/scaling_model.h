@@ -14,7 +14,10 @@
 //               a round costs its busiest rank's messages, bytes and pixels. That is the model of a real
 //               cluster (the projection). The simulated nodes of one machine share its cores, so the check
 //               against them takes the cores as an input: a round's wire time is the tightest of three
-//               limits, the busiest rank's bytes at one flow's rate (its ping-pong), a tbf-limited link's
+//               limits, the busiest rank's bytes at one flow's rate (its ping-pong; a rank that sends
+//               and receives across links in the same round, as the compositor does with both posted at
+//               once, at the rate each way of a two-way ping-pong of its bytes, measured: on a real
+//               full-duplex link that is one flow's rate, on the shared cores between half and all of it), a tbf-limited link's
 //               busiest node's bytes in or out at the limit (the two directions are separate), and all of
 //               the round's bytes at what the ranks reach exchanging at once (a ring, measured); and the
 //               ranks composite in turns where there are more of them than cores. The gather's bytes,
@@ -24,9 +27,10 @@
 //               node1), all of the round's at what every node's ranks reach exchanging at once (a
 //               ring within each node); else a memcpy's
 //
-// All inputs are measured (the link by a ping-pong of its own, "over" and
-// copy rates on one core) or, for a real interconnect, taken from published
-// figures (latency cannot be added on the simulated links).
+// All inputs are measured (the link by ping-pongs of its own, one way and
+// two ways at once, and one core's "over" and copy rates, each beside the
+// row's own frames) or, for a real interconnect, taken from published figures
+// (latency cannot be added on the simulated links).
 #pragma once
 
 #include <algorithm>
@@ -43,6 +47,9 @@ namespace bench {
 struct ScalingInputs {
   double latencySeconds = 1.5e-6;     // one message across the link
   double linkBytesPerSecond = 12.5e9; // the link's bandwidth (100 Gbit/s)
+  double duplexBytesPerSecond = 0;    // each way, where a rank sends and receives across links at once
+                                      // (0: the link's bandwidth: a full-duplex link; on the simulated
+                                      // nodes both directions' copies share the cores: measured)
   double exchangeBytesPerSecond = 0;  // linksShareCores: a round's bytes together, all its ranks at once
   double localFlowBytesPerSecond = 0;      // one flow between two ranks of a node (0: a memcpy's rate)
   double localExchangeBytesPerSecond = 0;  // all nodes' ranks exchanging within their nodes at once, together
@@ -119,10 +126,18 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
       pixels = std::max(pixels, mine);
     }
     const auto most = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
-    // Three limits, the tightest sets the pace: one flow's rate for the busiest rank's bytes in or out;
+    // Three limits, the tightest sets the pace: one flow's rate (two-way where it sends and receives at
+    // once) for the busiest rank's bytes in or out;
     // a limited link's rate for its busiest node's; the shared cores' rate (all ranks exchanging at
     // once) for all of the round's bytes.
-    const double flow = std::max(most(rankOut), most(rankIn)) / in.linkBytesPerSecond;
+    // A rank that sends and receives across links in the same round (the compositor posts both at once)
+    // moves its bytes at the two-way rate, each way; one that only sends or only receives at one flow's.
+    double flow = 0;
+    for (int pos = 0; pos < ranks; ++pos) {
+      const bool both = rankOut[size_t(pos)] > 0 && rankIn[size_t(pos)] > 0 && in.duplexBytesPerSecond > 0;
+      flow = std::max(flow, std::max(rankOut[size_t(pos)], rankIn[size_t(pos)]) /
+                                (both ? in.duplexBytesPerSecond : in.linkBytesPerSecond));
+    }
     const double link = in.linkLimited ? std::max(most(out), most(in_)) / in.linkBytesPerSecond : 0;
     const double cores = in.exchangeBytesPerSecond > 0 ? bytes / in.exchangeBytesPerSecond : 0;
     const double wire = std::max({flow, link, cores});
@@ -173,6 +188,11 @@ struct SimulatedRun {
   double exchangeLeaders = 0;             // ... of the node leaders alone
   std::vector<std::vector<int>> ranksOn;  // each node's ranks
   std::vector<int> order;                 // the visibility order (positions -> ranks)
+  // Under a tbf limit that binds, a rank's two directions go each at the limit (tbf shapes each end's
+  // egress apart: a full-duplex link), not at the two-way ping-pong's rate, which TCP through the two
+  // shapers sometimes halves where the compositor's exchange is not (docs/scaling.md); true: the
+  // ping-pong's rate there too (bench_compositing --remodel FILE --two-way-under-limit).
+  bool twoWayMeasuredUnderLimit = false;
   int ranks() const {
     int n = 0;
     for (const auto& r : ranksOn) n += int(r.size());
@@ -189,7 +209,23 @@ struct SimulatedRow {
   int width = 0, height = 0;
   double maxBytes = 0;      // the busiest sender's bytes
   double ppOutSeconds = 0;  // a ping-pong of those bytes across the link, one way
+  // Measured beside the row's frames too (0: not measured, the run's start values):
+  double exchangeBytes = 0;       // the most one rank sends across the link in one round
+  double ppBothSeconds = 0;       // those bytes both ways at once between the same two ranks
+  double overSecondsPerPixel = 0; // one core's "over"
+  double copyBytesPerSecond = 0;  // one core's copy (read and written)
 };
+
+// The node of each position of the run's visibility order, and the root's position.
+inline PositionNodes positionNodes(const SimulatedRun& run) {
+  PositionNodes where;
+  std::vector<int> nodeOfRank(size_t(run.ranks()), 0);
+  for (size_t n = 0; n < run.ranksOn.size(); ++n)
+    for (int r : run.ranksOn[n]) nodeOfRank[size_t(r)] = int(n);
+  for (int rank : run.order) where.nodeOf.push_back(nodeOfRank[size_t(rank)]);
+  where.rootPosition = int(std::find(run.order.begin(), run.order.end(), 0) - run.order.begin());
+  return where;
+}
 
 inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& row) {
   const int nodes = int(run.ranksOn.size()), ranks = run.ranks();
@@ -203,6 +239,15 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
   // A limited link sustains its rate; a ping-pong also gets tbf's burst (4 MB), which the frames,
   // back to back, have drained.
   in.linkBytesPerSecond = in.linkLimited ? std::min(flow, run.linkLimit) : flow;
+  // Two ways at once: this row's two-way ping-pong, where measured (each way); under a limit that binds,
+  // the limit each way (twoWayMeasuredUnderLimit: the ping-pong's, no faster than the limit).
+  const double duplex = row.exchangeBytes > 0 && row.ppBothSeconds > in.latencySeconds
+                            ? row.exchangeBytes / (row.ppBothSeconds - in.latencySeconds)
+                            : 0;
+  in.duplexBytesPerSecond = !in.linkLimited ? duplex : run.twoWayMeasuredUnderLimit ? std::min(duplex, run.linkLimit) : 0;
+  // The cores' rates of this row's moment, where measured.
+  if (row.overSecondsPerPixel > 0) in.overSecondsPerPixel = row.overSecondsPerPixel;
+  if (row.copyBytesPerSecond > 0) in.copyBytesPerSecond = row.copyBytesPerSecond;
   const bool spans = nodes > 1, twoLevel = row.strategy == "auto" && spans;
   if (spans) {
     // The shared cores copy every transfer, limited link or not: a round's bytes together go at most at
@@ -211,18 +256,44 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
     // compositing), the ring scaled by the load since it was measured. Under a tbf limit a flow is the
     // limit's, not the cores': the ring alone measures the cores then.
     const double ring = twoLevel ? run.exchangeLeaders : run.exchangeAll, pairs = (twoLevel ? nodes : ranks) / 2.0;
+    // With the two-way rate measured, a pair's two directions together go at twice it.
+    const double pair = in.duplexBytesPerSecond > 0 ? 2 * in.duplexBytesPerSecond : flow;
     in.exchangeBytesPerSecond =
-        in.linkLimited ? ring : std::min(pairs * flow, ring * flow / run.start.linkBytesPerSecond /* the load since */);
+        in.linkLimited ? ring : std::min(pairs * pair, ring * flow / run.start.linkBytesPerSecond /* the load since */);
   }
   if (row.strategy == "shared-memory") return withinNodeSeconds(ranks, row.width, row.height, in);
   if (twoLevel) return compositeSeconds(nodes, ranksPerNode, row.width, row.height, row.float16, in);
-  PositionNodes where;  // within a node, a transfer goes at memory speed
-  std::vector<int> nodeOfRank(size_t(ranks), 0);
-  for (int n = 0; n < nodes; ++n)
-    for (int r : run.ranksOn[size_t(n)]) nodeOfRank[size_t(r)] = n;
-  for (int pos = 0; pos < ranks; ++pos) where.nodeOf.push_back(nodeOfRank[size_t(run.order[size_t(pos)])]);
-  where.rootPosition = int(std::find(run.order.begin(), run.order.end(), 0) - run.order.begin());
+  const PositionNodes where = positionNodes(run);  // within a node, a transfer goes at memory speed
   return messagesSeconds(row.strategy, ranks, row.width, row.height, row.float16, in, row.radixK, &where);
+}
+
+// The most bytes one rank sends across a link in one round of the row's plan
+// (auto across nodes of several ranks: the leaders' level), what its two-way
+// ping-pong moves each way. Zero for shared memory.
+inline double busiestLinkRoundBytes(const SimulatedRun& run, const SimulatedRow& row) {
+  if (row.strategy == "shared-memory") return 0;
+  int ranksPerNode = 1;
+  for (const auto& r : run.ranksOn) ranksPerNode = std::max(ranksPerNode, int(r.size()));
+  const bool leaders = row.strategy == "auto" && run.ranksOn.size() > 1 && ranksPerNode > 1;
+  const int ranks = leaders ? int(run.ranksOn.size()) : run.ranks();
+  if (ranks < 2) return 0;
+  worker::CompositeOptions o;
+  o.radixK = row.radixK;
+  o.float16 = row.float16;
+  const worker::CompositePlan plan =
+      worker::planFor(farm::compositingByName().at(row.strategy), ranks, row.width, row.height, o);
+  const PositionNodes where = positionNodes(run);
+  const auto cross = [&](int a, int b) { return leaders || where.nodeOf[size_t(a)] != where.nodeOf[size_t(b)]; };
+  const worker::PixelEncoding e = row.float16 ? worker::PixelEncoding::Float16 : worker::PixelEncoding::Float32;
+  double most = 0;
+  for (int r = 0; r < plan.rounds(); ++r)
+    for (int pos = 0; pos < ranks; ++pos) {
+      double bytes = 0;
+      for (const worker::Transfer& t : plan.round(pos, r).sends)
+        if (cross(pos, t.peer)) bytes += double(worker::maxPieceBytes(t.region, e));
+      most = std::max(most, bytes);
+    }
+  return most;
 }
 
 }  // namespace bench
