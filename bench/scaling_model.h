@@ -251,9 +251,10 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
   const bool spans = nodes > 1, twoLevel = row.strategy == "auto" && spans;
   if (spans) {
     // The shared cores copy every transfer, limited link or not: a round's bytes together go at most at
-    // the rate of a ring of its ranks exchanging at once, and on bare links at most one flow's rate per
-    // pair of ranks (a two-rank round runs at the ping-pong's: the compositor's pieces alternate with
-    // compositing), the ring scaled by the load since it was measured. Under a tbf limit a flow is the
+    // the rate of a ring of its ranks exchanging at once, and on bare links at most twice the row's
+    // two-way rate per pair of ranks (where not measured, one flow's rate: the sittings before the sixth),
+    // the ring scaled by the load since it was measured (by the row's ping-pong against the run's start
+    // one, of other sizes: docs/scaling.md names what that costs). Under a tbf limit a flow is the
     // limit's, not the cores': the ring alone measures the cores then.
     const double ring = twoLevel ? run.exchangeLeaders : run.exchangeAll, pairs = (twoLevel ? nodes : ranks) / 2.0;
     // With the two-way rate measured, a pair's two directions together go at twice it.
