@@ -11,6 +11,7 @@ MarchCounters& MarchCounters::operator+=(const MarchCounters& o) {
   raysTerminatedEarly += o.raysTerminatedEarly;
   blendedSamples += o.blendedSamples;
   packetRays += o.packetRays;
+  laneSteps += o.laneSteps;
   surfaceCalls += o.surfaceCalls;
   surfaceHits += o.surfaceHits;
   clippedSamples += o.clippedSamples;

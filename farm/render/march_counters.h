@@ -18,6 +18,12 @@ struct MarchCounters {
   uint64_t raysTerminatedEarly = 0;  // rays stopped at the early-termination opacity (or an opaque surface)
   uint64_t blendedSamples = 0;       // samples blended from two time steps (time-blend only)
   uint64_t packetRays = 0;           // rays marched in SIMD packets (0: all by the scalar reference)
+  // Pieces the loop's lanes stepped over: sampled, passed over (another
+  // renderer's), or entering a transparent brick. With the jumps over
+  // transparent bricks about samples + 1 or 2 per brick skipped; a lost jump
+  // walks the brick piece by piece with the same image and samples
+  // (SpaceSkipping.AJumpOverATransparentBrickCostsOneOrTwoSteps).
+  uint64_t laneSteps = 0;
   // Scene effects (docs/effects.md): each stays 0 unless the job declares its effect.
   uint64_t surfaceCalls = 0;         // surface queries sent to Embree (one per ray with surfaces)
   uint64_t surfaceHits = 0;          // surface hits handed to the loop (clipped and hidden ones not counted)

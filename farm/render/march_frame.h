@@ -267,7 +267,7 @@ struct Setup {
 
   // How many voxels beyond its midpoint's brick a pre-integrated piece's ends
   // reach, per axis (half a step over the finest spacing, with slack for
-  // float positions): reachRangeOf (volume_sampler.h).
+  // float positions): BrickVolume::reachRange.
   int preIntegratedReach() const {
     const float h = 0.5f * dt / std::min({spacing.x, spacing.y, spacing.z});
     return int(std::ceil(h * 1.001f + 1e-3f));
@@ -277,9 +277,8 @@ struct Setup {
 // True when every piece whose midpoint lies in the brick adds zero opacity
 // (and skipping is on). A pre-integrated piece integrates the values between
 // its ends, up to half a step beyond the brick: transparent where the brick's
-// own range is, and either the 3 x 3 x 3 hull of bricks or (for the bricks
-// where only the hull is not, up to a reach of a brick) the range of what the
-// ends can read is (docs/rendering.md, "Empty-space skipping").
+// own range is and the range of what the ends can read (the volume's table
+// per reach, up to a brick) is (docs/rendering.md, "Empty-space skipping").
 template <class Access, class Model>
 bool transparentBrickOf(const Access& vol, const Model& model, const Setup& s, const typename Access::Brick& ref) {
   if (!s.skipTransparent) return false;
@@ -287,10 +286,9 @@ bool transparentBrickOf(const Access& vol, const Model& model, const Setup& s, c
   vol.range(ref, lo, hi);
   if (!model.transparent(s.norm(lo), s.norm(hi))) return false;
   if constexpr (Model::kPreIntegrated) {
-    vol.dilatedRange(ref, lo, hi);
-    if (model.transparent(s.norm(lo), s.norm(hi))) return true;
-    const int reach = s.preIntegratedReach();
-    if (reach > kBrickSize) return false;
+    // At most the 3 x 3 x 3 hull of bricks: it holds the ends of steps up to
+    // 16 voxels, the most a job file allows (the slack makes 16 a reach of 9).
+    const int reach = std::min(s.preIntegratedReach(), kBrickSize);
     vol.reachRange(ref, reach, lo, hi);
     return model.transparent(s.norm(lo), s.norm(hi));
   }

@@ -94,7 +94,6 @@ class PacketMarcher {
   }
 
   uint32_t active() const { return active_; }
-  uint64_t laneSteps() const { return laneSteps_; }
   uint32_t terminated() const { return terminated_; }
 
   // Lane l takes a ray: its geometry and accumulators, its surface hits
@@ -159,7 +158,7 @@ class PacketMarcher {
     st.gradients += n.gradients;
     st.raysTerminatedEarly += n.early;
     st.shadowSamples += n.shadows;
-    laneSteps_ += n.steps;
+    st.laneSteps += n.steps;
     if constexpr (Access::kBlend) st.blendedSamples += n.samples;
   }
 
@@ -523,7 +522,6 @@ class PacketMarcher {
   // lanes past their run's last piece that stay active until it is; lanes
   // that only take hits (no piece left).
   uint32_t pending_ = 0, pendingEnds_ = 0, pendingHits_ = 0, draining_ = 0, hitsOnly_ = 0;
-  uint64_t laneSteps_ = 0;  // simd::laneSteps()
 };
 
 // --- a tile ---------------------------------------------------------------------
@@ -752,7 +750,6 @@ void marchTileWith(const march::Frame<Access, Model>& f, const simd::PacketTable
     // the refill starts the next runs of a ray, if any).
     packet.march(next < pixels ? N : 1, st);
   }
-  simd::addLaneSteps(packet.laneSteps());
 }
 
 }  // namespace HWY_NAMESPACE

@@ -2,7 +2,6 @@
 // (raycaster_simd.h); the instances themselves are in raycaster_simd_*.cpp.
 #include "farm/render/raycaster_simd.h"
 
-#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -73,11 +72,5 @@ bool countable(const VolumeInfo& info, float worldStep) {
   const double diagonal = std::sqrt(double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z);
   return worldStep > 0 && diagonal / worldStep < double(1 << 30);
 }
-
-namespace {
-std::atomic<uint64_t> laneStepCount{0};  // once per tile: no contention
-}  // namespace
-uint64_t laneSteps() { return laneStepCount.load(std::memory_order_relaxed); }
-void addLaneSteps(uint64_t steps) { laneStepCount.fetch_add(steps, std::memory_order_relaxed); }
 
 }  // namespace farm::simd

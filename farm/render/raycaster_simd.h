@@ -37,14 +37,6 @@ bool fits(size_t storedBricks);
 // True when a ray's pieces at this step are countable in 32 bits (every marcher).
 bool countable(const VolumeInfo& info, float worldStep);
 
-// The loop's lane steps (the pieces its lanes stepped over: sampled, passed
-// over, or entering a transparent brick), summed over every tile this process
-// has marched. With the jumps over transparent bricks about samples + 1 or 2
-// per brick skipped; a lost jump walks the brick piece by piece with the same
-// image and samples (tests/farm/bricks_test.cpp). Not in a job's statistics.
-uint64_t laneSteps();
-void addLaneSteps(uint64_t steps);
-
 template <class Access, class Model>
 using TileMarcher = void (*)(const march::Frame<Access, Model>&, const PacketTables&, const Camera&, Vec3f voxelZero,
                              const Rect2i& tile, typename Model::Ray* rays, MarchCounters& stats);

@@ -34,6 +34,7 @@ std::string RenderStats::table() const {
                 "  rays terminated early  %llu\n"
                 "  time-blended samples   %llu\n"
                 "  rays in SIMD packets   %llu\n"
+                "  lane steps             %llu\n"
                 "  surface calls          %llu\n"
                 "  surface hits           %llu\n"
                 "  clipped samples        %llu\n"
@@ -47,7 +48,7 @@ std::string RenderStats::table() const {
                 (unsigned long long)rays, (unsigned long long)samples, (unsigned long long)bricksVisited,
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
                 (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
-                (unsigned long long)packetRays,
+                (unsigned long long)packetRays, (unsigned long long)laneSteps,
                 (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,
                 (unsigned long long)shadowSamples, (unsigned long long)overlayPixels, loadSeconds,
                 loadHiddenSeconds, loadSeconds > 0 ? 100.0 * loadHiddenSeconds / loadSeconds : 0.0,

@@ -15,41 +15,6 @@
 
 namespace farm {
 
-// What the trilinear (or nearest) cells up to `reach` voxels (1 to
-// kBrickSize) beyond brick b's own cells read from the padded bricks: the
-// range of a pre-integrated piece's two ends when its midpoint's cell lies
-// in b and its ends reach no further (bricks not stored read as the
-// background). Per axis the cells [8 b - reach, 8 b + 7 + reach] read the
-// corners [8 - reach, 8] of the brick below, all of b's (its range) and
-// [0, reach] of the brick above.
-inline void reachRangeOf(const BrickVolume& v, Vec3i b, int reach, float& lo, float& hi) {
-  const Vec3i g = v.brickGrid();
-  const float bg = v.info().background;
-  lo = std::numeric_limits<float>::infinity(), hi = -lo;
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const Vec3i n{b.x + dx, b.y + dy, b.z + dz};
-        if (n.x < 0 || n.y < 0 || n.z < 0 || n.x >= g.x || n.y >= g.y || n.z >= g.z) continue;
-        const int32_t id = v.brickId(n);
-        if (id < 0) {
-          lo = std::fmin(lo, bg), hi = std::fmax(hi, bg);
-        } else if (dx == 0 && dy == 0 && dz == 0) {
-          lo = std::fmin(lo, v.brickMin(id)), hi = std::fmax(hi, v.brickMax(id));
-        } else {
-          const auto from = [&](int d) { return d < 0 ? kBrickSize - reach : 0; };
-          const auto to = [&](int d) { return d > 0 ? reach : kBrickSize; };
-          const float* q = v.brickData(id);
-          for (int k = from(dz); k <= to(dz); ++k)
-            for (int j = from(dy); j <= to(dy); ++j)
-              for (int i = from(dx); i <= to(dx); ++i) {
-                const float x = q[(k * kPaddedSize + j) * kPaddedSize + i];
-                lo = std::fmin(lo, x), hi = std::fmax(hi, x);
-              }
-        }
-      }
-}
-
 // Trilinear interpolation in one padded brick; (fx, fy, fz) in [0, 1] within cell (cx, cy, cz).
 inline float trilinearInBrick(const float* d, int cx, int cy, int cz, float fx, float fy, float fz) {
   constexpr int sy = kPaddedSize, sz = kPaddedSize * kPaddedSize;
@@ -129,8 +94,8 @@ struct OneStep {
     Vec3i cell;
   };
   Brick brick(Vec3i b) const { return {s.v->brickId(b), b}; }
-  void dilatedRange(Brick r, float& lo, float& hi) const { s.v->dilatedRange(r.cell, lo, hi); }
-  void reachRange(Brick r, int reach, float& lo, float& hi) const { reachRangeOf(*s.v, r.cell, reach, lo, hi); }
+  // What a pre-integrated piece's ends can read (BrickVolume::reachRange).
+  void reachRange(Brick r, int reach, float& lo, float& hi) const { s.v->reachRange(r.cell, reach, lo, hi); }
   void range(Brick r, float& lo, float& hi) const {
     if (r.id < 0) lo = hi = s.v->info().background;
     else lo = s.v->brickMin(r.id), hi = s.v->brickMax(r.id);
@@ -150,18 +115,11 @@ struct TwoSteps {
     Vec3i cell;
   };
   Brick brick(Vec3i q) const { return {a.v->brickId(q), b.v->brickId(q), q}; }
-  void dilatedRange(Brick r, float& lo, float& hi) const {
-    float la, ha, lb, hb;
-    a.v->dilatedRange(r.cell, la, ha);
-    b.v->dilatedRange(r.cell, lb, hb);
-    lo = std::fmin(la, lb);
-    hi = std::fmax(ha, hb);
-  }
   void reachRange(Brick r, int reach, float& lo, float& hi) const {
     float la, ha, lb, hb;
-    reachRangeOf(*a.v, r.cell, reach, la, ha);
-    reachRangeOf(*b.v, r.cell, reach, lb, hb);
-    lo = std::fmin(la, lb);
+    a.v->reachRange(r.cell, reach, la, ha);
+    b.v->reachRange(r.cell, reach, lb, hb);
+    lo = std::fmin(la, lb);  // a blend stays within the hull of both ranges
     hi = std::fmax(ha, hb);
   }
   void range(Brick r, float& lo, float& hi) const {

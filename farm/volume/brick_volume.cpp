@@ -143,7 +143,8 @@ void BrickVolume::reserveBricks(size_t bricks) {
 
 size_t BrickVolume::memoryBytes() const {
   return index_.size() * sizeof(int32_t) + count_ * kPaddedVoxels * sizeof(float) +
-         gridIndexOf_.size() * sizeof(uint32_t) + range_.size() * sizeof(float) + gradientBytes_.load();
+         gridIndexOf_.size() * sizeof(uint32_t) + range_.size() * sizeof(float) + reachBytes_.load() +
+         gradientBytes_.load();
 }
 
 const GradientBricks& BrickVolume::gradients() const {
@@ -287,41 +288,51 @@ void BrickVolume::removeBricks(std::vector<int32_t> ids) {
   range_.resize(2 * count_);
 }
 
-void BrickVolume::dilatedRange(Vec3i b, float& lo, float& hi) const {
-  std::call_once(dilatedOnce_, [this] {
-    const auto cell = [this](int x, int y, int z) { return (size_t(z) * grid_.y + y) * grid_.x + x; };
-    // Each cell's own range, then the 3 x 3 x 3 hull one axis at a time.
-    std::vector<float> own(2 * size_t(grid_.volume()));
-    for (size_t i = 0; i < index_.size(); ++i) {
-      const int32_t id = index_[i];
-      own[2 * i] = id < 0 ? info_.background : brickMin(id);
-      own[2 * i + 1] = id < 0 ? info_.background : brickMax(id);
-    }
-    for (int axis = 0; axis < 3; ++axis) {
-      std::vector<float> next(own.size());
-      tbb::parallel_for(0, grid_.z, [&](int z) {
-        for (int y = 0; y < grid_.y; ++y)
-          for (int x = 0; x < grid_.x; ++x) {
-            const Vec3i c{x, y, z};
-            float l = own[2 * cell(x, y, z)], h = own[2 * cell(x, y, z) + 1];
-            for (int step : {-1, 1}) {
-              Vec3i n = c;
-              n[axis] += step;
-              if (n[axis] < 0 || n[axis] >= grid_[axis]) continue;
-              l = std::min(l, own[2 * cell(n.x, n.y, n.z)]);
-              h = std::max(h, own[2 * cell(n.x, n.y, n.z) + 1]);
-            }
-            next[2 * cell(x, y, z)] = l;
-            next[2 * cell(x, y, z) + 1] = h;
-          }
-      });
-      own.swap(next);
-    }
-    dilated_ = std::move(own);
+void BrickVolume::reachRange(Vec3i b, int reach, float& lo, float& hi) const {
+  const size_t r = size_t(reach - 1);  // reach in [1, kBrickSize]
+  std::call_once(reachOnce_[r], [this, reach, r] {
+    const float bg = info_.background;
+    // Per axis, the corners of a neighbour at offset d that the cells within
+    // `reach` of b read: [8 - reach, 8] below, all [0, 8], [0, reach] above.
+    const auto from = [reach](int d) { return d < 0 ? kBrickSize - reach : 0; };
+    const auto to = [reach](int d) { return d > 0 ? reach : kBrickSize; };
+    std::vector<float> table(2 * size_t(grid_.volume()));
+    tbb::parallel_for(0, grid_.z, [&](int z) {
+      for (int y = 0; y < grid_.y; ++y)
+        for (int x = 0; x < grid_.x; ++x) {
+          float l = std::numeric_limits<float>::infinity(), h = -l;
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const Vec3i n{x + dx, y + dy, z + dz};
+                if (n.x < 0 || n.y < 0 || n.z < 0 || n.x >= grid_.x || n.y >= grid_.y || n.z >= grid_.z) continue;
+                const int32_t id = brickId(n);
+                if (id < 0) {
+                  l = std::min(l, bg), h = std::max(h, bg);
+                } else if ((dx == 0 && dy == 0 && dz == 0) || reach == kBrickSize) {
+                  // The whole padded brick: its range.
+                  l = std::min(l, brickMin(id)), h = std::max(h, brickMax(id));
+                } else {
+                  const float* q = brickData(id);
+                  for (int k = from(dz); k <= to(dz); ++k)
+                    for (int j = from(dy); j <= to(dy); ++j)
+                      for (int i = from(dx); i <= to(dx); ++i) {
+                        const float v = q[(k * kPaddedSize + j) * kPaddedSize + i];
+                        l = std::min(l, v), h = std::max(h, v);
+                      }
+                }
+              }
+          const size_t i = gridIndex({x, y, z});
+          table[2 * i] = l;
+          table[2 * i + 1] = h;
+        }
+    });
+    reachBytes_ += table.size() * sizeof(float);
+    reach_[r] = std::move(table);
   });
-  const size_t i = (size_t(b.z) * grid_.y + b.y) * grid_.x + b.x;
-  lo = dilated_[2 * i];
-  hi = dilated_[2 * i + 1];
+  const size_t i = gridIndex(b);
+  lo = reach_[r][2 * i];
+  hi = reach_[r][2 * i + 1];
 }
 
 float BrickVolume::voxel(Vec3i p) const {

@@ -109,12 +109,18 @@ class BrickVolume {
   // Value range over the brick's padded region (what trilinear can produce in it).
   float brickMin(int32_t id) const { return range_[2 * size_t(id)]; }
   float brickMax(int32_t id) const { return range_[2 * size_t(id) + 1]; }
-  // The range over the brick cell b and its 26 neighbours (stored or not):
-  // what a pre-integrated segment whose midpoint lies in b can reach, for
-  // steps up to 16 voxels. Computed on first use (only pre-integration asks).
-  void dilatedRange(Vec3i b, float& lo, float& hi) const;
+  // What the trilinear (or nearest) cells up to `reach` voxels (1 to
+  // kBrickSize) beyond brick cell b's own cells read from the padded bricks
+  // (stored or not; those not stored read as the background): the range of a
+  // pre-integrated piece's two ends when its midpoint's cell lies in b and
+  // its ends reach no further. Per axis the cells [8 b - reach, 8 b + 7 +
+  // reach] read the corners [8 - reach, 8] of the brick below, all of b's and
+  // [0, reach] of the brick above; at reach kBrickSize that is the range over
+  // b and its 26 neighbours. One table per reach, computed once on first use
+  // (only pre-integration asks) and kept with the step.
+  void reachRange(Vec3i b, int reach, float& lo, float& hi) const;
   size_t storedBricks() const { return count_; }
-  // The bricks, their tables and, once built, the gradient channel.
+  // The bricks, their tables and, once built, the reach tables and the gradient channel.
   size_t memoryBytes() const;
 
   // The gradient channel (gradient_bricks.h): built on first use, in
@@ -182,8 +188,9 @@ class BrickVolume {
   std::vector<uint32_t> gridIndexOf_;  // per stored brick: its index_ slot
   std::vector<float> range_;
   bool rangesStale_ = false;  // setVoxel wrote since the last finalize
-  mutable std::once_flag dilatedOnce_;
-  mutable std::vector<float> dilated_;  // min, max per brick cell of the grid
+  mutable std::once_flag reachOnce_[kBrickSize];
+  mutable std::vector<float> reach_[kBrickSize];  // per reach - 1: min, max per brick cell of the grid
+  mutable std::atomic<size_t> reachBytes_{0};     // read by memoryBytes() while a frame may build them
   mutable std::once_flag gradientsOnce_;
   mutable std::unique_ptr<GradientBricks> gradients_;
   mutable std::atomic<size_t> gradientBytes_{0};  // read by memoryBytes() while a frame may build them

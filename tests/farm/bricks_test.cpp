@@ -201,12 +201,10 @@ TEST(SpaceSkipping, AJumpOverATransparentBrickCostsOneOrTwoSteps) {
         s.classification = pre ? Classification::PreIntegrated : Classification::Point;
         RenderStats none, dda;
         s.skipping = SpaceSkipping::None;
-        const uint64_t before = simd::laneSteps();
         farmtest::renderView(*v, tf, 25, 70, 64, s, &none);
-        const uint64_t noneSteps = simd::laneSteps() - before;
         s.skipping = SpaceSkipping::BrickDda;
         farmtest::renderView(*v, tf, 25, 70, 64, s, &dda);
-        const uint64_t ddaSteps = simd::laneSteps() - before - noneSteps;
+        const uint64_t noneSteps = none.laneSteps, ddaSteps = dda.laneSteps;
         EXPECT_GE(noneSteps, none.samples);
         EXPECT_LE(noneSteps, none.samples + 3 * none.rays) << "without skipping every step samples";
         EXPECT_GT(dda.bricksSkipped, dda.rays) << "the scene has transparent bricks to jump";
@@ -252,11 +250,21 @@ TEST(SpaceSkipping, PreIntegratedSkippingGivesTheSameImage) {
 }
 
 // The reach's range holds every voxel within `reach` of the brick's cells
-// (what its pieces' ends read) and lies within the 3 x 3 x 3 hull.
+// (what its pieces' ends read), no more inside the volume, and lies within
+// the range over the brick and its 26 neighbours, which it is at a reach of
+// a brick.
 TEST(BrickVolume, ReachRangeHoldsWhatAPieceCanReach) {
   const int n = 37;  // partial bricks at the + faces
   auto v = farmtest::volumeOf(n, [](int i, int j, int k) { return i > 20 && j < 9 ? 2.0f : field(i, j, k); }, -1, 3);
   const Vec3i g = v->brickGrid();
+  const float bg = v->info().background;
+  // Each reach's table is made once, on first use, and kept.
+  const size_t before = v->memoryBytes();
+  float l0, h0;
+  v->reachRange({0, 0, 0}, 2, l0, h0);
+  EXPECT_EQ(v->memoryBytes(), before + 2 * size_t(g.volume()) * sizeof(float));
+  v->reachRange({1, 1, 1}, 2, l0, h0);
+  EXPECT_EQ(v->memoryBytes(), before + 2 * size_t(g.volume()) * sizeof(float));
   for (const int reach : {1, 2, 5, 8})
     for (int z = 0; z < g.z; ++z)
       for (int y = 0; y < g.y; ++y)
@@ -264,11 +272,25 @@ TEST(BrickVolume, ReachRangeHoldsWhatAPieceCanReach) {
           const Vec3i b{x, y, z};
           SCOPED_TRACE("reach " + std::to_string(reach) + " brick " + std::to_string(x) + "," + std::to_string(y) + "," +
                        std::to_string(z));
-          float lo, hi, hullLo, hullHi;
-          reachRangeOf(*v, b, reach, lo, hi);
-          v->dilatedRange(b, hullLo, hullHi);
+          float lo, hi;
+          v->reachRange(b, reach, lo, hi);
+          // The hull: every brick's range over the 3 x 3 x 3 cells of the grid.
+          float hullLo = std::numeric_limits<float>::infinity(), hullHi = -hullLo;
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const Vec3i c{x + dx, y + dy, z + dz};
+                if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= g.x || c.y >= g.y || c.z >= g.z) continue;
+                const int32_t id = v->brickId(c);
+                hullLo = std::min(hullLo, id < 0 ? bg : v->brickMin(id));
+                hullHi = std::max(hullHi, id < 0 ? bg : v->brickMax(id));
+              }
           EXPECT_GE(lo, hullLo);
           EXPECT_LE(hi, hullHi);
+          if (reach == kBrickSize) {
+            EXPECT_EQ(lo, hullLo);
+            EXPECT_EQ(hi, hullHi);
+          }
           float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
           for (int k = std::max(0, 8 * z - reach); k <= std::min(n - 1, 8 * z + 8 + reach); ++k)
             for (int j = std::max(0, 8 * y - reach); j <= std::min(n - 1, 8 * y + 8 + reach); ++j)
