@@ -159,8 +159,11 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
       std::copy_n(all.data() + c * kBrickFloats, kBrickFloats, all.data() + size_t(next) * kBrickFloats);
     ids_[gridIndex(candidates[c])] = next++;
   }
+  // Kept at the candidates' capacity: shrinking would copy the channel into
+  // a second allocation, 2x its bytes at the peak (a rank holding part of a
+  // volume drops the zero bricks of the layer beyond its region; measured
+  // by MemoryModel.PeaksAreWhatTheModelSays on 2 ranks).
   all.resize(size_t(next) * kBrickFloats);
-  if (size_t(next) < candidates.size()) all.shrink_to_fit();
   pool_ = std::move(all);
 }
 

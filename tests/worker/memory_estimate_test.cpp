@@ -42,6 +42,36 @@ TEST(MemoryEstimate, CountsTheVolumeShareAndTheImageBuffers) {
   EXPECT_EQ(worker::estimateRankMemory(blend, cube(128), 1, 1, 0).volumeBytes, 12 * MiB);
 }
 
+// Shading with the precomputed gradient (the default gradient) holds the
+// gradient channel beside each step's values, one word a voxel as the brick
+// pool stores a value: the preflight counts two layers a step for it, one
+// for central differences, the trilinear slopes or no shading.
+TEST(MemoryEstimate, CountsTheGradientChannel) {
+  const auto video = [](const std::string& effects) {
+    return job(R"("video"><dataset source="gen:marschner-lobb"/><effects )" + effects +
+               R"(/><video width="64" height="32"/><keyframe/>)");
+  };
+  // 128^3 floats = 8 MiB, x1.5 for brick padding and ghosts = 12 MiB a layer.
+  EXPECT_EQ(worker::estimateRankMemory(video(R"(shading="phong" gradient="precomputed")"), cube(128), 1, 1, 0).volumeBytes,
+            24 * MiB);
+  EXPECT_EQ(worker::estimateRankMemory(video(R"(shading="phong")"), cube(128), 1, 1, 0).volumeBytes, 24 * MiB);
+  EXPECT_EQ(worker::estimateRankMemory(video(R"(shading="phong" gradient="central-differences")"), cube(128), 1, 1, 0)
+                .volumeBytes,
+            12 * MiB);
+  EXPECT_EQ(worker::estimateRankMemory(video(R"(shading="phong" gradient="trilinear")"), cube(128), 1, 1, 0).volumeBytes,
+            12 * MiB);
+  EXPECT_EQ(worker::estimateRankMemory(video(R"(gradient="precomputed")"), cube(128), 1, 1, 0).volumeBytes, 12 * MiB);
+  // A blended series holds two steps, each with its channel; a budget that fits the values alone refuses it.
+  EXPECT_EQ(worker::estimateRankMemory(job(R"("video"><dataset source="gen:taylor-green"/><effects time-blend="true" shading="phong"/><video/><keyframe/>)"),
+                                       cube(128), 4, 1, 0)
+                .volumeBytes,
+            48 * MiB);
+  EXPECT_NE(memoryProblem(video(R"(shading="phong")"), cube(128), 1, 1, 16 * MiB, "test").find("not enough memory"),
+            std::string::npos);
+  EXPECT_EQ(memoryProblem(video(R"(shading="phong" gradient="central-differences")"), cube(128), 1, 1, 16 * MiB, "test"),
+            "");
+}
+
 // Every planner takes its bytes from memory_model.h: the group size, the
 // per-view balancer's free nodes (a region's bricks) and the preflight agree.
 TEST(MemoryModel, OneModelForEveryPlanner) {

@@ -1,6 +1,7 @@
 // The memory model (worker/groups/memory_model.h) against the peaks measured:
 // a FrameRenderer renders frames through a time series (one step, a series,
-// a blended series; fixed boxes and per-view splits) and the rise of the
+// a blended series, one shaded step with its gradient channel; fixed boxes
+// and per-view splits) and the rise of the
 // process's peak resident memory (VmHWM, reset per case) is what the model
 // says the rank holds: its region's steps as the brick pool stores them,
 // times the steps it keeps. Measured 1.02-1.17x the model (a working set of
@@ -38,9 +39,10 @@ double statusBytes(const std::string& key) {
   return 0;
 }
 
-farm::JobSpec jobOf(int timesteps, bool blend, const std::string& balance) {
+farm::JobSpec jobOf(int timesteps, bool blend, const std::string& balance, bool shaded) {
   return farm::parseJobString("<job kind=\"image\"><dataset source=\"gen:taylor-green\" resolution=\"160\" timesteps=\"" +
                                   std::to_string(timesteps) + "\"/><effects time-blend=\"" + (blend ? "true" : "false") +
+                                  (shaded ? "\" shading=\"phong\" gradient=\"precomputed" : "") +
                                   "\"/><compositing balance=\"" + balance +
                                   "\"/><image width=\"64\" height=\"64\"/><keyframe/></job>",
                               "memory.xml", "/tmp");
@@ -52,7 +54,7 @@ TEST(MemoryModel, PeaksAreWhatTheModelSays) {
   // Big allocations are mapped, and freed memory goes back: a case's peak is its own.
   mallopt(M_MMAP_THRESHOLD, 1 << 20);
   {  // Threads, MPI buffers and the like first: not the volume's.
-    const farm::JobSpec warm = jobOf(1, false, "static");
+    const farm::JobSpec warm = jobOf(1, false, "static", false);
     worker::FrameRenderer r(MPI_COMM_WORLD, warm, farm::makeVolumeSource(warm.dataset));
     r.render({farm::OrbitView{30, 60, 1}, 0, warm.keyframes.front().ranges, -1, 64, 64});
   }
@@ -60,9 +62,11 @@ TEST(MemoryModel, PeaksAreWhatTheModelSays) {
     int timesteps;
     bool blend;
     const char* balance;
+    bool shaded;  // Phong with the precomputed gradient: the gradient channel beside each step's values
   };
-  for (const Case c : {Case{1, false, "static"}, Case{4, false, "static"}, Case{4, true, "view"}}) {
-    const farm::JobSpec job = jobOf(c.timesteps, c.blend, c.balance);
+  for (const Case c : {Case{1, false, "static", false}, Case{4, false, "static", false}, Case{4, true, "view", false},
+                       Case{1, false, "static", true}}) {
+    const farm::JobSpec job = jobOf(c.timesteps, c.blend, c.balance, c.shaded);
     const auto source = farm::makeVolumeSource(job.dataset);
     farm::trimPoolMemory();
     malloc_trim(0);
@@ -77,8 +81,12 @@ TEST(MemoryModel, PeaksAreWhatTheModelSays) {
     const double peak = statusBytes("VmHWM") - before;
     const int steps = worker::stepsHeld(c.blend, c.timesteps);
     EXPECT_GE(r.stepsKept(), steps);
-    const double model = double(worker::heldVolumeBytes(r.loadRegion(), r.stepsKept()) + worker::frameBufferBytes(64, 64));
-    const std::string what = std::to_string(c.timesteps) + " steps" + (c.blend ? " blended" : "") + ", " + c.balance +
+    const int layers = worker::layersPerStep(job);
+    EXPECT_EQ(layers, c.shaded ? 2 : 1);
+    const double model =
+        double(worker::heldVolumeBytes(r.loadRegion(), r.stepsKept() * layers) + worker::frameBufferBytes(64, 64));
+    const std::string what = std::to_string(c.timesteps) + " steps" + (c.blend ? " blended" : "") +
+                             (c.shaded ? " shaded (gradient channel)" : "") + ", " + c.balance +
                              ", rank " + std::to_string(rankOf()) + " of " + std::to_string(sizeOf()) + ": peak " +
                              std::to_string(peak / 1048576) + " MiB, model " + std::to_string(model / 1048576) + " MiB (" +
                              std::to_string(r.stepsKept()) + " steps kept)";
