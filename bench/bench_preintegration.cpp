@@ -1,9 +1,9 @@
 // Pre-integration's tables for a fixed step (issue 24): the 1-D prefix
 // table the marcher uses (PreIntegratedTable: 4096 entries of (P, Kr, Kg, Kb)
 // in double, built in O(4096) for any step) against Engel, Kraus and Ertl's
-// original 2-D table of the segment for one step, R x R entries of
-// (opacity, premultiplied colour) in float over (front, back) value, read by
-// bilinear interpolation. Per transfer function: each table's size, its
+// original 2-D table of the segment for one step (SegmentTable: R x R
+// entries of premultiplied colour and opacity in float over (front, back)
+// value, read by bilinear interpolation, as the marcher reads it). Per transfer function: each table's size, its
 // build time, and the 2-D table's error against the exact segment
 // (PreIntegratedClassify::at) on random pieces whose value changes by up to
 // `--delta` between their ends. The marcher's time per piece is measured in
@@ -19,6 +19,7 @@
 
 #include "farm/render/march_frame.h"
 #include "farm/transfer/preintegrated_table.h"
+#include "farm/transfer/segment_table.h"
 #include "farm/transfer/transfer_function.h"
 #include "farm/transfer/transfer_table.h"
 
@@ -26,40 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-// Engel's table: entry (f, b) the segment from value f / (R - 1) to b / (R - 1).
-struct EngelTable {
-  int r = 0;
-  std::vector<float> rgba;  // premultiplied r, g, b and opacity per entry
-  EngelTable(const farm::march::PreIntegratedClassify& cls, int res) : r(res), rgba(size_t(4) * size_t(res) * size_t(res)) {
-    const float scale = 1.0f / float(res - 1);
-    for (int f = 0; f < res; ++f)
-      for (int b = 0; b < res; ++b) {
-        const float xf = float(f) * scale, xb = float(b) * scale;
-        const farm::StepSample s = cls.at({0.5f * (xf + xb), xf, xb}, 1.0);
-        float* e = &rgba[4 * (size_t(f) * size_t(res) + size_t(b))];
-        e[0] = s.r, e[1] = s.g, e[2] = s.b, e[3] = float(s.alpha);
-      }
-  }
-  size_t bytes() const { return rgba.size() * sizeof(float); }
-  // Bilinear in (front, back).
-  void lookup(float xf, float xb, float out[4]) const {
-    const auto at = [&](float x, int& i, float& u) {
-      const float c = std::clamp(x, 0.0f, 1.0f) * float(r - 1);
-      i = std::min(int(c), r - 2);
-      u = c - float(i);
-    };
-    int i, j;
-    float u, v;
-    at(xf, i, u), at(xb, j, v);
-    const float* e00 = &rgba[4 * (size_t(i) * size_t(r) + size_t(j))];
-    const float* e01 = e00 + 4;
-    const float* e10 = e00 + 4 * size_t(r);
-    const float* e11 = e10 + 4;
-    for (int k = 0; k < 4; ++k)
-      out[k] = (e00[k] * (1 - v) + e01[k] * v) * (1 - u) + (e10[k] * (1 - v) + e11[k] * v) * u;
-  }
-};
 
 struct Case {
   std::string name;
@@ -108,8 +75,8 @@ int main(int argc, char** argv) {
     std::printf("| %s | 1-D prefix, 4096 x (P, Kr, Kg, Kb) double (exact segment) | %.0f | %.3f | 0 | 0 | 0 |\n",
                 c.name.c_str(), 4096.0 * 4 * sizeof(double) / 1024, prefixMs);
     for (const int res : {128, 256, 512, 1024}) {
-      const double ms = 1e3 * median([&] { EngelTable t(cls, res); });
-      const EngelTable table(cls, res);
+      const double ms = 1e3 * median([&] { farm::SegmentTable t(*cls.pre, res); });
+      const farm::SegmentTable table(*cls.pre, res);
       std::string maxA, rmsA, maxC;
       for (const float delta : deltas) {
         std::mt19937 rng(7);
