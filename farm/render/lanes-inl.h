@@ -170,12 +170,17 @@ struct Lanes {
   // (p[i], p[i + 1]) for every lane: one 64-bit load per lane where the
   // instruction set has 64-bit gathers with 32-bit indices (half the loads of
   // two 32-bit gathers).
-  static HWY_INLINE void gatherPair(const float* p, VI i, VF& first, VF& second) {
+  // `lanes`: only those lanes load (the others read 0) where the gather is
+  // masked (AVX2, AVX3: a masked-off lane costs the gather almost nothing);
+  // elsewhere every lane loads, so every lane's index stays inside the pool.
+  static HWY_INLINE void gatherPair(const float* p, VI i, VF& first, VF& second, uint32_t lanes = kAll) {
+    (void)lanes;
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     if constexpr (N == 16) {
-      const __m512d a = _mm512_mask_i32gather_pd(_mm512_setzero_pd(), __mmask8(0xFF), _mm512_castsi512_si256(i.raw), p, 4);
+      const __m512d a =
+          _mm512_mask_i32gather_pd(_mm512_setzero_pd(), __mmask8(lanes & 0xFF), _mm512_castsi512_si256(i.raw), p, 4);
       const __m512d b =
-          _mm512_mask_i32gather_pd(_mm512_setzero_pd(), __mmask8(0xFF), _mm512_extracti64x4_epi64(i.raw, 1), p, 4);
+          _mm512_mask_i32gather_pd(_mm512_setzero_pd(), __mmask8(lanes >> 8), _mm512_extracti64x4_epi64(i.raw, 1), p, 4);
       const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
       const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
       first = VF{_mm512_permutex2var_ps(_mm512_castpd_ps(a), even, _mm512_castpd_ps(b))};
@@ -185,10 +190,16 @@ struct Lanes {
 #elif HWY_TARGET == HWY_AVX2
     if constexpr (N == 8) {
       const double* q = reinterpret_cast<const double*>(p);
-      const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-      const __m256 a = _mm256_castpd_ps(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), q, _mm256_castsi256_si128(i.raw), all, 4));
+      // The lanes' bits as 64-bit masks, four lanes a half.
+      const __m256i bit = _mm256_setr_epi64x(1, 2, 4, 8);
+      const auto maskOf4 = [&](uint32_t b4) {
+        return _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(b4), bit), bit));
+      };
+      const __m256d lo = lanes == kAll ? _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) : maskOf4(lanes & 15);
+      const __m256d hi = lanes == kAll ? lo : maskOf4(lanes >> 4);
+      const __m256 a = _mm256_castpd_ps(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), q, _mm256_castsi256_si128(i.raw), lo, 4));
       const __m256 b =
-          _mm256_castpd_ps(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), q, _mm256_extracti128_si256(i.raw, 1), all, 4));
+          _mm256_castpd_ps(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), q, _mm256_extracti128_si256(i.raw, 1), hi, 4));
       // [f0 s0 f1 s1 | f2 s2 f3 s3], [f4 s4 f5 s5 | f6 s6 f7 s7] -> [f0 f1 f4 f5 | f2 f3 f6 f7] -> in order.
       const __m256 e = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)), o = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
       first = VF{_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(e), _MM_SHUFFLE(3, 1, 2, 0)))};

@@ -199,6 +199,10 @@ class PacketMarcher {
   struct Entered {
     uint32_t visited, skipped;
   };
+  // The pieces' gradient bricks (precomputed gradients), read when the model shades them.
+  struct PendingBricks {
+    HWY_ALIGN Offset gbase[kSteps][N];
+  };
 
   // One piece (or hit) for every active lane (kFull: every lane is, none is
   // draining or taking only hits): samples it, then classifies and
@@ -310,14 +314,10 @@ class PacketMarcher {
         for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], c);
         x = normalise(fetch_.blend(v));
       }
-      if (kChannel && gradient() == Gradient::Precomputed) {
-        // The channel's gathers go out with the value's, a step before the
-        // model shades: their cache misses overlap instead of following one
-        // another (docs/benchmarks.md, "Gradients").
-        VF gx, gy, gz;
-        fetch_.channelGradient(L_.gbase, c, gx, gy, gz);
-        hn::Store(gx, df, P.gx), hn::Store(gy, df, P.gy), hn::Store(gz, df, P.gz);
-      }
+      // The channel is read when the model shades, for the lanes it shades
+      // only (the gathers masked: a transparent sample loads no gradient
+      // word); the pieces keep their gradient bricks till then.
+      if (kChannel && gradient() == Gradient::Precomputed) std::memcpy(G_[pp_].gbase, L_.gbase, sizeof L_.gbase);
       hn::Store(x, df, P.x);
       if constexpr (Model::TapType::kOn) hn::Store(k, di, P.k);
       if constexpr (Model::kShaded) hn::Store(px, df, P.px), hn::Store(py, df, P.py), hn::Store(pz, df, P.pz);
@@ -329,7 +329,7 @@ class PacketMarcher {
 
     // What the last step took, classified and composited while this step's gathers are on their way.
     uint32_t done = 0;
-    if (pending_) done |= addPending(P_[pp_ ^ 1], n, R);
+    if (pending_) done |= addPending(P_[pp_ ^ 1], G_[pp_ ^ 1], n, R);
     if constexpr (kHits) {
       if (pendingHits_) done |= addPendingHits(H_[pp_ ^ 1], n, R);
     }
@@ -378,12 +378,16 @@ class PacketMarcher {
 
   // Inlined into step(): out of line, its call and the spills around it were
   // 8 % of the unshaded tile's instructions (callgrind, AVX2).
-  HWY_INLINE uint32_t addPending(const Pending& P, StepCounters& n, typename ModelLanes::Regs& R) {
+  HWY_INLINE uint32_t addPending(const Pending& P, const PendingBricks& G, StepCounters& n,
+                                 typename ModelLanes::Regs& R) {
     const DF df;
     n.samples += W::count(pending_);
     const auto gradientAt = [&](uint32_t lit, VF& gx, VF& gy, VF& gz) {
-      (void)lit;
-      if ((kChannel && gradient() == Gradient::Precomputed) || (kSlopes && gradient() == Gradient::Trilinear)) {
+      (void)lit, (void)G;
+      if (kChannel && gradient() == Gradient::Precomputed) {
+        fetch_.channelGradient(G.gbase, Fetch::cellsOf(hn::Load(df, P.px), hn::Load(df, P.py), hn::Load(df, P.pz)), lit,
+                               gx, gy, gz);
+      } else if (kSlopes && gradient() == Gradient::Trilinear) {
         gx = hn::Load(df, P.gx), gy = hn::Load(df, P.gy), gz = hn::Load(df, P.gz);  // taken with the value
       } else {
         const VF px = hn::Load(df, P.px), py = hn::Load(df, P.py), pz = hn::Load(df, P.pz);
@@ -511,6 +515,7 @@ class PacketMarcher {
   LaneState L_{};
   Ends E_{};
   Pending P_[2]{};  // this step's pieces and the last step's, by turns
+  PendingBricks G_[2]{};
   struct NoHits {};
   std::conditional_t<kHits, PendingHits<N>[2], NoHits[2]> H_{};
   int pp_ = 0;

@@ -135,7 +135,8 @@ class VolumeFetch {
   // at the lanes' cells, their gradient bricks at `base` (offsets per step,
   // -1: zero): the corners' words by the value's gathers, decoded (exactly),
   // then interpolated per axis by the sampler's reconstruction.
-  HWY_INLINE void channelGradient(const Offset (*base)[N], const Cells& c, VF& gx, VF& gy, VF& gz) const {
+  // Only the lanes of `lanes` need to load (the others' words may read 0).
+  HWY_INLINE void channelGradient(const Offset (*base)[N], const Cells& c, uint32_t lanes, VF& gx, VF& gy, VF& gz) const {
     VF x[kSteps], y[kSteps], z[kSteps];
     for (int s = 0; s < kSteps; ++s) {
       const Grid g{gradients_[s].pool, nullptr, 0.0f};
@@ -143,7 +144,7 @@ class VolumeFetch {
         decode(valueIn(g, base[s], c), low_[s], x[s], y[s], z[s]);  // a zero word where nothing is stored
       } else {
         VF k[8], kx[8], ky[8], kz[8];
-        corners(g, base[s], c, k);
+        corners(g, base[s], c, k, lanes);
         for (int i = 0; i < 8; ++i) decode(k[i], low_[s], kx[i], ky[i], kz[i]);
         const auto axis = [&](const VF* v) {
           return backgroundWhere(g, base[s], trilinear(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], c.fx, c.fy, c.fz));
@@ -195,7 +196,8 @@ class VolumeFetch {
 
   // The 8 corners of the lanes' trilinear cells in the bricks at `base`:
   // c000, c100, c010, c110, c001, c101, c011, c111.
-  static HWY_INLINE void corners(const Grid& sv, const Offset* base, const Cells& c, VF* k) {
+  // Only the lanes of `lanes` need to load.
+  static HWY_INLINE void corners(const Grid& sv, const Offset* base, const Cells& c, VF* k, uint32_t lanes = W::kAll) {
     const DI di;
     const VI seven = hn::Set(di, 7), nine = hn::Set(di, kPaddedSize);
     const VI x = hn::And(c.cx, seven), y = hn::And(c.cy, seven), z = hn::And(c.cz, seven);
@@ -203,10 +205,10 @@ class VolumeFetch {
     const VI local = hn::Add(hn::Mul(hn::Add(hn::Mul(z, nine), y), nine), x);
     const float* p;
     const VI idx = indexIn(sv, base, local, p);
-    W::gatherPair(p, idx, k[0], k[1]);
-    W::gatherPair(p + sy, idx, k[2], k[3]);
-    W::gatherPair(p + sz, idx, k[4], k[5]);
-    W::gatherPair(p + sz + sy, idx, k[6], k[7]);
+    W::gatherPair(p, idx, k[0], k[1], lanes);
+    W::gatherPair(p + sy, idx, k[2], k[3], lanes);
+    W::gatherPair(p + sz, idx, k[4], k[5], lanes);
+    W::gatherPair(p + sz + sy, idx, k[6], k[7], lanes);
   }
 
   // A cell's reconstruction in the bricks at `base` of a grid (a step's
