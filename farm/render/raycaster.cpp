@@ -139,23 +139,6 @@ void marchPixels(const Frame<Access, Model>& f, const Camera& cam, Vec3f voxelZe
   local.combine_each([&](const MarchCounters& st) { stats += st; });
 }
 
-// The world box of a scene's surfaces (the tubes' radius included), grown by
-// a hair for rounding: a ray that misses it hits none of them.
-Bounds3f boxOf(const SurfaceScene& scene) {
-  Bounds3f box{{1e30f, 1e30f, 1e30f}, {-1e30f, -1e30f, -1e30f}};
-  const auto take = [&](const Bounds3f& b) {
-    for (int a = 0; a < 3; ++a) box.lo[a] = std::min(box.lo[a], b.lo[a]), box.hi[a] = std::max(box.hi[a], b.hi[a]);
-  };
-  for (const Surface& s : scene.surfaces()) {
-    // The positions in order, not through the triangles as TriangleMesh::bounds: this runs every frame.
-    if (s.mesh && !s.mesh->empty())
-      for (const Vec3f& p : s.mesh->positions) take({p, p});
-    if (s.tubes && !s.tubes->empty()) take(s.tubes->bounds());
-  }
-  const float g = 1e-4f * (1 + length(box.extent()));
-  return {box.lo - Vec3f{g, g, g}, box.hi + Vec3f{g, g, g}};
-}
-
 // The effects of a ray for this renderer: clipping when declared, and the
 // renderer's cell for surface hits (its bricks, extended to infinity at the
 // domain's faces: geometry beyond the volume belongs to the outer boxes).
@@ -173,7 +156,7 @@ march::RayEffects rayEffectsOf(const FrameEffects& fx, const VolumeInfo& info, c
     // Only where the surfaces are: a ray that misses their box (grown by a hair)
     // has no hit there, so it asks Embree nothing and the cut loses none.
     const IndexToWorld w = IndexToWorld::of(info);
-    const Bounds3f b = boxOf(*r.surfaces);
+    const Bounds3f b = r.surfaces->bounds();
     const Vec3f p = w.toIndex(b.lo), q = w.toIndex(b.hi);
     for (int a = 0; a < 3; ++a) {
       r.surfaceCell.lo[a] = std::max(r.surfaceCell.lo[a], std::min(p[a], q[a]));

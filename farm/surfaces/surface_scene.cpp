@@ -80,6 +80,19 @@ bool meets(const Bounds3f& a, const Bounds3f& b) {
 
 Bounds3f grownBy(const Bounds3f& b, float g) { return {b.lo - Vec3f{g, g, g}, b.hi + Vec3f{g, g, g}}; }
 
+Bounds3f boundsOf(const std::vector<Surface>& surfaces) {
+  Bounds3f box{{1e30f, 1e30f, 1e30f}, {-1e30f, -1e30f, -1e30f}};
+  const auto take = [&](const Bounds3f& b) {
+    for (int a = 0; a < 3; ++a) box.lo[a] = std::min(box.lo[a], b.lo[a]), box.hi[a] = std::max(box.hi[a], b.hi[a]);
+  };
+  for (const Surface& s : surfaces) {
+    if (s.mesh && !s.mesh->empty())
+      for (const Vec3f& p : s.mesh->positions) take({p, p});
+    if (s.tubes && !s.tubes->empty()) take(s.tubes->bounds());
+  }
+  return grownBy(box, 1e-4f * (1 + length(box.extent())));
+}
+
 }  // namespace
 
 struct SurfaceScene::Impl {
@@ -101,7 +114,7 @@ struct SurfaceScene::Impl {
 };
 
 SurfaceScene::SurfaceScene(std::vector<Surface> surfaces, SurfaceSceneOptions options)
-    : impl_(std::make_unique<Impl>()), surfaces_(std::move(surfaces)) {
+    : impl_(std::make_unique<Impl>()), surfaces_(std::move(surfaces)), bounds_(boundsOf(surfaces_)) {
   impl_->options = std::move(options);
   impl_->device = rtcNewDevice(nullptr);
   if (!impl_->device) throw std::runtime_error("Embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");

@@ -66,6 +66,10 @@ class SurfaceScene {
   bool empty() const { return primitives_ == 0; }
   size_t primitives() const { return primitives_; }  // triangles and tube segments built
   const std::vector<Surface>& surfaces() const { return surfaces_; }
+  // The world box of the surfaces (every mesh position, the tubes with their
+  // radius, the culled primitives too), grown by a hair for rounding: a ray
+  // that misses it hits none of them. Taken once, when the scene is built.
+  const Bounds3f& bounds() const { return bounds_; }
   // Embree's allocations for this scene plus the normals kept for shading.
   size_t memoryBytes() const;
 
@@ -88,6 +92,7 @@ class SurfaceScene {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<Surface> surfaces_;
+  Bounds3f bounds_;
   size_t primitives_ = 0;
 };
 

@@ -254,3 +254,65 @@ TEST(SurfaceScene, PacketQueriesEqualOneQueryPerRay) {
   }
   EXPECT_GT(compared, 500);
 }
+
+// The scene keeps its surfaces' box from the build (the ray caster cuts each
+// ray's query to it every frame): every mesh position and tube, the radius
+// included, within a hair; the same box when the build is culled (the box
+// is of the surfaces, not of the primitives one renderer built); and a ray
+// that misses the box has no hit.
+TEST(SurfaceScene, KeepsTheBoxOfItsSurfaces) {
+  const SurfaceScene scene(translucentScene(), {});
+  const Bounds3f b = scene.bounds();
+  // The outline's tubes along the edges of [-12, 12]^3, radius 0.5, enclose both spheres.
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_LE(b.lo[a], -12.5f) << a;
+    EXPECT_GE(b.lo[a], -12.5f - 1e-2f) << a;
+    EXPECT_GE(b.hi[a], 12.5f) << a;
+    EXPECT_LE(b.hi[a], 12.5f + 1e-2f) << a;
+  }
+  // A mesh alone: its positions' box.
+  std::vector<Surface> one;
+  one.push_back({sphere({3, 1, -2}, 4), nullptr, {0, 1, 0}, 0.3f, true, "small"});
+  const SurfaceScene small(std::move(one), {});
+  const Vec3f lo{-1, -3, -6}, hi{7, 5, 2};
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_LE(small.bounds().lo[a], lo[a]) << a;
+    EXPECT_GE(small.bounds().lo[a], lo[a] - 1e-2f) << a;
+    EXPECT_GE(small.bounds().hi[a], hi[a]) << a;
+    EXPECT_LE(small.bounds().hi[a], hi[a] + 1e-2f) << a;
+  }
+  SurfaceSceneOptions culled;
+  culled.cull = Bounds3f{{-20, -20, -20}, {0, 20, 20}};
+  const SurfaceScene half(translucentScene(), culled);
+  EXPECT_LT(half.primitives(), scene.primitives());
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(half.bounds().lo[a], b.lo[a]);
+    EXPECT_EQ(half.bounds().hi[a], b.hi[a]);
+  }
+
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<SurfaceHit> hits;
+  MarchCounters st;
+  int missed = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Vec3f d{u(rng), u(rng), u(rng)};
+    if (length(d) < 0.2f) continue;
+    d = normalize(d);
+    const Vec3f target{u(rng) * 20, u(rng) * 20, u(rng) * 20};
+    const Ray ray{target - d * 60.0f, d};
+    // The slab test against the box.
+    float t0 = 0, t1 = 1e30f;
+    for (int a = 0; a < 3; ++a) {
+      const float inv = 1 / ray.direction[a];
+      float ta = (b.lo[a] - ray.origin[a]) * inv, tb = (b.hi[a] - ray.origin[a]) * inv;
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+    }
+    if (t0 <= t1) continue;
+    ++missed;
+    scene.intersect(ray, 0, 1e30f, hits, st);
+    EXPECT_TRUE(hits.empty()) << "a ray beside the box hits at t " << hits[0].t;
+  }
+  EXPECT_GT(missed, 500);
+}
