@@ -191,6 +191,61 @@ TEST(FrameRendererCache, OtherQualitiesShareTheLightVolumeOfTheStepAndRanges) {
   EXPECT_EQ(mixed.lightBuilds(), 2);
 }
 
+// The accuracy estimate's renders of a view (FrameRequest::stats: other
+// steps and classifications, the same eye, time step and ranges) are not the
+// job's frames: they teach the balancer nothing and exchange no render times
+// (the job's imbalance figures count its own frames only), and they keep the
+// split the view was planned with, which is the split a renderer that never
+// saw the view plans for them: every image equals that renderer's, bit for bit.
+// Another view is planned anew.
+TEST(FrameRendererCache, TheEstimatesRendersOfAViewKeepItsSplitAndExchangeNothing) {
+  JobSpec job = videoOverTime(false);  // balance="view", the default: per-view splits
+  job.dataset.timesteps = 1;
+  const auto source = makeVolumeSource(job.dataset);
+  const std::vector<FrameParams> frames = interpolateFrames(job);
+  const auto request = [&](const FrameParams& fp) {
+    return worker::FrameRequest{fp.view, 0, fp.ranges, -1, job.video.width, job.video.height};
+  };
+  RenderStats estimateStats;
+  std::vector<worker::FrameRequest> estimate;  // a still's pilot: the stream's steps, then the image's own setting
+  for (const auto& [step, c] : std::vector<std::pair<float, Classification>>{{0.25f, Classification::PreIntegrated},
+                                                                            {0.5f, Classification::PreIntegrated},
+                                                                            {1.0f, Classification::PreIntegrated},
+                                                                            {2.0f, Classification::PreIntegrated},
+                                                                            {1.0f, Classification::Point}}) {
+    worker::FrameRequest r = request(frames.front());
+    r.quality = job.quality;
+    r.quality->step = step;
+    r.quality->classification = c;
+    r.stats = &estimateStats;
+    r.waitAsleep = true;
+    estimate.push_back(r);
+  }
+  worker::FrameRequest otherView = estimate.front();
+  otherView.view = frames.back().view;
+  estimate.push_back(otherView);
+
+  worker::FrameRenderer renderer(MPI_COMM_WORLD, job, source);
+  worker::FrameRequest image = request(frames.front());
+  image.teaches = false;  // a still's image: the estimate after it sees the split a first frame sees
+  renderer.render(image);
+  std::vector<PartialImage> got;
+  for (const worker::FrameRequest& r : estimate) got.push_back(renderer.render(r));
+  std::vector<PartialImage> fresh;  // each render alone, in a renderer that planned nothing before it
+  for (const worker::FrameRequest& r : estimate) {
+    worker::FrameRenderer alone(MPI_COMM_WORLD, job, source);
+    fresh.push_back(alone.render(r));
+  }
+  expectSameFrames(fresh, got);
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  if (ranks == 1) return;  // one rank: no split, no exchange
+  ASSERT_GT(renderer.freeParts(), 1) << "the test needs per-view splits";
+  EXPECT_EQ(renderer.plans(), 2) << "the image's view, then the other view: the renders between keep the split";
+  EXPECT_EQ(renderer.stats().groupFrames, 1u) << "the estimate's renders counted as the job's data-parallel frames";
+  EXPECT_GT(estimateStats.samples, 0u);
+}
+
 TEST(FrameRendererFrames, RenderOwnsItsFrameAndInPlaceGivesTheSamePixels) {
   const JobSpec job = prefetchVideo(false);  // static boxes: the same view gives the same pixels
   const auto source = makeVolumeSource(job.dataset);

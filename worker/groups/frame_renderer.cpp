@@ -14,7 +14,6 @@
 #include "farm/isosurface/isosurface.h"
 #include "farm/render/frame_setup.h"
 #include "farm/samples/map_coding.h"
-#include "worker/compositing/mpi_waiting.h"
 #include "worker/groups/job_groups.h"
 #include "worker/groups/memory_model.h"
 #include "worker/groups/render_groups.h"
@@ -316,9 +315,31 @@ const farm::LightVolume& FrameRenderer::lightVolume(int step, const std::vector<
   return *light_;
 }
 
+namespace {
+// Which entries a table makes transparent, as the balancer asks it
+// (TransferTable::transparentOver of a brick's value range): per pair of
+// entries (i, i + 1), which every range's answer is made of.
+std::vector<bool> transparencyOf(const farm::TransferTable& tf) {
+  constexpr int n = farm::TransferTable::kEntries;
+  std::vector<bool> t(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const float x = i + 1 < n ? (float(i) + 0.5f) / float(n - 1) : 1.0f;
+    t[size_t(i)] = tf.transparentOver(x, x);
+  }
+  return t;
+}
+
+bool sameEye(const farm::Vec3f& a, const farm::Vec3f& b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
+}  // namespace
+
 const Decomposition& FrameRenderer::splitFor(const LoadedFrame& frame, const farm::Camera& cam,
                                              const std::vector<const farm::TransferTable*>& tables) {
   if (!balancer_) return *split_;
+  PlanInputs inputs{cam.eye(), {frame.hold[0].ranges, frame.hold[1].ranges}, {}};
+  for (const farm::TransferTable* t : tables) inputs.transparent.push_back(transparencyOf(*t));
+  if (planned_ && sameEye(planned_->eye, inputs.eye) && planned_->ranges[0] == inputs.ranges[0] &&
+      planned_->ranges[1] == inputs.ranges[1] && planned_->transparent == inputs.transparent)
+    return *split_;
   std::shared_ptr<const BrickRanges> ranges = frame.hold[0].ranges;
   if (frame.hold[1].ranges) {  // a blend of two steps can take values of either
     auto both = std::make_shared<BrickRanges>(*ranges);
@@ -330,6 +351,8 @@ const Decomposition& FrameRenderer::splitFor(const LoadedFrame& frame, const far
   }
   balancer_->setBrickRanges(ranges);
   split_ = &balancer_->plan(cam, tables);
+  planned_ = std::move(inputs);
+  ++plans_;
   return *split_;
 }
 
@@ -355,7 +378,10 @@ void FrameRenderer::exchangeRenderTimes(double renderSeconds, bool learn) {
   ++stats_.groupFrames;
   stats_.imbalanceSum += imbalance;
   stats_.imbalanceMax = std::max(stats_.imbalanceMax, imbalance);
-  if (balancer_ && learn) balancer_->learn(seconds);
+  if (balancer_ && learn) {
+    balancer_->learn(seconds);
+    planned_.reset();  // the next plan reads what it learnt
+  }
 }
 
 farm::PartialImage FrameRenderer::compositeInGroup(const farm::PartialImage& local, const farm::Camera& cam,
@@ -421,8 +447,7 @@ farm::PartialImage& FrameRenderer::renderInPlace(const FrameRequest& req) {
   const farm::PixelMemory into = memory ? memory->partialMemory(req.width, req.height) : farm::PixelMemory{};
   const farm::PartialImage local =
       farm::renderPartial(frame.volume, cam, tf, settingsFor(req), split.box(rank_), counted, fx, into);
-  if (size_ > 1 && req.waitAsleep) barrier(/*sleepy=*/true, group_);
-  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats && req.teaches);
+  if (size_ > 1 && !req.stats) exchangeRenderTimes(counted.renderSeconds - renderedBefore, req.teaches);
   frame_ = compositeInGroup(local, cam, /*frameInSharedMemory=*/true, req.waitAsleep);
   return frame_;
 }
@@ -454,8 +479,7 @@ std::vector<farm::PartialImage> FrameRenderer::mapsOf(const FrameRequest& req, c
   std::vector<farm::PartialImage> local = farm::renderMaps(frame.volume, cam, maps, settings, split.box(rank_), counted,
                                                            req.layers ? &layers : nullptr,
                                                            clip_.empty() ? nullptr : &clip_);
-  if (size_ > 1 && req.waitAsleep) barrier(/*sleepy=*/true, group_);
-  if (size_ > 1) exchangeRenderTimes(counted.renderSeconds - renderedBefore, !req.stats && req.teaches);
+  if (size_ > 1 && !req.stats) exchangeRenderTimes(counted.renderSeconds - renderedBefore, req.teaches);
   if (req.layers) {
     // From the maps' rect to the whole frame.
     layers_.assign(maps.size(), std::vector<farm::MapLayer>(size_t(req.width) * req.height));

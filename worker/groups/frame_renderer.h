@@ -47,12 +47,16 @@ struct FrameRequest {
   bool layers = false;                     // maps: also their depth layers (groups of one rank)
   // The accuracy estimate's renders (farm/accuracy, worker/jobs/job_accuracy.h):
   // this quality instead of the job's, and the counters kept apart from the
-  // job's statistics (they are the estimate's cost), the balancer not taught.
+  // job's statistics (they are the estimate's cost). With `stats` a render is
+  // not one of the job's frames: it teaches the balancer nothing and skips
+  // the render-time exchange (and the job's imbalance figures); the
+  // compositor's own synchronisation is all it waits for.
   std::optional<farm::QualitySpec> quality = std::nullopt;
   farm::RenderStats* stats = nullptr;
   // Wait for the group's slowest rank asleep once the own part is rendered
-  // (mpi_waiting.h), not spinning: for the estimate's small renders, whose
-  // CPU is the estimate's cost and whose wall time is a small part of the job's.
+  // (the compositor's waits, mpi_waiting.h), not spinning: for the estimate's
+  // small renders, whose CPU is the estimate's cost and whose wall time is a
+  // small part of the job's.
   bool waitAsleep = false;
   // Whether its render time teaches the balancer the next frame's split. A
   // still's one output has no next frame: it does not, so the estimate after
@@ -116,6 +120,8 @@ class FrameRenderer {
   // Nodes of the fixed split with at most this many ranks are split anew per
   // view (their ranks hold the node's box); 1: every box is fixed.
   int freeParts() const { return freeParts_; }
+  // Per-view splits the balancer planned so far (not those kept, splitFor).
+  int plans() const { return plans_; }
   // The split of the last frame rendered (the fixed one before the first).
   const Decomposition& split() const { return *split_; }
   // This rank's place in the group as the renderer numbers it: across nodes
@@ -155,6 +161,18 @@ class FrameRenderer {
   // after rendering, every rank's time (the imbalance, what the balancer learns).
   const Decomposition& splitFor(const LoadedFrame& frame, const farm::Camera& cam,
                                 const std::vector<const farm::TransferTable*>& tables);
+  // What the balancer's last plan was made of: the eye, the steps' brick
+  // ranges and which values each table makes transparent (the plan reads no
+  // more of them). The same inputs, with nothing learnt since, give the same
+  // split: the accuracy estimate's renders of a view (other steps and
+  // classifications, the same transparency) reuse it instead of planning again.
+  struct PlanInputs {
+    farm::Vec3f eye;
+    std::shared_ptr<const BrickRanges> ranges[2];
+    std::vector<std::vector<bool>> transparent;  // per table, per pair of entries
+  };
+  std::optional<PlanInputs> planned_;
+  int plans_ = 0;
   void exchangeRenderTimes(double renderSeconds, bool learn = true);
   // `frameInSharedMemory`: the root's frame may borrow the shared window (one
   // frame per render); maps, several per call, get frames of their own.
@@ -199,7 +217,9 @@ class FrameRenderer {
   // ranges or the step change: pre-integration costs milliseconds, and the
   // accuracy checks' renders at other steps come between a job's frames) and
   // the curves' opacity maps, the most recent first.
-  static constexpr size_t kBakedTables = 3;
+  // Six: a still's image and the five renders of its estimate (four steps
+  // of the reference stream and the image's own setting again).
+  static constexpr size_t kBakedTables = 6;
   struct BakedTable {
     std::vector<farm::RangeSpec> ranges;
     farm::QualitySpec quality;

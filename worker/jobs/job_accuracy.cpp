@@ -1,6 +1,7 @@
 #include "worker/jobs/job_accuracy.h"
 
 #include <spdlog/fmt/fmt.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -125,6 +126,10 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
     out.cpuSeconds = std::max(out.cpuSeconds, all[2 * size_t(r)]);
     out.samples += uint64_t(all[2 * size_t(r) + 1]);
   }
+  // Per render and rank, for fits of the estimate's cost (fixed + per sample).
+  spdlog::debug("estimate: render {}x{} {}: {} samples, {:.3f} CPU ms, {:.3f} ms (this rank)", width, height,
+                farm::settingText(setting), stats_.samples - before, 1e3 * (farm::processCpuSeconds() - cpuStart),
+                1e3 * out.seconds);
   return out;
 }
 
