@@ -6,11 +6,15 @@
 #include <fstream>
 #include <sstream>
 
+#include "farm/animation/keyframe_timeline.h"
 #include "farm/core/atomic_file.h"
+#include "farm/job/job_parser.h"
 #include "proto/file_digest.h"
 #include "proto/wire.h"
 #include "scheduler/job_status.h"
 #include "scheduler/process_session.h"
+#include "scheduler/segment_form.h"
+#include "scheduler/sessions/session_budget.h"
 #include "scheduler/task_accuracy.h"
 
 namespace scheduler {
@@ -32,6 +36,24 @@ constexpr double kFollowSeconds = 120;
 constexpr double kAliveEvery = 10;
 constexpr int kAssemblyGaveUp = 3;  // farm-assemble's exit code then
 const char* const kAliveFile = "tasks/assembly.alive";
+
+// --segment of a video's render task: its frame size from the job, the room from the job folder's file system.
+std::string segmentCodecOf(const JobRow& job, const TaskRow& t, const ServerConfig& config, const std::string& jobDir) {
+  if (config.videoAssembly != "encode") return "h264";
+  farm::ParseOptions options;
+  options.checkFiles = false;  // accepted already; only the frame size is read
+  const farm::JobSpec spec = farm::parseJobString(job.xml, job.fileName, config.dataRoot, options);
+  std::error_code ec;
+  const fs::space_info room = fs::space(jobDir, ec);
+  const int frames = farm::videoFrameCount(spec.video);
+  const std::string codec = segmentCodec(config.videoAssembly, spec.video.width, spec.video.height, frames,
+                                         t.last - t.first + 1, sizeBytes(config.rawSegments), ec ? 0 : room.available);
+  if (codec != "raw")
+    spdlog::info("task {}: lossless segment ({} of raw frames for the job against --raw-segments {}, {} free)", t.id(),
+                 rawFrameBytes(spec.video.width, spec.video.height, frames), config.rawSegments,
+                 ec ? uintmax_t(0) : uintmax_t(room.available));
+  return codec;
+}
 
 void touch(const fs::path& file) {
   std::ofstream(file, std::ios::app).close();
@@ -441,8 +463,7 @@ void Dispatcher::launch(const TaskRow& queued, double now) {
       spec.threadsPerRank = config_.threadsPerRank;
       spec.argv = {config_.farmRender, jobFile, "-o", out, "--data-root", config_.dataRoot, "--log-level", "info"};
       if (t.first >= 0 && job->kind == "video")
-        spec.argv.insert(spec.argv.end(), {"--frames", rangeText(t), "--segment",
-                                           config_.videoAssembly == "encode" ? "lossless" : "h264"});
+        spec.argv.insert(spec.argv.end(), {"--frames", rangeText(t), "--segment", segmentCodecOf(*job, t, config_, jobDir)});
       if (t.first >= 0 && job->kind == "samples") spec.argv.insert(spec.argv.end(), {"--timesteps", rangeText(t)});
       if (isEstimate(*job)) estimateArguments(*job, spec.argv);
       spec.argv.insert(spec.argv.end(), {"--report", workerEndpoint_, "--report-task", t.id(), "--report-attempt",

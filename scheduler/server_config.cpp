@@ -51,7 +51,7 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
   app.add_option("--chunk-frames", c.chunkFrames, "frames (time steps) per task; 0: tasks of about --task-seconds");
   app.add_option("--task-seconds", c.taskSeconds, "the length the automatic chunk size aims at");
   app.add_option("--samples-per-second", c.samplesPerSecond, "ray samples per second per rank, for the chunk size");
-  app.add_option("--video-assembly", c.videoAssembly, "encode (lossless segments, one final encode) or concat")
+  app.add_option("--video-assembly", c.videoAssembly, "encode (raw or lossless segments, one final encode) or concat")
       ->check(CLI::IsMember({"encode", "concat"}));
   app.add_flag_function(
          "--assembly-overlap,!--no-assembly-overlap",
@@ -88,6 +88,11 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
     }
   };
   app.add_option("--session-hold", c.sessionHold, "volume bytes a session's rank keeps between tasks, e.g. 1G")
+      ->check(isSize);
+  app.add_option("--raw-segments", c.rawSegments,
+                 "encode: a video's segments are raw yuv420p frames (nothing to decode or convert in the final encode) "
+                 "while all its frames take at most this many bytes raw and the disk has room for them, e.g. 2G; "
+                 "above it, or 0, lossless RGB H.264")
       ->check(isSize);
   app.add_option("--session-memory", c.sessionMemory,
                  "memory all sessions on one node may use, e.g. 16G (default: 3/4 of this machine's; 0: no limit); "

@@ -41,6 +41,9 @@ struct ServerConfig {
   double taskSeconds = 60;
   double samplesPerSecond = 20e6;  // per rank, for the automatic chunk size
   std::string videoAssembly = "encode";
+  // encode: segments are raw yuv420p while a job's frames take at most this
+  // many bytes raw (and the disk has room), else lossless RGB H.264 (segment_form.h).
+  std::string rawSegments = "2G";
   // encode: the assembly starts with the first segment and encodes each one as
   // it comes, beside the later chunks (holding no rank); false: after the last.
   // Default: on where the render tasks do not run on this machine's cores

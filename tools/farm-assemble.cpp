@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
   CLI::App* video = app.add_subcommand("video", "video segments (in frame order) -> the job's Matroska file");
   video->add_option("job", jobPath, "the job XML")->required();
   video->add_option("-o,--output", output, "the video file")->required();
-  video->add_option("--mode", mode, "encode: lossless segments encoded once (default); concat: H.264 joined as is");
+  video->add_option("--mode", mode, "encode: raw or lossless segments encoded once (default); concat: H.264 joined as is");
   video->add_option("--follow", follow, "wait up to SECONDS for each segment that is not there yet (exit code 3 after)")
       ->check(CLI::PositiveNumber);
   video->add_option("--follow-while", followWhile, "with --follow: wait while FILE changed within SECONDS");

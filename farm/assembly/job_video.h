@@ -16,6 +16,7 @@ enum class VideoFileKind {
   Whole,             // H.264 with the job's subtitle track (when it has annotations)
   Segment,           // H.264 frames only: the track is added when segments are joined
   LosslessSegment,   // lossless RGB H.264 frames only: for a final encode
+  RawSegment,        // the H.264 encoder's input, raw yuv420p: for a final encode that neither decodes nor converts
 };
 
 // x264's output depends on its thread count, and its automatic count on the

@@ -8,6 +8,7 @@
 #include "farm/assembly/job_video.h"
 #include "farm/assembly/segment_stream.h"
 #include "farm/image/image.h"
+#include "farm/video/raw_frame_reader.h"
 #include "farm/video/video_probe.h"
 #include "farm/video/video_reader.h"
 
@@ -23,12 +24,20 @@ VideoAssembly parseVideoAssembly(const std::string& name) {
 
 namespace {
 
-// A segment's video stream, checked to be what `mode` joins; its frame count.
-int64_t segmentFrames(const std::string& segment, VideoAssembly mode, OutputAccuracy& accuracy, std::string& chunks,
-                      int firstFrame) {
+struct SegmentStream {
+  int64_t frames = 0;
+  bool raw = false;  // raw yuv420p, else lossless RGB (Encode) or H.264 (Concat)
+};
+
+// A segment's video stream, checked to be what `mode` joins: its frame count and form.
+SegmentStream segmentStream(const std::string& segment, const JobSpec& job, VideoAssembly mode, OutputAccuracy& accuracy,
+                            std::string& chunks, int firstFrame) {
   const VideoProbe p = probeVideo(segment);
   const ProbedStream* v = p.first(ProbedStream::Kind::Video);
   checkSegmentStream(segment, v, mode);
+  if (v->width != job.video.width || v->height != job.video.height)
+    throw std::runtime_error(segment + ": its frames are " + std::to_string(v->width) + "x" + std::to_string(v->height) +
+                             ", the job's " + std::to_string(job.video.width) + "x" + std::to_string(job.video.height));
   for (const auto& [key, value] : p.tags)
     if (key == kAccuracyTag)
       if (const std::optional<OutputAccuracy> a = parseAccuracyTag(value)) {
@@ -36,7 +45,35 @@ int64_t segmentFrames(const std::string& segment, VideoAssembly mode, OutputAccu
         chunks += (chunks.empty() ? "" : " | ") + std::to_string(firstFrame) + "-" +
                   std::to_string(firstFrame + int(v->packets) - 1) + ": " + value;
       }
-  return v->packets;
+  return {v->packets, isRawSegment(*v)};
+}
+
+// The frames of an Encode segment into `encoder`, as the encoder's own input:
+// a raw segment's as they are stored, a lossless one's decoded to RGB.
+void encodeSegment(VideoEncoder& encoder, const std::string& segment, bool raw, ProgressMeter& meter) {
+  if (raw) {
+    RawFrameReader reader(segment);
+    std::vector<uint8_t> frame;
+    while (reader.next(frame)) {
+      try {
+        encoder.addYuv420(frame.data(), frame.size());
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(segment + ": " + e.what());
+      }
+      meter.advance();
+    }
+    return;
+  }
+  VideoFrameReader reader(segment);
+  ImageRGB8 frame;
+  while (reader.next(frame)) {
+    try {
+      encoder.addFrame(frame);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(segment + ": " + e.what());
+    }
+    meter.advance();
+  }
 }
 
 std::runtime_error frameCountError(int frames, int expected) {
@@ -65,7 +102,7 @@ VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::str
     // Every segment first: the header takes its codec parameters from the first, its tags from all.
     for (size_t i = 0; i < segments.size(); ++i) {
       wait(i);
-      frames += int(segmentFrames(segments[i], mode, accuracy, chunks, frames));
+      frames += int(segmentStream(segments[i], job, mode, accuracy, chunks, frames).frames);
     }
     if (frames != expected) throw frameCountError(frames, expected);
     options.copyCodecFrom = segments.front();
@@ -80,16 +117,12 @@ VideoAssemblyResult assembleVideo(const JobSpec& job, const std::vector<std::str
     // Each segment as it comes; the file (header with every segment's tag, then the packets) at the end.
     options.writeAtFinish = true;
     openJobVideo(encoder, job, output, VideoFileKind::Whole, options);
-    ImageRGB8 frame;
     for (size_t i = 0; i < segments.size(); ++i) {
       wait(i);
-      frames += int(segmentFrames(segments[i], mode, accuracy, chunks, frames));
+      const SegmentStream s = segmentStream(segments[i], job, mode, accuracy, chunks, frames);
+      frames += int(s.frames);
       if (frames > expected) throw frameCountError(frames, expected);
-      VideoFrameReader reader(segments[i]);
-      while (reader.next(frame)) {
-        encoder.addFrame(frame);
-        meter.advance();
-      }
+      encodeSegment(encoder, segments[i], s.raw, meter);
     }
     if (frames != expected) throw frameCountError(frames, expected);
     if (!chunks.empty()) encoder.addTag(kAccuracyChunksTag, chunks);

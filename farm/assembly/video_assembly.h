@@ -2,9 +2,10 @@
 // single farm-render run writes (frame count, timing, subtitle track).
 //
 // Two ways (docs/scheduler.md, "Assembly", has the measurements):
-//   Encode - the segments hold lossless RGB H.264 frames; they are decoded in order
-//            and encoded once, exactly as a single run encodes them (the
-//            decoded frames are the single run's, bit for bit).
+//   Encode - the segments hold the frames raw (yuv420p, the H.264 encoder's
+//            own input) or lossless (RGB H.264); they are read in order and
+//            encoded once, exactly as a single run encodes them (the file is
+//            the single run's, its decoded frames bit for bit).
 //   Concat - the segments are H.264 at the job's settings; their packets are
 //            joined without re-encoding. Fast, but every segment starts its
 //            own rate control and GOP.

@@ -164,13 +164,17 @@ struct VideoEncoder::State {
   // An H.264 encoder and its stream: yuv420p at the job's bit rate, or for a
   // lossless segment libx264rgb at qp 0 (the exact RGB pixels; preset
   // ultrafast: a quarter of FFV1's encoding time and half its decoding, for
-  // files about 1.5x FFV1's, bench_scheduler's chunking rows).
+  // files about 1.5x FFV1's, bench_scheduler's chunking rows); or for a raw
+  // segment no compression at all (rawvideo of the yuv420p frames).
   void addEncodedStream(AVRational frameRate, int64_t bitrate, const VideoEncoderOptions& options) {
-    const AVCodec* codec =
-        options.lossless ? avcodec_find_encoder_by_name("libx264rgb") : avcodec_find_encoder(AV_CODEC_ID_H264);
+    if (options.lossless && options.raw) throw std::invalid_argument("a video is lossless RGB or raw yuv420p, not both");
+    const AVCodec* codec = options.raw        ? avcodec_find_encoder(AV_CODEC_ID_RAWVIDEO)
+                           : options.lossless ? avcodec_find_encoder_by_name("libx264rgb")
+                                              : avcodec_find_encoder(AV_CODEC_ID_H264);
     if (!codec)
-      throw std::runtime_error(options.lossless ? "no lossless RGB H.264 encoder (libx264rgb) in this FFmpeg"
-                                                : "no H.264 encoder in this FFmpeg (libx264 expected)");
+      throw std::runtime_error(options.raw        ? "no rawvideo encoder in this FFmpeg"
+                               : options.lossless ? "no lossless RGB H.264 encoder (libx264rgb) in this FFmpeg"
+                                                  : "no H.264 encoder in this FFmpeg (libx264 expected)");
     pixelFormat = options.lossless ? AV_PIX_FMT_BGR0 : AV_PIX_FMT_YUV420P;
     video.reset(avcodec_alloc_context3(codec));
     AVCodecContext& v = *video;
@@ -185,20 +189,25 @@ struct VideoEncoder::State {
       ffmpeg::check(av_opt_set(v.priv_data, "preset", "ultrafast", 0), "libx264rgb does not know preset ultrafast");
       ffmpeg::check(av_opt_set(v.priv_data, "qp", "0", 0), "libx264rgb does not take qp 0");
     } else {
-      v.bit_rate = bitrate;
       // What swscale produces by default: BT.601, limited range; say so to players.
       v.colorspace = AVCOL_SPC_SMPTE170M;
       v.color_range = AVCOL_RANGE_MPEG;
+    }
+    if (!options.lossless && !options.raw) {
+      v.bit_rate = bitrate;
       ffmpeg::check(av_opt_set(v.priv_data, "preset", options.preset.c_str(), 0),
                     "libx264 does not know the preset \"" + options.preset + "\"");
     }
-    ffmpeg::check(avcodec_open2(&v, codec, nullptr),
-                  options.lossless ? "cannot open the lossless H.264 encoder" : "cannot open the H.264 encoder");
+    ffmpeg::check(avcodec_open2(&v, codec, nullptr), options.raw        ? "cannot open the rawvideo encoder"
+                                                     : options.lossless ? "cannot open the lossless H.264 encoder"
+                                                                        : "cannot open the H.264 encoder");
     videoStream = avformat_new_stream(output, nullptr);
     if (!videoStream) throw std::runtime_error("cannot add a video stream");
     videoStream->time_base = v.time_base;
     videoStream->avg_frame_rate = frameRate;
     ffmpeg::check(avcodec_parameters_from_context(videoStream->codecpar, &v), "cannot describe the video stream");
+    // Matroska names raw pixels by a FourCC (V_UNCOMPRESSED + ColourSpace): I420.
+    if (options.raw) videoStream->codecpar->codec_tag = avcodec_pix_fmt_to_codec_tag(pixelFormat);
   }
 
   void writeCue(const SubtitleCueToWrite& cue) {
@@ -396,9 +405,9 @@ void VideoEncoder::open(const std::string& path, int width, int height, double f
   if (s->copying)
     spdlog::info("video: writing {} ({}x{}, {} fps, copying the H.264 segments{})", path, width, height, fps,
                  options.subtitles ? ", subtitles" : "");
-  else if (options.lossless)
-    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, lossless RGB H.264{})", path, width, height, fps, frameRate.num,
-                 frameRate.den, options.subtitles ? ", subtitles" : "");
+  else if (options.lossless || options.raw)
+    spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {}{})", path, width, height, fps, frameRate.num, frameRate.den,
+                 options.raw ? "raw yuv420p" : "lossless RGB H.264", options.subtitles ? ", subtitles" : "");
   else
     spdlog::info("video: writing {} ({}x{}, {} fps = {}/{}, {} bit/s, x264 preset {}{})", path, width, height, fps,
                  frameRate.num, frameRate.den, bitrate, options.preset, options.subtitles ? ", subtitles" : "");
@@ -429,6 +438,27 @@ void VideoEncoder::addFrame(const ImageRGB8& frame) {
                                 std::to_string(frame.height) + ", the video " + std::to_string(state_->width) +
                                 "x" + std::to_string(state_->height));
   addFrame(frame.rgb.data(), 3 * frame.width);
+}
+
+void VideoEncoder::addYuv420(const uint8_t* packed, size_t bytes) {
+  if (!isOpen()) throw std::logic_error("VideoEncoder::addYuv420: not open");
+  State& s = *state_;
+  if (s.copying || s.pixelFormat != AV_PIX_FMT_YUV420P)
+    throw std::logic_error("VideoEncoder::addYuv420: " + s.path + " does not take yuv420p frames");
+  if (!packed || bytes != yuv420pBytes(s.width, s.height))
+    throw std::invalid_argument("VideoEncoder::addYuv420: " + std::to_string(bytes) + " bytes, a " +
+                                std::to_string(s.width) + "x" + std::to_string(s.height) + " yuv420p frame has " +
+                                std::to_string(yuv420pBytes(s.width, s.height)));
+  ffmpeg::check(av_frame_make_writable(s.yuv.get()), "cannot reuse the video frame");
+  uint8_t* planes[4] = {};
+  int strides[4] = {};
+  ffmpeg::check(av_image_fill_arrays(planes, strides, packed, AV_PIX_FMT_YUV420P, s.width, s.height, 1),
+                "cannot lay out a yuv420p frame");
+  av_image_copy(s.yuv->data, s.yuv->linesize, const_cast<const uint8_t**>(planes), strides, AV_PIX_FMT_YUV420P, s.width,
+                s.height);
+  s.yuv->pts = s.frames;
+  s.encode(s.yuv.get());
+  ++s.frames;
 }
 
 void VideoEncoder::addSubtitle(double startSeconds, double endSeconds, const std::string& utf8Text) {

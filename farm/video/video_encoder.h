@@ -1,5 +1,6 @@
 // H.264 (libx264, yuv420p) in Matroska with an optional SubRip subtitle
-// track, through the FFmpeg C API; or lossless RGB H.264 (libx264rgb, qp 0) for segments.
+// track, through the FFmpeg C API; or, for segments, lossless RGB H.264
+// (libx264rgb, qp 0) or the H.264 encoder's own input uncompressed (raw yuv420p).
 //
 // Atomic output: everything is written to a hidden temporary file next to the
 // output (".NAME.partial-PID.mkv" in the same folder, so the rename stays on
@@ -28,6 +29,12 @@ struct VideoEncoderOptions {
   // The exact RGB pixels (libx264rgb at qp 0) instead of yuv420p (no bit rate, no preset):
   // a video segment that a final encode reads back unchanged (video_reader.h).
   bool lossless = false;
+  // The frames as the H.264 encoder takes them, uncompressed: yuv420p after the
+  // same RGB conversion (rawvideo in Matroska, fourcc I420; no bit rate, no
+  // preset). A final encode feeds them to x264 as they are (addYuv420), so it
+  // neither decodes nor converts, and writes what one encoder fed the RGB
+  // frames writes. 1.5 bytes a pixel: the scheduler bounds their disk use.
+  bool raw = false;
   // Remuxing instead of encoding: the video stream takes its codec parameters
   // from this H.264 segment (written by an encoder with the same settings),
   // and appendEncoded() copies segments' packets without re-encoding.
@@ -69,6 +76,11 @@ class VideoEncoder {
   void addFrame(const uint8_t* rgb24, int strideBytes = 0);
   void addFrame(const ImageRGB8& frame);  // must be width x height
 
+  // The next frame as yuv420p, packed (the Y rows, then the U and the V rows,
+  // no padding: yuv420pBytes(width, height) bytes), as a raw segment holds it:
+  // what addFrame would have made of its RGB frame. H.264 and raw encoders only.
+  void addYuv420(const uint8_t* packed, size_t bytes);
+
   // Copy mode (options.copyCodecFrom): the packets of `segmentPath`, a video
   // of the same codec parameters, follow the frames so far, retimed as if one
   // encoder had written them all. Throws std::invalid_argument for a segment
@@ -100,6 +112,9 @@ class VideoEncoder {
   struct State;
   std::unique_ptr<State> state_;
 };
+
+// Bytes of one packed yuv420p frame (width and height even).
+constexpr size_t yuv420pBytes(int width, int height) { return size_t(width) * size_t(height) * 3 / 2; }
 
 // The hidden temporary name used for `outputPath` by this process.
 std::string partialVideoPath(const std::string& outputPath);

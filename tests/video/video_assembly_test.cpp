@@ -1,4 +1,6 @@
 // Video segments and their assembly (farm/assembly/video_assembly.h):
+// raw segments hold the H.264 encoder's own input and assemble into the bytes
+// of one encoder fed the RGB frames, alone or beside lossless ones;
 // lossless RGB H.264 segments give back their exact pixels (and an older
 // build's FFV1 ones are read as theirs); a final encode of segments is
 // the file one encoder writes from the same frames; H.264 segments joined
@@ -24,6 +26,7 @@
 #include "farm/image/image.h"
 #include "farm/job/job_parser.h"
 #include "farm/video/video_encoder.h"
+#include "farm/video/raw_frame_reader.h"
 #include "farm/video/video_probe.h"
 #include "farm/video/video_reader.h"
 #include "tests/video/matroska_bytes.h"
@@ -168,6 +171,98 @@ TEST_F(VideoSegments, AnOlderBuildsFfv1SegmentsAssembleAsTheirPixels) {
       EXPECT_NE(what.find(encode ? "holds ffv1 yuv420p" : "holds ffv1 bgr0"), std::string::npos) << what;
     }
     EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+// A raw segment is the H.264 encoder's input itself: yuv420p after the
+// encoder's own conversion, uncompressed (1.5 bytes a pixel). Its frames are
+// what the ffmpeg program's swscale makes of the same RGB (bicubic, BT.601),
+// and a final encode of raw segments, alone or mixed with lossless ones, is
+// the file one encoder fed the RGB frames writes, byte for byte (but
+// Matroska's random UIDs).
+TEST_F(VideoSegments, RawSegmentsAssembleIntoTheBytesOfOneEncoder) {
+  const int n = videoFrameCount(job.video);
+  const std::string raw = segment(10, 19, VideoFileKind::RawSegment, "b-raw.mkv");
+  const VideoProbe p = probeVideo(raw);
+  const ProbedStream* v = p.first(ProbedStream::Kind::Video);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->codec, "rawvideo");
+  EXPECT_EQ(v->pixelFormat, "yuv420p");
+  EXPECT_EQ(v->packets, 10);
+  EXPECT_EQ(p.count(ProbedStream::Kind::Subtitle), 0);
+  const uintmax_t frameBytes = yuv420pBytes(64, 48);
+  EXPECT_GE(fs::file_size(raw), 10 * frameBytes);
+  EXPECT_LT(fs::file_size(raw), 10 * frameBytes + 4096) << "no compression, little container";
+
+  // Frame 12 against the ffmpeg program's conversion of its RGB.
+  RawFrameReader reader(raw);
+  EXPECT_EQ(reader.width(), 64);
+  EXPECT_EQ(reader.height(), 48);
+  std::vector<uint8_t> packed;
+  for (int i = 0; i <= 2; ++i) ASSERT_TRUE(reader.next(packed));
+  {
+    std::ofstream rgb(dir / "f12.rgb", std::ios::binary);
+    const ImageRGB8 f = frame(12);
+    rgb.write(reinterpret_cast<const char*>(f.rgb.data()), std::streamsize(f.rgb.size()));
+  }
+  const std::string cmd = "ffmpeg -nostdin -v error -y -f rawvideo -pix_fmt rgb24 -s 64x48 -i '" + (dir / "f12.rgb").string() +
+                          "' -sws_flags bicubic -pix_fmt yuv420p -f rawvideo '" + (dir / "f12.yuv").string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_TRUE(bytesOf((dir / "f12.yuv").string()) == std::string(packed.begin(), packed.end()))
+      << "frame 12 is not swscale's yuv420p of its RGB";
+  std::vector<uint8_t> rest;
+  int more = 0;
+  while (reader.next(rest)) ++more;
+  EXPECT_EQ(more, 7);
+
+  // The whole file from raw segments, and from raw and lossless ones, against one encoder's.
+  const std::string whole = (dir / "whole.mkv").string();
+  {
+    VideoEncoder e;
+    openJobVideo(e, job, whole, VideoFileKind::Whole);
+    for (int i = 0; i < n; ++i) e.addFrame(frame(i));
+    e.setReservedTag(kAccuracyTag, "none");  // as the assembly of segments without an estimate
+    e.finish();
+  }
+  const std::vector<std::string> raws = {segment(0, 9, VideoFileKind::RawSegment, "a-raw.mkv"), raw,
+                                         segment(20, 24, VideoFileKind::RawSegment, "c-raw.mkv")};
+  const std::vector<std::string> mixed = {segment(0, 9, VideoFileKind::LosslessSegment, "a.mkv"), raw,
+                                          segment(20, 24, VideoFileKind::LosslessSegment, "c.mkv")};
+  for (const auto& parts : {raws, mixed}) {
+    const std::string out = (dir / "out.mkv").string();
+    fs::remove(out);
+    EXPECT_EQ(assembleVideo(job, parts, out, VideoAssembly::Encode).frames, n);
+    const std::string got = farmtest::withoutMatroskaUids(bytesOf(out)), want = farmtest::withoutMatroskaUids(bytesOf(whole));
+    EXPECT_EQ(got.size(), want.size()) << parts[0];
+    EXPECT_TRUE(got == want) << "the assembly of " << parts[0] << ", ... is not the single encoder's file";
+  }
+}
+
+// A raw segment of another size, or raw pixels of another layout: refused,
+// naming the segment, with nothing under the output name nor beside it.
+TEST_F(VideoSegments, ARawSegmentOfAnotherSizeOrFormatIsRefused) {
+  const std::string a = segment(0, 9, VideoFileKind::RawSegment, "a.mkv"), c = segment(20, 24, VideoFileKind::RawSegment, "c.mkv");
+  const std::string b = segment(10, 19, VideoFileKind::RawSegment, "b.mkv");
+  const std::string small = recoded(b, "-c:v rawvideo -pix_fmt yuv420p -vf scale=32:24", "b-small.mkv");
+  const std::string yuv422 = recoded(b, "-c:v rawvideo -pix_fmt yuv422p", "b-422.mkv");
+  ASSERT_EQ(probeVideo(small).first(ProbedStream::Kind::Video)->width, 32);
+  ASSERT_EQ(probeVideo(small).first(ProbedStream::Kind::Video)->packets, 10);
+  const std::string out = (dir / "out.mkv").string();
+  const struct {
+    std::string segment, says;
+  } cases[] = {{small, ": its frames are 32x24, the job's 64x48"},
+               {yuv422, ": not a segment the encode assembly reads (it holds rawvideo yuv422p"}};
+  for (const auto& k : cases) {
+    try {
+      assembleVideo(job, {a, k.segment, c}, out, VideoAssembly::Encode);
+      ADD_FAILURE() << k.segment << " was assembled";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(k.segment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(k.says), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out));
+    for (const auto& e : fs::directory_iterator(dir))
+      EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
   }
 }
 

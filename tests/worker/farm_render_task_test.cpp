@@ -94,7 +94,7 @@ TEST(FarmRenderTask, RangesOutsideTheJobAreRefusedBeforeRendering) {
   } cases[] = {
       {{video.string(), "-o", scratch("x.mkv").string(), "--frames", "15-25"}, "the video has frames 0-19"},
       {{video.string(), "-o", scratch("x.mkv").string(), "--frames", "9-3"}, "ends before it starts"},
-      {{video.string(), "-o", scratch("x.mkv").string(), "--frames", "0-3", "--segment", "raw"}, "expected h264 or lossless"},
+      {{video.string(), "-o", scratch("x.mkv").string(), "--frames", "0-3", "--segment", "ffv1"}, "expected h264, lossless or raw"},
       {{video.string(), "-o", scratch("x.mkv").string(), "--timesteps", "0-1"}, "samples jobs only"},
       {{samples.string(), "-o", scratch("x").string(), "--frames", "0-1"}, "video jobs only"},
   };

@@ -122,7 +122,7 @@ farm::QualitySetting broadcastSetting(const farm::QualitySetting& s, MPI_Comm co
 
 farm::VideoFileKind fileKind(const SpanFrames& s, const FrameSpan& span) {
   if (!s.segment()) return farm::VideoFileKind::Whole;
-  return span.lossless ? farm::VideoFileKind::LosslessSegment : farm::VideoFileKind::Segment;
+  return span.segment;
 }
 
 void logWritten(const farm::JobSpec& job, const std::string& output, const SpanFrames& s, const VideoSink& sink,

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "farm/assembly/job_video.h"
 #include "farm/core/progress.h"
 #include "farm/job/job_spec.h"
 #include "farm/render/render_stats.h"
@@ -22,7 +23,9 @@ namespace worker {
 struct FrameSpan {
   int first = 0;
   int last = -1;  // -1: the last frame
-  bool lossless = false;  // segment as lossless RGB H.264 for a final encode (else yuv420p H.264)
+  // A segment's file (a span short of the whole video): H.264 for a
+  // concatenation, lossless RGB or raw yuv420p for a final encode (job_video.h).
+  farm::VideoFileKind segment = farm::VideoFileKind::Segment;
 };
 
 struct VideoJobResult {

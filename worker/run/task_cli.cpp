@@ -1,6 +1,7 @@
 #include "worker/run/task_cli.h"
 
 #include <cstdlib>
+#include <map>
 #include <memory>
 
 #include "farm/animation/keyframe_timeline.h"
@@ -11,7 +12,7 @@ namespace worker {
 void addTaskOptions(CLI::App& app, TaskCli& cli) {
   app.add_option("--frames", cli.frames,
                  "video: render frames A-B only (0-based, inclusive) of the job's timeline, as a segment");
-  app.add_option("--segment", cli.segment, "codec of a --frames segment: h264 (playable) or lossless (RGB H.264 at qp 0)");
+  app.add_option("--segment", cli.segment, "codec of a --frames segment: h264 (playable), lossless (RGB H.264 at qp 0) or raw (yuv420p, the final encoder's input)");
   app.add_option("--timesteps", cli.timesteps, "samples: render time steps A-B only (dataset step numbers)");
   app.add_option("--data-root", cli.dataRoot,
                  "resolve dataset paths against DIR and refuse those that leave it (absolute, '..', symlinks)");
@@ -60,15 +61,19 @@ std::pair<int, int> parseIndexRange(const std::string& text, const char* what) {
 
 TaskOptions applyTaskOptions(const TaskCli& cli, farm::JobSpec& job) {
   TaskOptions o;
-  if (cli.segment != "h264" && cli.segment != "lossless")
-    throw std::invalid_argument("--segment " + cli.segment + ": expected h264 or lossless");
+  const std::map<std::string, farm::VideoFileKind> segments = {{"h264", farm::VideoFileKind::Segment},
+                                                                {"lossless", farm::VideoFileKind::LosslessSegment},
+                                                                {"raw", farm::VideoFileKind::RawSegment}};
+  const auto segment = segments.find(cli.segment);
+  if (segment == segments.end())
+    throw std::invalid_argument("--segment " + cli.segment + ": expected h264, lossless or raw");
   if (!cli.frames.empty()) {
     if (job.kind != farm::JobKind::Video) throw std::invalid_argument("--frames applies to video jobs only");
     const auto [a, b] = parseIndexRange(cli.frames, "--frames");
     const int count = farm::videoFrameCount(job.video);
     if (b >= count)
       throw std::invalid_argument("--frames " + cli.frames + ": the video has frames 0-" + std::to_string(count - 1));
-    o.frames = {a, b, cli.segment == "lossless"};
+    o.frames = {a, b, segment->second};
   }
   if (!cli.timesteps.empty()) {
     if (job.kind != farm::JobKind::Samples) throw std::invalid_argument("--timesteps applies to samples jobs only");
