@@ -7,8 +7,9 @@
 //   2. throughput of tiny jobs through the queue (N one-task image jobs);
 //   3. what chunking costs: one video as one task against chunks of --chunk
 //      frames, on 2 ranks, with each assembly (final encode, concatenation;
-//      the final encode after the last chunk, the local launcher's default,
-//      and beside the chunks: chunks-encode-warm-overlap, --assembly-overlap);
+//      the final encode beside the chunks, the default, and explicitly after
+//      the last chunk and beside them: chunks-encode-warm-serial and
+//      chunks-encode-warm-overlap);
 //   5. the memory budget of warm sessions: 3 datasets cycling through 2
 //      session slots under --session-memory, the sessions' summed resident
 //      set sampled every 20 ms, evictions counted from the scheduler's log;
@@ -217,7 +218,7 @@ struct VideoRun {
   double wall = 0, renderTasks = 0, assembly = 0;
   double afterChunks = 0;  // the assembly's end after the last chunk's (all of it without the overlap)
   fs::path result;
-  std::vector<fs::path> segments;  // lossless, kept
+  std::vector<fs::path> segments;  // raw or lossless, kept
 };
 
 VideoRun videoRun(const std::string& label, const std::vector<std::string>& args, const std::string& xml, int chunk) {
@@ -284,7 +285,8 @@ int main(int argc, char** argv) {
   app.add_option("--memory-budget", memoryBudgets, "--session-memory of that farm, one run each (comma-separated)");
   app.add_option("--memory-hold", memoryHold, "--session-hold of that farm");
   app.add_option("--repeat", repeat, "rounds of the video runs (interleaved: a shared machine drifts; 0: none)");
-  std::string videoRuns = "chunks-encode,chunks-concat,chunks-encode-warm,chunks-encode-warm-overlap,chunks-concat-warm";
+  std::string videoRuns =
+      "chunks-encode,chunks-concat,chunks-encode-warm,chunks-encode-warm-serial,chunks-encode-warm-overlap,chunks-concat-warm";
   app.add_option("--video-runs", videoRuns, "the chunked runs beside one-task (comma-separated)")->capture_default_str();
   bool skipLatency = false;
   app.add_flag("--skip-latency", skipLatency, "leave out the latency and tiny-job sections");
@@ -436,7 +438,10 @@ int main(int argc, char** argv) {
     if (wanted("chunks-concat,")) runs.push_back(videoRun("chunks-concat", {"--no-sessions", "--video-assembly", "concat"}, xml, chunk));
     if (wanted("chunks-encode-warm,"))
       runs.push_back(videoRun("chunks-encode-warm", {"--sessions", "--video-assembly", "encode"}, xml, chunk));
-    // The final encode beside the chunks (--assembly-overlap; the local launcher's default is after the last).
+    // The final encode after the last chunk, and beside the chunks (--assembly-overlap, the default).
+    if (wanted("chunks-encode-warm-serial,"))
+      runs.push_back(videoRun("chunks-encode-warm-serial",
+                              {"--sessions", "--video-assembly", "encode", "--no-assembly-overlap"}, xml, chunk));
     if (wanted("chunks-encode-warm-overlap,"))
       runs.push_back(videoRun("chunks-encode-warm-overlap",
                               {"--sessions", "--video-assembly", "encode", "--assembly-overlap"}, xml, chunk));
@@ -469,8 +474,9 @@ int main(int argc, char** argv) {
 
   const auto chunked = std::find_if(runs.begin(), runs.end(), [](const VideoRun& r) { return !r.segments.empty(); });
   if (chunked == runs.end()) return 0;
-  const std::vector<farm::ImageRGB8> truth = framesOf(chunked->segments);  // the rendered frames, lossless
-  std::printf("\nSeams: each video's frames against the rendered frames (PSNR dB, RGB; 'boundary' = the first frame of "
+  const std::vector<farm::ImageRGB8> truth = framesOf(chunked->segments);  // the rendered frames, as the segments hold them
+  std::printf("\nSeams: each video's frames against the rendered frames as the segments hold them (raw segments: the "
+              "final encoder's yuv420p input, lossless ones: the RGB frames; PSNR dB, RGB; 'boundary' = the first frame of "
               "every chunk but the first):\n\n");
   std::printf("| video | bytes | mean | min | boundary frames mean | other frames mean |\n|---|---:|---:|---:|---:|---:|\n");
   for (const VideoRun& r : runs) {

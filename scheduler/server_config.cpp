@@ -57,8 +57,7 @@ void addServerOptions(CLI::App& app, ServerConfig& c) {
          "--assembly-overlap,!--no-assembly-overlap",
          [&c](int64_t n) { c.assemblyOverlap = n > 0, c.assemblyOverlapGiven = true; },
          "encode: the final encode starts with a video's first segment and takes each one as it is done, while the "
-         "later chunks render, or it starts after the last (default: overlap under Slurm and with --hosts, where the "
-         "chunks do not run on this machine's cores)");
+         "later chunks render (the default), or it starts after the last");
   app.add_option("--max-message-bytes", c.maxMessageBytes, "largest request accepted");
   app.add_option("--max-pixels", c.maxPixels, "largest image or frame (width x height)");
   app.add_option("--max-frames", c.maxFrames, "most frames of a video job");
@@ -138,7 +137,9 @@ void finishConfig(ServerConfig& c, const std::string& programPath) {
   if (c.threadsPerRank <= 0) c.threadsPerRank = std::max(1, int(std::thread::hardware_concurrency()) / c.ranks);
   if (c.maxAttempts < 1) throw std::invalid_argument("--max-attempts must be at least 1");
   if (!c.sessionIdleGiven && c.launcher == "slurm") c.sessionIdle = 30;
-  if (!c.assemblyOverlapGiven) c.assemblyOverlap = c.launcher == "slurm" || !c.hosts.empty();  // an idle allocation holds nodes others could use
+  // The final encode beside the chunks: with raw segments it costs what one
+  // task's own encode costs, beside its render (docs/scheduler.md, "Assembly").
+  if (!c.assemblyOverlapGiven) c.assemblyOverlap = true;
   if (!(c.sessionIdle >= 0)) throw std::invalid_argument("--session-idle must be 0 or more seconds");
   if (c.sessionMax < 0) throw std::invalid_argument("--session-max must be 0 (no limit) or more");
   if (!(c.sessionMaxHold >= 0)) throw std::invalid_argument("--session-max-hold must be 0 (no limit) or more seconds");

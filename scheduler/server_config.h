@@ -46,10 +46,9 @@ struct ServerConfig {
   std::string rawSegments = "2G";
   // encode: the assembly starts with the first segment and encodes each one as
   // it comes, beside the later chunks (holding no rank); false: after the last.
-  // Default: on where the render tasks do not run on this machine's cores
-  // (Slurm, --hosts), off under the local launcher here, where the encode's
-  // CPU slowed the chunks more than it saved (docs/scheduler.md, "Assembly").
-  bool assemblyOverlap = false;
+  // Default on: with raw segments it is one task's own encode, beside the
+  // render as in one task (docs/scheduler.md, "Assembly").
+  bool assemblyOverlap = true;
   bool assemblyOverlapGiven = false;
   int64_t maxMessageBytes = 16 << 20;
   int64_t maxPixels = 8192LL * 8192;
