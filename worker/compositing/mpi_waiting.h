@@ -3,7 +3,10 @@
 // keeps a core from the very peer it waits for, so there a wait spins a while
 // (a wait on a running peer ends within it), then tests with short sleeps.
 // Where every rank has a core it spins: a sleeping rank on a loaded machine
-// wakes a time slice late.
+// wakes a time slice late. Waits that may last a peer's whole frame (the frame
+// queue's at a task's end, render_groups.cpp) sleep anywhere: a time slice is
+// nothing beside a frame, and the core goes to whatever else runs there (the
+// final encode beside the chunks).
 #pragma once
 
 #include <mpi.h>
@@ -40,6 +43,15 @@ inline void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI
   waitUntil(sleepy, [&] {
     int flag = 0;
     checkMpi(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
+    return flag != 0;
+  });
+}
+
+// One request, waiting as above.
+inline void waitRequest(bool sleepy, MPI_Request& request) {
+  waitUntil(sleepy, [&] {
+    int flag = 0;
+    checkMpi(MPI_Test(&request, &flag, MPI_STATUS_IGNORE), "MPI_Test");
     return flag != 0;
   });
 }

@@ -1,5 +1,7 @@
 #include "worker/groups/frame_mail.h"
 
+#include "worker/compositing/mpi_waiting.h"
+
 #include <stdexcept>
 #include <string>
 
@@ -32,7 +34,13 @@ void FrameOutbox::dropTaken() {
 }
 
 void FrameOutbox::finish() {
-  for (InFlight& s : sends_) MPI_Waitall(2, s.requests, MPI_STATUSES_IGNORE);
+  // Asleep: the receiver takes them after its own last frame (mpi_waiting.h).
+  for (InFlight& s : sends_)
+    waitUntil(true, [&] {
+      int done = 0;
+      MPI_Testall(2, s.requests, &done, MPI_STATUSES_IGNORE);
+      return done != 0;
+    });
   sends_.clear();
 }
 
@@ -46,7 +54,11 @@ std::optional<MailedFrame> FrameInbox::poll() {
 
 MailedFrame FrameInbox::wait() {
   MPI_Status st;
-  MPI_Probe(MPI_ANY_SOURCE, kHeaderTag, comm_, &st);
+  int arrived = 0;
+  waitUntil(true, [&] {  // the others' last frames: asleep (mpi_waiting.h)
+    MPI_Iprobe(MPI_ANY_SOURCE, kHeaderTag, comm_, &arrived, &st);
+    return arrived != 0;
+  });
   return receive(st.MPI_SOURCE);
 }
 

@@ -1,5 +1,7 @@
 #include "worker/groups/frame_stripes.h"
 
+#include "worker/compositing/mpi_waiting.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <stdexcept>
@@ -22,7 +24,6 @@ static_assert(sizeof(farm::RGBA) == kFloats * sizeof(float), "RGBA is four float
 int floatsOf(const std::vector<farm::Rect2i>& stripes) {
   int64_t n = 0;
   for (const farm::Rect2i& r : stripes) n += r.area() * kFloats;
-  if (n > int64_t(1) << 30) throw std::invalid_argument("gatherStripes: a frame too large for one message");
   return int(n);
 }
 }  // namespace
@@ -32,6 +33,10 @@ farm::PartialImage gatherStripes(MPI_Comm comm, const farm::PartialImage& mine, 
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &ranks);
   const int w = mine.width(), h = mine.height();
+  // The stripes cover the frame once, so the whole frame bounds every count
+  // and their sum; the same on every rank, so all refuse it together.
+  if (int64_t(w) * h * kFloats > int64_t(1) << 30)
+    throw std::invalid_argument("gatherStripes: a frame too large for one message");
   const std::vector<farm::Rect2i> own = stripesOf(rank, ranks, w, h, rows);
   std::vector<float> packed;
   packed.reserve(size_t(floatsOf(own)));
@@ -41,27 +46,29 @@ farm::PartialImage gatherStripes(MPI_Comm comm, const farm::PartialImage& mine, 
         const farm::RGBA p = mine.get(x, y);
         packed.insert(packed.end(), {p.r, p.g, p.b, p.a});
       }
+  std::vector<std::vector<farm::Rect2i>> stripes;  // on rank 0: every rank's
   std::vector<int> counts, displs;
   std::vector<float> all;
   if (rank == 0) {
-    counts.resize(size_t(ranks));
-    displs.resize(size_t(ranks));
-    int64_t at = 0;
+    int at = 0;
     for (int r = 0; r < ranks; ++r) {
-      counts[size_t(r)] = floatsOf(stripesOf(r, ranks, w, h, rows));
-      displs[size_t(r)] = int(at);
-      at += counts[size_t(r)];
+      stripes.push_back(stripesOf(r, ranks, w, h, rows));
+      counts.push_back(floatsOf(stripes.back()));
+      displs.push_back(at);
+      at += counts.back();
     }
-    if (at > int64_t(1) << 30) throw std::invalid_argument("gatherStripes: a frame too large for one message");
     all.resize(size_t(at));
   }
-  MPI_Gatherv(packed.data(), int(packed.size()), MPI_FLOAT, all.data(), counts.data(), displs.data(), MPI_FLOAT, 0,
-              comm);
+  // Asleep (mpi_waiting.h): rank 0 opens the file before its stripes, the others wait for them.
+  MPI_Request gathered = MPI_REQUEST_NULL;
+  MPI_Igatherv(packed.data(), int(packed.size()), MPI_FLOAT, all.data(), counts.data(), displs.data(), MPI_FLOAT, 0,
+               comm, &gathered);
+  waitRequest(true, gathered);
   if (rank != 0) return {};
   farm::PartialImage frame = farm::PartialImage::full(w, h);
   for (int r = 0; r < ranks; ++r) {
     const float* p = all.data() + displs[size_t(r)];
-    for (const farm::Rect2i& s : stripesOf(r, ranks, w, h, rows))
+    for (const farm::Rect2i& s : stripes[size_t(r)])
       for (int y = s.y0; y < s.y1; ++y)
         for (int x = s.x0; x < s.x1; ++x, p += kFloats) frame.at(x, y) = {p[0], p[1], p[2], p[3]};
   }

@@ -1,5 +1,7 @@
 #include "worker/groups/render_groups.h"
 
+#include "worker/compositing/mpi_waiting.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -79,10 +81,14 @@ class FrameServer {
     while (remoteRoots_ > 0) {
       int flag = 0;
       MPI_Status status;
-      if (block)
-        MPI_Probe(MPI_ANY_SOURCE, kRequestTag, world_, &status), flag = 1;
-      else
+      const auto arrived = [&] {
         MPI_Iprobe(MPI_ANY_SOURCE, kRequestTag, world_, &flag, &status);
+        return flag != 0;
+      };
+      if (block)
+        waitUntil(true, arrived);  // the others' last frames: asleep (mpi_waiting.h)
+      else
+        arrived();
       if (!flag) return;
       int group = 0;
       MPI_Recv(&group, 1, MPI_INT, status.MPI_SOURCE, kRequestTag, world_, MPI_STATUS_IGNORE);
@@ -108,7 +114,7 @@ class FrameRequest {
     MPI_Send(&group_, 1, MPI_INT, 0, kRequestTag, world_);
   }
   int wait() {
-    MPI_Wait(&request_, MPI_STATUS_IGNORE);
+    waitRequest(true, request_);  // answered during our frame, or after rank 0's (the last): asleep
     return grant_;
   }
 
@@ -180,13 +186,17 @@ FrameQueueResult runFrameQueue(const RenderGroups& groups, int frameCount,
   }
   int count = int(report.size());
   std::vector<int> counts(size_t(ranks), 0), displs(size_t(ranks), 0);
-  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  // Asleep: the first rank here waits for the others' last frames (mpi_waiting.h).
+  MPI_Request gathered = MPI_REQUEST_NULL;
+  MPI_Igather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world, &gathered);
+  waitRequest(true, gathered);
   std::vector<int> all;
   if (groups.worldRank() == 0) {
     for (int r = 1; r < ranks; ++r) displs[size_t(r)] = displs[size_t(r - 1)] + counts[size_t(r - 1)];
     all.resize(size_t(displs.back() + counts.back()));
   }
-  MPI_Gatherv(report.data(), count, MPI_INT, all.data(), counts.data(), displs.data(), MPI_INT, 0, world);
+  MPI_Igatherv(report.data(), count, MPI_INT, all.data(), counts.data(), displs.data(), MPI_INT, 0, world, &gathered);
+  waitRequest(true, gathered);
   if (groups.worldRank() == 0) {
     result.framesByGroup.resize(size_t(groups.groupCount()));
     for (int r = 0; r < ranks; ++r) {

@@ -320,7 +320,9 @@ AccuracyReport gatherAccuracy(const AccuracyReport& mine, bool groupRoot, MPI_Co
   MPI_Comm_rank(world, &rank);
   MPI_Comm_size(world, &size);
   std::vector<double> all(rank == 0 ? size_t(size) * kFields : 0);
-  MPI_Gather(row, kFields, MPI_DOUBLE, all.data(), kFields, MPI_DOUBLE, 0, world);
+  MPI_Request gathered = MPI_REQUEST_NULL;  // asleep: at a job's end, the ranks come as their last frames end
+  MPI_Igather(row, kFields, MPI_DOUBLE, all.data(), kFields, MPI_DOUBLE, 0, world, &gathered);
+  waitRequest(true, gathered);
   AccuracyReport out = mine;
   if (rank != 0) return out;
   out.total = {};

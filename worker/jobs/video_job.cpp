@@ -152,14 +152,16 @@ VideoJobResult runVideoJob(const farm::JobSpec& job, const std::string& output,
   RenderGroups groups(MPI_COMM_WORLD, groupSize);
   FrameRenderer renderer(groups.group(), job, source);
   if (job.dataset.prefetch) renderer.enablePrefetch(memoryBudgetPerRank(job, MPI_COMM_WORLD));
-  // The task's first frame in stripes over every rank where every group is one
+  // The video's first frame in stripes over every rank where every group is one
   // rank (frame_stripes.h; docs/compositing.md, "Render groups"): it is
   // finished about R times sooner, and is the one-rank frame bit for bit, so
   // the video is the same at any rank count. Groups of more ranks render it in
-  // one group, as every other frame.
+  // one group, as every other frame. A later chunk's first frame is nobody's
+  // wait: striping it would only hold the other ranks while rank 0 finishes
+  // it and checks it, so it goes through the queue like the rest.
   int worldRanks = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &worldRanks);
-  const bool striped = total > 0 && worldRanks > 1 && groups.groupCount() == worldRanks;
+  const bool striped = total > 0 && s.first == 0 && worldRanks > 1 && groups.groupCount() == worldRanks;
   const int queued = striped ? 1 : 0;  // frames of the span rendered before the queue
   // A target chooses the first frame's setting: its pilot comes first. Without
   // one the pilot only estimates, and follows a striped first frame.

@@ -1,5 +1,7 @@
 #include "worker/serve/session_memory.h"
 
+#include "worker/compositing/mpi_waiting.h"
+
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -26,6 +28,9 @@ uint64_t statusBytes(const std::string& field) {
 void resetPeakMemory() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 uint64_t nodePeakMemoryBytes(MPI_Comm comm) {
+  // After a task the other ranks wait here while rank 0 closes its file and
+  // reports: asleep (mpi_waiting.h), then the collectives below find everyone.
+  barrier(true, comm);
   MPI_Comm node;
   MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
   const uint64_t hwm = statusBytes("VmHWM"), rss = statusBytes("VmRSS");
