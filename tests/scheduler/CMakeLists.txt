@@ -3,6 +3,7 @@
 # processes on loopback (front_door_*).
 volfarm_test(scheduler_unit_tests
   SOURCES job_store_test.cpp job_intake_test.cpp wire_test.cpp process_session_test.cpp host_pool_test.cpp
+    segment_form_test.cpp
   LIBS volfarm_scheduler TIMEOUT 120)
 
 # The live preview's parts: the shrunk frame, the throttle, the scheduler's store, farm-client's file.
