@@ -94,27 +94,39 @@ bool progressReaches(Farm& farm, const std::string& id, int done, double seconds
 
 }  // namespace
 
+// Raw segments (the default) and lossless ones (--raw-segments 0, as for a
+// job whose raw frames would pass the limit) give the same video.
 TEST(FrontDoor, AChunkedVideoIsTheSingleRunsVideo) {
-  Farm farm("video");
-  farm.start({"--chunk-frames", "10"});
-  const fs::path out = farm.dir / "fetched.mkv";
-  const std::string job = (farm.dir / "tour.xml").string();
-  writeFile(job, smallVideo());
-  const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
-  ASSERT_EQ(r.exitCode, 0) << r.err << r.out << farm.schedulerLog();
-  EXPECT_NE(r.out.find("(4 tasks)"), std::string::npos) << r.out;  // 3 chunks + assembly
-  EXPECT_NE(r.err.find("frames"), std::string::npos) << "the progress bar";
-  EXPECT_NE(r.err.find("job 1 done"), std::string::npos) << r.err;
-  const fs::path single = singleRun(farm, smallVideo(), "single.mkv");
-  expectSameStreams(out, single);
-  // The final encode sees the single run's frames in its order: the same frames, bit for bit.
-  const std::vector<farm::ImageRGB8> a = frames(out), b = frames(single);
-  ASSERT_EQ(a.size(), 30u);
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, b[i].rgb) << "frame " << i;
-  // The segments are gone, the logs stay.
-  EXPECT_FALSE(fs::exists(farm.jobFolder("1") / "tasks" / "segment-0000.mkv"));
-  EXPECT_TRUE(fs::exists(farm.jobFolder("1") / "tasks" / "task-0.log"));
+  std::vector<farm::ImageRGB8> single;
+  for (const bool raw : {true, false}) {
+    Farm farm(raw ? "video" : "video-lossless");
+    farm.start(raw ? std::vector<std::string>{"--chunk-frames", "10"}
+                   : std::vector<std::string>{"--chunk-frames", "10", "--raw-segments", "0"});
+    const fs::path out = farm.dir / "fetched.mkv";
+    const std::string job = (farm.dir / "tour.xml").string();
+    writeFile(job, smallVideo());
+    const Outcome r = farm.client({"submit", job, "--fetch", out.string()});
+    ASSERT_EQ(r.exitCode, 0) << r.err << r.out << farm.schedulerLog();
+    EXPECT_NE(r.out.find("(4 tasks)"), std::string::npos) << r.out;  // 3 chunks + assembly
+    EXPECT_NE(r.err.find("frames"), std::string::npos) << "the progress bar";
+    EXPECT_NE(r.err.find("job 1 done"), std::string::npos) << r.err;
+    EXPECT_EQ(farm.schedulerLog().find("lossless segment") != std::string::npos, !raw) << farm.schedulerLog();
+    const std::string taskLog = readFile(farm.jobFolder("1") / "tasks" / "task-0.log");
+    EXPECT_NE(taskLog.find(raw ? "raw yuv420p" : "lossless RGB H.264"), std::string::npos) << taskLog;
+    if (raw) {
+      const fs::path singleFile = singleRun(farm, smallVideo(), "single.mkv");
+      expectSameStreams(out, singleFile);
+      single = frames(singleFile);
+    }
+    // The final encode sees the single run's frames in its order: the same frames, bit for bit.
+    const std::vector<farm::ImageRGB8> a = frames(out);
+    ASSERT_EQ(a.size(), 30u);
+    ASSERT_EQ(a.size(), single.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].rgb, single[i].rgb) << "frame " << i << (raw ? " (raw)" : " (lossless)");
+    // The segments are gone, the logs stay.
+    EXPECT_FALSE(fs::exists(farm.jobFolder("1") / "tasks" / "segment-0000.mkv"));
+    EXPECT_TRUE(fs::exists(farm.jobFolder("1") / "tasks" / "task-0.log"));
+  }
 }
 
 // --assembly-overlap (the default): the final encode starts once the first
