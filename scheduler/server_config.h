@@ -41,12 +41,14 @@ struct ServerConfig {
   double taskSeconds = 60;
   double samplesPerSecond = 20e6;  // per rank, for the automatic chunk size
   std::string videoAssembly = "encode";
+  // encode: segments are raw yuv420p while a job's frames take at most this
+  // many bytes raw (and the disk has room), else lossless RGB H.264 (segment_form.h).
+  std::string rawSegments = "2G";
   // encode: the assembly starts with the first segment and encodes each one as
   // it comes, beside the later chunks (holding no rank); false: after the last.
-  // Default: on where the render tasks do not run on this machine's cores
-  // (Slurm, --hosts), off under the local launcher here, where the encode's
-  // CPU slowed the chunks more than it saved (docs/scheduler.md, "Assembly").
-  bool assemblyOverlap = false;
+  // Default on: with raw segments it is one task's own encode, beside the
+  // render as in one task (docs/scheduler.md, "Assembly").
+  bool assemblyOverlap = true;
   bool assemblyOverlapGiven = false;
   int64_t maxMessageBytes = 16 << 20;
   int64_t maxPixels = 8192LL * 8192;

@@ -1,5 +1,7 @@
 #include "worker/serve/session_memory.h"
 
+#include "worker/compositing/mpi_waiting.h"
+
 #include <algorithm>
 #include <fstream>
 #include <map>
@@ -36,6 +38,9 @@ PeakMemory peakMemory() {
 }
 
 uint64_t nodePeakMemoryBytes(MPI_Comm comm) {
+  // After a task the other ranks wait here while rank 0 closes its file and
+  // reports: asleep (mpi_waiting.h), then the collectives below find everyone.
+  barrier(true, comm);
   MPI_Comm node;
   MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
   const PeakMemory mine = peakMemory();
