@@ -30,7 +30,6 @@
 #include "farm/shading/light.h"
 #include "farm/shading/light_volume.h"
 #include "farm/surfaces/surface_scene.h"
-#include "farm/transfer/segment_table.h"
 #include "farm/transfer/transfer_table.h"
 
 namespace farm::march {
@@ -86,15 +85,8 @@ struct PointClassify {
 struct PreIntegratedClassify {
   const TransferTable* tf;
   const PreIntegratedTable* pre;
-  // Non-null: the loop reads whole pieces whose ends lie in [0, 1] from
-  // Engel's 2-D table of the step's segments (segment_table.h).
-  const SegmentTable* segments = nullptr;
   static constexpr bool kPreIntegrated = true;
-  // A lookup between the 2-D table's entries reads segments up to an entry beyond its ends.
-  bool transparent(float x0, float x1) const {
-    const float w = segments ? segments->entryWidth() : 0.0f;
-    return tf->transparentOver(x0 - w, x1 + w);
-  }
+  bool transparent(float x0, float x1) const { return tf->transparentOver(x0, x1); }
   // The scalar segment, for pieces cut by an interval's ends (libm's expm1).
   StepSample at(const PieceValues& v, double fraction) const {
     const PreIntegratedTable::Segment seg = pre->segment(v.xf, v.xb, pre->step() * fraction);

@@ -263,32 +263,6 @@ struct Classification {
     const VL i4 = hn::ShiftLeft<2>(i);
     for (int k = 0; k < 8; ++k) e[k] = W::gather(table + k, i4);
   }
-  // SegmentTable::lookup over the lanes: premultiplied colour and opacity,
-  // each the bilinear blend of entries (i, j), (i, j + 1), (i + 1, j), (i + 1,
-  // j + 1), read as two 64-bit pairs per plane.
-  static HWY_INLINE void segmentLookup(const SegmentTable& t, VF xf, VF xb, VF& r, VF& g, VF& b, VF& a) {
-    const DF df;
-    const typename W::DI di;
-    const int res = t.resolution();
-    const VF one = hn::Set(df, 1.0f), top = hn::Set(df, float(res - 1));
-    const auto axis = [&](VF x, VI& i, VF& u) {
-      const VF c = hn::Mul(hn::IfThenElseZero(x > hn::Zero(df), hn::IfThenElse(x < one, x, one)), top);  // NaN -> 0
-      i = hn::Min(hn::ConvertTo(di, c), hn::Set(di, res - 2));
-      u = hn::Sub(c, hn::ConvertTo(df, i));
-    };
-    VI i, j;
-    VF u, v;
-    axis(xf, i, u), axis(xb, j, v);
-    const VI e0 = hn::Add(hn::Mul(i, hn::Set(di, res)), j), e1 = hn::Add(e0, hn::Set(di, res));
-    const auto blend = [&](const float* p) {
-      VF p00, p01, p10, p11;
-      W::gatherPair(p, e0, p00, p01);
-      W::gatherPair(p, e1, p10, p11);
-      const VF lo = hn::Add(p00, hn::Mul(hn::Sub(p01, p00), v)), hi = hn::Add(p10, hn::Mul(hn::Sub(p11, p10), v));
-      return hn::Add(lo, hn::Mul(hn::Sub(hi, lo), u));
-    };
-    r = blend(t.plane(0)), g = blend(t.plane(1)), b = blend(t.plane(2)), a = blend(t.plane(3));
-  }
   // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0;
   // of the depth's float value, in float: every lane at once, at half the
   // cost of expm1 in double (a float opacity is what a point sample has).
@@ -451,36 +425,8 @@ class ColourLanes {
     Doubles alpha;     // its opacity
     VF cr, cg, cb;     // straight colour (shading)
     if constexpr (Model::kPreIntegrated) {
-     const VF xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
-     if (cls.segments) {
-      // Engel's 2-D table: the bilinear blend of four whole segments; pieces
-      // with an end outside [0, 1] (where the table clamps) exactly, per lane.
-      VF a;
-      C::segmentLookup(*cls.segments, xf, xb, r, g, b, a);
-      const VF zf = hn::Zero(df), one = hn::Set(df, 1.0f);
-      const MF inside = hn::And(hn::And(xf >= zf, xf <= one), hn::And(xb >= zf, xb <= one));
-      const uint32_t outside = sample & ~W::bitsOf(df, inside) & ~ends;
-      a = hn::IfThenElseZero(sm, a);
-      if (outside) {
-        HWY_ALIGN float rs[N], gs[N], bs[N], as[N];
-        hn::Store(r, df, rs), hn::Store(g, df, gs), hn::Store(b, df, bs), hn::Store(a, df, as);
-        for (uint32_t e = outside; e; e &= e - 1) {
-          const size_t l = W::lowestLane(e);
-          const StepSample q = cls.at({P.x[l], P.xf[l], P.xb[l]}, 1.0);
-          rs[l] = q.r, gs[l] = q.g, bs[l] = q.b, as[l] = float(q.alpha);
-        }
-        r = hn::Load(df, rs), g = hn::Load(df, gs), b = hn::Load(df, bs), a = hn::Load(df, as);
-      }
-      alpha = W::toDoubles(a);
-      if constexpr (Model::kShaded) {
-        // The straight colour of the premultiplied blend.
-        const MF seen = a > zf;
-        const VF inv = hn::Div(one, hn::IfThenElse(seen, a, one));
-        cr = hn::IfThenElseZero(seen, hn::Mul(r, inv)), cg = hn::IfThenElseZero(seen, hn::Mul(g, inv));
-        cb = hn::IfThenElseZero(seen, hn::Mul(b, inv));
-      }
-     } else {
       const double voxels = cls.pre->step();
+      const VF xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
       Doubles sr, sg, sb, depth;
       for (size_t h = 0; h < kHalves; ++h) {
         const MD hm = W::halfMask(h, sample);
@@ -493,7 +439,6 @@ class ColourLanes {
       cr = W::toFloats(sr), cg = W::toFloats(sg), cb = W::toFloats(sb);
       // StepSample{float(colour * a)}
       r = premultiplied(cr, alpha), g = premultiplied(cg, alpha), b = premultiplied(cb, alpha);
-     }
     } else {
       const typename C::Entry e = C::entryOf(x, sm);
       r = C::lerped(tables_.colour[0].data(), e);

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -300,12 +299,7 @@ R withPipeline(const Choice& c, F&& f) {
 
 template <class Classify>
 Classify classifyOf(const TransferTable& tf) {
-  if constexpr (Classify::kPreIntegrated) {
-    const PreIntegratedTable& pre = preIntegrationOf(tf);
-    // Measurement switch (issue 24): Engel's 2-D table against the prefix table.
-    static const bool engel = std::getenv("VOLFARM_SEGMENT_TABLE") != nullptr;
-    return {&tf, &pre, engel ? &pre.segments() : nullptr};
-  }
+  if constexpr (Classify::kPreIntegrated) return {&tf, &preIntegrationOf(tf)};
   else return {&tf};
 }
 

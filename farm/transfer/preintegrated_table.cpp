@@ -1,6 +1,5 @@
 #include "farm/transfer/preintegrated_table.h"
 
-#include "farm/transfer/segment_table.h"
 #include "farm/transfer/transfer_table.h"
 
 namespace farm {
@@ -30,13 +29,6 @@ PreIntegratedTable::PreIntegratedTable(const TransferTable& tf) : dt_(tf.step())
     next[2] = e[2] + 0.5 * (t0 * c0.g + t1 * c1.g) * h;
     next[3] = e[3] + 0.5 * (t0 * c0.b + t1 * c1.b) * h;
   }
-}
-
-PreIntegratedTable::~PreIntegratedTable() = default;
-
-const SegmentTable& PreIntegratedTable::segments() const {
-  std::call_once(segmentsOnce_, [this] { segments_ = std::make_unique<const SegmentTable>(*this); });
-  return *segments_;
 }
 
 Color PreIntegratedTable::colorAt(float x) const {

@@ -23,8 +23,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <memory>
-#include <mutex>
 #include <vector>
 
 #include "farm/core/vec.h"
@@ -32,16 +30,12 @@
 namespace farm {
 
 class TransferTable;
-class SegmentTable;
 
 class PreIntegratedTable {
  public:
   static constexpr int kEntries = 4096;  // TransferTable::kEntries
 
   explicit PreIntegratedTable(const TransferTable& tf);
-  ~PreIntegratedTable();
-  PreIntegratedTable(const PreIntegratedTable&) = delete;
-  PreIntegratedTable& operator=(const PreIntegratedTable&) = delete;
 
   double step() const { return dt_; }
 
@@ -73,10 +67,6 @@ class PreIntegratedTable {
   // 4 i, so that entries i and i + 1 are one 64-byte load.
   const double* prefix() const { return prefix_.data(); }
 
-  // Engel, Kraus and Ertl's 2-D table of this step's whole segments
-  // (segment_table.h): built on first use, then kept with this table.
-  const SegmentTable& segments() const;
-
   // Below this |x_b - x_f| a segment counts as constant (far below one entry, 2.4e-4).
   static constexpr double kDegenerate = 1.0 / (1 << 22);
 
@@ -99,8 +89,6 @@ class PreIntegratedTable {
   double dt_;
   std::vector<double> prefix_;  // (P, Kr, Kg, Kb) per entry
   std::vector<Color> straight_;
-  mutable std::once_flag segmentsOnce_;
-  mutable std::unique_ptr<const SegmentTable> segments_;
 };
 
 }  // namespace farm
