@@ -1,6 +1,5 @@
 #include "farm/volume/gradient_bricks.h"
 
-#include <sys/mman.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -39,21 +38,6 @@ int exponentOf(float m) {
   int e = k - 8;
   if (double(m) * powerOfTwo(-e) >= 255.5) ++e;
   return e;
-}
-
-// Asks Linux for 2 MiB pages under the 2 MiB-aligned part of [p, p + bytes)
-// (transparent huge pages, "madvise" mode): the build's first writes then
-// fault once per 2 MiB instead of 512 times (the kernel's page set-up was 0.23
-// of the channel's 0.79 s build on Marschner-Lobb 256^3, perf), and the march's
-// gathers miss the TLB less. Only advice: without it, 4 KiB pages as before.
-void adviseHugePages(const void* p, size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
-  const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
-#else
-  (void)p, (void)bytes;
-#endif
 }
 
 }  // namespace
@@ -123,10 +107,7 @@ GradientBricks::GradientBricks(const BrickVolume& v) : grid_(v.brickGrid()) {
         if (near) candidates.push_back({x, y, z});
       }
   ids_.assign(size_t(grid_.volume()), -1);
-  std::vector<float> all;  // the words' bits
-  all.reserve(candidates.size() * kBrickFloats);  // not yet touched
-  adviseHugePages(all.data(), all.capacity() * sizeof(float));
-  all.resize(candidates.size() * kBrickFloats);
+  std::vector<float> all(candidates.size() * kBrickFloats);  // the words' bits
   std::vector<uint8_t> nonZero(candidates.size(), 0);
   const float background = info.background;
   const float* const pool = v.pool();
