@@ -381,7 +381,9 @@ class PacketMarcher {
                                  typename ModelLanes::Regs& R) {
     const DF df;
     n.samples += W::count(pending_);
-    const auto gradientAt = [&](uint32_t lit, VF& gx, VF& gy, VF& gz) {
+    // Inlined too: with the channel's gathers in it GCC kept it out of line
+    // (61 copies in farm-render, ~18 % of the shaded orbit's samples in them).
+    const auto gradientAt = [&](uint32_t lit, VF& gx, VF& gy, VF& gz) __attribute__((always_inline)) {
       (void)lit, (void)G;
       if (kChannel && gradient() == Gradient::Precomputed) {
         fetch_.channelGradient(G.gbase, Fetch::cellsOf(hn::Load(df, P.px), hn::Load(df, P.py), hn::Load(df, P.pz)), lit,
