@@ -97,6 +97,7 @@ struct SessionLauncher::State {
     std::set<std::string> datasets;  // of the tasks it ran (its ranks hold their steps)
     int ranks = 0, tasksDone = 0;
     uint64_t heldBytes = 0, nodePeakBytes = 0;
+    uint64_t startPeakBytes = 0;  // its figure before its first task (what a new session costs)
     std::map<std::string, int> nodes;  // its ranks on each node (under Slurm: once it runs)
     // Under Slurm until it runs: the nodes it may land on, each with the most ranks it may get there.
     std::map<std::string, int> mayLandOn;
@@ -167,9 +168,10 @@ struct SessionLauncher::State {
                      m.beat().node_peak_bytes() >> 20, s.tasksDone == 0 ? "at its start" : "in its last task", s.ranks,
                      s.tasksDone);
       }
-      if (s.tasksDone == 0)
+      if (s.tasksDone == 0) {
+        s.startPeakBytes = std::max(s.startPeakBytes, m.beat().node_peak_bytes());
         learnStart(s);
-      else if (budget)
+      } else if (budget && !s.nodes.empty())  // under Slurm only once placed: its ranks per node divide the figure
         budget->learn(budgetKeyOf(s.shape, s.datasets), mostRanksOnANode(s), s.tasksDone, m.beat().node_peak_bytes());
       if (s.pending && m.beat().running_task() == s.pending->task()) {
         s.pending.reset();  // taken
@@ -252,14 +254,15 @@ struct SessionLauncher::State {
   // What a rank costs at a session's start, for the budget's charge of new
   // sessions: its figure at its start over its ranks on that node, so only
   // once those are known (under Slurm once it is placed: housekeeping calls
-  // this then, as the session's first beat may come before Slurm's record).
+  // this then, as the session's first beat, even its first task's end, may
+  // come before Slurm's record).
   void learnStart(Session& s) {
-    if (!budget || s.startLearnt || s.nodes.empty() || s.tasksDone > 0 || s.nodePeakBytes == 0) return;
+    if (!budget || s.startLearnt || s.nodes.empty() || s.startPeakBytes == 0) return;
     s.startLearnt = true;
     const int ranks = mostRanksOnANode(s);
-    budget->learn(budgetKeyOf(s.shape, s.datasets), ranks, 0, s.nodePeakBytes);
+    budget->learn(budgetKeyOf(s.shape, s.datasets), ranks, 0, s.startPeakBytes);
     spdlog::info("session {}: a rank costs {} MiB at a session's start ({} MiB on a node of {} of its ranks)", s.id,
-                 (s.nodePeakBytes / uint64_t(ranks)) >> 20, s.nodePeakBytes >> 20, ranks);
+                 (s.startPeakBytes / uint64_t(ranks)) >> 20, s.startPeakBytes >> 20, ranks);
   }
 
   // What the budget learns a session's use under: its shape and every dataset
