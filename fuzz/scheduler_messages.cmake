@@ -20,7 +20,7 @@ volfarm_fuzz_library(fuzz_scheduler
           scheduler/client_service.cpp scheduler/dispatcher.cpp scheduler/job_store.cpp scheduler/job_intake.cpp
           scheduler/job_plan.cpp scheduler/job_status.cpp scheduler/sqlite_db.cpp scheduler/local_launcher.cpp
           scheduler/process_session.cpp scheduler/host_pool.cpp scheduler/task_accuracy.cpp scheduler/job_previews.cpp
-          scheduler/segment_form.cpp
+          scheduler/segment_form.cpp scheduler/sessions/session_budget.cpp
           farm/accuracy/output_accuracy.cpp farm/accuracy/quality_setting.cpp farm/accuracy/image_error.cpp farm/image/image.cpp
   DEPS pugixml::pugixml TBB::tbb protobuf::libprotobuf SQLite::SQLite3 spdlog::spdlog CLI11::CLI11 cppzmq PkgConfig::SODIUM)
 protobuf_generate(TARGET fuzz_scheduler PROTOS ${PROJECT_SOURCE_DIR}/proto/volfarm.proto
