@@ -39,28 +39,35 @@ void waitUntil(bool sleepy, Done done) {
     if (sleepy && MPI_Wtime() - start > kSpinSeconds) std::this_thread::sleep_for(std::chrono::microseconds(20));
 }
 
-inline void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
+// MPI_Waitall, waiting as above.
+inline void waitAllRequests(bool sleepy, int count, MPI_Request* requests, MPI_Status* statuses) {
   waitUntil(sleepy, [&] {
     int flag = 0;
-    checkMpi(MPI_Testall(int(requests.size()), requests.data(), &flag, statuses), "MPI_Testall");
+    checkMpi(MPI_Testall(count, requests, &flag, statuses), "MPI_Testall");
     return flag != 0;
   });
 }
+inline void waitAllRequests(bool sleepy, std::vector<MPI_Request>& requests, MPI_Status* statuses) {
+  waitAllRequests(sleepy, int(requests.size()), requests.data(), statuses);
+}
 
 // One request, waiting as above.
-inline void waitRequest(bool sleepy, MPI_Request& request) {
+inline void waitRequest(bool sleepy, MPI_Request& request) { waitAllRequests(sleepy, 1, &request, MPI_STATUSES_IGNORE); }
+
+// MPI_Probe, waiting as above.
+inline void probe(bool sleepy, int source, int tag, MPI_Comm comm, MPI_Status& status) {
   waitUntil(sleepy, [&] {
     int flag = 0;
-    checkMpi(MPI_Test(&request, &flag, MPI_STATUS_IGNORE), "MPI_Test");
+    checkMpi(MPI_Iprobe(source, tag, comm, &flag, &status), "MPI_Iprobe");
     return flag != 0;
   });
 }
 
 // MPI_Barrier, waiting as above.
 inline void barrier(bool sleepy, MPI_Comm comm) {
-  std::vector<MPI_Request> request(1, MPI_REQUEST_NULL);
-  checkMpi(MPI_Ibarrier(comm, &request[0]), "MPI_Ibarrier");
-  waitAllRequests(sleepy, request, MPI_STATUSES_IGNORE);
+  MPI_Request request = MPI_REQUEST_NULL;
+  checkMpi(MPI_Ibarrier(comm, &request), "MPI_Ibarrier");
+  waitRequest(sleepy, request);
 }
 
 // Adds the wall time of its scope to `sum`.

@@ -35,12 +35,7 @@ void FrameOutbox::dropTaken() {
 
 void FrameOutbox::finish() {
   // Asleep: the receiver takes them after its own last frame (mpi_waiting.h).
-  for (InFlight& s : sends_)
-    waitUntil(true, [&] {
-      int done = 0;
-      MPI_Testall(2, s.requests, &done, MPI_STATUSES_IGNORE);
-      return done != 0;
-    });
+  for (InFlight& s : sends_) waitAllRequests(true, 2, s.requests, MPI_STATUSES_IGNORE);
   sends_.clear();
 }
 
@@ -54,11 +49,7 @@ std::optional<MailedFrame> FrameInbox::poll() {
 
 MailedFrame FrameInbox::wait() {
   MPI_Status st;
-  int arrived = 0;
-  waitUntil(true, [&] {  // the others' last frames: asleep (mpi_waiting.h)
-    MPI_Iprobe(MPI_ANY_SOURCE, kHeaderTag, comm_, &arrived, &st);
-    return arrived != 0;
-  });
+  probe(true, MPI_ANY_SOURCE, kHeaderTag, comm_, st);  // the others' last frames: asleep (mpi_waiting.h)
   return receive(st.MPI_SOURCE);
 }
 

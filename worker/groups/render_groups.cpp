@@ -81,14 +81,12 @@ class FrameServer {
     while (remoteRoots_ > 0) {
       int flag = 0;
       MPI_Status status;
-      const auto arrived = [&] {
+      if (block) {
+        probe(true, MPI_ANY_SOURCE, kRequestTag, world_, status);  // the others' last frames: asleep
+        flag = 1;
+      } else {
         MPI_Iprobe(MPI_ANY_SOURCE, kRequestTag, world_, &flag, &status);
-        return flag != 0;
-      };
-      if (block)
-        waitUntil(true, arrived);  // the others' last frames: asleep (mpi_waiting.h)
-      else
-        arrived();
+      }
       if (!flag) return;
       int group = 0;
       MPI_Recv(&group, 1, MPI_INT, status.MPI_SOURCE, kRequestTag, world_, MPI_STATUS_IGNORE);
