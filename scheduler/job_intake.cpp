@@ -70,7 +70,6 @@ Intake acceptJob(const pb::SubmitRequest& request, const ServerConfig& config, i
   settings.ranks = request.ranks_per_task() > 0 ? std::min(request.ranks_per_task(), config.ranks) : config.ranksPerTask;
   settings.taskSeconds = config.taskSeconds;
   settings.samplesPerSecond = config.samplesPerSecond;
-  settings.losslessSegments = config.videoAssembly == "encode";
   try {
     in.plan = request.estimate() ? planEstimate(j, settings, request.estimate_json()) : planJob(j, settings);
   } catch (const std::exception& e) {

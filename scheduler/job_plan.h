@@ -27,7 +27,6 @@ struct PlanSettings {
   int ranks = 2;  // per render task
   double taskSeconds = 60;
   double samplesPerSecond = 20e6;
-  bool losslessSegments = true;  // video: lossless RGB H.264 segments for a final encode, else H.264 for concatenation
 };
 
 struct JobPlan {

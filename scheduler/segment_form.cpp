@@ -1,9 +1,11 @@
 #include "scheduler/segment_form.h"
 
+#include "farm/video/video_encoder.h"
+
 namespace scheduler {
 
 uint64_t rawFrameBytes(int width, int height, int frames) {
-  return uint64_t(width) * uint64_t(height) * 3 / 2 * uint64_t(frames > 0 ? frames : 0);
+  return uint64_t(farm::yuv420pBytes(width, height)) * uint64_t(frames > 0 ? frames : 0);
 }
 
 std::string segmentCodec(const std::string& assembly, int width, int height, int jobFrames, int taskFrames,
