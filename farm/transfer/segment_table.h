@@ -6,6 +6,8 @@
 // blend, where the prefix table takes two rows per end, a division and an
 // exponential. The price is the blend's error near sharp transfer functions
 // and R^2 entries per transfer function (docs/benchmarks.md, "Pre-integration").
+// Not in the marcher: measured there and taken out (docs/rendering.md,
+// "Pre-integration"); bench_preintegration builds and times it.
 #pragma once
 
 #include <cstddef>
@@ -20,9 +22,8 @@ class SegmentTable {
   static constexpr int kResolution = 512;
   explicit SegmentTable(const PreIntegratedTable& pre, int resolution = kResolution);
 
-  int resolution() const { return r_; }
   // Plane c (0-2: premultiplied r, g, b; 3: opacity) of R x R floats, entry
-  // (f, b) at f R + b: entries (f, b) and (f, b + 1) are one 64-bit pair.
+  // (f, b) at f R + b.
   const float* plane(int c) const { return planes_.data() + size_t(c) * size_t(r_) * size_t(r_); }
   size_t bytes() const { return planes_.size() * sizeof(float); }
 
@@ -33,7 +34,7 @@ class SegmentTable {
     i = int(c) < r_ - 2 ? int(c) : r_ - 2;
     u = c - float(i);
   }
-  // The bilinear lookup of the segment from xf to xb: (r, g, b, opacity), as the marcher's lanes take it.
+  // The bilinear lookup of the segment from xf to xb: (r, g, b, opacity).
   void lookup(float xf, float xb, float out[4]) const {
     int i, j;
     float u, v;
@@ -45,9 +46,6 @@ class SegmentTable {
       out[c] = lo + (hi - lo) * u;
     }
   }
-  // One entry's width in normalised value: a lookup between entries reads
-  // the segments of values up to this far beyond its own ends.
-  float entryWidth() const { return 1.0f / float(r_ - 1); }
 
  private:
   int r_;
