@@ -49,7 +49,9 @@ int stripedAgainstWhole(const JobSpec& job, const OrbitView& view, float time, i
   const bool none = req.only.empty();
   if (none) req.only.push_back({});
   const PartialImage striped = worker::gatherStripes(MPI_COMM_WORLD, alone.render(req));
-  if (none) EXPECT_EQ(alone.stats().rays, 0u) << "rank " << farmtest::rankOf() << " has no stripe, yet marched";
+  if (none) {
+    EXPECT_EQ(alone.stats().rays, 0u) << "rank " << farmtest::rankOf() << " has no stripe, yet marched";
+  }
   int differ = 0;
   if (farmtest::rankOf() == 0) {
     EXPECT_GT(whole.occupiedRect().area(), 0) << "the view must show something";
