@@ -50,29 +50,27 @@ SegmentStream segmentStream(const std::string& segment, const JobSpec& job, Vide
 
 // The frames of an Encode segment into `encoder`, as the encoder's own input:
 // a raw segment's as they are stored, a lossless one's decoded to RGB.
-void encodeSegment(VideoEncoder& encoder, const std::string& segment, bool raw, ProgressMeter& meter) {
-  if (raw) {
-    RawFrameReader reader(segment);
-    std::vector<uint8_t> frame;
-    while (reader.next(frame)) {
-      try {
-        encoder.addYuv420(frame.data(), frame.size());
-      } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(segment + ": " + e.what());
-      }
-      meter.advance();
-    }
-    return;
-  }
-  VideoFrameReader reader(segment);
-  ImageRGB8 frame;
+// Gives each frame of `reader` to `add`, naming the segment in the encoder's complaint.
+template <class Reader, class Frame, class Add>
+void addFrames(Reader&& reader, Frame& frame, const std::string& segment, ProgressMeter& meter, Add add) {
   while (reader.next(frame)) {
     try {
-      encoder.addFrame(frame);
+      add(frame);
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(segment + ": " + e.what());
     }
     meter.advance();
+  }
+}
+
+void encodeSegment(VideoEncoder& encoder, const std::string& segment, bool raw, ProgressMeter& meter) {
+  if (raw) {
+    std::vector<uint8_t> frame;
+    addFrames(RawFrameReader(segment), frame, segment, meter,
+              [&](const std::vector<uint8_t>& f) { encoder.addYuv420(f.data(), f.size()); });
+  } else {
+    ImageRGB8 frame;
+    addFrames(VideoFrameReader(segment), frame, segment, meter, [&](const ImageRGB8& f) { encoder.addFrame(f); });
   }
 }
 
