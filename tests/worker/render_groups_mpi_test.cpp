@@ -1,5 +1,6 @@
 // Render groups: sizes from memory, and the dynamic frame queue renders every
-// frame exactly once, with a faster group taking more frames.
+// frame exactly once, with a faster group taking more frames, and no group
+// waiting for world rank 0 to begin.
 #include "worker/groups/node_memory.h"
 #include "worker/groups/render_groups.h"
 
@@ -7,6 +8,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <utility>
 #include <chrono>
 #include <thread>
 
@@ -121,5 +123,66 @@ TEST(RenderGroups, FasterGroupTakesMoreFrames) {
     for (int g = 1; g < groups.groupCount(); ++g) {
       EXPECT_GT(s.framesByGroup[size_t(g)].size(), 2 * s.framesByGroup[0].size()) << "group " << g;
     }
+  }
+}
+
+TEST(RenderGroups, FewerFramesThanGroupsAreEachRenderedOnce) {
+  RenderGroups groups(MPI_COMM_WORLD, 1);
+  for (int frames = 0; frames <= groups.groupCount() + 1; ++frames) {
+    const FrameQueueResult r = runFrameQueue(groups, frames, [&](const FrameContext& ctx) { work(ctx, 1); });
+    expectEveryFrameOnce(r, frames, groups.groupCount());
+  }
+}
+
+// At a chunk's start world rank 0 checks and renders its first frame without
+// polling the queue (the renderer's frame is one call): every other group root
+// must begin its own first frame meanwhile, not wait for rank 0's grant. Rank
+// 0's first frame here ends only when every other root has begun a frame (or
+// after 5 s, which fails the test).
+TEST(RenderGroups, EveryGroupBeginsWithoutWaitingForRankZero) {
+  if (worldSize() < 2) GTEST_SKIP() << "needs two groups";
+  RenderGroups groups(MPI_COMM_WORLD, 1);  // frame-parallel: every rank a root
+  MPI_Comm word;  // "I have begun", apart from the queue's messages
+  MPI_Comm_dup(MPI_COMM_WORLD, &word);
+  const int others = groups.groupCount() - 1;
+  int heard = 0, sent = 0;
+  bool first = true;
+  double waited = 0;
+  const FrameQueueResult r = runFrameQueue(groups, 4 * groups.groupCount(), [&](const FrameContext&) {
+    if (!std::exchange(first, false)) return;
+    if (worldRank() != 0) {
+      int me = worldRank();
+      MPI_Send(&me, 1, MPI_INT, 0, 0, word), ++sent;
+      return;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    while (heard < others && std::chrono::steady_clock::now() - start < std::chrono::seconds(5)) {
+      int flag = 0;
+      MPI_Iprobe(MPI_ANY_SOURCE, 0, word, &flag, MPI_STATUS_IGNORE);
+      if (!flag) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
+      int who = 0;
+      MPI_Recv(&who, 1, MPI_INT, MPI_ANY_SOURCE, 0, word, MPI_STATUS_IGNORE);
+      ++heard;
+    }
+    waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  });
+  // The words that came after rank 0's wait, so none is left behind.
+  int allSent = 0;
+  MPI_Reduce(&sent, &allSent, 1, MPI_INT, MPI_SUM, 0, word);
+  for (int n = heard; worldRank() == 0 && n < allSent; ++n) {
+    int who = 0;
+    MPI_Recv(&who, 1, MPI_INT, MPI_ANY_SOURCE, 0, word, MPI_STATUS_IGNORE);
+  }
+  MPI_Comm_free(&word);
+  expectEveryFrameOnce(r, 4 * groups.groupCount(), groups.groupCount());
+  if (worldRank() != 0) return;
+  EXPECT_EQ(heard, others) << "rank 0 waited " << waited << " s in its first frame for the other roots to begin";
+  EXPECT_LT(waited, 4.0);
+  for (int g = 0; g < groups.groupCount(); ++g) {
+    ASSERT_FALSE(r.framesByGroup[size_t(g)].empty()) << "group " << g;
+    EXPECT_EQ(r.framesByGroup[size_t(g)].front(), g) << "group " << g << "'s first frame";
   }
 }

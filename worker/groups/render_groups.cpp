@@ -67,11 +67,23 @@ RenderGroups::~RenderGroups() {
 
 namespace {
 
-// The queue on world rank 0: hands out frame numbers, one -1 per remote root.
+// Group g's first frame is frame g, its own without asking (kNoMoreFrames when
+// there are fewer frames than groups): at a queue's start rank 0 is not
+// polling yet (it is in its own first frame, whose check comes first), so a
+// root that asked for its first frame would wait for all of that. The
+// queue hands out the frames after them.
+int firstFrameOf(int group, int frameCount) { return group < frameCount ? group : kNoMoreFrames; }
+
+// The queue on world rank 0: hands out frame numbers after the groups' first
+// ones, one -1 per remote root.
 class FrameServer {
  public:
-  FrameServer(MPI_Comm world, int frameCount, int remoteRoots)
-      : world_(world), frameCount_(frameCount), remoteRoots_(remoteRoots), thread_(std::this_thread::get_id()) {}
+  FrameServer(MPI_Comm world, int frameCount, int groups)
+      : world_(world),
+        frameCount_(frameCount),
+        remoteRoots_(groups - 1),
+        next_(std::min(groups, frameCount)),
+        thread_(std::this_thread::get_id()) {}
 
   int takeLocal() { return next_ < frameCount_ ? next_++ : kNoMoreFrames; }
 
@@ -99,7 +111,7 @@ class FrameServer {
 
  private:
   MPI_Comm world_;
-  int frameCount_, remoteRoots_, next_ = 0;
+  int frameCount_, remoteRoots_, next_;
   std::thread::id thread_;
 };
 
@@ -139,29 +151,31 @@ FrameQueueResult runFrameQueue(const RenderGroups& groups, int frameCount,
   ctx.poll = [] {};
 
   if (groups.worldRank() == 0) {
-    FrameServer server(world, frameCount, groups.groupCount() - 1);
+    FrameServer server(world, frameCount, groups.groupCount());
     ctx.poll = [&server] { server.serve(false); };
-    for (;;) {
-      server.serve(false);
-      int frame = server.takeLocal();
+    for (int frame = firstFrameOf(0, frameCount);;) {
       MPI_Bcast(&frame, 1, MPI_INT, 0, groups.group());
       if (frame == kNoMoreFrames) break;
       ctx.frame = frame;
       renderFrame(ctx);
       result.myFrames.push_back(frame);
+      server.serve(false);
+      frame = server.takeLocal();
     }
     server.serve(true);
   } else if (groups.isGroupRoot()) {
     FrameRequest request(world, groups.groupIndex());
-    request.post();
+    request.post();  // for the frame after its first: answered while it renders that one
+    int frame = firstFrameOf(groups.groupIndex(), frameCount);
+    if (frame == kNoMoreFrames) frame = request.wait();  // none of its own: the queue says there are none
     for (;;) {
-      int frame = request.wait();
-      if (frame != kNoMoreFrames) request.post();  // ask for the next one now: it arrives while we render
       MPI_Bcast(&frame, 1, MPI_INT, 0, groups.group());
       if (frame == kNoMoreFrames) break;
       ctx.frame = frame;
       renderFrame(ctx);
       result.myFrames.push_back(frame);
+      frame = request.wait();
+      if (frame != kNoMoreFrames) request.post();  // ask for the next one now: it arrives while we render
     }
   } else {
     for (;;) {

@@ -70,9 +70,11 @@ struct FrameQueueResult {
 
 // Renders frames 0..frameCount-1, each exactly once, by some group; collective
 // over the world communicator. Every rank of a group calls renderFrame for the
-// same frames in the same order. Group roots ask rank 0 for their next frame
-// one frame ahead, so a request is answered while they render; rank 0 answers
-// between its own frames and whenever its renderFrame calls ctx.poll().
+// same frames in the same order. Group g starts with frame g without asking
+// (no group waits for rank 0 at the start); after it, group roots ask rank 0
+// for their next frame one frame ahead, so a request is answered while they
+// render; rank 0 answers between its own frames and whenever its renderFrame
+// calls ctx.poll().
 FrameQueueResult runFrameQueue(const RenderGroups& groups, int frameCount,
                                const std::function<void(const FrameContext&)>& renderFrame);
 
