@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -132,6 +133,9 @@ struct SessionLauncher::State {
   std::atomic<bool> stopping{false};
   std::thread thread;
   wire::WakeFd wake;  // a task's end, for the scheduler's loop
+  // The session thread's own: a task to send or a session to end (it sleeps
+  // until a message, this, or its next due resend or idle end; no polling).
+  wire::WakeFd kick;
 
   void sendTo(const Session& s, const pb::SessionControl& c) {
     if (s.routing.empty()) return;
@@ -209,10 +213,28 @@ struct SessionLauncher::State {
     sendTo(s, answer);
   }
 
+  // Seconds until the session thread has something due: a resend of a task
+  // not taken yet or of an end, an idle session's end; at most kIdleTurn.
+  double nextDue(double now) const {
+    constexpr double kIdleTurn = 0.25;  // how late an idle or held session's end may come
+    double due = kIdleTurn;
+    for (const auto& [id, s] : sessions) {
+      if (s.pending && !s.routing.empty()) due = std::min(due, s.lastSent + kResendSeconds - now);
+      if (s.state == "ending") due = std::min(due, s.endSent + kEndResendSeconds - now);
+      if (s.state == "idle" && !s.pending) due = std::min(due, s.idleSince + options.idleSeconds - now);
+    }
+    return std::max(0.001, due);
+  }
+  static constexpr double kResendSeconds = 0.25, kEndResendSeconds = 0.5;
+
   void run() {
+    double due = 0;
     while (!stopping) {
-      zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::milliseconds(5));
+      zmq::pollitem_t items[] = {{socket.handle(), 0, ZMQ_POLLIN, 0}, {nullptr, kick.fd(), ZMQ_POLLIN, 0}};
+      // Without an eventfd, every 5 ms as before.
+      const int ms = kick.fd() < 0 ? 5 : int(std::ceil(due * 1000));
+      zmq::poll(items, kick.fd() < 0 ? 1 : 2, std::chrono::milliseconds(ms));
+      if (kick.fd() >= 0 && (items[1].revents & ZMQ_POLLIN)) kick.drain();
       std::lock_guard<std::mutex> lock(mutex);
       const double now = wallNow();
       for (int n = 0; n < 100; ++n) {
@@ -224,7 +246,7 @@ struct SessionLauncher::State {
         handle(routing.to_string(), body, now);
       }
       for (auto& [id, s] : sessions) {
-        if (s.pending && !s.routing.empty() && now - s.lastSent > 0.25) {  // until a beat says it was taken
+        if (s.pending && !s.routing.empty() && now - s.lastSent >= kResendSeconds) {  // until a beat says it was taken
           pb::SessionControl c = control(0);
           *c.mutable_task() = *s.pending;
           sendTo(s, c);
@@ -241,13 +263,14 @@ struct SessionLauncher::State {
           s.state = "ending";
         }
         if (s.state == "ending" && s.endingSince == 0) s.endingSince = now;
-        if (s.state == "ending" && now - s.endSent > 0.5) {
+        if (s.state == "ending" && now - s.endSent >= kEndResendSeconds) {
           pb::SessionControl c = control(0);
           c.mutable_end()->set_reason("ended by the scheduler");
           sendTo(s, c);
           s.endSent = now;
         }
       }
+      due = nextDue(wallNow());
     }
   }
 
@@ -380,6 +403,7 @@ struct SessionLauncher::State {
                  s.id, s.ranks, s.tasksDone, s.heldBytes >> 20, s.nodePeakBytes >> 20, why);
     s.state = "ending";
     ++evicted;
+    kick.signal();  // told to end now, not at the session thread's next turn
   }
 
   std::string recordPath(int64_t id) const { return options.stateDir + "/session-" + std::to_string(id) + ".launch"; }
@@ -502,6 +526,7 @@ SessionLauncher::~SessionLauncher() {
     for (auto& [id, s] : st.sessions)
       if (s.current.empty()) s.state = "ending", idle.push_back(s.launchId);
   }
+  st.kick.signal();
   const double until = wallNow() + 3;
   const auto pace = std::chrono::duration<double>(std::max(0.05, inner_.pollSeconds()));  // Slurm: squeue once a second
   while (!idle.empty() && wallNow() < until) {
@@ -520,6 +545,7 @@ SessionLauncher::~SessionLauncher() {
     idle = still;
   }
   st.stopping = true;
+  st.kick.signal();
   st.thread.join();
   std::lock_guard<std::mutex> lock(st.mutex);
   for (auto& [id, s] : st.sessions)
@@ -652,6 +678,7 @@ std::string SessionLauncher::launch(const LaunchSpec& spec) {
   chosen->current = id;
   st.tasks[id] = {chosen->id, chosen->pending->task(), {LaunchStatus::Running, -1, ""}};
   st.writeRecord(*chosen);
+  st.kick.signal();
   return id;
 }
 

@@ -13,6 +13,8 @@
 #include <optional>
 #include <thread>
 
+#include <sys/resource.h>
+
 #include "farm/image/image_io.h"
 #include "farm/io/vdb_file.h"
 #include "proto/curve_keys.h"
@@ -435,6 +437,25 @@ TEST_F(WarmSession, ThreeDatasetsInTwoSlotsStartTwoSessionsAndEvictNone) {
   ASSERT_EQ(warm(args("image.xml", root_ / "wide.png"), "20/0"), 0);
   EXPECT_EQ(sessions_->sessionsStarted(), 3);
   EXPECT_EQ(sessions_->sessionsEvicted(), 2);
+}
+
+// An idle session costs the scheduler nothing between its beats: the session
+// thread sleeps until a message, a task to send or its next due turn, and a
+// task given to the idle session is still sent at once. (Polling every 5 ms,
+// it woke about 600 times in these 3 s.)
+TEST_F(WarmSession, AnIdleSessionDoesNotKeepTheSchedulerAwake) {
+  ASSERT_EQ(warm(args("image.xml", root_ / "first.png"), "1/0"), 0);
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);  // every thread of this process: the session thread, ZeroMQ's
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  getrusage(RUSAGE_SELF, &after);
+  const long wakeUps = after.ru_nvcsw - before.ru_nvcsw;
+  EXPECT_LT(wakeUps, 100) << "the launcher's threads slept " << wakeUps << " times in 3 s of an idle session";
+  const auto given = Clock::now();
+  ASSERT_EQ(warm(args("image.xml", root_ / "second.png"), "2/0"), 0);
+  EXPECT_LT(since(given), 20.0);
+  EXPECT_EQ(sessions_->sessionsStarted(), 1);
+  EXPECT_TRUE(readFile(root_ / "first.png") == readFile(root_ / "second.png"));
 }
 
 }  // namespace
