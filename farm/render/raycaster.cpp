@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -91,14 +92,46 @@ std::unique_ptr<BrickIntervals> visibleBrickBvh(const Access& access, const Mode
   return std::make_unique<BrickIntervals>(std::move(boxes));
 }
 
-// The larger pool of the frame's steps.
+// The frame's steps (the second null without a blend).
 template <class S>
-size_t storedBricks(const OneStep<S>& a) {
-  return a.s.v->storedBricks();
+std::array<const BrickVolume*, 2> stepsOf(const OneStep<S>& a) {
+  return {a.s.v, nullptr};
 }
 template <class S>
-size_t storedBricks(const TwoSteps<S>& a) {
-  return std::max(a.a.v->storedBricks(), a.b.v->storedBricks());
+std::array<const BrickVolume*, 2> stepsOf(const TwoSteps<S>& a) {
+  return {a.a.v, a.b.v};
+}
+// The larger pool of the frame's steps.
+template <class Access>
+size_t storedBricks(const Access& a) {
+  size_t n = 0;
+  for (const BrickVolume* v : stepsOf(a))
+    if (v) n = std::max(n, v->storedBricks());
+  return n;
+}
+
+// A shaded frame with the precomputed gradient: the gradient channel of the
+// bricks it shades (the owned bricks the brick table does not mark
+// transparent: only their pieces are classified, so only they can be lit),
+// in each step, built before any tile reads it; those built already are kept.
+template <class Access, class Model>
+void buildGradientChannel(const Frame<Access, Model>& f, const simd::PacketTables& tables, RenderStats& stats) {
+  if constexpr (Model::kShaded) {
+    if (f.model.gradient != Gradient::Precomputed) return;
+    const auto start = std::chrono::steady_clock::now();
+    const Bounds3i& o = f.s.owned;
+    std::vector<Vec3i> shaded;
+    size_t i = 0;
+    for (int z = o.lo.z; z < o.hi.z; ++z)
+      for (int y = o.lo.y; y < o.hi.y; ++y)
+        for (int x = o.lo.x; x < o.hi.x; ++x, ++i)
+          if (tables.bricks[i] != simd::PacketTables::kTransparent) shaded.push_back({x, y, z});
+    for (const BrickVolume* v : stepsOf(f.vol))
+      if (v) stats.gradientBricks += v->buildGradients(shaded);
+    stats.gradientSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  } else {
+    (void)f, (void)tables, (void)stats;
+  }
 }
 
 // Marches a ray through every pixel of `rect` (those of RenderSettings::only
@@ -112,6 +145,7 @@ void marchPixels(const Frame<Access, Model>& f, const Camera& cam, Vec3f voxelZe
   if (marcher != simd::kScalar && !simd::fits(storedBricks(f.vol))) marcher = simd::kScalar;  // 64-bit offsets
   const simd::TileMarcher<Access, Model> marchTile = simd::tileMarcher<Access, Model>(marcher);
   const simd::PacketTables tables = simd::packetTables(f);
+  buildGradientChannel(f, tables, stats);
   tbb::combinable<MarchCounters> local;
   const int ts = std::max(4, s.tileSize);
   std::vector<Rect2i> windows;  // RenderSettings::only within `rect`
@@ -324,10 +358,6 @@ PartialImage renderPartial(const FrameVolume& v, const Camera& cam, const Transf
   const Gradient gradient = s.gradient == Gradient::Trilinear && s.interpolation != Interpolation::Trilinear
                                 ? Gradient::CentralDifferences
                                 : s.gradient;
-  // The gradient channel of each step, built once (in parallel) before the tiles read it.
-  if (shade && gradient == Gradient::Precomputed)
-    for (const BrickVolume* step : {v.a, v.b})
-      if (step) step->gradients();
   PartialImage img = withPipeline<false, PartialImage>(c, [&](const auto& access, auto modelTag) {
     using M = typename decltype(modelTag)::type;
     using Classify = std::decay_t<decltype(M::cls)>;

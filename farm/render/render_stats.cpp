@@ -8,6 +8,8 @@ namespace farm {
 RenderStats& RenderStats::operator+=(const RenderStats& o) {
   MarchCounters::operator+=(o);
   overlayPixels += o.overlayPixels;
+  gradientBricks += o.gradientBricks;
+  gradientSeconds += o.gradientSeconds;
   loadSeconds += o.loadSeconds;
   renderSeconds += o.renderSeconds;
   compositeSeconds += o.compositeSeconds;
@@ -31,6 +33,7 @@ std::string RenderStats::table() const {
                 "  bricks visited         %llu\n"
                 "  bricks skipped         %llu\n"
                 "  gradients evaluated    %llu\n"
+                "  gradient bricks built  %llu (%.3f s)\n"
                 "  rays terminated early  %llu\n"
                 "  time-blended samples   %llu\n"
                 "  rays in SIMD packets   %llu\n"
@@ -47,6 +50,7 @@ std::string RenderStats::table() const {
                 "  encode    %9.3f s",
                 (unsigned long long)rays, (unsigned long long)samples, (unsigned long long)bricksVisited,
                 (unsigned long long)bricksSkipped, (unsigned long long)gradients,
+                (unsigned long long)gradientBricks, gradientSeconds,
                 (unsigned long long)raysTerminatedEarly, (unsigned long long)blendedSamples,
                 (unsigned long long)packetRays, (unsigned long long)laneSteps,
                 (unsigned long long)surfaceCalls, (unsigned long long)surfaceHits, (unsigned long long)clippedSamples,

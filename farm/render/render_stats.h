@@ -12,6 +12,11 @@ namespace farm {
 
 struct RenderStats : MarchCounters {
   uint64_t overlayPixels = 0;        // frame pixels painted by overlays (title, time label, legend)
+  // Gradient-channel bricks this renderer's frames computed (each on its first
+  // need, before the march: BrickVolume::buildGradients), per step, and the
+  // seconds it took (inside the render time).
+  uint64_t gradientBricks = 0;
+  double gradientSeconds = 0;
   double loadSeconds = 0, renderSeconds = 0, compositeSeconds = 0, encodeSeconds = 0;
   // Time steps: loaded (on demand or ahead), of which prefetched (loaded on
   // a background thread while frames rendered) and prefetched but never used;

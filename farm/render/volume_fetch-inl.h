@@ -78,14 +78,15 @@ class VolumeFetch {
     float background;
   };
 
-  // `gradients`: read the steps' gradient channels too (built before, once per step).
+  // `gradients`: read the steps' gradient channels too (the bricks the frame
+  // shades built before its march: BrickVolume::buildGradients).
   VolumeFetch(const Access& access, Vec3f centresHi, bool gradients) : hi_(centresHi) {
     alignas(64) static const float kNothingStored[GradientBricks::kBrickFloats] = {};
     for (int s = 0; s < kSteps; ++s) {
       const BrickVolume& v = *Traits::step(access, s);
       steps_[s] = {v.pool() ? v.pool() : kNothingStored, v.brickIds(), v.info().background};
       if (gradients) {
-        const GradientBricks& g = v.gradients();
+        const GradientBricks& g = v.gradientChannel();
         gradients_[s] = {g.storedBricks() ? g.pool() : kNothingStored, g.brickIds(), 0.0f};
         low_[s] = g.lowExponent();
       }

@@ -147,11 +147,29 @@ size_t BrickVolume::memoryBytes() const {
          gradientBytes_.load();
 }
 
-const GradientBricks& BrickVolume::gradients() const {
+const GradientBricks& BrickVolume::gradientChannel() const {
   std::call_once(gradientsOnce_, [this] {
     gradients_ = std::make_unique<GradientBricks>(*this);
     gradientBytes_ = gradients_->memoryBytes();
   });
+  return *gradients_;
+}
+
+size_t BrickVolume::buildGradients(const std::vector<Vec3i>& bricks) const {
+  gradientChannel();
+  const std::lock_guard<std::mutex> lock(gradientsBuild_);
+  const size_t computed = gradients_->build(*this, bricks);
+  gradientBytes_ = gradients_->memoryBytes();
+  return computed;
+}
+
+const GradientBricks& BrickVolume::gradients() const {
+  std::vector<Vec3i> all;
+  all.reserve(size_t(grid_.volume()));
+  for (int z = 0; z < grid_.z; ++z)
+    for (int y = 0; y < grid_.y; ++y)
+      for (int x = 0; x < grid_.x; ++x) all.push_back({x, y, z});
+  buildGradients(all);
   return *gradients_;
 }
 

@@ -123,9 +123,15 @@ class BrickVolume {
   // The bricks, their tables and, once built, the reach tables and the gradient channel.
   size_t memoryBytes() const;
 
-  // The gradient channel (gradient_bricks.h): built on first use, in
-  // parallel, then kept with the step. Only shaded frames with the
-  // precomputed gradient ask for it.
+  // The gradient channel (gradient_bricks.h), kept with the step: built per
+  // brick on first need. Only shaded frames with the precomputed gradient
+  // ask for it, for the bricks they shade, before their march:
+  // buildGradients adds the bricks of `bricks` not built yet (in parallel;
+  // callers are serialised) and returns how many it computed;
+  // gradientChannel() is the channel as built so far (what a march reads);
+  // gradients() builds every brick first (the whole channel).
+  size_t buildGradients(const std::vector<Vec3i>& bricks) const;
+  const GradientBricks& gradientChannel() const;
   const GradientBricks& gradients() const;
 
   // Voxel value at an integer index (background where not stored).
@@ -192,6 +198,7 @@ class BrickVolume {
   mutable std::vector<float> reach_[kBrickSize];  // per reach - 1: min, max per brick cell of the grid
   mutable std::atomic<size_t> reachBytes_{0};     // read by memoryBytes() while a frame may build them
   mutable std::once_flag gradientsOnce_;
+  mutable std::mutex gradientsBuild_;  // one build at a time
   mutable std::unique_ptr<GradientBricks> gradients_;
   mutable std::atomic<size_t> gradientBytes_{0};  // read by memoryBytes() while a frame may build them
   uint64_t nonFinite_ = 0;

@@ -6,11 +6,13 @@
 // a sparse import (unstored bricks beside stored ones); the trilinear cell's
 // slopes are an approximation, measured here against central differences.
 #include <gtest/gtest.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -75,6 +77,30 @@ Vec3f centralDifferenceOf(const BrickVolume& v, Vec3i q) {
     g[a] = (v.voxel(hi) - v.voxel(lo)) / v.info().spacing[a];
   }
   return g;
+}
+
+// The part of a volume a renderer owning the bricks `owned` loads (as
+// FrameRenderer loads it): the box's voxels and the ghost layer.
+BrickVolumePtr loadedPart(const VolumeSource& source, const Bounds3i& owned, const RenderSettings& s) {
+  const int ghost = ghostVoxels(s);
+  const auto voxelOf = [](Vec3i brick, int pad) {
+    return Vec3i{brick.x * kBrickSize + pad, brick.y * kBrickSize + pad, brick.z * kBrickSize + pad};
+  };
+  const Bounds3i voxels{voxelOf(owned.lo, -ghost), voxelOf(owned.hi, ghost)};
+  return source.load(0, voxels.intersect(source.info().voxelBounds()));
+}
+
+double residentBytes() {
+  std::ifstream in("/proc/self/status");
+  for (std::string k; in >> k;) {
+    if (k == "VmRSS:") {
+      double kb = 0;
+      in >> kb;
+      return kb * 1024;
+    }
+    std::getline(in, k);
+  }
+  return 0;
 }
 
 }  // namespace
@@ -247,19 +273,133 @@ TEST(Gradients, PartialRenderersWithTheirGhostLayerSeeTheSameGradients) {
   for (const OrbitView& view : kViews) {
     const Camera cam = makeCamera(view, whole->info(), 45, 45);
     for (const Bounds3i& owned : halves) {
-      // The loaded region as FrameRenderer loads it: the box's voxels and the ghost layer.
-      const int ghost = ghostVoxels(s);
-      const auto voxelOf = [](Vec3i brick, int pad) {
-        return Vec3i{brick.x * kBrickSize + pad, brick.y * kBrickSize + pad, brick.z * kBrickSize + pad};
-      };
-      const Bounds3i voxels{voxelOf(owned.lo, -ghost), voxelOf(owned.hi, ghost)};
-      const BrickVolumePtr part = ml->load(0, voxels.intersect(whole->info().voxelBounds()));
+      const BrickVolumePtr part = loadedPart(*ml, owned, s);
       RenderStats a, b;
       const PartialImage ref = renderPartial({whole.get()}, cam, tf, s, owned, a);
       const PartialImage img = renderPartial({part.get()}, cam, tf, s, owned, b);
       EXPECT_EQ(maxAbsDifference(img, ref), 0.0f) << "view " << view.azimuth << "," << view.zenith;
     }
   }
+}
+
+// A frame builds the channel of the bricks it shades only: its renderer's
+// bricks that its transfer function does not make transparent (the brick
+// table's), before its march, and the image is the whole channel's bit for
+// bit (a brick's words are its own). Two renderers of halves, each with the
+// part it loads, each build about half of one renderer's bricks; a
+// renderer whose box changes (the per-view balancer) adds the bricks it
+// lacks; without skipping every owned brick is built.
+TEST(Gradients, AFrameBuildsTheChannelOfTheBricksItShades) {
+  const auto ml = makeMarschnerLobb(64);
+  const BrickVolumePtr whole = ml->loadAll(0);
+  whole->gradients();  // every brick: the reference channel
+  const Vec3i g = whole->brickGrid();
+  // Opacity only above 0.6 of the range: some bricks are transparent.
+  const TransferTable tf = farmtest::constantTable({0.9f, 0.6f, 0.3f}, 0.3f, 0.5, 0.6f);
+  RenderSettings s;
+  s.shading = Shading::Phong;
+  s.gradient = Gradient::Precomputed;
+  const Normalisation norm = whole->info().normalisation();
+  const auto shown = [&](Vec3i b) {  // Frame::transparentBrick's test, for one step
+    const int32_t id = whole->brickId(b);
+    const float bg = whole->info().background;
+    return !tf.transparentOver(norm(id >= 0 ? whole->brickMin(id) : bg), norm(id >= 0 ? whole->brickMax(id) : bg));
+  };
+  const auto shownIn = [&](const Bounds3i& box) {
+    size_t n = 0;
+    for (int z = box.lo.z; z < box.hi.z; ++z)
+      for (int y = box.lo.y; y < box.hi.y; ++y)
+        for (int x = box.lo.x; x < box.hi.x; ++x) n += shown({x, y, z});
+    return n;
+  };
+  // Exactly the owned bricks shown are built (every brick of Marschner-Lobb is stored).
+  const auto expectBuilt = [&](const BrickVolume& v, const Bounds3i& owned) {
+    const GradientBricks& c = v.gradientChannel();
+    EXPECT_EQ(c.builtBricks(), shownIn(owned));
+    for (int z = 0; z < g.z; ++z)
+      for (int y = 0; y < g.y; ++y)
+        for (int x = 0; x < g.x; ++x) {
+          const Vec3i b{x, y, z};
+          ASSERT_EQ(c.built(b), owned.contains(b) && shown(b)) << "brick " << x << "," << y << "," << z;
+        }
+  };
+  const Bounds3i all{{0, 0, 0}, g};
+  const size_t total = shownIn(all);
+  ASSERT_GT(total, 0u);
+  ASSERT_LT(total, size_t(g.volume())) << "some bricks transparent under the table";
+  const Camera cam = makeCamera(kViews[0], whole->info(), 48, 48);
+  RenderStats one;
+  const BrickVolumePtr fresh = ml->loadAll(0);
+  const PartialImage wholeImage = renderPartial({fresh.get()}, cam, tf, s, all, one);
+  EXPECT_EQ(maxAbsDifference(wholeImage, renderPartial({whole.get()}, cam, tf, s, all, one)), 0.0f);
+  EXPECT_EQ(one.gradientBricks, total) << "the second frame builds nothing";
+  expectBuilt(*fresh, all);
+
+  // Two renderers (two ranks' halves, their loaded parts).
+  const Bounds3i halves[] = {{{0, 0, 0}, {g.x / 2, g.y, g.z}}, {{g.x / 2, 0, 0}, g}};
+  size_t sum = 0;
+  for (const Bounds3i& owned : halves) {
+    const BrickVolumePtr part = loadedPart(*ml, owned, s);
+    RenderStats rank;
+    const PartialImage img = renderPartial({part.get()}, cam, tf, s, owned, rank);
+    RenderStats ref;
+    EXPECT_EQ(maxAbsDifference(img, renderPartial({whole.get()}, cam, tf, s, owned, ref)), 0.0f);
+    EXPECT_EQ(rank.gradientBricks, shownIn(owned));
+    expectBuilt(*part, owned);
+    EXPECT_GT(double(rank.gradientBricks), 0.3 * double(total));
+    EXPECT_LT(double(rank.gradientBricks), 0.7 * double(total));
+    sum += rank.gradientBricks;
+  }
+  EXPECT_EQ(sum, total);
+
+  // A box that grows between frames (another view's split): the bricks it lacks, then.
+  const BrickVolumePtr moving = ml->loadAll(0);
+  const Bounds3i quarter{{0, 0, 0}, {g.x / 4, g.y, g.z}};
+  RenderStats first, second;
+  renderPartial({moving.get()}, cam, tf, s, quarter, first);
+  EXPECT_EQ(first.gradientBricks, shownIn(quarter));
+  const PartialImage grown = renderPartial({moving.get()}, cam, tf, s, halves[0], second);
+  EXPECT_EQ(second.gradientBricks, shownIn(halves[0]) - shownIn(quarter));
+  expectBuilt(*moving, halves[0]);
+  RenderStats ref;
+  EXPECT_EQ(maxAbsDifference(grown, renderPartial({whole.get()}, cam, tf, s, halves[0], ref)), 0.0f);
+
+  // Without skipping every piece is classified: every owned brick is built.
+  s.skipping = SpaceSkipping::None;
+  const BrickVolumePtr unskipped = ml->loadAll(0);
+  RenderStats every;
+  EXPECT_EQ(maxAbsDifference(renderPartial({unskipped.get()}, cam, tf, s, halves[1], every),
+                             renderPartial({whole.get()}, cam, tf, s, halves[1], ref)),
+            0.0f);
+  EXPECT_EQ(every.gradientBricks, size_t(halves[1].volume()));
+  std::printf("  gradient bricks built: %zu of %zu by one renderer, %zu and %zu by two\n", size_t(one.gradientBricks),
+              size_t(g.volume()), shownIn(halves[0]), shownIn(halves[1]));
+}
+
+// The channel's memory is what it holds: the pages its stored bricks
+// touched (the pool's reservation for every brick that can have a gradient
+// is address space only), so the process's resident memory rises by it. A
+// block of constant value: its inner bricks are stored values with a zero
+// gradient, so half the bricks that could have a gradient have none.
+TEST(Gradients, TheChannelsMemoryIsWhatItHolds) {
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);  // the build's scratch returns when freed
+  const auto vol = farmtest::volumeOf(160, [](int i, int j, int k) {
+    const auto in = [](int c) { return c >= 8 && c < 152; };
+    return in(i) && in(j) && in(k) ? 0.5f : 0.0f;
+  });
+  const double before = residentBytes();
+  const size_t volumeBefore = vol->memoryBytes();
+  const GradientBricks& c = vol->gradients();
+  const double rise = residentBytes() - before;
+  const double brickBytes = GradientBricks::kBrickFloats * sizeof(float);
+  EXPECT_LT(double(c.storedBricks()), 0.6 * double(vol->storedBricks())) << "the block's inside has no gradient";
+  EXPECT_GE(double(c.memoryBytes()), double(c.storedBricks()) * brickBytes);
+  EXPECT_LE(double(c.memoryBytes()), double(c.storedBricks()) * brickBytes + 5.0 * double(vol->brickGrid().volume()) + 4096);
+  EXPECT_EQ(vol->memoryBytes(), volumeBefore + c.memoryBytes());
+  EXPECT_GT(rise, 0.9 * double(c.memoryBytes()));
+  EXPECT_LT(rise, 1.1 * double(c.memoryBytes()) + 1.0 * (1 << 20));
+  std::printf("  the channel: %zu bricks stored of %zu built, %.1f MiB counted, resident memory +%.1f MiB\n",
+              c.storedBricks(), c.builtBricks(), double(c.memoryBytes()) / 1048576, rise / 1048576);
 }
 
 // A sparse volume (stored bricks next to unstored background ones, whose

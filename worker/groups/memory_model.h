@@ -40,8 +40,10 @@ inline uint64_t stepBytes(double voxels) { return uint64_t(voxels * kHeldBytesPe
 
 // Layers of bricks a step holds: its values and, for shading with a
 // precomputed gradient (farm/volume/gradient_bricks.h), the gradient channel:
-// one word a voxel in the same layout (an upper bound: bricks whose gradient
-// is zero everywhere are not stored).
+// one word a voxel in the same layout. An upper bound: the channel holds only
+// the bricks frames shaded (the rank's bricks its tables do not make
+// transparent, built on first need) whose gradient is not zero everywhere,
+// which no plan knows before the views and tables.
 inline int layersPerStep(const farm::JobSpec& job) {
   return job.effects.shading == farm::Shading::Phong && job.effects.gradient == farm::Gradient::Precomputed ? 2 : 1;
 }
