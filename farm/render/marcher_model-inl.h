@@ -280,26 +280,25 @@ template <class DF>
 struct Shading {
   using W = Lanes<DF>;
   using VF = typename W::VF;
-  using VD = typename W::VD;
   using MF = typename W::MF;
-  using MD = typename W::MD;
-  using DD = typename W::DD;
-  static constexpr size_t kHalves = W::kHalves;
 
-  // x^s for x in [0, ~1]: exact squarings for an integer exponent, else exp(s log x); in double.
-  static HWY_INLINE VD power(VD x, float s) {
-    const DD dd;
-    const MD positive = x > hn::Zero(dd);
+  // x^s for x in [0, ~1], in float (as BlinnPhong::shade's std::pow):
+  // squarings for an integer exponent (s = 24: 7 products, relative error
+  // within ~25 float roundings, 2e-6), else exp(s log x). In double on half
+  // vectors it was 7.6 % of the shaded march (perf), the conversions included.
+  static HWY_INLINE VF power(VF x, float s) {
+    const DF df;
+    const MF positive = x > hn::Zero(df);
     if (s == std::floor(s) && s >= 0 && s <= 64) {
-      VD result = hn::Set(dd, 1.0), base = x;
+      VF result = hn::Set(df, 1.0f), base = x;
       for (unsigned e = unsigned(s); e; e >>= 1) {
         if (e & 1) result = hn::Mul(result, base);
         base = hn::Mul(base, base);
       }
       return s == 0 ? result : hn::IfThenElseZero(positive, result);
     }
-    const VD safe = hn::IfThenElse(positive, x, hn::Set(dd, 1.0));
-    return hn::IfThenElseZero(positive, hn::Exp(dd, hn::Mul(hn::Set(dd, double(s)), hn::Log(dd, safe))));
+    const VF safe = hn::IfThenElse(positive, x, hn::Set(df, 1.0f));
+    return hn::IfThenElseZero(positive, hn::Exp(df, hn::Mul(hn::Set(df, s), hn::Log(df, safe))));
   }
   static HWY_INLINE VF clamp01(VF v) {
     const DF df;
@@ -345,9 +344,7 @@ struct Shading {
       const VF nh = hn::IfThenElseZero(hok, dot3(nx, ny, nz, hn::Div(hx, hs), hn::Div(hy, hs), hn::Div(hz, hs)));
       ndh = hn::IfThenElseZero(ndl > zero, hn::Max(zero, nh));
     }
-    typename W::Doubles h = W::toDoubles(ndh);
-    for (size_t i = 0; i < kHalves; ++i) h.h[i] = power(h.h[i], P.shininess);
-    const VF spec = hn::Mul(hn::Set(df, P.ks), W::toFloats(h));
+    const VF spec = hn::Mul(hn::Set(df, P.ks), power(ndh, P.shininess));
     const VF kdl = hn::Mul(hn::Set(df, P.kd), ndl);
     const VF ka = hn::Set(df, P.ka);
     const auto channel = [&](VF c, float radiance) {
