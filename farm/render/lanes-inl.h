@@ -141,15 +141,18 @@ struct Lanes {
 #endif
     return hn::GatherIndex(DF(), p, i);
   }
-  static HWY_INLINE VI gather(const int32_t* p, VI i) {
+  // `lanes`: only those load (the others read 0) where the gather is masked
+  // (AVX2, AVX3); elsewhere every lane loads.
+  static HWY_INLINE VI gather(const int32_t* p, VI i, uint32_t lanes = kAll) {
+    (void)lanes;
     if constexpr (N == 1) return hn::Set(DI(), p[hn::GetLane(i)]);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     if constexpr (N == 16)
-      return VI{_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xFFFF), i.raw, p, 4)};
+      return VI{_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(lanes), i.raw, p, 4)};
 #elif HWY_TARGET == HWY_AVX2
     if constexpr (N == 8)
       return VI{_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(p), i.raw,
-                                            _mm256_set1_epi32(-1), 4)};
+                                            lanes == kAll ? _mm256_set1_epi32(-1) : maskOf(DI(), lanes).raw, 4)};
 #endif
     return hn::GatherIndex(DI(), p, i);
   }

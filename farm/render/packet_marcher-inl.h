@@ -292,16 +292,20 @@ class PacketMarcher {
                                      hn::ShiftRight<3>(ce.cz) == bz);
         VF xb;
         if (sample & ~W::bitsOf(di, inBrick)) {
-          xb = normalise(fetch_.anywhere(ex, ey, ez));
+          xb = normalise(fetch_.anywhere(ex, ey, ez, sample));
         } else {
           VF v[kSteps];
-          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], ce);
+          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], ce, sample);
           xb = normalise(fetch_.blend(v));
         }
         const VF lastEnd = hn::Load(df, L_.lastEnd), lastValue = hn::Load(df, L_.lastValue);
+        // The front end: the last piece's back end where the pieces touch;
+        // only the lanes where they do not read the volume (after a jump, a
+        // new run or ray: a few lanes of a packet at a time).
         const MF reuse = start == lastEnd;
         VF xf = lastValue;
-        if (sample & ~W::bitsOf(df, reuse)) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start));
+        const uint32_t fresh = sample & ~W::bitsOf(df, reuse);
+        if (fresh) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start, fresh));
         x = hn::Mul(halfV, hn::Add(xf, xb));
         hn::Store(hn::IfThenElse(sm, end, lastEnd), df, L_.lastEnd);
         hn::Store(hn::IfThenElse(sm, xb, lastValue), df, L_.lastValue);
@@ -497,10 +501,10 @@ class PacketMarcher {
     return hn::Mul(hn::Sub(v, hn::Set(df, f_.s.norm.lo)), hn::Set(df, f_.s.norm.invSpan));
   }
   // The normalised value at ray distance t (clamped into the voxel centres).
-  HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t) const {
+  HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t, uint32_t lanes = kAll) const {
     VF px, py, pz;
     clampedAt(ox, oy, oz, dx, dy, dz, t, px, py, pz);
-    return normalise(fetch_.anywhere(px, py, pz));
+    return normalise(fetch_.anywhere(px, py, pz, lanes));
   }
   // clampToVoxelCentres(o + d t): where a piece of the ray samples.
   HWY_INLINE void clampedAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t, VF& px, VF& py, VF& pz) const {

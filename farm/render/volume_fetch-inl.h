@@ -122,14 +122,18 @@ class VolumeFetch {
     return hn::Add(hn::Mul(hn::Add(hn::Mul(bz, hn::Set(di, gy_)), by), hn::Set(di, gx_)), bx);
   }
   // The brick ids of step s at brick cells (bx, by, bz) of the grid; of its gradient channel.
-  HWY_INLINE VI idsAt(int s, VI bx, VI by, VI bz) const { return W::gather(steps_[s].ids, cellOf(bx, by, bz)); }
+  HWY_INLINE VI idsAt(int s, VI bx, VI by, VI bz, uint32_t lanes = W::kAll) const {
+    return W::gather(steps_[s].ids, cellOf(bx, by, bz), lanes);
+  }
   HWY_INLINE VI gradientIdsAt(int s, VI bx, VI by, VI bz) const {
     return W::gather(gradients_[s].ids, cellOf(bx, by, bz));
   }
 
   // The value of a cell of the brick at `base` (offsets of the lanes' bricks,
   // per lane, -1: background) in step s: the sampler's reconstruction.
-  HWY_INLINE VF cellValue(int s, const Offset* base, const Cells& c) const { return valueIn(steps_[s], base, c); }
+  HWY_INLINE VF cellValue(int s, const Offset* base, const Cells& c, uint32_t lanes = W::kAll) const {
+    return valueIn(steps_[s], base, c, lanes);
+  }
 
   // The world-space gradient from the steps' gradient channels (gradient_bricks.h)
   // at the lanes' cells, their gradient bricks at `base` (offsets per step,
@@ -214,8 +218,8 @@ class VolumeFetch {
   // A cell's reconstruction in the bricks at `base` of a grid (a step's
   // values or a gradient plane). Every lane reads inside the pool whatever it
   // is doing (offset 0 where its brick is the background), so no load waits
-  // for a mask.
-  HWY_INLINE VF valueIn(const Grid& sv, const Offset* base, const Cells& c) const {
+  // for a mask. `lanes`: the lanes whose value is wanted (the others may read nothing).
+  HWY_INLINE VF valueIn(const Grid& sv, const Offset* base, const Cells& c, uint32_t lanes = W::kAll) const {
     const DI di;
     const DF df;
     const VI seven = hn::Set(di, 7), nine = hn::Set(di, kPaddedSize);
@@ -230,12 +234,13 @@ class VolumeFetch {
       const VI local = hn::Add(hn::Mul(hn::Add(hn::Mul(z, nine), y), nine), x);
       const float* p;
       const VI idx = indexIn(sv, base, local, p);
+      (void)lanes;
       return backgroundWhere(sv, base, W::gather(p, idx));
     } else {
       static_assert(Traits::kInterpolation == Interpolation::Trilinear, "a reconstruction the vector code has");
       (void)x, (void)y, (void)z, (void)nine;
       VF k[8];
-      corners(sv, base, c, k);
+      corners(sv, base, c, k, lanes);
       return backgroundWhere(sv, base, trilinear(k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], c.fx, c.fy, c.fz));
     }
   }
@@ -263,16 +268,18 @@ class VolumeFetch {
   }
 
   // The value at any point (clamped to the voxel centres first): the brick is
-  // looked up per lane (Access::anywhere).
-  HWY_INLINE VF anywhere(VF px, VF py, VF pz) const {
+  // looked up per lane (Access::anywhere). `lanes`: the lanes whose value is
+  // wanted; where gathers are masked only they load (the others' values are
+  // then meaningless).
+  HWY_INLINE VF anywhere(VF px, VF py, VF pz, uint32_t lanes = W::kAll) const {
     clamp(px, py, pz);
     const Cells c = cellsOf(px, py, pz);
     const VI bx = hn::ShiftRight<3>(c.cx), by = hn::ShiftRight<3>(c.cy), bz = hn::ShiftRight<3>(c.cz);
     VF v[kSteps];
     for (int s = 0; s < kSteps; ++s) {
       HWY_ALIGN Offset off[N];
-      storeOffsets(offsetsOf(idsAt(s, bx, by, bz), kPaddedVoxels), off);
-      v[s] = cellValue(s, off, c);
+      storeOffsets(offsetsOf(idsAt(s, bx, by, bz, lanes), kPaddedVoxels), off);
+      v[s] = cellValue(s, off, c, lanes);
     }
     return blend(v);
   }
