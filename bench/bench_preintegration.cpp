@@ -1,6 +1,6 @@
 // Pre-integration's tables for a fixed step (issue 24): the 1-D prefix
-// table the marcher uses (PreIntegratedTable: 4096 entries of (P, Kr, Kg, Kb)
-// in double, built in O(4096) for any step) against Engel, Kraus and Ertl's
+// table the marcher uses (PreIntegratedTable: 4096 rows of (P, Kr, Kg, Kb),
+// built in O(4096) for any step) against Engel, Kraus and Ertl's
 // original 2-D table of the segment for one step (SegmentTable: R x R
 // entries of premultiplied colour and opacity in float over (front, back)
 // value, read by bilinear interpolation, as the marcher reads it). Per transfer function: each table's size, its
@@ -72,8 +72,8 @@ int main(int argc, char** argv) {
     const double prefixMs = 1e3 * median([&] { farm::PreIntegratedTable p(tf); });
     tf.preIntegrate();
     const farm::march::PreIntegratedClassify cls{&tf, tf.preIntegrated()};
-    std::printf("| %s | 1-D prefix, 4096 x (P, Kr, Kg, Kb) double (exact segment) | %.0f | %.3f | 0 | 0 | 0 |\n",
-                c.name.c_str(), 4096.0 * 4 * sizeof(double) / 1024, prefixMs);
+    std::printf("| %s | 1-D prefix, 4096 rows of (P, Kr, Kg, Kb) as float pairs and increments (exact segment) | %.0f | %.3f | 0 | 0 | 0 |\n",
+                c.name.c_str(), 4096.0 * farm::PreIntegratedTable::kRowFloats * sizeof(float) / 1024, prefixMs);
     for (const int res : {128, 256, 512, 1024}) {
       const double ms = 1e3 * median([&] { farm::SegmentTable t(*cls.pre, res); });
       const farm::SegmentTable table(*cls.pre, res);

@@ -7,9 +7,10 @@
 // Colour: premultiplied colour in float, transmittance in double (two halves
 // of the lanes), as march::ColorModel::Ray. Point classification looks up the
 // frame's tables (packet_tables.h); pre-integration integrates the segment
-// from the prefix table in double. Pieces cut by an interval's ends are
-// classified per lane by the scalar classification (libm's expm1 and log1p),
-// at every width. Maps: one transmittance per map and lane.
+// from the table's rows in float, every lane at once (preintegrated_table.h).
+// Pieces cut by an interval's ends are classified per lane by the scalar
+// classification (libm's expm1 and log1p), at every width. Maps: one
+// transmittance per map and lane.
 #if defined(FARM_RENDER_MARCHER_MODEL_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef FARM_RENDER_MARCHER_MODEL_INL_H_
 #undef FARM_RENDER_MARCHER_MODEL_INL_H_
@@ -76,6 +77,7 @@ struct Classification {
   using W = Lanes<DF>;
   using VF = typename W::VF;
   using VI = typename W::VI;
+  using DI = typename W::DI;
   using VD = typename W::VD;
   using MF = typename W::MF;
   using MD = typename W::MD;
@@ -120,157 +122,165 @@ struct Classification {
     return hn::Add(hn::Mul(a, hn::Sub(hn::Set(df, 1.0f), e.t)), hn::Mul(b, e.t));
   }
 
-  // Pre-integration (PreIntegratedTable::segment) for one half of the lanes,
-  // in double: optical depth, and the mean colour when kColour.
+  // Pre-integration (PreIntegratedTable::segment, its float evaluation from
+  // the table's rows) over every lane at once: optical depth and, when
+  // kColour, the mean straight colour. Lanes outside `mask` give 0 depth.
   struct Segment {
-    VD depth;
-    VD r, g, b;  // straight mean colour (float values, as Color)
+    VF depth;
+    VF r, g, b;  // straight mean colour
   };
   template <bool kColour>
-  static HWY_INLINE Segment segmentHalf(const PreIntegratedTable& pre, VD xf, VD xb, VD xm, MD mask, double voxels) {
-    // `mask`: the lanes asked for; the others may hold anything.
-    const DD dd;
-    const DL dl;
-    const DIH dih;
+  static HWY_INLINE Segment segment(const PreIntegratedTable& pre, VF xf, VF xb, MF mask, double voxels) {
+    const DF df;
+    const DI di;
     constexpr int kE = PreIntegratedTable::kEntries;
-    const VD zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
-    // at(x): the prefix integrals at x, interpolated between entries.
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+    // A NaN end makes the segment empty; the others are ordered.
+    const MF valid = hn::And(mask, hn::And(xf == xf, xb == xb));
+    const VF rawLo = hn::Min(xf, xb), rawHi = hn::Max(xf, xb);
+    // Entry and fraction of each end, clamped to [0, 1]: f = 4096 c - c, its
+    // fraction (4096 c - i) - c with one rounding (4096 c and 4096 c - i are
+    // exact), kept in [0, 1] where f rounded onto the next entry's start.
     struct At {
-      VL i;
-      VD u;
+      VI i;
+      VF u;
     };
-    const auto at = [&](VD x) {
-      // x is a float value: clamp in float terms (exact in double), then scale in double.
-      const VD c = hn::IfThenElseZero(x > zero, hn::IfThenElse(x < one, x, one));
-      const VD f = hn::Mul(c, hn::Set(dd, double(kE - 1)));
-      // In [0, kE - 2] whatever x is (NaN -> 0): every lane reads inside the table.
-      const hn::Vec<DIH> i = hn::Min(hn::DemoteTo(dih, f), hn::Set(dih, kE - 2));
+    const auto at = [&](VF x) {
+      const VF c = hn::IfThenElseZero(x > zero, hn::IfThenElse(x < one, x, one));
+      const VF t = hn::Mul(c, hn::Set(df, float(kE)));
       At a;
-      a.i = hn::PromoteTo(dl, i);
-      a.u = hn::Sub(f, hn::PromoteTo(dd, i));
+      a.i = hn::Min(hn::ConvertTo(di, hn::Sub(t, c)), hn::Set(di, kE - 2));
+      a.u = hn::Min(hn::Max(hn::Sub(hn::Sub(t, hn::ConvertTo(df, a.i)), c), zero), one);
       return a;
     };
-    // The prefix integrals at F and B: P alone for a map, (P, Kr, Kg, Kb)
-    // for colour, from both entries' rows.
-    const double* table = pre.prefix();
-    struct Prefix {
-      VD p, r, g, b;
-    };
-    const auto lerpedAt = [&](const At& a) {
-      Prefix q;
-      const auto lerp = [&](VD t0, VD t1) { return hn::Add(t0, hn::Mul(hn::Sub(t1, t0), a.u)); };
-      if constexpr (kColour) {
-        VD e[8];
-        entryRows(table, a.i, e);
-        q.p = lerp(e[0], e[4]), q.r = lerp(e[1], e[5]), q.g = lerp(e[2], e[6]), q.b = lerp(e[3], e[7]);
-      } else {
-        const VL i4 = hn::ShiftLeft<2>(a.i);
-        q.p = lerp(W::gather(table, i4), W::gather(table + 4, i4));
-      }
-      return q;
-    };
-    const At F = at(xf), B = at(xb);
-    const Prefix front = lerpedAt(F), back = lerpedAt(B);
-    const VD dx = hn::Sub(xb, xf);
-    const VD dp = hn::Sub(back.p, front.p);
-    const VD vox = hn::Set(dd, voxels);
-    Segment s;
-    s.depth = hn::Div(hn::Mul(vox, dp), dx);
-    const MD hasDepth = hn::Abs(dp) > zero;
-    s.depth = hn::IfThenElseZero(hasDepth, s.depth);
+    const At lo = at(rawLo), hi = at(rawHi);
+    // The length outside [0, 1], in entries.
+    const VF extra = hn::Mul(hn::Set(df, float(kE - 1)),
+                             hn::Add(hn::IfThenElseZero(rawLo < zero, hn::Neg(rawLo)),
+                                     hn::IfThenElseZero(rawHi > one, hn::Sub(rawHi, one))));
+    constexpr int kChannels = kColour ? 4 : 1;
+    VF ql[12], qh[12];  // the rows' (high, low, inc) of P (and Kr, Kg, Kb): index 4 field + channel
+    rowsAt<kChannels>(pre.rows(), lo.i, ql);
+    rowsAt<kChannels>(pre.rows(), hi.i, qh);
+    const MF same = hn::RebindMask(df, lo.i == hi.i);
+    const MF sameWhole = hn::And(same, extra == zero);
+    const MF wholeEntries = hn::RebindMask(df, hi.i > hn::Add(lo.i, hn::Set(di, 1)));  // else that part is exactly 0
+    const VF oneMinusLo = hn::Sub(one, lo.u), s = hn::Sub(hi.u, lo.u);
+    constexpr int H = PreIntegratedTable::kHigh, L = PreIntegratedTable::kLow, I = PreIntegratedTable::kInc;
+    VF num[4];
+    for (int c = 0; c < kChannels; ++c) {
+      // The whole entries' part, P(i_hi) - P(i_lo + 1), from the float pairs.
+      const VF whole = hn::IfThenElseZero(
+          wholeEntries, hn::Add(hn::Sub(hn::Sub(qh[H + c], ql[H + c]), ql[I + c]), hn::Sub(qh[L + c], ql[L + c])));
+      const VF across = hn::Add(hn::Add(whole, hn::Mul(oneMinusLo, ql[I + c])), hn::Mul(hi.u, qh[I + c]));
+      num[c] = hn::IfThenElse(sameWhole, ql[I + c], hn::IfThenElse(same, hn::Mul(s, ql[I + c]), across));
+    }
+    const VF acrossLength =
+        hn::Add(hn::Add(hn::ConvertTo(df, hn::Sub(hn::Sub(hi.i, lo.i), hn::Set(di, 1))), oneMinusLo), hi.u);
+    const VF den = hn::IfThenElse(sameWhole, one, hn::Add(hn::IfThenElse(same, s, acrossLength), extra));
+    const MF has = hn::And(valid, num[0] > zero);
+    Segment sg;
+    const VF depth = hn::Div(hn::Mul(hn::Set(df, float(voxels * double(kE - 1))), num[0]), hn::IfThenElse(has, den, one));
+    sg.depth = hn::IfThenElseZero(has, depth);
     if constexpr (kColour) {
-      // One division for the three channels (the quotients within an ulp of
-      // double, then rounded to float as Color).
-      const VD inv = hn::Div(one, hn::IfThenElse(hasDepth, dp, one));
-      const auto colour = [&](VD kb, VD kf) { return W::toFloatValues(hn::Mul(hn::Sub(kb, kf), inv)); };
-      s.r = colour(back.r, front.r), s.g = colour(back.g, front.g), s.b = colour(back.b, front.b);
+      const VF inv = hn::Div(one, hn::IfThenElse(has, num[0], one));
+      sg.r = hn::Mul(num[1], inv), sg.g = hn::Mul(num[2], inv), sg.b = hn::Mul(num[3], inv);
     }
-    // Degenerate segments (|x_b - x_f| below kDegenerate): the point limit at the float midpoint.
-    const MD degenerate = hn::And(mask, hn::Abs(dx) < hn::Set(dd, PreIntegratedTable::kDegenerate));
-    if (!hn::AllFalse(dd, degenerate)) {
-      const MD inRange = hn::And(degenerate, hn::And(xm >= zero, xm <= one));
-      // entryOf(x) = min(int(x * 4095f), 4094): the product in float.
-      const VD fm = W::toFloatValues(hn::Mul(xm, hn::Set(dd, double(kE - 1))));
-      hn::Vec<DIH> im = hn::Min(hn::DemoteTo(dih, hn::IfThenElseZero(inRange, fm)), hn::Set(dih, kE - 2));
-      const VL i = hn::ShiftLeft<2>(hn::IfThenElseZero(hn::RebindMask(dl, inRange), hn::PromoteTo(dl, im)));
-      const VD p0 = W::gather(table, i), p1 = W::gather(table + 4, i);
-      const VD dpp = hn::Sub(p1, p0);
-      const MD positive = hn::And(inRange, dpp > zero);
-      const VD depth = hn::Mul(hn::Mul(vox, dpp), hn::Set(dd, double(kE - 1)));
-      s.depth = hn::IfThenElse(degenerate, hn::IfThenElseZero(positive, depth), s.depth);
-      if constexpr (kColour) {
-        const VD safe = hn::IfThenElse(positive, dpp, one);
-        const auto colour = [&](int ch) {
-          const double* k = table + 1 + ch;
-          return W::toFloatValues(hn::Div(hn::Sub(W::gather(k + 4, i), W::gather(k, i)), safe));
-        };
-        s.r = hn::IfThenElse(degenerate, colour(0), s.r);
-        s.g = hn::IfThenElse(degenerate, colour(1), s.g);
-        s.b = hn::IfThenElse(degenerate, colour(2), s.b);
-      }
-    }
-    return s;
+    return sg;
   }
-  // Entries i and i + 1 of the pre-integrated prefix table (P, Kr, Kg, Kb
-  // each) for every lane of a half: e[0..3] of entry i, e[4..7] of entry i +
-  // 1. One 64-byte row per lane, transposed, where the instruction set has it
-  // (AVX-512: 8 loads and 24 shuffles for 8 gathers; AVX2 likewise), else
-  // gathered.
-  static HWY_INLINE void entryRows(const double* table, VL i, VD* e) {
+  // Entry i's row of the table for every lane: q[4 field + channel] for the
+  // fields high, low and inc (PreIntegratedTable::rows) and the first
+  // kChannels channels. Where the instruction set has it and all four
+  // channels are wanted, one 64-byte row per lane, transposed (AVX-512: 16
+  // loads and 60 shuffles; AVX2: 16 loads, 36 shuffles; SSE4: 12 loads, 24
+  // shuffles); else gathered.
+  template <int kChannels>
+  static HWY_INLINE void rowsAt(const float* rows, VI i, VF* q) {
+    constexpr int kRow = PreIntegratedTable::kRowFloats;
+    static_assert(PreIntegratedTable::kHigh == 0 && PreIntegratedTable::kLow == 4 && PreIntegratedTable::kInc == 8,
+                  "the transposes take fields 0-2 of a row");
+    if constexpr (kChannels == 4 && N > 1) {
+      HWY_ALIGN int32_t idx[N];
+      hn::Store(i, typename W::DI(), idx);
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-    if constexpr (NH == 8) {
-      HWY_ALIGN int64_t idx[8];
-      hn::Store(i, DL(), idx);
-      __m512d r[8], t[8], u[8];
-      for (int j = 0; j < 8; ++j) r[j] = _mm512_loadu_pd(table + 4 * idx[j]);
-      // r[j] = row of lane j; t: pairs of rows by even and odd fields.
-      for (int j = 0; j < 4; ++j) {
-        t[2 * j] = _mm512_unpacklo_pd(r[2 * j], r[2 * j + 1]);
-        t[2 * j + 1] = _mm512_unpackhi_pd(r[2 * j], r[2 * j + 1]);
+      if constexpr (N == 16) {
+        __m512 r[16];
+        for (int j = 0; j < 16; ++j) r[j] = _mm512_load_ps(rows + kRow * idx[j]);
+        // u[g][c], quarter k: element 4 k + c of rows 4 g .. 4 g + 3.
+        __m512 u[4][4];
+        for (int g = 0; g < 4; ++g) {
+          const __m512 a0 = _mm512_unpacklo_ps(r[4 * g], r[4 * g + 1]), a1 = _mm512_unpackhi_ps(r[4 * g], r[4 * g + 1]);
+          const __m512 a2 = _mm512_unpacklo_ps(r[4 * g + 2], r[4 * g + 3]), a3 = _mm512_unpackhi_ps(r[4 * g + 2], r[4 * g + 3]);
+          const auto lo = [](__m512 x, __m512 y) {
+            return _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(x), _mm512_castps_pd(y)));
+          };
+          const auto hi = [](__m512 x, __m512 y) {
+            return _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(x), _mm512_castps_pd(y)));
+          };
+          u[g][0] = lo(a0, a2), u[g][1] = hi(a0, a2), u[g][2] = lo(a1, a3), u[g][3] = hi(a1, a3);
+        }
+        for (int c = 0; c < 4; ++c) {
+          const __m512 s01 = _mm512_shuffle_f32x4(u[0][c], u[1][c], _MM_SHUFFLE(1, 0, 1, 0));
+          const __m512 s23 = _mm512_shuffle_f32x4(u[2][c], u[3][c], _MM_SHUFFLE(1, 0, 1, 0));
+          const __m512 t01 = _mm512_shuffle_f32x4(u[0][c], u[1][c], _MM_SHUFFLE(3, 2, 3, 2));
+          const __m512 t23 = _mm512_shuffle_f32x4(u[2][c], u[3][c], _MM_SHUFFLE(3, 2, 3, 2));
+          q[c] = VF{_mm512_shuffle_f32x4(s01, s23, _MM_SHUFFLE(2, 0, 2, 0))};
+          q[4 + c] = VF{_mm512_shuffle_f32x4(s01, s23, _MM_SHUFFLE(3, 1, 3, 1))};
+          q[8 + c] = VF{_mm512_shuffle_f32x4(t01, t23, _MM_SHUFFLE(2, 0, 2, 0))};
+        }
+        return;
       }
-      // u: fields (0, 4), (2, 6), (1, 5), (3, 7) of rows 0-3, then of rows 4-7.
-      for (int h = 0; h < 2; ++h) {
-        const __m512d* q = t + 4 * h;
-        u[4 * h + 0] = _mm512_shuffle_f64x2(q[0], q[2], 0x88);
-        u[4 * h + 1] = _mm512_shuffle_f64x2(q[0], q[2], 0xDD);
-        u[4 * h + 2] = _mm512_shuffle_f64x2(q[1], q[3], 0x88);
-        u[4 * h + 3] = _mm512_shuffle_f64x2(q[1], q[3], 0xDD);
-      }
-      const int field[4][2] = {{0, 4}, {2, 6}, {1, 5}, {3, 7}};
-      for (int k = 0; k < 4; ++k) {
-        e[field[k][0]] = VD{_mm512_shuffle_f64x2(u[k], u[4 + k], 0x88)};
-        e[field[k][1]] = VD{_mm512_shuffle_f64x2(u[k], u[4 + k], 0xDD)};
-      }
-      return;
-    }
 #elif HWY_TARGET == HWY_AVX2
-    if constexpr (NH == 4) {
-      HWY_ALIGN int64_t idx[4];
-      hn::Store(i, DL(), idx);
-      for (int entry = 0; entry < 2; ++entry) {
-        __m256d r[4];
-        for (int j = 0; j < 4; ++j) r[j] = _mm256_loadu_pd(table + 4 * idx[j] + 4 * entry);
-        const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
-        const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        e[4 * entry + 0] = VD{_mm256_permute2f128_pd(t0, t2, 0x20)};
-        e[4 * entry + 1] = VD{_mm256_permute2f128_pd(t1, t3, 0x20)};
-        e[4 * entry + 2] = VD{_mm256_permute2f128_pd(t0, t2, 0x31)};
-        e[4 * entry + 3] = VD{_mm256_permute2f128_pd(t1, t3, 0x31)};
+      if constexpr (N == 8) {
+        // Fields high and low: an 8 x 8 transpose of the rows' first halves.
+        __m256 r[8], t[8], s[8];
+        for (int j = 0; j < 8; ++j) r[j] = _mm256_load_ps(rows + kRow * idx[j]);
+        for (int j = 0; j < 8; j += 2) t[j] = _mm256_unpacklo_ps(r[j], r[j + 1]), t[j + 1] = _mm256_unpackhi_ps(r[j], r[j + 1]);
+        for (int h = 0; h < 8; h += 4) {
+          s[h + 0] = _mm256_shuffle_ps(t[h], t[h + 2], _MM_SHUFFLE(1, 0, 1, 0));
+          s[h + 1] = _mm256_shuffle_ps(t[h], t[h + 2], _MM_SHUFFLE(3, 2, 3, 2));
+          s[h + 2] = _mm256_shuffle_ps(t[h + 1], t[h + 3], _MM_SHUFFLE(1, 0, 1, 0));
+          s[h + 3] = _mm256_shuffle_ps(t[h + 1], t[h + 3], _MM_SHUFFLE(3, 2, 3, 2));
+        }
+        for (int c = 0; c < 4; ++c) {
+          q[c] = VF{_mm256_permute2f128_ps(s[c], s[c + 4], 0x20)};
+          q[4 + c] = VF{_mm256_permute2f128_ps(s[c], s[c + 4], 0x31)};
+        }
+        // Field inc: rows j and j + 4 in the two halves, then 4 x 4 transposes.
+        __m256 a[4];
+        for (int j = 0; j < 4; ++j)
+          a[j] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(rows + kRow * idx[j] + 8)),
+                                      _mm_load_ps(rows + kRow * idx[j + 4] + 8), 1);
+        const __m256 t0 = _mm256_unpacklo_ps(a[0], a[1]), t1 = _mm256_unpackhi_ps(a[0], a[1]);
+        const __m256 t2 = _mm256_unpacklo_ps(a[2], a[3]), t3 = _mm256_unpackhi_ps(a[2], a[3]);
+        q[8] = VF{_mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0))};
+        q[9] = VF{_mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2))};
+        q[10] = VF{_mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0))};
+        q[11] = VF{_mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2))};
+        return;
       }
-      return;
-    }
+#elif HWY_TARGET == HWY_SSE4
+      if constexpr (N == 4) {
+        for (int field = 0; field < 3; ++field) {
+          __m128 r0 = _mm_load_ps(rows + kRow * idx[0] + 4 * field), r1 = _mm_load_ps(rows + kRow * idx[1] + 4 * field);
+          __m128 r2 = _mm_load_ps(rows + kRow * idx[2] + 4 * field), r3 = _mm_load_ps(rows + kRow * idx[3] + 4 * field);
+          _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+          q[4 * field] = VF{r0}, q[4 * field + 1] = VF{r1}, q[4 * field + 2] = VF{r2}, q[4 * field + 3] = VF{r3};
+        }
+        return;
+      }
 #endif
-    const VL i4 = hn::ShiftLeft<2>(i);
-    for (int k = 0; k < 8; ++k) e[k] = W::gather(table + k, i4);
+    }
+    const VI at = hn::Mul(i, hn::Set(typename W::DI(), kRow));
+    for (int field = 0; field < 3; ++field)
+      for (int c = 0; c < kChannels; ++c) q[4 * field + c] = W::gather(rows + 4 * field + c, at);
   }
-  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0;
-  // of the depth's float value, in float: every lane at once, at half the
-  // cost of expm1 in double (a float opacity is what a point sample has).
-  static HWY_INLINE Doubles opacityOf(const Doubles& depth) {
+  // PreIntegratedClassify::at: opacity 1 - exp(-depth), 0 where depth <= 0,
+  // in float (a float opacity is what a point sample has).
+  static HWY_INLINE VF opacityOf(VF d) {
     const DF df;
-    const VF d = W::toFloats(depth);
     const MF positive = d > hn::Zero(df);
-    return W::toDoubles(hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(df, hn::Neg(hn::IfThenElseZero(positive, d))))));
+    return hn::IfThenElseZero(positive, hn::Neg(hn::Expm1(df, hn::Neg(hn::IfThenElseZero(positive, d)))));
   }
 };
 
@@ -425,20 +435,12 @@ class ColourLanes {
     Doubles alpha;     // its opacity
     VF cr, cg, cb;     // straight colour (shading)
     if constexpr (Model::kPreIntegrated) {
-      const double voxels = cls.pre->step();
-      const VF xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
-      Doubles sr, sg, sb, depth;
-      for (size_t h = 0; h < kHalves; ++h) {
-        const MD hm = W::halfMask(h, sample);
-        // x = 0.5f * (xf + xb), the midpoint as segment() takes it.
-        const auto seg = C::template segmentHalf<true>(*cls.pre, W::half(h, xf), W::half(h, xb), W::half(h, x), hm, voxels);
-        depth.h[h] = hn::IfThenElseZero(hm, seg.depth);
-        sr.h[h] = seg.r, sg.h[h] = seg.g, sb.h[h] = seg.b;
-      }
-      alpha = C::opacityOf(depth);
-      cr = W::toFloats(sr), cg = W::toFloats(sg), cb = W::toFloats(sb);
-      // StepSample{float(colour * a)}
-      r = premultiplied(cr, alpha), g = premultiplied(cg, alpha), b = premultiplied(cb, alpha);
+      const auto seg = C::template segment<true>(*cls.pre, hn::Load(df, P.xf), hn::Load(df, P.xb), sm, cls.pre->step());
+      const VF a = C::opacityOf(seg.depth);
+      alpha = W::toDoubles(a);
+      cr = seg.r, cg = seg.g, cb = seg.b;
+      // StepSample{float(colour * a)}: of two floats, the float product is the double product rounded.
+      r = hn::Mul(cr, a), g = hn::Mul(cg, a), b = hn::Mul(cb, a);
     } else {
       const typename C::Entry e = C::entryOf(x, sm);
       r = C::lerped(tables_.colour[0].data(), e);
@@ -619,12 +621,13 @@ class MapsLanes {
     MD in[kHalves];
     for (size_t h = 0; h < kHalves; ++h) in[h] = W::halfMask(h, sample);
     typename C::Entry e;
-    Doubles xf, xb, xm;
+    VF xf, xb;
     if constexpr (Model::kPreIntegrated) {
-      xf = W::toDoubles(hn::Load(df, P.xf)), xb = W::toDoubles(hn::Load(df, P.xb)), xm = W::toDoubles(x);
+      xf = hn::Load(df, P.xf), xb = hn::Load(df, P.xb);
     } else {
       e = C::entryOf(x, sm);
     }
+    (void)xf, (void)xb;
     VI live = hn::Load(di, acc_.live);
     for (int i = 0; i < maps_; ++i) {
       double* T = acc_.T[i];
@@ -646,11 +649,8 @@ class MapsLanes {
       }
       Doubles a;
       if constexpr (Model::kPreIntegrated) {
-        const double voxels = maps[i].pre->step();
-        Doubles depth;
-        for (size_t h = 0; h < kHalves; ++h)
-          depth.h[h] = C::template segmentHalf<false>(*maps[i].pre, xf.h[h], xb.h[h], xm.h[h], open[h], voxels).depth;
-        a = C::opacityOf(depth);
+        const VF depth = C::template segment<false>(*maps[i].pre, xf, xb, W::maskOf(df, openBits), maps[i].pre->step()).depth;
+        a = W::toDoubles(C::opacityOf(depth));
       } else {
         a = W::toDoubles(C::lerped(tables_.alpha[size_t(i)].data(), e));
       }

@@ -12,30 +12,34 @@ double extinction(double alpha) { return -std::log1p(-std::min(alpha, kMaxVoxelA
 
 PreIntegratedTable::PreIntegratedTable(const TransferTable& tf) : dt_(tf.step()) {
   constexpr int n = kEntries;
+  inc_.assign(4 * size_t(n), 0.0);
   prefix_.assign(4 * size_t(n), 0.0);
-  straight_.resize(n);
-  for (int i = 0; i < n; ++i) straight_[size_t(i)] = tf.straight(i);
+  rows_.assign(size_t(kRowFloats) * size_t(n), 0.0f);
   // Entry i spans [x_i, x_i+1]: its mean extinction and colour-weighted
-  // extinction from the trapezoid of its two ends (0 when both ends are 0).
+  // extinction from the trapezoid of its two ends (0 when both ends are 0),
+  // rounded to float, so that the float rows hold them exactly; the prefix
+  // sums add those values in double.
   const double h = 1.0 / double(n - 1);
   for (int i = 0; i + 1 < n; ++i) {
     const double t0 = extinction(tf.voxelAlpha(i)), t1 = extinction(tf.voxelAlpha(i + 1));
-    const Color& c0 = straight_[size_t(i)];
-    const Color& c1 = straight_[size_t(i) + 1];
-    const double* e = &prefix_[4 * size_t(i)];
-    double* next = &prefix_[4 * size_t(i) + 4];
-    next[0] = e[0] + 0.5 * (t0 + t1) * h;
-    next[1] = e[1] + 0.5 * (t0 * c0.r + t1 * c1.r) * h;
-    next[2] = e[2] + 0.5 * (t0 * c0.g + t1 * c1.g) * h;
-    next[3] = e[3] + 0.5 * (t0 * c0.b + t1 * c1.b) * h;
+    const Color& c0 = tf.straight(i);
+    const Color& c1 = tf.straight(i + 1);
+    double* e = &inc_[4 * size_t(i)];
+    e[0] = float(0.5 * (t0 + t1) * h);
+    e[1] = float(0.5 * (t0 * c0.r + t1 * c1.r) * h);
+    e[2] = float(0.5 * (t0 * c0.g + t1 * c1.g) * h);
+    e[3] = float(0.5 * (t0 * c0.b + t1 * c1.b) * h);
+    for (int c = 0; c < 4; ++c) prefix_[4 * size_t(i + 1) + c] = prefix_[4 * size_t(i) + c] + e[c];
   }
-}
-
-Color PreIntegratedTable::colorAt(float x) const {
-  const float c = x > 0 ? (x < 1 ? x : 1) : 0;
-  const float f = c * float(kEntries - 1);
-  const size_t i = size_t(std::min(int(f), kEntries - 2));
-  return lerp(straight_[i], straight_[i + 1], f - float(i));
+  for (int i = 0; i < n; ++i) {
+    float* row = &rows_[size_t(kRowFloats) * size_t(i)];
+    for (int c = 0; c < 4; ++c) {
+      const double p = prefix_[4 * size_t(i) + c];
+      row[kHigh + c] = float(p);
+      row[kLow + c] = float(p - double(float(p)));
+      row[kInc + c] = float(inc_[4 * size_t(i) + c]);
+    }
+  }
 }
 
 }  // namespace farm

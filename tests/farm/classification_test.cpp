@@ -70,6 +70,30 @@ TEST(PreIntegratedTable, OpacityIsTheIntegralOfTheExtinctionAlongTheSegment) {
   EXPECT_NEAR(q.color.r, p.color.r, 1e-4);
 }
 
+// A segment far shorter than an entry that straddles two entries' border
+// integrates both: its depth is the length-weighted mean of their slopes,
+// continuous as the segment moves across the border (no point rule that
+// takes one entry's value whole).
+TEST(PreIntegratedTable, AShortSegmentAcrossTwoEntriesWeighsBoth) {
+  // Per-voxel opacity 0.2 up to entry 1000's end, 0.6 from entry 1001's start on.
+  const double border = 1001.0 / double(PreIntegratedTable::kEntries - 1);
+  const auto steps = [&](float x) { return ColorAlpha{{1, 1, 1}, double(x) <= border - 1e-6 ? 0.2f : 0.6f}; };
+  const TransferTable t = table(1.0, true, steps);
+  const PreIntegratedTable& pre = *t.preIntegrated();
+  const double below = pre.point(float(border - 0.5 / 4095), 1.0).depth;  // entry 1000's slope
+  const double above = pre.point(float(border + 0.5 / 4095), 1.0).depth;  // entry 1001's slope
+  ASSERT_GT(above, 1.5 * below);
+  for (const double share : {0.25, 0.5, 0.75}) {
+    // 1e-7 long (below 2^-22), `share` of it above the border.
+    const double len = 1e-7;
+    const float xf = float(border - (1 - share) * len), xb = float(border + share * len);
+    const double shareAbove = (border - double(xf)) < 0 ? 1.0 : (double(xb) - border) / (double(xb) - double(xf));
+    const double expected = (1 - shareAbove) * below + shareAbove * above;
+    EXPECT_NEAR(pre.segment(xf, xb, 1.0).depth, expected, 1e-6 * expected) << "share " << share;
+    EXPECT_NEAR(pre.segment(xb, xf, 1.0).depth, expected, 1e-6 * expected) << "share " << share << ", back to front";
+  }
+}
+
 // The mean colour weighs each value by the extinction there.
 TEST(PreIntegratedTable, MeanColourIsExtinctionWeighted) {
   // Red at opacity 0.9 below 0.5, blue at 0.5 above: the red half counts more.

@@ -128,6 +128,40 @@ TEST(ReferenceMarch, EveryWidthEqualsTheDoubleMarch) {
               marchers().size(), seen.worst, seen.p999);
 }
 
+// Pre-integration behind a large prefix: the transfer function is opaque
+// over [0, 0.45], values the data never takes, so P there is about 7.5,
+// and faint where the data lies. The packets take a segment's whole entries
+// as a difference of prefix sums in float (marcher_model-inl.h): with float
+// prefixes alone (no low parts) that difference would lose a few digits of
+// each faint segment's depth, and the image would miss the double march by
+// far more than the bound.
+TEST(ReferenceMarch, PreIntegratedSegmentsKeepTheirDigitsBehindALargePrefix) {
+  const auto vol = farmtest::volumeOf(
+      24, [](int i, int j, int k) { return 0.75f + 0.2f * std::sin(0.17f * i) * std::cos(0.13f * j + 0.5f) * std::cos(0.11f * k); },
+      0.0f, 1.0f);
+  const auto tf = [](float x) {
+    if (x < 0.45f) return ColorAlpha{{0.2f, 0.2f, 0.2f}, 1.0f};
+    const float b = std::exp(-(x - 0.75f) * (x - 0.75f) / (2 * 0.08f * 0.08f));
+    return ColorAlpha{{0.9f * b, 0.5f, 1.0f - 0.8f * b}, x < 0.5f ? 0.0f : 0.1f * b};
+  };
+  Difference seen;
+  for (const float step : {0.5f, 1.3f}) {
+    TransferTable table(tf, step);
+    table.preIntegrate();
+    for (const OrbitView& view : {OrbitView{30, 60, 1}, OrbitView{0, 90, 1}}) {
+      Case c;
+      c.name = "faint behind opaque, step " + std::to_string(step) + " view " + std::to_string(view.azimuth);
+      c.volume = FrameVolume{vol.get()};
+      c.settings.step = step;
+      c.settings.earlyTermination = 1.0f;
+      c.settings.classification = Classification::PreIntegrated;
+      expectEqualsTheDoubleMarch(c, makeCamera(view, vol->info(), 23, 19), table, seen);
+    }
+  }
+  std::printf("  faint behind a large prefix: against the double march max |d| %g, 99.9th percentile %g\n", seen.worst,
+              seen.p999);
+}
+
 // The scene effects: a scene light with other Blinn-Phong parameters,
 // shadows from its light volume, a clip plane and a cut-away, an
 // isosurface (translucent and opaque) and the outline, alone and together.
