@@ -7,10 +7,11 @@
 // Colour: premultiplied colour in float, transmittance in double (two halves
 // of the lanes), as march::ColorModel::Ray. Point classification looks up the
 // frame's tables (packet_tables.h); pre-integration integrates the segment
-// from the table's rows in float, every lane at once (preintegrated_table.h).
-// Pieces cut by an interval's ends are classified per lane by the scalar
-// classification (libm's expm1 and log1p), at every width. Maps: one
-// transmittance per map and lane.
+// from the table's rows in float, every lane at once (preintegrated_table.h),
+// pieces cut by an interval's ends too (of their share of the length).
+// Point pieces cut short are shortened per lane as the scalar classification
+// does it (libm's expm1 and log1p), at every width. Maps: one transmittance
+// per map and lane.
 #if defined(FARM_RENDER_MARCHER_MODEL_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef FARM_RENDER_MARCHER_MODEL_INL_H_
 #undef FARM_RENDER_MARCHER_MODEL_INL_H_
@@ -124,13 +125,29 @@ struct Classification {
 
   // Pre-integration (PreIntegratedTable::segment, its float evaluation from
   // the table's rows) over every lane at once: optical depth and, when
-  // kColour, the mean straight colour. Lanes outside `mask` give 0 depth.
+  // kColour, the mean straight colour. `scale`: each lane's length in voxels
+  // times kEntries - 1 (lengthScale). Lanes outside `mask` give 0 depth.
   struct Segment {
     VF depth;
     VF r, g, b;  // straight mean colour
   };
+  // float(voxels (kEntries - 1)) per lane; the lanes of `cut` (pieces cut
+  // short by an interval's end) of `fraction` of that length: a segment's
+  // depth is proportional to its length for the same end values.
+  static HWY_INLINE VF lengthScale(double voxels, uint32_t cut, const double* fraction) {
+    const DF df;
+    constexpr double kScale = double(PreIntegratedTable::kEntries - 1);
+    if (!cut) return hn::Set(df, float(voxels * kScale));
+    HWY_ALIGN float s[N];
+    hn::Store(hn::Set(df, float(voxels * kScale)), df, s);
+    for (uint32_t e = cut; e; e &= e - 1) {
+      const size_t l = W::lowestLane(e);
+      s[l] = float(voxels * fraction[l] * kScale);
+    }
+    return hn::Load(df, s);
+  }
   template <bool kColour>
-  static HWY_INLINE Segment segment(const PreIntegratedTable& pre, VF xf, VF xb, MF mask, double voxels) {
+  static HWY_INLINE Segment segment(const PreIntegratedTable& pre, VF xf, VF xb, MF mask, VF scale) {
     const DF df;
     const DI di;
     constexpr int kE = PreIntegratedTable::kEntries;
@@ -180,7 +197,7 @@ struct Classification {
     const VF den = hn::IfThenElse(sameWhole, one, hn::Add(hn::IfThenElse(same, s, acrossLength), extra));
     const MF has = hn::And(valid, num[0] > zero);
     Segment sg;
-    const VF depth = hn::Div(hn::Mul(hn::Set(df, float(voxels * double(kE - 1))), num[0]), hn::IfThenElse(has, den, one));
+    const VF depth = hn::Div(hn::Mul(scale, num[0]), hn::IfThenElse(has, den, one));
     sg.depth = hn::IfThenElseZero(has, depth);
     if constexpr (kColour) {
       const VF inv = hn::Div(one, hn::IfThenElse(has, num[0], one));
@@ -429,13 +446,16 @@ class ColourLanes {
     const DF df;
     const DD dd;
     const auto& cls = m_.cls;
+    (void)cls;
     const MF sm = W::maskOf(df, sample);
     const VF x = hn::Load(df, P.x);
     VF r, g, b;        // premultiplied colour of the step
     Doubles alpha;     // its opacity
     VF cr, cg, cb;     // straight colour (shading)
     if constexpr (Model::kPreIntegrated) {
-      const auto seg = C::template segment<true>(*cls.pre, hn::Load(df, P.xf), hn::Load(df, P.xb), sm, cls.pre->step());
+      // Whole pieces and pieces cut short alike (`ends`: of their fraction of the length).
+      const VF scale = C::lengthScale(cls.pre->step(), ends, P.fraction);
+      const auto seg = C::template segment<true>(*cls.pre, hn::Load(df, P.xf), hn::Load(df, P.xb), sm, scale);
       const VF a = C::opacityOf(seg.depth);
       alpha = W::toDoubles(a);
       cr = seg.r, cg = seg.g, cb = seg.b;
@@ -453,19 +473,17 @@ class ColourLanes {
         cb = C::straight(tables_.straight[2].data(), e);
       }
     }
-    if (ends) {
-      // Pieces cut short by the interval's ends: the scalar classification,
-      // exactly. Point lookups are the vectors' already (bit for bit): only
-      // their shortening (libm) is left to do per lane.
+    if (!Model::kPreIntegrated && ends) {
+      // Point pieces cut short by the interval's ends: the lookups are the
+      // vectors' already (bit for bit); only their shortening (libm) is left
+      // to do per lane, as the scalar classification does it.
       HWY_ALIGN float rs[N], gs[N], bs[N];
       HWY_ALIGN double a[N];
       hn::Store(r, df, rs), hn::Store(g, df, gs), hn::Store(b, df, bs);
       W::storeDoubles(alpha, a);
       for (uint32_t e = ends; e; e &= e - 1) {
         const size_t l = W::lowestLane(e);
-        StepSample q;
-        if constexpr (Model::kPreIntegrated) q = cls.at({P.x[l], P.xf[l], P.xb[l]}, P.fraction[l]);
-        else q = march::shortened({rs[l], gs[l], bs[l], a[l]}, P.fraction[l]);
+        const StepSample q = march::shortened({rs[l], gs[l], bs[l], a[l]}, P.fraction[l]);
         rs[l] = q.r, gs[l] = q.g, bs[l] = q.b, a[l] = q.alpha;
       }
       r = hn::Load(df, rs), g = hn::Load(df, gs), b = hn::Load(df, bs);
@@ -615,6 +633,7 @@ class MapsLanes {
     const DD dd;
     const DI di;
     const auto* maps = m_.maps;
+    (void)maps;
     const MF sm = W::maskOf(df, sample);
     const VD stop = hn::Set(dd, m_.stopT), zero = hn::Zero(dd);
     const VF x = hn::Load(df, P.x);
@@ -649,18 +668,18 @@ class MapsLanes {
       }
       Doubles a;
       if constexpr (Model::kPreIntegrated) {
-        const VF depth = C::template segment<false>(*maps[i].pre, xf, xb, W::maskOf(df, openBits), maps[i].pre->step()).depth;
+        const VF scale = C::lengthScale(maps[i].pre->step(), ends, P.fraction);
+        const VF depth = C::template segment<false>(*maps[i].pre, xf, xb, W::maskOf(df, openBits), scale).depth;
         a = W::toDoubles(C::opacityOf(depth));
       } else {
         a = W::toDoubles(C::lerped(tables_.alpha[size_t(i)].data(), e));
       }
-      if (ends) {
+      if (!Model::kPreIntegrated && ends) {
         HWY_ALIGN double as[N];
         W::storeDoubles(a, as);
         for (uint32_t b = ends; b; b &= b - 1) {
           const size_t l = W::lowestLane(b);
-          if constexpr (Model::kPreIntegrated) as[l] = maps[i].at({P.x[l], P.xf[l], P.xb[l]}, P.fraction[l]).alpha;
-          else as[l] = march::shortened({0, 0, 0, as[l]}, P.fraction[l]).alpha;  // the lookup is the vectors'
+          as[l] = march::shortened({0, 0, 0, as[l]}, P.fraction[l]).alpha;  // the lookup is the vectors'
         }
         a = W::loadDoubles(as);
       }

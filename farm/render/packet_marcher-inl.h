@@ -224,10 +224,9 @@ class PacketMarcher {
     VF start = hn::Add(t0, hn::Mul(hn::ConvertTo(df, k), dtV));
     VF length = dtV;
     uint32_t ends = marching & W::bitsOf(di, hn::Or(k == hn::Load(di, L_.ka), k == hn::Load(di, L_.kb)));
-    // Of those, the pieces shorter than a segment: a whole one classifies in
-    // the vectors (point classification: exactly as the scalar classification,
-    // which leaves a fraction of 1 alone; pre-integration keeps the scalar segment).
-    uint32_t cut = Model::kPreIntegrated ? ends : 0;
+    // Of those, the pieces shorter than a segment: a whole one classifies as
+    // any other (the scalar classification leaves a fraction of 1 alone).
+    uint32_t cut = 0;
     if (ends) {
       for (uint32_t e = ends; e; e &= e - 1) {
         const size_t l = W::lowestLane(e);
