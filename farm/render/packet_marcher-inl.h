@@ -224,10 +224,9 @@ class PacketMarcher {
     VF start = hn::Add(t0, hn::Mul(hn::ConvertTo(df, k), dtV));
     VF length = dtV;
     uint32_t ends = marching & W::bitsOf(di, hn::Or(k == hn::Load(di, L_.ka), k == hn::Load(di, L_.kb)));
-    // Of those, the pieces shorter than a segment: a whole one classifies in
-    // the vectors (point classification: exactly as the scalar classification,
-    // which leaves a fraction of 1 alone; pre-integration keeps the scalar segment).
-    uint32_t cut = Model::kPreIntegrated ? ends : 0;
+    // Of those, the pieces shorter than a segment: a whole one classifies as
+    // any other (the scalar classification leaves a fraction of 1 alone).
+    uint32_t cut = 0;
     if (ends) {
       for (uint32_t e = ends; e; e &= e - 1) {
         const size_t l = W::lowestLane(e);
@@ -292,16 +291,20 @@ class PacketMarcher {
                                      hn::ShiftRight<3>(ce.cz) == bz);
         VF xb;
         if (sample & ~W::bitsOf(di, inBrick)) {
-          xb = normalise(fetch_.anywhere(ex, ey, ez));
+          xb = normalise(fetch_.anywhere(ex, ey, ez, sample));
         } else {
           VF v[kSteps];
-          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], ce);
+          for (int s = 0; s < kSteps; ++s) v[s] = fetch_.cellValue(s, L_.base[s], ce, sample);
           xb = normalise(fetch_.blend(v));
         }
         const VF lastEnd = hn::Load(df, L_.lastEnd), lastValue = hn::Load(df, L_.lastValue);
+        // The front end: the last piece's back end where the pieces touch;
+        // only the lanes where they do not read the volume (after a jump, a
+        // new run or ray: a few lanes of a packet at a time).
         const MF reuse = start == lastEnd;
         VF xf = lastValue;
-        if (sample & ~W::bitsOf(df, reuse)) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start));
+        const uint32_t fresh = sample & ~W::bitsOf(df, reuse);
+        if (fresh) xf = hn::IfThenElse(reuse, lastValue, valueAt(ox, oy, oz, dx, dy, dz, start, fresh));
         x = hn::Mul(halfV, hn::Add(xf, xb));
         hn::Store(hn::IfThenElse(sm, end, lastEnd), df, L_.lastEnd);
         hn::Store(hn::IfThenElse(sm, xb, lastValue), df, L_.lastValue);
@@ -497,10 +500,10 @@ class PacketMarcher {
     return hn::Mul(hn::Sub(v, hn::Set(df, f_.s.norm.lo)), hn::Set(df, f_.s.norm.invSpan));
   }
   // The normalised value at ray distance t (clamped into the voxel centres).
-  HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t) const {
+  HWY_INLINE VF valueAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t, uint32_t lanes = kAll) const {
     VF px, py, pz;
     clampedAt(ox, oy, oz, dx, dy, dz, t, px, py, pz);
-    return normalise(fetch_.anywhere(px, py, pz));
+    return normalise(fetch_.anywhere(px, py, pz, lanes));
   }
   // clampToVoxelCentres(o + d t): where a piece of the ray samples.
   HWY_INLINE void clampedAt(VF ox, VF oy, VF oz, VF dx, VF dy, VF dz, VF t, VF& px, VF& py, VF& pz) const {
