@@ -264,6 +264,7 @@ struct Setup {
   float dt;              // world step
   bool skipTransparent;  // false: SpaceSkipping::None, every brick is sampled
   Normalisation norm;    // value -> normalised value
+  bool wholeBrickReach = false;  // RenderSettings::wholeBrickReach
 
   // How many voxels beyond its midpoint's brick a pre-integrated piece's ends
   // reach, per axis (half a step over the finest spacing, with slack for
@@ -288,7 +289,8 @@ bool transparentBrickOf(const Access& vol, const Model& model, const Setup& s, c
   if constexpr (Model::kPreIntegrated) {
     // At most the 3 x 3 x 3 hull of bricks: it holds the ends of steps up to
     // 16 voxels, the most a job file allows (the slack makes 16 a reach of 9).
-    const int reach = std::min(s.preIntegratedReach(), kBrickSize);
+    // The hull's whole ranges, where the render asks for them, need no voxel read.
+    const int reach = s.wholeBrickReach ? kBrickSize : std::min(s.preIntegratedReach(), kBrickSize);
     vol.reachRange(ref, reach, lo, hi);
     return model.transparent(s.norm(lo), s.norm(hi));
   }

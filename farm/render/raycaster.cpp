@@ -67,7 +67,8 @@ bool setupOf(const Access& access, const Camera& cam, const RenderSettings& s, c
              info.sampleRegion(owned),
              s.step * info.unitLength(),
              s.skipping != SpaceSkipping::None,
-             info.normalisation()};
+             info.normalisation(),
+             s.wholeBrickReach};
   if (!simd::countable(info, f.setup.dt))
     throw std::invalid_argument("step " + std::to_string(s.step) + " is too small for this volume: a ray would have "
                                 "more than 2^30 pieces");

@@ -54,6 +54,14 @@ struct RenderSettings {
   // beside it, so a frame cut into windows across ranks that each hold the
   // whole volume is the one-rank frame, pixel for pixel (worker/groups/frame_stripes.h).
   std::vector<Rect2i> only;
+  // Pre-integration skips a brick from the whole ranges of its neighbours
+  // (their min and max, read from no voxel) instead of the voxels its pieces'
+  // ends can reach (BrickVolume::reachRange: a table over the whole volume per
+  // reach, built on first use, 40-65 ms a rank on Taylor-Green 256^3). Fewer
+  // bricks are skipped, none that adds anything: the same image, a few more
+  // samples. For small renders that would pay the table for a few thousand
+  // rays: the accuracy estimate's (docs/accuracy.md, "How the estimate works").
+  bool wholeBrickReach = false;
 
   static RenderSettings fromJob(const JobSpec& job);
 };

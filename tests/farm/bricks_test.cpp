@@ -249,6 +249,50 @@ TEST(SpaceSkipping, PreIntegratedSkippingGivesTheSameImage) {
   }
 }
 
+// A render that asks for whole-brick reach (RenderSettings::wholeBrickReach,
+// the accuracy estimate's small renders) skips a pre-integrated piece by the
+// ranges of its brick's 3 x 3 x 3 hull: the image of no skipping at steps of
+// reach 1 and 2, from no reach table but the hull's, however many reaches its
+// steps have (the reach's skipping builds one per reach: 40-65 ms a rank on
+// Taylor-Green 256^3); more samples than the reach's skipping, fewer than none.
+TEST(SpaceSkipping, WholeBrickReachGivesTheSameImageFromTheHullsTableAlone) {
+  auto v = makeSphereShells(61, 1)->loadAll(0);
+  const size_t table = 2 * size_t(v->brickGrid().volume()) * sizeof(float);  // one reach's
+  const size_t before = v->memoryBytes();
+  std::vector<uint64_t> hullSamples;
+  for (const float step : {0.5f, 2.5f}) {
+    SCOPED_TRACE("step " + std::to_string(step));
+    TransferTable tf = farmtest::constantTable({1, 0.8f, 0.6f}, 0.4f, step, 0.9f);
+    tf.preIntegrate();
+    RenderSettings s;
+    s.classification = Classification::PreIntegrated;
+    s.wholeBrickReach = true;
+    RenderStats hull, none;
+    const PartialImage a = farmtest::renderView(*v, tf, 25, 70, 64, s, &hull);
+    s.skipping = SpaceSkipping::None;
+    const PartialImage b = farmtest::renderView(*v, tf, 25, 70, 64, s, &none);
+    EXPECT_EQ(maxAbsDifference(a, b), 0.0f);
+    EXPECT_GT(farmtest::meanAlpha(a), 0.05);
+    EXPECT_GT(hull.bricksSkipped, 0u);
+    EXPECT_LT(hull.samples, none.samples);
+    hullSamples.push_back(hull.samples);
+  }
+  EXPECT_EQ(v->memoryBytes(), before + table);  // the hull's table alone
+  // The reach's own skipping: the same image, fewer samples, a table of its own.
+  TransferTable tf = farmtest::constantTable({1, 0.8f, 0.6f}, 0.4f, 0.5f, 0.9f);
+  tf.preIntegrate();
+  RenderSettings s;
+  s.classification = Classification::PreIntegrated;
+  RenderStats reach, hull;
+  const PartialImage a = farmtest::renderView(*v, tf, 25, 70, 64, s, &reach);
+  s.wholeBrickReach = true;
+  const PartialImage b = farmtest::renderView(*v, tf, 25, 70, 64, s, &hull);
+  EXPECT_EQ(maxAbsDifference(a, b), 0.0f);
+  EXPECT_EQ(hull.samples, hullSamples.front());
+  EXPECT_LT(reach.samples, hull.samples);
+  EXPECT_EQ(v->memoryBytes(), before + 2 * table);
+}
+
 // The reach's range holds every voxel within `reach` of the brick's cells
 // (what its pieces' ends read), no more inside the volume, and lies within
 // the range over the brick and its 26 neighbours, which it is at a reach of

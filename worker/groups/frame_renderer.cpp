@@ -246,6 +246,7 @@ farm::RenderSettings FrameRenderer::settingsFor(const FrameRequest& req) const {
     s = farm::RenderSettings::fromJob(j);
   }
   s.only = req.only;
+  s.wholeBrickReach = req.wholeBrickReach;
   return s;
 }
 

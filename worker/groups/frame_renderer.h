@@ -58,6 +58,10 @@ struct FrameRequest {
   // small renders, whose CPU is the estimate's cost and whose wall time is a
   // small part of the job's.
   bool waitAsleep = false;
+  // Pre-integration skips by the neighbouring bricks' whole ranges
+  // (farm::RenderSettings::wholeBrickReach): the estimate's small renders
+  // build no reach table over the volume (the same image).
+  bool wholeBrickReach = false;
   // Whether its render time teaches the balancer the next frame's split. A
   // still's one output has no next frame: it does not, so the estimate after
   // it sees the split a first frame sees (its renders are the same as before it).

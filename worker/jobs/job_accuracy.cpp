@@ -91,7 +91,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   req.height = height;
   req.layers = false;
   req.stats = &stats_;
-  req.waitAsleep = waitAsleep_;
+  req.waitAsleep = req.wholeBrickReach = costOnly_;
   prepare(view);
   const uint64_t before = stats_.samples;
   const double start = MPI_Wtime(), cpuStart = farm::processCpuSeconds();
@@ -121,7 +121,7 @@ farm::PilotRender GroupPilot::render(int view, int width, int height, const farm
   std::vector<double> all(2 * size_t(ranks));
   std::vector<MPI_Request> gathered(1, MPI_REQUEST_NULL);
   MPI_Iallgather(mine, 2, MPI_DOUBLE, all.data(), 2, MPI_DOUBLE, renderer_.group(), &gathered[0]);
-  waitAllRequests(waitAsleep_, gathered, MPI_STATUSES_IGNORE);
+  waitAllRequests(costOnly_, gathered, MPI_STATUSES_IGNORE);
   for (int r = 0; r < ranks; ++r) {
     out.cpuSeconds = std::max(out.cpuSeconds, all[2 * size_t(r)]);
     out.samples += uint64_t(all[2 * size_t(r) + 1]);
@@ -237,8 +237,9 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   // A target's pilot ranks the settings by its renders' CPU time, measured as
   // it always was (the group's waits spinning); every other render of the
   // estimate (a job's own setting, the checks' calibration, the checks) waits
-  // asleep, its CPU time being only the estimate's cost.
-  if (pilot) pilot->waitAsleep(true);
+  // asleep and skips by whole bricks (GroupPilot::costOnly), its CPU time
+  // being only the estimate's cost.
+  if (pilot) pilot->costOnly(true);
   int rank = 0;
   MPI_Comm_rank(world, &rank);
   const farm::EstimateOptions options = estimateOptions(job, views, outputs, parallelRenders);
@@ -257,9 +258,9 @@ JobQuality decideQuality(const farm::JobSpec& job, GroupPilot* pilot, MPI_Comm w
   std::string refusal;
   const double start = MPI_Wtime();
   if (pilot) {
-    pilot->waitAsleep(!options.target);
+    pilot->costOnly(!options.target);
     farm::AccuracyTable t = farm::estimateAccuracy(*pilot, options);
-    pilot->waitAsleep(true);
+    pilot->costOnly(true);
     if (t.chosen >= 0) {  // the same on every rank of the pilot's group
       farm::PilotSummary summary = farm::summaryOf(t, t.rows[size_t(t.chosen)].setting);
       // The checks' calibration, where outputs are checked (a still's is the pilot's own estimate).

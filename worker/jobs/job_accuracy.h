@@ -46,8 +46,12 @@ class GroupPilot : public farm::PilotRenderer {
   double cpuSeconds() const { return cpu_; }
   // Wall seconds of the job's own loading that the estimate's renders waited for (not the estimate's).
   double prepareSeconds() const { return prepareSeconds_; }
-  // Whether its renders wait for the group's slowest rank asleep (FrameRequest::waitAsleep); off at first.
-  void waitAsleep(bool on) { waitAsleep_ = on; }
+  // Whether its renders' CPU is only the estimate's cost, not a measure that
+  // ranks settings (a target's pilot's is): then they wait for the group's
+  // slowest rank asleep (FrameRequest::waitAsleep) and skip by whole bricks
+  // (FrameRequest::wholeBrickReach, which marches more samples than the job's
+  // own renders would). Off at first.
+  void costOnly(bool on) { costOnly_ = on; }
 
  private:
   void prepare(int view);  // the job's own loading for `view`, once per view in a row
@@ -57,7 +61,7 @@ class GroupPilot : public farm::PilotRenderer {
   std::function<FrameRequest(int)> request_;
   int views_;
   bool maps_;
-  bool waitAsleep_ = false;
+  bool costOnly_ = false;
   farm::RenderStats stats_;
   double cpu_ = 0, prepareSeconds_ = 0;
   int prepared_ = -1;      // the view prepare() last loaded for
