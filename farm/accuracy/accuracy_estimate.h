@@ -40,6 +40,11 @@ namespace farm {
 // still's own setting estimated alone (job_accuracy.cpp, estimateOptions).
 constexpr int kPilotReduction = 8;
 constexpr int kStillPilotReduction = 16;
+// A still's own-setting pilot keeps at least this many pixels on the shorter
+// side (a job's pilot and the checks 32): its stream renders about 9 times
+// the output's samples per pixel, so at 32 a 320x180 still's pilot (64x36)
+// marched 21 % of the output's samples; at 16 (29x16) under 5 %.
+constexpr int kStillPilotMinSide = 16;
 // The largest float opacity below 1. The converged render's rays run to the
 // end; one stopped here leaves a transmittance of 2^-24 behind it, so no value
 // of its image moves by more than 6e-8 (1.5e-5 of an 8-bit level), while the

@@ -137,6 +137,24 @@ TEST(AccuracyCli, AStillsEstimateFollowsItsImageAndCostsFewSamples) {
   EXPECT_LT(std::stod(m1[3]), 5.0) << first;
 }
 
+// A still of few pixels (bench_scheduler's, Taylor-Green 64^3 into 320x180):
+// its own setting's pilot keeps 16 pixels on the shorter side (29x16), not
+// the 32 of a job's pilot (64x36, whose stream marched 21 % of the output's
+// samples): its estimate costs under 5 % of them.
+TEST(AccuracyCli, AStillOfFewPixelsKeepsItsPilotSmall) {
+  const std::string job = write("small-still", "tg.xml",
+                                R"(<job kind="image" name="tg"><dataset source="gen:taylor-green" resolution="64"/>
+  <transfer curves="4" sigma="0.05"/><image width="320" height="180" format="raw"/>
+  <keyframe azimuth="51" zenith="60"><range index="1" color="#2a6fdb" alpha="0.2"/>
+  <range index="3" color="#f2c14e" alpha="0.8"/></keyframe></job>)");
+  const std::string out = mpirunFarmRender(job + " -o " + farmtest::scratchFile("small-still", "tg.raw").string(), 2);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, kLine)) << out;
+  const std::regex samples(R"(([0-9.]+) M samples beside the outputs' ([0-9.]+) M \(([0-9.]+) %\))");
+  ASSERT_TRUE(std::regex_search(out, m, samples)) << out;
+  EXPECT_LT(std::stod(m[3]), 5.0) << out;
+}
+
 TEST(AccuracyCli, UnreachableTargetIsRefusedBeforeWork) {
   const std::string job = write("refuse", "ml.xml", imageJob(R"(<quality target-psnr="99"/>)"));
   const std::string out = farmtest::scratchFile("refuse", "ml.raw").string();

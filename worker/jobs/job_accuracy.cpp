@@ -218,12 +218,14 @@ farm::EstimateOptions estimateOptions(const farm::JobSpec& job, const std::vecto
   // about 9 times the output's samples per pixel (the pre-integrated stream at
   // four steps without early termination, beside the output's own terminated
   // step), so at an 8th of the side it cost 14 % of the output's samples; at a
-  // 16th it costs under 4 % (docs/accuracy.md, "What the estimate costs").
+  // 16th it costs under 4 % (docs/accuracy.md, "What the estimate costs"),
+  // and a still of few pixels keeps 16 of them on the shorter side, not 32.
   // Its stream's rays stop where nothing behind them changes a float (the
   // estimates the same to 4 decimals on 8 stills; 0-19 % fewer of its samples).
   // A target's pilot renders the stream as before: its CPU seconds rank the settings.
   if (!o.checksFollow && !o.target) {
     o.reduction = farm::kStillPilotReduction;
+    o.minSide = farm::kStillPilotMinSide;
     o.streamTermination = farm::kFloatOpaque;
   }
   return o;
