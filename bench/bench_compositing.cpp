@@ -85,6 +85,23 @@ struct HugeBuffer {
   ~HugeBuffer() { std::free(data); }
 };
 
+// The slowest rank's `t`, and `t` of rank 0 (`fromRoot`), on every rank:
+// ranks that took no part in a measurement wait for it asleep (a sleeping
+// probe), so that on the shared cores they do not spin beside the ranks
+// being timed (4 x 1: with two ranks spinning in MPI_Bcast beside it, the
+// ping-pongs of the same bytes in two rows came out up to 1.44x apart,
+// docs/scaling.md).
+double agreeAsleep(double t, bool fromRoot) {
+  double out = t;
+  std::vector<MPI_Request> request(1, MPI_REQUEST_NULL);
+  if (fromRoot)
+    MPI_Ibcast(&out, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD, &request[0]);
+  else
+    MPI_Iallreduce(&t, &out, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD, &request[0]);
+  worker::waitAllRequests(true, request, MPI_STATUSES_IGNORE);
+  return out;
+}
+
 // The rank that ping-pongs with rank 0: across the link to another node
 // where there are nodes, else rank 1.
 int& pingPongPeer() {
@@ -110,9 +127,7 @@ double pingPongSeconds(size_t bytes, int peer = pingPongPeer()) {
     MPI_Recv(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     MPI_Send(buffer.data, int(bytes), MPI_BYTE, 0, 9, MPI_COMM_WORLD);
   }
-  double t = (MPI_Wtime() - t0) / 2;
-  MPI_Bcast(&t, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-  return t;
+  return agreeAsleep((MPI_Wtime() - t0) / 2, true);
 }
 
 // Both ways at once: rank 0 and its peer each send `bytes` to the other and
@@ -129,9 +144,7 @@ double twoWaySeconds(size_t bytes, int peer = pingPongPeer()) {
   if (me == 0 || me == peer)
     MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, me == 0 ? peer : 0, 10, in.data, int(bytes), MPI_BYTE,
                  me == 0 ? peer : 0, 10, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-  double t = MPI_Wtime() - t0, slowest = 0;
-  MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  return slowest;
+  return agreeAsleep(MPI_Wtime() - t0, false);
 }
 
 // One core's "over" (seconds a pixel, one 1024^2 row of RGBA float) and copy
@@ -182,15 +195,18 @@ unsigned long long coreBoundBytes(unsigned long long received, unsigned long lon
 }
 
 // The bytes a second that the ranks of `rings` reach together when each sends
-// 8 MB to the next of its ring and receives 8 MB from the one before, all rings
-// at once: where the nodes share one machine's cores, what a round of
-// simultaneous transfers gets (one ring of every rank: across the links; a
-// ring within each node: within the nodes). The fastest of several; the same
-// on every rank.
-double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings) {
+// `bytes` (8 MB at a run's start; beside a row's frames, the most one rank
+// sends across a link in one of its rounds) to the next of its ring and
+// receives as many from the one before, all rings at once: where the nodes
+// share one machine's cores, what a round of simultaneous transfers gets (one
+// ring of every rank: across the links; a ring within each node: within the
+// nodes), in `pieces` messages (a row's round: its busiest rank's messages
+// across links). The fastest of `times` (the first of several only warms the
+// connections); ranks in no ring wait asleep. The same on every rank.
+double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings, size_t bytes = size_t(8) << 20,
+                              int times = 7, int pieces = 1) {
   int me = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
-  const size_t bytes = size_t(8) << 20;
   static HugeBuffer out, in;
   out.reserve(bytes);
   in.reserve(bytes);
@@ -206,15 +222,27 @@ double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings) {
     next = ring[size_t((pos + 1) % n)], previous = ring[size_t((pos + n - 1) % n)];
   }
   double best = 1e30;
-  for (int i = 0; i < 7; ++i) {
+  for (int i = 0; i < times; ++i) {
     MPI_Barrier(MPI_COMM_WORLD);
     const double t0 = MPI_Wtime();
-    if (next >= 0)
-      MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, next, 11, in.data, int(bytes), MPI_BYTE, previous, 11, MPI_COMM_WORLD,
-                   MPI_STATUS_IGNORE);
-    double t = MPI_Wtime() - t0, slowest = 0;
-    MPI_Allreduce(&t, &slowest, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    if (i > 0) best = std::min(best, slowest);  // the first warms the connections
+    if (next >= 0) {
+      // Receives posted first, then the sends, as a round of the compositor posts them.
+      std::vector<MPI_Request> requests;
+      const size_t piece = bytes / size_t(pieces);
+      for (int p = 0; p < pieces; ++p) {
+        const size_t from = size_t(p) * piece, length = p + 1 == pieces ? bytes - from : piece;
+        requests.emplace_back();
+        MPI_Irecv(in.data + from, int(length), MPI_BYTE, previous, 11, MPI_COMM_WORLD, &requests.back());
+      }
+      for (int p = 0; p < pieces; ++p) {
+        const size_t from = size_t(p) * piece, length = p + 1 == pieces ? bytes - from : piece;
+        requests.emplace_back();
+        MPI_Isend(out.data + from, int(length), MPI_BYTE, next, 11, MPI_COMM_WORLD, &requests.back());
+      }
+      MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+    }
+    const double slowest = agreeAsleep(MPI_Wtime() - t0, false);
+    if (i > 0 || times == 1) best = std::min(best, slowest);  // the first of several warms the connections
   }
   return exchanging ? double(bytes) * double(exchanging) / best : 0;
 }
@@ -223,7 +251,7 @@ double exchangeBytesPerSecond(const std::vector<std::vector<int>>& rings) {
 // bytes a second: where the nodes share one machine's memory and cores, what
 // all nodes' shared-memory levels get at once. The fastest of several; the
 // same on every rank.
-double everyRankCopyBytesPerSecond() {
+double everyRankCopyBytesPerSecond(int times = 6) {
   const size_t bytes = size_t(32) << 20;
   static HugeBuffer from, to;
   from.reserve(bytes);
@@ -231,7 +259,7 @@ double everyRankCopyBytesPerSecond() {
   int ranks = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   double best = 1e30;
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < times; ++i) {
     MPI_Barrier(MPI_COMM_WORLD);
     const double t0 = MPI_Wtime();
     std::memcpy(to.data, from.data, bytes);
@@ -249,16 +277,18 @@ double everyRankCopyBytesPerSecond() {
 struct WithinNodeRates {
   double flow = 0, exchange = 0;
 };
-WithinNodeRates withinNodeRates(const NodeLayout& layout) {
+// `times` 1: one of each, beside a row's frames (warm already).
+WithinNodeRates withinNodeRates(const NodeLayout& layout, int times = 6) {
   if (layout.ranksOn(0).size() < 2) return {};
   const int peer = layout.ranksOn(0)[1];
   const size_t bytes = size_t(8) << 20;
-  pingPongSeconds(bytes, peer);
-  std::vector<double> times;
-  for (int i = 0; i < 6; ++i) times.push_back(pingPongSeconds(bytes, peer));
+  if (times > 1) pingPongSeconds(bytes, peer);
+  std::vector<double> pps;
+  for (int i = 0; i < times; ++i) pps.push_back(pingPongSeconds(bytes, peer));
   std::vector<std::vector<int>> rings;
   for (int n = 0; n < layout.nodes(); ++n) rings.push_back(layout.ranksOn(n));
-  return {double(bytes) / *std::min_element(times.begin(), times.end()), exchangeBytesPerSecond(rings)};
+  return {double(bytes) / *std::min_element(pps.begin(), pps.end()),
+          exchangeBytesPerSecond(rings, bytes, times > 1 ? 7 : 1)};
 }
 
 // The scaling model's inputs as this run measures them: the link's latency
@@ -502,8 +532,8 @@ int main(int argc, char** argv) {
       if (layout.spansNodes())
         std::printf("a ring of all ranks exchanging at once reaches %.2f GB/s together, of the node leaders %.2f: "
                     "a round's bytes together go no faster (the shared cores; on bare links at most the pairs' pp "
-                    "out rates, and each row scales the ring by its pp out against the link's), a rank's no faster "
-                    "than its pp out; %d ranks composite on %d cores\n",
+                    "both rates; each row's model takes the ring measured beside its frames, the ring column), a "
+                    "rank's no faster than its pp out; %d ranks composite on %d cores\n",
                     exchangeAll / 1e9, exchangeLeaders / 1e9, ranks, inputs.sharedCores);
       if (layout.spansNodes())
         std::printf("every rank copying at once: %.1f GB/s together, a node's share %.1f GB/s: a node's shared-memory "
@@ -518,11 +548,15 @@ int main(int argc, char** argv) {
       std::printf("beside each frame also: a two-way ping-pong (pp both: the most one rank sends across the link in\n"
                   "one round, MB both, sent and received at once by rank 0 and its peer, as a round of the compositor\n"
                   "does), and one core's over (ns/px) and copy (GB/s) on rank 0 while the others wait asleep; each\n"
-                  "row's model takes these of its own frames\n");
-      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s %6s %8s %9s %6s %6s   %s\n", "size", "P", "strategy",
+                  "row's model takes these of its own frames; and, in GB/s together, the ring of the row's ranks\n"
+                  "(ring: every rank, or auto's node leaders, each sending MB both to the next at once; of two\n"
+                  "ranks, the pp both), and within the nodes one flow, the nodes' rings and a node's share of every\n"
+                  "rank copying at once (near, near ring, node copy; 0: no node of two ranks); the transfers across\n"
+                  "the links last, so that every frame starts with the tbf buckets drained\n");
+      std::printf("%-10s %3s  %-30s %-7s %9s %9s %6s %8s %9s %6s %9s %6s %9s %6s %5s %6s %6s %8s %9s %6s %6s %6s %6s %6s %6s   %s\n", "size", "P", "strategy",
                   "wire", "ms/frame", "pp out", "ratio", "MB out", "pp in", "ratio", "pp cores", "ratio", "model ms",
-                  "/meas", "msgs", "rounds", "spread", "MB both", "pp both", "over", "copy",
-                  "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
+                  "/meas", "msgs", "rounds", "spread", "MB both", "pp both", "over", "copy", "ring", "near", "nring",
+                  "ncopy", "slowest rank: pack / wait / transfer / composite / rest ms, gather ms");
     }
     struct Variant {
       std::string label, strategy;
@@ -559,6 +593,9 @@ int main(int argc, char** argv) {
         double time = 0, pp = 0, ppIn = 0, ppCore = 0, ratio = 0, ratioIn = 0, ratioCore = 0;
         double ppBoth = 0, over = 0, copy = 0;  // beside the frames: two ways at once; one core's rates
         double exchangeBytes = 0;               // what the two-way ping-pong moved each way
+        // Beside the frames too, bytes a second: the ring of the row's ranks across the links (every rank;
+        // auto's leaders), and within the nodes one flow, the nodes' rings and every rank copying at once.
+        double ring = 0, nearFlow = 0, nearRing = 0, nodeCopy = 0;
         double split[6] = {};  // pack, wait, transfer, composite, rest, gather
         unsigned long long maxBytes = 0, maxMsgs = 0;
         int rounds = 0;
@@ -593,11 +630,21 @@ int main(int argc, char** argv) {
         const unsigned long long coreBytes = coreBoundBytes(in, maxIn);
         pingPongSeconds(size_t(std::max({maxBytes, maxIn, coreBytes})));
         // The most one rank sends across the link in one round: what the two-way ping-pong moves each way.
-        const size_t exchangeBytes = layout.spansNodes()
-                                         ? size_t(bench::busiestLinkRoundBytes(run, {v.strategy, v.k, v.f16, s.w, s.h}))
-                                         : 0;
+        const bench::BusiestRound busiest =
+            layout.spansNodes() ? bench::busiestLinkRound(run, {v.strategy, v.k, v.f16, s.w, s.h}) : bench::BusiestRound{};
+        const size_t exchangeBytes = size_t(busiest.bytes);
+        const int pieces = std::max(1, busiest.messages);
+        // The ranks whose round the cores term of the row's model prices: auto across nodes composites
+        // between the node leaders, a strategy by name over every rank (each step of the ring crosses a
+        // link). A ring of two is rank 0 and its peer: the two-way ping-pong, both directions together.
+        const std::vector<int>& ringRanks = v.strategy == "auto" && layout.spansNodes() ? leaders : everyRank;
+        const bool ringIsTwoWay = ringRanks.size() == 2 && std::count(ringRanks.begin(), ringRanks.end(), 0) &&
+                                  std::count(ringRanks.begin(), ringRanks.end(), pingPongPeer());
+        const bool measureRing = exchangeBytes && !ringIsTwoWay;
+        const bool nearRates = layout.spansNodes() && layout.ranksOn(0).size() > 1;
         if (exchangeBytes) twoWaySeconds(exchangeBytes);
-        std::vector<double> boths, overs, copies;
+        if (measureRing) exchangeBytesPerSecond({ringRanks}, exchangeBytes, 1, pieces);
+        std::vector<double> boths, overs, copies, rings, nearFlows, nearRings, nodeCopies;  // rates negated: least is fastest
         std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, transfer, comp, rest, gather;
         for (int i = 0; i < repeat; ++i) {
           MPI_Barrier(MPI_COMM_WORLD);
@@ -613,12 +660,25 @@ int main(int argc, char** argv) {
           double split[5] = {stats.packSeconds, stats.waitSeconds, stats.transferSeconds, stats.compositeSeconds,
                              stats.gatherSeconds};
           MPI_Bcast(split, 5, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
-          const double pp = pingPongSeconds(size_t(maxBytes)), ppIn = pingPongSeconds(size_t(maxIn));
-          const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
-          if (exchangeBytes) boths.push_back(twoWaySeconds(exchangeBytes));
+          // Then what the row's model takes, measured now: the cores first, the transfers across the links
+          // last, so that the next frame starts, as the one before it did, with the tbf buckets of every
+          // node's link drained (tbf's 4 MB burst; frames of a real link get none), and the ring, which
+          // moves bytes from every node, last of all.
           const CoreRates core = coreRatesNow();
           overs.push_back(core.over);
           copies.push_back(-core.copy);  // the fastest copy is the least of these
+          if (nearRates) {
+            const WithinNodeRates near = withinNodeRates(layout, 1);
+            nearFlows.push_back(-near.flow);
+            nearRings.push_back(-near.exchange);
+            nodeCopies.push_back(-everyRankCopyBytesPerSecond(1) / layout.nodes());
+          }
+          const double pp = pingPongSeconds(size_t(maxBytes));
+          const double ppIn = maxIn == maxBytes ? pp : pingPongSeconds(size_t(maxIn));  // the same bytes: the same flow
+          const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
+          if (exchangeBytes) boths.push_back(twoWaySeconds(exchangeBytes));
+          if (measureRing) rings.push_back(-exchangeBytesPerSecond({ringRanks}, exchangeBytes, 1, pieces));
+          if (ringIsTwoWay && exchangeBytes) rings.push_back(-2.0 * double(exchangeBytes) / boths.back());
           times.push_back(slowest.t);
           pps.push_back(pp);
           ratios.push_back(pp > 0 ? slowest.t / pp : 0);
@@ -648,6 +708,8 @@ int main(int argc, char** argv) {
         std::copy(split, split + 6, r.split);
         r.ppBoth = boths.empty() ? 0 : bound(boths);
         r.over = bound(overs), r.copy = -bound(copies);
+        const auto rate = [&](const std::vector<double>& negated) { return negated.empty() ? 0 : -bound(negated); };
+        r.ring = rate(rings), r.nearFlow = rate(nearFlows), r.nearRing = rate(nearRings), r.nodeCopy = rate(nodeCopies);
         r.exchangeBytes = double(exchangeBytes);
         r.maxBytes = maxBytes, r.maxMsgs = maxMsgs, r.rounds = stats.rounds;
         r.label = v.label;
@@ -682,15 +744,18 @@ int main(int argc, char** argv) {
         // What the scaling model says of this row, with the link's bandwidth of this row's ping-pongs
         // (measured beside its frames: the same machine load).
         const double ppBoth = of(&RowRound::ppBoth), over = of(&RowRound::over), copy = of(&RowRound::copy);
+        const double ring = of(&RowRound::ring), nearFlow = of(&RowRound::nearFlow), nearRing = of(&RowRound::nearRing),
+                     nodeCopy = of(&RowRound::nodeCopy);
         const double model = bench::simulatedRowSeconds(
             run, {v.strategy, v.k, v.f16, s.w, s.h, double(mid.maxBytes), mid.maxBytes > 0 ? pp : 0, mid.exchangeBytes,
-                  ppBoth, over, copy});
+                  ppBoth, over, copy, ring, nearFlow, nearRing, nodeCopy});
         if (me == 0)
-          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f %8.2f %9.2f %6.2f %6.1f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
+          std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f %8.2f %9.2f %6.2f %6.1f %6.2f %6.2f %6.2f %6.1f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, mid.label.c_str(), v.f16 ? "float16" : "float32", time * 1e3, pp * 1e3,
                       of(&RowRound::ratio), mid.maxBytes / 1e6, of(&RowRound::ppIn) * 1e3, of(&RowRound::ratioIn),
                       of(&RowRound::ppCore) * 1e3, of(&RowRound::ratioCore), model * 1e3, model / time, mid.maxMsgs,
-                      mid.rounds, spread, mid.exchangeBytes / 1e6, ppBoth * 1e3, over * 1e9, copy / 1e9, mid.split[0] * 1e3, mid.split[1] * 1e3, mid.split[2] * 1e3,
+                      mid.rounds, spread, mid.exchangeBytes / 1e6, ppBoth * 1e3, over * 1e9, copy / 1e9, ring / 1e9,
+                      nearFlow / 1e9, nearRing / 1e9, nodeCopy / 1e9, mid.split[0] * 1e3, mid.split[1] * 1e3, mid.split[2] * 1e3,
                       mid.split[3] * 1e3, mid.split[4] * 1e3, mid.split[5] * 1e3);
       }
     }

@@ -59,6 +59,7 @@ inline void remodelSitting(const std::string& path, bool markdown = false, bool 
   std::vector<std::string> groups;
   bool spreadColumn = false;  // sittings of several rounds: the slowest round over the fastest
   bool besideColumns = false; // and, from the sixth, the two-way ping-pong and the cores' rates beside each row
+  bool ringColumns = false;   // and, from the seventh, the rings and the rates within the nodes beside each row
   if (markdown)
     std::printf("| link | nodes × ranks | frame | strategy | ms/frame | ping-pong bound ms | ratio | model ms | "
                 "model / measured | rounds' spread |\n| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
@@ -98,6 +99,7 @@ inline void remodelSitting(const std::string& path, bool markdown = false, bool 
     } else if (line.rfind("size ", 0) == 0) {
       spreadColumn = line.find(" spread ") != std::string::npos;
       besideColumns = line.find(" pp both ") != std::string::npos;
+      ringColumns = line.find(" ring ") != std::string::npos;
     } else if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && line.find('x') < 6) {
       // size P strategy... wire ms pp-out ratio MB-out pp-in ratio pp-cores ratio model /meas ...
       std::istringstream words(line);
@@ -112,7 +114,13 @@ inline void remodelSitting(const std::string& path, bool markdown = false, bool 
       if (spreadColumn) words >> fileRatio >> messages >> planRounds >> spread;
       double mbBoth = 0, ppBoth = 0, overNs = 0, copyGBs = 0;
       if (besideColumns) words >> mbBoth >> ppBoth >> overNs >> copyGBs;
+      double ringGBs = 0, nearGBs = 0, nearRingGBs = 0, nodeCopyGBs = 0;
+      if (ringColumns) words >> ringGBs >> nearGBs >> nearRingGBs >> nodeCopyGBs;
       SimulatedRow row;
+      row.ringBytesPerSecond = ringGBs * 1e9;
+      row.localFlowBytesPerSecond = nearGBs * 1e9;
+      row.localExchangeBytesPerSecond = nearRingGBs * 1e9;
+      row.nodeMemoryBytesPerSecond = nodeCopyGBs * 1e9;
       row.exchangeBytes = mbBoth * 1e6;
       row.ppBothSeconds = ppBoth * 1e-3;
       row.overSecondsPerPixel = overNs * 1e-9;

@@ -19,7 +19,8 @@
 //               once, at the rate each way of a two-way ping-pong of its bytes, measured: on a real
 //               full-duplex link that is one flow's rate, on the shared cores between half and all of it), a tbf-limited link's
 //               busiest node's bytes in or out at the limit (the two directions are separate), and all of
-//               the round's bytes at what the ranks reach exchanging at once (a ring, measured); and the
+//               the round's bytes at what the ranks reach exchanging at once (a ring, measured beside the
+//               row's frames with its round's bytes); and the
 //               ranks composite in turns where there are more of them than cores. The gather's bytes,
 //               which all go to one rank, at one flow's rate. Transfers between two ranks of one node
 //               (a message strategy over all ranks) go at the rates measured within a node in the
@@ -214,6 +215,12 @@ struct SimulatedRow {
   double ppBothSeconds = 0;       // those bytes both ways at once between the same two ranks
   double overSecondsPerPixel = 0; // one core's "over"
   double copyBytesPerSecond = 0;  // one core's copy (read and written)
+  // ... and, from the seventh sitting, the rates of simultaneous transfers (bytes a second together; 0: the
+  // run's start values, which the sittings before measured once):
+  double ringBytesPerSecond = 0;       // a ring of the row's ranks (auto across nodes: the leaders), exchangeBytes each
+  double localFlowBytesPerSecond = 0;  // one flow within a node
+  double localExchangeBytesPerSecond = 0;  // every node's ranks exchanging within their nodes at once
+  double nodeMemoryBytesPerSecond = 0;     // a node's share of every rank copying at once
 };
 
 // The node of each position of the run's visibility order, and the root's position.
@@ -248,19 +255,25 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
   // The cores' rates of this row's moment, where measured.
   if (row.overSecondsPerPixel > 0) in.overSecondsPerPixel = row.overSecondsPerPixel;
   if (row.copyBytesPerSecond > 0) in.copyBytesPerSecond = row.copyBytesPerSecond;
+  if (row.localFlowBytesPerSecond > 0) in.localFlowBytesPerSecond = row.localFlowBytesPerSecond;
+  if (row.localExchangeBytesPerSecond > 0) in.localExchangeBytesPerSecond = row.localExchangeBytesPerSecond;
+  if (row.nodeMemoryBytesPerSecond > 0) in.nodeMemoryBytesPerSecond = row.nodeMemoryBytesPerSecond;
   const bool spans = nodes > 1, twoLevel = row.strategy == "auto" && spans;
   if (spans) {
     // The shared cores copy every transfer, limited link or not: a round's bytes together go at most at
     // the rate of a ring of its ranks exchanging at once, and on bare links at most twice the row's
-    // two-way rate per pair of ranks (where not measured, one flow's rate: the sittings before the sixth),
-    // the ring scaled by the load since it was measured (by the row's ping-pong against the run's start
-    // one, of other sizes: docs/scaling.md names what that costs). Under a tbf limit a flow is the
-    // limit's, not the cores': the ring alone measures the cores then.
-    const double ring = twoLevel ? run.exchangeLeaders : run.exchangeAll, pairs = (twoLevel ? nodes : ranks) / 2.0;
+    // two-way rate per pair of ranks (where not measured, one flow's rate: the sittings before the sixth).
+    // The ring is the row's own, measured beside its frames with its round's bytes; the sittings before
+    // the seventh measured it once at the run's start (8 MB), and there it is scaled by the load since (the
+    // row's ping-pong against the run's start one, of other sizes: docs/scaling.md names what that cost).
+    // Under a tbf limit a flow is the limit's, not the cores': the ring alone measures the cores then.
+    const double pairs = (twoLevel ? nodes : ranks) / 2.0;
+    const double ring = row.ringBytesPerSecond > 0 ? row.ringBytesPerSecond
+                                                   : (twoLevel ? run.exchangeLeaders : run.exchangeAll) *
+                                                         (in.linkLimited ? 1 : flow / run.start.linkBytesPerSecond);
     // With the two-way rate measured, a pair's two directions together go at twice it.
     const double pair = in.duplexBytesPerSecond > 0 ? 2 * in.duplexBytesPerSecond : flow;
-    in.exchangeBytesPerSecond =
-        in.linkLimited ? ring : std::min(pairs * pair, ring * flow / run.start.linkBytesPerSecond /* the load since */);
+    in.exchangeBytesPerSecond = in.linkLimited ? ring : std::min(pairs * pair, ring);
   }
   if (row.strategy == "shared-memory") return withinNodeSeconds(ranks, row.width, row.height, in);
   if (twoLevel) return compositeSeconds(nodes, ranksPerNode, row.width, row.height, row.float16, in);
@@ -270,14 +283,21 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
 
 // The most bytes one rank sends across a link in one round of the row's plan
 // (auto across nodes of several ranks: the leaders' level), what its two-way
-// ping-pong moves each way. Zero for shared memory.
-inline double busiestLinkRoundBytes(const SimulatedRun& run, const SimulatedRow& row) {
-  if (row.strategy == "shared-memory") return 0;
+// ping-pong moves each way, and in how many messages (its ring sends them as
+// pieces of that size: one eager message of 12-25 MB in a ring of 4 under
+// tbf went at half the rate of the round's own 4-8 MB pieces,
+// docs/scaling.md). Zero for shared memory.
+struct BusiestRound {
+  double bytes = 0;
+  int messages = 0;
+};
+inline BusiestRound busiestLinkRound(const SimulatedRun& run, const SimulatedRow& row) {
+  if (row.strategy == "shared-memory") return {};
   int ranksPerNode = 1;
   for (const auto& r : run.ranksOn) ranksPerNode = std::max(ranksPerNode, int(r.size()));
   const bool leaders = row.strategy == "auto" && run.ranksOn.size() > 1 && ranksPerNode > 1;
   const int ranks = leaders ? int(run.ranksOn.size()) : run.ranks();
-  if (ranks < 2) return 0;
+  if (ranks < 2) return {};
   worker::CompositeOptions o;
   o.radixK = row.radixK;
   o.float16 = row.float16;
@@ -286,13 +306,13 @@ inline double busiestLinkRoundBytes(const SimulatedRun& run, const SimulatedRow&
   const PositionNodes where = positionNodes(run);
   const auto cross = [&](int a, int b) { return leaders || where.nodeOf[size_t(a)] != where.nodeOf[size_t(b)]; };
   const worker::PixelEncoding e = row.float16 ? worker::PixelEncoding::Float16 : worker::PixelEncoding::Float32;
-  double most = 0;
+  BusiestRound most;
   for (int r = 0; r < plan.rounds(); ++r)
     for (int pos = 0; pos < ranks; ++pos) {
-      double bytes = 0;
+      BusiestRound mine;
       for (const worker::Transfer& t : plan.round(pos, r).sends)
-        if (cross(pos, t.peer)) bytes += double(worker::maxPieceBytes(t.region, e));
-      most = std::max(most, bytes);
+        if (cross(pos, t.peer)) mine.bytes += double(worker::maxPieceBytes(t.region, e)), ++mine.messages;
+      if (mine.bytes > most.bytes) most = mine;
     }
   return most;
 }
