@@ -9,7 +9,14 @@
 # a tbf limit, what each node's link sent over the layout's run (tbf's
 # counters: one direction each). As root. Output on stdout.
 #
-#   [RATES="none 10gbit 1gbit"] [MPIRUN_EXTRA="--mca ..."] bench/compositing_on_nodes.sh [BUILD_DIR] [-- bench_compositing options]
+# Messages go eagerly up to 16 MiB (Open MPI's TCP eager limit, just above
+# every compositing message of a 1080p float32 frame: half a frame, 16.6 MB;
+# EAGER=0: Open MPI's default, 64 KiB, above which a message waits for its
+# receiver's go, which under a tbf limit queues behind the other direction's
+# data on the pair's one TCP connection and stalls the exchange;
+# docs/scaling.md, "Two directions under a limit", bench/eager_limit_tbf.sh).
+#
+#   [RATES="none 10gbit 1gbit"] [EAGER=0] [MPIRUN_EXTRA="--mca ..."] bench/compositing_on_nodes.sh [BUILD_DIR] [-- bench_compositing options]
 #   e.g. RATES=1gbit bench/compositing_on_nodes.sh build/release -- --repeat 3 --rounds 3 --best --full-frame
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,6 +33,9 @@ cluster=$here/deploy/slurm/local-cluster.sh
 trap 'bash "$cluster" down >/dev/null 2>&1 || true' EXIT
 bash "$cluster" up --nodes 4 --cpus 2 --share "$build" >&2
 read -ra mpirun_args <<< "$(bash "$cluster" mpirun-args --no-host)"
+eager=()
+[ "${EAGER:-1}" = 0 ] || eager=(--mca btl_tcp_eager_limit 16777216)
+echo "# mpirun $(bash "$cluster" mpirun-args --no-host) ${eager[*]} ${MPIRUN_EXTRA:-} --host LAYOUT -np RANKS $bench --no-cost-model [--link-rate RATE] ${bench_args[*]}"
 # What each node's link sent (its egress: one direction each), from its tbf's counters: bytes, and how
 # often the limit held packets back (overlimits) or dropped them.
 sent() {
@@ -47,7 +57,7 @@ for rate in ${RATES:-none 10gbit 1gbit}; do
     echo "=== link: ${rate/none/bare veth (no limit)}; hosts $layout ($(date -u +%FT%TZ), load $(cut -d' ' -f1-3 /proc/loadavg))"
     nodes=(); for s in "${slots[@]}"; do nodes+=("${s%%:*}"); done
     before=$(sent "${nodes[@]}")
-    mpirun "${mpirun_args[@]}" ${MPIRUN_EXTRA:-} --host "$layout" -np "$ranks" "$bench" --no-cost-model "${limit[@]}" "${bench_args[@]}" 2>&1 |
+    mpirun "${mpirun_args[@]}" "${eager[@]}" ${MPIRUN_EXTRA:-} --host "$layout" -np "$ranks" "$bench" --no-cost-model "${limit[@]}" "${bench_args[@]}" 2>&1 |
       grep -v "setpgid"
     [ "$rate" = none ] || join <(echo "$before") <(sent "${nodes[@]}") |
       awk '{printf "%s%s sent %.0f MB (tbf overlimits %d, dropped %d)", (NR > 1 ? "; " : "tbf counters over this run: "), $1, ($5 - $2) / 1e6, $7 - $4, $6 - $3} END {print ""}' || true
