@@ -133,7 +133,9 @@ double pingPongSeconds(size_t bytes, int peer = pingPongPeer()) {
 // Both ways at once: rank 0 and its peer each send `bytes` to the other and
 // receive as many, as a round of the compositor does (its receives and sends
 // posted together); the slower end's time. The same on every rank.
-double twoWaySeconds(size_t bytes, int peer = pingPongPeer()) {
+// In `pieces` messages (a row's round: its busiest rank's messages across
+// links), receives posted first.
+double twoWaySeconds(size_t bytes, int peer = pingPongPeer(), int pieces = 1) {
   static HugeBuffer out, in;
   out.reserve(std::max<size_t>(bytes, 1));
   in.reserve(std::max<size_t>(bytes, 1));
@@ -141,9 +143,20 @@ double twoWaySeconds(size_t bytes, int peer = pingPongPeer()) {
   MPI_Comm_rank(MPI_COMM_WORLD, &me);
   MPI_Barrier(MPI_COMM_WORLD);
   const double t0 = MPI_Wtime();
-  if (me == 0 || me == peer)
-    MPI_Sendrecv(out.data, int(bytes), MPI_BYTE, me == 0 ? peer : 0, 10, in.data, int(bytes), MPI_BYTE,
-                 me == 0 ? peer : 0, 10, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  if (me == 0 || me == peer) {
+    std::vector<MPI_Request> requests;
+    const size_t piece = bytes / size_t(pieces);
+    for (int send = 0; send < 2; ++send)
+      for (int p = 0; p < pieces; ++p) {
+        const size_t from = size_t(p) * piece, length = p + 1 == pieces ? bytes - from : piece;
+        requests.emplace_back();
+        if (send)
+          MPI_Isend(out.data + from, int(length), MPI_BYTE, me == 0 ? peer : 0, 10, MPI_COMM_WORLD, &requests.back());
+        else
+          MPI_Irecv(in.data + from, int(length), MPI_BYTE, me == 0 ? peer : 0, 10, MPI_COMM_WORLD, &requests.back());
+      }
+    MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  }
   return agreeAsleep(MPI_Wtime() - t0, false);
 }
 
@@ -642,7 +655,7 @@ int main(int argc, char** argv) {
                                   std::count(ringRanks.begin(), ringRanks.end(), pingPongPeer());
         const bool measureRing = exchangeBytes && !ringIsTwoWay;
         const bool nearRates = layout.spansNodes() && layout.ranksOn(0).size() > 1;
-        if (exchangeBytes) twoWaySeconds(exchangeBytes);
+        if (exchangeBytes) twoWaySeconds(exchangeBytes, pingPongPeer(), pieces);
         if (measureRing) exchangeBytesPerSecond({ringRanks}, exchangeBytes, 1, pieces);
         std::vector<double> boths, overs, copies, rings, nearFlows, nearRings, nodeCopies;  // rates negated: least is fastest
         std::vector<double> times, pps, ratios, ppIns, ratioIns, ppCores, ratioCores, pack, wait, transfer, comp, rest, gather;
@@ -656,7 +669,12 @@ int main(int argc, char** argv) {
             double t;
             int rank;
           } mine{t, me}, slowest{};
-          MPI_Allreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD);
+          // Ranks done first wait for the slowest asleep: spinning here, they took the shared cores from
+          // the ranks still compositing (auto's node leaders, while the other ranks of their nodes are
+          // done; the root in the gather), which on a cluster run on cores of their own.
+          std::vector<MPI_Request> reduction(1, MPI_REQUEST_NULL);
+          MPI_Iallreduce(&mine, &slowest, 1, MPI_DOUBLE_INT, MPI_MAXLOC, MPI_COMM_WORLD, &reduction[0]);
+          worker::waitAllRequests(true, reduction, MPI_STATUSES_IGNORE);
           double split[5] = {stats.packSeconds, stats.waitSeconds, stats.transferSeconds, stats.compositeSeconds,
                              stats.gatherSeconds};
           MPI_Bcast(split, 5, MPI_DOUBLE, slowest.rank, MPI_COMM_WORLD);
@@ -676,7 +694,7 @@ int main(int argc, char** argv) {
           const double pp = pingPongSeconds(size_t(maxBytes));
           const double ppIn = maxIn == maxBytes ? pp : pingPongSeconds(size_t(maxIn));  // the same bytes: the same flow
           const double ppCore = coreBytes == maxIn ? ppIn : pingPongSeconds(size_t(coreBytes));
-          if (exchangeBytes) boths.push_back(twoWaySeconds(exchangeBytes));
+          if (exchangeBytes) boths.push_back(twoWaySeconds(exchangeBytes, pingPongPeer(), pieces));
           if (measureRing) rings.push_back(-exchangeBytesPerSecond({ringRanks}, exchangeBytes, 1, pieces));
           if (ringIsTwoWay && exchangeBytes) rings.push_back(-2.0 * double(exchangeBytes) / boths.back());
           times.push_back(slowest.t);
