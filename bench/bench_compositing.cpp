@@ -766,7 +766,7 @@ int main(int argc, char** argv) {
                      nodeCopy = of(&RowRound::nodeCopy);
         const double model = bench::simulatedRowSeconds(
             run, {v.strategy, v.k, v.f16, s.w, s.h, double(mid.maxBytes), mid.maxBytes > 0 ? pp : 0, mid.exchangeBytes,
-                  ppBoth, over, copy, ring, nearFlow, nearRing, nodeCopy});
+                  ppBoth, over, copy, ring, nearFlow, nearRing, nodeCopy, v.inPlace});
         if (me == 0)
           std::printf("%4dx%-5d %3d  %-30s %-7s %9.2f %9.2f %6.2f %8.2f %9.2f %6.2f %9.2f %6.2f %9.2f %6.2f %5llu %6d %6.2f %8.2f %9.2f %6.2f %6.1f %6.2f %6.2f %6.2f %6.1f   %.2f / %.2f / %.2f / %.2f / %.2f, %.2f\n",
                       s.w, s.h, ranks, mid.label.c_str(), v.f16 ? "float16" : "float32", time * 1e3, pp * 1e3,

@@ -129,8 +129,9 @@ inline void remodelSitting(const std::string& path, bool markdown = false, bool 
       row.float16 = wire == "float16";
       row.maxBytes = mbOut * 1e6;
       row.ppOutSeconds = ppOut * 1e-3;
-      // "radix-k k=4", "auto->...", "binary-swap", "direct-send", "shared-memory"
+      // "radix-k k=4", "auto->...", "binary-swap", "direct-send", "shared-memory", "shared in place"
       row.strategy = strategy.rfind("auto", 0) == 0 ? "auto" : strategy.substr(0, strategy.find(' '));
+      if (strategy == "shared in place") row.strategy = "shared-memory", row.partialsInWindow = true;
       if (row.strategy == "radix-k") row.radixK = std::atoi(strategy.c_str() + strategy.find("k=") + 2);
       const double now = simulatedRowSeconds(run, row) * 1e3;
       const std::string layout = std::to_string(run.ranksOn.size()) + "x" + std::to_string(run.ranksOn.front().size());

@@ -3,12 +3,16 @@
 //   frame(N nodes x r ranks) = render + composite
 //   render    = render1 / (N r) x imbalance        (a frame's rays shared out; the busiest rank sets the pace)
 //   composite = within(r) + between(N)              (auto's two levels)
-//   within(r) = (F (1 + 1/r) / copy + pixels x over) x max(1, r / cores)
+//   within(r) = (F (c + 1 + 1/r) / copy + pixels x over) x max(1, r / cores)  [+ 2 F (r - 1) / r / copy]
 //               each rank reads its tile of the r partials and writes it to the frame, laying r layers
 //               over each other: a frame's bytes F read, F / r written, and every pixel composited once
 //               per rank, on min(r, cores) cores at once, and no faster than the node's memory moves the r
-//               partials and the frame (F (r + 1) bytes; a real node's memory bandwidth, where given; on the
-//               simulated nodes its share of what the machine copies with every rank at once, measured)
+//               partials and the frame (F (r + 1 + c r) bytes; a real node's memory bandwidth, where given; on
+//               the simulated nodes its share of what the machine copies with every rank at once, measured).
+//               c = 2 where each rank first copies its partial into the shared window (F read, F written: a
+//               partial rendered elsewhere, the bench's), 0 where it was rendered there (farm-render's); the
+//               bracket where rank 0 copies the other tiles out into a frame of its own (the bench's
+//               shared-memory row), alone at the end
 //   between(N) = the cost model (worker/compositing/cost_model.h) of the message strategy auto picks for
 //               N nodes, walked round by round with the link's latency and bandwidth and the same "over":
 //               a round costs its busiest rank's messages, bytes and pixels. That is the model of a real
@@ -21,8 +25,11 @@
 //               busiest node's bytes in or out at the limit (the two directions are separate), and all of
 //               the round's bytes at what the ranks reach exchanging at once (a ring, measured beside the
 //               row's frames with its round's bytes); and the
-//               ranks composite in turns where there are more of them than cores. The gather's bytes,
-//               which all go to one rank, at one flow's rate. Transfers between two ranks of one node
+//               ranks composite in turns where there are more of them than cores. The shared cores also
+//               hold each rank to its share of the ring (2 x ring / its ranks) for its bytes in plus out:
+//               the same as the ring's limit where every rank moves alike, the binding one in the gather,
+//               whose bytes all go into the root (one flow's rate, or the limit's, where that is slower).
+//               Transfers between two ranks of one node
 //               (a message strategy over all ranks) go at the rates measured within a node in the
 //               same run, where measured: the busiest rank's at one flow's (a ping-pong within
 //               node1), all of the round's at what every node's ranks reach exchanging at once (a
@@ -72,14 +79,30 @@ inline worker::NetworkModel linkModel(const ScalingInputs& in) {
   return m;
 }
 
-// Within a node of r ranks, through shared memory.
-inline double withinNodeSeconds(int r, int width, int height, const ScalingInputs& in) {
+// Where a node's level finds its images: a partial rendered outside the
+// shared window (the bench's; farm-render renders into the window) is first
+// copied in by its own rank, and a root frame outside the window gets the
+// other ranks' tiles copied into it at the end (the bench's shared-memory row;
+// auto's leader keeps the node's image in the window).
+struct WindowCopies {
+  bool partialsIn = false;  // every rank copies its partial into the window first
+  bool frameOut = false;    // rank 0 copies the other ranks' tiles out of the window last
+};
+
+// Within a node of r ranks, through shared memory. Bytes count as copy rates do: read plus written.
+inline double withinNodeSeconds(int r, int width, int height, const ScalingInputs& in, WindowCopies copies = {}) {
   if (r <= 1) return 0;
   const double pixels = double(width) * height, bytes = pixels * 16;
-  const double cores = (bytes * (1 + 1.0 / r) / in.copyBytesPerSecond + pixels * in.overSecondsPerPixel) *
+  // A rank's bytes: its tile of the r partials read and written to the frame (F (1 + 1/r)), after its partial
+  // copied into the window (F read, F written) where it lies outside; the node's: r such ranks.
+  const double copyIn = copies.partialsIn ? 2.0 : 0.0;
+  const double cores = (bytes * (copyIn + 1 + 1.0 / r) / in.copyBytesPerSecond + pixels * in.overSecondsPerPixel) *
                        std::max(1.0, double(r) / in.coresPerNode);
-  const double memory = in.nodeMemoryBytesPerSecond > 0 ? bytes * (r + 1) / in.nodeMemoryBytesPerSecond : 0;
-  return std::max(cores, memory);
+  const double memory =
+      in.nodeMemoryBytesPerSecond > 0 ? bytes * (r + 1 + copyIn * r) / in.nodeMemoryBytesPerSecond : 0;
+  // Rank 0 alone, after the others are done: (r - 1) / r of the frame read and written.
+  const double frameOut = copies.frameOut ? 2 * bytes * (r - 1) / r / in.copyBytesPerSecond : 0;
+  return std::max(cores, memory) + frameOut;
 }
 
 // A message strategy over `ranks` ranks of one link ("auto": the cost model's
@@ -102,6 +125,8 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
   const worker::PixelEncoding e = float16 ? worker::PixelEncoding::Float16 : worker::PixelEncoding::Float32;
   const auto nodeOf = [&](int pos) { return nodes ? nodes->nodeOf[size_t(pos)] : pos; };
   const auto local = [&](int a, int b) { return nodeOf(a) == nodeOf(b); };
+  // One rank's share of what the shared cores move with every rank of the ring exchanging at once.
+  const double share = in.exchangeBytesPerSecond > 0 ? 2 * in.exchangeBytesPerSecond / ranks : 0;
   double seconds = 0;
   for (int r = 0; r < plan.rounds(); ++r) {
     double bytes = 0, localBytes = 0, messages = 0, pixels = 0;
@@ -130,7 +155,7 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
     // Three limits, the tightest sets the pace: one flow's rate (two-way where it sends and receives at
     // once) for the busiest rank's bytes in or out;
     // a limited link's rate for its busiest node's; the shared cores' rate (all ranks exchanging at
-    // once) for all of the round's bytes.
+    // once) for all of the round's bytes, and its share of it for the busiest rank's (below).
     // A rank that sends and receives across links in the same round (the compositor posts both at once)
     // moves its bytes at the two-way rate, each way; one that only sends or only receives at one flow's.
     double flow = 0;
@@ -140,7 +165,13 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
                                 (both ? in.duplexBytesPerSecond : in.linkBytesPerSecond));
     }
     const double link = in.linkLimited ? std::max(most(out), most(in_)) / in.linkBytesPerSecond : 0;
-    const double cores = in.exchangeBytesPerSecond > 0 ? bytes / in.exchangeBytesPerSecond : 0;
+    // The shared cores: all of the round's bytes at the ring's rate, and the busiest rank's bytes in plus out
+    // at one rank's share of it (in the ring each rank sends and receives its bytes while every rank shares
+    // the cores: 2 x ring / ranks). Where every rank sends and receives alike the two are the same; the
+    // second binds where one rank moves more than the others.
+    double inPlusOut = 0;
+    for (int pos = 0; pos < ranks; ++pos) inPlusOut = std::max(inPlusOut, rankOut[size_t(pos)] + rankIn[size_t(pos)]);
+    const double cores = share > 0 ? std::max(bytes / in.exchangeBytesPerSecond, inPlusOut / share) : 0;
     const double wire = std::max({flow, link, cores});
     // Every rank composites its pieces at once: more ranks than the machine's cores take turns.
     const double turns = in.sharedCores > 0 ? std::max(1.0, double(ranks) / in.sharedCores) : 1.0;
@@ -161,7 +192,11 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
   }
   const double localGatherSeconds =
       in.localFlowBytesPerSecond > 0 ? localGather / in.localFlowBytesPerSecond : localGather * 2 / in.copyBytesPerSecond;
-  return seconds + pieces * in.latencySeconds + gather / in.linkBytesPerSecond + localGatherSeconds;
+  // The gather is a round of its own, priced as one: its bytes, all into the root, at one flow's rate (a
+  // limit's, where it binds), and on the shared cores at the root's share of the ring: its senders wait
+  // beside it while it receives every piece.
+  const double gatherWire = std::max(gather / in.linkBytesPerSecond, share > 0 ? gather / share : 0);
+  return seconds + pieces * in.latencySeconds + gatherWire + localGatherSeconds;
 }
 
 // auto on N nodes of r ranks: two levels where a node has several ranks.
@@ -221,6 +256,7 @@ struct SimulatedRow {
   double localFlowBytesPerSecond = 0;  // one flow within a node
   double localExchangeBytesPerSecond = 0;  // every node's ranks exchanging within their nodes at once
   double nodeMemoryBytesPerSecond = 0;     // a node's share of every rank copying at once
+  bool partialsInWindow = false;  // the partials lie in the shared window (the bench's "shared in place")
 };
 
 // The node of each position of the run's visibility order, and the root's position.
@@ -275,8 +311,14 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
     const double pair = in.duplexBytesPerSecond > 0 ? 2 * in.duplexBytesPerSecond : flow;
     in.exchangeBytesPerSecond = in.linkLimited ? ring : std::min(pairs * pair, ring);
   }
-  if (row.strategy == "shared-memory") return withinNodeSeconds(ranks, row.width, row.height, in);
-  if (twoLevel) return compositeSeconds(nodes, ranksPerNode, row.width, row.height, row.float16, in);
+  // The bench's partials are its own, copied into the window by the node's level (farm-render's are
+  // rendered there); its shared-memory row has a frame of its own, auto's leader keeps the node's in the window.
+  const bool copiedIn = !row.partialsInWindow;
+  if (row.strategy == "shared-memory")
+    return withinNodeSeconds(ranks, row.width, row.height, in, {copiedIn, copiedIn});
+  if (twoLevel)
+    return withinNodeSeconds(ranksPerNode, row.width, row.height, in, {copiedIn, false}) +
+           messagesSeconds("auto", nodes, row.width, row.height, row.float16, in);
   const PositionNodes where = positionNodes(run);  // within a node, a transfer goes at memory speed
   return messagesSeconds(row.strategy, ranks, row.width, row.height, row.float16, in, row.radixK, &where);
 }
