@@ -3,12 +3,16 @@
 //   frame(N nodes x r ranks) = render + composite
 //   render    = render1 / (N r) x imbalance        (a frame's rays shared out; the busiest rank sets the pace)
 //   composite = within(r) + between(N)              (auto's two levels)
-//   within(r) = (F (1 + 1/r) / copy + pixels x over) x max(1, r / cores)
+//   within(r) = (F (c + 1 + 1/r) / copy + pixels x over) x max(1, r / cores)  [+ 2 F (r - 1) / r / copy]
 //               each rank reads its tile of the r partials and writes it to the frame, laying r layers
 //               over each other: a frame's bytes F read, F / r written, and every pixel composited once
 //               per rank, on min(r, cores) cores at once, and no faster than the node's memory moves the r
-//               partials and the frame (F (r + 1) bytes; a real node's memory bandwidth, where given; on the
-//               simulated nodes its share of what the machine copies with every rank at once, measured)
+//               partials and the frame (F (r + 1 + c r) bytes; a real node's memory bandwidth, where given; on
+//               the simulated nodes its share of what the machine copies with every rank at once, measured).
+//               c = 2 where each rank first copies its partial into the shared window (F read, F written: a
+//               partial rendered elsewhere, the bench's), 0 where it was rendered there (farm-render's); the
+//               bracket where rank 0 copies the other tiles out into a frame of its own (the bench's
+//               shared-memory row), alone at the end
 //   between(N) = the cost model (worker/compositing/cost_model.h) of the message strategy auto picks for
 //               N nodes, walked round by round with the link's latency and bandwidth and the same "over":
 //               a round costs its busiest rank's messages, bytes and pixels. That is the model of a real
@@ -19,9 +23,13 @@
 //               once, at the rate each way of a two-way ping-pong of its bytes, measured: on a real
 //               full-duplex link that is one flow's rate, on the shared cores between half and all of it), a tbf-limited link's
 //               busiest node's bytes in or out at the limit (the two directions are separate), and all of
-//               the round's bytes at what the ranks reach exchanging at once (a ring, measured); and the
-//               ranks composite in turns where there are more of them than cores. The gather's bytes,
-//               which all go to one rank, at one flow's rate. Transfers between two ranks of one node
+//               the round's bytes at what the ranks reach exchanging at once (a ring, measured beside the
+//               row's frames with its round's bytes); and the
+//               ranks composite in turns where there are more of them than cores. The shared cores also
+//               hold each rank to its share of the ring (2 x ring / its ranks) for its bytes in plus out:
+//               the same as the ring's limit where every rank moves alike, the binding one in the gather,
+//               whose bytes all go into the root (one flow's rate, or the limit's, where that is slower).
+//               Transfers between two ranks of one node
 //               (a message strategy over all ranks) go at the rates measured within a node in the
 //               same run, where measured: the busiest rank's at one flow's (a ping-pong within
 //               node1), all of the round's at what every node's ranks reach exchanging at once (a
@@ -71,14 +79,30 @@ inline worker::NetworkModel linkModel(const ScalingInputs& in) {
   return m;
 }
 
-// Within a node of r ranks, through shared memory.
-inline double withinNodeSeconds(int r, int width, int height, const ScalingInputs& in) {
+// Where a node's level finds its images: a partial rendered outside the
+// shared window (the bench's; farm-render renders into the window) is first
+// copied in by its own rank, and a root frame outside the window gets the
+// other ranks' tiles copied into it at the end (the bench's shared-memory row;
+// auto's leader keeps the node's image in the window).
+struct WindowCopies {
+  bool partialsIn = false;  // every rank copies its partial into the window first
+  bool frameOut = false;    // rank 0 copies the other ranks' tiles out of the window last
+};
+
+// Within a node of r ranks, through shared memory. Bytes count as copy rates do: read plus written.
+inline double withinNodeSeconds(int r, int width, int height, const ScalingInputs& in, WindowCopies copies = {}) {
   if (r <= 1) return 0;
   const double pixels = double(width) * height, bytes = pixels * 16;
-  const double cores = (bytes * (1 + 1.0 / r) / in.copyBytesPerSecond + pixels * in.overSecondsPerPixel) *
+  // A rank's bytes: its tile of the r partials read and written to the frame (F (1 + 1/r)), after its partial
+  // copied into the window (F read, F written) where it lies outside; the node's: r such ranks.
+  const double copyIn = copies.partialsIn ? 2.0 : 0.0;
+  const double cores = (bytes * (copyIn + 1 + 1.0 / r) / in.copyBytesPerSecond + pixels * in.overSecondsPerPixel) *
                        std::max(1.0, double(r) / in.coresPerNode);
-  const double memory = in.nodeMemoryBytesPerSecond > 0 ? bytes * (r + 1) / in.nodeMemoryBytesPerSecond : 0;
-  return std::max(cores, memory);
+  const double memory =
+      in.nodeMemoryBytesPerSecond > 0 ? bytes * (r + 1 + copyIn * r) / in.nodeMemoryBytesPerSecond : 0;
+  // Rank 0 alone, after the others are done: (r - 1) / r of the frame read and written.
+  const double frameOut = copies.frameOut ? 2 * bytes * (r - 1) / r / in.copyBytesPerSecond : 0;
+  return std::max(cores, memory) + frameOut;
 }
 
 // A message strategy over `ranks` ranks of one link ("auto": the cost model's
@@ -101,6 +125,8 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
   const worker::PixelEncoding e = float16 ? worker::PixelEncoding::Float16 : worker::PixelEncoding::Float32;
   const auto nodeOf = [&](int pos) { return nodes ? nodes->nodeOf[size_t(pos)] : pos; };
   const auto local = [&](int a, int b) { return nodeOf(a) == nodeOf(b); };
+  // One rank's share of what the shared cores move with every rank of the ring exchanging at once.
+  const double share = in.exchangeBytesPerSecond > 0 ? 2 * in.exchangeBytesPerSecond / ranks : 0;
   double seconds = 0;
   for (int r = 0; r < plan.rounds(); ++r) {
     double bytes = 0, localBytes = 0, messages = 0, pixels = 0;
@@ -129,7 +155,7 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
     // Three limits, the tightest sets the pace: one flow's rate (two-way where it sends and receives at
     // once) for the busiest rank's bytes in or out;
     // a limited link's rate for its busiest node's; the shared cores' rate (all ranks exchanging at
-    // once) for all of the round's bytes.
+    // once) for all of the round's bytes, and its share of it for the busiest rank's (below).
     // A rank that sends and receives across links in the same round (the compositor posts both at once)
     // moves its bytes at the two-way rate, each way; one that only sends or only receives at one flow's.
     double flow = 0;
@@ -139,7 +165,13 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
                                 (both ? in.duplexBytesPerSecond : in.linkBytesPerSecond));
     }
     const double link = in.linkLimited ? std::max(most(out), most(in_)) / in.linkBytesPerSecond : 0;
-    const double cores = in.exchangeBytesPerSecond > 0 ? bytes / in.exchangeBytesPerSecond : 0;
+    // The shared cores: all of the round's bytes at the ring's rate, and the busiest rank's bytes in plus out
+    // at one rank's share of it (in the ring each rank sends and receives its bytes while every rank shares
+    // the cores: 2 x ring / ranks). Where every rank sends and receives alike the two are the same; the
+    // second binds where one rank moves more than the others.
+    double inPlusOut = 0;
+    for (int pos = 0; pos < ranks; ++pos) inPlusOut = std::max(inPlusOut, rankOut[size_t(pos)] + rankIn[size_t(pos)]);
+    const double cores = share > 0 ? std::max(bytes / in.exchangeBytesPerSecond, inPlusOut / share) : 0;
     const double wire = std::max({flow, link, cores});
     // Every rank composites its pieces at once: more ranks than the machine's cores take turns.
     const double turns = in.sharedCores > 0 ? std::max(1.0, double(ranks) / in.sharedCores) : 1.0;
@@ -160,7 +192,11 @@ inline double messagesSeconds(const std::string& strategy, int ranks, int width,
   }
   const double localGatherSeconds =
       in.localFlowBytesPerSecond > 0 ? localGather / in.localFlowBytesPerSecond : localGather * 2 / in.copyBytesPerSecond;
-  return seconds + pieces * in.latencySeconds + gather / in.linkBytesPerSecond + localGatherSeconds;
+  // The gather is a round of its own, priced as one: its bytes, all into the root, at one flow's rate (a
+  // limit's, where it binds), and on the shared cores at the root's share of the ring: its senders wait
+  // beside it while it receives every piece.
+  const double gatherWire = std::max(gather / in.linkBytesPerSecond, share > 0 ? gather / share : 0);
+  return seconds + pieces * in.latencySeconds + gatherWire + localGatherSeconds;
 }
 
 // auto on N nodes of r ranks: two levels where a node has several ranks.
@@ -214,6 +250,13 @@ struct SimulatedRow {
   double ppBothSeconds = 0;       // those bytes both ways at once between the same two ranks
   double overSecondsPerPixel = 0; // one core's "over"
   double copyBytesPerSecond = 0;  // one core's copy (read and written)
+  // ... and, from the seventh sitting, the rates of simultaneous transfers (bytes a second together; 0: the
+  // run's start values, which the sittings before measured once):
+  double ringBytesPerSecond = 0;       // a ring of the row's ranks (auto across nodes: the leaders), exchangeBytes each
+  double localFlowBytesPerSecond = 0;  // one flow within a node
+  double localExchangeBytesPerSecond = 0;  // every node's ranks exchanging within their nodes at once
+  double nodeMemoryBytesPerSecond = 0;     // a node's share of every rank copying at once
+  bool partialsInWindow = false;  // the partials lie in the shared window (the bench's "shared in place")
 };
 
 // The node of each position of the run's visibility order, and the root's position.
@@ -248,36 +291,55 @@ inline double simulatedRowSeconds(const SimulatedRun& run, const SimulatedRow& r
   // The cores' rates of this row's moment, where measured.
   if (row.overSecondsPerPixel > 0) in.overSecondsPerPixel = row.overSecondsPerPixel;
   if (row.copyBytesPerSecond > 0) in.copyBytesPerSecond = row.copyBytesPerSecond;
+  if (row.localFlowBytesPerSecond > 0) in.localFlowBytesPerSecond = row.localFlowBytesPerSecond;
+  if (row.localExchangeBytesPerSecond > 0) in.localExchangeBytesPerSecond = row.localExchangeBytesPerSecond;
+  if (row.nodeMemoryBytesPerSecond > 0) in.nodeMemoryBytesPerSecond = row.nodeMemoryBytesPerSecond;
   const bool spans = nodes > 1, twoLevel = row.strategy == "auto" && spans;
   if (spans) {
     // The shared cores copy every transfer, limited link or not: a round's bytes together go at most at
     // the rate of a ring of its ranks exchanging at once, and on bare links at most twice the row's
-    // two-way rate per pair of ranks (where not measured, one flow's rate: the sittings before the sixth),
-    // the ring scaled by the load since it was measured (by the row's ping-pong against the run's start
-    // one, of other sizes: docs/scaling.md names what that costs). Under a tbf limit a flow is the
-    // limit's, not the cores': the ring alone measures the cores then.
-    const double ring = twoLevel ? run.exchangeLeaders : run.exchangeAll, pairs = (twoLevel ? nodes : ranks) / 2.0;
+    // two-way rate per pair of ranks (where not measured, one flow's rate: the sittings before the sixth).
+    // The ring is the row's own, measured beside its frames with its round's bytes; the sittings before
+    // the seventh measured it once at the run's start (8 MB), and there it is scaled by the load since (the
+    // row's ping-pong against the run's start one, of other sizes: docs/scaling.md names what that cost).
+    // Under a tbf limit a flow is the limit's, not the cores': the ring alone measures the cores then.
+    const double pairs = (twoLevel ? nodes : ranks) / 2.0;
+    const double ring = row.ringBytesPerSecond > 0 ? row.ringBytesPerSecond
+                                                   : (twoLevel ? run.exchangeLeaders : run.exchangeAll) *
+                                                         (in.linkLimited ? 1 : flow / run.start.linkBytesPerSecond);
     // With the two-way rate measured, a pair's two directions together go at twice it.
     const double pair = in.duplexBytesPerSecond > 0 ? 2 * in.duplexBytesPerSecond : flow;
-    in.exchangeBytesPerSecond =
-        in.linkLimited ? ring : std::min(pairs * pair, ring * flow / run.start.linkBytesPerSecond /* the load since */);
+    in.exchangeBytesPerSecond = in.linkLimited ? ring : std::min(pairs * pair, ring);
   }
-  if (row.strategy == "shared-memory") return withinNodeSeconds(ranks, row.width, row.height, in);
-  if (twoLevel) return compositeSeconds(nodes, ranksPerNode, row.width, row.height, row.float16, in);
+  // The bench's partials are its own, copied into the window by the node's level (farm-render's are
+  // rendered there); its shared-memory row has a frame of its own, auto's leader keeps the node's in the window.
+  const bool copiedIn = !row.partialsInWindow;
+  if (row.strategy == "shared-memory")
+    return withinNodeSeconds(ranks, row.width, row.height, in, {copiedIn, copiedIn});
+  if (twoLevel)
+    return withinNodeSeconds(ranksPerNode, row.width, row.height, in, {copiedIn, false}) +
+           messagesSeconds("auto", nodes, row.width, row.height, row.float16, in);
   const PositionNodes where = positionNodes(run);  // within a node, a transfer goes at memory speed
   return messagesSeconds(row.strategy, ranks, row.width, row.height, row.float16, in, row.radixK, &where);
 }
 
 // The most bytes one rank sends across a link in one round of the row's plan
 // (auto across nodes of several ranks: the leaders' level), what its two-way
-// ping-pong moves each way. Zero for shared memory.
-inline double busiestLinkRoundBytes(const SimulatedRun& run, const SimulatedRow& row) {
-  if (row.strategy == "shared-memory") return 0;
+// ping-pong moves each way, and in how many messages (its ring sends them as
+// pieces of that size: one eager message of 12-25 MB in a ring of 4 under
+// tbf went at half the rate of the round's own 4-8 MB pieces,
+// docs/scaling.md). Zero for shared memory.
+struct BusiestRound {
+  double bytes = 0;
+  int messages = 0;
+};
+inline BusiestRound busiestLinkRound(const SimulatedRun& run, const SimulatedRow& row) {
+  if (row.strategy == "shared-memory") return {};
   int ranksPerNode = 1;
   for (const auto& r : run.ranksOn) ranksPerNode = std::max(ranksPerNode, int(r.size()));
   const bool leaders = row.strategy == "auto" && run.ranksOn.size() > 1 && ranksPerNode > 1;
   const int ranks = leaders ? int(run.ranksOn.size()) : run.ranks();
-  if (ranks < 2) return 0;
+  if (ranks < 2) return {};
   worker::CompositeOptions o;
   o.radixK = row.radixK;
   o.float16 = row.float16;
@@ -286,13 +348,13 @@ inline double busiestLinkRoundBytes(const SimulatedRun& run, const SimulatedRow&
   const PositionNodes where = positionNodes(run);
   const auto cross = [&](int a, int b) { return leaders || where.nodeOf[size_t(a)] != where.nodeOf[size_t(b)]; };
   const worker::PixelEncoding e = row.float16 ? worker::PixelEncoding::Float16 : worker::PixelEncoding::Float32;
-  double most = 0;
+  BusiestRound most;
   for (int r = 0; r < plan.rounds(); ++r)
     for (int pos = 0; pos < ranks; ++pos) {
-      double bytes = 0;
+      BusiestRound mine;
       for (const worker::Transfer& t : plan.round(pos, r).sends)
-        if (cross(pos, t.peer)) bytes += double(worker::maxPieceBytes(t.region, e));
-      most = std::max(most, bytes);
+        if (cross(pos, t.peer)) mine.bytes += double(worker::maxPieceBytes(t.region, e)), ++mine.messages;
+      if (mine.bytes > most.bytes) most = mine;
     }
   return most;
 }
